@@ -1,0 +1,32 @@
+//! The command-line interface: one subcommand per capability, each in its own file.
+
+use clap::{Parser, Subcommand};
+
+mod paper;
+
+/// voronet: exact 3D Poisson-Voronoi networks as a model for catalogs of galaxies.
+#[derive(Debug, Parser)]
+#[command(name = "voronet", version, about)]
+pub struct Cli {
+    /// Suppress progress bars.
+    #[arg(long, global = true)]
+    pub quiet: bool,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Reproduce the paper's figures and tables into an output directory (default out/paper).
+    Paper(paper::PaperArgs),
+}
+
+/// Parses the arguments and runs the chosen command.
+pub fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let progress = !cli.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    match cli.command {
+        Command::Paper(a) => paper::run(a, progress),
+    }
+}

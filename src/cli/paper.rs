@@ -1,0 +1,33 @@
+//! `voronet paper`: the paper's reproduction.
+
+use std::path::PathBuf;
+
+/// Arguments of `voronet paper`.
+#[derive(Debug, clap::Args)]
+pub struct PaperArgs {
+    /// Output directory.
+    #[arg(long, default_value = "out/paper")]
+    pub out: PathBuf,
+    /// Base RNG seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Reduced sizes for a fast smoke run.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+pub fn run(a: PaperArgs, progress: bool) -> anyhow::Result<()> {
+    let ctx = voronet::paper::PaperContext {
+        out_dir: a.out,
+        seed: a.seed,
+        quick: a.quick,
+        progress,
+    };
+    let report = voronet::paper::run(&ctx)?;
+    eprintln!(
+        "wrote {} files to {}",
+        report.outputs.len(),
+        ctx.out_dir.display()
+    );
+    Ok(())
+}

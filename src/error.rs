@@ -1,0 +1,54 @@
+//! The library's error type: every user-facing failure says what, where and which value.
+
+use std::path::PathBuf;
+
+/// Errors returned by voronet's library functions (never panics on user input).
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter is outside its valid range.
+    #[error("invalid parameter `{name}` = {value}: {reason}")]
+    Param {
+        name: &'static str,
+        value: String,
+        reason: String,
+    },
+    /// An input file has a malformed line or value.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    /// Input data violates a precondition (duplicate seeds, points outside the box, ...).
+    #[error("invalid input: {0}")]
+    Input(String),
+    /// An I/O failure, with the path concerned.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Result alias used throughout the library.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// Shorthand for a parameter error.
+    pub fn param(name: &'static str, value: impl ToString, reason: impl Into<String>) -> Self {
+        Error::Param {
+            name,
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Shorthand for an I/O error on a path.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

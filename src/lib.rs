@@ -1,0 +1,13 @@
+//! voronet: the catalogs of galaxies modelled as the faces of an exact 3D Poissonian Voronoi
+//! network (Zaninetti, "A geometrical model for the catalogs of galaxies").
+//!
+//! Layers (each depends only on those above it): `geometry` (exact predicates), `cell` (the
+//! convex cell clipped by half-spaces), `tessellate` (neighbour search and the tessellation with
+//! shared faces), then the sections, lattice, photometry, statistics, sampling, correlation,
+//! catalogs and plots. Only `output`, `paper`, catalogs and plots touch files.
+
+pub mod error;
+pub mod output;
+pub mod paper;
+
+pub use error::{Error, Result};
