@@ -9,5 +9,6 @@
 pub mod error;
 pub mod output;
 pub mod paper;
+pub mod plots;
 
 pub use error::{Error, Result};
