@@ -6,7 +6,9 @@
 //! shared faces), then the sections, lattice, photometry, statistics, sampling, correlation,
 //! catalogs and plots. Only `output`, `paper`, catalogs and plots touch files.
 
+pub mod cell;
 pub mod error;
+pub mod geometry;
 pub mod output;
 pub mod paper;
 pub mod plots;

@@ -1,0 +1,560 @@
+//! The convex cell: a polyhedron around a seed, clipped by half-spaces.
+//!
+//! The cell is stored in its dual form (as in Ray, Sokolov, Lefebvre & Levy 2018): a list of
+//! planes and a list of vertices, each vertex the triangle of the three planes that meet there,
+//! oriented consistently. Clipping by a plane removes the vertices strictly outside it (decided
+//! exactly, see [`crate::geometry`]) and fans new vertices from the boundary cycle of the removed
+//! region to the new plane. Vertices *on* the plane are kept, so a plane that only touches the
+//! cell adds nothing. A vertex where more than three planes meet is represented by several
+//! coincident triangles; [`ConvexCell::finish`] merges them (coincidence decided exactly) and
+//! drops faces left with fewer than three distinct vertices, so the output polyhedron has no
+//! zero-area faces and no duplicate vertices.
+
+use crate::geometry::{self, Frame, Plane, PlaneId, Vertex};
+
+/// One vertex of the dual form: three plane indices (oriented) and its coordinates.
+#[derive(Clone, Copy, Debug)]
+struct Tri {
+    p: [u16; 3],
+    v: Vertex,
+}
+
+/// A convex cell that can still be clipped.
+#[derive(Clone, Debug, Default)]
+pub struct ConvexCell {
+    seed: usize,
+    planes: Vec<Plane>,
+    tris: Vec<Tri>,
+    /// Squared distance from the seed to the farthest vertex (valid when `!r2_dirty`).
+    r2: f64,
+    r2_dirty: bool,
+    // scratch buffers
+    out: Vec<bool>,
+    bnd: Vec<(u16, u16)>,
+    new_tris: Vec<Tri>,
+}
+
+/// What a clip did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Clip {
+    /// The plane does not cut the cell (it may touch it).
+    Missed,
+    /// The plane cut the cell and now bounds it.
+    Cut,
+}
+
+/// A face of a finished cell: the plane's identity, its polygon (indices into the cell's vertex
+/// list, counter-clockwise seen from outside) and its area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellFace {
+    pub id: PlaneId,
+    pub verts: Vec<u32>,
+    pub area: f64,
+    /// Unit outward normal.
+    pub normal: [f64; 3],
+}
+
+/// A finished cell: vertices (local frame, seed at the origin), faces, measures.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Polyhedron {
+    pub vertices: Vec<[f64; 3]>,
+    pub faces: Vec<CellFace>,
+    pub volume: f64,
+    /// Centroid in the local frame.
+    pub centroid: [f64; 3],
+    pub area: f64,
+    pub edges: usize,
+}
+
+impl Polyhedron {
+    /// Euler characteristic V - E + F (2 for every valid cell).
+    pub fn euler(&self) -> i64 {
+        self.vertices.len() as i64 - self.edges as i64 + self.faces.len() as i64
+    }
+}
+
+const BOX_PLANES: usize = 6;
+
+impl ConvexCell {
+    /// An empty cell (use [`ConvexCell::reset`] before clipping).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Restarts the cell as the axis-aligned box bounded by `ids`, which must be, in order, the
+    /// planes -x, +x, -y, +y, -z, +z (walls, or bisectors with the seed's own periodic images).
+    pub fn reset(&mut self, frame: &Frame, seed: usize, ids: [PlaneId; BOX_PLANES]) {
+        self.seed = seed;
+        self.planes.clear();
+        self.tris.clear();
+        for id in ids {
+            self.planes.push(Plane::new(frame, seed, id));
+        }
+        for corner in 0..8u16 {
+            let px = corner & 1;
+            let py = 2 + ((corner >> 1) & 1);
+            let pz = 4 + ((corner >> 2) & 1);
+            // det of the outward normals at this corner is the product of the signs.
+            let positive = ((px & 1) ^ (py & 1) ^ (pz & 1)) == 1;
+            let p = if positive { [px, py, pz] } else { [px, pz, py] };
+            let v = self
+                .vertex(frame, p)
+                .expect("box corners are proper vertices");
+            self.tris.push(Tri { p, v });
+        }
+        self.r2_dirty = true;
+    }
+
+    /// The box cell for a walled box.
+    pub fn reset_walled(&mut self, frame: &Frame, seed: usize) {
+        let w = |axis: u8, high: bool| PlaneId::Wall { axis, high };
+        self.reset(
+            frame,
+            seed,
+            [
+                w(0, false),
+                w(0, true),
+                w(1, false),
+                w(1, true),
+                w(2, false),
+                w(2, true),
+            ],
+        );
+    }
+
+    /// The periodic domain around the seed: bounded by the bisectors with its own six images.
+    pub fn reset_periodic(&mut self, frame: &Frame, seed: usize) {
+        let j = seed as u32;
+        let b = |a: usize, s: i8| {
+            let mut shift = [0i8; 3];
+            shift[a] = s;
+            PlaneId::Bisector { j, shift }
+        };
+        self.reset(
+            frame,
+            seed,
+            [b(0, -1), b(0, 1), b(1, -1), b(1, 1), b(2, -1), b(2, 1)],
+        );
+    }
+
+    fn vertex(&self, frame: &Frame, p: [u16; 3]) -> Option<Vertex> {
+        let pl = |k: usize| &self.planes[p[k] as usize];
+        Vertex::from_planes(frame, self.seed, pl(0), pl(1), pl(2))
+    }
+
+    fn ids(&self, p: [u16; 3]) -> [PlaneId; 3] {
+        [
+            self.planes[p[0] as usize].id,
+            self.planes[p[1] as usize].id,
+            self.planes[p[2] as usize].id,
+        ]
+    }
+
+    /// Squared distance from the seed to the farthest vertex.
+    pub fn max_radius2(&mut self) -> f64 {
+        if self.r2_dirty {
+            let mut r2: f64 = 0.0;
+            for t in &self.tris {
+                let [x, y, z] = t.v.position();
+                r2 = r2.max(x * x + y * y + z * z);
+            }
+            self.r2 = r2;
+            self.r2_dirty = false;
+        }
+        self.r2
+    }
+
+    /// Number of (dual) vertices, counting coincident ones separately.
+    pub fn raw_vertices(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Clips the cell by the half-space of plane `id`, deciding every vertex exactly.
+    pub fn clip(&mut self, frame: &Frame, id: PlaneId) -> Clip {
+        let q = Plane::new(frame, self.seed, id);
+        self.clip_plane(frame, q)
+    }
+
+    fn clip_plane(&mut self, frame: &Frame, q: Plane) -> Clip {
+        let seed = self.seed;
+        self.out.clear();
+        let mut any = false;
+        for t in &self.tris {
+            let (v, b) = t.v.side_filter(&q);
+            let o = if v > b {
+                true
+            } else if v < -b {
+                false
+            } else {
+                let p = t.p;
+                let ids = [
+                    self.planes[p[0] as usize].id,
+                    self.planes[p[1] as usize].id,
+                    self.planes[p[2] as usize].id,
+                ];
+                geometry::exact_side(frame, seed, ids, q.id) > 0
+            };
+            any |= o;
+            self.out.push(o);
+        }
+        if !any {
+            return Clip::Missed;
+        }
+        // Boundary of the removed region: directed edges of removed triangles whose reverse
+        // belongs to a kept triangle. They form one simple cycle (see module docs).
+        self.bnd.clear();
+        for (k, t) in self.tris.iter().enumerate() {
+            if !self.out[k] {
+                continue;
+            }
+            for e in 0..3 {
+                self.bnd.push((t.p[e], t.p[(e + 1) % 3]));
+            }
+        }
+        let all = std::mem::take(&mut self.bnd);
+        for &(a, b) in &all {
+            if !all.iter().any(|&(c, d)| c == b && d == a) {
+                self.bnd.push((a, b));
+            }
+        }
+        let qi = self.planes.len() as u16;
+        self.planes.push(q);
+        self.new_tris.clear();
+        for k in 0..self.bnd.len() {
+            let (a, b) = self.bnd[k];
+            let p = [a, b, qi];
+            let v = self
+                .vertex(frame, p)
+                .expect("an edge with one endpoint strictly outside meets the plane in one point");
+            self.new_tris.push(Tri { p, v });
+        }
+        let mut k = 0;
+        let out = &self.out;
+        self.tris.retain(|_| {
+            let keep = !out[k];
+            k += 1;
+            keep
+        });
+        self.tris.extend_from_slice(&self.new_tris);
+        self.r2_dirty = true;
+        Clip::Cut
+    }
+
+    /// Finishes the cell: merges coincident vertices, drops degenerate faces, and computes the
+    /// polygon of every face and the measures.
+    pub fn finish(&self, frame: &Frame) -> Polyhedron {
+        let nt = self.tris.len();
+        // Ring entries per plane: for triangle t = (a, b, c) and each rotation, plane a sees the
+        // directed link edge b -> c.
+        let np = self.planes.len();
+        let mut count = vec![0u32; np + 1];
+        for t in &self.tris {
+            for &a in &t.p {
+                count[a as usize + 1] += 1;
+            }
+        }
+        for i in 0..np {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut ring = vec![(0u16, 0u16, 0u32); 3 * nt];
+        for (ti, t) in self.tris.iter().enumerate() {
+            for r in 0..3 {
+                let (a, b, c) = (t.p[r], t.p[(r + 1) % 3], t.p[(r + 2) % 3]);
+                ring[fill[a as usize] as usize] = (b, c, ti as u32);
+                fill[a as usize] += 1;
+            }
+        }
+        // Union-find of coincident triangles.
+        let mut parent: Vec<u32> = (0..nt as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        // Ordered rings (as triangle sequences) per plane.
+        let mut rings: Vec<(u16, Vec<u32>)> = Vec::new();
+        for a in 0..np {
+            let entries = &ring[count[a] as usize..count[a + 1] as usize];
+            if entries.is_empty() {
+                continue;
+            }
+            let mut seq = Vec::with_capacity(entries.len());
+            let (b0, mut c, t0) = entries[0];
+            seq.push(t0);
+            while c != b0 {
+                let e = entries
+                    .iter()
+                    .find(|e| e.0 == c)
+                    .expect("the ring around a plane is closed");
+                seq.push(e.2);
+                c = e.1;
+            }
+            debug_assert_eq!(seq.len(), entries.len());
+            // Consecutive triangles t1 = (a, b, c), t2 = (a, c, d) coincide iff t1 lies on d.
+            for k in 0..seq.len() {
+                let t1 = seq[k];
+                let t2 = seq[(k + 1) % seq.len()];
+                let tt2 = &self.tris[t2 as usize];
+                // the plane of t2 not shared with t1
+                let d = *tt2
+                    .p
+                    .iter()
+                    .find(|x| !self.tris[t1 as usize].p.contains(x))
+                    .expect("adjacent triangles differ in one plane");
+                let tt1 = &self.tris[t1 as usize];
+                let s = geometry::side(
+                    frame,
+                    self.seed,
+                    &tt1.v,
+                    self.ids(tt1.p),
+                    &self.planes[d as usize],
+                );
+                if s == 0 {
+                    let (r1, r2) = (find(&mut parent, t1), find(&mut parent, t2));
+                    if r1 != r2 {
+                        let (lo, hi) = if r1 < r2 { (r1, r2) } else { (r2, r1) };
+                        parent[hi as usize] = lo;
+                    }
+                }
+            }
+            rings.push((a as u16, seq));
+        }
+        // Vertex classes, numbered in order of first appearance.
+        let mut class = vec![u32::MAX; nt];
+        let mut vertices: Vec<[f64; 3]> = Vec::new();
+        let mut faces = Vec::with_capacity(rings.len());
+        let mut edges = 0usize;
+        let mut volume = 0.0;
+        let mut area_total = 0.0;
+        let mut cen = [0.0; 3];
+        let mut roots = vec![0u32; nt];
+        for t in 0..nt {
+            roots[t] = find(&mut parent, t as u32);
+        }
+        for (a, seq) in &rings {
+            let mut poly: Vec<u32> = Vec::with_capacity(seq.len());
+            for &t in seq {
+                let r = roots[t as usize] as usize;
+                if class[r] == u32::MAX {
+                    class[r] = vertices.len() as u32;
+                    vertices.push(self.tris[r].v.position());
+                }
+                let c = class[r];
+                if poly.last() != Some(&c) {
+                    poly.push(c);
+                }
+            }
+            while poly.len() > 1 && poly.first() == poly.last() {
+                poly.pop();
+            }
+            if poly.len() < 3 {
+                continue;
+            }
+            // Area vector and volume by a fan from the first vertex (tetrahedra with the seed).
+            let v0 = vertices[poly[0] as usize];
+            let mut av = [0.0; 3];
+            for k in 1..poly.len() - 1 {
+                let v1 = vertices[poly[k] as usize];
+                let v2 = vertices[poly[k + 1] as usize];
+                let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
+                let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
+                let cr = cross(e1, e2);
+                av = [av[0] + cr[0], av[1] + cr[1], av[2] + cr[2]];
+                let tv = dot(v0, cross(v1, v2)) / 6.0;
+                volume += tv;
+                for c in 0..3 {
+                    cen[c] += tv * (v0[c] + v1[c] + v2[c]) / 4.0;
+                }
+            }
+            let pl = &self.planes[*a as usize];
+            let nn = (pl.n[0] * pl.n[0] + pl.n[1] * pl.n[1] + pl.n[2] * pl.n[2]).sqrt();
+            let normal = [pl.n[0] / nn, pl.n[1] / nn, pl.n[2] / nn];
+            let area = 0.5 * dot(av, normal);
+            area_total += area;
+            edges += poly.len();
+            faces.push(CellFace {
+                id: pl.id,
+                verts: poly,
+                area,
+                normal,
+            });
+        }
+        let centroid = if volume > 0.0 {
+            [cen[0] / volume, cen[1] / volume, cen[2] / volume]
+        } else {
+            [0.0; 3]
+        };
+        Polyhedron {
+            vertices,
+            faces,
+            volume,
+            centroid,
+            area: area_total,
+            edges: edges / 2,
+        }
+    }
+}
+
+#[inline]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(seeds: &[[f64; 3]]) -> Frame<'_> {
+        Frame {
+            seeds,
+            lo: [0.0; 3],
+            hi: [1.0; 3],
+            period: [1.0; 3],
+        }
+    }
+
+    #[test]
+    fn box_cell_is_the_unit_cube() {
+        let seeds = [[0.25, 0.5, 0.75]];
+        let f = frame(&seeds);
+        let mut c = ConvexCell::new();
+        c.reset_walled(&f, 0);
+        let p = c.finish(&f);
+        assert_eq!(p.faces.len(), 6);
+        assert_eq!(p.vertices.len(), 8);
+        assert_eq!(p.euler(), 2);
+        assert!((p.volume - 1.0).abs() < 1e-15, "volume {}", p.volume);
+        assert!((p.area - 6.0).abs() < 1e-14);
+        // centroid of the cube relative to the seed
+        assert!((p.centroid[0] - 0.25).abs() < 1e-15 && (p.centroid[2] + 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn two_seeds_split_the_cube_in_half() {
+        let seeds = [[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]];
+        let f = frame(&seeds);
+        let mut c = ConvexCell::new();
+        c.reset_walled(&f, 0);
+        assert_eq!(
+            c.clip(
+                &f,
+                PlaneId::Bisector {
+                    j: 1,
+                    shift: [0; 3]
+                }
+            ),
+            Clip::Cut
+        );
+        let p = c.finish(&f);
+        assert_eq!(p.faces.len(), 6);
+        assert!((p.volume - 0.5).abs() < 1e-15);
+        assert_eq!(p.euler(), 2);
+    }
+
+    #[test]
+    fn plane_through_an_edge_adds_no_face() {
+        // The cell of (0.5,0.5,0.5) cut by the bisectors with (1.5,0.5,0.5) and (0.5,1.5,0.5) is
+        // the unit cube; the bisector with (1.5,1.5,0.5) passes exactly through its edge
+        // x = y = 1 (four co-circular seeds): it must touch and cut nothing.
+        let seeds = [
+            [0.5, 0.5, 0.5],
+            [1.5, 0.5, 0.5],
+            [0.5, 1.5, 0.5],
+            [1.5, 1.5, 0.5],
+        ];
+        let f = Frame {
+            seeds: &seeds,
+            lo: [0.0; 3],
+            hi: [2.0, 2.0, 1.0],
+            period: [2.0, 2.0, 1.0],
+        };
+        let mut c = ConvexCell::new();
+        c.reset_walled(&f, 0);
+        assert_eq!(
+            c.clip(
+                &f,
+                PlaneId::Bisector {
+                    j: 1,
+                    shift: [0; 3]
+                }
+            ),
+            Clip::Cut
+        );
+        assert_eq!(
+            c.clip(
+                &f,
+                PlaneId::Bisector {
+                    j: 2,
+                    shift: [0; 3]
+                }
+            ),
+            Clip::Cut
+        );
+        assert_eq!(
+            c.clip(
+                &f,
+                PlaneId::Bisector {
+                    j: 3,
+                    shift: [0; 3]
+                }
+            ),
+            Clip::Missed
+        );
+        let p = c.finish(&f);
+        assert_eq!(p.faces.len(), 6);
+        assert_eq!(p.vertices.len(), 8);
+        assert!((p.volume - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn octahedron_with_degenerate_vertices() {
+        // Centre seed with the 8 cube corners at (+-1,+-1,+-1): the cell is the octahedron
+        // |x|+|y|+|z| <= 1.5, whose 6 vertices are each shared by 4 faces. Volume 4/3 * 1.5^3.
+        let mut seeds = vec![[0.0, 0.0, 0.0]];
+        for k in 0..8 {
+            seeds.push([
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            ]);
+        }
+        let f = Frame {
+            seeds: &seeds,
+            lo: [-4.0; 3],
+            hi: [4.0; 3],
+            period: [8.0; 3],
+        };
+        let mut c = ConvexCell::new();
+        c.reset_walled(&f, 0);
+        for j in 1..9 {
+            c.clip(&f, PlaneId::Bisector { j, shift: [0; 3] });
+        }
+        let p = c.finish(&f);
+        assert_eq!(p.faces.len(), 8, "faces");
+        assert_eq!(p.vertices.len(), 6, "merged vertices");
+        assert_eq!(p.edges, 12);
+        assert_eq!(p.euler(), 2);
+        let exact = 4.0 / 3.0 * 1.5f64.powi(3);
+        assert!(
+            (p.volume - exact).abs() < 1e-14 * exact,
+            "{} vs {}",
+            p.volume,
+            exact
+        );
+        for face in &p.faces {
+            assert_eq!(face.verts.len(), 3);
+        }
+    }
+}
