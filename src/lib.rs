@@ -12,5 +12,7 @@ pub mod geometry;
 pub mod output;
 pub mod paper;
 pub mod plots;
+pub mod seeds;
+pub mod tessellate;
 
 pub use error::{Error, Result};

@@ -2,7 +2,9 @@
 
 use clap::{Parser, Subcommand};
 
+mod common;
 mod paper;
+mod tessellate;
 
 /// voronet: exact 3D Poisson-Voronoi networks as a model for catalogs of galaxies.
 #[derive(Debug, Parser)]
@@ -20,6 +22,8 @@ pub struct Cli {
 pub enum Command {
     /// Reproduce the paper's figures and tables into an output directory (default out/paper).
     Paper(paper::PaperArgs),
+    /// Exact Voronoi tessellation of Poisson or given seeds in a walled or periodic cube.
+    Tessellate(tessellate::TessellateArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -28,5 +32,6 @@ pub fn main() -> anyhow::Result<()> {
     let progress = !cli.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
     match cli.command {
         Command::Paper(a) => paper::run(a, progress),
+        Command::Tessellate(a) => tessellate::run(a, progress),
     }
 }

@@ -1,0 +1,100 @@
+//! Flags shared by several commands: seeds and box, threads, progress bars.
+
+use anyhow::Context;
+use std::path::PathBuf;
+use voronet::tessellate::Domain;
+
+/// Seeds and box: Poisson seeds (`--seeds N --seed K`) or a points file, in [0, side]^3.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SeedArgs {
+    /// Number of Poisson seeds.
+    #[arg(long, default_value_t = 1000, conflicts_with = "points")]
+    pub seeds: usize,
+    /// RNG seed for the Poisson seeds.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Read seeds from a file: lines `x y z` (whitespace or CSV; `#` comments).
+    #[arg(long)]
+    pub points: Option<PathBuf>,
+    /// Side of the cube [0, side]^3.
+    #[arg(long, default_value_t = 1.0)]
+    pub side: f64,
+    /// Periodic box (in x, y and z) instead of walls.
+    #[arg(long)]
+    pub periodic: bool,
+}
+
+impl SeedArgs {
+    /// The box and the seeds (validated later by the library).
+    pub fn load(&self) -> anyhow::Result<(Domain, Vec<[f64; 3]>)> {
+        if !(self.side.is_finite() && self.side > 0.0) {
+            anyhow::bail!(
+                "invalid --side {}: must be a positive finite number",
+                self.side
+            );
+        }
+        let domain = Domain::cube(self.side, self.periodic)?;
+        let seeds = match &self.points {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("reading points file {}", p.display()))?;
+                voronet::seeds::parse_points(&text, p)?
+            }
+            None => {
+                if self.seeds == 0 {
+                    anyhow::bail!("invalid --seeds 0: at least one seed is needed");
+                }
+                voronet::seeds::poisson(self.seeds, &domain, self.seed)
+            }
+        };
+        domain.validate(&seeds)?;
+        Ok((domain, seeds))
+    }
+
+    /// The parameters as JSON (for manifests and summaries).
+    pub fn parameters(&self, domain: &Domain, n: usize) -> serde_json::Value {
+        serde_json::json!({
+            "seeds": n,
+            "rng_seed": if self.points.is_none() { Some(self.seed) } else { None },
+            "points": self.points.as_ref().map(|p| p.display().to_string()),
+            "side": self.side,
+            "periodic": domain.periodic,
+        })
+    }
+
+    /// Header lines echoing the parameters into output files.
+    pub fn header_lines(&self, domain: &Domain, n: usize) -> Vec<String> {
+        vec![
+            format!("voronet {} tessellate", env!("CARGO_PKG_VERSION")),
+            format!("parameters: {}", self.parameters(domain, n)),
+        ]
+    }
+}
+
+/// A rayon pool with `threads` workers (default: rayon's choice, which respects
+/// RAYON_NUM_THREADS).
+pub fn pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        if t == 0 {
+            anyhow::bail!("invalid --threads 0: must be at least 1");
+        }
+        b = b.num_threads(t);
+    }
+    Ok(b.build()?)
+}
+
+/// A progress bar on stderr, hidden when `show` is false.
+pub fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what} ({{eta}})"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}

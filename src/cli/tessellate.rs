@@ -1,0 +1,176 @@
+//! `voronet tessellate`: the exact Voronoi tessellation of Poisson or given seeds.
+
+use super::common::{SeedArgs, progress_bar};
+use std::path::PathBuf;
+use voronet::tessellate::{self, Options, Tessellation};
+
+/// Arguments of `voronet tessellate`.
+#[derive(Debug, clap::Args)]
+pub struct TessellateArgs {
+    #[command(flatten)]
+    pub seeds: SeedArgs,
+    /// Write per-cell results (id, volume, centroid, area, faces, ...) to this CSV file.
+    #[arg(long)]
+    pub cells: Option<PathBuf>,
+    /// Write every face once (owner, neighbour, area, plane, polygon) to this CSV file.
+    #[arg(long)]
+    pub faces: Option<PathBuf>,
+    /// Streaming mode: statistics only, no faces kept in memory (incompatible with --faces).
+    #[arg(long, conflicts_with = "faces")]
+    pub stream: bool,
+    /// Print one JSON summary object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: all cores; RAYON_NUM_THREADS is respected).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+pub fn run(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
+    for p in [&a.cells, &a.faces].into_iter().flatten() {
+        voronet::output::check_writable(p)?;
+    }
+    let (domain, seeds) = a.seeds.load()?;
+    let pool = super::common::pool(a.threads)?;
+    let threads = pool.current_num_threads();
+    let bar = progress_bar(progress, seeds.len() as u64, "cells");
+    let cb = |n: usize| bar.set_position(n as u64);
+    let opts = Options {
+        progress: Some(&cb),
+    };
+    let t0 = std::time::Instant::now();
+    let (cells, summary, tess) = if a.stream {
+        let (cells, summary) =
+            pool.install(|| tessellate::cell_statistics(&domain, &seeds, &opts))?;
+        (cells, summary, None)
+    } else {
+        let t = pool.install(|| Tessellation::new(&domain, &seeds, &opts))?;
+        let s = t.summary();
+        (Vec::new(), s, Some(t))
+    };
+    let elapsed = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let cells: &[tessellate::CellRecord] = match &tess {
+        Some(t) => &t.cells,
+        None => &cells,
+    };
+    let header = a.seeds.header_lines(&domain, seeds.len());
+    if let Some(path) = &a.cells {
+        voronet::output::write_atomic(path, |w| {
+            for h in &header {
+                writeln!(w, "# {h}")?;
+            }
+            writeln!(w, "id,x,y,z,volume,cx,cy,cz,area,faces,vertices,edges")?;
+            for c in cells {
+                let s = seeds[c.id as usize];
+                writeln!(
+                    w,
+                    "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{}",
+                    c.id,
+                    s[0],
+                    s[1],
+                    s[2],
+                    c.volume,
+                    c.centroid[0],
+                    c.centroid[1],
+                    c.centroid[2],
+                    c.area,
+                    c.faces,
+                    c.vertices,
+                    c.edges
+                )?;
+            }
+            Ok(())
+        })?;
+    }
+    if let (Some(path), Some(t)) = (&a.faces, &tess) {
+        voronet::output::write_atomic(path, |w| {
+            for h in &header {
+                writeln!(w, "# {h}")?;
+            }
+            writeln!(
+                w,
+                "# neighbor: cell id, or wall as -1..-6 = -(1 + 2*axis + high); vertices as x;y;z separated by |"
+            )?;
+            writeln!(
+                w,
+                "face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts,vertices"
+            )?;
+            for (k, f) in t.faces.iter().enumerate() {
+                let nb = match f.neighbor {
+                    tessellate::Neighbor::Cell(c) => c as i64,
+                    tessellate::Neighbor::Wall { axis, high } => {
+                        -(1 + 2 * axis as i64 + high as i64)
+                    }
+                };
+                let vs = t.face_vertices(f);
+                write!(
+                    w,
+                    "{k},{},{nb},{},{},{},{:e},{:e},{:e},{:e},{:e},{},",
+                    f.owner,
+                    f.shift[0],
+                    f.shift[1],
+                    f.shift[2],
+                    f.area,
+                    f.normal[0],
+                    f.normal[1],
+                    f.normal[2],
+                    f.offset,
+                    vs.len()
+                )?;
+                for (m, v) in vs.iter().enumerate() {
+                    write!(
+                        w,
+                        "{}{:e};{:e};{:e}",
+                        if m > 0 { "|" } else { "" },
+                        v[0],
+                        v[1],
+                        v[2]
+                    )?;
+                }
+                writeln!(w)?;
+            }
+            Ok(())
+        })?;
+    }
+    let bytes = tess
+        .as_ref()
+        .map(|t| t.bytes())
+        .unwrap_or(cells.len() * std::mem::size_of::<tessellate::CellRecord>());
+    let out = serde_json::json!({
+        "cells": summary.cells,
+        "box_volume": summary.box_volume,
+        "total_volume": summary.total_volume,
+        "mean_faces": summary.mean_faces,
+        "var_faces": summary.var_faces,
+        "mean_volume": summary.mean_volume,
+        "var_norm_volume": summary.var_norm_volume,
+        "mean_area": summary.mean_area,
+        "mean_vertices": summary.mean_vertices,
+        "mean_clips": summary.mean_clips,
+        "faces_stored": tess.as_ref().map(|t| t.faces.len()),
+        "bytes": bytes,
+        "bytes_per_cell": bytes as f64 / summary.cells as f64,
+        "elapsed_s": elapsed,
+        "cells_per_s": summary.cells as f64 / elapsed,
+        "threads": threads,
+        "periodic": domain.periodic,
+        "stream": a.stream,
+        "parameters": a.seeds.parameters(&domain, seeds.len()),
+    });
+    if a.json {
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        eprintln!(
+            "{} cells in {:.3} s ({:.0} cells/s, {} threads); volume {:.15e} of {:.15e}; mean faces {:.4}",
+            summary.cells,
+            elapsed,
+            summary.cells as f64 / elapsed,
+            threads,
+            summary.total_volume,
+            summary.box_volume,
+            summary.mean_faces
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,228 @@
+//! Seed container: a grid of blocks over the box, and the search that feeds a cell its
+//! neighbours nearest-first, shell by shell, until the security radius proves that no further
+//! seed can cut it (a seed at distance D cuts only if D < 2 R, R the farthest vertex distance).
+
+use super::Domain;
+use crate::cell::ConvexCell;
+use crate::geometry::{Frame, PlaneId};
+
+/// Average number of seeds per block (tuned with `benches/tessellate.rs`).
+pub const SEEDS_PER_BLOCK: f64 = 2.0;
+/// Relative safety margin on the stopping tests (float rounding of distances).
+const MARGIN: f64 = 1e-9;
+
+/// Seeds bucketed by block (CSR layout), with their coordinates copied in block order.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    pub dims: [usize; 3],
+    pub block: [f64; 3],
+    lo: [f64; 3],
+    start: Vec<u32>,
+    idx: Vec<u32>,
+    pts: Vec<[f64; 3]>,
+}
+
+/// A candidate neighbour: squared distance, seed index, periodic shift.
+pub type Candidate = (f64, u32, [i8; 3]);
+
+impl Grid {
+    /// Buckets `seeds` into about `n / SEEDS_PER_BLOCK` blocks shaped like the box.
+    pub fn new(domain: &Domain, seeds: &[[f64; 3]]) -> Grid {
+        let side = domain.side();
+        let vol = side[0] * side[1] * side[2];
+        let target = (seeds.len() as f64 / SEEDS_PER_BLOCK).max(1.0);
+        let edge = (vol / target).cbrt();
+        let mut dims = [1usize; 3];
+        let mut block = [0.0; 3];
+        for c in 0..3 {
+            dims[c] = ((side[c] / edge).round() as usize).clamp(1, 1 << 20);
+            block[c] = side[c] / dims[c] as f64;
+        }
+        let nb = dims[0] * dims[1] * dims[2];
+        let mut g = Grid {
+            dims,
+            block,
+            lo: domain.lo,
+            start: vec![0; nb + 1],
+            idx: vec![0; seeds.len()],
+            pts: vec![[0.0; 3]; seeds.len()],
+        };
+        let keys: Vec<usize> = seeds.iter().map(|p| g.flat(g.block_of(p))).collect();
+        for &k in &keys {
+            g.start[k + 1] += 1;
+        }
+        for b in 0..nb {
+            g.start[b + 1] += g.start[b];
+        }
+        let mut fill = g.start.clone();
+        for (i, &k) in keys.iter().enumerate() {
+            let at = fill[k] as usize;
+            g.idx[at] = i as u32;
+            g.pts[at] = seeds[i];
+            fill[k] += 1;
+        }
+        g
+    }
+
+    /// Block coordinates of a point (clamped into the grid).
+    pub fn block_of(&self, p: &[f64; 3]) -> [usize; 3] {
+        let mut b = [0; 3];
+        for c in 0..3 {
+            let t = ((p[c] - self.lo[c]) / self.block[c]).floor();
+            b[c] = if t < 0.0 {
+                0
+            } else {
+                (t as usize).min(self.dims[c] - 1)
+            };
+        }
+        b
+    }
+
+    fn flat(&self, b: [usize; 3]) -> usize {
+        (b[2] * self.dims[1] + b[1]) * self.dims[0] + b[0]
+    }
+
+    /// Memory held by the grid, in bytes.
+    pub fn bytes(&self) -> usize {
+        self.start.len() * 4 + self.idx.len() * 4 + self.pts.len() * 24
+    }
+
+    /// Builds the Voronoi cell of seed `i` into `cell`, clipping by neighbours nearest-first.
+    /// Returns the number of clips attempted.
+    pub fn build_cell(
+        &self,
+        domain: &Domain,
+        frame: &Frame,
+        i: usize,
+        cell: &mut ConvexCell,
+        cand: &mut Vec<Candidate>,
+    ) -> usize {
+        let s = frame.seeds[i];
+        if domain.periodic {
+            cell.reset_periodic(frame, i);
+        } else {
+            cell.reset_walled(frame, i);
+        }
+        let home = self.block_of(&s);
+        let bmin = self.block[0].min(self.block[1]).min(self.block[2]);
+        let mut clips = 0;
+        let reach = (0..3)
+            .map(|c| home[c].max(self.dims[c] - 1 - home[c]))
+            .max()
+            .unwrap_or(0) as i64;
+        let mut r: i64 = 0;
+        loop {
+            let r2 = cell.max_radius2();
+            let lim2 = 4.0 * r2 * (1.0 + MARGIN);
+            if r >= 2 {
+                let gap = (r - 1) as f64 * bmin * (1.0 - MARGIN);
+                if gap * gap > lim2 {
+                    break;
+                }
+            }
+            if !domain.periodic && r > reach {
+                break;
+            }
+            let (r_lo, r_hi) = if r == 0 { (0, 1) } else { (r, r) };
+            cand.clear();
+            for shell in r_lo..=r_hi {
+                self.gather_shell(domain, frame, i, home, shell, lim2, cand);
+            }
+            cand.sort_unstable_by(|a, b| {
+                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
+            });
+            for &(d2, j, shift) in cand.iter() {
+                let lim2 = 4.0 * cell.max_radius2() * (1.0 + MARGIN);
+                if d2 > lim2 {
+                    break;
+                }
+                cell.clip(frame, PlaneId::Bisector { j, shift });
+                clips += 1;
+            }
+            r = r_hi + 1;
+        }
+        clips
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn gather_shell(
+        &self,
+        domain: &Domain,
+        frame: &Frame,
+        i: usize,
+        home: [usize; 3],
+        r: i64,
+        lim2: f64,
+        cand: &mut Vec<Candidate>,
+    ) {
+        let s = frame.seeds[i];
+        let dims = [
+            self.dims[0] as i64,
+            self.dims[1] as i64,
+            self.dims[2] as i64,
+        ];
+        let range = |c: usize| -> (i64, i64) {
+            if domain.periodic {
+                (-r, r)
+            } else {
+                (
+                    (-r).max(-(home[c] as i64)),
+                    r.min(dims[c] - 1 - home[c] as i64),
+                )
+            }
+        };
+        let (x0, x1) = range(0);
+        let (y0, y1) = range(1);
+        let (z0, z1) = range(2);
+        for oz in z0..=z1 {
+            for oy in y0..=y1 {
+                for ox in x0..=x1 {
+                    if ox.abs().max(oy.abs()).max(oz.abs()) != r {
+                        continue;
+                    }
+                    let o = [ox, oy, oz];
+                    let mut b = [0usize; 3];
+                    let mut shift = [0i8; 3];
+                    let mut d2 = 0.0;
+                    for c in 0..3 {
+                        let t = home[c] as i64 + o[c];
+                        let k = t.div_euclid(dims[c]);
+                        b[c] = t.rem_euclid(dims[c]) as usize;
+                        shift[c] = k as i8;
+                        // distance from the seed to the (shifted) block along axis c
+                        let lo = self.lo[c] + t as f64 * self.block[c];
+                        let hi = lo + self.block[c];
+                        let pad = MARGIN * self.block[c];
+                        let g = if s[c] < lo - pad {
+                            lo - pad - s[c]
+                        } else if s[c] > hi + pad {
+                            s[c] - hi - pad
+                        } else {
+                            0.0
+                        };
+                        d2 += g * g;
+                    }
+                    if d2 > lim2 {
+                        continue;
+                    }
+                    let f = self.flat(b);
+                    for at in self.start[f] as usize..self.start[f + 1] as usize {
+                        let j = self.idx[at];
+                        if j as usize == i && shift == [0; 3] {
+                            continue;
+                        }
+                        let p = self.pts[at];
+                        let mut dd = 0.0;
+                        for c in 0..3 {
+                            let x = (p[c] + shift[c] as f64 * frame.period[c]) - s[c];
+                            dd += x * x;
+                        }
+                        if dd <= lim2 {
+                            cand.push((dd, j, shift));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

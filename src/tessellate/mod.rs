@@ -1,0 +1,510 @@
+//! The tessellation: every cell built independently (in parallel, deterministic order) from its
+//! neighbours, and the faces stored once, shared by their two cells.
+//!
+//! A face between cells `i < j` is owned by `i`; a wall face by its cell; in a periodic box a
+//! face between a cell and its own image is owned with the positive shift. Faces are stored in
+//! the owner's frame (global coordinates, for periodic boxes unwrapped around the owner's seed).
+
+pub mod grid;
+
+use crate::cell::{ConvexCell, Polyhedron};
+use crate::error::{Error, Result};
+use crate::geometry::{Frame, PlaneId};
+use grid::{Candidate, Grid};
+use rayon::prelude::*;
+
+/// The box holding the seeds: walled (cells clipped by the walls) or periodic in x, y and z.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Domain {
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+    pub periodic: bool,
+}
+
+impl Domain {
+    /// The cube [0, side]^3.
+    pub fn cube(side: f64, periodic: bool) -> Result<Domain> {
+        Domain::new([0.0; 3], [side; 3], periodic)
+    }
+
+    /// A box with finite `lo < hi` on every axis.
+    pub fn new(lo: [f64; 3], hi: [f64; 3], periodic: bool) -> Result<Domain> {
+        for c in 0..3 {
+            if !(lo[c].is_finite() && hi[c].is_finite() && lo[c] < hi[c]) {
+                return Err(Error::param(
+                    "box",
+                    format!("[{}, {}] on axis {}", lo[c], hi[c], c),
+                    "bounds must be finite with lo < hi",
+                ));
+            }
+        }
+        Ok(Domain { lo, hi, periodic })
+    }
+
+    /// Side lengths.
+    pub fn side(&self) -> [f64; 3] {
+        [
+            self.hi[0] - self.lo[0],
+            self.hi[1] - self.lo[1],
+            self.hi[2] - self.lo[2],
+        ]
+    }
+
+    /// Volume of the box.
+    pub fn volume(&self) -> f64 {
+        let s = self.side();
+        s[0] * s[1] * s[2]
+    }
+
+    fn frame<'a>(&self, seeds: &'a [[f64; 3]]) -> Frame<'a> {
+        Frame {
+            seeds,
+            lo: self.lo,
+            hi: self.hi,
+            period: self.side(),
+        }
+    }
+
+    /// Checks the seeds: finite, inside the box (half-open [lo, hi) when periodic), no
+    /// duplicates (the error names both indices).
+    pub fn validate(&self, seeds: &[[f64; 3]]) -> Result<()> {
+        if seeds.is_empty() {
+            return Err(Error::Input("no seeds: at least one is needed".into()));
+        }
+        if seeds.len() > u32::MAX as usize - 1 {
+            return Err(Error::Input(format!(
+                "{} seeds exceed the u32 index range",
+                seeds.len()
+            )));
+        }
+        for (i, p) in seeds.iter().enumerate() {
+            for c in 0..3 {
+                let x = p[c];
+                let inside = if self.periodic {
+                    x >= self.lo[c] && x < self.hi[c]
+                } else {
+                    x >= self.lo[c] && x <= self.hi[c]
+                };
+                if !x.is_finite() || !inside {
+                    return Err(Error::Input(format!(
+                        "seed {i} has coordinate {} = {x}, outside the box [{}, {}{}",
+                        ["x", "y", "z"][c],
+                        self.lo[c],
+                        self.hi[c],
+                        if self.periodic {
+                            ") (periodic boxes are half-open)"
+                        } else {
+                            "]"
+                        }
+                    )));
+                }
+            }
+        }
+        let mut order: Vec<u32> = (0..seeds.len() as u32).collect();
+        order.par_sort_unstable_by(|&a, &b| {
+            let (p, q) = (seeds[a as usize], seeds[b as usize]);
+            p[0].total_cmp(&q[0])
+                .then(p[1].total_cmp(&q[1]))
+                .then(p[2].total_cmp(&q[2]))
+                .then(a.cmp(&b))
+        });
+        for w in order.windows(2) {
+            if seeds[w[0] as usize] == seeds[w[1] as usize] {
+                let p = seeds[w[0] as usize];
+                return Err(Error::Input(format!(
+                    "duplicate seeds {} and {} at ({}, {}, {})",
+                    w[0], w[1], p[0], p[1], p[2]
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What lies on the other side of a face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+pub enum Neighbor {
+    /// Another cell (or, periodic, an image of a cell) by seed index.
+    Cell(u32),
+    /// A wall of the box: axis 0..3, `high` for the upper wall.
+    Wall { axis: u8, high: bool },
+}
+
+/// A face stored once: owner cell, neighbour, polygon and plane (in the owner's frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Face {
+    pub owner: u32,
+    pub neighbor: Neighbor,
+    /// Periodic image of the neighbour seen from the owner (zero in walled boxes).
+    pub shift: [i8; 3],
+    /// Unit normal pointing out of the owner's cell.
+    pub normal: [f64; 3],
+    /// Plane offset: normal . x = offset for points x of the face.
+    pub offset: f64,
+    pub area: f64,
+    vstart: u32,
+    vlen: u32,
+}
+
+/// A reference from a cell to one of its faces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FaceRef {
+    pub face: u32,
+    /// True when the cell is not the owner (the polygon is seen from the other side).
+    pub reversed: bool,
+}
+
+/// Per-cell results.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CellRecord {
+    pub id: u32,
+    pub volume: f64,
+    /// Centroid in global coordinates (periodic: unwrapped around the seed).
+    pub centroid: [f64; 3],
+    /// Surface area.
+    pub area: f64,
+    pub faces: u32,
+    pub vertices: u32,
+    pub edges: u32,
+    /// Number of neighbour seeds tried (clips attempted).
+    pub clips: u32,
+}
+
+/// Summary statistics of a tessellation (deterministic for any thread count).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Summary {
+    pub cells: usize,
+    pub box_volume: f64,
+    pub total_volume: f64,
+    pub mean_faces: f64,
+    pub var_faces: f64,
+    pub mean_volume: f64,
+    /// Variance of volume / mean volume.
+    pub var_norm_volume: f64,
+    /// Mean cell surface area.
+    pub mean_area: f64,
+    pub mean_vertices: f64,
+    pub mean_clips: f64,
+}
+
+/// Options for a tessellation run.
+#[derive(Clone, Copy, Default)]
+pub struct Options<'a> {
+    /// Called with the number of cells finished so far (from worker threads).
+    pub progress: Option<&'a (dyn Fn(usize) + Sync)>,
+}
+
+/// The full tessellation with shared faces.
+#[derive(Debug, Clone)]
+pub struct Tessellation {
+    pub domain: Domain,
+    pub cells: Vec<CellRecord>,
+    pub faces: Vec<Face>,
+    vertices: Vec<[f64; 3]>,
+    cell_face_start: Vec<u32>,
+    cell_faces: Vec<FaceRef>,
+}
+
+/// Cells per parallel work unit (fixed, so results do not depend on the thread count).
+const CHUNK: usize = 512;
+
+struct Worker {
+    cell: ConvexCell,
+    cand: Vec<Candidate>,
+}
+
+impl Worker {
+    fn new() -> Self {
+        Worker {
+            cell: ConvexCell::new(),
+            cand: Vec::with_capacity(256),
+        }
+    }
+}
+
+fn record(i: usize, seed: [f64; 3], p: &Polyhedron, clips: usize) -> CellRecord {
+    CellRecord {
+        id: i as u32,
+        volume: p.volume,
+        centroid: [
+            seed[0] + p.centroid[0],
+            seed[1] + p.centroid[1],
+            seed[2] + p.centroid[2],
+        ],
+        area: p.area,
+        faces: p.faces.len() as u32,
+        vertices: p.vertices.len() as u32,
+        edges: p.edges as u32,
+        clips: clips as u32,
+    }
+}
+
+/// Computes one cell on its own (for oracles, sections and tests).
+pub fn compute_cell(domain: &Domain, seeds: &[[f64; 3]], grid: &Grid, i: usize) -> Polyhedron {
+    let frame = domain.frame(seeds);
+    let mut w = Worker::new();
+    grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
+    w.cell.finish(&frame)
+}
+
+fn neighbor_of(id: PlaneId) -> (Neighbor, [i8; 3]) {
+    match id {
+        PlaneId::Bisector { j, shift } => (Neighbor::Cell(j), shift),
+        PlaneId::Wall { axis, high } => (Neighbor::Wall { axis, high }, [0; 3]),
+    }
+}
+
+fn owns(i: u32, id: PlaneId) -> bool {
+    match id {
+        PlaneId::Wall { .. } => true,
+        PlaneId::Bisector { j, shift } => {
+            j > i || (j == i && shift.iter().find(|&&s| s != 0).is_some_and(|&s| s > 0))
+        }
+    }
+}
+
+struct Chunk {
+    cells: Vec<CellRecord>,
+    faces: Vec<Face>,
+    vertices: Vec<[f64; 3]>,
+    /// Per cell: its face keys in polyhedron order, owned or not.
+    refs: Vec<(bool, PlaneId)>,
+    ref_start: Vec<u32>,
+}
+
+fn run_chunks<T: Send>(
+    n: usize,
+    opts: &Options,
+    f: impl Fn(std::ops::Range<usize>, &mut Worker) -> T + Sync + Send,
+) -> Vec<T> {
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let chunks = n.div_ceil(CHUNK);
+    (0..chunks)
+        .into_par_iter()
+        .map_init(Worker::new, |w, c| {
+            let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+            let len = range.len();
+            let out = f(range, w);
+            if let Some(p) = opts.progress {
+                p(done.fetch_add(len, std::sync::atomic::Ordering::Relaxed) + len);
+            }
+            out
+        })
+        .collect()
+}
+
+fn summarize(domain: &Domain, cells: impl Iterator<Item = CellRecord> + Clone) -> Summary {
+    let mut n = 0usize;
+    let (mut sv, mut sf, mut sf2, mut sa, mut svt, mut sc) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for c in cells.clone() {
+        n += 1;
+        sv += c.volume;
+        sf += c.faces as f64;
+        sf2 += (c.faces as f64) * (c.faces as f64);
+        sa += c.area;
+        svt += c.vertices as f64;
+        sc += c.clips as f64;
+    }
+    let nf = n as f64;
+    let mv = sv / nf;
+    let mut var_v = 0.0;
+    for c in cells {
+        let x = c.volume / mv - 1.0;
+        var_v += x * x;
+    }
+    let mf = sf / nf;
+    Summary {
+        cells: n,
+        box_volume: domain.volume(),
+        total_volume: sv,
+        mean_faces: mf,
+        var_faces: sf2 / nf - mf * mf,
+        mean_volume: mv,
+        var_norm_volume: var_v / nf,
+        mean_area: sa / nf,
+        mean_vertices: svt / nf,
+        mean_clips: sc / nf,
+    }
+}
+
+/// Streaming mode: per-cell records and summary statistics, without keeping any face.
+pub fn cell_statistics(
+    domain: &Domain,
+    seeds: &[[f64; 3]],
+    opts: &Options,
+) -> Result<(Vec<CellRecord>, Summary)> {
+    domain.validate(seeds)?;
+    let grid = Grid::new(domain, seeds);
+    let frame = domain.frame(seeds);
+    let chunks = run_chunks(seeds.len(), opts, |range, w| {
+        range
+            .map(|i| {
+                let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
+                record(i, seeds[i], &w.cell.finish(&frame), clips)
+            })
+            .collect::<Vec<_>>()
+    });
+    let cells: Vec<CellRecord> = chunks.into_iter().flatten().collect();
+    let summary = summarize(domain, cells.iter().copied());
+    Ok((cells, summary))
+}
+
+impl Tessellation {
+    /// Builds the full tessellation with shared faces.
+    pub fn new(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Tessellation> {
+        domain.validate(seeds)?;
+        let grid = Grid::new(domain, seeds);
+        let frame = domain.frame(seeds);
+        let chunks = run_chunks(seeds.len(), opts, |range, w| {
+            let mut ch = Chunk {
+                cells: Vec::with_capacity(range.len()),
+                faces: Vec::new(),
+                vertices: Vec::new(),
+                refs: Vec::new(),
+                ref_start: vec![0],
+            };
+            for i in range {
+                let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
+                let p = w.cell.finish(&frame);
+                let s = seeds[i];
+                ch.cells.push(record(i, s, &p, clips));
+                let mut order: Vec<usize> = (0..p.faces.len()).collect();
+                order.sort_by_key(|&k| p.faces[k].id);
+                for &k in &order {
+                    let f = &p.faces[k];
+                    let own = owns(i as u32, f.id);
+                    ch.refs.push((own, f.id));
+                    if own {
+                        let (neighbor, shift) = neighbor_of(f.id);
+                        let vstart = ch.vertices.len() as u32;
+                        for &v in &f.verts {
+                            let q = p.vertices[v as usize];
+                            ch.vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
+                        }
+                        let x0 = ch.vertices[vstart as usize];
+                        let offset =
+                            f.normal[0] * x0[0] + f.normal[1] * x0[1] + f.normal[2] * x0[2];
+                        ch.faces.push(Face {
+                            owner: i as u32,
+                            neighbor,
+                            shift,
+                            normal: f.normal,
+                            offset,
+                            area: f.area,
+                            vstart,
+                            vlen: f.verts.len() as u32,
+                        });
+                    }
+                }
+                ch.ref_start.push(ch.refs.len() as u32);
+            }
+            ch
+        });
+        // Merge chunks in order.
+        let n = seeds.len();
+        let mut t = Tessellation {
+            domain: *domain,
+            cells: Vec::with_capacity(n),
+            faces: Vec::new(),
+            vertices: Vec::new(),
+            cell_face_start: Vec::with_capacity(n + 1),
+            cell_faces: Vec::new(),
+        };
+        let mut owned_start = Vec::with_capacity(n + 1);
+        let mut all_refs: Vec<(bool, PlaneId)> = Vec::new();
+        let mut ref_start: Vec<u32> = vec![0];
+        for ch in chunks {
+            let fbase = t.faces.len() as u32;
+            let vbase = t.vertices.len() as u32;
+            let rbase = all_refs.len() as u32;
+            // owned faces of each cell are contiguous and in key order
+            let mut fi = fbase;
+            for c in 0..ch.cells.len() {
+                owned_start.push(fi);
+                let r = &ch.refs[ch.ref_start[c] as usize..ch.ref_start[c + 1] as usize];
+                fi += r.iter().filter(|x| x.0).count() as u32;
+            }
+            t.cells.extend_from_slice(&ch.cells);
+            t.faces.extend(ch.faces.into_iter().map(|mut f| {
+                f.vstart += vbase;
+                f
+            }));
+            t.vertices.extend_from_slice(&ch.vertices);
+            all_refs.extend_from_slice(&ch.refs);
+            ref_start.extend(ch.ref_start[1..].iter().map(|x| x + rbase));
+        }
+        owned_start.push(t.faces.len() as u32);
+        // Resolve references.
+        t.cell_face_start.push(0);
+        for i in 0..n {
+            let mut own_k = owned_start[i];
+            for &(own, id) in &all_refs[ref_start[i] as usize..ref_start[i + 1] as usize] {
+                if own {
+                    t.cell_faces.push(FaceRef {
+                        face: own_k,
+                        reversed: false,
+                    });
+                    own_k += 1;
+                } else {
+                    let PlaneId::Bisector { j, shift } = id else {
+                        unreachable!("walls are always owned")
+                    };
+                    let back = PlaneId::Bisector {
+                        j: i as u32,
+                        shift: [-shift[0], -shift[1], -shift[2]],
+                    };
+                    let range =
+                        owned_start[j as usize] as usize..owned_start[j as usize + 1] as usize;
+                    let keys = &t.faces[range.clone()];
+                    let pos = keys.binary_search_by(|f| {
+                        let k = match f.neighbor {
+                            Neighbor::Cell(c) => PlaneId::Bisector {
+                                j: c,
+                                shift: f.shift,
+                            },
+                            Neighbor::Wall { axis, high } => PlaneId::Wall { axis, high },
+                        };
+                        k.cmp(&back)
+                    });
+                    match pos {
+                        Ok(p) => t.cell_faces.push(FaceRef {
+                            face: (range.start + p) as u32,
+                            reversed: true,
+                        }),
+                        Err(_) => {
+                            return Err(Error::Input(format!(
+                                "internal inconsistency: cell {i} has a face with cell {j} that cell {j} does not have"
+                            )));
+                        }
+                    }
+                }
+            }
+            t.cell_face_start.push(t.cell_faces.len() as u32);
+        }
+        Ok(t)
+    }
+
+    /// Summary statistics.
+    pub fn summary(&self) -> Summary {
+        summarize(&self.domain, self.cells.iter().copied())
+    }
+
+    /// The polygon of a face (owner's orientation: counter-clockwise seen from outside the owner).
+    pub fn face_vertices(&self, f: &Face) -> &[[f64; 3]] {
+        &self.vertices[f.vstart as usize..(f.vstart + f.vlen) as usize]
+    }
+
+    /// The faces of cell `i`.
+    pub fn cell_faces(&self, i: usize) -> &[FaceRef] {
+        &self.cell_faces[self.cell_face_start[i] as usize..self.cell_face_start[i + 1] as usize]
+    }
+
+    /// Bytes held by the tessellation (cells, faces, vertices, references).
+    pub fn bytes(&self) -> usize {
+        self.cells.capacity() * std::mem::size_of::<CellRecord>()
+            + self.faces.capacity() * std::mem::size_of::<Face>()
+            + self.vertices.capacity() * 24
+            + self.cell_face_start.capacity() * 4
+            + self.cell_faces.capacity() * std::mem::size_of::<FaceRef>()
+    }
+}
