@@ -240,6 +240,21 @@ impl ConvexCell {
         Clip::Cut
     }
 
+    #[doc(hidden)]
+    pub fn debug_dump(&self, frame: &Frame) {
+        for (k, t) in self.tris.iter().enumerate() {
+            let ids = self.ids(t.p);
+            println!("tri {k} {:?} {:?} pos {:?}", t.p, ids, t.v.position());
+            for (qi, q) in self.planes.iter().enumerate() {
+                let (v, b) = t.v.side_filter(q);
+                let e = geometry::exact_side(frame, self.seed, ids, q.id);
+                if e == 0 || v.abs() <= b {
+                    println!("   plane {qi} {:?}: t={v:e} bound={b:e} exact={e}", q.id);
+                }
+            }
+        }
+    }
+
     /// Finishes the cell: merges coincident vertices, drops degenerate faces, and computes the
     /// polygon of every face and the measures.
     pub fn finish(&self, frame: &Frame) -> Polyhedron {

@@ -1,0 +1,252 @@
+//! Shared test helpers: invariant checks, a brute-force oracle, probes.
+#![allow(dead_code)]
+
+use rand::{Rng, SeedableRng};
+use voronet::cell::{ConvexCell, Polyhedron};
+use voronet::geometry::{Frame, PlaneId};
+use voronet::tessellate::{Domain, Neighbor, Options, Tessellation};
+
+pub fn frame<'a>(d: &Domain, seeds: &'a [[f64; 3]]) -> Frame<'a> {
+    Frame {
+        seeds,
+        lo: d.lo,
+        hi: d.hi,
+        period: d.side(),
+    }
+}
+
+/// Brute force: the cell of seed i clipped by every other seed (and, periodic, by every image
+/// within one period), in index order.
+pub fn oracle_cell(d: &Domain, seeds: &[[f64; 3]], i: usize) -> Polyhedron {
+    let f = frame(d, seeds);
+    let mut c = ConvexCell::new();
+    if d.periodic {
+        c.reset_periodic(&f, i);
+    } else {
+        c.reset_walled(&f, i);
+    }
+    let shifts: Vec<[i8; 3]> = if d.periodic {
+        let mut v = Vec::new();
+        for x in -1..=1 {
+            for y in -1..=1 {
+                for z in -1..=1 {
+                    v.push([x, y, z]);
+                }
+            }
+        }
+        v
+    } else {
+        vec![[0; 3]]
+    };
+    for j in 0..seeds.len() {
+        for &s in &shifts {
+            if j == i && s == [0; 3] {
+                continue;
+            }
+            c.clip(
+                &f,
+                PlaneId::Bisector {
+                    j: j as u32,
+                    shift: s,
+                },
+            );
+        }
+    }
+    c.finish(&f)
+}
+
+/// Checks every invariant of a tessellation; returns the largest face mismatch seen.
+pub fn check_invariants(t: &Tessellation, seeds: &[[f64; 3]]) {
+    let d = t.domain;
+    let bv = d.volume();
+    let total: f64 = t.cells.iter().map(|c| c.volume).sum();
+    assert!(
+        ((total - bv) / bv).abs() < 1e-12,
+        "volume sum {total} vs box {bv}"
+    );
+    for c in &t.cells {
+        assert!(c.volume > 0.0, "cell {} volume {}", c.id, c.volume);
+        assert_eq!(
+            c.vertices as i64 - c.edges as i64 + c.faces as i64,
+            2,
+            "Euler of cell {}",
+            c.id
+        );
+        assert_eq!(t.cell_faces(c.id as usize).len(), c.faces as usize);
+        // Face areas of the cell add up to its surface area.
+        let s: f64 = t
+            .cell_faces(c.id as usize)
+            .iter()
+            .map(|r| t.faces[r.face as usize].area)
+            .sum();
+        assert!(
+            (s - c.area).abs() <= 1e-12 * c.area.max(1e-300),
+            "cell {} area {} vs faces {}",
+            c.id,
+            c.area,
+            s
+        );
+    }
+    // Every interior face is referenced by exactly its two cells.
+    let mut refs = vec![0u32; t.faces.len()];
+    for i in 0..t.cells.len() {
+        for r in t.cell_faces(i) {
+            refs[r.face as usize] += 1;
+            let f = &t.faces[r.face as usize];
+            if r.reversed {
+                assert_eq!(f.neighbor, Neighbor::Cell(i as u32));
+            } else {
+                assert_eq!(f.owner as usize, i);
+            }
+        }
+    }
+    for (k, f) in t.faces.iter().enumerate() {
+        let want = match f.neighbor {
+            Neighbor::Wall { .. } => 1,
+            Neighbor::Cell(_) => 2,
+        };
+        assert_eq!(refs[k], want, "face {k} referenced {} times", refs[k]);
+        assert!(f.area > 0.0, "face {k} has area {}", f.area);
+        let vs = t.face_vertices(f);
+        assert!(vs.len() >= 3);
+        // No duplicate vertices in a polygon.
+        for a in 0..vs.len() {
+            for b in a + 1..vs.len() {
+                assert!(vs[a] != vs[b], "face {k} repeats a vertex");
+            }
+        }
+        // The vertices lie on the face's plane.
+        let scale = d.side()[0].max(d.side()[1]).max(d.side()[2]);
+        for v in vs {
+            let r = f.normal[0] * v[0] + f.normal[1] * v[1] + f.normal[2] * v[2] - f.offset;
+            assert!(r.abs() < 1e-12 * scale, "face {k} vertex off plane by {r}");
+        }
+    }
+    let _ = seeds;
+}
+
+/// Checks that every shared face is identical from both sides: the neighbour's own polygon,
+/// translated by the shift and reversed, equals the stored one (vertices and area to 1e-12).
+pub fn check_faces_both_sides(t: &Tessellation, seeds: &[[f64; 3]]) {
+    let d = t.domain;
+    let side = d.side();
+    let scale = side[0].max(side[1]).max(side[2]);
+    let polys: Vec<Polyhedron> = (0..seeds.len())
+        .map(|i| oracle_or_fast(t, seeds, i))
+        .collect();
+    for f in &t.faces {
+        let Neighbor::Cell(j) = f.neighbor else {
+            continue;
+        };
+        let pj = &polys[j as usize];
+        let back = PlaneId::Bisector {
+            j: f.owner,
+            shift: [-f.shift[0], -f.shift[1], -f.shift[2]],
+        };
+        let g = pj
+            .faces
+            .iter()
+            .find(|g| g.id == back)
+            .unwrap_or_else(|| panic!("cell {j} lacks face with {}", f.owner));
+        assert!(
+            (g.area - f.area).abs() <= 1e-12 * f.area.max(scale * scale * 1e-6),
+            "areas {} vs {}",
+            g.area,
+            f.area
+        );
+        let mine = t.face_vertices(f);
+        assert_eq!(
+            g.verts.len(),
+            mine.len(),
+            "vertex counts of face {}-{}",
+            f.owner,
+            j
+        );
+        let sj = seeds[j as usize];
+        let theirs: Vec<[f64; 3]> = g
+            .verts
+            .iter()
+            .map(|&v| {
+                let q = pj.vertices[v as usize];
+                let mut x = [0.0; 3];
+                for c in 0..3 {
+                    x[c] = sj[c] + q[c] + f.shift[c] as f64 * side[c];
+                }
+                x
+            })
+            .collect();
+        // Same cyclic sequence, reversed orientation.
+        let n = mine.len();
+        let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|c| (a[c] - b[c]).abs() < 1e-12 * scale);
+        let start = (0..n)
+            .find(|&k| close(theirs[k], mine[0]))
+            .expect("shared vertex");
+        for m in 0..n {
+            assert!(
+                close(mine[m], theirs[(start + n - m) % n]),
+                "face {}-{} vertex {m} differs",
+                f.owner,
+                j
+            );
+        }
+    }
+}
+
+fn oracle_or_fast(t: &Tessellation, seeds: &[[f64; 3]], i: usize) -> Polyhedron {
+    let grid = voronet::tessellate::grid::Grid::new(&t.domain, seeds);
+    voronet::tessellate::compute_cell(&t.domain, seeds, &grid, i)
+}
+
+/// Random probe points: each lies inside (or on) the cell of its nearest seed.
+pub fn check_probes(t: &Tessellation, seeds: &[[f64; 3]], probes: usize, rng_seed: u64) {
+    let d = t.domain;
+    let side = d.side();
+    let scale = side[0].max(side[1]).max(side[2]);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(rng_seed);
+    for _ in 0..probes {
+        let x: [f64; 3] = std::array::from_fn(|c| d.lo[c] + rng.random::<f64>() * side[c]);
+        // nearest seed (over images when periodic), brute force
+        let mut best = (f64::INFINITY, 0usize, [0i8; 3]);
+        for (j, s) in seeds.iter().enumerate() {
+            let range: &[i8] = if d.periodic { &[-1, 0, 1] } else { &[0] };
+            for &a in range {
+                for &b in range {
+                    for &cc in range {
+                        let sh = [a, b, cc];
+                        let d2: f64 = (0..3)
+                            .map(|c| (s[c] + sh[c] as f64 * side[c] - x[c]).powi(2))
+                            .sum();
+                        if d2 < best.0 {
+                            best = (d2, j, sh);
+                        }
+                    }
+                }
+            }
+        }
+        let (_, j, sh) = best;
+        // the probe, moved into the frame of seed j's unshifted cell
+        let p: [f64; 3] = std::array::from_fn(|c| x[c] - sh[c] as f64 * side[c]);
+        for r in t.cell_faces(j) {
+            let f = &t.faces[r.face as usize];
+            let (n, off) = if r.reversed {
+                // the owner's frame differs from j's by the shift
+                let o = f.offset
+                    - (0..3)
+                        .map(|c| f.normal[c] * f.shift[c] as f64 * side[c])
+                        .sum::<f64>();
+                ([-f.normal[0], -f.normal[1], -f.normal[2]], -o)
+            } else {
+                (f.normal, f.offset)
+            };
+            let v = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - off;
+            assert!(
+                v <= 1e-12 * scale,
+                "probe {x:?} outside the cell of its nearest seed {j} by {v}"
+            );
+        }
+    }
+}
+
+pub fn build(d: &Domain, seeds: &[[f64; 3]]) -> Tessellation {
+    Tessellation::new(d, seeds, &Options::default()).expect("valid input")
+}
