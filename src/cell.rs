@@ -17,6 +17,34 @@ use crate::geometry::{self, Frame, Plane, PlaneId, Vertex};
 struct Tri {
     p: [u16; 3],
     v: Vertex,
+    /// Squared distance from the seed (cached for the security radius).
+    r2: f64,
+    /// A rigorous upper bound of the true distance from the seed: a plane at a larger distance
+    /// cannot cut this vertex (the cheap pre-test of `clip`).
+    rmax: f64,
+}
+
+impl Tri {
+    fn new(p: [u16; 3], v: Vertex) -> Tri {
+        let [x, y, z] = v.position();
+        let r2 = x * x + y * y + z * z;
+        // |X~ - X| <= 36 u P (geometry::FILTER_DET), so the position error is at most
+        // 36 u (Px + Py + Pz + |x| 3 Pw) / (|W| - 36 u Pw); doubled for the rounding of this bound.
+        let w = v.h[3];
+        let r = r2.sqrt();
+        let slack = geometry::FILTER_DET * v.p[3];
+        let err = if w > 2.0 * slack {
+            2.0 * geometry::FILTER_DET * (v.p[0] + v.p[1] + v.p[2] + 3.0 * r * v.p[3]) / (w - slack)
+        } else {
+            f64::INFINITY
+        };
+        Tri {
+            p,
+            v,
+            r2,
+            rmax: (r + err) * (1.0 + 4.0 * geometry::U),
+        }
+    }
 }
 
 /// A convex cell that can still be clipped.
@@ -31,7 +59,9 @@ pub struct ConvexCell {
     // scratch buffers
     out: Vec<bool>,
     bnd: Vec<(u16, u16)>,
+    edges: Vec<(u16, u16)>,
     new_tris: Vec<Tri>,
+    fin: FinishScratch,
 }
 
 /// What a clip did.
@@ -48,7 +78,9 @@ pub enum Clip {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellFace {
     pub id: PlaneId,
-    pub verts: Vec<u32>,
+    /// Range of the polygon in [`Polyhedron::face_verts`].
+    pub start: u32,
+    pub len: u32,
     pub area: f64,
     /// Unit outward normal.
     pub normal: [f64; 3],
@@ -59,6 +91,8 @@ pub struct CellFace {
 pub struct Polyhedron {
     pub vertices: Vec<[f64; 3]>,
     pub faces: Vec<CellFace>,
+    /// Polygons of all faces, concatenated (indices into `vertices`).
+    pub face_verts: Vec<u32>,
     pub volume: f64,
     /// Centroid in the local frame.
     pub centroid: [f64; 3],
@@ -67,6 +101,12 @@ pub struct Polyhedron {
 }
 
 impl Polyhedron {
+    /// The polygon of face `k` (vertex indices, counter-clockwise seen from outside).
+    pub fn polygon(&self, k: usize) -> &[u32] {
+        let f = &self.faces[k];
+        &self.face_verts[f.start as usize..(f.start + f.len) as usize]
+    }
+
     /// Euler characteristic V - E + F (2 for every valid cell).
     pub fn euler(&self) -> i64 {
         self.vertices.len() as i64 - self.edges as i64 + self.faces.len() as i64
@@ -100,7 +140,7 @@ impl ConvexCell {
             let v = self
                 .vertex(frame, p)
                 .expect("box corners are proper vertices");
-            self.tris.push(Tri { p, v });
+            self.tris.push(Tri::new(p, v));
         }
         self.r2_dirty = true;
     }
@@ -155,8 +195,7 @@ impl ConvexCell {
         if self.r2_dirty {
             let mut r2: f64 = 0.0;
             for t in &self.tris {
-                let [x, y, z] = t.v.position();
-                r2 = r2.max(x * x + y * y + z * z);
+                r2 = r2.max(t.r2);
             }
             self.r2 = r2;
             self.r2_dirty = false;
@@ -178,42 +217,58 @@ impl ConvexCell {
     fn clip_plane(&mut self, frame: &Frame, q: Plane) -> Clip {
         let seed = self.seed;
         self.out.clear();
+        self.out.resize(self.tris.len(), false);
+        // Distance of the plane from the seed, rounded down: vertices nearer than this are
+        // certainly inside.
+        let dist = q.distance() * (1.0 - 8.0 * geometry::U);
         let mut any = false;
-        for t in &self.tris {
+        let mut unsure = false;
+        for (k, t) in self.tris.iter().enumerate() {
+            if t.rmax < dist {
+                continue;
+            }
             let (v, b) = t.v.side_filter(&q);
-            let o = if v > b {
-                true
-            } else if v < -b {
-                false
-            } else {
-                let p = t.p;
-                let ids = [
-                    self.planes[p[0] as usize].id,
-                    self.planes[p[1] as usize].id,
-                    self.planes[p[2] as usize].id,
-                ];
-                geometry::exact_side(frame, seed, ids, q.id) > 0
-            };
+            let o = v > b;
+            self.out[k] = o;
             any |= o;
-            self.out.push(o);
+            unsure |= v.abs() <= b;
+        }
+        if unsure {
+            for (k, t) in self.tris.iter().enumerate() {
+                if t.rmax < dist {
+                    continue;
+                }
+                let (v, b) = t.v.side_filter(&q);
+                if v.abs() <= b {
+                    let p = t.p;
+                    let ids = [
+                        self.planes[p[0] as usize].id,
+                        self.planes[p[1] as usize].id,
+                        self.planes[p[2] as usize].id,
+                    ];
+                    let o = geometry::exact_side(frame, seed, ids, q.id) > 0;
+                    self.out[k] = o;
+                    any |= o;
+                }
+            }
         }
         if !any {
             return Clip::Missed;
         }
         // Boundary of the removed region: directed edges of removed triangles whose reverse
         // belongs to a kept triangle. They form one simple cycle (see module docs).
-        self.bnd.clear();
+        self.edges.clear();
         for (k, t) in self.tris.iter().enumerate() {
             if !self.out[k] {
                 continue;
             }
             for e in 0..3 {
-                self.bnd.push((t.p[e], t.p[(e + 1) % 3]));
+                self.edges.push((t.p[e], t.p[(e + 1) % 3]));
             }
         }
-        let all = std::mem::take(&mut self.bnd);
-        for &(a, b) in &all {
-            if !all.iter().any(|&(c, d)| c == b && d == a) {
+        self.bnd.clear();
+        for &(a, b) in &self.edges {
+            if !self.edges.iter().any(|&(c, d)| c == b && d == a) {
                 self.bnd.push((a, b));
             }
         }
@@ -226,7 +281,7 @@ impl ConvexCell {
             let v = self
                 .vertex(frame, p)
                 .expect("an edge with one endpoint strictly outside meets the plane in one point");
-            self.new_tris.push(Tri { p, v });
+            self.new_tris.push(Tri::new(p, v));
         }
         let mut k = 0;
         let out = &self.out;
@@ -257,31 +312,43 @@ impl ConvexCell {
 
     /// Finishes the cell: merges coincident vertices, drops degenerate faces, and computes the
     /// polygon of every face and the measures.
-    pub fn finish(&self, frame: &Frame) -> Polyhedron {
+    pub fn finish(&mut self, frame: &Frame) -> Polyhedron {
+        let mut p = Polyhedron::default();
+        self.finish_into(frame, &mut p);
+        p
+    }
+
+    /// As [`ConvexCell::finish`], reusing the buffers of `out` (no allocation in steady state).
+    pub fn finish_into(&mut self, frame: &Frame, out: &mut Polyhedron) {
         let nt = self.tris.len();
+        let np = self.planes.len();
+        let sc = &mut self.fin;
         // Ring entries per plane: for triangle t = (a, b, c) and each rotation, plane a sees the
         // directed link edge b -> c.
-        let np = self.planes.len();
-        let mut count = vec![0u32; np + 1];
+        sc.count.clear();
+        sc.count.resize(np + 1, 0);
         for t in &self.tris {
             for &a in &t.p {
-                count[a as usize + 1] += 1;
+                sc.count[a as usize + 1] += 1;
             }
         }
         for i in 0..np {
-            count[i + 1] += count[i];
+            sc.count[i + 1] += sc.count[i];
         }
-        let mut fill = count.clone();
-        let mut ring = vec![(0u16, 0u16, 0u32); 3 * nt];
+        sc.fill.clear();
+        sc.fill.extend_from_slice(&sc.count);
+        sc.ring.clear();
+        sc.ring.resize(3 * nt, (0, 0, 0));
         for (ti, t) in self.tris.iter().enumerate() {
             for r in 0..3 {
                 let (a, b, c) = (t.p[r], t.p[(r + 1) % 3], t.p[(r + 2) % 3]);
-                ring[fill[a as usize] as usize] = (b, c, ti as u32);
-                fill[a as usize] += 1;
+                sc.ring[sc.fill[a as usize] as usize] = (b, c, ti as u32);
+                sc.fill[a as usize] += 1;
             }
         }
         // Union-find of coincident triangles.
-        let mut parent: Vec<u32> = (0..nt as u32).collect();
+        sc.parent.clear();
+        sc.parent.extend(0..nt as u32);
         fn find(p: &mut [u32], mut x: u32) -> u32 {
             while p[x as usize] != x {
                 p[x as usize] = p[p[x as usize] as usize];
@@ -289,91 +356,94 @@ impl ConvexCell {
             }
             x
         }
-        // Ordered rings (as triangle sequences) per plane.
-        let mut rings: Vec<(u16, Vec<u32>)> = Vec::new();
+        // Ordered rings (triangle sequences) per plane, flat: (plane, start, len).
+        sc.seq.clear();
+        sc.rings.clear();
         for a in 0..np {
-            let entries = &ring[count[a] as usize..count[a + 1] as usize];
-            if entries.is_empty() {
+            let (lo, hi) = (sc.count[a] as usize, sc.count[a + 1] as usize);
+            if lo == hi {
                 continue;
             }
-            let mut seq = Vec::with_capacity(entries.len());
+            let entries = &sc.ring[lo..hi];
+            let start = sc.seq.len();
             let (b0, mut c, t0) = entries[0];
-            seq.push(t0);
+            sc.seq.push(t0);
             while c != b0 {
                 let e = entries
                     .iter()
                     .find(|e| e.0 == c)
                     .expect("the ring around a plane is closed");
-                seq.push(e.2);
+                sc.seq.push(e.2);
                 c = e.1;
             }
-            debug_assert_eq!(seq.len(), entries.len());
+            let len = sc.seq.len() - start;
+            debug_assert_eq!(len, entries.len());
             // Consecutive triangles t1 = (a, b, c), t2 = (a, c, d) coincide iff t1 lies on d.
-            for k in 0..seq.len() {
-                let t1 = seq[k];
-                let t2 = seq[(k + 1) % seq.len()];
-                let tt2 = &self.tris[t2 as usize];
-                // the plane of t2 not shared with t1
+            for k in 0..len {
+                let t1 = sc.seq[start + k];
+                let t2 = sc.seq[start + (k + 1) % len];
+                let (tt1, tt2) = (&self.tris[t1 as usize], &self.tris[t2 as usize]);
                 let d = *tt2
                     .p
                     .iter()
-                    .find(|x| !self.tris[t1 as usize].p.contains(x))
+                    .find(|x| !tt1.p.contains(x))
                     .expect("adjacent triangles differ in one plane");
-                let tt1 = &self.tris[t1 as usize];
-                let s = geometry::side(
-                    frame,
-                    self.seed,
-                    &tt1.v,
-                    self.ids(tt1.p),
-                    &self.planes[d as usize],
-                );
-                if s == 0 {
-                    let (r1, r2) = (find(&mut parent, t1), find(&mut parent, t2));
+                let ids = [
+                    self.planes[tt1.p[0] as usize].id,
+                    self.planes[tt1.p[1] as usize].id,
+                    self.planes[tt1.p[2] as usize].id,
+                ];
+                if geometry::side(frame, self.seed, &tt1.v, ids, &self.planes[d as usize]) == 0 {
+                    let (r1, r2) = (find(&mut sc.parent, t1), find(&mut sc.parent, t2));
                     if r1 != r2 {
                         let (lo, hi) = if r1 < r2 { (r1, r2) } else { (r2, r1) };
-                        parent[hi as usize] = lo;
+                        sc.parent[hi as usize] = lo;
                     }
                 }
             }
-            rings.push((a as u16, seq));
+            sc.rings.push((a as u16, start as u32, len as u32));
         }
         // Vertex classes, numbered in order of first appearance.
-        let mut class = vec![u32::MAX; nt];
-        let mut vertices: Vec<[f64; 3]> = Vec::new();
-        let mut faces = Vec::with_capacity(rings.len());
+        sc.class.clear();
+        sc.class.resize(nt, u32::MAX);
+        out.vertices.clear();
+        out.faces.clear();
+        out.face_verts.clear();
         let mut edges = 0usize;
         let mut volume = 0.0;
         let mut area_total = 0.0;
         let mut cen = [0.0; 3];
-        let mut roots = vec![0u32; nt];
-        for t in 0..nt {
-            roots[t] = find(&mut parent, t as u32);
-        }
-        for (a, seq) in &rings {
-            let mut poly: Vec<u32> = Vec::with_capacity(seq.len());
-            for &t in seq {
-                let r = roots[t as usize] as usize;
-                if class[r] == u32::MAX {
-                    class[r] = vertices.len() as u32;
-                    vertices.push(self.tris[r].v.position());
+        for ri in 0..sc.rings.len() {
+            let (a, start, len) = sc.rings[ri];
+            let fstart = out.face_verts.len();
+            for k in 0..len as usize {
+                let t = sc.seq[start as usize + k];
+                let r = find(&mut sc.parent, t) as usize;
+                if sc.class[r] == u32::MAX {
+                    sc.class[r] = out.vertices.len() as u32;
+                    out.vertices.push(self.tris[r].v.position());
                 }
-                let c = class[r];
-                if poly.last() != Some(&c) {
-                    poly.push(c);
+                let c = sc.class[r];
+                if out.face_verts.len() == fstart || out.face_verts.last() != Some(&c) {
+                    out.face_verts.push(c);
                 }
             }
-            while poly.len() > 1 && poly.first() == poly.last() {
-                poly.pop();
+            while out.face_verts.len() > fstart + 1
+                && out.face_verts[fstart] == *out.face_verts.last().unwrap()
+            {
+                out.face_verts.pop();
             }
+            let poly = &out.face_verts[fstart..];
             if poly.len() < 3 {
+                out.face_verts.truncate(fstart);
                 continue;
             }
             // Area vector and volume by a fan from the first vertex (tetrahedra with the seed).
-            let v0 = vertices[poly[0] as usize];
+            let v0 = out.vertices[poly[0] as usize];
             let mut av = [0.0; 3];
             for k in 1..poly.len() - 1 {
-                let v1 = vertices[poly[k] as usize];
-                let v2 = vertices[poly[k + 1] as usize];
+                let v1 = out.vertices[poly[k] as usize];
+                let v2 = out.vertices[poly[k + 1] as usize];
                 let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
                 let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
                 let cr = cross(e1, e2);
@@ -384,33 +454,41 @@ impl ConvexCell {
                     cen[c] += tv * (v0[c] + v1[c] + v2[c]) / 4.0;
                 }
             }
-            let pl = &self.planes[*a as usize];
+            let pl = &self.planes[a as usize];
             let nn = (pl.n[0] * pl.n[0] + pl.n[1] * pl.n[1] + pl.n[2] * pl.n[2]).sqrt();
             let normal = [pl.n[0] / nn, pl.n[1] / nn, pl.n[2] / nn];
             let area = 0.5 * dot(av, normal);
             area_total += area;
             edges += poly.len();
-            faces.push(CellFace {
+            out.faces.push(CellFace {
                 id: pl.id,
-                verts: poly,
+                start: fstart as u32,
+                len: poly.len() as u32,
                 area,
                 normal,
             });
         }
-        let centroid = if volume > 0.0 {
+        out.centroid = if volume > 0.0 {
             [cen[0] / volume, cen[1] / volume, cen[2] / volume]
         } else {
             [0.0; 3]
         };
-        Polyhedron {
-            vertices,
-            faces,
-            volume,
-            centroid,
-            area: area_total,
-            edges: edges / 2,
-        }
+        out.volume = volume;
+        out.area = area_total;
+        out.edges = edges / 2;
     }
+}
+
+/// Reusable buffers of [`ConvexCell::finish_into`].
+#[derive(Clone, Debug, Default)]
+struct FinishScratch {
+    count: Vec<u32>,
+    fill: Vec<u32>,
+    ring: Vec<(u16, u16, u32)>,
+    parent: Vec<u32>,
+    seq: Vec<u32>,
+    rings: Vec<(u16, u32, u32)>,
+    class: Vec<u32>,
 }
 
 #[inline]
@@ -568,8 +646,8 @@ mod tests {
             p.volume,
             exact
         );
-        for face in &p.faces {
-            assert_eq!(face.verts.len(), 3);
+        for k in 0..p.faces.len() {
+            assert_eq!(p.polygon(k).len(), 3);
         }
     }
 }

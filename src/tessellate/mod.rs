@@ -211,6 +211,8 @@ const CHUNK: usize = 512;
 struct Worker {
     cell: ConvexCell,
     cand: Vec<Candidate>,
+    poly: Polyhedron,
+    order: Vec<usize>,
 }
 
 impl Worker {
@@ -218,6 +220,8 @@ impl Worker {
         Worker {
             cell: ConvexCell::new(),
             cand: Vec::with_capacity(256),
+            poly: Polyhedron::default(),
+            order: Vec::new(),
         }
     }
 }
@@ -340,7 +344,8 @@ pub fn cell_statistics(
         range
             .map(|i| {
                 let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
-                record(i, seeds[i], &w.cell.finish(&frame), clips)
+                w.cell.finish_into(&frame, &mut w.poly);
+                record(i, seeds[i], &w.poly, clips)
             })
             .collect::<Vec<_>>()
     });
@@ -365,19 +370,22 @@ impl Tessellation {
             };
             for i in range {
                 let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
-                let p = w.cell.finish(&frame);
+                w.cell.finish_into(&frame, &mut w.poly);
+                let p = &w.poly;
                 let s = seeds[i];
-                ch.cells.push(record(i, s, &p, clips));
-                let mut order: Vec<usize> = (0..p.faces.len()).collect();
+                ch.cells.push(record(i, s, p, clips));
+                let order = &mut w.order;
+                order.clear();
+                order.extend(0..p.faces.len());
                 order.sort_by_key(|&k| p.faces[k].id);
-                for &k in &order {
+                for &k in order.iter() {
                     let f = &p.faces[k];
                     let own = owns(i as u32, f.id);
                     ch.refs.push((own, f.id));
                     if own {
                         let (neighbor, shift) = neighbor_of(f.id);
                         let vstart = ch.vertices.len() as u32;
-                        for &v in &f.verts {
+                        for &v in p.polygon(k) {
                             let q = p.vertices[v as usize];
                             ch.vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
                         }
@@ -392,7 +400,7 @@ impl Tessellation {
                             offset,
                             area: f.area,
                             vstart,
-                            vlen: f.verts.len() as u32,
+                            vlen: f.len,
                         });
                     }
                 }

@@ -143,11 +143,12 @@ pub fn check_faces_both_sides(t: &Tessellation, seeds: &[[f64; 3]]) {
             j: f.owner,
             shift: [-f.shift[0], -f.shift[1], -f.shift[2]],
         };
-        let g = pj
+        let gk = pj
             .faces
             .iter()
-            .find(|g| g.id == back)
+            .position(|g| g.id == back)
             .unwrap_or_else(|| panic!("cell {j} lacks face with {}", f.owner));
+        let g = &pj.faces[gk];
         assert!(
             (g.area - f.area).abs() <= 1e-12 * f.area.max(scale * scale * 1e-6),
             "areas {} vs {}",
@@ -156,15 +157,15 @@ pub fn check_faces_both_sides(t: &Tessellation, seeds: &[[f64; 3]]) {
         );
         let mine = t.face_vertices(f);
         assert_eq!(
-            g.verts.len(),
+            pj.polygon(gk).len(),
             mine.len(),
             "vertex counts of face {}-{}",
             f.owner,
             j
         );
         let sj = seeds[j as usize];
-        let theirs: Vec<[f64; 3]> = g
-            .verts
+        let theirs: Vec<[f64; 3]> = pj
+            .polygon(gk)
             .iter()
             .map(|&v| {
                 let q = pj.vertices[v as usize];
