@@ -62,6 +62,9 @@ pub struct ConvexCell {
     edges: Vec<(u16, u16)>,
     new_tris: Vec<Tri>,
     fin: FinishScratch,
+    stamp: Vec<u32>,
+    stamp_np: usize,
+    generation: u32,
 }
 
 /// What a clip did.
@@ -257,18 +260,34 @@ impl ConvexCell {
         }
         // Boundary of the removed region: directed edges of removed triangles whose reverse
         // belongs to a kept triangle. They form one simple cycle (see module docs).
+        // Directed edges of removed triangles are stamped in a plane x plane table (generation
+        // counter, so it is never cleared); an edge is on the boundary when its reverse is not.
+        let np = self.planes.len() + 1;
+        if self.stamp_np < np {
+            self.stamp_np = (2 * np).max(64);
+            self.stamp = vec![0; self.stamp_np * self.stamp_np];
+            self.generation = 0;
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
+        let (g, w) = (self.generation, self.stamp_np);
         self.edges.clear();
         for (k, t) in self.tris.iter().enumerate() {
             if !self.out[k] {
                 continue;
             }
             for e in 0..3 {
-                self.edges.push((t.p[e], t.p[(e + 1) % 3]));
+                let (a, b) = (t.p[e], t.p[(e + 1) % 3]);
+                self.stamp[a as usize * w + b as usize] = g;
+                self.edges.push((a, b));
             }
         }
         self.bnd.clear();
         for &(a, b) in &self.edges {
-            if !self.edges.iter().any(|&(c, d)| c == b && d == a) {
+            if self.stamp[b as usize * w + a as usize] != g {
                 self.bnd.push((a, b));
             }
         }
