@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod output;
 pub mod paper;
 pub mod plots;
+pub mod presets;
 pub mod seeds;
 pub mod tessellate;
 
