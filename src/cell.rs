@@ -28,8 +28,8 @@ impl Tri {
     fn new(p: [u16; 3], v: Vertex) -> Tri {
         let [x, y, z] = v.position();
         let r2 = x * x + y * y + z * z;
-        // |X~ - X| <= 36 u P (geometry::FILTER_DET), so the position error is at most
-        // 36 u (Px + Py + Pz + |x| 3 Pw) / (|W| - 36 u Pw); doubled for the rounding of this bound.
+        // |X~ - X| <= 40 u P < FILTER_DET P, so the position error is at most
+        // FILTER_DET (Px + Py + Pz + |x| 3 Pw) / (|W| - FILTER_DET Pw); doubled for the rounding of this bound.
         let w = v.h[3];
         let r = r2.sqrt();
         let slack = geometry::FILTER_DET * v.p[3];

@@ -14,10 +14,10 @@ use num_traits::{Signed, Zero};
 
 /// Unit roundoff of f64 (2^-53).
 pub const U: f64 = f64::EPSILON * 0.5;
-/// Filter constant for a plane-side test: |T~ - T| <= 51 u B (see docs/exactness.md); 64 u leaves
+/// Filter constant for a plane-side test: |T~ - T| <= 55 u B (see docs/exactness.md); 64 u leaves
 /// room for the rounding of the bound itself.
 pub const FILTER_TEST: f64 = 64.0 * U;
-/// Filter constant for the sign of a 3x3 determinant of plane coefficients: |W~ - W| <= 36 u P.
+/// Filter constant for the sign of a 3x3 determinant of plane coefficients: |W~ - W| <= 40 u P.
 pub const FILTER_DET: f64 = 48.0 * U;
 
 /// The exact identity of a half-space bounding a cell.
@@ -40,8 +40,8 @@ pub struct Frame<'a> {
 }
 
 /// A plane `n . x' <= rhs` in the local frame of the cell's seed (x' = x - s_i), with magnitude
-/// bounds `m` (for n) and `mr` (for rhs) such that every computed coefficient is within
-/// `10 u m` of its exact value.
+/// bounds `m` (for n) and `mr` (for rhs): each bounds the exact and the computed coefficient, and
+/// every computed coefficient is within `11 u m` of its exact value (docs/exactness.md).
 #[derive(Clone, Copy, Debug)]
 pub struct Plane {
     pub id: PlaneId,
@@ -61,23 +61,32 @@ impl Plane {
                 let mut n = [0.0; 3];
                 let mut m = [0.0; 3];
                 for c in 0..3 {
-                    let k = shift[c] as f64;
-                    n[c] = (p[c] + k * frame.period[c]) - s[c];
-                    m[c] = p[c].abs() + (k * frame.period[c]).abs() + s[c].abs();
+                    if shift[c] == 0 {
+                        // one rounding: |n~ - n| <= u |n|
+                        n[c] = p[c] - s[c];
+                        m[c] = n[c].abs() * (1.0 + 2.0 * U);
+                    } else {
+                        // the image coordinate p + kL is rounded first: error <= u |p + kL| + u |n|
+                        let img = p[c] + shift[c] as f64 * frame.period[c];
+                        n[c] = img - s[c];
+                        m[c] = (n[c].abs() + img.abs()) * (1.0 + 2.0 * U);
+                    }
                 }
                 let rhs = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                let mr = 0.5 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+                let mr = 0.5 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) * (1.0 + 4.0 * U);
                 Plane { id, n, rhs, m, mr }
             }
             PlaneId::Wall { axis, high } => {
                 let a = axis as usize;
                 let mut n = [0.0; 3];
                 let mut m = [0.0; 3];
-                let (sign, rhs, mr) = if high {
-                    (1.0, frame.hi[a] - s[a], frame.hi[a].abs() + s[a].abs())
+                // one rounding: |rhs~ - rhs| <= u |rhs|
+                let (sign, rhs) = if high {
+                    (1.0, frame.hi[a] - s[a])
                 } else {
-                    (-1.0, s[a] - frame.lo[a], frame.lo[a].abs() + s[a].abs())
+                    (-1.0, s[a] - frame.lo[a])
                 };
+                let mr = rhs.abs() * (1.0 + 2.0 * U);
                 n[a] = sign;
                 m[a] = 1.0;
                 Plane { id, n, rhs, m, mr }

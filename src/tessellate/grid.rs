@@ -82,6 +82,11 @@ impl Grid {
         (b[2] * self.dims[1] + b[1]) * self.dims[0] + b[0]
     }
 
+    /// Seed ids in block order (the order in which cells are computed).
+    pub fn order(&self) -> &[u32] {
+        &self.idx
+    }
+
     /// Memory held by the grid, in bytes.
     pub fn bytes(&self) -> usize {
         self.start.len() * 4 + self.idx.len() * 4 + self.pts.len() * 24

@@ -276,21 +276,20 @@ struct Chunk {
     ref_start: Vec<u32>,
 }
 
+/// Runs `f` over fixed chunks of `order` (seed ids in grid order, so that neighbouring cells
+/// are computed together and their seeds stay in cache), in parallel, results in chunk order.
 fn run_chunks<T: Send>(
-    n: usize,
+    order: &[u32],
     opts: &Options,
-    f: impl Fn(std::ops::Range<usize>, &mut Worker) -> T + Sync + Send,
+    f: impl Fn(&[u32], &mut Worker) -> T + Sync + Send,
 ) -> Vec<T> {
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let chunks = n.div_ceil(CHUNK);
-    (0..chunks)
-        .into_par_iter()
-        .map_init(Worker::new, |w, c| {
-            let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-            let len = range.len();
-            let out = f(range, w);
+    order
+        .par_chunks(CHUNK)
+        .map_init(Worker::new, |w, ids| {
+            let out = f(ids, w);
             if let Some(p) = opts.progress {
-                p(done.fetch_add(len, std::sync::atomic::Ordering::Relaxed) + len);
+                p(done.fetch_add(ids.len(), std::sync::atomic::Ordering::Relaxed) + ids.len());
             }
             out
         })
@@ -340,16 +339,18 @@ pub fn cell_statistics(
     domain.validate(seeds)?;
     let grid = Grid::new(domain, seeds);
     let frame = domain.frame(seeds);
-    let chunks = run_chunks(seeds.len(), opts, |range, w| {
-        range
-            .map(|i| {
+    let chunks = run_chunks(grid.order(), opts, |ids, w| {
+        ids.iter()
+            .map(|&i| {
+                let i = i as usize;
                 let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
                 w.cell.finish_into(&frame, &mut w.poly);
                 record(i, seeds[i], &w.poly, clips)
             })
             .collect::<Vec<_>>()
     });
-    let cells: Vec<CellRecord> = chunks.into_iter().flatten().collect();
+    let mut cells: Vec<CellRecord> = chunks.into_iter().flatten().collect();
+    cells.sort_unstable_by_key(|c| c.id);
     let summary = summarize(domain, cells.iter().copied());
     Ok((cells, summary))
 }
@@ -360,15 +361,16 @@ impl Tessellation {
         domain.validate(seeds)?;
         let grid = Grid::new(domain, seeds);
         let frame = domain.frame(seeds);
-        let chunks = run_chunks(seeds.len(), opts, |range, w| {
+        let chunks = run_chunks(grid.order(), opts, |ids, w| {
             let mut ch = Chunk {
-                cells: Vec::with_capacity(range.len()),
+                cells: Vec::with_capacity(ids.len()),
                 faces: Vec::new(),
                 vertices: Vec::new(),
                 refs: Vec::new(),
                 ref_start: vec![0],
             };
-            for i in range {
+            for &i in ids {
+                let i = i as usize;
                 let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
                 w.cell.finish_into(&frame, &mut w.poly);
                 let p = &w.poly;
@@ -408,45 +410,58 @@ impl Tessellation {
             }
             ch
         });
-        // Merge chunks in order.
+        // Merge chunks in order; per-cell tables are indexed by seed id.
         let n = seeds.len();
+        let placeholder = CellRecord {
+            id: u32::MAX,
+            volume: 0.0,
+            centroid: [0.0; 3],
+            area: 0.0,
+            faces: 0,
+            vertices: 0,
+            edges: 0,
+            clips: 0,
+        };
         let mut t = Tessellation {
             domain: *domain,
-            cells: Vec::with_capacity(n),
+            cells: vec![placeholder; n],
             faces: Vec::new(),
             vertices: Vec::new(),
             cell_face_start: Vec::with_capacity(n + 1),
             cell_faces: Vec::new(),
         };
-        let mut owned_start = Vec::with_capacity(n + 1);
+        let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
+        let mut refs_at: Vec<u32> = vec![0; n];
         let mut all_refs: Vec<(bool, PlaneId)> = Vec::new();
-        let mut ref_start: Vec<u32> = vec![0];
         for ch in chunks {
             let fbase = t.faces.len() as u32;
             let vbase = t.vertices.len() as u32;
             let rbase = all_refs.len() as u32;
             // owned faces of each cell are contiguous and in key order
             let mut fi = fbase;
-            for c in 0..ch.cells.len() {
-                owned_start.push(fi);
+            for (c, rec) in ch.cells.iter().enumerate() {
+                let id = rec.id as usize;
                 let r = &ch.refs[ch.ref_start[c] as usize..ch.ref_start[c + 1] as usize];
-                fi += r.iter().filter(|x| x.0).count() as u32;
+                let k = r.iter().filter(|x| x.0).count() as u32;
+                owned[id] = (fi, k);
+                fi += k;
+                refs_at[id] = rbase + ch.ref_start[c];
+                t.cells[id] = *rec;
             }
-            t.cells.extend_from_slice(&ch.cells);
             t.faces.extend(ch.faces.into_iter().map(|mut f| {
                 f.vstart += vbase;
                 f
             }));
             t.vertices.extend_from_slice(&ch.vertices);
             all_refs.extend_from_slice(&ch.refs);
-            ref_start.extend(ch.ref_start[1..].iter().map(|x| x + rbase));
         }
-        owned_start.push(t.faces.len() as u32);
-        // Resolve references.
+        // Resolve references, in seed-id order.
         t.cell_face_start.push(0);
+        t.cell_faces.reserve(all_refs.len());
         for i in 0..n {
-            let mut own_k = owned_start[i];
-            for &(own, id) in &all_refs[ref_start[i] as usize..ref_start[i + 1] as usize] {
+            let mut own_k = owned[i].0;
+            let at = refs_at[i] as usize;
+            for &(own, id) in &all_refs[at..at + t.cells[i].faces as usize] {
                 if own {
                     t.cell_faces.push(FaceRef {
                         face: own_k,
@@ -461,8 +476,8 @@ impl Tessellation {
                         j: i as u32,
                         shift: [-shift[0], -shift[1], -shift[2]],
                     };
-                    let range =
-                        owned_start[j as usize] as usize..owned_start[j as usize + 1] as usize;
+                    let (start, len) = owned[j as usize];
+                    let range = start as usize..(start + len) as usize;
                     let keys = &t.faces[range.clone()];
                     let pos = keys.binary_search_by(|f| {
                         let k = match f.neighbor {
@@ -489,6 +504,9 @@ impl Tessellation {
             }
             t.cell_face_start.push(t.cell_faces.len() as u32);
         }
+        t.faces.shrink_to_fit();
+        t.vertices.shrink_to_fit();
+        t.cell_faces.shrink_to_fit();
         Ok(t)
     }
 
