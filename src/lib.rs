@@ -9,6 +9,7 @@
 pub mod error;
 pub mod output;
 pub mod paper;
+pub mod photometry;
 pub mod plots;
 
 pub use error::{Error, Result};

@@ -1,0 +1,186 @@
+//! A synthetic flux-limited catalog: the galaxies of a homogeneous Poisson population with a
+//! given luminosity function that fall in an apparent-magnitude band, drawn exactly from the
+//! model (redshift from the band's N(z), then luminosity from Phi(L) restricted to the band's
+//! fluxes at that redshift), so the photometric test can run end to end without the 2dFGRS.
+//!
+//! Both draws invert closed-form cumulative distributions (incomplete gammas) by safeguarded
+//! Newton iteration, to ~1e-12 relative: no binning or rejection approximations.
+
+use super::flux::{Cosmology, FluxBand};
+use super::lf::Lf;
+use super::nz::{band_counts, band_counts_below, band_nz, z_crit};
+use crate::error::{Error, Result};
+use rand::{Rng, SeedableRng};
+
+/// One synthetic galaxy.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Galaxy {
+    pub z: f64,
+    /// Apparent magnitude.
+    pub mag: f64,
+    /// Absolute magnitude.
+    pub abs_mag: f64,
+}
+
+/// What to generate: `n` galaxies with mag_min <= m <= mag_max and z_min <= z <= z_max.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SyntheticSpec {
+    pub lf: Lf,
+    pub cosmo: Cosmology,
+    pub mag_min: f64,
+    pub mag_max: f64,
+    pub z_min: f64,
+    pub z_max: f64,
+    pub n: usize,
+    pub seed: u64,
+}
+
+impl SyntheticSpec {
+    /// Expected number of such galaxies over a solid angle [sr] for the LF's density: what a
+    /// survey of that area would see (use it to choose `n` like a real survey's).
+    pub fn expected_count(&self, solid_angle: f64) -> Result<f64> {
+        let band = self.band()?;
+        Ok(solid_angle * band_counts(&self.lf, &self.cosmo, &band, self.z_min, self.z_max)?)
+    }
+
+    fn band(&self) -> Result<FluxBand> {
+        if !(self.mag_min < self.mag_max) {
+            return Err(Error::param(
+                "mag_min",
+                self.mag_min,
+                format!("need mag_min < mag_max = {}", self.mag_max),
+            ));
+        }
+        self.cosmo.band(self.mag_min, self.mag_max)
+    }
+}
+
+/// Draws the catalog (deterministic for a given seed).
+pub fn flux_limited_catalog(spec: &SyntheticSpec) -> Result<Vec<Galaxy>> {
+    let band = spec.band()?;
+    if !(spec.z_min > 0.0 && spec.z_min < spec.z_max && spec.z_max.is_finite()) {
+        return Err(Error::param(
+            "z_min",
+            spec.z_min,
+            format!("need 0 < z_min < z_max = {}", spec.z_max),
+        ));
+    }
+    let (lf, cosmo) = (&spec.lf, &spec.cosmo);
+    let c_lo = band_counts_below(lf, cosmo, &band, spec.z_min)?;
+    let c_hi = band_counts_below(lf, cosmo, &band, spec.z_max)?;
+    if !(c_hi > c_lo) {
+        return Err(Error::Input(format!(
+            "the band {}..{} mag holds no galaxies in z = {}..{}",
+            spec.mag_min, spec.mag_max, spec.z_min, spec.z_max
+        )));
+    }
+    let zc1 = z_crit(lf, cosmo, band.f_min)?;
+    let zc2 = z_crit(lf, cosmo, band.f_max)?;
+    let l_star = lf.l_star(cosmo);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(spec.seed);
+    let mut out = Vec::with_capacity(spec.n);
+    for _ in 0..spec.n {
+        let target = c_lo + rng.random::<f64>() * (c_hi - c_lo);
+        let z = invert_increasing(
+            |z| band_counts_below(lf, cosmo, &band, z),
+            |z| band_nz(lf, cosmo, &band, z),
+            spec.z_min,
+            spec.z_max,
+            target,
+        )?;
+        let (x1, x2) = ((z / zc1).powi(2), (z / zc2).powi(2));
+        let (g1, g2) = (lf.shape_upper(x1)?, lf.shape_upper(x2)?);
+        let target = rng.random::<f64>() * (g1 - g2);
+        // F(x) = G(x1) - G(x) rises from 0 to G(x1) - G(x2) with slope phi(x).
+        let x = invert_increasing(
+            |x| Ok(g1 - lf.shape_upper(x)?),
+            |x| Ok(lf.shape(x)),
+            x1,
+            x2,
+            target,
+        )?;
+        let lum = x * l_star;
+        // Clamp away rounding at the band edges (~1e-12 mag).
+        let mag = cosmo.apparent_mag(lum, z).clamp(spec.mag_min, spec.mag_max);
+        out.push(Galaxy {
+            z,
+            mag,
+            abs_mag: cosmo.abs_mag(lum),
+        });
+    }
+    Ok(out)
+}
+
+/// Solves F(t) = target for an increasing F on [lo, hi] (F(lo) <= target <= F(hi)) by Newton
+/// steps kept inside a shrinking bisection bracket.
+fn invert_increasing(
+    f: impl Fn(f64) -> Result<f64>,
+    df: impl Fn(f64) -> Result<f64>,
+    mut lo: f64,
+    mut hi: f64,
+    target: f64,
+) -> Result<f64> {
+    let mut t = 0.5 * (lo + hi);
+    for _ in 0..200 {
+        let r = f(t)? - target;
+        if r > 0.0 {
+            hi = t;
+        } else {
+            lo = t;
+        }
+        let d = df(t)?;
+        let mut next = if d > 0.0 { t - r / d } else { f64::NAN };
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - t).abs() <= 1e-13 * t.abs() || hi - lo <= 1e-15 * hi.abs() {
+            return Ok(next);
+        }
+        t = next;
+    }
+    Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn galaxies_respect_the_band_and_the_luminosity_is_consistent() {
+        let cosmo = Cosmology::default();
+        let (s, _) = Lf::paper_presets(&cosmo).unwrap();
+        let spec = SyntheticSpec {
+            lf: s,
+            cosmo,
+            mag_min: 15.27,
+            mag_max: 15.65,
+            z_min: 0.001,
+            z_max: 0.3,
+            n: 500,
+            seed: 7,
+        };
+        let cat = flux_limited_catalog(&spec).unwrap();
+        assert_eq!(cat.len(), 500);
+        for g in &cat {
+            assert!(g.z >= 0.001 && g.z <= 0.3);
+            assert!(g.mag >= 15.27 && g.mag <= 15.65);
+            // m - M = 5 log10 D + 25 to rounding (1e-9 mag).
+            let dm = g.mag - g.abs_mag - 5.0 * cosmo.distance(g.z).log10() - 25.0;
+            assert!(dm.abs() < 1e-9, "{dm}");
+        }
+        // Deterministic for a seed.
+        assert_eq!(cat, flux_limited_catalog(&spec).unwrap());
+        let bad = SyntheticSpec {
+            mag_min: 16.0,
+            ..spec
+        };
+        assert!(flux_limited_catalog(&bad).is_err());
+    }
+
+    #[test]
+    fn invert_increasing_solves_a_known_cdf() {
+        // F(t) = t^3 on [0, 2]: F^-1(5) = 5^(1/3) (exact, 1e-12).
+        let t = invert_increasing(|t| Ok(t * t * t), |t| Ok(3.0 * t * t), 0.0, 2.0, 5.0).unwrap();
+        assert!((t - 5f64.powf(1.0 / 3.0)).abs() < 1e-12);
+    }
+}
