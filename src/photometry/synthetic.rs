@@ -111,6 +111,40 @@ pub fn flux_limited_catalog(spec: &SyntheticSpec) -> Result<Vec<Galaxy>> {
     Ok(out)
 }
 
+/// Redshifts of `n` galaxies of a single flux `flux` (the model behind the MLEs): x = z^2 /
+/// z_crit^2 has density x^(3/2) phi(x) / int x^(3/2) phi, drawn by inverting its closed-form
+/// cumulative distribution (a lower incomplete gamma).
+pub fn single_flux_redshifts(
+    lf: &Lf,
+    cosmo: &Cosmology,
+    flux: f64,
+    n: usize,
+    seed: u64,
+) -> Result<Vec<f64>> {
+    let zc = z_crit(lf, cosmo, flux)?;
+    let total = lf.shape_moment(1.5)?;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        let u: f64 = rng.random();
+        let target = u * total;
+        // Bracket the quantile: [0, hi] with the cumulative at hi above the target.
+        let mut hi = 4.0;
+        while lf.shape_moment_lower(1.5, hi)? < target && hi < 1e6 {
+            hi *= 2.0;
+        }
+        let x = invert_increasing(
+            |x| lf.shape_moment_lower(1.5, x),
+            |x| Ok(x.powf(1.5) * lf.shape(x)),
+            0.0,
+            hi,
+            target,
+        )?;
+        out.push(zc * x.sqrt());
+    }
+    Ok(out)
+}
+
 /// Solves F(t) = target for an increasing F on [lo, hi] (F(lo) <= target <= F(hi)) by Newton
 /// steps kept inside a shrinking bisection bracket.
 fn invert_increasing(
