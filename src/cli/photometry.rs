@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use voronet::paper::photometry::photometric_figures;
 use voronet::photometry::input::{Format, read_catalog};
 use voronet::photometry::malmquist::{ABS_MAX_H_PAPER, ABS_MIN_H_PAPER, M_LIMIT_2DFGRS};
+use voronet::photometry::synthetic::{SyntheticSpec, flux_limited_catalog};
 use voronet::photometry::{
     Completeness, Cosmology, Lf, MassLuminosity, Schechter, mle, nz, nztest, zmax,
 };
@@ -22,13 +23,18 @@ pub struct PhotometryArgs {
 #[derive(Debug, clap::Args)]
 pub struct Common {
     /// Hubble constant [km/s/Mpc] (default 62.3, or 100 h when only --h is given).
-    #[arg(long, global = true)]
+    #[arg(long, global = true, allow_hyphen_values = true)]
     pub h0: Option<f64>,
     /// h of the LF tables (M - 5 log10 h, h^3 Mpc^-3); default H0 / 100.
-    #[arg(long, global = true)]
+    #[arg(long, global = true, allow_hyphen_values = true)]
     pub h: Option<f64>,
     /// Absolute magnitude of the Sun in the band [mag].
-    #[arg(long, global = true, default_value_t = 5.33)]
+    #[arg(
+        long,
+        global = true,
+        default_value_t = 5.33,
+        allow_hyphen_values = true
+    )]
     pub msun: f64,
     /// Restrict to one luminosity function (default: both).
     #[arg(long, global = true, value_enum)]
@@ -40,19 +46,24 @@ pub struct Common {
     #[arg(long, global = true, default_value_t = -1.19, allow_hyphen_values = true)]
     pub alpha: f64,
     /// Schechter Phi* [h^3 Mpc^-3].
-    #[arg(long, global = true, default_value_t = 1.59e-2)]
+    #[arg(
+        long,
+        global = true,
+        default_value_t = 1.59e-2,
+        allow_hyphen_values = true
+    )]
     pub phi_star: f64,
     /// M-L M* - 5 log10 h [mag] (Zaninetti 2008, the paper's Table 2).
     #[arg(long, global = true, default_value_t = -19.0, allow_hyphen_values = true)]
     pub ml_mstar: f64,
     /// M-L dimensionality c.
-    #[arg(long, global = true, default_value_t = 0.1)]
+    #[arg(long, global = true, default_value_t = 0.1, allow_hyphen_values = true)]
     pub ml_c: f64,
     /// M-L exponent a.
-    #[arg(long, global = true, default_value_t = 1.3)]
+    #[arg(long, global = true, default_value_t = 1.3, allow_hyphen_values = true)]
     pub ml_a: f64,
     /// M-L Psi* [h^3 Mpc^-3].
-    #[arg(long, global = true, default_value_t = 0.4)]
+    #[arg(long, global = true, default_value_t = 0.4, allow_hyphen_values = true)]
     pub psi_star: f64,
     /// Print JSON instead of text.
     #[arg(long, global = true)]
@@ -95,9 +106,9 @@ pub enum Sub {
     Nz {
         #[command(flatten)]
         band: BandArgs,
-        #[arg(long, default_value_t = 0.005)]
+        #[arg(long, default_value_t = 0.005, allow_hyphen_values = true)]
         z_min: f64,
-        #[arg(long, default_value_t = 0.15)]
+        #[arg(long, default_value_t = 0.15, allow_hyphen_values = true)]
         z_max: f64,
         #[arg(long, default_value_t = 30)]
         steps: usize,
@@ -110,13 +121,13 @@ pub enum Sub {
         #[arg(long, value_enum, default_value = "csv")]
         format: CatalogFormat,
         /// Select this magnitude band (needs magnitudes).
-        #[arg(long, requires = "mag_max")]
+        #[arg(long, requires = "mag_max", allow_hyphen_values = true)]
         mag_min: Option<f64>,
-        #[arg(long, requires = "mag_min")]
+        #[arg(long, requires = "mag_min", allow_hyphen_values = true)]
         mag_max: Option<f64>,
-        #[arg(long, default_value_t = 0.001)]
+        #[arg(long, default_value_t = 0.001, allow_hyphen_values = true)]
         z_min: f64,
-        #[arg(long, default_value_t = 0.3)]
+        #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
         z_max: f64,
         /// Bins over [z-min, z-max] for the observed maximum.
         #[arg(long, default_value_t = 60)]
@@ -132,9 +143,27 @@ pub enum Sub {
         #[arg(long, default_value = "out/photometry")]
         out: PathBuf,
     },
+    /// Write a synthetic flux-limited catalog (CSV `z,mag,abs_mag`) drawn from --lf
+    /// (default Schechter).
+    Synth {
+        #[arg(long, default_value_t = 20_000)]
+        n: usize,
+        #[arg(long, default_value_t = 13.34, allow_hyphen_values = true)]
+        mag_min: f64,
+        #[arg(long, default_value_t = 16.94, allow_hyphen_values = true)]
+        mag_max: f64,
+        #[arg(long, default_value_t = 0.001, allow_hyphen_values = true)]
+        z_min: f64,
+        #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
+        z_max: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Completeness boundary (Malmquist bias) of a catalog limited at --mag-limit.
     Completeness {
-        #[arg(long, default_value_t = M_LIMIT_2DFGRS)]
+        #[arg(long, default_value_t = M_LIMIT_2DFGRS, allow_hyphen_values = true)]
         mag_limit: f64,
         /// Bright end of the LF range, M_min - 5 log10 h [mag].
         #[arg(long, default_value_t = ABS_MIN_H_PAPER, allow_hyphen_values = true)]
@@ -143,7 +172,7 @@ pub enum Sub {
         #[arg(long, default_value_t = ABS_MAX_H_PAPER, allow_hyphen_values = true)]
         abs_max: f64,
         /// Also report eps(z) at these redshifts.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         z: Vec<f64>,
     },
 }
@@ -151,9 +180,9 @@ pub enum Sub {
 /// A magnitude band.
 #[derive(Debug, clap::Args)]
 pub struct BandArgs {
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mag_min: f64,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mag_max: f64,
 }
 
@@ -365,6 +394,50 @@ pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
             t += &format!("wrote {} files to {}\n", written.len(), out.display());
             let v = json!({ "n": cat.rows.len(), "bands": bands, "outputs": written });
             print(c.json, &v, t);
+        }
+        Sub::Synth {
+            n,
+            mag_min,
+            mag_max,
+            z_min,
+            z_max,
+            seed,
+            out,
+        } => {
+            let spec = SyntheticSpec {
+                lf: laws[0],
+                cosmo,
+                mag_min,
+                mag_max,
+                z_min,
+                z_max,
+                n,
+                seed,
+            };
+            voronet::output::check_writable(&out)?;
+            let cat = flux_limited_catalog(&spec)?;
+            voronet::output::write_atomic(&out, |w| {
+                writeln!(
+                    w,
+                    "# synthetic flux-limited catalog: law {}, {mag_min} <= m <= {mag_max}, \
+                     {z_min} <= z <= {z_max}, H0 = {}, h = {}, M_sun = {}, seed {seed}",
+                    laws[0].key(),
+                    cosmo.h0,
+                    cosmo.h,
+                    cosmo.msun
+                )?;
+                writeln!(w, "z,mag,abs_mag")?;
+                for g in &cat {
+                    writeln!(w, "{:.8},{:.6},{:.6}", g.z, g.mag, g.abs_mag)?;
+                }
+                Ok(())
+            })?;
+            let v = json!({ "n": cat.len(), "out": out.display().to_string() });
+            print(
+                c.json,
+                &v,
+                format!("wrote {} galaxies to {}\n", cat.len(), out.display()),
+            );
         }
         Sub::Completeness {
             mag_limit,
