@@ -307,7 +307,7 @@ fn paper_section_quick_run_writes_figures_and_numbers() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut report = voronet::paper::Report::default();
     voronet::paper::photometry::run(&ctx, &mut report).unwrap();
-    assert!(report.markdown.contains("z <= 0.0442"));
+    assert!(report.markdown.contains("up to z = 0.04418"));
     for stem in [
         "maximum_flux",
         "maximum_flux_2",

@@ -354,13 +354,17 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             ),
             f(sl.z_pos_max_mle_paper, 4),
             format!(
-                "{} / {} ({} dof) / {}",
+                "{} ({} dof) / {}",
                 f(sl.chi2.chi2, 1),
-                f(ml.chi2.chi2, 1),
                 sl.chi2.dof,
                 f(b.7, 0)
             ),
-            format!("{} / {}", f(ml.chi2.reduced, 2), f(b.8, 0)),
+            format!(
+                "{} ({} dof) / {}",
+                f(ml.chi2.chi2, 1),
+                ml.chi2.dof,
+                f(b.8, 0)
+            ),
         ]);
     }
     report.table(
@@ -371,8 +375,8 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             "theory max Schechter / M-L",
             "MLE z_pos-max ours / paper",
             "paper's MLE formula on our sample",
-            "chi2 S / M-L (dof) / paper S",
-            "reduced chi2 M-L / paper M-L chi2",
+            "chi2 Schechter ours / paper",
+            "chi2 M-L ours / paper",
         ],
         &rows,
     );

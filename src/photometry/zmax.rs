@@ -97,7 +97,7 @@ mod tests {
     #[test]
     fn paper_maximum_near_0_03_for_15_27_to_15_65() {
         // The paper: observed maximum at z = 0.03 for 15.27 <= bJ <= 15.65, h = 0.623. The
-        // Schechter band maximum from the stated inputs is 0.0336; we accept 0.03 +- 0.005 (the
+        // Schechter band maximum from the stated inputs is 0.03377; we accept 0.03 +- 0.005 (the
         // paper's quoted precision is one digit).
         let c = Cosmology::default();
         let (s, _) = Lf::paper_presets(&c).unwrap();
