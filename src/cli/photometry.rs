@@ -414,6 +414,10 @@ pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
                 n,
                 seed,
             };
+            if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+            }
             voronet::output::check_writable(&out)?;
             let cat = flux_limited_catalog(&spec)?;
             voronet::output::write_atomic(&out, |w| {
