@@ -16,42 +16,54 @@ use crate::plots::{PALETTE, Series, Style, XyPlot, save};
 use serde_json::json;
 use std::path::Path;
 
-/// The paper's three bands: (figure stem, mag_min, mag_max, z_hi, bins, paper's observed
-/// maximum, paper's MLE z_pos-max (None where not quoted), paper's chi^2 Schechter, M-L).
-const BANDS: [(&str, f64, f64, f64, usize, f64, Option<f64>, f64, f64); 3] = [
-    (
-        "maximum_flux",
-        15.27,
-        15.65,
-        0.1,
-        33,
-        0.03,
-        Some(0.033),
-        550.0,
-        503.0,
-    ),
-    (
-        "maximum_flux_2",
-        15.02,
-        15.31,
-        0.1,
-        33,
-        0.02,
-        Some(0.031),
-        256.0,
-        224.0,
-    ),
-    (
-        "maximum_flux_all",
-        13.34,
-        16.94,
-        0.2,
-        50,
-        0.029,
-        None,
-        3314.0,
-        3506.0,
-    ),
+/// One of the paper's three N(z) figures: its band, our binning, and the paper's numbers.
+struct PaperBand {
+    stem: &'static str,
+    mag_min: f64,
+    mag_max: f64,
+    z_hi: f64,
+    bins: usize,
+    observed_max: f64,
+    /// The paper's MLE z_pos-max (not quoted for the total band).
+    mle: Option<f64>,
+    chi2_schechter: f64,
+    chi2_ml: f64,
+}
+
+const BANDS: [PaperBand; 3] = [
+    PaperBand {
+        stem: "maximum_flux",
+        mag_min: 15.27,
+        mag_max: 15.65,
+        z_hi: 0.1,
+        bins: 33,
+        observed_max: 0.03,
+        mle: Some(0.033),
+        chi2_schechter: 550.0,
+        chi2_ml: 503.0,
+    },
+    PaperBand {
+        stem: "maximum_flux_2",
+        mag_min: 15.02,
+        mag_max: 15.31,
+        z_hi: 0.1,
+        bins: 33,
+        observed_max: 0.02,
+        mle: Some(0.031),
+        chi2_schechter: 256.0,
+        chi2_ml: 224.0,
+    },
+    PaperBand {
+        stem: "maximum_flux_all",
+        mag_min: 13.34,
+        mag_max: 16.94,
+        z_hi: 0.2,
+        bins: 50,
+        observed_max: 0.029,
+        mle: None,
+        chi2_schechter: 3314.0,
+        chi2_ml: 3506.0,
+    },
 ];
 
 /// The paper's quoted fluxes [L_sun/Mpc^2] of the band edges (figure captions).
@@ -85,13 +97,14 @@ pub fn photometric_figures(
     let comp = Completeness::paper_2dfgrs(cosmo);
     let z_complete = comp.z_complete(cosmo);
     let mut bands = Vec::new();
-    for &(stem, lo, hi, z_hi, bins, ..) in &BANDS {
+    for b in &BANDS {
+        let (stem, lo, hi) = (b.stem, b.mag_min, b.mag_max);
         let spec = BandSpec {
             mag_min: lo,
             mag_max: hi,
             z_lo: 0.001,
-            z_hi,
-            bins,
+            z_hi: b.z_hi,
+            bins: b.bins,
         };
         let t = band_test(rows, &[s, m], cosmo, &spec, &comp)?;
         let centers = t.hist.centers();
@@ -170,8 +183,8 @@ fn zeta_max_flux(
     written: &mut Vec<String>,
 ) -> Result<Vec<(f64, usize, f64, f64)>> {
     // bJ bins of 0.2 mag over the paper's total band; bins with < 10 galaxies are skipped.
-    let (lo, hi, w) = (13.34, 16.94, 0.2);
-    let nb = ((hi - lo) / w as f64).round() as usize;
+    let (lo, hi, w) = (13.34f64, 16.94f64, 0.2f64);
+    let nb = ((hi - lo) / w).round() as usize;
     let fac = s.zpos_factor()?;
     let mut pts = Vec::new();
     for i in 0..nb {
@@ -339,9 +352,9 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     for (t, b) in summary.bands.iter().zip(&BANDS) {
         let (sl, ml) = (&t.laws[0], &t.laws[1]);
         rows.push(vec![
-            format!("{}-{}", b.1, b.2),
+            format!("{}-{}", b.mag_min, b.mag_max),
             t.n.to_string(),
-            format!("{} / {}", f(t.z_pos_max_observed, 4), f(b.5, 3)),
+            format!("{} / {}", f(t.z_pos_max_observed, 4), f(b.observed_max, 3)),
             format!(
                 "{} / {}",
                 f(sl.z_pos_max_theory, 4),
@@ -350,20 +363,20 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             format!(
                 "{} / {}",
                 f(sl.z_pos_max_mle, 4),
-                b.6.map(|v| f(v, 3)).unwrap_or_else(|| "-".into())
+                b.mle.map(|v| f(v, 3)).unwrap_or_else(|| "-".into())
             ),
             f(sl.z_pos_max_mle_paper, 4),
             format!(
                 "{} ({} dof) / {}",
                 f(sl.chi2.chi2, 1),
                 sl.chi2.dof,
-                f(b.7, 0)
+                f(b.chi2_schechter, 0)
             ),
             format!(
                 "{} ({} dof) / {}",
                 f(ml.chi2.chi2, 1),
                 ml.chi2.dof,
-                f(b.8, 0)
+                f(b.chi2_ml, 0)
             ),
         ]);
     }

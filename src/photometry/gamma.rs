@@ -187,7 +187,7 @@ mod tests {
             (-0.19, 3.0, 0.010_161_990_185_668_805),
             (-1.19, 0.2, 3.496_369_718_624_691_4),
             (-2.5, 0.7, 0.351_182_966_089_113_55),
-            (0.1, 0.05, 2.135_414_919_690_309_3),
+            (0.1, 0.05, 2.135_414_919_690_309),
         ] {
             let a = upper_gamma(s, x).unwrap();
             assert!(((a - r) / r).abs() < 1e-13, "Gamma({s},{x}) = {a} vs {r}");
@@ -215,7 +215,7 @@ mod tests {
         // e^-x / x - E1(x) with E1(1) = 0.219383934395520 (Abramowitz & Stegun 5.1).
         for &x in &[0.1, 1.0, 7.0] {
             let a = upper_gamma(1.0, x).unwrap();
-            assert!((a / (-x as f64).exp() - 1.0).abs() < 1e-14);
+            assert!((a / (-x).exp() - 1.0).abs() < 1e-14);
         }
         let e1 = upper_gamma(0.0, 1.0).unwrap();
         assert!((e1 - 0.219_383_934_395_520_3).abs() < 1e-14);
@@ -235,7 +235,7 @@ mod tests {
         for &s in &[-1.19, -0.19, 0.3] {
             for &x in &[0.5, 0.999, 1.001, 3.0] {
                 let lhs = upper_gamma(s + 1.0, x).unwrap();
-                let rhs = s * upper_gamma(s, x).unwrap() + x.powf(s) * (-x as f64).exp();
+                let rhs = s * upper_gamma(s, x).unwrap() + x.powf(s) * (-x).exp();
                 assert!(((lhs - rhs) / lhs).abs() < 1e-13, "s={s} x={x}");
             }
         }

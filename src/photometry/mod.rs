@@ -7,6 +7,9 @@
 //! Units: D = c z / H0 [Mpc], flux [L_sun/Mpc^2], luminosity [L_sun], densities [Mpc^-3].
 //! Theory and choices: `docs/photometry.md`.
 
+// `!(a < b)` is used on purpose throughout: it also rejects NaN parameters.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod flux;
 pub mod gamma;
 pub mod input;

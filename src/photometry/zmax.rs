@@ -51,18 +51,8 @@ mod tests {
     use super::*;
 
     /// Golden-section maximum of g on [a, b] (independent of the derivative).
-    fn golden_max(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-        let r = (5f64.sqrt() - 1.0) / 2.0;
-        for _ in 0..200 {
-            let c = b - r * (b - a);
-            let d = a + r * (b - a);
-            if g(c) > g(d) {
-                b = d;
-            } else {
-                a = c;
-            }
-        }
-        0.5 * (a + b)
+    fn golden_max(g: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+        super::super::mle::golden_max(g, a, b, 1e-14)
     }
 
     #[test]
