@@ -295,6 +295,70 @@ fn cli_bad_input_is_a_clear_error() {
 }
 
 #[test]
+fn cli_synth_then_mle_and_test_end_to_end() {
+    // The photometric test without the 2dFGRS: synth writes catalogs, mle and test read them.
+    // On 4000 galaxies of 15.27..15.65 mag the band MLE must recover the band maximum of the
+    // generating Schechter law (0.03377) within 3.5 % (5 s.d. of 0.5 / sqrt(1.31 n) = 0.7 %).
+    let dir = std::env::temp_dir().join(format!("voronet-phot-e2e-{}", std::process::id()));
+    let path = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let (band, all) = (path("band.csv"), path("all.csv"));
+    let v = json(&[
+        "photometry",
+        "synth",
+        "--n",
+        "4000",
+        "--mag-min",
+        "15.27",
+        "--mag-max",
+        "15.65",
+        "--seed",
+        "4",
+        "--out",
+        &band,
+        "--json",
+    ]);
+    assert_eq!(v["n"], 4000);
+    let v = json(&[
+        "photometry",
+        "mle",
+        "--catalog",
+        &band,
+        "--mag-min",
+        "15.27",
+        "--mag-max",
+        "15.65",
+        "--json",
+    ]);
+    let zb = v["z_pos_max_schechter_band"].as_f64().unwrap();
+    assert!((zb / 0.03377 - 1.0).abs() < 0.035, "{v}");
+    json(&[
+        "photometry",
+        "synth",
+        "--n",
+        "3000",
+        "--seed",
+        "5",
+        "--out",
+        &all,
+        "--json",
+    ]);
+    let out = path("figs");
+    let v = json(&[
+        "photometry",
+        "test",
+        "--catalog",
+        &all,
+        "--out",
+        &out,
+        "--json",
+    ]);
+    assert_eq!(v["bands"].as_array().unwrap().len(), 3);
+    let out = Path::new(&out);
+    assert!(out.join("zeta_max_flux.svg").exists() && out.join("maximum_flux.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn paper_section_quick_run_writes_figures_and_numbers() {
     let dir = std::env::temp_dir().join(format!("voronet-phot-paper-{}", std::process::id()));
     let ctx = voronet::paper::PaperContext {

@@ -352,6 +352,19 @@ pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
                     zp * fac,
                     zc / zp
                 );
+                // With a band of finite width: the band model's own MLE (L* free).
+                if let (Some(lo), Some(hi)) = (mag_min, mag_max) {
+                    let band = cosmo.band(lo, hi)?;
+                    if band.f_max > band.f_min {
+                        let (zb, zmb) = mle::band_mle(lf, &cosmo, &band, &zs, (z_min, z_max))?;
+                        v[format!("z_crit_{k}_band")] = json!(zb);
+                        v[format!("z_pos_max_{k}_band")] = json!(zmb);
+                        t += &format!(
+                            "{:>9}  band model: z_crit(f_min) = {zb:.5}, z_pos-max of N(z) = {zmb:.5}\n",
+                            ""
+                        );
+                    }
+                }
             }
             print(c.json, &v, t);
         }
