@@ -111,8 +111,8 @@ fn synthetic_catalog_has_the_model_distributions() {
 #[test]
 fn band_mle_recovers_l_star_from_a_flux_limited_band() {
     // The band model's MLE of z_crit(f_min) on 4000 synthetic galaxies of 15.0..16.0 mag:
-    // within 5 % of the truth (about 5 s.d. of the single-flux estimator, 0.5/sqrt(1.31 n)
-    // = 0.7 %, widened for the band's spread in flux).
+    // within 5 % of the truth (7 s.d. of the single-flux estimator's 0.5/sqrt(1.31 n) = 0.7 %;
+    // the band's spread in flux widens the band estimator's own s.d.).
     let (c, s, _) = setup();
     let spec = SyntheticSpec {
         lf: s,

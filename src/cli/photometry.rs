@@ -389,6 +389,7 @@ pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
                         b[format!("z_pos_max_{}", l.law)] = json!(l.z_pos_max_theory);
                         b[format!("chi2_{}", l.law)] = json!(l.chi2.chi2);
                         b[format!("dof_{}", l.law)] = json!(l.chi2.dof);
+                        b[format!("chi2_reduced_{}", l.law)] = json!(l.chi2.reduced);
                         b[format!("z_pos_max_mle_{}", l.law)] = json!(l.z_pos_max_mle);
                         b[format!("z_pos_max_mle_{}_paper", l.law)] = json!(l.z_pos_max_mle_paper);
                     }
