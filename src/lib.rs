@@ -11,6 +11,7 @@ pub mod error;
 pub mod geometry;
 pub mod output;
 pub mod paper;
+pub mod photometry;
 pub mod plots;
 pub mod presets;
 pub mod seeds;

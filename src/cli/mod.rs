@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 mod common;
 mod paper;
 mod tessellate;
+mod photometry;
 
 /// voronet: exact 3D Poisson-Voronoi networks as a model for catalogs of galaxies.
 #[derive(Debug, Parser)]
@@ -24,6 +25,8 @@ pub enum Command {
     Paper(paper::PaperArgs),
     /// Exact Voronoi tessellation of Poisson or given seeds in a walled or periodic cube.
     Tessellate(tessellate::TessellateArgs),
+    /// Luminosity functions, fluxes, N(z), z_pos-max, MLEs and completeness.
+    Photometry(photometry::PhotometryArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -33,5 +36,6 @@ pub fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Paper(a) => paper::run(a, progress),
         Command::Tessellate(a) => tessellate::run(a, progress),
+        Command::Photometry(a) => photometry::run(a),
     }
 }

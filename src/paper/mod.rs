@@ -5,6 +5,7 @@
 //! figures and tables under the output directory, and appends its part of the report.
 
 mod engine;
+pub mod photometry;
 
 use crate::error::{Error, Result};
 use std::fmt::Write as _;
@@ -78,10 +79,16 @@ pub struct Section {
 
 /// The sections, in report order. Each capability appends its own entry.
 pub fn sections() -> Vec<Section> {
-    vec![Section {
-        key: "engine",
-        run: engine::run,
-    }]
+    vec![
+        Section {
+            key: "engine",
+            run: engine::run,
+        },
+        Section {
+            key: "photometry",
+            run: photometry::run,
+        },
+    ]
 }
 
 /// Runs every section and writes `report.md`, `numbers.json` and `manifest.json`.
