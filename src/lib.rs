@@ -6,6 +6,7 @@
 //! shared faces), then the sections, lattice, photometry, statistics, sampling, correlation,
 //! catalogs and plots. Only `output`, `paper`, catalogs and plots touch files.
 
+pub mod catalog;
 pub mod error;
 pub mod output;
 pub mod paper;

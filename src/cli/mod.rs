@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod catalog;
 mod paper;
 
 /// voronet: exact 3D Poisson-Voronoi networks as a model for catalogs of galaxies.
@@ -20,6 +21,8 @@ pub struct Cli {
 pub enum Command {
     /// Reproduce the paper's figures and tables into an output directory (default out/paper).
     Paper(paper::PaperArgs),
+    /// Read, summarise, map and convert real galaxy catalogs.
+    Catalog(catalog::CatalogArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -28,5 +31,6 @@ pub fn main() -> anyhow::Result<()> {
     let progress = !cli.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
     match cli.command {
         Command::Paper(a) => paper::run(a, progress),
+        Command::Catalog(a) => catalog::run(a),
     }
 }

@@ -5,6 +5,8 @@
 //! `<stem>.svg`, each written atomically. [`XyPlot`] covers the common case of curves, points,
 //! error bars and step histograms on linear or log axes.
 
+pub mod sky;
+
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -201,14 +203,16 @@ macro_rules! draw_xy {
             .map_err(|e| e.to_string())?;
         let (_, (y0, y1)) = $self.ranges();
         for (x, label) in &$self.vlines {
-            $chart
+            let anno = $chart
                 .draw_series(LineSeries::new(
                     vec![(*x, y0), (*x, y1)],
                     BLACK.mix(0.6).stroke_width(1),
                 ))
-                .map_err(|e| e.to_string())?
-                .label(label.as_str())
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+                .map_err(|e| e.to_string())?;
+            if !label.is_empty() {
+                anno.label(label.as_str())
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+            }
         }
         for s in &$self.series {
             let c = s.color;

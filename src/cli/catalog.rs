@@ -1,0 +1,441 @@
+//! `voronet catalog info|map|cone|latitude|convert FILE --format F`: real catalogs read, summarised,
+//! drawn and written.
+
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use voronet::catalog::{self, Axes, Catalog, Cosmology, Format, ReadOptions, Summary};
+use voronet::plots::{self, sky};
+
+/// Arguments of `voronet catalog`.
+#[derive(Debug, clap::Args)]
+pub struct CatalogArgs {
+    #[command(subcommand)]
+    pub command: CatalogCommand,
+}
+
+/// The catalog subcommands.
+#[derive(Debug, clap::Subcommand)]
+pub enum CatalogCommand {
+    /// Counts, rejects by reason, ranges and N(z) quantiles.
+    Info(InfoArgs),
+    /// Hammer-Aitoff sky map in galactic coordinates (PNG + SVG).
+    Map(MapArgs),
+    /// Cone diagram: redshift against RA in a declination slice (PNG + SVG).
+    Cone(ConeArgs),
+    /// Counts versus galactic latitude in strips with the isotropic expectation, and the
+    /// Zone-of-Avoidance deficit (PNG + SVG).
+    Latitude(LatitudeArgs),
+    /// Writes the catalog as CSV or FITS (by the output's extension).
+    Convert(ConvertArgs),
+}
+
+/// How to read the input file (shared by every catalog subcommand).
+#[derive(Debug, clap::Args)]
+pub struct ReadArgs {
+    /// The catalog file.
+    pub file: PathBuf,
+    /// Input format: 2dfgrs, rc3, 2mrs-ned, zcat, zcat-randoms, csv.
+    #[arg(long, short = 'f')]
+    pub format: String,
+    /// Count and skip malformed lines (by reason) instead of stopping at the first.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Hubble constant for distances D = c z / H0 [km/s/Mpc].
+    #[arg(long, default_value_t = 62.3)]
+    pub h0: f64,
+    /// Absolute magnitude of the Sun in the catalog's band, for fluxes.
+    #[arg(long, default_value_t = 5.33)]
+    pub m_sun: f64,
+    /// 2dFGRS: minimum redshift quality kept.
+    #[arg(long, default_value_t = 3)]
+    pub min_quality: i64,
+    /// Keep only galaxies with z >= this.
+    #[arg(long)]
+    pub z_min: Option<f64>,
+    /// Keep only galaxies with z <= this.
+    #[arg(long)]
+    pub z_max: Option<f64>,
+    /// Print a JSON summary on standard output instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl ReadArgs {
+    fn load(&self) -> anyhow::Result<Catalog> {
+        let format: Format = self.format.parse()?;
+        let opts = ReadOptions {
+            skip_bad: self.skip_bad,
+            cosmology: Cosmology::with_h0(self.h0)?,
+            m_sun: self.m_sun,
+            min_quality: self.min_quality,
+        };
+        let mut cat = catalog::read(&self.file, format, &opts)?;
+        cat.select_z(self.z_min, self.z_max);
+        Ok(cat)
+    }
+
+    fn label(&self) -> String {
+        self.file
+            .file_name()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| self.file.display().to_string())
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct InfoArgs {
+    #[command(flatten)]
+    pub read: ReadArgs,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MapArgs {
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// Output stem: writes STEM.png and STEM.svg.
+    #[arg(long, default_value = "out/catalog/map")]
+    pub out: PathBuf,
+    /// Map equatorial (RA, Dec) instead of galactic (l, b) coordinates.
+    #[arg(long)]
+    pub equatorial: bool,
+    /// Figure title (default: from the file name).
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ConeArgs {
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// Output stem: writes STEM.png and STEM.svg.
+    #[arg(long, default_value = "out/catalog/cone")]
+    pub out: PathBuf,
+    /// Wedge start in RA [deg] (a wedge across RA = 0 has ra-min > ra-max).
+    #[arg(long, default_value_t = 0.0)]
+    pub ra_min: f64,
+    /// Wedge end in RA [deg]; ra-min = ra-max draws the full circle.
+    #[arg(long, default_value_t = 360.0)]
+    pub ra_max: f64,
+    /// Declination slice [deg].
+    #[arg(long, default_value_t = -90.0, allow_hyphen_values = true)]
+    pub dec_min: f64,
+    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+    pub dec_max: f64,
+    /// Outer redshift of the diagram (default: the sample's 99th percentile).
+    #[arg(long)]
+    pub cone_z: Option<f64>,
+    /// Figure title (default: from the file name).
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct LatitudeArgs {
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// Output stem: writes STEM.png and STEM.svg.
+    #[arg(long, default_value = "out/catalog/latitude")]
+    pub out: PathBuf,
+    /// Strip width in latitude [deg] (must divide 180).
+    #[arg(long, default_value_t = 6.0)]
+    pub strip: f64,
+    /// Half-width of the band whose deficit is measured [deg].
+    #[arg(long, default_value_t = 10.0)]
+    pub b_cut: f64,
+    /// The isotropic expectation is normalised on |b| >= this [deg].
+    #[arg(long, default_value_t = 20.0)]
+    pub norm_b: f64,
+    /// Figure title (default: from the file name).
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// Output file: .fits/.fit/.fts writes a FITS binary table, anything else CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Observer position for Cartesian positions, "x,y,z" in Mpc.
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub observer: String,
+    /// Axes of the Cartesian positions: equatorial or galactic.
+    #[arg(long, default_value = "equatorial")]
+    pub axes: String,
+}
+
+/// Runs a catalog subcommand.
+pub fn run(a: CatalogArgs) -> anyhow::Result<()> {
+    match a.command {
+        CatalogCommand::Info(a) => info(a),
+        CatalogCommand::Map(a) => map(a),
+        CatalogCommand::Cone(a) => cone(a),
+        CatalogCommand::Latitude(a) => latitude(a),
+        CatalogCommand::Convert(a) => convert(a),
+    }
+}
+
+fn prepare_out(stem: &Path) -> anyhow::Result<()> {
+    if let Some(dir) = stem.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    voronet::output::check_writable(&stem.with_extension("png"))?;
+    Ok(())
+}
+
+fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn reasons(m: &std::collections::BTreeMap<String, usize>) -> String {
+    if m.is_empty() {
+        return "none".into();
+    }
+    m.iter()
+        .map(|(k, v)| format!("{v} {k}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into())
+}
+
+fn info(a: InfoArgs) -> anyhow::Result<()> {
+    let cat = a.read.load()?;
+    let s = Summary::of(&cat);
+    if a.read.json {
+        return print_json(&serde_json::to_value(&s)?);
+    }
+    println!("{} ({})", s.source, s.format);
+    println!(
+        "data lines {}, rows {}, rejected {}",
+        s.report.lines, s.rows, s.rejected
+    );
+    println!("  malformed (skipped): {}", reasons(&s.report.malformed));
+    println!("  excluded: {}", reasons(&s.report.excluded));
+    println!(
+        "rows with z {}: z_min {}, z_median {}, z_mean {}, z_max {}",
+        s.with_z,
+        fmt_opt(s.z_min),
+        fmt_opt(s.z_median),
+        fmt_opt(s.z_mean),
+        fmt_opt(s.z_max)
+    );
+    let q: Vec<String> = s
+        .z_quantiles
+        .iter()
+        .map(|(p, z)| format!("{}%: {z:.5}", (p * 100.0).round()))
+        .collect();
+    println!("N(z) quantiles: {}", q.join(", "));
+    if let (Some(d0), Some(d1)) = (s.d_min_mpc, s.d_max_mpc) {
+        println!(
+            "distance range {d0:.2} .. {d1:.2} Mpc (D = c z / H0, H0 = {})",
+            s.h0_km_s_mpc
+        );
+    }
+    let r = |v: Option<(f64, f64)>| {
+        v.map(|(a, b)| format!("{a:.4} .. {b:.4}"))
+            .unwrap_or_else(|| "-".into())
+    };
+    println!(
+        "RA {} deg, Dec {} deg, b {} deg, mag {}",
+        r(s.ra_range),
+        r(s.dec_range),
+        r(s.b_range),
+        r(s.mag_range)
+    );
+    Ok(())
+}
+
+fn map(a: MapArgs) -> anyhow::Result<()> {
+    prepare_out(&a.out)?;
+    let cat = a.read.load()?;
+    let title = a.title.clone().unwrap_or_else(|| {
+        format!(
+            "{}: {} galaxies, {} coordinates",
+            a.read.label(),
+            cat.galaxies.len(),
+            if a.equatorial {
+                "equatorial"
+            } else {
+                "galactic"
+            }
+        )
+    });
+    let m = sky::catalog_map(&cat, &title, !a.equatorial);
+    let files = plots::save(&m, &a.out, 1100, 640)?;
+    let v = serde_json::json!({
+        "rows": cat.galaxies.len(),
+        "rejected": cat.report.rejected(),
+        "outputs": files,
+    });
+    if a.read.json {
+        print_json(&v)
+    } else {
+        eprintln!(
+            "mapped {} galaxies; wrote {}",
+            cat.galaxies.len(),
+            files[0].display()
+        );
+        Ok(())
+    }
+}
+
+fn cone(a: ConeArgs) -> anyhow::Result<()> {
+    prepare_out(&a.out)?;
+    let cat = a.read.load()?;
+    let z_max = match a.cone_z {
+        Some(z) => z,
+        None => Summary::of(&cat)
+            .z_quantiles
+            .iter()
+            .find(|(p, _)| (*p - 0.99).abs() < 1e-9)
+            .map(|(_, z)| *z)
+            .ok_or_else(|| anyhow::anyhow!("no redshifts to draw a cone diagram"))?,
+    };
+    let title = a
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{}: cone diagram", a.read.label()));
+    let c = sky::catalog_cone(
+        &cat,
+        &title,
+        (a.ra_min, a.ra_max),
+        (a.dec_min, a.dec_max),
+        z_max,
+    );
+    let n = c.points[0].ra_z.len();
+    let (w, h) = c.size_for_width(1000);
+    let files = plots::save(&c, &a.out, w, h)?;
+    let v = serde_json::json!({
+        "rows": cat.galaxies.len(),
+        "rejected": cat.report.rejected(),
+        "in_cone": n,
+        "z_max": z_max,
+        "outputs": files,
+    });
+    if a.read.json {
+        print_json(&v)
+    } else {
+        eprintln!(
+            "{n} of {} galaxies in the cone; wrote {}",
+            cat.galaxies.len(),
+            files[0].display()
+        );
+        Ok(())
+    }
+}
+
+fn latitude(a: LatitudeArgs) -> anyhow::Result<()> {
+    prepare_out(&a.out)?;
+    let cat = a.read.load()?;
+    let bs: Vec<f64> = cat.galaxies.iter().map(|g| g.b).collect();
+    let h = catalog::LatitudeHistogram::new(&bs, a.strip, a.norm_b)?;
+    let z = catalog::ZoneOfAvoidance::measure(&bs, a.b_cut, a.norm_b)?;
+    let title = a.title.clone().unwrap_or_else(|| {
+        format!(
+            "{}: {} galaxies in {}° latitude strips",
+            a.read.label(),
+            bs.len(),
+            a.strip
+        )
+    });
+    let files = plots::save(
+        &sky::catalog_latitude(&h, &title, a.b_cut),
+        &a.out,
+        1000,
+        600,
+    )?;
+    let v = serde_json::json!({
+        "rows": cat.galaxies.len(),
+        "rejected": cat.report.rejected(),
+        "histogram": h,
+        "zone_of_avoidance": z,
+        "outputs": files,
+    });
+    if a.read.json {
+        return print_json(&v);
+    }
+    println!(
+        "|b| < {} deg: observed {}, isotropic expectation {:.1} (normalised on |b| >= {} deg): deficit {:.3} +- {:.3}",
+        z.b_cut_deg, z.observed, z.expected, z.norm_abs_b, z.deficit, z.deficit_sigma
+    );
+    println!("strip [deg]      N   paper N_i   isotropic");
+    for i in 0..h.counts.len() {
+        println!(
+            "{:>4} .. {:>4} {:>6} {:>11.1} {:>11.1}",
+            h.edges[i],
+            h.edges[i + 1],
+            h.counts[i],
+            h.expected_paper[i],
+            h.expected_high_lat[i]
+        );
+    }
+    eprintln!("wrote {}", files[0].display());
+    Ok(())
+}
+
+fn parse_observer(s: &str) -> anyhow::Result<[f64; 3]> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| voronet::Error::param("observer", s, "expected x,y,z in Mpc"))?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => {
+            Err(voronet::Error::param("observer", s, "expected three finite numbers x,y,z").into())
+        }
+    }
+}
+
+fn convert(a: ConvertArgs) -> anyhow::Result<()> {
+    let observer = parse_observer(&a.observer)?;
+    let axes = match a.axes.to_ascii_lowercase().as_str() {
+        "equatorial" => Axes::Equatorial,
+        "galactic" => Axes::Galactic,
+        other => {
+            return Err(
+                voronet::Error::param("axes", other, "expected equatorial or galactic").into(),
+            );
+        }
+    };
+    if let Some(dir) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    voronet::output::check_writable(&a.out)?;
+    let mut cat = a.read.load()?;
+    let cosmology = cat.cosmology;
+    cat.set_geometry(cosmology, observer, axes);
+    let extra = vec![
+        ("command".to_string(), "voronet catalog convert".to_string()),
+        ("input".to_string(), a.read.file.display().to_string()),
+        ("rejected".to_string(), cat.report.rejected().to_string()),
+        (
+            "z_range_selected".to_string(),
+            match (a.read.z_min, a.read.z_max) {
+                (None, None) => "all".to_string(),
+                (lo, hi) => format!(
+                    "{} <= z <= {}",
+                    lo.map_or("-inf".into(), |v| v.to_string()),
+                    hi.map_or("inf".into(), |v| v.to_string())
+                ),
+            },
+        ),
+    ];
+    catalog::writers::write_by_extension(&cat, &a.out, &extra)?;
+    let v = serde_json::json!({
+        "rows": cat.galaxies.len(),
+        "rejected": cat.report.rejected(),
+        "output": a.out,
+    });
+    if a.read.json {
+        print_json(&v)
+    } else {
+        eprintln!("wrote {} rows to {}", cat.galaxies.len(), a.out.display());
+        Ok(())
+    }
+}
