@@ -14,7 +14,7 @@ pub mod writers;
 
 pub use coords::{Axes, Cosmology};
 pub use readers::{Format, ReadOptions, read};
-pub use stats::{LatitudeHistogram, Summary, ZoneOfAvoidance};
+pub use stats::{BandRatio, LatitudeHistogram, Summary, ZoneOfAvoidance, band_profile};
 
 use std::collections::BTreeMap;
 

@@ -171,6 +171,8 @@ pub struct ZoneOfAvoidance {
     pub sky_fraction: f64,
     /// Fraction of the catalog found there.
     pub catalog_fraction: f64,
+    /// Smallest |b| of any galaxy (deg): a sharp survey edge shows as a large value.
+    pub min_abs_b: Option<f64>,
 }
 
 impl ZoneOfAvoidance {
@@ -204,8 +206,57 @@ impl ZoneOfAvoidance {
             deficit_sigma: sigma,
             sky_fraction: b_cut.to_radians().sin(),
             catalog_fraction: obs as f64 / bs.len().max(1) as f64,
+            min_abs_b: bs.iter().map(|b| b.abs()).min_by(f64::total_cmp),
         })
     }
+}
+
+/// Observed against isotropic counts in one band a <= |b| < c of galactic latitude.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BandRatio {
+    pub abs_b_min: f64,
+    pub abs_b_max: f64,
+    pub observed: usize,
+    /// N(|b| >= b0) * Omega(band) / Omega(|b| >= b0).
+    pub expected: f64,
+    /// observed / expected.
+    pub ratio: f64,
+}
+
+/// The profile of observed/isotropic counts in bands of |b| between consecutive `edges`
+/// (deg), normalised on |b| >= `norm_abs_b` like [`ZoneOfAvoidance`].
+pub fn band_profile(bs: &[f64], edges: &[f64], norm_abs_b: f64) -> Result<Vec<BandRatio>> {
+    let hi = bs.iter().filter(|b| b.abs() >= norm_abs_b).count() as f64;
+    if hi == 0.0 {
+        return Err(Error::Input(format!(
+            "no galaxies at |b| >= {norm_abs_b} deg to normalise the isotropic expectation"
+        )));
+    }
+    let omega_hi = 2.0 * strip_solid_angle(norm_abs_b, 90.0);
+    edges
+        .windows(2)
+        .map(|w| {
+            if !(0.0 <= w[0] && w[0] < w[1] && w[1] <= 90.0) {
+                return Err(Error::param(
+                    "band edges",
+                    format!("{} .. {}", w[0], w[1]),
+                    "need 0 <= a < c <= 90, increasing",
+                ));
+            }
+            let observed = bs
+                .iter()
+                .filter(|b| (w[0]..w[1]).contains(&b.abs()))
+                .count();
+            let expected = hi * 2.0 * strip_solid_angle(w[0], w[1]) / omega_hi;
+            Ok(BandRatio {
+                abs_b_min: w[0],
+                abs_b_max: w[1],
+                observed,
+                expected,
+                ratio: observed as f64 / expected,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -252,6 +303,15 @@ mod tests {
         assert!(LatitudeHistogram::new(&bs, 7.0, 20.0).is_err());
         assert!(LatitudeHistogram::new(&bs, 0.0, 20.0).is_err());
         assert!(ZoneOfAvoidance::measure(&[0.0], 10.0, 20.0).is_err());
+        assert_eq!(z.min_abs_b, Some(25.0));
+        let p = band_profile(&bs, &[0.0, 10.0, 20.0, 90.0], 20.0).unwrap();
+        assert_eq!(
+            p.iter().map(|r| r.observed).collect::<Vec<_>>(),
+            vec![0, 0, 4]
+        );
+        // All four galaxies are at |b| >= 20: the last band's ratio is exactly 1.
+        assert!((p[2].ratio - 1.0).abs() < 1e-12);
+        assert!(band_profile(&bs, &[10.0, 5.0], 20.0).is_err());
     }
 
     #[test]

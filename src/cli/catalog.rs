@@ -335,12 +335,25 @@ fn latitude(a: LatitudeArgs) -> anyhow::Result<()> {
     let bs: Vec<f64> = cat.galaxies.iter().map(|g| g.b).collect();
     let h = catalog::LatitudeHistogram::new(&bs, a.strip, a.norm_b)?;
     let z = catalog::ZoneOfAvoidance::measure(&bs, a.b_cut, a.norm_b)?;
+    let mut edges: Vec<f64> = (0..=8).map(|i| i as f64 * 2.5).collect();
+    edges.retain(|e| *e <= a.norm_b);
+    let profile = catalog::band_profile(&bs, &edges, a.norm_b)?;
+    // The inner Galaxy (|l| < 30 deg), where surveys usually cut deeper in latitude.
+    let inner_min_abs_b = cat
+        .galaxies
+        .iter()
+        .filter(|g| !(30.0..=330.0).contains(&g.l))
+        .map(|g| g.b.abs())
+        .min_by(f64::total_cmp);
     let title = a.title.clone().unwrap_or_else(|| {
         format!(
-            "{}: {} galaxies in {}° latitude strips",
+            "{}: {} galaxies in {}° strips; |b| < {}°: {:.0} ± {:.0} % below isotropic",
             a.read.label(),
             bs.len(),
-            a.strip
+            a.strip,
+            z.b_cut_deg,
+            100.0 * z.deficit,
+            100.0 * z.deficit_sigma
         )
     });
     let files = plots::save(
@@ -354,6 +367,8 @@ fn latitude(a: LatitudeArgs) -> anyhow::Result<()> {
         "rejected": cat.report.rejected(),
         "histogram": h,
         "zone_of_avoidance": z,
+        "band_profile": profile,
+        "inner_galaxy_min_abs_b": inner_min_abs_b,
         "outputs": files,
     });
     if a.read.json {
@@ -363,6 +378,18 @@ fn latitude(a: LatitudeArgs) -> anyhow::Result<()> {
         "|b| < {} deg: observed {}, isotropic expectation {:.1} (normalised on |b| >= {} deg): deficit {:.3} +- {:.3}",
         z.b_cut_deg, z.observed, z.expected, z.norm_abs_b, z.deficit, z.deficit_sigma
     );
+    println!(
+        "smallest |b|: {} deg overall, {} deg in the inner Galaxy (|l| < 30 deg)",
+        fmt_opt(z.min_abs_b),
+        fmt_opt(inner_min_abs_b)
+    );
+    println!("band of |b| [deg]   observed  isotropic  ratio");
+    for r in &profile {
+        println!(
+            "{:>6} .. {:>5} {:>10} {:>10.1} {:>6.3}",
+            r.abs_b_min, r.abs_b_max, r.observed, r.expected, r.ratio
+        );
+    }
     println!("strip [deg]      N   paper N_i   isotropic");
     for i in 0..h.counts.len() {
         println!(

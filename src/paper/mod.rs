@@ -4,6 +4,8 @@
 //! Each capability contributes one [`Section`]: a function that runs its experiments, writes its
 //! figures and tables under the output directory, and appends its part of the report.
 
+mod catalog;
+
 use crate::error::{Error, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -76,7 +78,10 @@ pub struct Section {
 
 /// The sections, in report order. Each capability appends its own entry.
 pub fn sections() -> Vec<Section> {
-    vec![]
+    vec![Section {
+        key: "catalog",
+        run: catalog::run,
+    }]
 }
 
 /// Runs every section and writes `report.md`, `numbers.json` and `manifest.json`.
