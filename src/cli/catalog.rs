@@ -229,10 +229,17 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
         .iter()
         .map(|(p, z)| format!("{}%: {z:.5}", (p * 100.0).round()))
         .collect();
-    println!("N(z) quantiles: {}", q.join(", "));
+    println!(
+        "N(z) quantiles: {}",
+        if q.is_empty() {
+            "none (no redshifts)".to_string()
+        } else {
+            q.join(", ")
+        }
+    );
     if let (Some(d0), Some(d1)) = (s.d_min_mpc, s.d_max_mpc) {
         println!(
-            "distance range {d0:.2} .. {d1:.2} Mpc (D = c z / H0, H0 = {})",
+            "D(z_min) .. D(z_max) = {d0:.2} .. {d1:.2} Mpc (D = c z / H0, H0 = {})",
             s.h0_km_s_mpc
         );
     }

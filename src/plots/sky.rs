@@ -118,8 +118,9 @@ impl SkyMap {
         }
         let mut lat = -90.0 + db;
         while lat < 90.0 - 1e-9 {
-            let p: Vec<(f64, f64)> = (0..=360)
-                .map(|i| (self.center_lon - 180.0 + i as f64 * 0.999_999, lat))
+            // Sampled every 4 deg: short segments of near-horizontal lines rasterise dotted.
+            let p: Vec<(f64, f64)> = (0..=90)
+                .map(|i| (self.center_lon - 180.0 + i as f64 * 3.999_999, lat))
                 .collect();
             for run in self.runs(&p) {
                 chart
@@ -163,14 +164,7 @@ impl SkyMap {
                     .map_err(|e| e.to_string())?
             } else {
                 chart
-                    .draw_series(pts.map(|p| Pixel::new(p, color.filled())))
-                    .map_err(|e| e.to_string())?;
-                chart
-                    .draw_series(
-                        set.lon_lat
-                            .iter()
-                            .map(|&(l, b)| Circle::new(self.project(l, b), r, color.filled())),
-                    )
+                    .draw_series(pts.map(|p| Circle::new(p, r, color.filled())))
                     .map_err(|e| e.to_string())?
             };
             if !set.label.is_empty() {
@@ -204,11 +198,11 @@ impl SkyMap {
                         -179.999
                     };
                 let (x, y) = self.project(edge, lat);
-                let text = format!("{:+}°", lat.round() as i64);
+                let text = format!("{} {:+}°", self.lat_name, lat.round() as i64);
                 chart
                     .draw_series(std::iter::once(Text::new(
                         text,
-                        (x - 0.32, y + 0.05),
+                        (x - 0.45, y + 0.05),
                         style.clone(),
                     )))
                     .map_err(|e| e.to_string())?;
