@@ -189,6 +189,16 @@ fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Ends a command: the JSON summary on stdout with `--json`, else `message` on stderr.
+fn finish(json: bool, v: serde_json::Value, message: String) -> anyhow::Result<()> {
+    if json {
+        print_json(&v)
+    } else {
+        eprintln!("{message}");
+        Ok(())
+    }
+}
+
 fn reasons(m: &std::collections::BTreeMap<String, usize>) -> String {
     if m.is_empty() {
         return "none".into();
@@ -279,16 +289,12 @@ fn map(a: MapArgs) -> anyhow::Result<()> {
         "rejected": cat.report.rejected(),
         "outputs": files,
     });
-    if a.read.json {
-        print_json(&v)
-    } else {
-        eprintln!(
-            "mapped {} galaxies; wrote {}",
-            cat.galaxies.len(),
-            files[0].display()
-        );
-        Ok(())
-    }
+    let msg = format!(
+        "mapped {} galaxies; wrote {}",
+        cat.galaxies.len(),
+        files[0].display()
+    );
+    finish(a.read.json, v, msg)
 }
 
 fn cone(a: ConeArgs) -> anyhow::Result<()> {
@@ -324,16 +330,12 @@ fn cone(a: ConeArgs) -> anyhow::Result<()> {
         "z_max": z_max,
         "outputs": files,
     });
-    if a.read.json {
-        print_json(&v)
-    } else {
-        eprintln!(
-            "{n} of {} galaxies in the cone; wrote {}",
-            cat.galaxies.len(),
-            files[0].display()
-        );
-        Ok(())
-    }
+    let msg = format!(
+        "{n} of {} galaxies in the cone; wrote {}",
+        cat.galaxies.len(),
+        files[0].display()
+    );
+    finish(a.read.json, v, msg)
 }
 
 fn latitude(a: LatitudeArgs) -> anyhow::Result<()> {
@@ -466,10 +468,6 @@ fn convert(a: ConvertArgs) -> anyhow::Result<()> {
         "rejected": cat.report.rejected(),
         "output": a.out,
     });
-    if a.read.json {
-        print_json(&v)
-    } else {
-        eprintln!("wrote {} rows to {}", cat.galaxies.len(), a.out.display());
-        Ok(())
-    }
+    let msg = format!("wrote {} rows to {}", cat.galaxies.len(), a.out.display());
+    finish(a.read.json, v, msg)
 }

@@ -6,7 +6,77 @@
 use super::{FONT, PALETTE, Plot, Series, Style, XyPlot};
 use crate::catalog::coords::{hammer_aitoff, wrap180};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+
+/// The chart type every sky figure draws on: plain f64 x/y plot coordinates.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Splits a figure into the title strip, the drawing area and a one-line note strip.
+fn frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), String> {
+    let (title_area, rest) = root.split_vertically(40);
+    title_area
+        .titled(title, (FONT, 20))
+        .map_err(|e| e.to_string())?;
+    let h_px = rest.dim_in_pixel().1;
+    Ok(rest.split_vertically(h_px.saturating_sub(30)))
+}
+
+/// Writes the note line under a figure.
+fn draw_note<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    note: String,
+) -> Result<(), String> {
+    area.draw(&Text::new(note, (12, 6), (FONT, 13).into_font()))
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Draws projected points (single pixels for size <= 1, else filled circles) with a legend
+/// entry when `label` is not empty.
+fn draw_points<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    pts: Vec<(f64, f64)>,
+    size: u32,
+    color: RGBColor,
+    label: &str,
+) -> Result<(), String> {
+    let a = if size <= 1 {
+        chart
+            .draw_series(pts.into_iter().map(|p| Pixel::new(p, color.filled())))
+            .map_err(|e| e.to_string())?
+    } else {
+        chart
+            .draw_series(
+                pts.into_iter()
+                    .map(|p| Circle::new(p, size, color.filled())),
+            )
+            .map_err(|e| e.to_string())?
+    };
+    if !label.is_empty() {
+        a.label(label)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+    }
+    Ok(())
+}
+
+/// Draws the legend box at `pos`.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    pos: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(pos)
+        .draw()
+        .map_err(|e| e.to_string())
+}
 
 /// A set of points on the sphere, (lon, lat) in degrees.
 #[derive(Debug, Clone)]
@@ -90,12 +160,7 @@ impl SkyMap {
 
     fn draw_map<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let s2 = std::f64::consts::SQRT_2;
-        let (title_area, rest) = root.split_vertically(40);
-        title_area
-            .titled(&self.title, (FONT, 20))
-            .map_err(|e| e.to_string())?;
-        let h_px = rest.dim_in_pixel().1;
-        let (map_area, note_area) = rest.split_vertically(h_px.saturating_sub(30));
+        let (map_area, note_area) = frame(root, &self.title)?;
         let mut chart = ChartBuilder::on(&map_area)
             .margin(10)
             .build_cartesian_2d(-2.0 * s2 * 1.04..2.0 * s2 * 1.04, -s2 * 1.06..s2 * 1.06)
@@ -155,22 +220,12 @@ impl SkyMap {
             }
         }
         for set in &self.points {
-            let color = set.color;
-            let r = set.size.max(1);
-            let pts = set.lon_lat.iter().map(|&(l, b)| self.project(l, b));
-            let a = if r <= 1 {
-                chart
-                    .draw_series(pts.map(|p| Pixel::new(p, color.filled())))
-                    .map_err(|e| e.to_string())?
-            } else {
-                chart
-                    .draw_series(pts.map(|p| Circle::new(p, r, color.filled())))
-                    .map_err(|e| e.to_string())?
-            };
-            if !set.label.is_empty() {
-                a.label(set.label.as_str())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
-            }
+            let pts = set
+                .lon_lat
+                .iter()
+                .map(|&(l, b)| self.project(l, b))
+                .collect();
+            draw_points(&mut chart, pts, set.size, set.color, &set.label)?;
         }
         // Labels: longitudes along the equator, latitudes along the left edge.
         let style = (FONT, 14).into_font().color(&BLACK);
@@ -210,14 +265,7 @@ impl SkyMap {
             lat += db;
         }
         if !self.points.is_empty() || !self.curves.is_empty() {
-            chart
-                .configure_series_labels()
-                .label_font((FONT, 14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(|e| e.to_string())?;
+            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         let dir = if self.lon_increases_left {
             "left"
@@ -228,9 +276,7 @@ impl SkyMap {
             "Hammer-Aitoff equal-area projection; {} increases to the {dir}, {} = 0 at the centre line; graticule {}° x {}°. {}",
             self.lon_name, self.lat_name, self.graticule.0, self.graticule.1, self.note
         );
-        note_area
-            .draw(&Text::new(note, (12, 6), (FONT, 13).into_font()))
-            .map_err(|e| e.to_string())?;
+        draw_note(&note_area, note)?;
         Ok(())
     }
 }
@@ -330,12 +376,7 @@ impl Plot for ConeDiagram {
         if !(self.z_max > 0.0 && self.z_max.is_finite()) {
             return Err(format!("cone diagram needs z_max > 0, got {}", self.z_max));
         }
-        let (title_area, rest) = root.split_vertically(40);
-        title_area
-            .titled(&self.title, (FONT, 20))
-            .map_err(|e| e.to_string())?;
-        let h_px = rest.dim_in_pixel().1;
-        let (area, note_area) = rest.split_vertically(h_px.saturating_sub(30));
+        let (area, note_area) = frame(root, &self.title)?;
         let ((x0, x1), (y0, y1)) = self.bounds();
         let mut chart = ChartBuilder::on(&area)
             .margin(10)
@@ -411,47 +452,22 @@ impl Plot for ConeDiagram {
             }
         }
         for set in &self.points {
-            let color = set.color;
-            let pts: Vec<(f64, f64)> = set
+            let pts = set
                 .ra_z
                 .iter()
                 .filter(|&&(ra, z)| self.contains_ra(ra) && (0.0..=self.z_max).contains(&z))
                 .map(|&(ra, z)| self.project(ra, z))
                 .collect();
-            let a = if set.size <= 1 {
-                chart
-                    .draw_series(pts.into_iter().map(|p| Pixel::new(p, color.filled())))
-                    .map_err(|e| e.to_string())?
-            } else {
-                chart
-                    .draw_series(
-                        pts.into_iter()
-                            .map(|p| Circle::new(p, set.size, color.filled())),
-                    )
-                    .map_err(|e| e.to_string())?
-            };
-            if !set.label.is_empty() {
-                a.label(set.label.as_str())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
-            }
+            draw_points(&mut chart, pts, set.size, set.color, &set.label)?;
         }
         if !self.points.is_empty() {
-            chart
-                .configure_series_labels()
-                .label_font((FONT, 14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::LowerRight)
-                .draw()
-                .map_err(|e| e.to_string())?;
+            draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         }
         let note = format!(
             "Polar angle: RA (deg, J2000, growing counter-clockwise); radius: redshift z. {}",
             self.note
         );
-        note_area
-            .draw(&Text::new(note, (12, 6), (FONT, 13).into_font()))
-            .map_err(|e| e.to_string())?;
+        draw_note(&note_area, note)?;
         Ok(())
     }
 }
