@@ -175,7 +175,7 @@ pub fn hammer_aitoff(lon_deg: f64, lat_deg: f64) -> (f64, f64) {
 /// x^2/8 + y^2/2 <= 1.
 pub fn hammer_aitoff_inverse(x: f64, y: f64) -> Option<(f64, f64)> {
     let e = x * x / 8.0 + y * y / 2.0;
-    if !(e <= 1.0 + 1e-12) {
+    if e.is_nan() || e > 1.0 + 1e-12 {
         return None;
     }
     let zz = (1.0 - x * x / 16.0 - y * y / 4.0).max(0.0);
@@ -359,12 +359,12 @@ mod tests {
             for j in 0..n {
                 let x = -2.0 * std::f64::consts::SQRT_2 * (1.0 - 2.0 * (i as f64 + 0.5) / n as f64);
                 let y = -std::f64::consts::SQRT_2 * (1.0 - 2.0 * (j as f64 + 0.5) / n as f64);
-                if let Some((_, b)) = hammer_aitoff_inverse(x, y) {
-                    if x * x / 8.0 + y * y / 2.0 <= 1.0 {
-                        inside += 1;
-                        if b.abs() < 10.0 {
-                            band += 1;
-                        }
+                if let Some((_, b)) = hammer_aitoff_inverse(x, y)
+                    && x * x / 8.0 + y * y / 2.0 <= 1.0
+                {
+                    inside += 1;
+                    if b.abs() < 10.0 {
+                        band += 1;
                     }
                 }
             }

@@ -97,7 +97,7 @@ impl Header {
     /// Appends END and pads to a whole number of blocks.
     pub fn finish(mut self) -> Vec<u8> {
         self.card("END");
-        while self.bytes.len() % BLOCK != 0 {
+        while !self.bytes.len().is_multiple_of(BLOCK) {
             self.bytes.push(b' ');
         }
         self.bytes

@@ -33,7 +33,7 @@ pub const Z_POS_MAX_BIN: f64 = 0.002;
 
 /// Centre of the fullest bin of width `bin` (bins start at 0; negative z fall in the first).
 pub fn z_pos_max(zs: &[f64], bin: f64) -> Option<f64> {
-    if !(bin > 0.0) {
+    if bin.is_nan() || bin <= 0.0 {
         return None;
     }
     let n = (zs.iter().cloned().fold(0.0, f64::max) / bin) as usize + 1;
@@ -45,7 +45,7 @@ pub fn z_pos_max(zs: &[f64], bin: f64) -> Option<f64> {
         .iter()
         .enumerate()
         .max_by_key(|&(i, c)| (*c, usize::MAX - i))?;
-    (!zs.is_empty()).then(|| (i as f64 + 0.5) * bin)
+    (!zs.is_empty()).then_some((i as f64 + 0.5) * bin)
 }
 
 /// Runs the section.

@@ -12,11 +12,14 @@ use plotters::prelude::*;
 /// The chart type every sky figure draws on: plain f64 x/y plot coordinates.
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// A figure's drawing area and its note strip.
+type Areas<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
+
 /// Splits a figure into the title strip, the drawing area and a one-line note strip.
 fn frame<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), String> {
+) -> Result<Areas<DB>, String> {
     let (title_area, rest) = root.split_vertically(40);
     title_area
         .titled(title, (FONT, 20))
@@ -144,10 +147,11 @@ impl SkyMap {
         let mut prev_l: Option<f64> = None;
         for &(lon, lat) in pts {
             let l = wrap180(lon - self.center_lon);
-            if let Some(p) = prev_l {
-                if (l - p).abs() > 180.0 && !cur.is_empty() {
-                    out.push(std::mem::take(&mut cur));
-                }
+            if let Some(p) = prev_l
+                && (l - p).abs() > 180.0
+                && !cur.is_empty()
+            {
+                out.push(std::mem::take(&mut cur));
             }
             prev_l = Some(l);
             cur.push(self.project(lon, lat));
