@@ -2,10 +2,11 @@
 
 use clap::{Parser, Subcommand};
 
+mod catalog;
 mod common;
 mod paper;
-mod tessellate;
 mod photometry;
+mod tessellate;
 
 /// voronet: exact 3D Poisson-Voronoi networks as a model for catalogs of galaxies.
 #[derive(Debug, Parser)]
@@ -27,6 +28,8 @@ pub enum Command {
     Tessellate(tessellate::TessellateArgs),
     /// Luminosity functions, fluxes, N(z), z_pos-max, MLEs and completeness.
     Photometry(photometry::PhotometryArgs),
+    /// Read, summarise, map and convert real galaxy catalogs.
+    Catalog(catalog::CatalogArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -37,5 +40,6 @@ pub fn main() -> anyhow::Result<()> {
         Command::Paper(a) => paper::run(a, progress),
         Command::Tessellate(a) => tessellate::run(a, progress),
         Command::Photometry(a) => photometry::run(a),
+        Command::Catalog(a) => catalog::run(a),
     }
 }

@@ -4,6 +4,7 @@
 //! Each capability contributes one [`Section`]: a function that runs its experiments, writes its
 //! figures and tables under the output directory, and appends its part of the report.
 
+mod catalog;
 mod engine;
 pub mod photometry;
 
@@ -87,6 +88,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "photometry",
             run: photometry::run,
+        },
+        Section {
+            key: "catalog",
+            run: catalog::run,
         },
     ]
 }
