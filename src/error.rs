@@ -13,7 +13,7 @@ pub enum Error {
         reason: String,
     },
     /// An input file has a malformed line or value.
-    #[error("{path}, line {line}: {message}", path = path.display())]
+    #[error("{path}:{line}: {message}", path = path.display())]
     Parse {
         path: PathBuf,
         line: usize,

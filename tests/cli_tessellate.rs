@@ -120,21 +120,29 @@ fn bad_input_fails_cleanly() {
     fails_with(
         &[],
         Some("0.1 0.2 0.3\n0.4 nan 0.5\n"),
-        &["line 2", "not finite", "nan"],
+        &["pts.txt:2:", "not finite", "nan"],
     );
     fails_with(
         &[],
         Some("0.1 0.2 0.3\n0.4 0.5\n"),
-        &["line 2", "found 2 field"],
+        &["pts.txt:2:", "found 2 field"],
     );
-    fails_with(&[], Some("0.1 0.2 0.3\n0.4 x 0.5\n"), &["line 2", "\"x\""]);
+    fails_with(
+        &[],
+        Some("0.1 0.2 0.3\n0.4 x 0.5\n"),
+        &["pts.txt:2:", "\"x\""],
+    );
     fails_with(&[], Some("# only a comment\n"), &["no points"]);
     fails_with(
         &[],
         Some("0.1 0.2 0.3\n0.4 1.5 0.5\n"),
         &["seed 1", "1.5", "outside the box"],
     );
-    fails_with(&[], Some("0.1 0.2 0.3\n0.4 inf 0.5\n"), &["line 2", "inf"]);
+    fails_with(
+        &[],
+        Some("0.1 0.2 0.3\n0.4 inf 0.5\n"),
+        &["pts.txt:2:", "inf"],
+    );
     fails_with(
         &[],
         Some("0.1,0.2,0.3\n0.1,0.2,0.3\n"),
