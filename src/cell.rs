@@ -185,14 +185,6 @@ impl ConvexCell {
         Vertex::from_planes(frame, self.seed, pl(0), pl(1), pl(2))
     }
 
-    fn ids(&self, p: [u16; 3]) -> [PlaneId; 3] {
-        [
-            self.planes[p[0] as usize].id,
-            self.planes[p[1] as usize].id,
-            self.planes[p[2] as usize].id,
-        ]
-    }
-
     /// Squared distance from the seed to the farthest vertex.
     pub fn max_radius2(&mut self) -> f64 {
         if self.r2_dirty {
@@ -312,21 +304,6 @@ impl ConvexCell {
         self.tris.extend_from_slice(&self.new_tris);
         self.r2_dirty = true;
         Clip::Cut
-    }
-
-    #[doc(hidden)]
-    pub fn debug_dump(&self, frame: &Frame) {
-        for (k, t) in self.tris.iter().enumerate() {
-            let ids = self.ids(t.p);
-            println!("tri {k} {:?} {:?} pos {:?}", t.p, ids, t.v.position());
-            for (qi, q) in self.planes.iter().enumerate() {
-                let (v, b) = t.v.side_filter(q);
-                let e = geometry::exact_side(frame, self.seed, ids, q.id);
-                if e == 0 || v.abs() <= b {
-                    println!("   plane {qi} {:?}: t={v:e} bound={b:e} exact={e}", q.id);
-                }
-            }
-        }
     }
 
     /// Finishes the cell: merges coincident vertices, drops degenerate faces, and computes the
