@@ -133,9 +133,9 @@ impl Grid {
             for shell in r_lo..=r_hi {
                 self.gather_shell(domain, frame, i, home, shell, lim2, cand);
             }
-            cand.sort_unstable_by(|a, b| {
-                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
-            });
+            // Nearest first. The gather order is deterministic, so is the order of equal keys.
+            // (distances are non-negative, so their bit patterns order like the values)
+            cand.sort_unstable_by_key(|c| c.0.to_bits());
             for &(d2, j, shift) in cand.iter() {
                 let lim2 = 4.0 * cell.max_radius2() * (1.0 + MARGIN);
                 if d2 > lim2 {
@@ -176,52 +176,65 @@ impl Grid {
                 )
             }
         };
+        // Per axis and offset: wrapped block index, periodic shift, squared gap from the seed to
+        // the (shifted) block. Computed once per axis, so whole planes and rows of blocks beyond
+        // the search radius are skipped without visiting them.
+        let axis = |c: usize, o: i64| -> (usize, i8, f64) {
+            let t = home[c] as i64 + o;
+            let (k, b) = (t.div_euclid(dims[c]), t.rem_euclid(dims[c]));
+            let lo = self.lo[c] + t as f64 * self.block[c];
+            let hi = lo + self.block[c];
+            let pad = MARGIN * self.block[c];
+            let g = if s[c] < lo - pad {
+                lo - pad - s[c]
+            } else if s[c] > hi + pad {
+                s[c] - hi - pad
+            } else {
+                0.0
+            };
+            (b as usize, k as i8, g * g)
+        };
         let (x0, x1) = range(0);
         let (y0, y1) = range(1);
         let (z0, z1) = range(2);
+        let xs: Vec<(usize, i8, f64)> = (x0..=x1).map(|o| axis(0, o)).collect();
         for oz in z0..=z1 {
+            let (bz, kz, gz) = axis(2, oz);
+            if gz > lim2 {
+                continue;
+            }
             for oy in y0..=y1 {
-                for ox in x0..=x1 {
-                    if ox.abs().max(oy.abs()).max(oz.abs()) != r {
+                let (by, ky, gy) = axis(1, oy);
+                if gy + gz > lim2 {
+                    continue;
+                }
+                let on_shell_yz = oy.abs().max(oz.abs()) == r;
+                for (ix, ox) in (x0..=x1).enumerate() {
+                    // only the blocks of Chebyshev shell r
+                    if !on_shell_yz && ox.abs() != r {
                         continue;
                     }
-                    let o = [ox, oy, oz];
-                    let mut b = [0usize; 3];
-                    let mut shift = [0i8; 3];
-                    let mut d2 = 0.0;
-                    for c in 0..3 {
-                        let t = home[c] as i64 + o[c];
-                        let k = t.div_euclid(dims[c]);
-                        b[c] = t.rem_euclid(dims[c]) as usize;
-                        shift[c] = k as i8;
-                        // distance from the seed to the (shifted) block along axis c
-                        let lo = self.lo[c] + t as f64 * self.block[c];
-                        let hi = lo + self.block[c];
-                        let pad = MARGIN * self.block[c];
-                        let g = if s[c] < lo - pad {
-                            lo - pad - s[c]
-                        } else if s[c] > hi + pad {
-                            s[c] - hi - pad
-                        } else {
-                            0.0
-                        };
-                        d2 += g * g;
-                    }
-                    if d2 > lim2 {
+                    let (bx, kx, gx) = xs[ix];
+                    if gx + gy + gz > lim2 {
                         continue;
                     }
-                    let f = self.flat(b);
+                    let shift = [kx, ky, kz];
+                    let f = (bz * self.dims[1] + by) * self.dims[0] + bx;
+                    let off = [
+                        kx as f64 * frame.period[0],
+                        ky as f64 * frame.period[1],
+                        kz as f64 * frame.period[2],
+                    ];
                     for at in self.start[f] as usize..self.start[f + 1] as usize {
                         let j = self.idx[at];
                         if j as usize == i && shift == [0; 3] {
                             continue;
                         }
                         let p = self.pts[at];
-                        let mut dd = 0.0;
-                        for c in 0..3 {
-                            let x = (p[c] + shift[c] as f64 * frame.period[c]) - s[c];
-                            dd += x * x;
-                        }
+                        let dx = (p[0] + off[0]) - s[0];
+                        let dy = (p[1] + off[1]) - s[1];
+                        let dz = (p[2] + off[2]) - s[2];
+                        let dd = dx * dx + dy * dy + dz * dz;
                         if dd <= lim2 {
                             cand.push((dd, j, shift));
                         }
