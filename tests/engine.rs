@@ -274,4 +274,10 @@ fn results_do_not_depend_on_thread_count() {
         .unwrap()
         .install(|| tessellate::cell_statistics(&d, &s, &Options::default()).unwrap());
     assert_eq!(s1, a.summary(), "streaming mode gives the same statistics");
+    let s2 = tessellate::summary_only(&d, &s, &Options::default()).unwrap();
+    assert_eq!(
+        s2,
+        a.summary(),
+        "summary-only mode gives the same statistics"
+    );
 }

@@ -15,7 +15,8 @@ pub struct TessellateArgs {
     /// Write every face once (owner, neighbour, area, plane, polygon) to this CSV file.
     #[arg(long)]
     pub faces: Option<PathBuf>,
-    /// Streaming mode: statistics only, no faces kept in memory (incompatible with --faces).
+    /// Streaming mode: no faces kept in memory (incompatible with --faces); without --cells,
+    /// not even per-cell records.
     #[arg(long, conflicts_with = "faces")]
     pub stream: bool,
     /// Print one JSON summary object on stdout.
@@ -39,7 +40,10 @@ pub fn run(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         progress: Some(&cb),
     };
     let t0 = std::time::Instant::now();
-    let (cells, summary, tess) = if a.stream {
+    let (cells, summary, tess) = if a.stream && a.cells.is_none() {
+        let summary = pool.install(|| tessellate::summary_only(&domain, &seeds, &opts))?;
+        (Vec::new(), summary, None)
+    } else if a.stream {
         let (cells, summary) =
             pool.install(|| tessellate::cell_statistics(&domain, &seeds, &opts))?;
         (cells, summary, None)

@@ -170,6 +170,19 @@ pub struct CellRecord {
     pub clips: u32,
 }
 
+impl CellRecord {
+    const EMPTY: CellRecord = CellRecord {
+        id: u32::MAX,
+        volume: 0.0,
+        centroid: [0.0; 3],
+        area: 0.0,
+        faces: 0,
+        vertices: 0,
+        edges: 0,
+        clips: 0,
+    };
+}
+
 /// Summary statistics of a tessellation (deterministic for any thread count).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Summary {
@@ -203,6 +216,7 @@ pub struct Tessellation {
     vertices: Vec<[f64; 3]>,
     cell_face_start: Vec<u32>,
     cell_faces: Vec<FaceRef>,
+    summary: Summary,
 }
 
 /// Cells per parallel work unit (fixed, so results do not depend on the thread count).
@@ -274,6 +288,7 @@ struct Chunk {
     /// Per cell: its face keys in polyhedron order, owned or not.
     refs: Vec<(bool, PlaneId)>,
     ref_start: Vec<u32>,
+    sums: Sums,
 }
 
 /// Runs `f` over fixed chunks of `order` (seed ids in grid order, so that neighbouring cells
@@ -296,38 +311,87 @@ fn run_chunks<T: Send>(
         .collect()
 }
 
-fn summarize(domain: &Domain, cells: impl Iterator<Item = CellRecord> + Clone) -> Summary {
-    let mut n = 0usize;
-    let (mut sv, mut sf, mut sf2, mut sa, mut svt, mut sc) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for c in cells.clone() {
-        n += 1;
-        sv += c.volume;
-        sf += c.faces as f64;
-        sf2 += (c.faces as f64) * (c.faces as f64);
-        sa += c.area;
-        svt += c.vertices as f64;
-        sc += c.clips as f64;
+/// Running sums of per-cell quantities. Every mode sums cells in the same fixed chunks (grid
+/// order) and combines the chunks in order, so summaries are bit-identical across modes and
+/// thread counts.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    n: usize,
+    v: f64,
+    v2: f64,
+    f: f64,
+    f2: f64,
+    a: f64,
+    vert: f64,
+    clips: f64,
+}
+
+impl Sums {
+    fn add(&mut self, c: &CellRecord) {
+        self.n += 1;
+        self.v += c.volume;
+        self.v2 += c.volume * c.volume;
+        self.f += c.faces as f64;
+        self.f2 += (c.faces as f64) * (c.faces as f64);
+        self.a += c.area;
+        self.vert += c.vertices as f64;
+        self.clips += c.clips as f64;
     }
-    let nf = n as f64;
-    let mv = sv / nf;
-    let mut var_v = 0.0;
-    for c in cells {
-        let x = c.volume / mv - 1.0;
-        var_v += x * x;
+
+    fn merge(mut self, o: &Sums) -> Sums {
+        self.n += o.n;
+        self.v += o.v;
+        self.v2 += o.v2;
+        self.f += o.f;
+        self.f2 += o.f2;
+        self.a += o.a;
+        self.vert += o.vert;
+        self.clips += o.clips;
+        self
     }
-    let mf = sf / nf;
-    Summary {
-        cells: n,
-        box_volume: domain.volume(),
-        total_volume: sv,
-        mean_faces: mf,
-        var_faces: sf2 / nf - mf * mf,
-        mean_volume: mv,
-        var_norm_volume: var_v / nf,
-        mean_area: sa / nf,
-        mean_vertices: svt / nf,
-        mean_clips: sc / nf,
+
+    fn summary(&self, domain: &Domain) -> Summary {
+        let nf = self.n as f64;
+        let mv = self.v / nf;
+        let mf = self.f / nf;
+        Summary {
+            cells: self.n,
+            box_volume: domain.volume(),
+            total_volume: self.v,
+            mean_faces: mf,
+            var_faces: self.f2 / nf - mf * mf,
+            mean_volume: mv,
+            var_norm_volume: self.v2 / nf / (mv * mv) - 1.0,
+            mean_area: self.a / nf,
+            mean_vertices: self.vert / nf,
+            mean_clips: self.clips / nf,
+        }
     }
+}
+
+fn total(domain: &Domain, parts: impl Iterator<Item = Sums>) -> Summary {
+    parts
+        .fold(Sums::default(), |acc, s| acc.merge(&s))
+        .summary(domain)
+}
+
+/// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
+/// is the seeds and the grid (about 60 bytes per seed).
+pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
+    domain.validate(seeds)?;
+    let grid = Grid::new(domain, seeds);
+    let frame = domain.frame(seeds);
+    let parts = run_chunks(grid.order(), opts, |ids, w| {
+        let mut sums = Sums::default();
+        for &i in ids {
+            let i = i as usize;
+            let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
+            w.cell.finish_into(&frame, &mut w.poly);
+            sums.add(&record(i, seeds[i], &w.poly, clips));
+        }
+        sums
+    });
+    Ok(total(domain, parts.into_iter()))
 }
 
 /// Streaming mode: per-cell records and summary statistics, without keeping any face.
@@ -340,18 +404,27 @@ pub fn cell_statistics(
     let grid = Grid::new(domain, seeds);
     let frame = domain.frame(seeds);
     let chunks = run_chunks(grid.order(), opts, |ids, w| {
-        ids.iter()
+        let recs: Vec<CellRecord> = ids
+            .iter()
             .map(|&i| {
                 let i = i as usize;
                 let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
                 w.cell.finish_into(&frame, &mut w.poly);
                 record(i, seeds[i], &w.poly, clips)
             })
-            .collect::<Vec<_>>()
+            .collect();
+        let mut sums = Sums::default();
+        recs.iter().for_each(|c| sums.add(c));
+        (recs, sums)
     });
-    let mut cells: Vec<CellRecord> = chunks.into_iter().flatten().collect();
-    cells.sort_unstable_by_key(|c| c.id);
-    let summary = summarize(domain, cells.iter().copied());
+    let summary = total(domain, chunks.iter().map(|c| c.1));
+    let mut cells = vec![CellRecord::EMPTY; seeds.len()];
+    for (recs, _) in chunks {
+        for c in recs {
+            let id = c.id as usize;
+            cells[id] = c;
+        }
+    }
     Ok((cells, summary))
 }
 
@@ -368,6 +441,7 @@ impl Tessellation {
                 vertices: Vec::new(),
                 refs: Vec::new(),
                 ref_start: vec![0],
+                sums: Sums::default(),
             };
             for &i in ids {
                 let i = i as usize;
@@ -375,7 +449,9 @@ impl Tessellation {
                 w.cell.finish_into(&frame, &mut w.poly);
                 let p = &w.poly;
                 let s = seeds[i];
-                ch.cells.push(record(i, s, p, clips));
+                let rec = record(i, s, p, clips);
+                ch.sums.add(&rec);
+                ch.cells.push(rec);
                 let order = &mut w.order;
                 order.clear();
                 order.extend(0..p.faces.len());
@@ -412,19 +488,10 @@ impl Tessellation {
         });
         // Merge chunks in order; per-cell tables are indexed by seed id.
         let n = seeds.len();
-        let placeholder = CellRecord {
-            id: u32::MAX,
-            volume: 0.0,
-            centroid: [0.0; 3],
-            area: 0.0,
-            faces: 0,
-            vertices: 0,
-            edges: 0,
-            clips: 0,
-        };
         let mut t = Tessellation {
             domain: *domain,
-            cells: vec![placeholder; n],
+            cells: vec![CellRecord::EMPTY; n],
+            summary: total(domain, chunks.iter().map(|c| c.sums)),
             faces: Vec::new(),
             vertices: Vec::new(),
             cell_face_start: Vec::with_capacity(n + 1),
@@ -512,7 +579,7 @@ impl Tessellation {
 
     /// Summary statistics.
     pub fn summary(&self) -> Summary {
-        summarize(&self.domain, self.cells.iter().copied())
+        self.summary
     }
 
     /// The polygon of a face (owner's orientation: counter-clockwise seen from outside the owner).
