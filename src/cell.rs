@@ -375,10 +375,19 @@ impl ConvexCell {
             let len = sc.seq.len() - start;
             debug_assert_eq!(len, entries.len());
             // Consecutive triangles t1 = (a, b, c), t2 = (a, c, d) coincide iff t1 lies on d.
+            // The pair is also consecutive around plane c: test it once, from the lower plane.
             for k in 0..len {
                 let t1 = sc.seq[start + k];
                 let t2 = sc.seq[start + (k + 1) % len];
                 let (tt1, tt2) = (&self.tris[t1 as usize], &self.tris[t2 as usize]);
+                let shared = *tt1
+                    .p
+                    .iter()
+                    .find(|&&x| x as usize != a && tt2.p.contains(&x))
+                    .expect("adjacent triangles share an edge");
+                if (shared as usize) < a {
+                    continue;
+                }
                 let d = *tt2
                     .p
                     .iter()
