@@ -16,6 +16,8 @@ pub mod photometry;
 pub mod plots;
 pub mod presets;
 pub mod seeds;
+pub mod stats;
 pub mod tessellate;
+pub mod voids;
 
 pub use error::{Error, Result};

@@ -7,6 +7,7 @@ mod common;
 mod paper;
 mod photometry;
 mod tessellate;
+mod volumes;
 
 /// voronet: exact 3D Poisson-Voronoi networks as a model for catalogs of galaxies.
 #[derive(Debug, Parser)]
@@ -30,6 +31,10 @@ pub enum Command {
     Photometry(photometry::PhotometryArgs),
     /// Read, summarise, map and convert real galaxy catalogs.
     Catalog(catalog::CatalogArgs),
+    /// Cell-volume statistics: histogram, Kiang and Ferenc-Neda fits (Table 3).
+    Volumes(volumes::VolumesArgs),
+    /// Probabilities of large voids (pdf values and survival functions, volume and diameter).
+    Voids(volumes::VoidsArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -41,5 +46,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Tessellate(a) => tessellate::run(a, progress),
         Command::Photometry(a) => photometry::run(a),
         Command::Catalog(a) => catalog::run(a),
+        Command::Volumes(a) => volumes::run(a, progress),
+        Command::Voids(a) => volumes::run_voids(a),
     }
 }

@@ -1,0 +1,161 @@
+//! Regularised incomplete gamma functions P(a, x) and Q(a, x) = 1 - P(a, x) for a > 0, with
+//! their natural logarithms, which stay finite far in the tail where the values underflow.
+//!
+//! Method: the prefactor x^a e^(-x) / Gamma(a) is kept as a logarithm; below x = a + 1 the power
+//! series of P, above it the Legendre continued fraction of Q (modified Lentz). The complement
+//! is formed only on the side where it is not small (ln_1p), so both ln P and ln Q keep full
+//! relative accuracy (~1e-14) from the body to x of many thousands, where statrs 0.19's
+//! `gamma_ur` returns 0 (docs/voids.md gives the measured comparison).
+
+use statrs::function::gamma::ln_gamma;
+
+const EPS: f64 = 1e-16;
+const MAX_ITER: usize = 100_000;
+const TINY: f64 = 1e-300;
+
+/// ln of x^a e^(-x) / Gamma(a) (the common prefactor of both expansions).
+fn ln_prefactor(a: f64, x: f64) -> f64 {
+    a * x.ln() - x - ln_gamma(a)
+}
+
+/// ln of the series sum S with P = prefactor * S, S = sum_n x^n / (a (a+1) ... (a+n)).
+fn ln_series(a: f64, x: f64) -> f64 {
+    let mut term = 1.0 / a;
+    let mut sum = term;
+    let mut ap = a;
+    for _ in 0..MAX_ITER {
+        ap += 1.0;
+        term *= x / ap;
+        sum += term;
+        if term.abs() < sum.abs() * EPS {
+            break;
+        }
+    }
+    sum.ln()
+}
+
+/// ln of the continued fraction C with Q = prefactor * C (modified Lentz).
+fn ln_cf(a: f64, x: f64) -> f64 {
+    let mut b = x + 1.0 - a;
+    let mut c = 1.0 / TINY;
+    let mut d = 1.0 / b;
+    let mut h = d;
+    for i in 1..MAX_ITER {
+        let an = -(i as f64) * (i as f64 - a);
+        b += 2.0;
+        d = an * d + b;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = b + an / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < EPS {
+            break;
+        }
+    }
+    h.ln()
+}
+
+/// Checks a > 0 finite and x >= 0 (x = +inf allowed).
+fn valid(a: f64, x: f64) -> bool {
+    a.is_finite() && a > 0.0 && x >= 0.0
+}
+
+/// (ln P(a, x), ln Q(a, x)); NaN for a <= 0, non-finite a, or x < 0 / NaN.
+pub fn ln_gamma_pq(a: f64, x: f64) -> (f64, f64) {
+    if !valid(a, x) {
+        return (f64::NAN, f64::NAN);
+    }
+    if x == 0.0 {
+        return (f64::NEG_INFINITY, 0.0);
+    }
+    if x.is_infinite() {
+        return (0.0, f64::NEG_INFINITY);
+    }
+    let lf = ln_prefactor(a, x);
+    if x < a + 1.0 {
+        let lp = lf + ln_series(a, x);
+        (lp, (-lp.exp()).ln_1p())
+    } else {
+        let lq = lf + ln_cf(a, x);
+        ((-lq.exp()).ln_1p(), lq)
+    }
+}
+
+/// ln P(a, x), the log of the regularised lower incomplete gamma (a CDF for shape a, rate 1).
+pub fn ln_gamma_p(a: f64, x: f64) -> f64 {
+    ln_gamma_pq(a, x).0
+}
+
+/// ln Q(a, x), the log of the regularised upper incomplete gamma (the survival function).
+pub fn ln_gamma_q(a: f64, x: f64) -> f64 {
+    ln_gamma_pq(a, x).1
+}
+
+/// P(a, x) (0 where it underflows; use [`ln_gamma_p`] there).
+pub fn gamma_p(a: f64, x: f64) -> f64 {
+    ln_gamma_p(a, x).exp()
+}
+
+/// Q(a, x) (0 where it underflows; use [`ln_gamma_q`] there).
+pub fn gamma_q(a: f64, x: f64) -> f64 {
+    ln_gamma_q(a, x).exp()
+}
+
+/// Digamma psi(x) = d ln Gamma / dx for x > 0: recurrence up to x >= 12, then the asymptotic
+/// series (absolute error < 1e-14).
+pub fn digamma(mut x: f64) -> f64 {
+    let mut acc = 0.0;
+    while x < 12.0 {
+        acc -= 1.0 / x;
+        x += 1.0;
+    }
+    let f = 1.0 / (x * x);
+    acc + x.ln()
+        - 0.5 / x
+        - f * (1.0 / 12.0 - f * (1.0 / 120.0 - f * (1.0 / 252.0 - f * (1.0 / 240.0 - f / 132.0))))
+}
+
+/// Trigamma psi'(x) for x > 0: recurrence up to x >= 12, then the asymptotic series
+/// 1/x + 1/(2x^2) + sum B_2k / x^(2k+1) (absolute error < 1e-14).
+pub fn trigamma(mut x: f64) -> f64 {
+    let mut acc = 0.0;
+    while x < 12.0 {
+        acc += 1.0 / (x * x);
+        x += 1.0;
+    }
+    let f = 1.0 / (x * x);
+    acc + 1.0 / x
+        + 0.5 * f
+        + f / x
+            * (1.0 / 6.0 - f * (1.0 / 30.0 - f * (1.0 / 42.0 - f * (1.0 / 30.0 - f * 5.0 / 66.0))))
+}
+
+/// Upper-tail probability of a chi^2 with `dof` degrees of freedom, as (p, log10 p): the
+/// log10 value stays finite when p underflows (chi^2 = 1778 on 37 dof gives ~1e-350).
+pub fn chi2_sf(chi2: f64, dof: f64) -> (f64, f64) {
+    let lq = ln_gamma_q(0.5 * dof, 0.5 * chi2.max(0.0));
+    (lq.exp(), lq / std::f64::consts::LN_10)
+}
+
+/// A probability given by its log10, printed as `m.mmme-N` even below f64's range.
+pub fn format_log10(log10: f64) -> String {
+    if log10 == f64::NEG_INFINITY {
+        return "0".into();
+    }
+    if !log10.is_finite() {
+        return format!("{}", 10f64.powf(log10));
+    }
+    let mut e = log10.floor();
+    let mut m = 10f64.powf(log10 - e);
+    if m >= 9.9995 {
+        m /= 10.0;
+        e += 1.0;
+    }
+    format!("{m:.3}e{e}")
+}

@@ -1,0 +1,115 @@
+//! Probabilities of large voids (paper section "The Eridanus Supervoid", SPEC sections 4 and 9).
+//!
+//! The paper quotes pdf values as "probabilities": FN(3; 3) = 3.2e-3, H(3; 2.75) = 2.1e-3 and
+//! FN(300/27; 3) = 1.47e-18, where 300/27 is a ratio of *diameters*. The probability of a cell
+//! at least that large is the survival function P(X > x), with x the normalised *volume*: for a
+//! diameter ratio R, x = R^3. Both readings are reported, each labelled.
+
+use super::laws::VolumeLaw;
+use crate::error::{Error, Result};
+
+/// Diameter of the Eridanus supervoid (Cold Spot) quoted by the paper, Mpc.
+pub const ERIDANUS_DIAMETER_MPC: f64 = 300.0;
+/// The paper's mean void diameter, 27/h Mpc (eq. dobserved), as the number 27 (units Mpc/h).
+pub const MEAN_VOID_DIAMETER_MPC_H: f64 = 27.0;
+/// h used by the paper.
+pub const PAPER_H: f64 = 0.623;
+
+/// The two laws compared at one normalised volume x.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TailValues {
+    /// The normalised volume x = V / <V>.
+    pub x: f64,
+    pub pdf_fn: f64,
+    pub pdf_kiang: f64,
+    pub sf_fn: f64,
+    pub sf_kiang: f64,
+    pub log10_pdf_fn: f64,
+    pub log10_pdf_kiang: f64,
+    pub log10_sf_fn: f64,
+    pub log10_sf_kiang: f64,
+}
+
+impl TailValues {
+    /// FN(x; 3) and H(x; kiang_d) at x: pdf and P(X > x), plain and log10.
+    pub fn at(x: f64, kiang_d: f64) -> Result<TailValues> {
+        if !(x.is_finite() && x > 0.0) {
+            return Err(Error::param(
+                "x",
+                x,
+                "the normalised volume must be positive and finite",
+            ));
+        }
+        let f = VolumeLaw::FerencNeda { d: 3.0 };
+        let k = VolumeLaw::kiang(kiang_d)?;
+        Ok(TailValues {
+            x,
+            pdf_fn: f.pdf(x),
+            pdf_kiang: k.pdf(x),
+            sf_fn: f.sf(x),
+            sf_kiang: k.sf(x),
+            log10_pdf_fn: f.log10_pdf(x),
+            log10_pdf_kiang: k.log10_pdf(x),
+            log10_sf_fn: f.log10_sf(x),
+            log10_sf_kiang: k.log10_sf(x),
+        })
+    }
+}
+
+/// A size ratio read both ways: as a volume ratio (x = R) and as a diameter ratio (x = R^3).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RatioProbabilities {
+    pub ratio: f64,
+    pub kiang_d: f64,
+    /// x = R: the paper's pdf values are `as_volume.pdf_*`.
+    pub as_volume: TailValues,
+    /// x = R^3: the correct reading when R is a ratio of diameters.
+    pub as_diameter: TailValues,
+}
+
+/// The probabilities of a void `ratio` times the mean (FN with d = 3, Kiang with `kiang_d`).
+pub fn ratio_probabilities(ratio: f64, kiang_d: f64) -> Result<RatioProbabilities> {
+    if !(ratio.is_finite() && ratio > 0.0) {
+        return Err(Error::param("ratio", ratio, "must be positive and finite"));
+    }
+    Ok(RatioProbabilities {
+        ratio,
+        kiang_d,
+        as_volume: TailValues::at(ratio, kiang_d)?,
+        as_diameter: TailValues::at(ratio.powi(3), kiang_d)?,
+    })
+}
+
+/// Expected number of cells with x above a threshold in a survey of `survey_volume`, given the
+/// mean cell volume (same units) and the survival probability (as log10, to survive underflow):
+/// returns (N_cells, log10 of the expected count).
+pub fn expected_count(
+    survey_volume: f64,
+    mean_cell_volume: f64,
+    log10_sf: f64,
+) -> Result<(f64, f64)> {
+    for (name, v) in [
+        ("survey volume", survey_volume),
+        ("mean cell volume", mean_cell_volume),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::param(name, v, "must be positive and finite"));
+        }
+    }
+    let cells = survey_volume / mean_cell_volume;
+    Ok((cells, cells.log10() + log10_sf))
+}
+
+/// Volume of a sphere of diameter `d` (the paper equates the mean cell with such a sphere).
+pub fn sphere_volume(d: f64) -> f64 {
+    std::f64::consts::PI * d.powi(3) / 6.0
+}
+
+/// The Eridanus diameter ratios: (the paper's 300/27, which drops h, and 300 h / 27, which
+/// compares 300 Mpc with 27/h Mpc at h = `h`).
+pub fn eridanus_ratios(h: f64) -> (f64, f64) {
+    (
+        ERIDANUS_DIAMETER_MPC / MEAN_VOID_DIAMETER_MPC_H,
+        ERIDANUS_DIAMETER_MPC * h / MEAN_VOID_DIAMETER_MPC_H,
+    )
+}

@@ -1,0 +1,168 @@
+//! Cell volumes of an exact tessellation for the void statistics ([`crate::stats`]): which
+//! cells enter is an explicit choice, because wall-clipped cells are not Poisson-Voronoi cells.
+
+use crate::error::{Error, Result};
+use crate::tessellate::{Domain, Neighbor, Tessellation};
+
+/// Which cells of a tessellation enter the volume statistics.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum CellSelection {
+    /// Periodic box: every cell (none is clipped). Requires a periodic tessellation.
+    Periodic,
+    /// Walled box: cells whose seed lies in `analysis` and that have no wall face.
+    Interior { analysis: Domain },
+    /// Every cell, wall-clipped ones included (biased small; for comparison only).
+    All,
+}
+
+impl CellSelection {
+    /// The natural choice for a box: all cells if periodic, else interior cells with seeds in
+    /// the central cube of side (box side / amplify).
+    pub fn default_for(domain: &Domain, amplify: f64) -> Result<CellSelection> {
+        if domain.periodic {
+            return Ok(CellSelection::Periodic);
+        }
+        if !(amplify.is_finite() && amplify >= 1.0) {
+            return Err(Error::param("amplify", amplify, "must be >= 1"));
+        }
+        let mut lo = [0.0; 3];
+        let mut hi = [0.0; 3];
+        for c in 0..3 {
+            let mid = 0.5 * (domain.lo[c] + domain.hi[c]);
+            let half = 0.5 * (domain.hi[c] - domain.lo[c]) / amplify;
+            lo[c] = mid - half;
+            hi[c] = mid + half;
+        }
+        Ok(CellSelection::Interior {
+            analysis: Domain::new(lo, hi, false)?,
+        })
+    }
+
+    /// A one-line description for reports and JSON.
+    pub fn describe(&self) -> String {
+        match self {
+            CellSelection::Periodic => "periodic box: all cells".into(),
+            CellSelection::Interior { analysis } => format!(
+                "interior cells: no wall face, seed in [{}, {}] x [{}, {}] x [{}, {}]",
+                analysis.lo[0],
+                analysis.hi[0],
+                analysis.lo[1],
+                analysis.hi[1],
+                analysis.lo[2],
+                analysis.hi[2]
+            ),
+            CellSelection::All => "all cells, wall-clipped included".into(),
+        }
+    }
+}
+
+/// Volumes of the selected cells, in cell order.
+pub fn cell_volumes(
+    t: &Tessellation,
+    seeds: &[[f64; 3]],
+    periodic: bool,
+    selection: &CellSelection,
+) -> Result<Vec<f64>> {
+    if seeds.len() != t.cells.len() {
+        return Err(Error::Input(format!(
+            "{} seeds for {} cells",
+            seeds.len(),
+            t.cells.len()
+        )));
+    }
+    let vols: Vec<f64> = match selection {
+        CellSelection::Periodic => {
+            if !periodic {
+                return Err(Error::Input(
+                    "cell selection `periodic` needs a periodic tessellation".into(),
+                ));
+            }
+            t.cells.iter().map(|c| c.volume).collect()
+        }
+        CellSelection::All => t.cells.iter().map(|c| c.volume).collect(),
+        CellSelection::Interior { analysis } => {
+            if periodic {
+                return Err(Error::Input(
+                    "cell selection `interior` needs a walled tessellation (use `periodic`)".into(),
+                ));
+            }
+            t.cells
+                .iter()
+                .filter(|c| {
+                    let i = c.id as usize;
+                    let p = seeds[i];
+                    (0..3).all(|k| p[k] >= analysis.lo[k] && p[k] < analysis.hi[k])
+                        && t.cell_faces(i).iter().all(|r| {
+                            !matches!(t.faces[r.face as usize].neighbor, Neighbor::Wall { .. })
+                        })
+                })
+                .map(|c| c.volume)
+                .collect()
+        }
+    };
+    if vols.len() < 2 {
+        return Err(Error::Input(format!(
+            "{} cells selected ({}): at least 2 are needed",
+            vols.len(),
+            selection.describe()
+        )));
+    }
+    Ok(vols)
+}
+
+/// The `volume` column of a cells CSV (as written by `voronet tessellate --cells`: `#` header
+/// lines, then a header row naming the columns, then one row per cell). `path` names the file
+/// in errors (`path:line: message`).
+pub fn parse_cell_volumes(text: &str, path: &std::path::Path) -> Result<Vec<f64>> {
+    let err = |line: usize, message: String| Error::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut column: Option<(usize, usize)> = None; // (volume index, number of columns)
+    let mut vols = Vec::new();
+    for (k, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        match column {
+            None => {
+                let i = fields.iter().position(|f| *f == "volume").ok_or_else(|| {
+                    err(k + 1, format!("header row `{line}` has no `volume` column"))
+                })?;
+                column = Some((i, fields.len()));
+            }
+            Some((i, ncol)) => {
+                if fields.len() != ncol {
+                    return Err(err(
+                        k + 1,
+                        format!("{} fields, the header has {ncol}", fields.len()),
+                    ));
+                }
+                let v: f64 = fields[i]
+                    .parse()
+                    .map_err(|_| err(k + 1, format!("volume `{}` is not a number", fields[i])))?;
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(err(
+                        k + 1,
+                        format!("volume {v} must be positive and finite"),
+                    ));
+                }
+                vols.push(v);
+            }
+        }
+    }
+    if column.is_none() {
+        return Err(err(0, "no header row with a `volume` column".into()));
+    }
+    if vols.len() < 2 {
+        return Err(Error::Input(format!(
+            "{}: {} cell rows, at least 2 are needed",
+            path.display(),
+            vols.len()
+        )));
+    }
+    Ok(vols)
+}
