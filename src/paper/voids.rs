@@ -89,57 +89,62 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             format_log10(c.log10_p_value)
         )
     };
+    let fitted = |f: &crate::stats::KiangFit| {
+        format!("d = {:.4} +- {:.4} (c_k = {:.3})", f.d, f.sigma_d, f.shape)
+    };
+    let row = |a: &str, b: String, c: String, d: &str, e: &str| {
+        vec![a.to_string(), b, c, d.to_string(), e.to_string()]
+    };
     let rows = vec![
-        vec![
-            "H(x; d), d = 3 (c_k = 6)".into(),
-            "d = 3 fixed".into(),
+        row(
+            "H(x; d), d = 3 (c_k = 6)",
+            "fixed".into(),
             chi(&st.kiang_d3),
-            "1778".into(),
-        ],
-        vec![
-            "H(x; d), d free, min chi^2".into(),
-            format!(
-                "d = {:.4} +- {:.4} (c_k = {:.3})",
-                kc.d, kc.sigma_d, kc.shape
-            ),
+            "d = 3",
+            "1778",
+        ),
+        row(
+            "H(x; d), d free, min chi^2",
+            fitted(kc),
             chi(&kc.chi2),
-            "d = 2.75 (c_k = 5.5), method not stated".into(),
-            "414".into(),
-        ],
-        vec![
-            "H(x; d), d free, max likelihood".into(),
-            format!(
-                "d = {:.4} +- {:.4} (c_k = {:.3})",
-                km.d, km.sigma_d, km.shape
-            ),
+            "d = 2.75 (c_k = 5.5), free",
+            "414",
+        ),
+        row(
+            "H(x; d), d free, max likelihood",
+            fitted(km),
             chi(&km.chi2),
-            "-".into(),
-            "-".into(),
-        ],
-        vec![
-            "H(x; d), d = 2.75 (the paper's value)".into(),
-            "d = 2.75 fixed".into(),
+            "-",
+            "-",
+        ),
+        row(
+            "H(x; d), d = 2.75 (the paper's value)",
+            "fixed".into(),
             chi(&st.kiang_d275),
-            "414".into(),
-        ],
-        vec![
-            "FN(x; d), d = 3".into(),
+            "d = 2.75",
+            "414",
+        ),
+        row(
+            "FN(x; d), d = 3",
             "none".into(),
             chi(&st.fn_d3),
-            "565".into(),
-        ],
-        vec![
-            "lattice volumes (pixels)".into(),
+            "d = 3",
+            "565",
+        ),
+        row(
+            "lattice volumes",
             "not done (issue 3)".into(),
             "-".into(),
-            "-".into(),
-        ],
+            "pixels = 500",
+            "the column above",
+        ),
     ];
     report.table(
         &[
             "PDF",
             "parameter (exact cells)",
             "chi^2 exact cells",
+            "paper parameter",
             "chi^2 paper (lattice)",
         ],
         &rows,
