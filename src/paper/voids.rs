@@ -7,7 +7,9 @@ use crate::plots::{self, PALETTE, Series, Style, XyPlot};
 use crate::presets::NetworkPreset;
 use crate::seeds::poisson;
 use crate::stats::gamma::format_log10;
-use crate::stats::voids::{PAPER_H, eridanus_ratios, expected_count, ratio_probabilities};
+use crate::stats::voids::{
+    PAPER_H, TailValues, eridanus_ratios, expected_count, ratio_probabilities,
+};
 use crate::stats::{VolumeLaw, VolumeStatistics, analyse};
 use crate::tessellate::{Options, Tessellation};
 use crate::voids::{CellSelection, cell_volumes};
@@ -226,6 +228,13 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let pe = ratio_probabilities(r_paper, 2.75)?;
     let ph = ratio_probabilities(r_h, 2.75)?;
     let f = |l: f64| format_log10(l);
+    let sf_row = |label: String, t: &TailValues| {
+        vec![
+            label,
+            format!("{} / {}", f(t.log10_sf_fn), f(t.log10_sf_kiang)),
+            "-".to_string(),
+        ]
+    };
     let rows = vec![
         vec![
             "FN(3; 3), pdf value".into(),
@@ -247,66 +256,36 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             f(pe.as_volume.log10_pdf_kiang),
             "~0".into(),
         ],
-        vec![
+        sf_row(
             "P(X > 3), FN / Kiang 2.75 (volume 3x the mean)".into(),
-            format!(
-                "{} / {}",
-                f(p3.as_volume.log10_sf_fn),
-                f(p3.as_volume.log10_sf_kiang)
-            ),
-            "-".into(),
-        ],
-        vec![
+            &p3.as_volume,
+        ),
+        sf_row(
             "P(X > 27), FN / Kiang (diameter 3x the mean)".into(),
-            format!(
-                "{} / {}",
-                f(p3.as_diameter.log10_sf_fn),
-                f(p3.as_diameter.log10_sf_kiang)
-            ),
-            "-".into(),
-        ],
-        vec![
+            &p3.as_diameter,
+        ),
+        sf_row(
             format!("P(X > {r_paper:.4}), 300/27 read as a volume ratio"),
-            format!(
-                "{} / {}",
-                f(pe.as_volume.log10_sf_fn),
-                f(pe.as_volume.log10_sf_kiang)
-            ),
-            "-".into(),
-        ],
-        vec![
+            &pe.as_volume,
+        ),
+        sf_row(
             format!(
                 "P(X > {:.1}), 300/27 as a diameter ratio (x = (300/27)^3)",
                 pe.as_diameter.x
             ),
-            format!(
-                "{} / {}",
-                f(pe.as_diameter.log10_sf_fn),
-                f(pe.as_diameter.log10_sf_kiang)
-            ),
-            "-".into(),
-        ],
-        vec![
+            &pe.as_diameter,
+        ),
+        sf_row(
             format!("P(X > {r_h:.4}), 300 Mpc / (27/h Mpc), h = {PAPER_H}, as a volume ratio"),
-            format!(
-                "{} / {}",
-                f(ph.as_volume.log10_sf_fn),
-                f(ph.as_volume.log10_sf_kiang)
-            ),
-            "-".into(),
-        ],
-        vec![
+            &ph.as_volume,
+        ),
+        sf_row(
             format!(
                 "P(X > {:.1}), 300 h / 27 as a diameter ratio",
                 ph.as_diameter.x
             ),
-            format!(
-                "{} / {}",
-                f(ph.as_diameter.log10_sf_fn),
-                f(ph.as_diameter.log10_sf_kiang)
-            ),
-            "-".into(),
-        ],
+            &ph.as_diameter,
+        ),
     ];
     report.para(
         "Large voids. The paper's \"probabilities\" are pdf values at x = the ratio (reproduced, labelled as \

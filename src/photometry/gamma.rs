@@ -97,46 +97,12 @@ pub fn gamma_fn(s: f64) -> f64 {
 
 /// gamma(s, x) = x^s e^-x sum_n x^n / (s (s+1) ... (s+n)), s > 0.
 fn lower_series(s: f64, x: f64) -> f64 {
-    let mut term = 1.0 / s;
-    let mut sum = term;
-    let mut ap = s;
-    for _ in 0..MAX_ITER {
-        ap += 1.0;
-        term *= x / ap;
-        sum += term;
-        if term.abs() < sum.abs() * EPS {
-            break;
-        }
-    }
-    sum * (s * x.ln() - x).exp()
+    crate::stats::gamma::lower_series(s, x) * (s * x.ln() - x).exp()
 }
 
 /// Legendre continued fraction for Gamma(s, x), any real s, x > 0 (modified Lentz).
 fn upper_cf(s: f64, x: f64) -> f64 {
-    let tiny = 1e-300;
-    let mut b = x + 1.0 - s;
-    let mut c = 1.0 / tiny;
-    let mut d = 1.0 / b;
-    let mut h = d;
-    for i in 1..MAX_ITER {
-        let an = -(i as f64) * (i as f64 - s);
-        b += 2.0;
-        d = an * d + b;
-        if d.abs() < tiny {
-            d = tiny;
-        }
-        c = b + an / c;
-        if c.abs() < tiny {
-            c = tiny;
-        }
-        d = 1.0 / d;
-        let del = d * c;
-        h *= del;
-        if (del - 1.0).abs() < EPS {
-            break;
-        }
-    }
-    (s * x.ln() - x).exp() * h
+    (s * x.ln() - x).exp() * crate::stats::gamma::legendre_cf(s, x)
 }
 
 /// E1(x) = Gamma(0, x) = -gamma_E - ln x - sum_k (-x)^k / (k k!), for 0 < x < 1.

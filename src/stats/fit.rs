@@ -9,6 +9,7 @@
 use super::gamma::{chi2_sf, digamma, trigamma};
 use super::laws::VolumeLaw;
 use crate::error::{Error, Result};
+use crate::photometry::mle::golden_max;
 
 /// Minimum observed count of a chi^2 group.
 pub const MIN_COUNT: u64 = 5;
@@ -250,7 +251,7 @@ pub fn fit_kiang_chi2(h: &Histogram) -> Result<KiangFit> {
     }
     let lo = grid[imin.saturating_sub(1)];
     let hi = grid[(imin + 1).min(grid.len() - 1)];
-    let k = golden_min(|k| chi2_of_shape(h, k), lo, hi, 1e-10);
+    let k = golden_max(|k| -chi2_of_shape(h, k), lo, hi, 1e-10 * hi);
     let step = 1e-3 * k;
     let c0 = chi2_of_shape(h, k);
     let curv = (chi2_of_shape(h, k + step) - 2.0 * c0 + chi2_of_shape(h, k - step)) / (step * step);
@@ -289,30 +290,6 @@ pub fn fit_kiang_mle(x: &[f64], h: &Histogram) -> Result<KiangFit> {
     }
     let sigma = (k / (n * (k * trigamma(k) - 1.0))).sqrt();
     KiangFit::from_shape(h, k, sigma)
-}
-
-/// Golden-section minimum of a unimodal `f` on [a, b].
-fn golden_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    while (b - a).abs() > tol * (a.abs() + b.abs()) {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-    }
-    0.5 * (a + b)
 }
 
 /// Everything Table 3 needs for one sample of volumes.

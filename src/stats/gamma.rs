@@ -18,8 +18,9 @@ fn ln_prefactor(a: f64, x: f64) -> f64 {
     a * x.ln() - x - ln_gamma(a)
 }
 
-/// ln of the series sum S with P = prefactor * S, S = sum_n x^n / (a (a+1) ... (a+n)).
-fn ln_series(a: f64, x: f64) -> f64 {
+/// The series S(a, x) = sum_n x^n / (a (a+1) ... (a+n)) with gamma(a, x) = x^a e^(-x) S(a, x),
+/// a > 0 (fast for x < a + 1; shared with `photometry::gamma`).
+pub fn lower_series(a: f64, x: f64) -> f64 {
     let mut term = 1.0 / a;
     let mut sum = term;
     let mut ap = a;
@@ -31,11 +32,13 @@ fn ln_series(a: f64, x: f64) -> f64 {
             break;
         }
     }
-    sum.ln()
+    sum
 }
 
-/// ln of the continued fraction C with Q = prefactor * C (modified Lentz).
-fn ln_cf(a: f64, x: f64) -> f64 {
+/// The Legendre continued fraction C(a, x) with Gamma(a, x) = x^a e^(-x) C(a, x), for any real
+/// a and x > 0, converging fast for x >= a + 1 (modified Lentz; shared with
+/// `photometry::gamma`).
+pub fn legendre_cf(a: f64, x: f64) -> f64 {
     let mut b = x + 1.0 - a;
     let mut c = 1.0 / TINY;
     let mut d = 1.0 / b;
@@ -58,7 +61,7 @@ fn ln_cf(a: f64, x: f64) -> f64 {
             break;
         }
     }
-    h.ln()
+    h
 }
 
 /// Checks a > 0 finite and x >= 0 (x = +inf allowed).
@@ -79,10 +82,10 @@ pub fn ln_gamma_pq(a: f64, x: f64) -> (f64, f64) {
     }
     let lf = ln_prefactor(a, x);
     if x < a + 1.0 {
-        let lp = lf + ln_series(a, x);
+        let lp = lf + lower_series(a, x).ln();
         (lp, (-lp.exp()).ln_1p())
     } else {
-        let lq = lf + ln_cf(a, x);
+        let lq = lf + legendre_cf(a, x).ln();
         ((-lq.exp()).ln_1p(), lq)
     }
 }
