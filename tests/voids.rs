@@ -214,6 +214,11 @@ fn fits_recover_d_from_gamma_samples_with_honest_errors() {
     assert!((m.sigma_d / sigma - 1.0).abs() < 0.02);
     assert!((m.d - 3.0).abs() < 4.0 * sigma, "mle d {}", m.d);
     assert!((c.d - 3.0).abs() < 4.0 * sigma, "chi2 d {}", c.d);
+    // Too few cells for a chi^2 fit: a clear error, not a number.
+    let e = analyse(&[1.0, 2.0, 1.5, 0.7, 1.1, 0.9], 40)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("6 cells") && e.contains("chi^2"), "{e}");
     let mo = moments(&x);
     assert!((mo.variance - 1.0 / 6.0).abs() < 4.0 * mo.variance_error);
 }

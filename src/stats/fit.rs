@@ -235,6 +235,13 @@ fn chi2_of_shape(h: &Histogram, k: f64) -> f64 {
 /// Kiang with d free, by minimum chi^2 on the histogram: a scan of c_k over [0.5, 60] and a
 /// golden-section refinement; sigma from the curvature (Delta chi^2 = 1).
 pub fn fit_kiang_chi2(h: &Histogram) -> Result<KiangFit> {
+    let groups = h.groups().len();
+    if groups < 3 {
+        return Err(Error::Input(format!(
+            "{} cells give {groups} chi^2 group(s) of >= {MIN_COUNT} cells: a one-parameter chi^2 fit needs at least 3",
+            h.n
+        )));
+    }
     let grid: Vec<f64> = (0..=200)
         .map(|i| 0.5 * 120f64.powf(i as f64 / 200.0))
         .collect();
