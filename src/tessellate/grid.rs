@@ -8,6 +8,8 @@ use crate::geometry::{Frame, PlaneId};
 
 /// Average number of seeds per block (tuned with `benches/tessellate.rs`).
 pub const SEEDS_PER_BLOCK: f64 = 2.0;
+/// Size of the first sorted batch when a shell yields many candidates.
+const FIRST: usize = 16;
 /// Relative safety margin on the stopping tests (float rounding of distances).
 const MARGIN: f64 = 1e-9;
 
@@ -133,18 +135,44 @@ impl Grid {
             for shell in r_lo..=r_hi {
                 self.gather_shell(domain, frame, i, home, shell, lim2, cand);
             }
-            // Nearest first. The gather order is deterministic, so is the order of equal keys.
-            // (distances are non-negative, so their bit patterns order like the values)
-            cand.sort_unstable_by_key(|c| c.0.to_bits());
-            for &(d2, j, shift) in cand.iter() {
+            // Nearest first. The gather order is deterministic, so is the order of equal keys
+            // (distances are non-negative, so their bit patterns order like the values). Large
+            // batches are split: the nearest FIRST are selected and sorted, clipped, and the
+            // rest is filtered by the (much smaller) new radius before it is sorted.
+            let key = |c: &Candidate| c.0.to_bits();
+            let mut from = 0;
+            if cand.len() > 2 * FIRST {
+                cand.select_nth_unstable_by_key(FIRST, key);
+                cand[..FIRST].sort_unstable_by_key(key);
+                clips += Self::clip_sorted(cell, frame, &cand[..FIRST]);
                 let lim2 = 4.0 * cell.max_radius2() * (1.0 + MARGIN);
-                if d2 > lim2 {
-                    break;
+                let mut keep = FIRST;
+                for k in FIRST..cand.len() {
+                    if cand[k].0 <= lim2 {
+                        cand.swap(keep, k);
+                        keep += 1;
+                    }
                 }
-                cell.clip(frame, PlaneId::Bisector { j, shift });
-                clips += 1;
+                cand.truncate(keep);
+                from = FIRST;
             }
+            cand[from..].sort_unstable_by_key(key);
+            clips += Self::clip_sorted(cell, frame, &cand[from..]);
             r = r_hi + 1;
+        }
+        clips
+    }
+
+    /// Clips by sorted candidates until the next one is beyond the security radius.
+    fn clip_sorted(cell: &mut ConvexCell, frame: &Frame, cand: &[Candidate]) -> usize {
+        let mut clips = 0;
+        for &(d2, j, shift) in cand {
+            let lim2 = 4.0 * cell.max_radius2() * (1.0 + MARGIN);
+            if d2 > lim2 {
+                break;
+            }
+            cell.clip(frame, PlaneId::Bisector { j, shift });
+            clips += 1;
         }
         clips
     }
