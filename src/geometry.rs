@@ -354,6 +354,26 @@ pub fn exact_side(frame: &Frame, seed: usize, v: [PlaneId; 3], q: PlaneId) -> i8
     sgn(&t) * sgn(&h[3])
 }
 
+/// Exact comparison of squared distances `|x - a|^2` and `|x - b|^2` (Less: `x` is strictly
+/// nearer `a`), for f64 inputs taken as exact dyadic rationals. Used by the lattice labellers to
+/// decide points equidistant from two seeds (docs/lattice.md).
+pub fn exact_cmp_dist2(x: [f64; 3], a: [f64; 3], b: [f64; 3]) -> std::cmp::Ordering {
+    let mut vals = Vec::with_capacity(9);
+    vals.extend_from_slice(&x);
+    vals.extend_from_slice(&a);
+    vals.extend_from_slice(&b);
+    let sc = Scaled::new(&vals);
+    let d2 = |p: &[f64; 3]| -> BigInt {
+        (0..3)
+            .map(|c| {
+                let d = sc.int(x[c]) - sc.int(p[c]);
+                &d * &d
+            })
+            .sum()
+    };
+    d2(&a).cmp(&d2(&b))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

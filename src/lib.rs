@@ -10,6 +10,7 @@ pub mod catalog;
 pub mod cell;
 pub mod error;
 pub mod geometry;
+pub mod lattice;
 pub mod output;
 pub mod paper;
 pub mod photometry;

@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod catalog;
 mod common;
+mod lattice;
 mod paper;
 mod photometry;
 mod tessellate;
@@ -30,6 +31,10 @@ pub enum Command {
     Photometry(photometry::PhotometryArgs),
     /// Read, summarise, map and convert real galaxy catalogs.
     Catalog(catalog::CatalogArgs),
+    /// The paper's lattice (pixel) method: labels, lattice volumes, face pixels, middle cut.
+    Lattice(lattice::LatticeArgs),
+    /// Cross-check the exact engine with the lattice method (volumes, face pixels, orders).
+    Crosscheck(lattice::CrosscheckArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -41,5 +46,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Tessellate(a) => tessellate::run(a, progress),
         Command::Photometry(a) => photometry::run(a),
         Command::Catalog(a) => catalog::run(a),
+        Command::Lattice(a) => lattice::run_lattice(a, progress),
+        Command::Crosscheck(a) => lattice::run_crosscheck(a),
     }
 }

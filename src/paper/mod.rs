@@ -6,6 +6,7 @@
 
 mod catalog;
 mod engine;
+pub mod lattice;
 pub mod photometry;
 
 use crate::error::{Error, Result};
@@ -92,6 +93,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "catalog",
             run: catalog::run,
+        },
+        Section {
+            key: "lattice",
+            run: lattice::run,
         },
     ]
 }
