@@ -17,7 +17,7 @@ use voronet::tessellate::{Domain, Options, Tessellation};
 #[derive(Debug, Clone, clap::Args)]
 pub struct NetworkArgs {
     /// Number of Poisson seeds N_s.
-    #[arg(long, conflicts_with = "points")]
+    #[arg(long, conflicts_with = "points", allow_negative_numbers = true)]
     pub seeds: Option<i64>,
     /// RNG seed of the Poisson seeds.
     #[arg(long, default_value_t = 1)]

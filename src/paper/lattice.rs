@@ -164,7 +164,10 @@ pub fn middle_plane_faces(
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.section("The lattice (\"pixel\") method and the cross-check of the exact engine");
     // 1. The cut in the middle at the paper's parameters.
-    let preset = NetworkPreset::PAPER;
+    let preset = NetworkPreset {
+        seeds: if ctx.quick { 20_000 } else { 137_998 },
+        ..NetworkPreset::PAPER
+    };
     let pixels = if ctx.quick { 120 } else { 600 };
     let seeded = preset.seeded_box()?;
     let analysis = preset.analysis_box()?;
@@ -194,7 +197,11 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
          ({:.3e} points/s including building the exact cells); {} ties; {} face pixels \
          ({:.1}% of the points). Face pixels of the middle plane k = {} are drawn in black inside \
          the two 75-degree strips, grey elsewhere.",
-        if ctx.quick { " (QUICK: the paper uses 600)" } else { "" },
+        if ctx.quick {
+            " (QUICK: the paper uses 600 and N_s = 137,998)"
+        } else {
+            ""
+        },
         preset.seeds,
         preset.side,
         preset.amplify,
