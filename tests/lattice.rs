@@ -171,18 +171,17 @@ fn voronet() -> Command {
     Command::new(env!("CARGO_BIN_EXE_voronet"))
 }
 
+/// Runs a command that must succeed and print one JSON object.
+fn run_json(cmd: &mut Command) -> serde_json::Value {
+    let out = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn cli_crosscheck_json_and_bad_input() {
-    let out = voronet()
-        .args(["crosscheck", "--seeds", "30", "--pixels", "8,16", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = run_json(voronet().args(["crosscheck", "--seeds", "30", "--pixels", "8,16", "--json"]));
     for k in [
         "pixels",
         "seeds",
@@ -237,20 +236,14 @@ fn cli_crosscheck_json_and_bad_input() {
         assert!(!vol.exists(), "{args:?} left a partial output");
     }
     // A small good run writes the per-cell volumes.
-    let out = voronet()
-        .args([
-            "lattice", "--pixels", "12", "--seeds", "20", "--side", "2", "--json",
-        ])
-        .arg("--volumes")
-        .arg(&vol)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let v = run_json(
+        voronet()
+            .args([
+                "lattice", "--pixels", "12", "--seeds", "20", "--side", "2", "--json",
+            ])
+            .arg("--volumes")
+            .arg(&vol),
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["points"], 1728);
     let text = std::fs::read_to_string(&vol).unwrap();
     let total: u64 = text

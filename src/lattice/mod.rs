@@ -125,7 +125,7 @@ impl Lattice {
         let t1 = ((b - self.lo[axis]) / self.spacing + TOL).floor();
         let last = (self.pixels - 1) as f64;
         let (t0, t1) = (t0.max(0.0), t1.min(last));
-        if !(t0 <= t1) {
+        if t0.is_nan() || t1.is_nan() || t0 > t1 {
             return None;
         }
         Some((t0 as usize, t1 as usize))
@@ -142,11 +142,11 @@ impl Lattice {
             ));
         }
         let hi = self.hi();
-        for c in 0..3 {
-            if self.lo[c] < seeded.lo[c] || hi[c] > seeded.hi[c] {
+        for (c, &h) in hi.iter().enumerate() {
+            if self.lo[c] < seeded.lo[c] || h > seeded.hi[c] {
                 return Err(Error::param(
                     "lattice",
-                    format!("[{}, {}] on axis {c}", self.lo[c], hi[c]),
+                    format!("[{}, {h}] on axis {c}", self.lo[c]),
                     format!(
                         "must lie inside the seeded box [{}, {}]",
                         seeded.lo[c], seeded.hi[c]

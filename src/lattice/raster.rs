@@ -17,6 +17,9 @@ use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 /// (~80 u R^2, docs/lattice.md).
 const BAND: f64 = 1.0 / (1u64 << 28) as f64;
 
+/// One prepared cell: id, face neighbours, lattice index box, band.
+type Prepared = (u32, Vec<u32>, [u32; 6], f64);
+
 /// Counters of a rasteriser's work (sums over planes, independent of scheduling).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct RasterStats {
@@ -68,7 +71,7 @@ impl<'a> Rasteriser<'a> {
         let grid = Grid::new(seeded, seeds);
         let n = seeds.len();
         const CHUNK: usize = 256;
-        let per: Vec<Vec<(u32, Vec<u32>, [u32; 6], f64)>> = (0..n.div_ceil(CHUNK))
+        let per: Vec<Vec<Prepared>> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let mut out = Vec::new();
