@@ -34,7 +34,7 @@ pub struct RasterStats {
 }
 
 /// The exact cells prepared for rasterising: each cell's face neighbours, lattice index box and
-/// uncertainty band, and the cells crossing each z-plane. About 100 bytes per cell.
+/// uncertainty band, and the cells crossing each z-plane. About 130 bytes per cell.
 pub struct Rasteriser<'a> {
     lattice: Lattice,
     seeds: &'a [[f64; 3]],
