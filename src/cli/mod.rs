@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod catalog;
 mod common;
+mod lattice;
 mod paper;
 mod photometry;
 mod tessellate;
@@ -35,6 +36,10 @@ pub enum Command {
     Volumes(volumes::VolumesArgs),
     /// Probabilities of large voids (pdf values and survival functions, volume and diameter).
     Voids(volumes::VoidsArgs),
+    /// The paper's lattice (pixel) method: labels, lattice volumes, face pixels, middle cut.
+    Lattice(lattice::LatticeArgs),
+    /// Cross-check the exact engine with the lattice method (volumes, face pixels, orders).
+    Crosscheck(lattice::CrosscheckArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -48,5 +53,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Catalog(a) => catalog::run(a),
         Command::Volumes(a) => volumes::run(a, progress),
         Command::Voids(a) => volumes::run_voids(a),
+        Command::Lattice(a) => lattice::run_lattice(a, progress),
+        Command::Crosscheck(a) => lattice::run_crosscheck(a),
     }
 }

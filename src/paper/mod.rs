@@ -6,6 +6,7 @@
 
 mod catalog;
 mod engine;
+pub mod lattice;
 pub mod photometry;
 mod voids;
 
@@ -97,6 +98,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "voids",
             run: voids::run,
+        },
+        Section {
+            key: "lattice",
+            run: lattice::run,
         },
     ]
 }
