@@ -88,20 +88,20 @@ pub fn sections() -> Vec<Section> {
             run: engine::run,
         },
         Section {
-            key: "photometry",
-            run: photometry::run,
-        },
-        Section {
-            key: "catalog",
-            run: catalog::run,
+            key: "lattice",
+            run: lattice::run,
         },
         Section {
             key: "voids",
             run: voids::run,
         },
         Section {
-            key: "lattice",
-            run: lattice::run,
+            key: "photometry",
+            run: photometry::run,
+        },
+        Section {
+            key: "catalog",
+            run: catalog::run,
         },
     ]
 }
