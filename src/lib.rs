@@ -15,6 +15,7 @@ pub mod paper;
 pub mod photometry;
 pub mod plots;
 pub mod presets;
+pub mod sections;
 pub mod seeds;
 pub mod tessellate;
 

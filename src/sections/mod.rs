@@ -1,0 +1,283 @@
+//! Analytic sections of the network (SPEC section 3): the plane section V_p(2,3), the survey
+//! slice (a double-cone region limited in azimuth and distance) and the sphere section
+//! V_s(2,3), all computed face by face from the exact face polygons, in closed form (the slice's
+//! conic arcs by adaptive Gauss-Kronrod quadrature of Green's integrand on the analytic curve).
+//!
+//! Periodic boxes: every face is also tried at its periodic images (shifts -1, 0, 1 per axis)
+//! whose bounding box meets the section, so sections of the torus are complete.
+//!
+//! Hook for the lattice method (issue 4, item 4): [`slice::Slice::contains`],
+//! [`sphere::in_shell`] and [`plane::near_plane`] are the membership predicates a labelled set
+//! of sample points (face pixels) is filtered with, so lattice and analytic sections are cut by
+//! the same regions.
+
+pub mod figures;
+pub mod plane;
+pub mod slice;
+pub mod sphere;
+
+use crate::tessellate::{Face, Tessellation};
+use rayon::prelude::*;
+
+pub(crate) type V3 = [f64; 3];
+
+pub(crate) fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+pub(crate) fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+pub(crate) fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+pub(crate) fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+pub(crate) fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+pub(crate) fn norm(a: V3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// An orthonormal pair (e1, e2) spanning the plane of unit normal `n`, with e1 x e2 = n.
+pub(crate) fn plane_basis(n: V3) -> (V3, V3) {
+    let helper = if n[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let e1 = cross(helper, n);
+    let e1 = scale(e1, 1.0 / norm(e1));
+    let e2 = cross(n, e1);
+    (e1, e2)
+}
+
+/// Roots in [0, 2 pi) of A cos t + B sin t + C = 0 (none when A = B = 0 or |C| > hypot(A, B)).
+pub(crate) fn trig_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+    let r = a.hypot(b);
+    if !(r > 0.0) || c.abs() > r {
+        return Vec::new();
+    }
+    let base = b.atan2(a);
+    let d = (-c / r).clamp(-1.0, 1.0).acos();
+    let tau = std::f64::consts::TAU;
+    let mut v = vec![(base + d).rem_euclid(tau), (base - d).rem_euclid(tau)];
+    if d == 0.0 {
+        v.pop();
+    }
+    v
+}
+
+/// Real roots of a t^2 + b t + c = 0 (numerically stable form; linear when a = 0).
+pub(crate) fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+    if a == 0.0 {
+        return if b != 0.0 { vec![-c / b] } else { Vec::new() };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return Vec::new();
+    }
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    if q == 0.0 {
+        return vec![0.0];
+    }
+    vec![q / a, c / q]
+}
+
+/// Adaptive Gauss-Kronrod (7-15) quadrature of `f` on [a, b] to absolute error `tol`;
+/// `f` returns (value, roundoff scale of the value): panels stop at 20 eps times the
+/// integral of the scale, below which the error estimate is only noise.
+pub(crate) fn integrate(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64) -> f64 {
+    const XK: [f64; 8] = [
+        0.991_455_371_120_812_6,
+        0.949_107_912_342_758_5,
+        0.864_864_423_359_769_1,
+        0.741_531_185_599_394_4,
+        0.586_087_235_467_691_1,
+        0.405_845_151_377_397_2,
+        0.207_784_955_007_898_5,
+        0.0,
+    ];
+    const WK: [f64; 8] = [
+        0.022_935_322_010_529_22,
+        0.063_092_092_629_978_55,
+        0.104_790_010_322_250_2,
+        0.140_653_259_715_525_9,
+        0.169_004_726_639_267_9,
+        0.190_350_578_064_785_4,
+        0.204_432_940_075_298_9,
+        0.209_482_141_084_727_8,
+    ];
+    const WG: [f64; 4] = [
+        0.129_484_966_168_869_7,
+        0.279_705_391_489_276_7,
+        0.381_830_050_505_118_9,
+        0.417_959_183_673_469_4,
+    ];
+    /// Kronrod estimate, error estimate |K - G|, and the integral of the roundoff scale.
+    fn gk(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64) -> (f64, f64, f64) {
+        let c = 0.5 * (a + b);
+        let h = 0.5 * (b - a);
+        let (fc, sc) = f(c);
+        let mut k = WK[7] * fc;
+        let mut g = WG[3] * fc;
+        let mut abs = WK[7] * sc;
+        for i in 0..7 {
+            let ((f1, s1), (f2, s2)) = (f(c - h * XK[i]), f(c + h * XK[i]));
+            k += WK[i] * (f1 + f2);
+            abs += WK[i] * (s1 + s2);
+            if i % 2 == 1 {
+                g += WG[i / 2] * (f1 + f2);
+            }
+        }
+        (k * h, (k - g).abs() * h.abs(), abs * h.abs())
+    }
+    /// Bisects until the error estimate meets the tolerance or the panel's roundoff floor, at
+    /// most 30 levels deep.
+    fn rec(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64, depth: u32) -> f64 {
+        let (k, err, abs) = gk(f, a, b);
+        if err <= tol || err <= 20.0 * f64::EPSILON * abs || depth >= 30 {
+            return k;
+        }
+        let m = 0.5 * (a + b);
+        rec(f, a, m, 0.5 * tol, depth + 1) + rec(f, m, b, 0.5 * tol, depth + 1)
+    }
+    if a == b {
+        return 0.0;
+    }
+    rec(f, a, b, tol, 0)
+}
+
+/// A face at one of its periodic images: index and image (zero in walled boxes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FaceImage {
+    pub face: u32,
+    /// The polygon is the stored one plus image * period.
+    pub image: [i8; 3],
+}
+
+/// The faces (and, periodic, their images) whose bounding box meets the box [lo, hi]; only the
+/// axes flagged in `image_axes` are tried at shifted images. In face order, image order.
+pub fn faces_meeting(
+    t: &Tessellation,
+    lo: V3,
+    hi: V3,
+    image_axes: [bool; 3],
+    include_walls: bool,
+) -> Vec<FaceImage> {
+    let period = t.domain.side();
+    let periodic = t.domain.periodic;
+    let range = |axis: usize| -> std::ops::RangeInclusive<i8> {
+        if periodic && image_axes[axis] {
+            -1..=1
+        } else {
+            0..=0
+        }
+    };
+    t.faces
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(k, f): (usize, &Face)| {
+            let mut out = Vec::new();
+            if !include_walls && matches!(f.neighbor, crate::tessellate::Neighbor::Wall { .. }) {
+                return out;
+            }
+            let vs = t.face_vertices(f);
+            let mut bl = [f64::INFINITY; 3];
+            let mut bh = [f64::NEG_INFINITY; 3];
+            for v in vs {
+                for c in 0..3 {
+                    bl[c] = bl[c].min(v[c]);
+                    bh[c] = bh[c].max(v[c]);
+                }
+            }
+            // Shifts that overlap on each axis on its own, then their combinations.
+            let mut ok = [[0i8; 3]; 3];
+            let mut cnt = [0usize; 3];
+            for c in 0..3 {
+                for sh in range(c) {
+                    let d = sh as f64 * period[c];
+                    if bl[c] + d <= hi[c] && bh[c] + d >= lo[c] {
+                        ok[c][cnt[c]] = sh;
+                        cnt[c] += 1;
+                    }
+                }
+                if cnt[c] == 0 {
+                    return out;
+                }
+            }
+            for &sx in &ok[0][..cnt[0]] {
+                for &sy in &ok[1][..cnt[1]] {
+                    for &sz in &ok[2][..cnt[2]] {
+                        out.push(FaceImage {
+                            face: k as u32,
+                            image: [sx, sy, sz],
+                        });
+                    }
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// Calls `f(vertices, normal, offset)` with the polygon of a face image (translated only when
+/// the image is not zero).
+pub fn with_face<R>(t: &Tessellation, fi: FaceImage, f: impl FnOnce(&[V3], V3, f64) -> R) -> R {
+    let face = &t.faces[fi.face as usize];
+    let vs = t.face_vertices(face);
+    if fi.image == [0; 3] {
+        return f(vs, face.normal, face.offset);
+    }
+    let p = t.domain.side();
+    let d = [0, 1, 2].map(|c| fi.image[c] as f64 * p[c]);
+    let moved: Vec<V3> = vs.iter().map(|&v| add(v, d)).collect();
+    f(&moved, face.normal, face.offset + dot(face.normal, d))
+}
+
+/// The largest radius of a ball about `observer` inside the box (distance to the nearest wall).
+pub fn inscribed_radius(t: &Tessellation, observer: V3) -> f64 {
+    let d = t.domain;
+    (0..3)
+        .map(|c| (observer[c] - d.lo[c]).min(d.hi[c] - observer[c]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The centre of the box (the default observer).
+pub fn box_centre(t: &Tessellation) -> V3 {
+    let d = t.domain;
+    [0, 1, 2].map(|c| 0.5 * (d.lo[c] + d.hi[c]))
+}
+
+/// Checks that a ball of radius `r` about `observer` lies in the box (no face exists beyond a
+/// wall; a periodic ball larger than half the period would meet itself).
+pub(crate) fn check_radius(
+    t: &Tessellation,
+    observer: V3,
+    name: &'static str,
+    r: f64,
+) -> crate::Result<()> {
+    let lim = inscribed_radius(t, observer);
+    if !(r.is_finite() && r >= 0.0) {
+        return Err(crate::Error::param(
+            name,
+            r,
+            "must be a finite distance >= 0",
+        ));
+    }
+    if r > lim {
+        return Err(crate::Error::param(
+            name,
+            r,
+            format!(
+                "exceeds the distance {lim} from the observer to the nearest wall of the box: the section would leave the network"
+            ),
+        ));
+    }
+    Ok(())
+}
