@@ -562,3 +562,82 @@ fn stereology_of_a_periodic_poisson_network() {
     eprintln!("slice: face area / (S_V V) {mr:.4} +- {sr:.4}");
     assert!((mr - 1.0).abs() < 4.0 * sr + 5e-3);
 }
+
+// ---------------------------------------------------------------- CLI
+
+#[test]
+fn cli_section_json_csv_and_errors() {
+    let dir = std::env::temp_dir().join(format!("voronet-section-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+            .arg("section")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let csv = dir.join("plane.csv");
+    let out = run(&[
+        "plane",
+        "--seeds",
+        "800",
+        "--seed",
+        "4",
+        "--side",
+        "2",
+        "--periodic",
+        "--json",
+        "--offset",
+        "0.3",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in [
+        "segments",
+        "total_length",
+        "section_cells",
+        "mean_cell_area",
+        "arcs",
+        "total_arc_length",
+        "face_area_in_slice",
+        "elapsed_s",
+    ] {
+        assert!(j.get(k).is_some(), "missing key {k}");
+    }
+    // Periodic plane: cells tile the 2 x 2 square; mean sides exactly 6.
+    let cells = j["section_cells"].as_f64().unwrap();
+    assert!((j["mean_cell_area"].as_f64().unwrap() * cells - 4.0).abs() < 1e-12);
+    assert_eq!(j["mean_sides"].as_f64().unwrap(), 6.0);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("# voronet") && text.contains("face,owner,neighbor"));
+    assert_eq!(
+        text.lines().filter(|l| !l.starts_with('#')).count() - 1,
+        j["segments"].as_u64().unwrap() as usize
+    );
+    let out = run(&["slice", "--seeds", "800", "--alpha", "10", "--json"]);
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["face_area_in_slice"].as_f64().unwrap() > 0.0);
+    // A sphere leaving the box: non-zero exit, message naming the radius, no CSV written.
+    let bad = dir.join("bad.csv");
+    let out = run(&[
+        "sphere",
+        "--seeds",
+        "200",
+        "--radius",
+        "0.7",
+        "--csv",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("radius") && err.contains("0.7"), "{err}");
+    assert!(!bad.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -6,6 +6,7 @@ mod catalog;
 mod common;
 mod paper;
 mod photometry;
+mod section;
 mod tessellate;
 
 /// voronet: exact 3D Poisson-Voronoi networks as a model for catalogs of galaxies.
@@ -30,6 +31,8 @@ pub enum Command {
     Photometry(photometry::PhotometryArgs),
     /// Read, summarise, map and convert real galaxy catalogs.
     Catalog(catalog::CatalogArgs),
+    /// Analytic sections of the network: plane V_p(2,3), survey slice, sphere V_s(2,3).
+    Section(section::SectionArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -41,5 +44,6 @@ pub fn main() -> anyhow::Result<()> {
         Command::Tessellate(a) => tessellate::run(a, progress),
         Command::Photometry(a) => photometry::run(a),
         Command::Catalog(a) => catalog::run(a),
+        Command::Section(a) => section::run(a, progress),
     }
 }

@@ -7,6 +7,7 @@
 mod catalog;
 mod engine;
 pub mod photometry;
+mod sections;
 
 use crate::error::{Error, Result};
 use std::fmt::Write as _;
@@ -92,6 +93,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "catalog",
             run: catalog::run,
+        },
+        Section {
+            key: "sections",
+            run: sections::run,
         },
     ]
 }

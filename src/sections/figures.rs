@@ -90,10 +90,14 @@ pub fn sphere_map(arcs: &[super::sphere::Arc], title: &str, note: &str, step_deg
     map.lon_increases_left = false;
     map.note = note.into();
     let color = RGBColor(0, 60, 140);
-    for a in arcs {
+    for (k, a) in arcs.iter().enumerate() {
         let n = ((a.t1 - a.t0).to_degrees() / step_deg).ceil().max(1.0) as usize;
         map.curves.push(SkyCurve {
-            label: String::new(),
+            label: if k == 0 {
+                "faces ∩ sphere (exact arcs)".into()
+            } else {
+                String::new()
+            },
             lon_lat: a.lon_lat(n),
             color,
         });

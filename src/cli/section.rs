@@ -1,0 +1,358 @@
+//! `voronet section plane|slice|sphere`: analytic sections of the exact network.
+//!
+//! Units: distances are in the box's units. `--z Z` gives r = c z with c = 299,792.458 km/s
+//! (box in km/s, as the paper preset), or r = c z / H0 in Mpc when `--h0` is given.
+
+use super::common::{SeedArgs, progress_bar};
+use std::path::PathBuf;
+use voronet::photometry::flux::C_KMS;
+use voronet::presets::NetworkPreset;
+use voronet::sections::{self, plane, slice::Slice, sphere};
+use voronet::tessellate::{Domain, Options, Tessellation};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Kind {
+    Plane,
+    Slice,
+    Sphere,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Preset {
+    /// N_s = 137,998 Poisson seeds in a walled cube of 1.2 x 131,908 km/s about the observer.
+    Paper,
+}
+
+/// Arguments of `voronet section`.
+#[derive(Debug, clap::Args)]
+pub struct SectionArgs {
+    /// Which section.
+    #[arg(value_enum)]
+    pub kind: Kind,
+    #[command(flatten)]
+    pub seeds: SeedArgs,
+    /// The paper's network (overrides --seeds, --side, --periodic; --seed still applies).
+    #[arg(long, value_enum, conflicts_with = "points")]
+    pub preset: Option<Preset>,
+    /// Plane: position z = centre + D.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub offset: f64,
+    /// Plane: keep only the azimuth strips within --r-max (the paper's cut_middle).
+    #[arg(long)]
+    pub strips: bool,
+    /// Sphere: radius in box units.
+    #[arg(long, conflicts_with = "z")]
+    pub radius: Option<f64>,
+    /// Sphere: redshift; r = c z (km/s) or c z / H0 (Mpc with --h0).
+    #[arg(long)]
+    pub z: Option<f64>,
+    /// H0 in km/s/Mpc for redshift to distance (r = c z / H0 in Mpc); default: r = c z in km/s.
+    #[arg(long)]
+    pub h0: Option<f64>,
+    /// Slice: opening angle alpha in degrees (|latitude| <= alpha / 2).
+    #[arg(long, default_value_t = 3.0)]
+    pub alpha: f64,
+    /// Slice / strips: width of each azimuth strip (deg); two strips centred on 0 and 180 deg.
+    #[arg(long, default_value_t = 75.0)]
+    pub strip_width: f64,
+    /// Slice: minimum distance (box units).
+    #[arg(long, default_value_t = 0.0)]
+    pub r_min: f64,
+    /// Slice / strips: maximum distance (default: half the analysis cube, or the box).
+    #[arg(long)]
+    pub r_max: Option<f64>,
+    /// Write the geometry (segments, slice boundary pieces, or arcs) to this CSV file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Write a figure (PNG + SVG) with this path stem.
+    #[arg(long)]
+    pub figure: Option<PathBuf>,
+    /// Print one JSON summary object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+fn network(a: &SectionArgs) -> anyhow::Result<(Domain, Vec<[f64; 3]>, [f64; 3], f64, String)> {
+    Ok(match a.preset {
+        Some(Preset::Paper) => {
+            let p = NetworkPreset::PAPER;
+            let d = p.seeded_box()?;
+            let s = voronet::seeds::poisson(p.seeds, &d, a.seeds.seed);
+            (d, s, [0.0; 3], 0.5 * p.side, "km/s".into())
+        }
+        None => {
+            let (d, s) = a.seeds.load()?;
+            let c = [0, 1, 2].map(|i| 0.5 * (d.lo[i] + d.hi[i]));
+            (d, s, c, 0.5 * a.seeds.side, "box units".into())
+        }
+    })
+}
+
+pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
+    for p in [&a.csv].into_iter().flatten() {
+        voronet::output::check_writable(p)?;
+    }
+    if let Some(stem) = &a.figure {
+        voronet::output::check_writable(&stem.with_extension("png"))?;
+    }
+    let (domain, seeds, obs, half, unit) = network(&a)?;
+    let radius = match (a.radius, a.z) {
+        (Some(r), _) => Some(r),
+        (None, Some(z)) => {
+            if !(z.is_finite() && z > 0.0) {
+                anyhow::bail!("invalid --z {z}: must be a positive redshift");
+            }
+            Some(match a.h0 {
+                Some(h) if h.is_finite() && h > 0.0 => C_KMS * z / h,
+                Some(h) => anyhow::bail!("invalid --h0 {h}: must be positive (km/s/Mpc)"),
+                None => C_KMS * z,
+            })
+        }
+        (None, None) => None,
+    };
+    let r_max = a.r_max.unwrap_or(half);
+    let pool = super::common::pool(a.threads)?;
+    let bar = progress_bar(progress, seeds.len() as u64, "cells");
+    let cb = |n: usize| bar.set_position(n as u64);
+    let t0 = std::time::Instant::now();
+    let t = pool.install(|| {
+        Tessellation::new(
+            &domain,
+            &seeds,
+            &Options {
+                progress: Some(&cb),
+            },
+        )
+    })?;
+    let tess_s = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let w = a.strip_width.to_radians();
+    let strips = vec![
+        (-0.5 * w, 0.5 * w),
+        (
+            std::f64::consts::PI - 0.5 * w,
+            std::f64::consts::PI + 0.5 * w,
+        ),
+    ];
+    let params = serde_json::json!({
+        "kind": format!("{:?}", a.kind).to_lowercase(),
+        "network": match a.preset {
+            Some(_) => serde_json::json!({"seeds": seeds.len(), "rng_seed": a.seeds.seed, "box": domain}),
+            None => a.seeds.parameters(&domain, seeds.len()),
+        },
+        "preset": a.preset.map(|_| NetworkPreset::PAPER),
+        "observer": obs, "offset": a.offset, "radius": radius, "z": a.z, "h0": a.h0,
+        "alpha_deg": a.alpha, "strip_width_deg": a.strip_width, "r_min": a.r_min, "r_max": r_max,
+        "unit": unit,
+    });
+    let header = [
+        format!("voronet {} section", env!("CARGO_PKG_VERSION")),
+        format!("parameters: {params}"),
+    ];
+    let ts = std::time::Instant::now();
+    let mut out = serde_json::json!({
+        "segments": null, "total_length": null, "section_cells": null, "mean_cell_area": null,
+        "arcs": null, "total_arc_length": null, "face_area_in_slice": null,
+    });
+    match a.kind {
+        Kind::Plane => {
+            let z = obs[2] + a.offset;
+            let s = pool.install(|| plane::plane_section(&t, z))?;
+            let elapsed = ts.elapsed().as_secs_f64();
+            let n = s.network().count();
+            let area = s.total_area();
+            out["segments"] = n.into();
+            out["total_length"] = s.total_length().into();
+            out["section_cells"] = s.cells.len().into();
+            out["mean_cell_area"] = (area / s.cells.len() as f64).into();
+            out["mean_sides"] =
+                (s.cells.iter().map(|c| c.sides as f64).sum::<f64>() / s.cells.len() as f64).into();
+            out["section_area"] = area.into();
+            out["elapsed_s"] = elapsed.into();
+            if let Some(p) = &a.csv {
+                voronet::output::write_atomic(p, |w| {
+                    for h in &header {
+                        writeln!(w, "# {h}")?;
+                    }
+                    writeln!(w, "face,owner,neighbor,wall,x1,y1,x2,y2,length")?;
+                    for sg in &s.segments {
+                        let f = &t.faces[sg.face as usize];
+                        let nb = match f.neighbor {
+                            voronet::tessellate::Neighbor::Cell(c) => c as i64,
+                            voronet::tessellate::Neighbor::Wall { axis, high } => {
+                                -(1 + 2 * axis as i64 + high as i64)
+                            }
+                        };
+                        writeln!(
+                            w,
+                            "{},{},{nb},{},{:e},{:e},{:e},{:e},{:e}",
+                            sg.face,
+                            f.owner,
+                            sg.wall,
+                            sg.a[0],
+                            sg.a[1],
+                            sg.b[0],
+                            sg.b[1],
+                            sg.length()
+                        )?;
+                    }
+                    Ok(())
+                })?;
+            }
+            if let Some(stem) = &a.figure {
+                let st: &[(f64, f64)] = if a.strips { &strips } else { &[] };
+                let fig = sections::figures::plane_figure(
+                    &s,
+                    [obs[0], obs[1]],
+                    st,
+                    r_max,
+                    &format!("Plane cut V_p(2,3) at z = {z} ({} seeds)", seeds.len()),
+                    &unit,
+                );
+                let (w, h) = sections::figures::size_for(fig.window, 1000);
+                voronet::plots::save(&fig, stem, w, h)?;
+            }
+        }
+        Kind::Slice => {
+            let sl = Slice {
+                observer: obs,
+                alpha: a.alpha.to_radians(),
+                strips: strips.clone(),
+                r_min: a.r_min,
+                r_max,
+            };
+            let faces = pool.install(|| sections::slice::slice_section(&t, &sl))?;
+            let elapsed = ts.elapsed().as_secs_f64();
+            let area: f64 = faces.iter().map(|f| f.area).sum();
+            out["face_area_in_slice"] = area.into();
+            out["faces_in_slice"] = faces.len().into();
+            out["slice_volume"] = sl.volume().into();
+            out["area_per_volume"] = (area / sl.volume()).into();
+            out["elapsed_s"] = elapsed.into();
+            if let Some(p) = &a.csv {
+                voronet::output::write_atomic(p, |w| {
+                    for h in &header {
+                        writeln!(w, "# {h}")?;
+                    }
+                    writeln!(
+                        w,
+                        "# pieces in global coordinates; conic/circle pieces sampled at 9 points, x;y;z separated by |"
+                    )?;
+                    writeln!(w, "face,face_area_in_slice,piece,kind,points")?;
+                    for f in &faces {
+                        for (k, p) in f.pieces.iter().enumerate() {
+                            let pts: Vec<String> = p
+                                .sample(8)
+                                .iter()
+                                .map(|q| {
+                                    format!(
+                                        "{:e};{:e};{:e}",
+                                        q[0] + obs[0],
+                                        q[1] + obs[1],
+                                        q[2] + obs[2]
+                                    )
+                                })
+                                .collect();
+                            writeln!(
+                                w,
+                                "{},{:e},{k},{},{}",
+                                f.face,
+                                f.area,
+                                p.kind(),
+                                pts.join("|")
+                            )?;
+                        }
+                    }
+                    Ok(())
+                })?;
+            }
+            if let Some(stem) = &a.figure {
+                let fig = sections::figures::slice_figure(
+                    &faces,
+                    &sl,
+                    &format!(
+                        "Slice cut: two strips of {} deg, alpha = {} deg ({} seeds)",
+                        a.strip_width,
+                        a.alpha,
+                        seeds.len()
+                    ),
+                    &unit,
+                );
+                let (w, h) = sections::figures::size_for(fig.window, 1000);
+                voronet::plots::save(&fig, stem, w, h)?;
+            }
+        }
+        Kind::Sphere => {
+            let Some(r) = radius else {
+                anyhow::bail!("section sphere needs --radius R or --z Z");
+            };
+            let arcs = pool.install(|| sphere::sphere_section(&t, obs, r))?;
+            let elapsed = ts.elapsed().as_secs_f64();
+            let len: f64 = arcs.iter().map(|a| a.length()).sum();
+            out["arcs"] = arcs.len().into();
+            out["total_arc_length"] = len.into();
+            out["radius"] = r.into();
+            out["length_per_area"] = (len / (4.0 * std::f64::consts::PI * r * r)).into();
+            out["elapsed_s"] = elapsed.into();
+            if let Some(p) = &a.csv {
+                voronet::output::write_atomic(p, |w| {
+                    for h in &header {
+                        writeln!(w, "# {h}")?;
+                    }
+                    writeln!(
+                        w,
+                        "face,ax,ay,az,bx,by,bz,lon_a,lat_a,lon_b,lat_b,rho,t0,t1,length,closed"
+                    )?;
+                    for arc in &arcs {
+                        let ll = arc.lon_lat(1);
+                        let (pa, pb) = (arc.a, arc.b);
+                        writeln!(
+                            w,
+                            "{},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{:e},{},{},{:e},{}",
+                            arc.face,
+                            pa[0] + obs[0],
+                            pa[1] + obs[1],
+                            pa[2] + obs[2],
+                            pb[0] + obs[0],
+                            pb[1] + obs[1],
+                            pb[2] + obs[2],
+                            ll[0].0,
+                            ll[0].1,
+                            ll[1].0,
+                            ll[1].1,
+                            arc.rho,
+                            arc.t0,
+                            arc.t1,
+                            arc.length(),
+                            arc.closed
+                        )?;
+                    }
+                    Ok(())
+                })?;
+            }
+            if let Some(stem) = &a.figure {
+                let title = match a.z {
+                    Some(z) => format!(
+                        "V_s(2,3) at z = {z} (r = {r:.0} {unit}), {} seeds",
+                        seeds.len()
+                    ),
+                    None => format!("V_s(2,3) at r = {r} {unit}, {} seeds", seeds.len()),
+                };
+                let map = sections::figures::sphere_map(&arcs, &title, "", 1.0);
+                voronet::plots::save(&map, stem, 1200, 700)?;
+            }
+        }
+    }
+    out["tessellate_s"] = tess_s.into();
+    out["threads"] = pool.current_num_threads().into();
+    out["parameters"] = params;
+    if a.json {
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        eprintln!("{}", serde_json::to_string_pretty(&out)?);
+    }
+    Ok(())
+}
