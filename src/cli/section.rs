@@ -64,7 +64,7 @@ pub struct SectionArgs {
     /// Write the geometry (segments, slice boundary pieces, or arcs) to this CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Write a figure (PNG + SVG) with this path stem.
+    /// Write a figure to STEM.png and STEM.svg.
     #[arg(long)]
     pub figure: Option<PathBuf>,
     /// Print one JSON summary object on stdout.
@@ -75,7 +75,10 @@ pub struct SectionArgs {
     pub threads: Option<usize>,
 }
 
-fn network(a: &SectionArgs) -> anyhow::Result<(Domain, Vec<[f64; 3]>, [f64; 3], f64, String)> {
+/// The box, the seeds, the observer, half the analysis cube and the distance unit.
+type Network = (Domain, Vec<[f64; 3]>, [f64; 3], f64, String);
+
+fn network(a: &SectionArgs) -> anyhow::Result<Network> {
     Ok(match a.preset {
         Some(Preset::Paper) => {
             let p = NetworkPreset::PAPER;
@@ -95,7 +98,12 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
     for p in [&a.csv].into_iter().flatten() {
         voronet::output::check_writable(p)?;
     }
-    if let Some(stem) = &a.figure {
+    // The figure's stem keeps any dots (e.g. `sphere_z0.04`): PNG and SVG are appended.
+    let figure = a
+        .figure
+        .as_ref()
+        .map(|s| PathBuf::from(format!("{}.x", s.display())));
+    if let Some(stem) = &figure {
         voronet::output::check_writable(&stem.with_extension("png"))?;
     }
     let (domain, seeds, obs, half, unit) = network(&a)?;
@@ -202,7 +210,7 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                     Ok(())
                 })?;
             }
-            if let Some(stem) = &a.figure {
+            if let Some(stem) = &figure {
                 let st: &[(f64, f64)] = if a.strips { &strips } else { &[] };
                 let fig = sections::figures::plane_figure(
                     &s,
@@ -269,7 +277,7 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                     Ok(())
                 })?;
             }
-            if let Some(stem) = &a.figure {
+            if let Some(stem) = &figure {
                 let fig = sections::figures::slice_figure(
                     &faces,
                     &sl,
@@ -333,7 +341,7 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                     Ok(())
                 })?;
             }
-            if let Some(stem) = &a.figure {
+            if let Some(stem) = &figure {
                 let title = match a.z {
                     Some(z) => format!(
                         "V_s(2,3) at z = {z} (r = {r:.0} {unit}), {} seeds",

@@ -60,7 +60,7 @@ pub(crate) fn plane_basis(n: V3) -> (V3, V3) {
 /// Roots in [0, 2 pi) of A cos t + B sin t + C = 0 (none when A = B = 0 or |C| > hypot(A, B)).
 pub(crate) fn trig_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
     let r = a.hypot(b);
-    if !(r > 0.0) || c.abs() > r {
+    if r.is_nan() || r <= 0.0 || c.abs() > r {
         return Vec::new();
     }
     let base = b.atan2(a);

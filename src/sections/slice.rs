@@ -330,7 +330,7 @@ impl Region<'_> {
     /// Circle pieces for the sphere of radius r (outer: region inside; inner: outside).
     fn circle(&self, r: f64, outer: bool, pieces: &mut Vec<Piece>) -> f64 {
         let rho2 = r * r - self.c * self.c;
-        if !(rho2 > 0.0) {
+        if rho2.is_nan() || rho2 <= 0.0 {
             return 0.0;
         }
         let rho = rho2.sqrt();
@@ -455,7 +455,7 @@ impl Region<'_> {
                 }
                 let phm = 0.5 * (a + b);
                 let den = an * phm.cos() + bn * phm.sin() + cn;
-                if !(den * c > 0.0) {
+                if (den * c).is_nan() || den * c <= 0.0 {
                     continue;
                 }
                 let mid = conic_point(n, c, half, sigma, phm);

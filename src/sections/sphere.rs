@@ -74,7 +74,7 @@ pub fn in_shell(p: V3, observer: V3, r: f64, half: f64) -> bool {
 pub fn polygon_arcs(vs: &[V3], n: V3, offset: f64, observer: V3, r: f64) -> Vec<Arc> {
     let c = offset - dot(n, observer);
     let rho2 = r * r - c * c;
-    if !(rho2 > 0.0) || vs.len() < 3 {
+    if rho2.is_nan() || rho2 <= 0.0 || vs.len() < 3 {
         return Vec::new();
     }
     let local: Vec<V3> = vs.iter().map(|&v| sub(v, observer)).collect();
