@@ -16,6 +16,7 @@ pub mod paper;
 pub mod photometry;
 pub mod plots;
 pub mod presets;
+pub mod sections;
 pub mod seeds;
 pub mod stats;
 pub mod tessellate;

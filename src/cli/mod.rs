@@ -7,6 +7,7 @@ mod common;
 mod lattice;
 mod paper;
 mod photometry;
+mod section;
 mod tessellate;
 mod volumes;
 
@@ -40,6 +41,8 @@ pub enum Command {
     Lattice(lattice::LatticeArgs),
     /// Cross-check the exact engine with the lattice method (volumes, face pixels, orders).
     Crosscheck(lattice::CrosscheckArgs),
+    /// Analytic sections of the network: plane V_p(2,3), survey slice, sphere V_s(2,3).
+    Section(section::SectionArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -55,5 +58,6 @@ pub fn main() -> anyhow::Result<()> {
         Command::Voids(a) => volumes::run_voids(a),
         Command::Lattice(a) => lattice::run_lattice(a, progress),
         Command::Crosscheck(a) => lattice::run_crosscheck(a),
+        Command::Section(a) => section::run(a, progress),
     }
 }

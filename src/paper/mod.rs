@@ -8,6 +8,7 @@ mod catalog;
 mod engine;
 pub mod lattice;
 pub mod photometry;
+mod sections;
 mod voids;
 
 use crate::error::{Error, Result};
@@ -90,6 +91,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "lattice",
             run: lattice::run,
+        },
+        Section {
+            key: "sections",
+            run: sections::run,
         },
         Section {
             key: "voids",
