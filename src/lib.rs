@@ -8,6 +8,7 @@
 
 pub mod catalog;
 pub mod cell;
+pub mod correlation;
 pub mod error;
 pub mod geometry;
 pub mod output;

@@ -1,0 +1,14 @@
+//! Two-point correlation functions (SPEC section 7): an exact linked-cell pair counter
+//! ([`pairs`]), the natural and Landy-Szalay estimators with Poisson and jackknife errors
+//! ([`estimators`]), random catalogs ([`randoms`]), power-law fits ([`fit`]) and the paper's
+//! local analysis on thick Voronoi faces ([`thick`]).
+
+pub mod estimators;
+pub mod fit;
+pub mod pairs;
+pub mod randoms;
+pub mod thick;
+
+pub use estimators::{Estimator, Normalised, XiBin, xi};
+pub use fit::{PowerLaw, fit_power_law};
+pub use pairs::{Bins, Boundary, Config, PairCounts, Sample, count_auto, count_cross};

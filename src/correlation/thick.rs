@@ -1,0 +1,362 @@
+//! The paper's local correlation analysis on thick faces (section "The correlation function
+//! for galaxies", eq. `gaussian`): galaxies are placed with probability
+//! p(x) ~ exp(-x^2 / (2 sigma^2)) of the distance x to the nearest Voronoi face.
+//!
+//! Two samplers: [`Method::Exact`] uses the exact distance from each candidate point to the
+//! nearest face polygon of its cell (rejection sampling, our method); [`Method::Grid`] follows
+//! the paper's P(i,j,k) stored on a `pixels^3` grid, here evaluated with the exact distance at
+//! the grid points (not a lattice labelling), galaxies drawn voxel by voxel with probability
+//! proportional to P and placed uniformly inside the voxel.
+
+use super::estimators::{Estimator, Normalised, Totals, XiBin, xi};
+use super::fit::{PowerLaw, fit_power_law};
+use super::pairs::{Bins, Config, Sample, count_auto};
+use super::randoms::{rng, uniform_box};
+use crate::error::{Error, Result};
+use crate::presets::NetworkPreset;
+use crate::seeds::poisson;
+use crate::tessellate::{Neighbor, Options, Tessellation};
+use rand::Rng;
+use rayon::prelude::*;
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn axpy(p: [f64; 3], t: f64, d: [f64; 3]) -> [f64; 3] {
+    [p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2]]
+}
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let d = sub(a, b);
+    dot(d, d)
+}
+
+/// The point of the convex polygon `verts` (planar, unit normal `n`, either orientation)
+/// nearest to `p`.
+pub fn closest_point_on_polygon(p: [f64; 3], verts: &[[f64; 3]], n: [f64; 3]) -> [f64; 3] {
+    let q = axpy(p, -dot(sub(p, verts[0]), n), n);
+    let m = verts.len();
+    let mut sign = 0.0f64;
+    let mut inside = true;
+    for k in 0..m {
+        let (a, b) = (verts[k], verts[(k + 1) % m]);
+        let s = dot(cross(sub(b, a), sub(q, a)), n);
+        if s != 0.0 {
+            if sign == 0.0 {
+                sign = s.signum();
+            } else if s.signum() != sign {
+                inside = false;
+                break;
+            }
+        }
+    }
+    if inside {
+        return q;
+    }
+    let mut best = verts[0];
+    let mut bd = f64::INFINITY;
+    for k in 0..m {
+        let (a, b) = (verts[k], verts[(k + 1) % m]);
+        let ab = sub(b, a);
+        let t = (dot(sub(p, a), ab) / dot(ab, ab)).clamp(0.0, 1.0);
+        let c = axpy(a, t, ab);
+        let d = dist2(p, c);
+        if d < bd {
+            bd = d;
+            best = c;
+        }
+    }
+    best
+}
+
+/// The interior faces (no walls) of a walled tessellation, grouped by cell, for exact
+/// point-to-nearest-face distances.
+pub struct FaceNetwork {
+    seeds: Vec<[f64; 3]>,
+    /// Per cell: (polygon, unit normal) of each non-wall face.
+    cell_faces: Vec<Vec<(Vec<[f64; 3]>, [f64; 3])>>,
+}
+
+impl FaceNetwork {
+    /// From a walled tessellation of `seeds`.
+    pub fn new(t: &Tessellation, seeds: &[[f64; 3]]) -> Result<FaceNetwork> {
+        if t.domain.periodic {
+            return Err(Error::param(
+                "domain",
+                "periodic",
+                "thick faces need a walled box",
+            ));
+        }
+        let cell_faces = (0..seeds.len())
+            .map(|i| {
+                t.cell_faces(i)
+                    .iter()
+                    .map(|r| &t.faces[r.face as usize])
+                    .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
+                    .map(|f| (t.face_vertices(f).to_vec(), f.normal))
+                    .collect()
+            })
+            .collect();
+        Ok(FaceNetwork {
+            seeds: seeds.to_vec(),
+            cell_faces,
+        })
+    }
+
+    /// The cell holding p (its nearest seed; a linear scan, meant for the few-seed local box).
+    pub fn cell_of(&self, p: [f64; 3]) -> usize {
+        let mut best = 0;
+        let mut bd = f64::INFINITY;
+        for (i, s) in self.seeds.iter().enumerate() {
+            let d = dist2(p, *s);
+            if d < bd {
+                bd = d;
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// Distance from p to the nearest face and the nearest face point. The nearest point of
+    /// the face network lies on the boundary of p's own cell (any path to another face crosses
+    /// it, and the box is convex so walls are never crossed). `None` for a one-cell network.
+    pub fn nearest_face(&self, p: [f64; 3]) -> Option<(f64, [f64; 3])> {
+        let c = self.cell_of(p);
+        let mut best: Option<(f64, [f64; 3])> = None;
+        for (poly, n) in &self.cell_faces[c] {
+            let q = closest_point_on_polygon(p, poly, *n);
+            let d = dist2(p, q);
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, q));
+            }
+        }
+        best.map(|(d, q)| (d.sqrt(), q))
+    }
+}
+
+/// How galaxies are placed.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Method {
+    /// Exact distance to the nearest face polygon, rejection sampling.
+    Exact,
+    /// The paper's grid P(i,j,k) with `pixels` points per side (exact distance at grid points).
+    Grid { pixels: usize },
+}
+
+/// Parameters of the local analysis.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LocalParams {
+    pub preset: NetworkPreset,
+    /// Thickness sigma (Mpc) of eq. `gaussian`.
+    pub sigma: f64,
+    pub method: Method,
+    /// Side of the cube (centred on the face point nearest the centre) holding the galaxies.
+    pub sub_side: f64,
+    /// Galaxies in that cube.
+    pub galaxies: usize,
+    /// Randoms per galaxy (the paper: 1, a Poisson sample of equal size).
+    pub randoms_per_galaxy: usize,
+    /// Bins of r (Mpc) and the power-law fit range.
+    pub rmax: f64,
+    pub nbins: usize,
+    pub fit_min: f64,
+    pub fit_max: f64,
+    pub seed: u64,
+}
+
+impl LocalParams {
+    /// The paper's run: 12 seeds, side 96.24 Mpc, amplify 1.2, sigma 0.8 Mpc, pixels 60,
+    /// xi over 0-16 Mpc.
+    pub fn paper(method: Method, seed: u64) -> LocalParams {
+        LocalParams {
+            preset: NetworkPreset::LOCAL_CORRELATION,
+            sigma: 0.8,
+            method,
+            sub_side: 48.12,
+            galaxies: 20_000,
+            randoms_per_galaxy: 1,
+            rmax: 16.0,
+            nbins: 16,
+            fit_min: 0.5,
+            fit_max: 10.0,
+            seed,
+        }
+    }
+}
+
+/// Result of the local analysis.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LocalResult {
+    /// Face point nearest the centre of the box (the sub-cube's centre) and its distance.
+    pub centre: [f64; 3],
+    pub centre_distance: f64,
+    pub faces: usize,
+    pub galaxies: Vec<[f64; 3]>,
+    pub bins: Vec<XiBin>,
+    pub fit: Option<PowerLaw>,
+    /// Acceptance of the rejection sampler (exact method).
+    pub acceptance: f64,
+}
+
+/// P(i,j,k) = exp(-x^2/(2 sigma^2)) on the `pixels^3` grid over [lo, hi]^3 (spacing
+/// (hi-lo)/(pixels-1)), x the exact distance from the grid point to the nearest face; index
+/// (i * pixels + j) * pixels + k.
+pub fn probability_grid(
+    net: &FaceNetwork,
+    lo: f64,
+    hi: f64,
+    pixels: usize,
+    sigma: f64,
+) -> Result<Vec<f64>> {
+    if pixels < 2 {
+        return Err(Error::param("pixels", pixels, "must be at least 2"));
+    }
+    let delta = (hi - lo) / (pixels - 1) as f64;
+    Ok((0..pixels * pixels)
+        .into_par_iter()
+        .flat_map_iter(|ij| {
+            let (i, j) = (ij / pixels, ij % pixels);
+            (0..pixels).map(move |k| {
+                let p = [
+                    lo + i as f64 * delta,
+                    lo + j as f64 * delta,
+                    lo + k as f64 * delta,
+                ];
+                net.nearest_face(p)
+                    .map_or(0.0, |(x, _)| (-x * x / (2.0 * sigma * sigma)).exp())
+            })
+        })
+        .collect())
+}
+
+fn check(p: &LocalParams) -> Result<()> {
+    p.preset.validate()?;
+    if !(p.sigma.is_finite() && p.sigma > 0.0) {
+        return Err(Error::param("sigma", p.sigma, "must be positive"));
+    }
+    if !(p.sub_side > 0.0 && p.sub_side <= p.preset.side) {
+        return Err(Error::param("sub_side", p.sub_side, "must be in (0, side]"));
+    }
+    if p.galaxies < 2 || p.randoms_per_galaxy == 0 {
+        return Err(Error::param(
+            "galaxies",
+            p.galaxies,
+            "need >= 2 galaxies and >= 1 random per galaxy",
+        ));
+    }
+    Ok(())
+}
+
+/// Runs the local analysis: network, face point nearest the centre, galaxies on thick faces
+/// in the sub-cube around it, natural estimator against a uniform random sample in the same
+/// cube, Poisson errors, power-law fit.
+pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
+    check(p)?;
+    let domain = p.preset.seeded_box()?;
+    let seeds = poisson(p.preset.seeds, &domain, p.seed);
+    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
+    let net = FaceNetwork::new(&t, &seeds)?;
+    let faces = t
+        .faces
+        .iter()
+        .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
+        .count();
+    let (centre_distance, centre) = net
+        .nearest_face([0.0; 3])
+        .ok_or_else(|| Error::param("seeds", p.preset.seeds, "a single cell has no faces"))?;
+    // Sub-cube around the face point, kept inside the analysis cube.
+    let half = 0.5 * p.preset.side;
+    let hs = 0.5 * p.sub_side;
+    let c: [f64; 3] = centre.map(|x| x.clamp(-half + hs, half - hs));
+    let lo = c.map(|x| x - hs);
+    let hi = c.map(|x| x + hs);
+    let two_s2 = 2.0 * p.sigma * p.sigma;
+    let mut r = rng(p.seed, 10);
+    let mut galaxies = Vec::with_capacity(p.galaxies);
+    let mut tries = 0u64;
+    match p.method {
+        Method::Exact => {
+            while galaxies.len() < p.galaxies {
+                let q = [0, 1, 2].map(|d| lo[d] + (hi[d] - lo[d]) * r.random::<f64>());
+                tries += 1;
+                let x = net.nearest_face(q).map_or(f64::INFINITY, |(x, _)| x);
+                if r.random::<f64>() < (-x * x / two_s2).exp() {
+                    galaxies.push(q);
+                }
+                if tries > 1000 * p.galaxies as u64 {
+                    return Err(Error::param("sigma", p.sigma, "acceptance below 1e-3"));
+                }
+            }
+        }
+        Method::Grid { pixels } => {
+            let grid = probability_grid(&net, -half, half, pixels, p.sigma)?;
+            let delta = p.preset.side / (pixels - 1) as f64;
+            // Voxels (centred on grid points) whose centre lies in the sub-cube.
+            let mut cdf = Vec::new();
+            let mut idx = Vec::new();
+            let mut acc = 0.0;
+            for (n, &pr) in grid.iter().enumerate() {
+                let g = [n / (pixels * pixels), (n / pixels) % pixels, n % pixels]
+                    .map(|i| -half + i as f64 * delta);
+                if pr > 0.0 && (0..3).all(|d| g[d] >= lo[d] && g[d] < hi[d]) {
+                    acc += pr;
+                    cdf.push(acc);
+                    idx.push(g);
+                }
+            }
+            if idx.is_empty() {
+                return Err(Error::param(
+                    "pixels",
+                    pixels,
+                    "no grid point in the sub-cube",
+                ));
+            }
+            while galaxies.len() < p.galaxies {
+                let u = r.random::<f64>() * acc;
+                let k = cdf.partition_point(|&v| v <= u).min(idx.len() - 1);
+                let g = idx[k];
+                tries += 1;
+                galaxies.push([0, 1, 2].map(|d| g[d] + delta * (r.random::<f64>() - 0.5)));
+            }
+        }
+    }
+    let randoms = uniform_box(
+        p.galaxies * p.randoms_per_galaxy,
+        lo,
+        hi,
+        p.seed.wrapping_add(7),
+    )?;
+    let bins = Bins::linear(0.0, p.rmax, p.nbins)?;
+    let cfg = Config::default();
+    let ds = Sample::new(&galaxies);
+    let rs = Sample::new(&randoms);
+    let dd = count_auto(&ds, &bins, &cfg)?;
+    let rr = count_auto(&rs, &bins, &cfg)?;
+    let nd = Normalised::auto(&dd, &Totals::of(&ds, 0));
+    let nr = Normalised::auto(&rr, &Totals::of(&rs, 0));
+    let mut out = xi(Estimator::Natural, &bins, &nd, None, &nr, &dd.counts)?;
+    // Poisson error of the natural estimator with both counts noisy: (1+xi) sqrt(1/DD + 1/RR).
+    for (b, x) in out.iter_mut().enumerate() {
+        x.xi_err_poisson =
+            (1.0 + x.xi).abs() * (1.0 / dd.counts[b] as f64 + 1.0 / rr.counts[b] as f64).sqrt();
+    }
+    let fit = fit_power_law(&out, p.fit_min, p.fit_max).ok();
+    Ok(LocalResult {
+        centre,
+        centre_distance,
+        faces,
+        galaxies,
+        bins: out,
+        fit,
+        acceptance: p.galaxies as f64 / tries as f64,
+    })
+}
