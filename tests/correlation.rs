@@ -379,3 +379,169 @@ fn bad_input_is_an_error() {
     };
     assert!(count_auto(&s, &bins, &Config::default()).is_err());
 }
+
+#[test]
+fn polygon_distance_closed_forms() {
+    use voronet::correlation::thick::closest_point_on_polygon;
+    // Unit square in z = 0 (CCW from +z); the normal's sign does not matter.
+    let sq = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    for n in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]] {
+        // Above the interior: the foot of the perpendicular.
+        assert_eq!(
+            closest_point_on_polygon([0.3, 0.6, 2.0], &sq, n),
+            [0.3, 0.6, 0.0]
+        );
+        // Beyond an edge: the edge point; beyond a corner: the corner.
+        assert_eq!(
+            closest_point_on_polygon([2.0, 0.5, 1.0], &sq, n),
+            [1.0, 0.5, 0.0]
+        );
+        assert_eq!(
+            closest_point_on_polygon([-1.0, -2.0, 0.5], &sq, n),
+            [0.0, 0.0, 0.0]
+        );
+    }
+}
+
+#[test]
+fn thick_faces_cluster_and_grid_agrees_with_exact_beyond_the_voxel() {
+    // The local analysis at reduced size: xi > 0 and decreasing at small r (galaxies concentrate
+    // on the faces); the grid sampler's xi agrees with the exact one within 25% at 4-10 Mpc
+    // (above the 1.63 Mpc voxel, where the grid's smoothing no longer matters), same network.
+    use voronet::correlation::thick::{LocalParams, Method, local_analysis};
+    let mut pe = LocalParams::paper(Method::Exact, 3);
+    pe.galaxies = 3000;
+    let mut pg = pe.clone();
+    pg.method = Method::Grid { pixels: 60 };
+    let (e, g) = (local_analysis(&pe).unwrap(), local_analysis(&pg).unwrap());
+    assert_eq!(e.centre, g.centre);
+    assert!(e.centre_distance < 0.5 * 96.24);
+    for w in e.bins[1..8].windows(2) {
+        assert!(
+            w[0].xi > w[1].xi && w[1].xi > 0.0,
+            "xi not decreasing: {} {}",
+            w[0].xi,
+            w[1].xi
+        );
+    }
+    for (a, b) in e
+        .bins
+        .iter()
+        .zip(&g.bins)
+        .filter(|(a, _)| a.r > 4.0 && a.r < 10.0)
+    {
+        assert!(
+            (a.xi - b.xi).abs() < 0.25 * a.xi + 3.0 * (a.err() + b.err()),
+            "r {}: {} vs {}",
+            a.r,
+            a.xi,
+            b.xi
+        );
+    }
+    assert!(e.fit.is_some());
+}
+
+#[test]
+fn paircount_cli_equals_brute_force_and_reports_keys() {
+    let dir = std::env::temp_dir().join(format!("voronet-paircount-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = clustered(300, 10.0, 51);
+    let b = uniform(200, 10.0, 52);
+    let write = |name: &str, p: &[[f64; 3]]| {
+        let f = dir.join(name);
+        let text: String = p
+            .iter()
+            .map(|q| format!("{:e} {:e} {:e}\n", q[0], q[1], q[2]))
+            .collect();
+        std::fs::write(&f, text).unwrap();
+        f
+    };
+    let (fa, fb) = (write("a.txt", &a), write("b.txt", &b));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .args(["paircount", "--data"])
+        .arg(&fa)
+        .arg("--randoms")
+        .arg(&fb)
+        .args([
+            "--rmin",
+            "0",
+            "--rmax",
+            "4",
+            "--nbins",
+            "8",
+            "--periodic",
+            "10",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let bins = Bins::linear(0.0, 4.0, 8).unwrap();
+    let cfg = Config {
+        boundary: Boundary::Periodic(10.0),
+        refine: 2,
+    };
+    // The files round-trip the coordinates exactly ({:e} prints the shortest exact form).
+    let dd = brute_auto(&Sample::new(&a), &bins, &cfg).unwrap();
+    let dr = brute_cross(&Sample::new(&a), &Sample::new(&b), &bins, &cfg).unwrap();
+    for k in 0..8 {
+        let row = &v["bins"][k];
+        assert_eq!(row["dd"].as_u64().unwrap(), dd.counts[k]);
+        assert_eq!(row["dr"].as_u64().unwrap(), dr.counts[k]);
+        assert!(row["rmin"].is_number() && row["rmax"].is_number() && row["rr"].is_number());
+    }
+    assert!(v["pairs_per_s"].is_number() && v["elapsed_s"].is_number());
+    // correlate on the same points: the JSON keys of the issue.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .arg("correlate")
+        .arg(&fa)
+        .arg("--randoms")
+        .arg(&fb)
+        .args([
+            "--rmin",
+            "0.2",
+            "--rmax",
+            "4",
+            "--bins",
+            "6",
+            "--periodic",
+            "10",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["rmin", "rmax", "dd", "dr", "rr", "xi", "xi_err"] {
+        assert!(!v["bins"][0][key].is_null(), "bins[0].{key} missing");
+    }
+    for key in ["r0", "gamma", "pairs_per_s", "elapsed_s"] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    // Bad input: a malformed points file names file and line, non-zero exit.
+    std::fs::write(dir.join("bad.txt"), "1 2 3\n4 five 6\n").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .args(["paircount", "--data"])
+        .arg(dir.join("bad.txt"))
+        .args(["--rmin", "0", "--rmax", "1", "--nbins", "2"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.txt:2"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

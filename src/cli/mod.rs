@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod catalog;
 mod common;
+mod correlate;
 mod paper;
 mod photometry;
 mod tessellate;
@@ -30,6 +31,10 @@ pub enum Command {
     Photometry(photometry::PhotometryArgs),
     /// Read, summarise, map and convert real galaxy catalogs.
     Catalog(catalog::CatalogArgs),
+    /// Two-point correlation function xi(r) of a catalog, points file or the thick-face simulation.
+    Correlate(correlate::CorrelateArgs),
+    /// Raw counts of unordered pairs in separation bins (DD, and DR, RR with --randoms).
+    Paircount(correlate::PaircountArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -41,5 +46,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Tessellate(a) => tessellate::run(a, progress),
         Command::Photometry(a) => photometry::run(a),
         Command::Catalog(a) => catalog::run(a),
+        Command::Correlate(a) => correlate::run_correlate(a),
+        Command::Paircount(a) => correlate::run_paircount(a),
     }
 }

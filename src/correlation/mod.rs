@@ -7,6 +7,7 @@ pub mod estimators;
 pub mod fit;
 pub mod pairs;
 pub mod randoms;
+pub mod survey;
 pub mod thick;
 
 pub use estimators::{Estimator, Normalised, XiBin, xi};

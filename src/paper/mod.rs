@@ -5,6 +5,7 @@
 //! figures and tables under the output directory, and appends its part of the report.
 
 mod catalog;
+pub mod correlation;
 mod engine;
 pub mod photometry;
 
@@ -92,6 +93,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "catalog",
             run: catalog::run,
+        },
+        Section {
+            key: "correlation",
+            run: correlation::run,
         },
     ]
 }

@@ -1,0 +1,470 @@
+//! `voronet correlate` (xi(r) of a catalog, points file or the thick-face simulation) and
+//! `voronet paircount` (raw counts of unordered pairs).
+
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use voronet::catalog::{self, Cosmology, Format, ReadOptions};
+use voronet::correlation::randoms::{Footprint, Radial, sky, to_cartesian, uniform_box};
+use voronet::correlation::survey::{Measurement, SkyPoints, measure, ra_regions};
+use voronet::correlation::thick::{LocalParams, Method, local_analysis};
+use voronet::correlation::*;
+
+/// Arguments of `voronet correlate`.
+#[derive(Debug, clap::Args)]
+pub struct CorrelateArgs {
+    /// Data file: `x y z [w]` points (format xyz) or a catalog (see --format). Not needed with
+    /// --simulate.
+    #[arg(required_unless_present = "simulate")]
+    pub data: Option<PathBuf>,
+    /// Data format: xyz (Cartesian points), or a catalog format: zcat, csv, 2dfgrs, rc3,
+    /// 2mrs-ned (positions from RA, Dec and D = c z / H0).
+    #[arg(long, short = 'f', default_value = "xyz")]
+    pub format: String,
+    /// Randoms: a file (format from --randoms-format) or a number N of randoms to generate
+    /// (uniform in the data's bounding box for xyz; for catalogs uniform on the sky inside the
+    /// data's RA/Dec range, redshifts following --random-z).
+    #[arg(long)]
+    pub randoms: Option<String>,
+    /// Randoms file format (default: zcat-randoms for zcat data, else the data's format).
+    #[arg(long)]
+    pub randoms_format: Option<String>,
+    /// Radial law of catalog randoms: nz (follow the data's N(z), standard) or z2 (the
+    /// paper's p(z) ~ z^2 between the data's z limits).
+    #[arg(long, default_value = "nz")]
+    pub random_z: String,
+    /// Estimator: natural (DD/RR - 1) or ls (Landy-Szalay).
+    #[arg(long, default_value = "ls")]
+    pub estimator: String,
+    /// Number of bins.
+    #[arg(long, default_value_t = 20)]
+    pub bins: usize,
+    #[arg(long, default_value_t = 1.0)]
+    pub rmin: f64,
+    #[arg(long, default_value_t = 100.0)]
+    pub rmax: f64,
+    /// Linear bins (default logarithmic; linear allows --rmin 0).
+    #[arg(long)]
+    pub linear: bool,
+    /// Periodic cube [0, L]^3 (minimum image); without randoms RR is then analytic.
+    #[arg(long)]
+    pub periodic: Option<f64>,
+    /// Jackknife errors over K regions (equal-random slabs in RA for catalogs, in x for xyz).
+    #[arg(long)]
+    pub jackknife: Option<usize>,
+    /// Hubble constant for catalog distances; 100 gives Mpc/h (D = c z / 100).
+    #[arg(long, default_value_t = 100.0)]
+    pub h0: f64,
+    /// Power-law fit range [Mpc or Mpc/h] (default: the whole bin range).
+    #[arg(long)]
+    pub fit_min: Option<f64>,
+    #[arg(long)]
+    pub fit_max: Option<f64>,
+    /// Run the paper's local analysis instead of reading data: thick-exact or thick-grid.
+    #[arg(long)]
+    pub simulate: Option<String>,
+    /// Galaxies of the simulation.
+    #[arg(long, default_value_t = 20_000)]
+    pub galaxies: usize,
+    /// RNG seed (randoms, simulation).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Cells of the pair counter are r_max/refine wide.
+    #[arg(long, default_value_t = 2)]
+    pub refine: usize,
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write the bins as CSV (header echoes the parameters).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write a log-log figure STEM.png / STEM.svg with errors and the fitted power law.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `voronet paircount`.
+#[derive(Debug, clap::Args)]
+pub struct PaircountArgs {
+    /// Points file, whitespace-separated `x y z` lines.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Second points file: adds DR (cross) and RR (its auto) counts.
+    #[arg(long)]
+    pub randoms: Option<PathBuf>,
+    #[arg(long)]
+    pub rmin: f64,
+    #[arg(long)]
+    pub rmax: f64,
+    #[arg(long)]
+    pub nbins: usize,
+    /// Logarithmic bins (default linear).
+    #[arg(long)]
+    pub log: bool,
+    #[arg(long)]
+    pub periodic: Option<f64>,
+    #[arg(long, default_value_t = 2)]
+    pub refine: usize,
+    #[arg(long)]
+    pub threads: Option<usize>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Points `x y z [w]` of a file: optional fourth column as weights.
+fn read_xyz(path: &Path) -> anyhow::Result<(Vec<[f64; 3]>, Option<Vec<f64>>)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let pts = voronet::seeds::parse_points(&text, path)?;
+    // Weights: a fourth numeric column on every data line.
+    let mut w = Vec::new();
+    for line in text.lines() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = t
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|s| !s.is_empty())
+            .collect();
+        if f.iter().take(3).all(|x| x.parse::<f64>().is_ok()) {
+            match f.get(3).and_then(|x| x.parse::<f64>().ok()) {
+                Some(v) => w.push(v),
+                None => return Ok((pts, None)),
+            }
+        }
+    }
+    let ok = w.len() == pts.len();
+    Ok((pts, ok.then_some(w)))
+}
+
+fn read_sky(path: &Path, format: Format, h0: f64, need_z: bool) -> anyhow::Result<SkyPoints> {
+    let opts = ReadOptions {
+        cosmology: Cosmology::with_h0(h0)?,
+        ..ReadOptions::default()
+    };
+    Ok(SkyPoints::of(&catalog::read(path, format, &opts)?, need_z))
+}
+
+fn bins_of(a: &CorrelateArgs) -> voronet::Result<Bins> {
+    if a.linear {
+        Bins::linear(a.rmin, a.rmax, a.bins)
+    } else {
+        Bins::log(a.rmin, a.rmax, a.bins)
+    }
+}
+
+fn boundary(periodic: Option<f64>) -> Boundary {
+    periodic.map_or(Boundary::Walled, Boundary::Periodic)
+}
+
+/// x-slab labels with equal numbers of randoms (xyz data).
+fn x_regions(d: &[[f64; 3]], r: &[[f64; 3]], k: usize) -> voronet::Result<(Vec<u32>, Vec<u32>)> {
+    let xd: Vec<f64> = d.iter().map(|p| p[0]).collect();
+    let xr: Vec<f64> = r.iter().map(|p| p[0]).collect();
+    ra_regions(&xd, &xr, k)
+}
+
+pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
+    for p in [&a.out].into_iter().flatten() {
+        voronet::output::check_writable(p)?;
+    }
+    if let Some(p) = &a.plot {
+        voronet::output::check_writable(&p.with_extension("png"))?;
+    }
+    let est: Estimator = a.estimator.parse()?;
+    let bins = bins_of(&a)?;
+    let pool = super::common::pool(a.threads)?;
+    let cfg = Config {
+        boundary: boundary(a.periodic),
+        refine: a.refine,
+    };
+    let fit_min = a.fit_min.unwrap_or(bins.rmin());
+    let fit_max = a.fit_max.unwrap_or(bins.rmax());
+    let t0 = std::time::Instant::now();
+    let (m, label, nd, nr): (Measurement, String, usize, usize) = if let Some(sim) = &a.simulate {
+        let method = match sim.as_str() {
+            "thick-exact" => Method::Exact,
+            "thick-grid" => Method::Grid { pixels: 60 },
+            _ => anyhow::bail!("invalid --simulate {sim:?}: expected thick-exact or thick-grid"),
+        };
+        let mut p = LocalParams::paper(method, a.seed);
+        p.galaxies = a.galaxies;
+        let res = pool.install(|| local_analysis(&p))?;
+        // Re-measure with the requested bins/estimator on the simulated galaxies (walled box).
+        let lo = res
+            .galaxies
+            .iter()
+            .fold([f64::INFINITY; 3], |m, q| [0, 1, 2].map(|d| m[d].min(q[d])));
+        let hi = res.galaxies.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
+            [0, 1, 2].map(|d| m[d].max(q[d]))
+        });
+        let r = uniform_box(res.galaxies.len(), lo, hi, a.seed.wrapping_add(7))?;
+        let m = pool.install(|| {
+            measure(
+                est,
+                &Sample::new(&res.galaxies),
+                Some(&Sample::new(&r)),
+                &bins,
+                &cfg,
+            )
+        })?;
+        (m, format!("simulation {sim}"), res.galaxies.len(), r.len())
+    } else {
+        let path = a.data.as_ref().expect("clap requires data");
+        let label = path.display().to_string();
+        if a.format == "xyz" {
+            let (d, dw) = read_xyz(path)?;
+            let (r, rw) = match &a.randoms {
+                None => (None, None),
+                Some(s) => match s.parse::<usize>() {
+                    Ok(n) => {
+                        let (lo, hi) = match a.periodic {
+                            Some(l) => ([0.0; 3], [l; 3]),
+                            None => (
+                                d.iter().fold([f64::INFINITY; 3], |m, q| {
+                                    [0, 1, 2].map(|k| m[k].min(q[k]))
+                                }),
+                                d.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
+                                    [0, 1, 2].map(|k| m[k].max(q[k]))
+                                }),
+                            ),
+                        };
+                        (Some(uniform_box(n, lo, hi, a.seed)?), None)
+                    }
+                    Err(_) => {
+                        let (r, w) = read_xyz(Path::new(s))?;
+                        (Some(r), w)
+                    }
+                },
+            };
+            let regions = match (a.jackknife, &r) {
+                (Some(k), Some(r)) => Some(x_regions(&d, r, k)?),
+                (Some(_), None) => anyhow::bail!("--jackknife needs --randoms"),
+                _ => None,
+            };
+            let ds = Sample {
+                pos: &d,
+                weights: dw.as_deref(),
+                regions: regions.as_ref().map(|x| x.0.as_slice()),
+            };
+            let m = match &r {
+                Some(r) => {
+                    let rs = Sample {
+                        pos: r,
+                        weights: rw.as_deref(),
+                        regions: regions.as_ref().map(|x| x.1.as_slice()),
+                    };
+                    pool.install(|| measure(est, &ds, Some(&rs), &bins, &cfg))?
+                }
+                None => pool.install(|| measure(est, &ds, None, &bins, &cfg))?,
+            };
+            let nr = r.as_ref().map_or(0, |r| r.len());
+            (m, label, d.len(), nr)
+        } else {
+            let format: Format = a.format.parse()?;
+            let d = read_sky(path, format, a.h0, true)?;
+            let (dpos, dw, dra, dz) = (&d.pos, &d.w, &d.ra, &d.z);
+            let per_z = Cosmology::with_h0(a.h0)?.distance_mpc(1.0);
+            let radial = match a.random_z.as_str() {
+                "nz" => Radial::nz_of(dz, 100)?,
+                "z2" => {
+                    let lo = dz.iter().cloned().fold(f64::INFINITY, f64::min);
+                    let hi = dz.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                    Radial::Z2 {
+                        z_min: lo,
+                        z_max: hi,
+                    }
+                }
+                o => anyhow::bail!("invalid --random-z {o:?}: expected nz or z2"),
+            };
+            let rs_spec = a
+                .randoms
+                .clone()
+                .ok_or_else(|| anyhow::anyhow!("catalog data need --randoms FILE or N"))?;
+            let (rpos, rra) = match rs_spec.parse::<usize>() {
+                Ok(n) => {
+                    let fp = Footprint {
+                        ra_min: dra.iter().cloned().fold(f64::INFINITY, f64::min),
+                        ra_max: dra.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+                        dec_min: d.dec.iter().cloned().fold(f64::INFINITY, f64::min),
+                        dec_max: d.dec.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+                    };
+                    let pts = sky(n, &fp, &radial, a.seed)?;
+                    let ra = pts.iter().map(|p| p.0).collect();
+                    (to_cartesian(&pts, per_z), ra)
+                }
+                Err(_) => {
+                    let rf: Format = match &a.randoms_format {
+                        Some(f) => f.parse()?,
+                        None if format == Format::Zcat => Format::ZcatRandoms,
+                        None => format,
+                    };
+                    let r = read_sky(Path::new(&rs_spec), rf, a.h0, false)?;
+                    // Randoms without redshifts get them from the radial law.
+                    (r.place(&radial, per_z, a.seed)?, r.ra)
+                }
+            };
+            let regions = a.jackknife.map(|k| ra_regions(dra, &rra, k)).transpose()?;
+            let ds = Sample {
+                pos: dpos,
+                weights: Some(dw),
+                regions: regions.as_ref().map(|x| x.0.as_slice()),
+            };
+            let rs = Sample {
+                pos: &rpos,
+                weights: None,
+                regions: regions.as_ref().map(|x| x.1.as_slice()),
+            };
+            let m = pool.install(|| measure(est, &ds, Some(&rs), &bins, &cfg))?;
+            (m, label, dpos.len(), rpos.len())
+        }
+    };
+    let fit = fit_power_law(&m.bins, fit_min, fit_max).ok();
+    let elapsed = t0.elapsed().as_secs_f64();
+    let params = serde_json::json!({
+        "data": label, "format": a.format, "randoms": a.randoms, "random_z": a.random_z,
+        "estimator": a.estimator, "nbins": a.bins, "rmin": a.rmin, "rmax": a.rmax,
+        "linear": a.linear, "periodic": a.periodic, "jackknife": a.jackknife, "h0": a.h0,
+        "seed": a.seed, "refine": a.refine, "galaxies": nd, "random_points": nr,
+    });
+    if let Some(p) = &a.out {
+        voronet::output::write_atomic(p, |w| {
+            writeln!(w, "# voronet {} correlate", env!("CARGO_PKG_VERSION"))?;
+            writeln!(w, "# parameters: {params}")?;
+            writeln!(w, "rmin,rmax,r,dd,dr,rr,xi,xi_err_poisson,xi_err_jack")?;
+            for b in &m.bins {
+                writeln!(
+                    w,
+                    "{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{}",
+                    b.rmin,
+                    b.rmax,
+                    b.r,
+                    b.dd,
+                    b.dr.map_or(String::new(), |x| format!("{x:e}")),
+                    b.rr,
+                    b.xi,
+                    b.xi_err_poisson,
+                    b.xi_err_jack.map_or(String::new(), |x| format!("{x:e}"))
+                )?;
+            }
+            Ok(())
+        })?;
+    }
+    if let Some(stem) = &a.plot {
+        let plot = voronet::paper::correlation::xi_plot(
+            &format!("xi(r): {label}"),
+            "r",
+            &[("data", &m.bins)],
+            fit.as_ref(),
+            &[],
+        );
+        voronet::plots::save(&plot, stem, 900, 650)?;
+    }
+    let out = serde_json::json!({
+        "bins": m.bins.iter().map(|b| serde_json::json!({
+            "rmin": b.rmin, "rmax": b.rmax, "r": b.r, "dd": b.dd, "dr": b.dr, "rr": b.rr,
+            "xi": b.xi, "xi_err": b.err(), "xi_err_poisson": b.xi_err_poisson, "xi_err_jack": b.xi_err_jack,
+        })).collect::<Vec<_>>(),
+        "r0": fit.map(|f| f.r0), "r0_err": fit.map(|f| f.sigma_r0),
+        "gamma": fit.map(|f| f.gamma), "gamma_err": fit.map(|f| f.sigma_gamma),
+        "fit": fit,
+        "pairs_per_s": m.pairs_per_s,
+        "count_s": m.elapsed_s,
+        "elapsed_s": elapsed,
+        "threads": pool.current_num_threads(),
+        "parameters": params,
+    });
+    if a.json {
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        for b in &m.bins {
+            eprintln!(
+                "{:10.4} {:10.4}  xi = {:12.5e} +- {:10.3e}",
+                b.rmin,
+                b.rmax,
+                b.xi,
+                b.err()
+            );
+        }
+        if let Some(f) = fit {
+            eprintln!(
+                "power law: r0 = {:.3} +- {:.3}, gamma = {:.3} +- {:.3}",
+                f.r0, f.sigma_r0, f.gamma, f.sigma_gamma
+            );
+        }
+        eprintln!("{:.3e} pairs/s, {:.3} s", m.pairs_per_s, elapsed);
+    }
+    Ok(())
+}
+
+pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
+    let bins = if a.log {
+        Bins::log(a.rmin, a.rmax, a.nbins)?
+    } else {
+        Bins::linear(a.rmin, a.rmax, a.nbins)?
+    };
+    let cfg = Config {
+        boundary: boundary(a.periodic),
+        refine: a.refine,
+    };
+    let pool = super::common::pool(a.threads)?;
+    let text = std::fs::read_to_string(&a.data)
+        .with_context(|| format!("reading {}", a.data.display()))?;
+    let d = voronet::seeds::parse_points(&text, &a.data)?;
+    let r = match &a.randoms {
+        Some(p) => {
+            let t =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            Some(voronet::seeds::parse_points(&t, p)?)
+        }
+        None => None,
+    };
+    let t0 = std::time::Instant::now();
+    let dd = pool.install(|| count_auto(&Sample::new(&d), &bins, &cfg))?;
+    let (dr, rr) = match &r {
+        Some(r) => (
+            Some(pool.install(|| count_cross(&Sample::new(&d), &Sample::new(r), &bins, &cfg))?),
+            Some(pool.install(|| count_auto(&Sample::new(r), &bins, &cfg))?),
+        ),
+        None => (None, None),
+    };
+    let elapsed = t0.elapsed().as_secs_f64();
+    let total =
+        dd.total() + dr.as_ref().map_or(0, |c| c.total()) + rr.as_ref().map_or(0, |c| c.total());
+    let e = bins.edges();
+    let rows: Vec<_> = (0..bins.len())
+        .map(|k| {
+            serde_json::json!({
+                "rmin": e[k], "rmax": e[k + 1], "dd": dd.counts[k],
+                "dr": dr.as_ref().map(|c| c.counts[k]), "rr": rr.as_ref().map(|c| c.counts[k]),
+            })
+        })
+        .collect();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string(&serde_json::json!({
+                "bins": rows, "data_points": d.len(), "random_points": r.as_ref().map(|r| r.len()),
+                "periodic": a.periodic, "pairs_per_s": total as f64 / elapsed.max(1e-12),
+                "elapsed_s": elapsed, "distances_evaluated": dd.evaluated, "threads": pool.current_num_threads(),
+            }))?
+        );
+    } else {
+        println!("# rmin rmax dd{}", if r.is_some() { " dr rr" } else { "" });
+        for k in 0..bins.len() {
+            match (&dr, &rr) {
+                (Some(x), Some(y)) => println!(
+                    "{} {} {} {} {}",
+                    e[k],
+                    e[k + 1],
+                    dd.counts[k],
+                    x.counts[k],
+                    y.counts[k]
+                ),
+                _ => println!("{} {} {}", e[k], e[k + 1], dd.counts[k]),
+            }
+        }
+    }
+    Ok(())
+}

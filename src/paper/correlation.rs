@@ -1,0 +1,378 @@
+//! Paper section `correlation` ("The correlation function for galaxies"): the local analysis on
+//! thick faces (figure "correlation", exact distances and the paper's grid P(i,j,k)), and the
+//! extended Landy-Szalay analysis on the real SDSS-like zcat with its own randoms.
+
+use super::catalog::data_dir;
+use super::{PaperContext, Report};
+use crate::catalog::{self, Cosmology, Format, ReadOptions};
+use crate::correlation::Sample;
+use crate::correlation::estimators::{Estimator, XiBin};
+use crate::correlation::fit::{PowerLaw, fit_power_law};
+use crate::correlation::pairs::{Bins, Config};
+use crate::correlation::randoms::Radial;
+use crate::correlation::survey::{SkyPoints, measure, ra_regions};
+use crate::correlation::thick::{LocalParams, Method, local_analysis};
+use crate::error::Result;
+use crate::plots::{self, PALETTE, Series, Style, XyPlot};
+
+/// The paper's simulated fit (figure "correlation"): gamma = 2.04, r_G = 5.08 Mpc.
+pub const PAPER_GAMMA: f64 = 2.04;
+pub const PAPER_R_G: f64 = 5.08;
+/// The observed law quoted by the paper (Zehavi et al. 2004): gamma = 1.8, r_G = 5.77/h Mpc,
+/// i.e. 5.77/0.623 = 9.26 Mpc with the paper's h = 0.623.
+pub const OBS_GAMMA: f64 = 1.8;
+pub const OBS_R_G_H: f64 = 5.77;
+pub const PAPER_H: f64 = 0.623;
+
+/// A log-log plot of xi with error bars (bins with xi > 0), the fitted power law, and
+/// reference laws `(label, r0, gamma)`.
+pub fn xi_plot(
+    title: &str,
+    r_unit: &str,
+    sets: &[(&str, &[XiBin])],
+    fit: Option<&PowerLaw>,
+    refs: &[(&str, f64, f64)],
+) -> XyPlot {
+    let mut p = XyPlot::new(title, &format!("r [{r_unit}]"), "xi(r)");
+    p.log_x = true;
+    p.log_y = true;
+    let mut lo = f64::INFINITY;
+    let mut hi: f64 = 0.0;
+    for (k, (label, bins)) in sets.iter().enumerate() {
+        let pts: Vec<(f64, f64, f64)> = bins
+            .iter()
+            .filter(|b| b.xi > 0.0 && b.r > 0.0)
+            .map(|b| (b.r, b.xi, b.err().min(0.999 * b.xi)))
+            .collect();
+        for b in bins.iter().filter(|b| b.r > 0.0) {
+            lo = lo.min(b.r);
+            hi = hi.max(b.r);
+        }
+        p.series.push(Series {
+            label: label.to_string(),
+            points: pts,
+            style: Style::ErrorBars,
+            color: PALETTE[k % PALETTE.len()],
+        });
+    }
+    let curve = |r0: f64, g: f64| -> Vec<(f64, f64)> {
+        (0..=40)
+            .map(|i| lo * (hi / lo).powf(i as f64 / 40.0))
+            .map(|r| (r, (r / r0).powf(-g)))
+            .collect()
+    };
+    if let Some(f) = fit {
+        p.series.push(Series::new(
+            &format!("fit: r0 = {:.2}, gamma = {:.2}", f.r0, f.gamma),
+            curve(f.r0, f.gamma),
+            Style::Line,
+            PALETTE[3],
+        ));
+    }
+    for (k, (label, r0, g)) in refs.iter().enumerate() {
+        p.series.push(Series::new(
+            label,
+            curve(*r0, *g),
+            Style::Dashed,
+            PALETTE[(4 + k) % PALETTE.len()],
+        ));
+    }
+    p
+}
+
+fn f3(x: f64) -> String {
+    format!("{x:.3}")
+}
+
+fn fit_cells(f: Option<&PowerLaw>) -> (String, String) {
+    match f {
+        Some(f) => (
+            format!("{:.2} ± {:.2}", f.gamma, f.sigma_gamma),
+            format!("{:.2} ± {:.2}", f.r0, f.sigma_r0),
+        ),
+        None => ("no fit".into(), "no fit".into()),
+    }
+}
+
+fn local(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+    report.section("Correlation function: the local analysis on thick faces");
+    let mut rows = Vec::new();
+    let mut sets = Vec::new();
+    let mut numbers = serde_json::Map::new();
+    let mut exact_fit = None;
+    for (name, method) in [
+        ("exact distance (ours)", Method::Exact),
+        ("grid P(i,j,k), pixels 60", Method::Grid { pixels: 60 }),
+    ] {
+        let mut p = LocalParams::paper(method, ctx.seed);
+        if ctx.quick {
+            p.galaxies = 4000;
+        }
+        let t0 = std::time::Instant::now();
+        let r = local_analysis(&p)?;
+        let dt = t0.elapsed().as_secs_f64();
+        let (g, r0) = fit_cells(r.fit.as_ref());
+        rows.push(vec![
+            name.to_string(),
+            r.galaxies.len().to_string(),
+            g,
+            r0,
+            format!("{dt:.2}"),
+        ]);
+        if method == Method::Exact {
+            exact_fit = r.fit;
+        }
+        numbers.insert(
+            if method == Method::Exact {
+                "exact".into()
+            } else {
+                "grid".into()
+            },
+            serde_json::json!({
+                "params": p, "centre": r.centre, "centre_distance": r.centre_distance,
+                "faces": r.faces, "acceptance": r.acceptance, "bins": r.bins, "fit": r.fit,
+                "elapsed_s": dt,
+            }),
+        );
+        if method == Method::Exact {
+            report.para(&format!(
+                "Network: {} Poisson seeds (seed {}) in a walled cube of side {:.2} x {} Mpc, {} interior faces; \
+                 face point nearest the centre at ({:.2}, {:.2}, {:.2}) Mpc, {:.2} Mpc from it. Galaxies in the \
+                 {:.2} Mpc cube around it, drawn with p(x) ~ exp(-x^2 / (2 sigma^2)), sigma = {} Mpc; xi = DD/RR - 1 \
+                 against {} uniform randoms per galaxy (the paper's Poisson sample of equal size), Poisson errors \
+                 (1+xi) sqrt(1/DD + 1/RR), fit over {}-{} Mpc. Exact sampler acceptance {:.3}.",
+                p.preset.seeds, ctx.seed, p.preset.side, p.preset.amplify, r.faces,
+                r.centre[0], r.centre[1], r.centre[2], r.centre_distance, p.sub_side, p.sigma,
+                p.randoms_per_galaxy, p.fit_min, p.fit_max, r.acceptance
+            ));
+        }
+        sets.push((name, r.bins));
+    }
+    rows.push(vec![
+        "paper (simulation)".into(),
+        "".into(),
+        f3(PAPER_GAMMA),
+        format!("{PAPER_R_G} Mpc"),
+        "".into(),
+    ]);
+    rows.push(vec![
+        "observed (Zehavi et al. 2004, quoted by the paper)".into(),
+        "118149".into(),
+        f3(OBS_GAMMA),
+        format!(
+            "{OBS_R_G_H}/h Mpc = {:.2} Mpc (h = {PAPER_H})",
+            OBS_R_G_H / PAPER_H
+        ),
+        "".into(),
+    ]);
+    report.table(
+        &["method", "galaxies", "gamma", "r_G [Mpc]", "time [s]"],
+        &rows,
+    );
+    report.para(
+        "The grid version evaluates P(i,j,k) at the 60^3 grid points with the exact point-to-face distance \
+         (the lattice labeller is a separate module), then draws galaxies voxel by voxel with probability \
+         proportional to P, uniformly inside the voxel (spacing 96.24/59 = 1.63 Mpc): below ~2 Mpc its xi is \
+         smoothed by the voxel size.",
+    );
+    let refs = [
+        ("paper: gamma 2.04, r_G 5.08 Mpc", PAPER_R_G, PAPER_GAMMA),
+        (
+            "observed: gamma 1.8, r_G 5.77/h Mpc",
+            OBS_R_G_H / PAPER_H,
+            OBS_GAMMA,
+        ),
+    ];
+    let fig = xi_plot(
+        "Local correlation function on thick faces (12 seeds, sigma 0.8 Mpc)",
+        "Mpc",
+        &sets
+            .iter()
+            .map(|(n, b)| (*n, b.as_slice()))
+            .collect::<Vec<_>>(),
+        exact_fit.as_ref(),
+        &refs,
+    );
+    plots::save(&fig, &ctx.path("correlation"), 900, 650)?;
+    report.output("correlation.png");
+    report.output("correlation.svg");
+    report.para("![correlation](correlation.png)");
+    report.numbers.insert(
+        "correlation_local".into(),
+        serde_json::Value::Object(numbers),
+    );
+    Ok(())
+}
+
+/// Literature redshift-space values (s_0 in Mpc/h, gamma): Zehavi et al. 2002 (SDSS EDR, ApJ
+/// 571, 172: flux-limited redshift-space correlation length ~8 Mpc/h) and Tucker et al. 1997
+/// (LCRS, MNRAS 285, L5: s_0 = 6.28 +- 0.27, gamma = 1.52 +- 0.03 over 2-16.4 Mpc/h).
+const LIT: [(&str, f64, Option<f64>); 2] = [
+    ("Zehavi et al. 2002, SDSS flux-limited, xi(s)", 8.0, None),
+    (
+        "Tucker et al. 1997, LCRS, xi(s), 2-16.4 Mpc/h",
+        6.28,
+        Some(1.52),
+    ),
+];
+
+fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+    report.section("Correlation function: extended Landy-Szalay analysis on the SDSS zcat");
+    let files = data_dir().map(|d| {
+        (
+            d.join("sdss-main-zcat/zcat.dat"),
+            d.join("sdss-main-zcat/randoms.1E5.555.ijack"),
+        )
+    });
+    let Some((zf, rf)) = files.filter(|(a, b)| a.is_file() && b.is_file()) else {
+        report.para(
+            "skipped: data absent (set VORONET_DATA or place the shared data in ../shared/data).",
+        );
+        report.numbers.insert(
+            "correlation_sdss".into(),
+            serde_json::json!({"skipped": "data absent"}),
+        );
+        return Ok(());
+    };
+    // Distances in Mpc/h: D = c z / (100 km/s/Mpc), Euclidean (the catalog module's law).
+    let opts = ReadOptions {
+        cosmology: Cosmology::with_h0(100.0)?,
+        ..ReadOptions::default()
+    };
+    let per_z = opts.cosmology.distance_mpc(1.0);
+    let mut d = SkyPoints::of(&catalog::read(&zf, Format::Zcat, &opts)?, true);
+    let mut r = SkyPoints::of(&catalog::read(&rf, Format::ZcatRandoms, &opts)?, false);
+    let (nd_all, nr_all) = (d.pos.len(), r.ra.len());
+    if ctx.quick {
+        // Every 8th point of each: same footprint and N(z), 1/64 of the pairs.
+        let thin = |s: &mut SkyPoints| {
+            let keep = |v: &mut Vec<f64>| *v = v.iter().step_by(8).copied().collect();
+            s.pos = s.pos.iter().step_by(8).copied().collect();
+            keep(&mut s.w);
+            keep(&mut s.ra);
+            keep(&mut s.dec);
+            keep(&mut s.z);
+        };
+        thin(&mut d);
+        thin(&mut r);
+    }
+    let radial = Radial::nz_of(&d.z, 145)?; // bins of 0.001 over 0.020-0.165
+    let rpos = r.place(&radial, per_z, ctx.seed)?;
+    let k = 20;
+    let (ld, lr) = ra_regions(&d.ra, &r.ra, k)?;
+    let ds = Sample {
+        pos: &d.pos,
+        weights: Some(&d.w),
+        regions: Some(&ld),
+    };
+    let rs = Sample {
+        pos: &rpos,
+        weights: None,
+        regions: Some(&lr),
+    };
+    let bins = Bins::log(1.0, 200.0, 30)?;
+    let m = measure(
+        Estimator::LandySzalay,
+        &ds,
+        Some(&rs),
+        &bins,
+        &Config::default(),
+    )?;
+    let small = fit_power_law(&m.bins, 1.0, 10.0).ok();
+    let mid = fit_power_law(&m.bins, 2.0, 16.4).ok();
+    report.para(&format!(
+        "zcat.dat: {} galaxies (0.020 < z < 0.165) with their weights; randoms.1E5.555.ijack: {} directions{}. \
+         Redshift space, D = c z / 100 km/s/Mpc in Mpc/h (Euclidean, the catalog module's law); random \
+         redshifts drawn from the data's N(z) (bins of 0.001). Landy-Szalay in 30 log bins over 1-200 Mpc/h; \
+         jackknife over {k} RA slabs holding equal numbers of randoms. Counting took {:.1} s ({:.2e} pairs/s, {} threads).",
+        d.pos.len(), rpos.len(),
+        if ctx.quick { format!(" (QUICK: every 8th of {nd_all} and {nr_all})") } else { String::new() },
+        m.elapsed_s, m.pairs_per_s, rayon::current_num_threads()
+    ));
+    let mut rows = Vec::new();
+    for (name, f) in [
+        ("ours, fit 1-10 Mpc/h", small.as_ref()),
+        ("ours, fit 2-16.4 Mpc/h", mid.as_ref()),
+    ] {
+        let (g, r0) = fit_cells(f);
+        rows.push(vec![name.to_string(), r0, g]);
+    }
+    for (name, s0, g) in LIT {
+        rows.push(vec![
+            name.to_string(),
+            format!("{s0}"),
+            g.map_or("-".into(), |g| format!("{g}")),
+        ]);
+    }
+    report.table(&["sample", "s_0 [Mpc/h]", "gamma"], &rows);
+    let large: Vec<&XiBin> = m.bins.iter().filter(|b| b.r >= 40.0).collect();
+    let lrows: Vec<Vec<String>> = large
+        .iter()
+        .map(|b| {
+            vec![
+                format!("{:.1}", b.r),
+                format!("{:.4}", b.xi),
+                format!("{:.4}", b.err()),
+            ]
+        })
+        .collect();
+    report.para("Large scales (40-200 Mpc/h), jackknife errors:");
+    report.table(&["s [Mpc/h]", "xi_LS", "error"], &lrows);
+    let fig = xi_plot(
+        "SDSS zcat: redshift-space xi_LS(s), jackknife errors",
+        "Mpc/h",
+        &[("zcat, Landy-Szalay", &m.bins)],
+        small.as_ref(),
+        &[("Tucker et al. 1997 (LCRS)", 6.28, 1.52)],
+    );
+    plots::save(&fig, &ctx.path("correlation_sdss"), 900, 650)?;
+    let mut lf = XyPlot::new(
+        "SDSS zcat: xi_LS(s) at large scales, jackknife errors",
+        "s [Mpc/h]",
+        "s^2 xi(s) [(Mpc/h)^2]",
+    );
+    lf.series.push(Series {
+        label: "zcat, Landy-Szalay".into(),
+        points: large
+            .iter()
+            .map(|b| (b.r, b.r * b.r * b.xi, b.r * b.r * b.err()))
+            .collect(),
+        style: Style::ErrorBars,
+        color: PALETTE[0],
+    });
+    lf.series.push(Series::new(
+        "zero",
+        [(40.0, 0.0), (200.0, 0.0)],
+        Style::Dashed,
+        PALETTE[5],
+    ));
+    plots::save(&lf, &ctx.path("correlation_sdss_large"), 900, 650)?;
+    for f in [
+        "correlation_sdss.png",
+        "correlation_sdss.svg",
+        "correlation_sdss_large.png",
+        "correlation_sdss_large.svg",
+    ] {
+        report.output(f);
+    }
+    report.para("![sdss](correlation_sdss.png)\n\n![sdss large](correlation_sdss_large.png)");
+    report.para(
+        "Not done here: the same Landy-Szalay analysis on the simulated 2dFGRS slices (with the paper's z^2 \
+         randoms and N(z) randoms) comes with the survey simulations.",
+    );
+    report.numbers.insert(
+        "correlation_sdss".into(),
+        serde_json::json!({
+            "galaxies": d.pos.len(), "randoms": rpos.len(), "jackknife_regions": k,
+            "bins": m.bins, "fit_1_10": small, "fit_2_16": mid,
+            "count_s": m.elapsed_s, "pairs_per_s": m.pairs_per_s, "quick": ctx.quick,
+        }),
+    );
+    Ok(())
+}
+
+/// Runs the section.
+pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+    local(ctx, report)?;
+    extended(ctx, report)
+}
