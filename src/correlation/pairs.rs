@@ -22,7 +22,9 @@ use rayon::prelude::*;
 pub struct Bins {
     edges: Vec<f64>,
     edges2: Vec<f64>,
-    lut: Vec<u32>,
+    /// edges2 followed by +infinity (the overflow sentinel of the branchless lookup).
+    ext2: Vec<f64>,
+    lut: Vec<u16>,
     lut_scale: f64,
 }
 
@@ -62,13 +64,16 @@ impl Bins {
             ));
         }
         let nb = edges.len() - 1;
+        if nb >= u16::MAX as usize {
+            return Err(Error::param("bins", nb, "at most 65534 bins"));
+        }
         let span = edges2[nb] - edges2[0];
         let min_w = edges2
             .windows(2)
             .map(|w| w[1] - w[0])
             .fold(f64::INFINITY, f64::min);
         // At most ~2 corrections per lookup at the narrowest bin, capped in size.
-        let len = ((2.0 * span / min_w).ceil() as usize).clamp(64, 1 << 16);
+        let len = ((2.0 * span / min_w).ceil() as usize).clamp(64, 1 << 15);
         let lut_scale = len as f64 / span;
         let mut lut = Vec::with_capacity(len + 2);
         let mut b = 0usize;
@@ -79,11 +84,14 @@ impl Bins {
             while b + 1 < nb && r2 >= edges2[b + 1] {
                 b += 1;
             }
-            lut.push(b as u32);
+            lut.push(b as u16);
         }
+        let mut ext2 = edges2.clone();
+        ext2.push(f64::INFINITY);
         Ok(Bins {
             edges,
             edges2,
+            ext2,
             lut,
             lut_scale,
         })
@@ -168,6 +176,23 @@ impl Bins {
             b += 1;
         }
         b
+    }
+
+    /// The bin of any r2 >= 0, or `len()` (the overflow slot) outside the range: two
+    /// branch-free correction steps, then a loop that almost never runs.
+    #[inline(always)]
+    fn bin_or_overflow(&self, r2: f64) -> usize {
+        let nb = self.len();
+        // `as usize` saturates: negative (r2 < r_0^2) maps to 0.
+        let k = (((r2 - self.edges2[0]) * self.lut_scale) as usize).min(self.lut.len() - 1);
+        let e = &self.ext2;
+        let mut b = self.lut[k] as usize;
+        b += (r2 >= e[b + 1]) as usize;
+        b += (r2 >= e[b + 1]) as usize;
+        while r2 >= e[b + 1] {
+            b += 1;
+        }
+        if r2 < e[0] { nb } else { b }
     }
 }
 
@@ -461,6 +486,9 @@ struct Grid {
     /// Offsets (dx, dy, dz) within reach; `half` keeps those lexicographically > 0.
     full: Vec<[i64; 3]>,
     half: Vec<[i64; 3]>,
+    /// Periodic grid too small for distinct images (nc < 2 reach + 1 on some axis): neighbour
+    /// cells are deduplicated and separations use the minimum image directly.
+    wrapped: bool,
 }
 
 impl Grid {
@@ -513,15 +541,27 @@ impl Grid {
                 reach[d] = reach[d].min(nc[d] as i64 - 1);
             }
         }
+        // Offsets whose cells can hold a pair closer than r_max: the gap between closed cells
+        // |o|-1 widths apart (a small margin covers rounding in the cell assignment).
+        let widths: Vec<f64> = (0..3).map(|d| if inv[d] > 0.0 { 1.0 / inv[d] } else { 0.0 }).collect();
+        let r2m = (rmax * (1.0 + 1e-6)).powi(2);
         let mut full = Vec::new();
         for dx in -reach[0]..=reach[0] {
             for dy in -reach[1]..=reach[1] {
                 for dz in -reach[2]..=reach[2] {
-                    full.push([dx, dy, dz]);
+                    let o = [dx, dy, dz];
+                    let gap2: f64 = (0..3)
+                        .map(|d| ((o[d].abs() - 1).max(0) as f64 * widths[d]).powi(2))
+                        .sum();
+                    if gap2 < r2m {
+                        full.push(o);
+                    }
                 }
             }
         }
         let half = full.iter().copied().filter(|o| *o > [0, 0, 0]).collect();
+        let wrapped = boundary != Boundary::Walled
+            && (0..3).any(|d| (nc[d] as i64) < 2 * reach[d] + 1);
         Grid {
             lo,
             inv,
@@ -532,7 +572,20 @@ impl Grid {
             },
             full,
             half,
+            wrapped,
         }
+    }
+
+    /// Distinct neighbour cells of `c` (wrapped mode), sorted.
+    fn distinct_neighbours(&self, c: [usize; 3]) -> Vec<usize> {
+        let mut v: Vec<usize> = self
+            .full
+            .iter()
+            .filter_map(|&o| self.neighbour(c, o).map(|(j, _)| j))
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
     }
 
     fn ncells(&self) -> usize {
@@ -626,7 +679,7 @@ impl Sorted {
     }
 }
 
-/// Histogram of one chunk: counts always, weights and regions when asked for.
+/// Histogram of one chunk: counts (with an overflow slot), weights and regions when asked.
 struct Hist {
     counts: Vec<u64>,
     weighted: Vec<f64>,
@@ -638,171 +691,54 @@ const BLOCK: usize = 64;
 /// Chunks of cells per count: fixed, so results do not depend on the thread count.
 const CHUNKS: usize = 256;
 
-/// Counts the pairs between point (px, py, pz) and points q in `range` of `b` (q > p skipped
-/// by the caller through `range`), adding to `h`. W: weighted, J: jackknife labels.
+/// How a separation is formed: plain q - p, a periodic image fl(fl(q - p) + shift), or the
+/// minimum image of fl(q - p) (the reference's arithmetic in every case).
+const PLAIN: u8 = 0;
+const SHIFTED: u8 = 1;
+const MINIMAGE: u8 = 2;
+
+/// Counts the pairs between point p and the points of `b` in `range` into `h`. W: weighted,
+/// J: jackknife labels. Pass 1 fills a block of r^2 (vectorisable), pass 2 bins branch-free.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kernel<const W: bool, const J: bool>(
+fn kernel<const W: bool, const J: bool, const MODE: u8>(
     bins: &Bins,
     p: [f64; 3],
+    sh: [f64; 3],
+    l: f64,
     wp: f64,
     rp: u32,
     b: &Sorted,
     range: std::ops::Range<usize>,
     h: &mut Hist,
 ) {
-    let r2lo = bins.edges2[0];
-    let r2hi = bins.edges2[bins.len()];
     let nb = bins.len();
-    let (xs, ys, zs) = (
-        &b.x[range.clone()],
-        &b.y[range.clone()],
-        &b.z[range.clone()],
-    );
+    let half = 0.5 * l;
+    let (xs, ys, zs) = (&b.x[range.clone()], &b.y[range.clone()], &b.z[range.clone()]);
     h.evaluated += xs.len() as u64;
     let mut buf = [0.0f64; BLOCK];
     let mut base = 0;
     while base < xs.len() {
         let m = (xs.len() - base).min(BLOCK);
-        let (bx, by, bz) = (
-            &xs[base..base + m],
-            &ys[base..base + m],
-            &zs[base..base + m],
-        );
+        let (bx, by, bz) = (&xs[base..base + m], &ys[base..base + m], &zs[base..base + m]);
         for k in 0..m {
-            let dx = bx[k] - p[0];
-            let dy = by[k] - p[1];
-            let dz = bz[k] - p[2];
+            let (mut dx, mut dy, mut dz) = (bx[k] - p[0], by[k] - p[1], bz[k] - p[2]);
+            if MODE == SHIFTED {
+                dx += sh[0];
+                dy += sh[1];
+                dz += sh[2];
+            } else if MODE == MINIMAGE {
+                dx = min_image(dx, l, half);
+                dy = min_image(dy, l, half);
+                dz = min_image(dz, l, half);
+            }
             buf[k] = (dx * dx + dy * dy) + dz * dz;
         }
         for (k, &r2) in buf[..m].iter().enumerate() {
-            if r2 < r2hi && r2 >= r2lo {
-                let bin = bins.bin_in_range(r2);
-                h.counts[bin] += 1;
-                if W || J {
-                    let q = range.start + base + k;
-                    let w = if W { wp * b.w[q] } else { 1.0 };
-                    h.weighted[bin] += w;
-                    if J {
-                        let rq = b.r[q];
-                        h.involving[rp as usize * nb + bin] += w;
-                        if rq != rp {
-                            h.involving[rq as usize * nb + bin] += w;
-                        }
-                    }
-                }
-            }
-        }
-        base += m;
-    }
-}
-
-/// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`).
-#[allow(clippy::too_many_arguments)]
-fn chunk<const W: bool, const J: bool>(
-    grid: &Grid,
-    bins: &Bins,
-    a: &Sorted,
-    b: Option<&Sorted>,
-    cells: std::ops::Range<usize>,
-    regions: usize,
-) -> Hist {
-    let nb = bins.len();
-    let mut h = Hist {
-        counts: vec![0; nb],
-        weighted: if W || J { vec![0.0; nb] } else { Vec::new() },
-        involving: if J {
-            vec![0.0; regions * nb]
-        } else {
-            Vec::new()
-        },
-        evaluated: 0,
-    };
-    let auto = b.is_none();
-    let other = b.unwrap_or(a);
-    let offsets = if auto { &grid.half } else { &grid.full };
-    let (n1, n2) = (grid.nc[1], grid.nc[2]);
-    for ci in cells {
-        let (s, e) = (a.start[ci], a.start[ci + 1]);
-        if s == e {
-            continue;
-        }
-        let c3 = [ci / (n1 * n2), (ci / n2) % n1, ci % n2];
-        for i in s..e {
-            let wp = if W { a.w[i] } else { 1.0 };
-            let rp = if J { a.r[i] } else { 0 };
-            let p = [a.x[i], a.y[i], a.z[i]];
-            if auto {
-                kernel::<W, J>(bins, p, wp, rp, other, i + 1..e, &mut h);
-            }
-        }
-        for &o in offsets {
-            let Some((cj, sh)) = grid.neighbour(c3, o) else {
-                continue;
-            };
-            let (s2, e2) = (other.start[cj], other.start[cj + 1]);
-            if s2 == e2 {
-                continue;
-            }
-            for i in s..e {
-                let wp = if W { a.w[i] } else { 1.0 };
-                let rp = if J { a.r[i] } else { 0 };
-                // q - (p - shift) = (q - p) + shift in exact arithmetic; evaluated as
-                // fl(fl(q - p) + shift) to match the minimum-image reference.
-                if sh == [0.0; 3] {
-                    kernel::<W, J>(
-                        bins,
-                        [a.x[i], a.y[i], a.z[i]],
-                        wp,
-                        rp,
-                        other,
-                        s2..e2,
-                        &mut h,
-                    );
-                } else {
-                    kernel_shifted::<W, J>(
-                        bins,
-                        [a.x[i], a.y[i], a.z[i]],
-                        sh,
-                        wp,
-                        rp,
-                        other,
-                        s2..e2,
-                        &mut h,
-                    );
-                }
-            }
-        }
-    }
-    h
-}
-
-/// [`kernel`] for a periodic image: dx = fl(fl(q - p) + shift), the reference's arithmetic.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn kernel_shifted<const W: bool, const J: bool>(
-    bins: &Bins,
-    p: [f64; 3],
-    sh: [f64; 3],
-    wp: f64,
-    rp: u32,
-    b: &Sorted,
-    range: std::ops::Range<usize>,
-    h: &mut Hist,
-) {
-    let r2lo = bins.edges2[0];
-    let r2hi = bins.edges2[bins.len()];
-    let nb = bins.len();
-    h.evaluated += range.len() as u64;
-    for q in range {
-        let dx = (b.x[q] - p[0]) + sh[0];
-        let dy = (b.y[q] - p[1]) + sh[1];
-        let dz = (b.z[q] - p[2]) + sh[2];
-        let r2 = (dx * dx + dy * dy) + dz * dz;
-        if r2 < r2hi && r2 >= r2lo {
-            let bin = bins.bin_in_range(r2);
+            let bin = bins.bin_or_overflow(r2);
             h.counts[bin] += 1;
-            if W || J {
+            if (W || J) && bin < nb {
+                let q = range.start + base + k;
                 let w = if W { wp * b.w[q] } else { 1.0 };
                 h.weighted[bin] += w;
                 if J {
@@ -814,7 +750,78 @@ fn kernel_shifted<const W: bool, const J: bool>(
                 }
             }
         }
+        base += m;
     }
+}
+
+/// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`).
+fn chunk<const W: bool, const J: bool>(
+    grid: &Grid,
+    bins: &Bins,
+    a: &Sorted,
+    b: Option<&Sorted>,
+    cells: std::ops::Range<usize>,
+    regions: usize,
+) -> Hist {
+    let nb = bins.len();
+    let mut h = Hist {
+        counts: vec![0; nb + 1],
+        weighted: if W || J { vec![0.0; nb] } else { Vec::new() },
+        involving: if J { vec![0.0; regions * nb] } else { Vec::new() },
+        evaluated: 0,
+    };
+    let auto = b.is_none();
+    let other = b.unwrap_or(a);
+    let offsets = if auto { &grid.half } else { &grid.full };
+    let l = grid.periodic.unwrap_or(0.0);
+    let (n1, n2) = (grid.nc[1], grid.nc[2]);
+    let z = [0.0; 3];
+    for ci in cells {
+        let (s, e) = (a.start[ci], a.start[ci + 1]);
+        if s == e {
+            continue;
+        }
+        let c3 = [ci / (n1 * n2), (ci / n2) % n1, ci % n2];
+        let pt = |i: usize| ([a.x[i], a.y[i], a.z[i]], if W { a.w[i] } else { 1.0 }, if J { a.r[i] } else { 0 });
+        if grid.wrapped {
+            for cj in grid.distinct_neighbours(c3) {
+                if auto && cj < ci {
+                    continue;
+                }
+                let (s2, e2) = (other.start[cj], other.start[cj + 1]);
+                for i in s..e {
+                    let (p, wp, rp) = pt(i);
+                    let from = if auto && cj == ci { i + 1 } else { s2 };
+                    kernel::<W, J, MINIMAGE>(bins, p, z, l, wp, rp, other, from..e2, &mut h);
+                }
+            }
+            continue;
+        }
+        if auto {
+            for i in s..e {
+                let (p, wp, rp) = pt(i);
+                kernel::<W, J, PLAIN>(bins, p, z, l, wp, rp, other, i + 1..e, &mut h);
+            }
+        }
+        for &o in offsets {
+            let Some((cj, sh)) = grid.neighbour(c3, o) else {
+                continue;
+            };
+            let (s2, e2) = (other.start[cj], other.start[cj + 1]);
+            if s2 == e2 {
+                continue;
+            }
+            for i in s..e {
+                let (p, wp, rp) = pt(i);
+                if sh == z {
+                    kernel::<W, J, PLAIN>(bins, p, z, l, wp, rp, other, s2..e2, &mut h);
+                } else {
+                    kernel::<W, J, SHIFTED>(bins, p, sh, l, wp, rp, other, s2..e2, &mut h);
+                }
+            }
+        }
+    }
+    h
 }
 
 fn run(a: &Sample, b: Option<&Sample>, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
