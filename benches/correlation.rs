@@ -1,6 +1,7 @@
 //! Pair-counter throughput on the Corrfunc workloads: 62,563 uniform points in a
-//! periodic 500 Mpc/h cube, (a) 40 log bins 0.1-200 Mpc/h, (b) 32 log bins 0.1-16 Mpc/h, one
-//! and two threads. Prints in-range pairs per second next to criterion's timings.
+//! 500 Mpc/h cube (periodic and walled), (a) 40 log bins 0.1-200 Mpc/h, (b) 32 log bins
+//! 0.1-16 Mpc/h, one and two threads. Prints wall and process CPU seconds and in-range pairs
+//! per second (CPU time matters on a shared machine), then criterion's timings.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
@@ -15,43 +16,67 @@ fn points(n: usize, l: f64) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// Process CPU seconds (user + system) from /proc/self/stat (Linux; 0 elsewhere).
+fn cpu_s() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let f: Vec<&str> = s
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
+    let t = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (t(11) + t(12)) / 100.0
+}
+
 fn bench(c: &mut Criterion) {
     let l = 500.0;
     let pts = points(62_563, l);
-    let cases = [
-        ("40 bins to 200", Bins::log(0.1, 200.0, 40).unwrap()),
-        ("32 bins to 16", Bins::log(0.1, 16.0, 32).unwrap()),
+    let long = Bins::log(0.1, 200.0, 40).unwrap();
+    let short = Bins::log(0.1, 16.0, 32).unwrap();
+    let runs: Vec<(&str, &Bins, usize, usize)> = vec![
+        ("40 bins to 200", &long, 0, 1),
+        ("40 bins to 200", &long, 3, 1),
+        ("40 bins to 200", &long, 4, 1),
+        ("40 bins to 200", &long, 4, 2),
+        ("32 bins to 16", &short, 0, 1),
+        ("32 bins to 16", &short, 1, 1),
+        ("32 bins to 16", &short, 2, 1),
+        ("32 bins to 16", &short, 1, 2),
     ];
+    for (name, bins, refine, threads) in runs {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        for boundary in [Boundary::Periodic(l), Boundary::Walled] {
+            let cfg = Config { boundary, refine };
+            let s = Sample::new(&pts);
+            let (t, c0) = (Instant::now(), cpu_s());
+            let pc = pool.install(|| count_auto(&s, bins, &cfg).unwrap());
+            let (dt, dc) = (t.elapsed().as_secs_f64(), cpu_s() - c0);
+            println!(
+                "{name}, {boundary:?}, {threads} thread(s), refine {refine}: wall {dt:.3} s, cpu {dc:.2} s, {} pairs in range, {:.3e} pairs/s wall, {:.3e} pairs/cpu-s, {:.3e} distances",
+                pc.total(),
+                pc.total() as f64 / dt,
+                pc.total() as f64 / dc.max(0.01),
+                pc.evaluated as f64
+            );
+        }
+    }
     let mut g = c.benchmark_group("paircount");
     g.sample_size(10);
-    for (name, bins) in &cases {
+    for (name, bins, refine) in [("40 bins to 200", &long, 0), ("32 bins to 16", &short, 0)] {
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            for refine in [1, 2, 3] {
-                let cfg = Config {
-                    boundary: Boundary::Periodic(l),
-                    refine,
-                };
-                let s = Sample::new(&pts);
-                let t = Instant::now();
-                let pc = pool.install(|| count_auto(&s, bins, &cfg).unwrap());
-                let dt = t.elapsed().as_secs_f64();
-                println!(
-                    "{name}, {threads} thread(s), refine {refine}: {:.3} s, {} pairs in range, {:.3e} pairs/s, {:.3e} distances/s",
-                    dt,
-                    pc.total(),
-                    pc.total() as f64 / dt,
-                    pc.evaluated as f64 / dt
-                );
-            }
             let cfg = Config {
                 boundary: Boundary::Periodic(l),
-                refine: 2,
+                refine,
             };
-            g.bench_function(format!("{name}, {threads} thread(s)"), |b| {
+            g.bench_function(format!("{name}, periodic, {threads} thread(s)"), |b| {
                 b.iter(|| pool.install(|| count_auto(&Sample::new(&pts), bins, &cfg).unwrap()))
             });
         }

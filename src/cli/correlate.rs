@@ -68,8 +68,8 @@ pub struct CorrelateArgs {
     /// RNG seed (randoms, simulation).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Cells of the pair counter are r_max/refine wide.
-    #[arg(long, default_value_t = 2)]
+    /// Cells of the pair counter are r_max/refine wide (0: automatic).
+    #[arg(long, default_value_t = 0)]
     pub refine: usize,
     #[arg(long)]
     pub threads: Option<usize>,
@@ -103,7 +103,8 @@ pub struct PaircountArgs {
     pub log: bool,
     #[arg(long)]
     pub periodic: Option<f64>,
-    #[arg(long, default_value_t = 2)]
+    /// Cells of the pair counter are r_max/refine wide (0: automatic).
+    #[arg(long, default_value_t = 0)]
     pub refine: usize,
     #[arg(long)]
     pub threads: Option<usize>,

@@ -310,7 +310,8 @@ impl<'a> Sample<'a> {
 #[derive(Debug, Clone, Copy)]
 pub struct Config {
     pub boundary: Boundary,
-    /// Cells are at least r_max/refine wide (1..=8).
+    /// Cells are at least r_max/refine wide (1..=8); 0 chooses: the largest refine in 1..=4
+    /// leaving at least 2 points per cell on average (measured best on the bench workloads).
     pub refine: usize,
 }
 
@@ -318,7 +319,7 @@ impl Default for Config {
     fn default() -> Self {
         Config {
             boundary: Boundary::Walled,
-            refine: 2,
+            refine: 0,
         }
     }
 }
@@ -379,8 +380,12 @@ fn sep2(a: [f64; 3], b: [f64; 3], boundary: Boundary) -> f64 {
 }
 
 fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
-    if !(1..=8).contains(&cfg.refine) {
-        return Err(Error::param("refine", cfg.refine, "must be in 1..=8"));
+    if cfg.refine > 8 {
+        return Err(Error::param(
+            "refine",
+            cfg.refine,
+            "must be in 0..=8 (0: automatic)",
+        ));
     }
     if let Boundary::Periodic(l) = cfg.boundary {
         if !(l.is_finite() && l > 0.0) {
@@ -512,6 +517,21 @@ impl Grid {
                 }
             }
         };
+        let refine = if refine > 0 {
+            refine
+        } else {
+            let ext: Vec<f64> = (0..3).map(|d| (hi[d] - lo[d]).max(0.0)).collect();
+            (1..=4usize)
+                .rev()
+                .find(|&r| {
+                    let cells: f64 = ext
+                        .iter()
+                        .map(|e| (e * r as f64 / rmax).floor().max(1.0))
+                        .product();
+                    n as f64 / cells >= 2.0
+                })
+                .unwrap_or(1)
+        };
         // Target width slightly above r_max/refine so that `refine` cells always reach r_max
         // despite rounding in the cell assignment; at most ~2 cells per point (memory O(N)).
         let mut target = rmax * (1.0 + 1e-9) / refine as f64;
@@ -543,7 +563,9 @@ impl Grid {
         }
         // Offsets whose cells can hold a pair closer than r_max: the gap between closed cells
         // |o|-1 widths apart (a small margin covers rounding in the cell assignment).
-        let widths: Vec<f64> = (0..3).map(|d| if inv[d] > 0.0 { 1.0 / inv[d] } else { 0.0 }).collect();
+        let widths: Vec<f64> = (0..3)
+            .map(|d| if inv[d] > 0.0 { 1.0 / inv[d] } else { 0.0 })
+            .collect();
         let r2m = (rmax * (1.0 + 1e-6)).powi(2);
         let mut full = Vec::new();
         for dx in -reach[0]..=reach[0] {
@@ -560,8 +582,8 @@ impl Grid {
             }
         }
         let half = full.iter().copied().filter(|o| *o > [0, 0, 0]).collect();
-        let wrapped = boundary != Boundary::Walled
-            && (0..3).any(|d| (nc[d] as i64) < 2 * reach[d] + 1);
+        let wrapped =
+            boundary != Boundary::Walled && (0..3).any(|d| (nc[d] as i64) < 2 * reach[d] + 1);
         Grid {
             lo,
             inv,
@@ -714,13 +736,24 @@ fn kernel<const W: bool, const J: bool, const MODE: u8>(
 ) {
     let nb = bins.len();
     let half = 0.5 * l;
-    let (xs, ys, zs) = (&b.x[range.clone()], &b.y[range.clone()], &b.z[range.clone()]);
+    let (xs, ys, zs) = (
+        &b.x[range.clone()],
+        &b.y[range.clone()],
+        &b.z[range.clone()],
+    );
     h.evaluated += xs.len() as u64;
+    let (r2lo, r2hi) = (bins.edges2[0], bins.edges2[nb]);
     let mut buf = [0.0f64; BLOCK];
+    let mut val = [0.0f64; BLOCK];
+    let mut idx = [0u8; BLOCK];
     let mut base = 0;
     while base < xs.len() {
         let m = (xs.len() - base).min(BLOCK);
-        let (bx, by, bz) = (&xs[base..base + m], &ys[base..base + m], &zs[base..base + m]);
+        let (bx, by, bz) = (
+            &xs[base..base + m],
+            &ys[base..base + m],
+            &zs[base..base + m],
+        );
         for k in 0..m {
             let (mut dx, mut dy, mut dz) = (bx[k] - p[0], by[k] - p[1], bz[k] - p[2]);
             if MODE == SHIFTED {
@@ -734,11 +767,21 @@ fn kernel<const W: bool, const J: bool, const MODE: u8>(
             }
             buf[k] = (dx * dx + dy * dy) + dz * dz;
         }
-        for (k, &r2) in buf[..m].iter().enumerate() {
+        // Branch-free compaction of the in-range separations (index and r^2), then binning:
+        // out-of-range pairs never touch the histogram.
+        let mut kept = 0;
+        for k in 0..m {
+            let r2 = buf[k];
+            idx[kept] = k as u8;
+            val[kept] = r2;
+            kept += (r2 >= r2lo && r2 < r2hi) as usize;
+        }
+        for t in 0..kept {
+            let r2 = val[t];
             let bin = bins.bin_or_overflow(r2);
             h.counts[bin] += 1;
-            if (W || J) && bin < nb {
-                let q = range.start + base + k;
+            if W || J {
+                let q = range.start + base + idx[t] as usize;
                 let w = if W { wp * b.w[q] } else { 1.0 };
                 h.weighted[bin] += w;
                 if J {
@@ -767,7 +810,11 @@ fn chunk<const W: bool, const J: bool>(
     let mut h = Hist {
         counts: vec![0; nb + 1],
         weighted: if W || J { vec![0.0; nb] } else { Vec::new() },
-        involving: if J { vec![0.0; regions * nb] } else { Vec::new() },
+        involving: if J {
+            vec![0.0; regions * nb]
+        } else {
+            Vec::new()
+        },
         evaluated: 0,
     };
     let auto = b.is_none();
@@ -782,7 +829,13 @@ fn chunk<const W: bool, const J: bool>(
             continue;
         }
         let c3 = [ci / (n1 * n2), (ci / n2) % n1, ci % n2];
-        let pt = |i: usize| ([a.x[i], a.y[i], a.z[i]], if W { a.w[i] } else { 1.0 }, if J { a.r[i] } else { 0 });
+        let pt = |i: usize| {
+            (
+                [a.x[i], a.y[i], a.z[i]],
+                if W { a.w[i] } else { 1.0 },
+                if J { a.r[i] } else { 0 },
+            )
+        };
         if grid.wrapped {
             for cj in grid.distinct_neighbours(c3) {
                 if auto && cj < ci {
