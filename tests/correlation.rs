@@ -545,3 +545,62 @@ fn paircount_cli_equals_brute_force_and_reports_keys() {
     assert!(err.contains("bad.txt:2"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn sdss_zcat_small_scale_slope_matches_the_literature() {
+    // Real data: a random quarter of zcat and of its randoms, Landy-Szalay in redshift space
+    // (Mpc/h, D = c z / 100) over 2-16 Mpc/h. Literature xi(s): s_0 ~ 8 Mpc/h (Zehavi et al.
+    // 2002, SDSS), 6.28 Mpc/h and gamma 1.52 (Tucker et al. 1997, LCRS); the full zcat gives
+    // 8.39 and 1.49 (docs/correlation.md). Accept s_0 in [6, 11] and gamma in [1.2, 1.9].
+    use voronet::catalog::{self, Cosmology, Format, ReadOptions};
+    use voronet::correlation::randoms::Radial;
+    use voronet::correlation::survey::{SkyPoints, measure};
+    let dir = std::path::Path::new("../shared/data/sdss-main-zcat");
+    let (zf, rf) = (dir.join("zcat.dat"), dir.join("randoms.1E5.555.ijack"));
+    if !(zf.is_file() && rf.is_file()) {
+        eprintln!("skipped: ../shared/data/sdss-main-zcat absent");
+        return;
+    }
+    let opts = ReadOptions {
+        cosmology: Cosmology::with_h0(100.0).unwrap(),
+        ..ReadOptions::default()
+    };
+    let d = SkyPoints::of(&catalog::read(&zf, Format::Zcat, &opts).unwrap(), true);
+    let r = SkyPoints::of(
+        &catalog::read(&rf, Format::ZcatRandoms, &opts).unwrap(),
+        false,
+    );
+    let mut g = Pcg64::seed_from_u64(61);
+    let dpos: Vec<[f64; 3]> = d
+        .pos
+        .iter()
+        .filter(|_| g.random::<f64>() < 0.25)
+        .copied()
+        .collect();
+    let rpos_all = r
+        .place(
+            &Radial::nz_of(&d.z, 145).unwrap(),
+            opts.cosmology.distance_mpc(1.0),
+            1,
+        )
+        .unwrap();
+    let rpos: Vec<[f64; 3]> = rpos_all
+        .iter()
+        .filter(|_| g.random::<f64>() < 0.25)
+        .copied()
+        .collect();
+    let bins = Bins::log(2.0, 16.0, 8).unwrap();
+    let m = measure(
+        Estimator::LandySzalay,
+        &Sample::new(&dpos),
+        Some(&Sample::new(&rpos)),
+        &bins,
+        &Config::default(),
+    )
+    .unwrap();
+    let f = fit_power_law(&m.bins, 0.0, 100.0).unwrap();
+    assert!(
+        (6.0..11.0).contains(&f.r0) && (1.2..1.9).contains(&f.gamma),
+        "{f:?}"
+    );
+}

@@ -113,7 +113,10 @@ pub struct PaircountArgs {
 }
 
 /// Points `x y z [w]` of a file: optional fourth column as weights.
-fn read_xyz(path: &Path) -> anyhow::Result<(Vec<[f64; 3]>, Option<Vec<f64>>)> {
+/// Points and optional weights.
+type Points = (Vec<[f64; 3]>, Option<Vec<f64>>);
+
+fn read_xyz(path: &Path) -> anyhow::Result<Points> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let pts = voronet::seeds::parse_points(&text, path)?;

@@ -754,6 +754,7 @@ fn kernel<const W: bool, const J: bool, const MODE: u8>(
             &ys[base..base + m],
             &zs[base..base + m],
         );
+        #[allow(clippy::needless_range_loop)] // indexed form vectorises
         for k in 0..m {
             let (mut dx, mut dy, mut dz) = (bx[k] - p[0], by[k] - p[1], bz[k] - p[2]);
             if MODE == SHIFTED {
@@ -770,8 +771,7 @@ fn kernel<const W: bool, const J: bool, const MODE: u8>(
         // Branch-free compaction of the in-range separations (index and r^2), then binning:
         // out-of-range pairs never touch the histogram.
         let mut kept = 0;
-        for k in 0..m {
-            let r2 = buf[k];
+        for (k, &r2) in buf[..m].iter().enumerate() {
             idx[kept] = k as u8;
             val[kept] = r2;
             kept += (r2 >= r2lo && r2 < r2hi) as usize;

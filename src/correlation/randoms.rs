@@ -96,7 +96,7 @@ impl Radial {
         }
         let lo = zs.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = zs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        if !(hi > lo) {
+        if hi <= lo {
             return Err(Error::param("redshifts", lo, "all redshifts are equal"));
         }
         let w = (hi - lo) / nbins as f64;
@@ -124,8 +124,10 @@ impl Radial {
             Radial::Nz { edges, counts } => {
                 if edges.len() != counts.len() + 1
                     || counts.is_empty()
-                    || edges.windows(2).any(|w| !(w[1] > w[0]))
-                    || counts.iter().any(|c| !(*c >= 0.0))
+                    || edges
+                        .windows(2)
+                        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+                    || counts.iter().any(|c| c.is_nan() || *c < 0.0)
                     || counts.iter().sum::<f64>() <= 0.0
                 {
                     return Err(Error::param(

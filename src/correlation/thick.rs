@@ -78,12 +78,15 @@ pub fn closest_point_on_polygon(p: [f64; 3], verts: &[[f64; 3]], n: [f64; 3]) ->
     best
 }
 
+/// A face polygon and its unit normal.
+type FacePolygon = (Vec<[f64; 3]>, [f64; 3]);
+
 /// The interior faces (no walls) of a walled tessellation, grouped by cell, for exact
 /// point-to-nearest-face distances.
 pub struct FaceNetwork {
     seeds: Vec<[f64; 3]>,
     /// Per cell: (polygon, unit normal) of each non-wall face.
-    cell_faces: Vec<Vec<(Vec<[f64; 3]>, [f64; 3])>>,
+    cell_faces: Vec<Vec<FacePolygon>>,
 }
 
 impl FaceNetwork {
@@ -175,7 +178,8 @@ pub struct LocalParams {
 
 impl LocalParams {
     /// The paper's run: 12 seeds, side 96.24 Mpc, amplify 1.2, sigma 0.8 Mpc, pixels 60,
-    /// xi over 0-16 Mpc.
+    /// xi over 0-16 Mpc in 1 Mpc bins, fitted over bin centres 1-16 Mpc (the first bin, below
+    /// ~sigma, is flattened by the face thickness).
     pub fn paper(method: Method, seed: u64) -> LocalParams {
         LocalParams {
             preset: NetworkPreset::LOCAL_CORRELATION,
@@ -186,8 +190,8 @@ impl LocalParams {
             randoms_per_galaxy: 1,
             rmax: 16.0,
             nbins: 16,
-            fit_min: 0.5,
-            fit_max: 10.0,
+            fit_min: 1.0,
+            fit_max: 16.0,
             seed,
         }
     }

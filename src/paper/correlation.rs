@@ -55,6 +55,17 @@ pub fn xi_plot(
             color: PALETTE[k % PALETTE.len()],
         });
     }
+    // y range from the plotted points (log axis: at most 4 decades below the maximum).
+    let ys: Vec<f64> = p
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|q| q.1))
+        .collect();
+    let ymax = ys.iter().cloned().fold(0.0, f64::max);
+    let ymin = ys.iter().cloned().fold(f64::INFINITY, f64::min);
+    if ymax > 0.0 {
+        p.y_range = Some(((0.5 * ymin).max(1e-4 * ymax), 3.0 * ymax));
+    }
     let curve = |r0: f64, g: f64| -> Vec<(f64, f64)> {
         (0..=40)
             .map(|i| lo * (hi / lo).powf(i as f64 / 40.0))
@@ -87,8 +98,8 @@ fn f3(x: f64) -> String {
 fn fit_cells(f: Option<&PowerLaw>) -> (String, String) {
     match f {
         Some(f) => (
-            format!("{:.2} ± {:.2}", f.gamma, f.sigma_gamma),
-            format!("{:.2} ± {:.2}", f.r0, f.sigma_r0),
+            format!("{:.3} ± {:.3}", f.gamma, f.sigma_gamma),
+            format!("{:.3} ± {:.3}", f.r0, f.sigma_r0),
         ),
         None => ("no fit".into(), "no fit".into()),
     }
@@ -207,12 +218,16 @@ fn local(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 /// Literature redshift-space values (s_0 in Mpc/h, gamma): Zehavi et al. 2002 (SDSS EDR, ApJ
 /// 571, 172: flux-limited redshift-space correlation length ~8 Mpc/h) and Tucker et al. 1997
 /// (LCRS, MNRAS 285, L5: s_0 = 6.28 +- 0.27, gamma = 1.52 +- 0.03 over 2-16.4 Mpc/h).
+/// Tucker et al. 1997 LCRS redshift-space correlation length (Mpc/h) and slope.
+#[allow(clippy::approx_constant)] // a measured length, not tau
+const TUCKER_S0: f64 = 6.28;
+const TUCKER_GAMMA: f64 = 1.52;
 const LIT: [(&str, f64, Option<f64>); 2] = [
     ("Zehavi et al. 2002, SDSS flux-limited, xi(s)", 8.0, None),
     (
         "Tucker et al. 1997, LCRS, xi(s), 2-16.4 Mpc/h",
-        6.28,
-        Some(1.52),
+        TUCKER_S0,
+        Some(TUCKER_GAMMA),
     ),
 ];
 
@@ -244,14 +259,28 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let mut r = SkyPoints::of(&catalog::read(&rf, Format::ZcatRandoms, &opts)?, false);
     let (nd_all, nr_all) = (d.pos.len(), r.ra.len());
     if ctx.quick {
-        // Every 8th point of each: same footprint and N(z), 1/64 of the pairs.
-        let thin = |s: &mut SkyPoints| {
-            let keep = |v: &mut Vec<f64>| *v = v.iter().step_by(8).copied().collect();
-            s.pos = s.pos.iter().step_by(8).copied().collect();
-            keep(&mut s.w);
-            keep(&mut s.ra);
-            keep(&mut s.dec);
-            keep(&mut s.z);
+        // A random eighth of each (1/64 of the pairs). Not every 8th line: the file order
+        // groups neighbours, and a stride thins close pairs preferentially.
+        let mut rng = crate::correlation::randoms::rng(ctx.seed, 20);
+        let mut thin = |s: &mut SkyPoints| {
+            use rand::Rng;
+            let keep: Vec<bool> = (0..s.ra.len())
+                .map(|_| rng.random::<f64>() < 0.125)
+                .collect();
+            let pick = |v: &[f64]| -> Vec<f64> {
+                v.iter().zip(&keep).filter(|x| *x.1).map(|x| *x.0).collect()
+            };
+            s.pos = s
+                .pos
+                .iter()
+                .zip(&keep)
+                .filter(|x| *x.1)
+                .map(|x| *x.0)
+                .collect();
+            s.w = pick(&s.w);
+            s.ra = pick(&s.ra);
+            s.dec = pick(&s.dec);
+            s.z = pick(&s.z);
         };
         thin(&mut d);
         thin(&mut r);
@@ -286,7 +315,7 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
          redshifts drawn from the data's N(z) (bins of 0.001). Landy-Szalay in 30 log bins over 1-200 Mpc/h; \
          jackknife over {k} RA slabs holding equal numbers of randoms. Counting took {:.1} s ({:.2e} pairs/s, {} threads).",
         d.pos.len(), rpos.len(),
-        if ctx.quick { format!(" (QUICK: every 8th of {nd_all} and {nr_all})") } else { String::new() },
+        if ctx.quick { format!(" (QUICK: a random eighth of {nd_all} and {nr_all})") } else { String::new() },
         m.elapsed_s, m.pairs_per_s, rayon::current_num_threads()
     ));
     let mut rows = Vec::new();
@@ -323,7 +352,7 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         "Mpc/h",
         &[("zcat, Landy-Szalay", &m.bins)],
         small.as_ref(),
-        &[("Tucker et al. 1997 (LCRS)", 6.28, 1.52)],
+        &[("Tucker et al. 1997 (LCRS)", TUCKER_S0, TUCKER_GAMMA)],
     );
     plots::save(&fig, &ctx.path("correlation_sdss"), 900, 650)?;
     let mut lf = XyPlot::new(
