@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod catalog;
 mod common;
+mod correlate;
 mod lattice;
 mod paper;
 mod photometry;
@@ -43,6 +44,10 @@ pub enum Command {
     Crosscheck(lattice::CrosscheckArgs),
     /// Analytic sections of the network: plane V_p(2,3), survey slice, sphere V_s(2,3).
     Section(section::SectionArgs),
+    /// Two-point correlation function xi(r) of a catalog, points file or the thick-face simulation.
+    Correlate(correlate::CorrelateArgs),
+    /// Raw counts of unordered pairs in separation bins (DD, and DR, RR with --randoms).
+    Paircount(correlate::PaircountArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -59,5 +64,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Lattice(a) => lattice::run_lattice(a, progress),
         Command::Crosscheck(a) => lattice::run_crosscheck(a),
         Command::Section(a) => section::run(a, progress),
+        Command::Correlate(a) => correlate::run_correlate(a),
+        Command::Paircount(a) => correlate::run_paircount(a),
     }
 }

@@ -5,6 +5,7 @@
 //! figures and tables under the output directory, and appends its part of the report.
 
 mod catalog;
+pub mod correlation;
 mod engine;
 pub mod lattice;
 pub mod photometry;
@@ -107,6 +108,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "catalog",
             run: catalog::run,
+        },
+        Section {
+            key: "correlation",
+            run: correlation::run,
         },
     ]
 }

@@ -1,0 +1,606 @@
+//! Correlation functions: the grid pair counter against the O(N^2) brute force (walled,
+//! periodic, weights, jackknife regions, points on bin edges and on the periodic boundary),
+//! estimator closed forms on Poisson samples, power-law fit recovery, thread independence.
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use voronet::correlation::estimators::{Totals, shell_volume};
+use voronet::correlation::pairs::{brute_auto, brute_cross};
+use voronet::correlation::*;
+
+fn uniform(n: usize, l: f64, seed: u64) -> Vec<[f64; 3]> {
+    let mut r = Pcg64::seed_from_u64(seed);
+    (0..n)
+        .map(|_| [0, 1, 2].map(|_| l * r.random::<f64>()))
+        .collect()
+}
+
+/// Clustered points (Gaussian blobs) so that many bins are populated unevenly.
+fn clustered(n: usize, l: f64, seed: u64) -> Vec<[f64; 3]> {
+    let mut r = Pcg64::seed_from_u64(seed);
+    let centres = uniform(8, l, seed + 100);
+    (0..n)
+        .map(|i| {
+            let c = centres[i % 8];
+            [0, 1, 2].map(|d| (c[d] + 0.05 * l * (r.random::<f64>() - 0.5)).rem_euclid(l))
+        })
+        .collect()
+}
+
+fn assert_same(a: &PairCounts, b: &PairCounts, what: &str) {
+    assert_eq!(a.counts, b.counts, "{what}: counts differ from brute force");
+    for (x, y) in a.weighted.iter().zip(&b.weighted) {
+        // Sums of the same products in a different order: relative 1e-12.
+        assert!(
+            (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+            "{what}: weighted {x} vs {y}"
+        );
+    }
+    assert_eq!(a.involving.len(), b.involving.len());
+    for (x, y) in a.involving.iter().zip(&b.involving) {
+        assert!(
+            (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+            "{what}: jackknife {x} vs {y}"
+        );
+    }
+}
+
+#[test]
+fn auto_and_cross_equal_brute_force_walled_and_periodic() {
+    let l = 10.0;
+    for (k, boundary) in [Boundary::Walled, Boundary::Periodic(l)]
+        .into_iter()
+        .enumerate()
+    {
+        for refine in [1, 2, 3] {
+            let a = clustered(700, l, 1 + k as u64);
+            let b = uniform(500, l, 9 + k as u64);
+            let cfg = Config { boundary, refine };
+            for bins in [
+                Bins::linear(0.0, 2.5, 13).unwrap(),
+                Bins::log(0.01, 5.0, 17).unwrap(),
+                Bins::new(vec![0.3, 0.31, 1.0, 4.9]).unwrap(),
+            ] {
+                let what = format!("{boundary:?} refine {refine} bins {:?}", bins.edges().len());
+                let sa = Sample::new(&a);
+                let sb = Sample::new(&b);
+                assert_same(
+                    &count_auto(&sa, &bins, &cfg).unwrap(),
+                    &brute_auto(&sa, &bins, &cfg).unwrap(),
+                    &format!("auto {what}"),
+                );
+                assert_same(
+                    &count_cross(&sa, &sb, &bins, &cfg).unwrap(),
+                    &brute_cross(&sa, &sb, &bins, &cfg).unwrap(),
+                    &format!("cross {what}"),
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn weights_and_regions_equal_brute_force() {
+    let l = 8.0;
+    let a = clustered(600, l, 3);
+    let b = uniform(400, l, 4);
+    let mut r = Pcg64::seed_from_u64(5);
+    let wa: Vec<f64> = (0..a.len()).map(|_| 0.5 + r.random::<f64>()).collect();
+    let wb: Vec<f64> = (0..b.len()).map(|_| 0.5 + r.random::<f64>()).collect();
+    let ra: Vec<u32> = a.iter().map(|p| (p[0] / 2.0) as u32).collect();
+    let rb: Vec<u32> = b.iter().map(|p| (p[0] / 2.0) as u32).collect();
+    for boundary in [Boundary::Walled, Boundary::Periodic(l)] {
+        let cfg = Config {
+            boundary,
+            refine: 2,
+        };
+        let bins = Bins::log(0.05, 3.0, 12).unwrap();
+        let sa = Sample {
+            pos: &a,
+            weights: Some(&wa),
+            regions: Some(&ra),
+        };
+        let sb = Sample {
+            pos: &b,
+            weights: Some(&wb),
+            regions: Some(&rb),
+        };
+        let g = count_auto(&sa, &bins, &cfg).unwrap();
+        assert_eq!(g.regions, 4);
+        assert_same(&g, &brute_auto(&sa, &bins, &cfg).unwrap(), "weighted auto");
+        assert_same(
+            &count_cross(&sa, &sb, &bins, &cfg).unwrap(),
+            &brute_cross(&sa, &sb, &bins, &cfg).unwrap(),
+            "weighted cross",
+        );
+        // One side weighted only.
+        let su = Sample {
+            pos: &b,
+            weights: None,
+            regions: Some(&rb),
+        };
+        assert_same(
+            &count_cross(&sa, &su, &bins, &cfg).unwrap(),
+            &brute_cross(&sa, &su, &bins, &cfg).unwrap(),
+            "half-weighted cross",
+        );
+    }
+}
+
+#[test]
+fn points_on_bin_edges_and_periodic_boundary() {
+    // A cubic lattice of spacing 1 in [0, 6]: separations sqrt(integer), many exactly on the
+    // integer edges; coordinates 0 and 6 sit on the periodic boundary (the same plane).
+    let l = 6.0;
+    let mut pts = Vec::new();
+    for i in 0..=6 {
+        for j in 0..=6 {
+            for k in 0..=6 {
+                pts.push([i as f64, j as f64, k as f64]);
+            }
+        }
+    }
+    let bins = Bins::new(vec![0.0, 1.0, 2.0, 3.0]).unwrap();
+    for boundary in [Boundary::Walled, Boundary::Periodic(l)] {
+        for refine in [1, 2, 4] {
+            let cfg = Config { boundary, refine };
+            let s = Sample::new(&pts);
+            let g = count_auto(&s, &bins, &cfg).unwrap();
+            assert_same(
+                &g,
+                &brute_auto(&s, &bins, &cfg).unwrap(),
+                &format!("lattice {boundary:?} {refine}"),
+            );
+        }
+    }
+    // Walled closed form: pairs at r = 1 exactly fall in [1, 2): 3 * 6 * 7 * 7 nearest
+    // neighbours; r = sqrt(2) also in [1, 2): 3 * 6 * 6 * 7 * 2.
+    let cfg = Config {
+        boundary: Boundary::Walled,
+        refine: 2,
+    };
+    let g = count_auto(&Sample::new(&pts), &bins, &cfg).unwrap();
+    assert_eq!(
+        g.counts[0], 0,
+        "no pair below r = 1 (lower edge excluded from bin 0 only by r)"
+    );
+    let nn = 3 * 6 * 7 * 7;
+    let diag2 = 3 * 6 * 6 * 7 * 2;
+    let diag3 = 6 * 6 * 6 * 4; // r = sqrt(3) < 2
+    assert_eq!(g.counts[1], (nn + diag2 + diag3) as u64);
+    // Periodic: a point at x = 0 and one at x = L are the same place: separation 0 lands in
+    // bin [0, 1) (r^2 = 0 >= 0).
+    let two = [[0.0, 1.0, 1.0], [6.0, 1.0, 1.0]];
+    let cfg = Config {
+        boundary: Boundary::Periodic(l),
+        refine: 2,
+    };
+    let g = count_auto(&Sample::new(&two), &bins, &cfg).unwrap();
+    assert_eq!(g.counts, vec![1, 0, 0]);
+    // Across the boundary: 0.5 and 5.5 are 1 apart (edge 1 -> bin 1).
+    let two = [[0.5, 1.0, 1.0], [5.5, 1.0, 1.0]];
+    let g = count_auto(&Sample::new(&two), &bins, &cfg).unwrap();
+    assert_eq!(g.counts, vec![0, 1, 0]);
+}
+
+#[test]
+fn counts_do_not_depend_on_thread_count() {
+    let l = 20.0;
+    let a = clustered(3000, l, 11);
+    let mut r = Pcg64::seed_from_u64(12);
+    let w: Vec<f64> = (0..a.len()).map(|_| r.random::<f64>()).collect();
+    let bins = Bins::log(0.1, 5.0, 20).unwrap();
+    let cfg = Config {
+        boundary: Boundary::Periodic(l),
+        refine: 2,
+    };
+    let s = Sample {
+        pos: &a,
+        weights: Some(&w),
+        regions: None,
+    };
+    let run = |t| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .unwrap()
+            .install(|| count_auto(&s, &bins, &cfg).unwrap())
+    };
+    let one = run(1);
+    // Bit-identical weighted sums: fixed chunks summed in order.
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+}
+
+#[test]
+fn periodic_rr_matches_shell_volumes_and_poisson_xi_is_zero() {
+    // N uniform points in a periodic box: E[RR] = N(N-1)/2 * shell / V exactly, variance
+    // ~ E[RR] for thin shells (Poisson). Check each bin within 4 sigma and the chi^2.
+    let (n, l) = (20_000, 100.0);
+    let pts = uniform(n, l, 21);
+    let bins = Bins::linear(1.0, 10.0, 9).unwrap();
+    let cfg = Config {
+        boundary: Boundary::Periodic(l),
+        refine: 2,
+    };
+    let s = Sample::new(&pts);
+    let rr = count_auto(&s, &bins, &cfg).unwrap();
+    let expect = Normalised::analytic_rr(&bins, n, l * l * l);
+    let mut chi2 = 0.0;
+    for b in 0..bins.len() {
+        let e = expect.counts[b];
+        let z = (rr.counts[b] as f64 - e) / e.sqrt();
+        assert!(
+            z.abs() < 4.0,
+            "bin {b}: RR {} vs expected {e:.1} ({z:.2} sigma)",
+            rr.counts[b]
+        );
+        chi2 += z * z;
+    }
+    // chi^2 with 9 dof: P(> 27.9) = 0.001.
+    assert!(chi2 < 27.9, "chi2 {chi2}");
+    // Natural estimator with the analytic RR: xi consistent with 0 within its Poisson error.
+    let nd = Normalised::auto(&rr, &Totals::of(&s, 0));
+    let out = xi(Estimator::Natural, &bins, &nd, None, &expect, &rr.counts).unwrap();
+    for x in &out {
+        assert!(
+            x.xi.abs() < 4.0 * x.xi_err_poisson,
+            "xi {} +- {}",
+            x.xi,
+            x.xi_err_poisson
+        );
+    }
+    // Closed form: shell [1,2) volume = 4 pi (8-1)/3.
+    assert!((shell_volume(1.0, 2.0) - 28.0 * std::f64::consts::PI / 3.0).abs() < 1e-12);
+}
+
+#[test]
+fn landy_szalay_of_poisson_data_is_zero_and_jackknife_errors_are_sane() {
+    // Walled box: data and randoms both Poisson; LS is unbiased and consistent with 0; the
+    // jackknife error is within a factor 3 of the Poisson error for Poisson data.
+    let l = 50.0;
+    let d = uniform(4000, l, 31);
+    let r = uniform(12_000, l, 32);
+    let reg = |p: &[[f64; 3]]| -> Vec<u32> {
+        p.iter()
+            .map(|q| ((q[0] / 12.5) as u32).min(3) * 4 + ((q[1] / 12.5) as u32).min(3))
+            .collect()
+    };
+    let (rd, rrg) = (reg(&d), reg(&r));
+    let sd = Sample {
+        pos: &d,
+        weights: None,
+        regions: Some(&rd),
+    };
+    let sr = Sample {
+        pos: &r,
+        weights: None,
+        regions: Some(&rrg),
+    };
+    let bins = Bins::log(1.0, 10.0, 6).unwrap();
+    let cfg = Config::default();
+    let dd = count_auto(&sd, &bins, &cfg).unwrap();
+    let dr = count_cross(&sd, &sr, &bins, &cfg).unwrap();
+    let rr = count_auto(&sr, &bins, &cfg).unwrap();
+    let k = dd.regions;
+    assert_eq!(k, 16);
+    let (td, tr) = (Totals::of(&sd, k), Totals::of(&sr, k));
+    let out = xi(
+        Estimator::LandySzalay,
+        &bins,
+        &Normalised::auto(&dd, &td),
+        Some(&Normalised::cross(&dr, &td, &tr)),
+        &Normalised::auto(&rr, &tr),
+        &dd.counts,
+    )
+    .unwrap();
+    for x in &out {
+        let j = x.xi_err_jack.unwrap();
+        assert!(
+            x.xi.abs() < 4.0 * j.max(x.xi_err_poisson),
+            "LS {} +- {j}",
+            x.xi
+        );
+        let ratio = j / x.xi_err_poisson;
+        assert!((0.33..3.0).contains(&ratio), "jackknife/poisson = {ratio}");
+    }
+}
+
+#[test]
+fn power_law_fit_recovers_parameters() {
+    // Exact power law with 5.0 Mpc and gamma 1.8: recovered to 1e-10; with 2% noise the
+    // pull of gamma is within 4 sigma.
+    use voronet::correlation::estimators::XiBin;
+    let bins = Bins::log(0.5, 20.0, 12).unwrap();
+    let make = |noise: &dyn Fn(usize) -> f64| -> Vec<XiBin> {
+        bins.centres()
+            .iter()
+            .enumerate()
+            .map(|(k, &r)| {
+                let x = (r / 5.0f64).powf(-1.8) * (1.0 + noise(k));
+                XiBin {
+                    rmin: bins.edges()[k],
+                    rmax: bins.edges()[k + 1],
+                    r,
+                    dd: 0.0,
+                    dr: None,
+                    rr: 0.0,
+                    xi: x,
+                    xi_err_poisson: 0.02 * x,
+                    xi_err_jack: None,
+                }
+            })
+            .collect()
+    };
+    let f = fit_power_law(&make(&|_| 0.0), 0.0, 100.0).unwrap();
+    assert!(
+        (f.gamma - 1.8).abs() < 1e-10 && (f.r0 - 5.0).abs() < 1e-9,
+        "{f:?}"
+    );
+    assert!(f.chi2 < 1e-15);
+    let mut r = Pcg64::seed_from_u64(41);
+    let noise: Vec<f64> = (0..12)
+        .map(|_| {
+            // Box-Muller normal deviate times 2%.
+            let (u, v): (f64, f64) = (r.random(), r.random());
+            0.02 * (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        })
+        .collect();
+    let f = fit_power_law(&make(&|k| noise[k]), 0.0, 100.0).unwrap();
+    assert!(((f.gamma - 1.8) / f.sigma_gamma).abs() < 4.0, "{f:?}");
+    assert!(((f.r0 - 5.0) / f.sigma_r0).abs() < 4.0, "{f:?}");
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let pts = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]];
+    assert!(Bins::new(vec![1.0]).is_err());
+    assert!(Bins::new(vec![1.0, 1.0]).is_err());
+    assert!(Bins::log(0.0, 1.0, 3).is_err());
+    let bins = Bins::linear(0.0, 3.0, 3).unwrap();
+    let per = Config {
+        boundary: Boundary::Periodic(4.0),
+        refine: 2,
+    };
+    // rmax 3 > L/2 = 2.
+    assert!(count_auto(&Sample::new(&pts), &bins, &per).is_err());
+    let per = Config {
+        boundary: Boundary::Periodic(10.0),
+        refine: 2,
+    };
+    assert!(count_auto(&Sample::new(&[[11.0, 0.0, 0.0]]), &bins, &per).is_err());
+    let nan = [[f64::NAN, 0.0, 0.0]];
+    assert!(count_auto(&Sample::new(&nan), &bins, &Config::default()).is_err());
+    let w = [1.0];
+    let s = Sample {
+        pos: &pts,
+        weights: Some(&w),
+        regions: None,
+    };
+    assert!(count_auto(&s, &bins, &Config::default()).is_err());
+}
+
+#[test]
+fn polygon_distance_closed_forms() {
+    use voronet::correlation::thick::closest_point_on_polygon;
+    // Unit square in z = 0 (CCW from +z); the normal's sign does not matter.
+    let sq = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    for n in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]] {
+        // Above the interior: the foot of the perpendicular.
+        assert_eq!(
+            closest_point_on_polygon([0.3, 0.6, 2.0], &sq, n),
+            [0.3, 0.6, 0.0]
+        );
+        // Beyond an edge: the edge point; beyond a corner: the corner.
+        assert_eq!(
+            closest_point_on_polygon([2.0, 0.5, 1.0], &sq, n),
+            [1.0, 0.5, 0.0]
+        );
+        assert_eq!(
+            closest_point_on_polygon([-1.0, -2.0, 0.5], &sq, n),
+            [0.0, 0.0, 0.0]
+        );
+    }
+}
+
+#[test]
+fn thick_faces_cluster_and_grid_agrees_with_exact_beyond_the_voxel() {
+    // The local analysis at reduced size: xi > 0 and decreasing at small r (galaxies concentrate
+    // on the faces); the grid sampler's xi agrees with the exact one within 25% at 4-10 Mpc
+    // (above the 1.63 Mpc voxel, where the grid's smoothing no longer matters), same network.
+    use voronet::correlation::thick::{LocalParams, Method, local_analysis};
+    let mut pe = LocalParams::paper(Method::Exact, 3);
+    pe.galaxies = 3000;
+    let mut pg = pe.clone();
+    pg.method = Method::Grid { pixels: 60 };
+    let (e, g) = (local_analysis(&pe).unwrap(), local_analysis(&pg).unwrap());
+    assert_eq!(e.centre, g.centre);
+    assert!(e.centre_distance < 0.5 * 96.24);
+    for w in e.bins[1..8].windows(2) {
+        assert!(
+            w[0].xi > w[1].xi && w[1].xi > 0.0,
+            "xi not decreasing: {} {}",
+            w[0].xi,
+            w[1].xi
+        );
+    }
+    for (a, b) in e
+        .bins
+        .iter()
+        .zip(&g.bins)
+        .filter(|(a, _)| a.r > 4.0 && a.r < 10.0)
+    {
+        assert!(
+            (a.xi - b.xi).abs() < 0.25 * a.xi + 3.0 * (a.err() + b.err()),
+            "r {}: {} vs {}",
+            a.r,
+            a.xi,
+            b.xi
+        );
+    }
+    assert!(e.fit.is_some());
+}
+
+#[test]
+fn paircount_cli_equals_brute_force_and_reports_keys() {
+    let dir = std::env::temp_dir().join(format!("voronet-paircount-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = clustered(300, 10.0, 51);
+    let b = uniform(200, 10.0, 52);
+    let write = |name: &str, p: &[[f64; 3]]| {
+        let f = dir.join(name);
+        let text: String = p
+            .iter()
+            .map(|q| format!("{:e} {:e} {:e}\n", q[0], q[1], q[2]))
+            .collect();
+        std::fs::write(&f, text).unwrap();
+        f
+    };
+    let (fa, fb) = (write("a.txt", &a), write("b.txt", &b));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .args(["paircount", "--data"])
+        .arg(&fa)
+        .arg("--randoms")
+        .arg(&fb)
+        .args([
+            "--rmin",
+            "0",
+            "--rmax",
+            "4",
+            "--nbins",
+            "8",
+            "--periodic",
+            "10",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let bins = Bins::linear(0.0, 4.0, 8).unwrap();
+    let cfg = Config {
+        boundary: Boundary::Periodic(10.0),
+        refine: 2,
+    };
+    // The files round-trip the coordinates exactly ({:e} prints the shortest exact form).
+    let dd = brute_auto(&Sample::new(&a), &bins, &cfg).unwrap();
+    let dr = brute_cross(&Sample::new(&a), &Sample::new(&b), &bins, &cfg).unwrap();
+    for k in 0..8 {
+        let row = &v["bins"][k];
+        assert_eq!(row["dd"].as_u64().unwrap(), dd.counts[k]);
+        assert_eq!(row["dr"].as_u64().unwrap(), dr.counts[k]);
+        assert!(row["rmin"].is_number() && row["rmax"].is_number() && row["rr"].is_number());
+    }
+    assert!(v["pairs_per_s"].is_number() && v["elapsed_s"].is_number());
+    // correlate on the same points: the JSON keys of the issue.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .arg("correlate")
+        .arg(&fa)
+        .arg("--randoms")
+        .arg(&fb)
+        .args([
+            "--rmin",
+            "0.2",
+            "--rmax",
+            "4",
+            "--bins",
+            "6",
+            "--periodic",
+            "10",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["rmin", "rmax", "dd", "dr", "rr", "xi", "xi_err"] {
+        assert!(!v["bins"][0][key].is_null(), "bins[0].{key} missing");
+    }
+    for key in ["r0", "gamma", "pairs_per_s", "elapsed_s"] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    // Bad input: a malformed points file names file and line, non-zero exit.
+    std::fs::write(dir.join("bad.txt"), "1 2 3\n4 five 6\n").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .args(["paircount", "--data"])
+        .arg(dir.join("bad.txt"))
+        .args(["--rmin", "0", "--rmax", "1", "--nbins", "2"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.txt:2"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sdss_zcat_small_scale_slope_matches_the_literature() {
+    // Real data: a random quarter of zcat and of its randoms, Landy-Szalay in redshift space
+    // (Mpc/h, D = c z / 100) over 2-16 Mpc/h. Literature xi(s): s_0 ~ 8 Mpc/h (Zehavi et al.
+    // 2002, SDSS), 6.28 Mpc/h and gamma 1.52 (Tucker et al. 1997, LCRS); the full zcat gives
+    // 8.39 and 1.49 (docs/correlation.md). Accept s_0 in [6, 11] and gamma in [1.2, 1.9].
+    use voronet::catalog::{self, Cosmology, Format, ReadOptions};
+    use voronet::correlation::randoms::Radial;
+    use voronet::correlation::survey::{SkyPoints, measure};
+    let dir = std::path::Path::new("../shared/data/sdss-main-zcat");
+    let (zf, rf) = (dir.join("zcat.dat"), dir.join("randoms.1E5.555.ijack"));
+    if !(zf.is_file() && rf.is_file()) {
+        eprintln!("skipped: ../shared/data/sdss-main-zcat absent");
+        return;
+    }
+    let opts = ReadOptions {
+        cosmology: Cosmology::with_h0(100.0).unwrap(),
+        ..ReadOptions::default()
+    };
+    let d = SkyPoints::of(&catalog::read(&zf, Format::Zcat, &opts).unwrap(), true);
+    let r = SkyPoints::of(
+        &catalog::read(&rf, Format::ZcatRandoms, &opts).unwrap(),
+        false,
+    );
+    let mut g = Pcg64::seed_from_u64(61);
+    let dpos: Vec<[f64; 3]> = d
+        .pos
+        .iter()
+        .filter(|_| g.random::<f64>() < 0.25)
+        .copied()
+        .collect();
+    let rpos_all = r
+        .place(
+            &Radial::nz_of(&d.z, 145).unwrap(),
+            opts.cosmology.distance_mpc(1.0),
+            1,
+        )
+        .unwrap();
+    let rpos: Vec<[f64; 3]> = rpos_all
+        .iter()
+        .filter(|_| g.random::<f64>() < 0.25)
+        .copied()
+        .collect();
+    let bins = Bins::log(2.0, 16.0, 8).unwrap();
+    let m = measure(
+        Estimator::LandySzalay,
+        &Sample::new(&dpos),
+        Some(&Sample::new(&rpos)),
+        &bins,
+        &Config::default(),
+    )
+    .unwrap();
+    let f = fit_power_law(&m.bins, 0.0, 100.0).unwrap();
+    assert!(
+        (6.0..11.0).contains(&f.r0) && (1.2..1.9).contains(&f.gamma),
+        "{f:?}"
+    );
+}
