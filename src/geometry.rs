@@ -229,9 +229,9 @@ fn values(frame: &Frame, seed: usize, ids: &[PlaneId], out: &mut Vec<f64>) {
         match *id {
             PlaneId::Bisector { j, shift } => {
                 out.extend_from_slice(&frame.seeds[j as usize]);
-                for c in 0..3 {
-                    if shift[c] != 0 {
-                        out.push(frame.period[c]);
+                for (k, l) in shift.iter().zip(frame.period) {
+                    if *k != 0 {
+                        out.push(l);
                     }
                 }
             }

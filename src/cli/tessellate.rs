@@ -140,7 +140,7 @@ pub fn run(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
     let bytes = tess
         .as_ref()
         .map(|t| t.bytes())
-        .unwrap_or(cells.len() * std::mem::size_of::<tessellate::CellRecord>());
+        .unwrap_or(std::mem::size_of_val(cells));
     let out = serde_json::json!({
         "cells": summary.cells,
         "box_volume": summary.box_volume,
