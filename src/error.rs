@@ -22,13 +22,10 @@ pub enum Error {
     /// Input data violates a precondition (duplicate seeds, points outside the box, ...).
     #[error("invalid input: {0}")]
     Input(String),
-    /// An I/O failure, with the path concerned.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// An I/O failure, with the path concerned. (The cause is printed in the message and not
+    /// chained as a `source`, so it is not repeated by error reporters.)
+    #[error("{}: {err}", path.display())]
+    Io { path: PathBuf, err: std::io::Error },
 }
 
 /// Result alias used throughout the library.
@@ -48,7 +45,7 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            err: source,
         }
     }
 }

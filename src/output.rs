@@ -14,6 +14,8 @@ where
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    // Missing output directories are created (as `out/...` paths in the README expect).
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(path, e))?;
     let name = path
         .file_name()
         .ok_or_else(|| Error::Input(format!("output path {} has no file name", path.display())))?;
@@ -40,11 +42,16 @@ where
 }
 
 /// Checks before heavy work that a file can be created at `path` (its directory exists and is
-/// writable), so bad output paths fail fast. Leaves nothing behind.
+/// writable; missing directories are created), so bad output paths fail fast. Leaves no file
+/// behind.
 pub fn check_writable(path: &Path) -> Result<()> {
-    write_atomic(&path.with_extension("probe-writable"), |_| Ok(()))?;
-    let _ = std::fs::remove_file(path.with_extension("probe-writable"));
-    Ok(())
+    let probe = path.with_extension("probe-writable");
+    let r = write_atomic(&probe, |_| Ok(()));
+    let _ = std::fs::remove_file(&probe);
+    r.map_err(|e| match e {
+        Error::Io { err, .. } => Error::io(path, err),
+        other => other,
+    })
 }
 
 /// A run manifest: the command, its parameters, the crate version, and the outputs written.

@@ -160,10 +160,15 @@ fn unwritable_output_fails_before_work() {
             "--seeds",
             "10",
             "--cells",
-            "/nonexistent-dir/cells.csv",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml/cells.csv"),
         ])
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent-dir"));
+    // A regular file cannot hold a directory: the error names the path asked for.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("Cargo.toml/cells.csv") && !err.contains("probe"),
+        "{err}"
+    );
 }

@@ -218,9 +218,9 @@ fn cli_crosscheck_json_and_bad_input() {
                 "--seeds",
                 "20",
                 "--labels",
-                "/nonexistent-dir/x.vnl",
+                concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml/x.vnl"),
             ],
-            "nonexistent-dir",
+            "Cargo.toml/x.vnl",
         ),
     ];
     for (args, needle) in bad {
