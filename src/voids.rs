@@ -1,7 +1,9 @@
-//! Cell volumes of an exact tessellation for the void statistics ([`crate::stats`]): which
-//! cells enter is an explicit choice, because wall-clipped cells are not Poisson-Voronoi cells.
+//! Cell volumes for the void statistics ([`crate::stats`]), exact or from the paper's lattice
+//! method: which cells enter is an explicit choice, because wall-clipped cells (and cells cut by
+//! the lattice cube) are not Poisson-Voronoi cells.
 
 use crate::error::{Error, Result};
+use crate::lattice::{self, Lattice, LatticeRun, NearestSeed, Rasteriser};
 use crate::tessellate::{Domain, Neighbor, Tessellation};
 
 /// Which cells of a tessellation enter the volume statistics.
@@ -165,4 +167,84 @@ pub fn parse_cell_volumes(text: &str, path: &std::path::Path) -> Result<Vec<f64>
         )));
     }
     Ok(vols)
+}
+
+/// Which cells' lattice volumes enter the statistics (cells with no lattice point never do).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum LatticeCells {
+    /// The paper's convention: every cell seen on the lattice (count > 0), including cells cut
+    /// by the faces of the analysis cube, which enter with their part inside (biased small).
+    Seen,
+    /// Cells lying entirely inside the lattice cube (every exact face vertex inside; needs the
+    /// exact tessellation): the same cells are then comparable with their exact volumes.
+    Inside,
+}
+
+impl LatticeCells {
+    /// A one-line description for reports and JSON.
+    pub fn describe(&self, lattice: &Lattice) -> String {
+        let (lo, hi) = (lattice.lo, lattice.hi());
+        let cube = format!(
+            "[{}, {}] x [{}, {}] x [{}, {}]",
+            lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+        );
+        match self {
+            LatticeCells::Seen => format!(
+                "lattice volumes of every cell seen on the {}^3 lattice over {cube} (count > 0; \
+                 cells cut by the cube's faces enter with their part inside: the paper's convention)",
+                lattice.pixels
+            ),
+            LatticeCells::Inside => format!(
+                "lattice volumes ({}^3 lattice) of the cells lying entirely inside {cube}",
+                lattice.pixels
+            ),
+        }
+    }
+}
+
+/// Labels the paper's lattice of `pixels^3` points over the cubic `analysis` box (inside the
+/// walled `seeded` box) with the rasteriser: per-cell point counts and volumes (count x
+/// spacing^3). `progress` gets z-planes done.
+pub fn lattice_run(
+    seeded: &Domain,
+    analysis: &Domain,
+    seeds: &[[f64; 3]],
+    pixels: usize,
+    progress: Option<&(dyn Fn(usize) + Sync)>,
+) -> Result<LatticeRun> {
+    let lat = Lattice::over(analysis, pixels)?;
+    lat.check_inside(seeded)?;
+    let nearest = NearestSeed::new(seeds, lat)?;
+    let raster = Rasteriser::new(seeded, seeds, lat, &nearest)?;
+    lattice::stream(&raster, seeds.len(), progress, |_| Ok(()))
+}
+
+/// The lattice volumes entering the statistics, as (cell ids, volumes) in cell order: cells
+/// with a non-zero count, restricted to `inside[i]` when a mask is given ([`LatticeCells::Inside`],
+/// e.g. from `lattice::crosscheck::cells_inside`).
+pub fn lattice_volumes(
+    run: &LatticeRun,
+    inside: Option<&[bool]>,
+) -> Result<(Vec<usize>, Vec<f64>)> {
+    if let Some(m) = inside
+        && m.len() != run.counts.len()
+    {
+        return Err(Error::Input(format!(
+            "inside-cube mask of {} cells for a lattice run of {} cells",
+            m.len(),
+            run.counts.len()
+        )));
+    }
+    let ids: Vec<usize> = (0..run.counts.len())
+        .filter(|&i| run.counts[i] > 0 && inside.is_none_or(|m| m[i]))
+        .collect();
+    if ids.len() < 2 {
+        return Err(Error::Input(format!(
+            "{} cells with lattice volumes selected on the {}^3 lattice: at least 2 are needed",
+            ids.len(),
+            run.lattice.pixels
+        )));
+    }
+    let vols = ids.iter().map(|&i| run.volume(i)).collect();
+    Ok((ids, vols))
 }

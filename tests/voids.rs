@@ -486,5 +486,164 @@ fn paper_section_quick_writes_table_and_figures() {
     assert!(r.markdown.contains("1778") && r.markdown.contains("1.47e-18"));
     let n = &r.numbers["voids"];
     assert!(n["statistics"]["cells"].as_u64().unwrap() > 5000);
+    // The lattice column: quick lattice of 60 points per axis on the same seeds.
+    let l = &n["lattice"];
+    assert_eq!(l["pixels"], 60);
+    assert!(!r.markdown.contains("not done (issue 3)"));
+    let inside = &l["inside_cube"];
+    let (vl, ve) = (
+        inside["statistics_lattice"]["moments"]["variance"].as_f64().unwrap(),
+        inside["statistics_exact"]["moments"]["variance"].as_f64().unwrap(),
+    );
+    // Same cells; at 2.6 spacings per mean cell size (5830 / 2236 km/s) the rms volume error
+    // extrapolates to (5 / 2.6)^2 3.7e-2 = 0.14 from docs/lattice.md (pixels 25: ~5 spacings,
+    // 3.7e-2; error ~ spacing^2): allow < 0.25. |dvar| <~ 2 sqrt(<x^4>) rms (see
+    // lattice_volume_statistics_agree_with_exact_ones), sqrt(<x^4>) ~ 1.6.
+    let rms = inside["volume_rel_err_rms"].as_f64().unwrap();
+    assert!(rms < 0.25, "rms {rms}");
+    assert!((vl - ve).abs() < 3.3 * rms, "{vl} vs {ve}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Lattice volumes of a small walled network (1728 seeds in a cube of side 1.2, lattice over
+/// the central unit cube, ~10 cells across) at 100 points per axis (~10 spacings per cell).
+#[test]
+fn lattice_volume_statistics_agree_with_exact_ones() {
+    use voronet::lattice::crosscheck::cells_inside;
+    use voronet::voids::{lattice_run, lattice_volumes};
+    let seeded = Domain::new([-0.6; 3], [0.6; 3], false).unwrap();
+    let analysis = Domain::new([-0.5; 3], [0.5; 3], false).unwrap();
+    let seeds = voronet::seeds::poisson(1728, &seeded, 11);
+    let t = Tessellation::new(&seeded, &seeds, &Options::default()).unwrap();
+    let pixels = 100;
+    let run = lattice_run(&seeded, &analysis, &seeds, pixels, None).unwrap();
+    // Every lattice point is labelled once.
+    assert_eq!(run.counts.iter().sum::<u64>(), (pixels as u64).pow(3));
+    let mask = cells_inside(&t, run.lattice.lo, run.lattice.hi());
+    let (ids, lat) = lattice_volumes(&run, Some(&mask)).unwrap();
+    let (seen_ids, seen) = lattice_volumes(&run, None).unwrap();
+    assert!(ids.iter().all(|i| seen_ids.contains(i)) && seen.len() > lat.len());
+    let exact: Vec<f64> = ids.iter().map(|&i| t.cells[i].volume).collect();
+    let rel: Vec<f64> = lat.iter().zip(&exact).map(|(l, e)| l / e - 1.0).collect();
+    let rms = (rel.iter().map(|e| e * e).sum::<f64>() / rel.len() as f64).sqrt();
+    let (sl, se) = (analyse(&lat, 40).unwrap(), analyse(&exact, 40).unwrap());
+    eprintln!(
+        "{} inside / {} seen cells; rms rel. volume error {rms:.3e}; var {:.5} / {:.5} (+- {:.5}); \
+         d_mle {:.4} / {:.4} (+- {:.4}); seen var {:.4}",
+        lat.len(),
+        seen.len(),
+        sl.moments.variance,
+        se.moments.variance,
+        se.moments.variance_error,
+        sl.kiang_mle.d,
+        se.kiang_mle.d,
+        se.kiang_mle.sigma_d,
+        analyse(&seen, 40).unwrap().moments.variance
+    );
+    // Discretisation error at ~10 spacings per mean cell size (0.1 / 0.0101): docs/lattice.md
+    // measures rms 6.9e-3 at the same resolution (200 seeds, pixels 50); allow 2x (33 cells there).
+    assert!(rms < 1.4e-2, "rms relative volume error {rms}");
+    // var_L - var_E = mean(x_E^2 ((x_L/x_E)^2 - 1)) <= sqrt(mean x_E^4) rms((x_L/x_E)^2 - 1)
+    // (Cauchy-Schwarz; x normalised by each sample's mean). With x_L/x_E = (1+e)/(1+e_mean),
+    // rms(...) <= 2 (rms e + |e_mean|) to first order (2.05 covers the second): the tolerance.
+    let (ml, me) = (
+        lat.iter().sum::<f64>() / lat.len() as f64,
+        exact.iter().sum::<f64>() / exact.len() as f64,
+    );
+    let m4 = exact.iter().map(|v| (v / me).powi(4)).sum::<f64>() / exact.len() as f64;
+    let bound = 2.05 * m4.sqrt() * (rms + (ml / me - 1.0).abs());
+    let dv = (sl.moments.variance - se.moments.variance).abs();
+    assert!(dv <= bound, "var difference {dv} above the bound {bound}");
+    // The discretisation shift is small against the statistical errors at this N, so the
+    // fits on lattice volumes are as informative as on exact ones (measured: see docs/voids.md).
+    assert!(dv < 0.5 * se.moments.variance_error, "var shift {dv}");
+    let dd = (sl.kiang_mle.d - se.kiang_mle.d).abs();
+    assert!(dd < 0.5 * se.kiang_mle.sigma_d, "d shift {dd}");
+}
+
+#[test]
+fn cli_volumes_lattice() {
+    let base = [
+        "volumes",
+        "--seeds",
+        "1728",
+        "--seed",
+        "3",
+        "--side",
+        "1.2",
+        "--amplify",
+        "1.2",
+    ];
+    let a = json(
+        &voronet()
+            .args(base)
+            .args(["--lattice", "40", "--json"])
+            .output()
+            .unwrap(),
+    );
+    for key in [
+        "cells",
+        "nbin",
+        "kiang_d_chi2",
+        "kiang_d_mle",
+        "chi2_kiang_free",
+        "chi2_kiang_d3",
+        "chi2_fn_d3",
+        "mean",
+        "variance",
+    ] {
+        assert!(a[key].is_number(), "{key} missing: {a}");
+    }
+    // Normalised volumes have mean 1 to rounding.
+    assert!((a["mean"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert_eq!(a["lattice"]["pixels"], 40);
+    assert_eq!(a["lattice"]["cells"], "Seen");
+    assert_eq!(a["lattice"]["cells_used"], a["cells"]);
+    let b = json(
+        &voronet()
+            .args(base)
+            .args(["--lattice", "40", "--lattice-cells", "inside", "--json"])
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(b["lattice"]["cells"], "Inside");
+    assert!(b["cells"].as_u64().unwrap() < a["cells"].as_u64().unwrap());
+    // Bad pixel count: rejected before the seeds are even drawn (5e6 seeds would take
+    // minutes to tessellate), no output file.
+    let hist = std::env::temp_dir().join(format!("voronet-vl-{}.csv", std::process::id()));
+    let t0 = std::time::Instant::now();
+    let out = voronet()
+        .args([
+            "volumes",
+            "--seeds",
+            "5000000",
+            "--side",
+            "1",
+            "--lattice",
+            "1",
+        ])
+        .arg("--histogram")
+        .arg(&hist)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("invalid --lattice 1"), "{e}");
+    assert!(t0.elapsed().as_secs_f64() < 5.0);
+    assert!(!hist.exists());
+    // A periodic box has no lattice cube.
+    let out = voronet()
+        .args([
+            "volumes",
+            "--seeds",
+            "100",
+            "--side",
+            "1",
+            "--periodic",
+            "--lattice",
+            "20",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
 }

@@ -3,11 +3,23 @@
 
 use super::common::{SeedArgs, progress_bar};
 use std::path::PathBuf;
+use voronet::lattice::{Lattice, crosscheck::cells_inside};
 use voronet::stats::gamma::format_log10;
 use voronet::stats::voids::{self as lv, ratio_probabilities};
 use voronet::stats::{VolumeLaw, analyse};
 use voronet::tessellate::{Options, Tessellation};
-use voronet::voids::{CellSelection, cell_volumes, parse_cell_volumes};
+use voronet::voids::{
+    CellSelection, LatticeCells, cell_volumes, lattice_run, lattice_volumes, parse_cell_volumes,
+};
+
+/// Which cells' lattice volumes enter (`--lattice-cells`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LatticeCellsArg {
+    /// Every cell seen on the lattice (count > 0), cut cells included: the paper's convention.
+    Seen,
+    /// Cells entirely inside the analysis cube (needs the exact tessellation too).
+    Inside,
+}
 
 /// Arguments of `voronet volumes`.
 #[derive(Debug, clap::Args)]
@@ -31,12 +43,29 @@ pub struct VolumesArgs {
     /// Write the histogram (edges, observed, expected counts of the four laws) to this CSV.
     #[arg(long)]
     pub histogram: Option<PathBuf>,
+    /// Lattice volumes (the paper's pixel method) instead of exact ones: PIXELS^3 points over
+    /// the analysis cube (side / amplify; walled box), volume = count x spacing^3.
+    #[arg(long, value_name = "PIXELS", conflicts_with_all = ["cells", "periodic", "all_cells"], allow_negative_numbers = true)]
+    pub lattice: Option<i64>,
+    /// With --lattice: which cells enter.
+    #[arg(long, value_enum, default_value_t = LatticeCellsArg::Seen)]
+    pub lattice_cells: LatticeCellsArg,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// `--lattice PIXELS` checked (2 ..= 65536) before any heavy work.
+fn check_lattice_pixels(p: i64) -> anyhow::Result<usize> {
+    if !(2..=65_536).contains(&p) {
+        anyhow::bail!(
+            "invalid --lattice {p}: the lattice needs 2 to 65536 points per axis (spacing = side/(pixels-1))"
+        );
+    }
+    Ok(p as usize)
 }
 
 pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
@@ -46,6 +75,11 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
     if a.nbin < 2 {
         anyhow::bail!("invalid --nbin {}: at least 2 classes are needed", a.nbin);
     }
+    let pixels = a.lattice.map(check_lattice_pixels).transpose()?;
+    if pixels.is_none() && a.lattice_cells != LatticeCellsArg::Seen {
+        anyhow::bail!("invalid --lattice-cells without --lattice PIXELS");
+    }
+    let mut lattice_info = serde_json::Value::Null;
     let (volumes, source, selection) = match &a.cells {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| voronet::Error::io(path, e))?;
@@ -64,19 +98,64 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
                 CellSelection::default_for(&domain, a.amplify)?
             };
             let pool = super::common::pool(a.threads)?;
-            let bar = progress_bar(progress, seeds.len() as u64, "cells");
-            let cb = |n: usize| bar.set_position(n as u64);
-            let opts = Options {
-                progress: Some(&cb),
+            let params = a.seeds.parameters(&domain, seeds.len());
+            let lattice = match (pixels, &selection) {
+                (Some(p), CellSelection::Interior { analysis }) => {
+                    let lat = Lattice::over(analysis, p)?;
+                    lat.check_inside(&domain)?;
+                    Some((lat, *analysis))
+                }
+                (Some(_), _) => anyhow::bail!("--lattice needs a walled box (no --periodic)"),
+                (None, _) => None,
             };
-            let t = pool.install(|| Tessellation::new(&domain, &seeds, &opts))?;
-            bar.finish_and_clear();
-            let v = cell_volumes(&t, &seeds, domain.periodic, &selection)?;
-            (
-                v,
-                a.seeds.parameters(&domain, seeds.len()),
-                selection.describe(),
-            )
+            let need_exact = lattice.is_none() || a.lattice_cells == LatticeCellsArg::Inside;
+            let t = if need_exact {
+                let bar = progress_bar(progress, seeds.len() as u64, "cells");
+                let cb = |n: usize| bar.set_position(n as u64);
+                let opts = Options {
+                    progress: Some(&cb),
+                };
+                let t = pool.install(|| Tessellation::new(&domain, &seeds, &opts))?;
+                bar.finish_and_clear();
+                Some(t)
+            } else {
+                None
+            };
+            match (lattice, t) {
+                (None, Some(t)) => {
+                    let v = cell_volumes(&t, &seeds, domain.periodic, &selection)?;
+                    (v, params, selection.describe())
+                }
+                (Some((lat, analysis)), t) => {
+                    let t0 = std::time::Instant::now();
+                    let bar = progress_bar(progress, lat.pixels as u64, "z-planes");
+                    let cb = |k: usize| bar.set_position(k as u64);
+                    let run = pool.install(|| {
+                        lattice_run(&domain, &analysis, &seeds, lat.pixels, Some(&cb))
+                    })?;
+                    bar.finish_and_clear();
+                    let (which, mask) = match &t {
+                        Some(t) => (
+                            LatticeCells::Inside,
+                            Some(cells_inside(t, lat.lo, lat.hi())),
+                        ),
+                        None => (LatticeCells::Seen, None),
+                    };
+                    let (_, v) = lattice_volumes(&run, mask.as_deref())?;
+                    lattice_info = serde_json::json!({
+                        "pixels": lat.pixels,
+                        "spacing": lat.spacing,
+                        "points": lat.len(),
+                        "cells": which,
+                        "cells_seen": run.counts.iter().filter(|&&c| c > 0).count(),
+                        "cells_used": v.len(),
+                        "ties": run.ties,
+                        "elapsed_s": t0.elapsed().as_secs_f64(),
+                    });
+                    (v, params, which.describe(&lat))
+                }
+                (None, None) => unreachable!("the exact tessellation is built without --lattice"),
+            }
         }
     };
     let st = analyse(&volumes, a.nbin)?;
@@ -84,6 +163,7 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
         format!("voronet {} volumes", env!("CARGO_PKG_VERSION")),
         format!("source: {source}"),
         format!("selection: {selection}; nbin {}", a.nbin),
+        format!("lattice: {lattice_info}"),
     ];
     if let Some(path) = &a.histogram {
         let laws = [
@@ -145,7 +225,7 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
         "variance_error": st.moments.variance_error,
         "shape_moments": st.moments.shape_moments,
         "selection": selection,
-        "lattice": "not available (issue 3)",
+        "lattice": lattice_info,
         "parameters": source,
     });
     if a.json {

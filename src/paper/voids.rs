@@ -1,8 +1,10 @@
 //! Paper section: the statistics of the volumes (Table 3, figures gamma_kiang_6, gamma_rumeni,
-//! confronto) and the Eridanus supervoid probabilities, from exact cells of the paper preset.
+//! confronto) and the Eridanus supervoid probabilities, from exact cells of the paper preset and
+//! from its lattice volumes (the paper's method).
 
 use super::{PaperContext, Report};
 use crate::error::Result;
+use crate::lattice::crosscheck::cells_inside;
 use crate::plots::{self, PALETTE, Series, Style, XyPlot};
 use crate::presets::NetworkPreset;
 use crate::seeds::poisson;
@@ -12,7 +14,7 @@ use crate::stats::voids::{
 };
 use crate::stats::{VolumeLaw, VolumeStatistics, analyse};
 use crate::tessellate::{Options, Tessellation};
-use crate::voids::{CellSelection, cell_volumes};
+use crate::voids::{CellSelection, LatticeCells, cell_volumes, lattice_run, lattice_volumes};
 
 /// Step histogram (as a density) with law curves, for gamma_kiang_6 and gamma_rumeni.
 fn histogram_figure(
@@ -54,6 +56,10 @@ fn histogram_figure(
     Ok(())
 }
 
+/// Lattice points per axis for the full run's lattice column: the paper used 400-600 (500 for
+/// Table 3); 400 keeps this section well under a minute on 2 cores (docs/voids.md).
+pub const LATTICE_PIXELS: usize = 400;
+
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.section("The statistics of the volumes (Table 3) and the Eridanus supervoid");
     let preset = NetworkPreset::PAPER;
@@ -67,6 +73,25 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let vols = cell_volumes(&t, &seeds, false, &selection)?;
     let st = analyse(&vols, 40)?;
     let (kc, km) = (&st.kiang_free_chi2, &st.kiang_mle);
+    // Lattice volumes on the same seeds (docs/voids.md: why this pixel count).
+    let pixels = if ctx.quick { 60 } else { LATTICE_PIXELS };
+    let analysis = preset.analysis_box()?;
+    let t0 = std::time::Instant::now();
+    let run = lattice_run(&domain, &analysis, &seeds, pixels, None)?;
+    let lattice_s = t0.elapsed().as_secs_f64();
+    let lat = run.lattice;
+    let (_, seen) = lattice_volumes(&run, None)?;
+    let sl = analyse(&seen, 40)?;
+    let mask = cells_inside(&t, lat.lo, lat.hi());
+    let (ids_in, lat_in) = lattice_volumes(&run, Some(&mask))?;
+    let exact_in: Vec<f64> = ids_in.iter().map(|&i| t.cells[i].volume).collect();
+    let (sli, sei) = (analyse(&lat_in, 40)?, analyse(&exact_in, 40)?);
+    let rel: Vec<f64> = ids_in
+        .iter()
+        .zip(&lat_in)
+        .map(|(&i, v)| v / t.cells[i].volume - 1.0)
+        .collect();
+    let rel_rms = (rel.iter().map(|e| e * e).sum::<f64>() / rel.len() as f64).sqrt();
     report.para(&format!(
         "Exact cells of the paper preset (N_s = {n} Poisson seeds in the walled cube of side {:.0} km/s, \
          seed {}); selection: {} ({} cells). x = V / <V> over the selected cells, NBIN = 40 classes of \
@@ -74,8 +99,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
          until each holds >= 5 cells (docs/voids.md). Sample variance of x: {:.4} +- {:.4} \
          (Poisson-Voronoi literature 0.1790). The paper's volumes came from the lattice method \
          (pixels = 500) on its own sample, so its chi^2 values are not expected to equal ours (chi^2 of a \
-         misfitting law grows with the number of cells); the lattice column is not available yet \
-         (issue 3).",
+         misfitting law grows with the number of cells).",
         domain.side()[0],
         ctx.seed,
         selection.describe(),
@@ -94,51 +118,80 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let fitted = |f: &crate::stats::KiangFit| {
         format!("d = {:.4} +- {:.4} (c_k = {:.3})", f.d, f.sigma_d, f.shape)
     };
-    let row = |a: &str, b: String, c: String, d: &str, e: &str| {
-        vec![a.to_string(), b, c, d.to_string(), e.to_string()]
+    let row = |a: &str, b: [String; 6], d: &str, e: &str| {
+        let mut r = vec![a.to_string()];
+        r.extend(b);
+        r.extend([d.to_string(), e.to_string()]);
+        r
     };
+    let (ic, im) = (&sli.kiang_free_chi2, &sli.kiang_mle);
+    let (lc, lm) = (&sl.kiang_free_chi2, &sl.kiang_mle);
+    let fixed = || "fixed".to_string();
     let rows = vec![
         row(
             "H(x; d), d = 3 (c_k = 6)",
-            "fixed".into(),
-            chi(&st.kiang_d3),
+            [
+                fixed(),
+                chi(&st.kiang_d3),
+                fixed(),
+                chi(&sl.kiang_d3),
+                fixed(),
+                chi(&sli.kiang_d3),
+            ],
             "d = 3",
             "1778",
         ),
         row(
             "H(x; d), d free, min chi^2",
-            fitted(kc),
-            chi(&kc.chi2),
+            [
+                fitted(kc),
+                chi(&kc.chi2),
+                fitted(lc),
+                chi(&lc.chi2),
+                fitted(ic),
+                chi(&ic.chi2),
+            ],
             "d = 2.75 (c_k = 5.5), free",
             "414",
         ),
         row(
             "H(x; d), d free, max likelihood",
-            fitted(km),
-            chi(&km.chi2),
+            [
+                fitted(km),
+                chi(&km.chi2),
+                fitted(lm),
+                chi(&lm.chi2),
+                fitted(im),
+                chi(&im.chi2),
+            ],
             "-",
             "-",
         ),
         row(
             "H(x; d), d = 2.75 (the paper's value)",
-            "fixed".into(),
-            chi(&st.kiang_d275),
+            [
+                fixed(),
+                chi(&st.kiang_d275),
+                fixed(),
+                chi(&sl.kiang_d275),
+                fixed(),
+                chi(&sli.kiang_d275),
+            ],
             "d = 2.75",
             "414",
         ),
         row(
             "FN(x; d), d = 3",
-            "none".into(),
-            chi(&st.fn_d3),
+            [
+                "none".into(),
+                chi(&st.fn_d3),
+                "none".into(),
+                chi(&sl.fn_d3),
+                "none".into(),
+                chi(&sli.fn_d3),
+            ],
             "d = 3",
             "565",
-        ),
-        row(
-            "lattice volumes",
-            "not done (issue 3)".into(),
-            "-".into(),
-            "pixels = 500",
-            "the column above",
         ),
     ];
     report.table(
@@ -146,11 +199,44 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             "PDF",
             "parameter (exact cells)",
             "chi^2 exact cells",
+            "parameter (lattice, all cells seen)",
+            "chi^2 lattice, all seen",
+            "parameter (lattice, cells inside)",
+            "chi^2 lattice, inside",
             "paper parameter",
-            "chi^2 paper (lattice)",
+            "chi^2 paper (lattice, pixels = 500)",
         ],
         &rows,
     );
+    report.para(&format!(
+        "Lattice columns, same seeds: \"all cells seen\" = {} ({} cells; var(x) = {:.4} +- {:.4}; {:.1} s \
+         for labelling {:.3e} points{}). The cells cut by the cube's faces enter with their part inside \
+         and add many small volumes: no gamma law fits them. \"cells inside\" = the {} cells lying \
+         entirely inside the cube, whose lattice and \
+         exact volumes ({} cells) give var(x) {:.4} / {:.4}, Kiang d (MLE) {:.4} / {:.4} \
+         (+- {:.4}), chi^2 Kiang d free {:.1} / {:.1}; rms relative volume error {:.2e}.",
+        LatticeCells::Seen.describe(&lat),
+        sl.cells,
+        sl.moments.variance,
+        sl.moments.variance_error,
+        lattice_s,
+        lat.len() as f64,
+        if ctx.quick {
+            " (QUICK lattice; the full run uses 400)"
+        } else {
+            ""
+        },
+        sli.cells,
+        sli.cells,
+        sli.moments.variance,
+        sei.moments.variance,
+        sli.kiang_mle.d,
+        sei.kiang_mle.d,
+        sei.kiang_mle.sigma_d,
+        sli.kiang_free_chi2.chi2.chi2,
+        sei.kiang_free_chi2.chi2.chi2,
+        rel_rms
+    ));
     let mut order = [
         ("Kiang d free", kc.chi2.chi2),
         ("Kiang d = 3", st.kiang_d3.chi2),
@@ -319,6 +405,10 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         "voids".into(),
         serde_json::json!({
             "seeds": n, "selection": selection.describe(), "statistics": st,
+            "lattice": { "pixels": pixels, "spacing": lat.spacing, "elapsed_s": lattice_s, "ties": run.ties,
+                "selection": LatticeCells::Seen.describe(&lat), "statistics": sl,
+                "inside_cube": { "cells": sli.cells, "statistics_lattice": sli, "statistics_exact": sei,
+                    "volume_rel_err_rms": rel_rms } },
             "ratio_3": p3, "eridanus_paper_ratio": pe, "eridanus_h_ratio": ph,
             "eridanus_preset_ratio": pc,
             "expected_in_analysis_cube": { "survey_mpc3": survey, "mean_cell_mpc3": mean_cell, "cells": cells,
@@ -331,37 +421,43 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     crate::output::write_atomic(&csv, |w| {
         writeln!(
             w,
-            "# voronet paper: Table 3, exact cells ({}); seed {}; {} cells; NBIN 40",
+            "# voronet paper: Table 3; exact: {} ({} cells); lattice: {} ({} cells); seed {}; NBIN 40",
             selection.describe(),
-            ctx.seed,
-            st.cells
-        )?;
-        writeln!(w, "pdf,d,sigma_d,chi2,dof,log10_p,chi2_paper")?;
-        writeln!(
-            w,
-            "kiang_d3,3,0,{},{},{},1778",
-            st.kiang_d3.chi2, st.kiang_d3.dof, st.kiang_d3.log10_p_value
+            st.cells,
+            LatticeCells::Seen.describe(&lat),
+            sl.cells,
+            ctx.seed
         )?;
         writeln!(
             w,
-            "kiang_free_chi2,{},{},{},{},{},",
-            kc.d, kc.sigma_d, kc.chi2.chi2, kc.chi2.dof, kc.chi2.log10_p_value
+            "pdf,d,sigma_d,chi2,dof,log10_p,lattice_d,lattice_sigma_d,lattice_chi2,lattice_dof,lattice_log10_p,chi2_paper"
         )?;
-        writeln!(
-            w,
-            "kiang_free_mle,{},{},{},{},{},",
-            km.d, km.sigma_d, km.chi2.chi2, km.chi2.dof, km.chi2.log10_p_value
-        )?;
-        writeln!(
-            w,
-            "kiang_d2.75,2.75,0,{},{},{},414",
-            st.kiang_d275.chi2, st.kiang_d275.dof, st.kiang_d275.log10_p_value
-        )?;
-        writeln!(
-            w,
-            "fn_d3,3,0,{},{},{},565",
-            st.fn_d3.chi2, st.fn_d3.dof, st.fn_d3.log10_p_value
-        )?;
+        let cols = |s: &VolumeStatistics, which: usize| {
+            let (d, sd, c) = match which {
+                0 => (3.0, 0.0, &s.kiang_d3),
+                1 => (
+                    s.kiang_free_chi2.d,
+                    s.kiang_free_chi2.sigma_d,
+                    &s.kiang_free_chi2.chi2,
+                ),
+                2 => (s.kiang_mle.d, s.kiang_mle.sigma_d, &s.kiang_mle.chi2),
+                3 => (2.75, 0.0, &s.kiang_d275),
+                _ => (3.0, 0.0, &s.fn_d3),
+            };
+            format!("{d},{sd},{},{},{}", c.chi2, c.dof, c.log10_p_value)
+        };
+        for (k, (name, paper)) in [
+            ("kiang_d3", "1778"),
+            ("kiang_free_chi2", ""),
+            ("kiang_free_mle", ""),
+            ("kiang_d2.75", "414"),
+            ("fn_d3", "565"),
+        ]
+        .iter()
+        .enumerate()
+        {
+            writeln!(w, "{name},{},{},{paper}", cols(&st, k), cols(&sl, k))?;
+        }
         Ok(())
     })?;
     report.output("table3_volumes.csv");
