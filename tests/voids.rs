@@ -492,8 +492,12 @@ fn paper_section_quick_writes_table_and_figures() {
     assert!(!r.markdown.contains("not done (issue 3)"));
     let inside = &l["inside_cube"];
     let (vl, ve) = (
-        inside["statistics_lattice"]["moments"]["variance"].as_f64().unwrap(),
-        inside["statistics_exact"]["moments"]["variance"].as_f64().unwrap(),
+        inside["statistics_lattice"]["moments"]["variance"]
+            .as_f64()
+            .unwrap(),
+        inside["statistics_exact"]["moments"]["variance"]
+            .as_f64()
+            .unwrap(),
     );
     // Same cells; at 2.6 spacings per mean cell size (5830 / 2236 km/s) the rms volume error
     // extrapolates to (5 / 2.6)^2 3.7e-2 = 0.14 from docs/lattice.md (pixels 25: ~5 spacings,
