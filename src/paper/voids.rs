@@ -211,10 +211,10 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.para(&format!(
         "Lattice columns, same seeds: \"all cells seen\" = {} ({} cells; var(x) = {:.4} +- {:.4}; {:.1} s \
          for labelling {:.3e} points{}). The cells cut by the cube's faces enter with their part inside \
-         and add many small volumes: no gamma law fits them. \"cells inside\" = the {} cells lying \
-         entirely inside the cube, whose lattice and \
-         exact volumes ({} cells) give var(x) {:.4} / {:.4}, Kiang d (MLE) {:.4} / {:.4} \
-         (+- {:.4}), chi^2 Kiang d free {:.1} / {:.1}; rms relative volume error {:.2e}.",
+         and add many small volumes (see the chi^2 values). \"cells inside\" = the {} cells lying \
+         entirely inside the cube, whose lattice and exact volumes give var(x) {:.4} / {:.4}, \
+         Kiang d (MLE) {:.4} / {:.4} (+- {:.4}), chi^2 Kiang d free {:.1} / {:.1}; rms relative \
+         volume error {:.2e}.",
         LatticeCells::Seen.describe(&lat),
         sl.cells,
         sl.moments.variance,
@@ -222,11 +222,10 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         lattice_s,
         lat.len() as f64,
         if ctx.quick {
-            " (QUICK lattice; the full run uses 400)"
+            format!(" (QUICK lattice; the full run uses {LATTICE_PIXELS})")
         } else {
-            ""
+            String::new()
         },
-        sli.cells,
         sli.cells,
         sli.moments.variance,
         sei.moments.variance,
