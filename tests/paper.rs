@@ -3,12 +3,7 @@
 #[test]
 fn quick_paper_run_writes_report_numbers_and_figures() {
     let dir = std::env::temp_dir().join(format!("voronet-paper-{}", std::process::id()));
-    let ctx = voronet::paper::PaperContext {
-        out_dir: dir.clone(),
-        seed: 1,
-        quick: true,
-        progress: false,
-    };
+    let ctx = voronet::paper::PaperContext::new(dir.clone(), 1, true, false);
     let report = voronet::paper::run(&ctx).unwrap();
     for f in [
         "report.md",

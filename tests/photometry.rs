@@ -361,12 +361,7 @@ fn cli_synth_then_mle_and_test_end_to_end() {
 #[test]
 fn paper_section_quick_run_writes_figures_and_numbers() {
     let dir = std::env::temp_dir().join(format!("voronet-phot-paper-{}", std::process::id()));
-    let ctx = voronet::paper::PaperContext {
-        out_dir: dir.clone(),
-        seed: 1,
-        quick: true,
-        progress: false,
-    };
+    let ctx = voronet::paper::PaperContext::new(dir.clone(), 1, true, false);
     // Only this section (the full paper run also holds the other capabilities' sections).
     std::fs::create_dir_all(&dir).unwrap();
     let mut report = voronet::paper::Report::default();

@@ -463,12 +463,7 @@ fn cli_voids_reports_pdf_and_both_survival_readings() {
 fn paper_section_quick_writes_table_and_figures() {
     let dir = std::env::temp_dir().join(format!("voronet-voids-paper-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let ctx = voronet::paper::PaperContext {
-        out_dir: dir.clone(),
-        seed: 1,
-        quick: true,
-        progress: false,
-    };
+    let ctx = voronet::paper::PaperContext::new(dir.clone(), 1, true, false);
     let mut r = voronet::paper::Report::default();
     let s = voronet::paper::sections()
         .into_iter()

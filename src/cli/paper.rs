@@ -17,12 +17,7 @@ pub struct PaperArgs {
 }
 
 pub fn run(a: PaperArgs, progress: bool) -> anyhow::Result<()> {
-    let ctx = voronet::paper::PaperContext {
-        out_dir: a.out,
-        seed: a.seed,
-        quick: a.quick,
-        progress,
-    };
+    let ctx = voronet::paper::PaperContext::new(a.out, a.seed, a.quick, progress);
     let report = voronet::paper::run(&ctx)?;
     eprintln!(
         "wrote {} files to {}",

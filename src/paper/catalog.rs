@@ -202,12 +202,7 @@ mod tests {
     fn section_runs_or_skips() {
         let dir = std::env::temp_dir().join(format!("voronet-paper-cat-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let ctx = PaperContext {
-            out_dir: dir.clone(),
-            seed: 1,
-            quick: true,
-            progress: false,
-        };
+        let ctx = PaperContext::new(dir.clone(), 1, true, false);
         let mut r = Report::default();
         // Tests run in the crate root, so ../shared/data is the shared folder when present.
         run(&ctx, &mut r).unwrap();

@@ -4,9 +4,8 @@
 use super::{PaperContext, Report};
 use crate::error::Result;
 use crate::plots::{self, PALETTE, Series, Style, XyPlot};
-use crate::presets::NetworkPreset;
 use crate::seeds::poisson;
-use crate::tessellate::{self, Domain, Neighbor, Options, Summary, Tessellation};
+use crate::tessellate::{self, Domain, Neighbor, Options, Summary};
 
 fn face_histogram(faces: impl Iterator<Item = u32>) -> Vec<f64> {
     let mut h = vec![0.0; 41];
@@ -20,13 +19,10 @@ fn face_histogram(faces: impl Iterator<Item = u32>) -> Vec<f64> {
 
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.section("The exact Voronoi network (engine)");
-    let preset = NetworkPreset::PAPER;
-    let n = if ctx.quick { 20_000 } else { preset.seeds };
-    let domain = preset.seeded_box()?;
-    let seeds = poisson(n, &domain, ctx.seed);
-    let t0 = std::time::Instant::now();
-    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
-    let elapsed = t0.elapsed().as_secs_f64();
+    let net = ctx.paper_network()?;
+    let (preset, domain, seeds, t) = (net.preset, net.domain, &net.seeds, &net.tessellation);
+    let n = seeds.len();
+    let elapsed = net.elapsed_s;
     let s = t.summary();
     // Cells entirely inside the analysis cube and not touching a wall.
     let half = 0.5 * preset.side;

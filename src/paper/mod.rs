@@ -27,9 +27,61 @@ pub struct PaperContext {
     pub quick: bool,
     /// Show progress bars.
     pub progress: bool,
+    /// The paper-preset network, built once and shared by the sections that need it.
+    #[serde(skip)]
+    network: std::sync::OnceLock<std::sync::Arc<PaperNetwork>>,
+}
+
+/// The paper-preset network of a run: N_s Poisson seeds (quick: 20,000) from the run's seed in
+/// the seeded box, and its exact tessellation.
+#[derive(Debug)]
+pub struct PaperNetwork {
+    pub preset: crate::presets::NetworkPreset,
+    pub domain: crate::tessellate::Domain,
+    pub seeds: Vec<[f64; 3]>,
+    pub tessellation: crate::tessellate::Tessellation,
+    /// Seconds taken by the tessellation.
+    pub elapsed_s: f64,
 }
 
 impl PaperContext {
+    /// A context for a run writing into `out_dir`.
+    pub fn new(out_dir: PathBuf, seed: u64, quick: bool, progress: bool) -> Self {
+        PaperContext {
+            out_dir,
+            seed,
+            quick,
+            progress,
+            network: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The paper-preset network (built on first use, then shared).
+    pub fn paper_network(&self) -> Result<std::sync::Arc<PaperNetwork>> {
+        if let Some(n) = self.network.get() {
+            return Ok(n.clone());
+        }
+        let preset = crate::presets::NetworkPreset::PAPER;
+        let n = if self.quick { 20_000 } else { preset.seeds };
+        let domain = preset.seeded_box()?;
+        let seeds = crate::seeds::poisson(n, &domain, self.seed);
+        let t0 = std::time::Instant::now();
+        let tessellation = crate::tessellate::Tessellation::new(
+            &domain,
+            &seeds,
+            &crate::tessellate::Options::default(),
+        )?;
+        let elapsed_s = t0.elapsed().as_secs_f64();
+        let net = std::sync::Arc::new(PaperNetwork {
+            preset,
+            domain,
+            seeds,
+            tessellation,
+            elapsed_s,
+        });
+        Ok(self.network.get_or_init(|| net).clone())
+    }
+
     /// Path of an output file inside the run's directory.
     pub fn path(&self, name: &str) -> PathBuf {
         self.out_dir.join(name)

@@ -6,20 +6,14 @@ use super::{PaperContext, Report};
 use crate::error::Result;
 use crate::photometry::flux::C_KMS;
 use crate::plots;
-use crate::presets::NetworkPreset;
 use crate::sections::{figures, plane, slice::Slice, sphere};
-use crate::seeds::poisson;
-use crate::tessellate::{Options, Tessellation};
 
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.section("Analytic sections: plane V_p(2,3), slice, sphere V_s(2,3)");
-    let preset = NetworkPreset::PAPER;
-    let n = if ctx.quick { 20_000 } else { preset.seeds };
-    let domain = preset.seeded_box()?;
-    let seeds = poisson(n, &domain, ctx.seed);
-    let t0 = std::time::Instant::now();
-    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
-    let tess_s = t0.elapsed().as_secs_f64();
+    let net = ctx.paper_network()?;
+    let (preset, domain, seeds, t) = (net.preset, net.domain, &net.seeds, &net.tessellation);
+    let n = seeds.len();
+    let tess_s = net.elapsed_s;
     let obs = [0.0; 3];
     let half = 0.5 * preset.side;
     let w = 75f64.to_radians();
@@ -39,7 +33,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 
     // Plane cut.
     let ts = std::time::Instant::now();
-    let ps = plane::plane_section(&t, 0.0)?;
+    let ps = plane::plane_section(t, 0.0)?;
     let plane_s = ts.elapsed().as_secs_f64();
     // Stereology inside the analysis cube (away from the walls): length and cells per area.
     let inner = |p: [f64; 2]| p[0].abs() < half && p[1].abs() < half;
@@ -92,7 +86,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         r_max: half,
     };
     let ts = std::time::Instant::now();
-    let faces = crate::sections::slice::slice_section(&t, &sl)?;
+    let faces = crate::sections::slice::slice_section(t, &sl)?;
     let slice_s = ts.elapsed().as_secs_f64();
     let area: f64 = faces.iter().map(|f| f.area).sum();
     let fig = figures::slice_figure(
@@ -117,7 +111,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     ] {
         let r = C_KMS * z;
         let ts = std::time::Instant::now();
-        let arcs = sphere::sphere_section(&t, obs, r)?;
+        let arcs = sphere::sphere_section(t, obs, r)?;
         let sphere_s = ts.elapsed().as_secs_f64();
         let len: f64 = arcs.iter().map(|a| a.length()).sum();
         let map = figures::sphere_map(

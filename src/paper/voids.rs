@@ -6,14 +6,11 @@ use super::{PaperContext, Report};
 use crate::error::Result;
 use crate::lattice::crosscheck::cells_inside;
 use crate::plots::{self, PALETTE, Series, Style, XyPlot};
-use crate::presets::NetworkPreset;
-use crate::seeds::poisson;
 use crate::stats::gamma::format_log10;
 use crate::stats::voids::{
     PAPER_H, TailValues, eridanus_ratios, expected_count, ratio_probabilities,
 };
 use crate::stats::{VolumeLaw, VolumeStatistics, analyse};
-use crate::tessellate::{Options, Tessellation};
 use crate::voids::{CellSelection, LatticeCells, cell_volumes, lattice_run, lattice_volumes};
 
 /// Step histogram (as a density) with law curves, for gamma_kiang_6 and gamma_rumeni.
@@ -62,27 +59,25 @@ pub const LATTICE_PIXELS: usize = 400;
 
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.section("The statistics of the volumes (Table 3) and the Eridanus supervoid");
-    let preset = NetworkPreset::PAPER;
-    let n = if ctx.quick { 20_000 } else { preset.seeds };
-    let domain = preset.seeded_box()?;
-    let seeds = poisson(n, &domain, ctx.seed);
-    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
+    let net = ctx.paper_network()?;
+    let (preset, domain, seeds, t) = (net.preset, net.domain, &net.seeds, &net.tessellation);
+    let n = seeds.len();
     let selection = CellSelection::Interior {
         analysis: preset.analysis_box()?,
     };
-    let vols = cell_volumes(&t, &seeds, false, &selection)?;
+    let vols = cell_volumes(t, seeds, false, &selection)?;
     let st = analyse(&vols, 40)?;
     let (kc, km) = (&st.kiang_free_chi2, &st.kiang_mle);
     // Lattice volumes on the same seeds (docs/voids.md: why this pixel count).
     let pixels = if ctx.quick { 60 } else { LATTICE_PIXELS };
     let analysis = preset.analysis_box()?;
     let t0 = std::time::Instant::now();
-    let run = lattice_run(&domain, &analysis, &seeds, pixels, None)?;
+    let run = lattice_run(&domain, &analysis, seeds, pixels, None)?;
     let lattice_s = t0.elapsed().as_secs_f64();
     let lat = run.lattice;
     let (_, seen) = lattice_volumes(&run, None)?;
     let sl = analyse(&seen, 40)?;
-    let mask = cells_inside(&t, lat.lo, lat.hi());
+    let mask = cells_inside(t, lat.lo, lat.hi());
     let (ids_in, lat_in) = lattice_volumes(&run, Some(&mask))?;
     let exact_in: Vec<f64> = ids_in.iter().map(|&i| t.cells[i].volume).collect();
     let (sli, sei) = (analyse(&lat_in, 40)?, analyse(&exact_in, 40)?);
