@@ -362,23 +362,7 @@ impl Region<'_> {
         let w = sub(centre, self.o);
         let (w1, w2) = (dot(w, e1), dot(w, e2));
         let prim = |th: f64| 0.5 * (rho * (w1 * th.sin() - w2 * th.cos()) + rho2 * th);
-        ts.sort_by(f64::total_cmp);
-        ts.dedup();
-        let intervals: Vec<(f64, f64)> = if ts.is_empty() {
-            vec![(0.0, TAU)]
-        } else {
-            (0..ts.len())
-                .map(|i| {
-                    let a = ts[i];
-                    let b = if i + 1 < ts.len() {
-                        ts[i + 1]
-                    } else {
-                        ts[0] + TAU
-                    };
-                    (a, b)
-                })
-                .collect()
-        };
+        let intervals = cyclic_intervals(&mut ts);
         let mut area = 0.0;
         for (a, b) in intervals {
             if b <= a {
@@ -432,23 +416,7 @@ impl Region<'_> {
                     ps.extend(trig_roots(an, bn, cn - c / r));
                 }
             }
-            ps.sort_by(f64::total_cmp);
-            ps.dedup();
-            let intervals: Vec<(f64, f64)> = if ps.is_empty() {
-                vec![(0.0, TAU)]
-            } else {
-                (0..ps.len())
-                    .map(|i| {
-                        let a = ps[i];
-                        let b = if i + 1 < ps.len() {
-                            ps[i + 1]
-                        } else {
-                            ps[0] + TAU
-                        };
-                        (a, b)
-                    })
-                    .collect()
-            };
+            let intervals = cyclic_intervals(&mut ps);
             for (a, b) in intervals {
                 if b <= a {
                     continue;
@@ -662,6 +630,28 @@ pub fn area_per_shell(vs: &[V3], n: V3, offset: f64, s: &Slice, edges: &[f64]) -
                 ..s.clone()
             };
             polygon_in_slice(vs, n, offset, &sub).0
+        })
+        .collect()
+}
+
+/// The arcs between consecutive angles of a circle (sorted and deduplicated in place), the last
+/// one wrapping past 2 pi; the whole circle when there are no angles.
+fn cyclic_intervals(ts: &mut Vec<f64>) -> Vec<(f64, f64)> {
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    if ts.is_empty() {
+        return vec![(0.0, TAU)];
+    }
+    (0..ts.len())
+        .map(|i| {
+            (
+                ts[i],
+                if i + 1 < ts.len() {
+                    ts[i + 1]
+                } else {
+                    ts[0] + TAU
+                },
+            )
         })
         .collect()
 }
