@@ -7,7 +7,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use std::time::Instant;
-use voronet::correlation::{Bins, Boundary, Config, Sample, count_auto};
+use voronet::correlation::{Bins, Boundary, Config, Kernel, Sample, count_auto, count_auto_with};
 
 fn points(n: usize, l: f64) -> Vec<[f64; 3]> {
     let mut r = Pcg64::seed_from_u64(1);
@@ -34,17 +34,17 @@ fn bench(c: &mut Criterion) {
     let pts = points(62_563, l);
     let long = Bins::log(0.1, 200.0, 40).unwrap();
     let short = Bins::log(0.1, 16.0, 32).unwrap();
-    let runs: Vec<(&str, &Bins, usize, usize)> = vec![
-        ("40 bins to 200", &long, 0, 1),
-        ("40 bins to 200", &long, 3, 1),
-        ("40 bins to 200", &long, 4, 1),
-        ("40 bins to 200", &long, 4, 2),
-        ("32 bins to 16", &short, 0, 1),
-        ("32 bins to 16", &short, 1, 1),
-        ("32 bins to 16", &short, 2, 1),
-        ("32 bins to 16", &short, 1, 2),
+    let runs: Vec<(&str, &Bins, usize, usize, Kernel)> = vec![
+        ("40 bins to 200", &long, 0, 1, Kernel::Auto),
+        ("40 bins to 200", &long, 0, 1, Kernel::Portable),
+        ("40 bins to 200", &long, 3, 1, Kernel::Auto),
+        ("40 bins to 200", &long, 0, 2, Kernel::Auto),
+        ("32 bins to 16", &short, 0, 1, Kernel::Auto),
+        ("32 bins to 16", &short, 0, 1, Kernel::Portable),
+        ("32 bins to 16", &short, 2, 1, Kernel::Auto),
+        ("32 bins to 16", &short, 0, 2, Kernel::Auto),
     ];
-    for (name, bins, refine, threads) in runs {
+    for (name, bins, refine, threads, kernel) in runs {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -52,15 +52,22 @@ fn bench(c: &mut Criterion) {
         for boundary in [Boundary::Periodic(l), Boundary::Walled] {
             let cfg = Config { boundary, refine };
             let s = Sample::new(&pts);
-            let (t, c0) = (Instant::now(), cpu_s());
-            let pc = pool.install(|| count_auto(&s, bins, &cfg).unwrap());
-            let (dt, dc) = (t.elapsed().as_secs_f64(), cpu_s() - c0);
+            // Best of 3 (the machine is shared): the minimum wall time and its CPU time.
+            let mut best = (f64::INFINITY, 0.0, 0, 0);
+            for _ in 0..3 {
+                let (t, c0) = (Instant::now(), cpu_s());
+                let pc = pool.install(|| count_auto_with(&s, bins, &cfg, kernel).unwrap());
+                let (dt, dc) = (t.elapsed().as_secs_f64(), cpu_s() - c0);
+                if dt < best.0 {
+                    best = (dt, dc, pc.total(), pc.evaluated);
+                }
+            }
+            let (dt, dc, total, evaluated) = best;
             println!(
-                "{name}, {boundary:?}, {threads} thread(s), refine {refine}: wall {dt:.3} s, cpu {dc:.2} s, {} pairs in range, {:.3e} pairs/s wall, {:.3e} pairs/cpu-s, {:.3e} distances",
-                pc.total(),
-                pc.total() as f64 / dt,
-                pc.total() as f64 / dc.max(0.01),
-                pc.evaluated as f64
+                "{name}, {boundary:?}, {threads} thread(s), refine {refine}, {kernel:?}: wall {dt:.3} s, cpu {dc:.2} s, {total} pairs in range, {:.3e} pairs/s wall, {:.3e} pairs/cpu-s, {:.3e} distances",
+                total as f64 / dt,
+                total as f64 / dc.max(0.01),
+                evaluated as f64
             );
         }
     }

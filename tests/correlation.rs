@@ -79,6 +79,86 @@ fn auto_and_cross_equal_brute_force_walled_and_periodic() {
     }
 }
 
+/// Both inner loops (explicit AVX2 where the CPU has it, and portable) against brute force on
+/// inputs aimed at each path of the ranged kernel: the bounding-box range rounding at large
+/// coordinates (1e6 offset: the margin `delta` matters), whole point-cell ranges inside one bin
+/// (counted without distances), ranges spanning many narrow bins (lookup-table fallback),
+/// weights (vectorised masked sums), and exact edge hits on a lattice.
+#[test]
+fn both_kernels_equal_brute_force_on_every_path() {
+    let mut far = clustered(600, 4.0, 21);
+    for p in &mut far {
+        p[0] += 1e6;
+        p[1] -= 3e5;
+    }
+    // Two tight clusters 2 apart: the cross-cluster pairs all fall in [1.9, 2.1).
+    let mut two = Vec::new();
+    let mut r = Pcg64::seed_from_u64(22);
+    for c in [0.0, 2.0] {
+        for _ in 0..150 {
+            two.push([c + 0.01 * r.random::<f64>(), 0.01 * r.random::<f64>(), 0.0]);
+        }
+    }
+    let lattice: Vec<[f64; 3]> = (0..216)
+        .map(|i| [(i % 6) as f64, ((i / 6) % 6) as f64, (i / 36) as f64])
+        .collect();
+    let cases: Vec<(&str, &Vec<[f64; 3]>, Bins)> = vec![
+        ("offset 1e6", &far, Bins::linear(0.0, 1.5, 9).unwrap()),
+        (
+            "two clusters",
+            &two,
+            Bins::new(vec![0.0, 0.5, 1.9, 2.1, 3.0]).unwrap(),
+        ),
+        (
+            "60 narrow log bins",
+            &far,
+            Bins::log(1e-3, 1.5, 60).unwrap(),
+        ),
+        (
+            "lattice edges",
+            &lattice,
+            Bins::new(vec![0.5, 1.0, 2.0, 3.0, 4.0]).unwrap(),
+        ),
+    ];
+    let w: Vec<f64> = (0..far.len())
+        .map(|i| 0.5 + (i % 7) as f64 * 0.25)
+        .collect();
+    for (what, pts, bins) in &cases {
+        for refine in [1, 2, 4] {
+            let cfg = Config {
+                boundary: Boundary::Walled,
+                refine,
+            };
+            let s = Sample::new(pts);
+            let brute = brute_auto(&s, bins, &cfg).unwrap();
+            for k in [Kernel::Auto, Kernel::Portable] {
+                let g = count_auto_with(&s, bins, &cfg, k).unwrap();
+                assert_same(&g, &brute, &format!("{what} refine {refine} {k:?}"));
+                let half = &pts[..pts.len() / 2];
+                let rest = &pts[pts.len() / 2..];
+                let (sa, sb) = (Sample::new(half), Sample::new(rest));
+                assert_same(
+                    &count_cross_with(&sa, &sb, bins, &cfg, k).unwrap(),
+                    &brute_cross(&sa, &sb, bins, &cfg).unwrap(),
+                    &format!("cross {what} refine {refine} {k:?}"),
+                );
+                if pts.len() == w.len() {
+                    let sw = Sample {
+                        pos: pts,
+                        weights: Some(&w),
+                        regions: None,
+                    };
+                    assert_same(
+                        &count_auto_with(&sw, bins, &cfg, k).unwrap(),
+                        &brute_auto(&sw, bins, &cfg).unwrap(),
+                        &format!("weighted {what} refine {refine} {k:?}"),
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn weights_and_regions_equal_brute_force() {
     let l = 8.0;

@@ -12,4 +12,7 @@ pub mod thick;
 
 pub use estimators::{Estimator, Normalised, XiBin, xi};
 pub use fit::{PowerLaw, fit_power_law};
-pub use pairs::{Bins, Boundary, Config, PairCounts, Sample, count_auto, count_cross};
+pub use pairs::{
+    Bins, Boundary, Config, Kernel, PairCounts, Sample, count_auto, count_auto_with, count_cross,
+    count_cross_with,
+};

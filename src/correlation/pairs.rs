@@ -178,6 +178,18 @@ impl Bins {
         b
     }
 
+    /// The bin holding r2, clamped: 0 below r_0^2, `len()` at or above r_K^2.
+    #[inline(always)]
+    fn bin_clamped(&self, r2: f64) -> usize {
+        if r2 >= self.edges2[self.len()] {
+            self.len()
+        } else if r2 >= self.edges2[0] {
+            self.bin_in_range(r2)
+        } else {
+            0
+        }
+    }
+
     /// The bin of any r2 >= 0, or `len()` (the overflow slot) outside the range: two
     /// branch-free correction steps, then a loop that almost never runs.
     #[inline(always)]
@@ -306,12 +318,17 @@ impl<'a> Sample<'a> {
     }
 }
 
+/// Automatic refine: the largest refine in 1..=4 with at least this many points per cell. The
+/// ranged kernel pays a fixed cost per (point, cell) pair, so fuller cells win: on the bench's
+/// 40-bin workload refine 3 (182 points per cell) beat refine 4 (62) by 1.2-1.4x.
+const MIN_PER_CELL: f64 = 100.0;
+
 /// Counting options.
 #[derive(Debug, Clone, Copy)]
 pub struct Config {
     pub boundary: Boundary,
     /// Cells are at least r_max/refine wide (1..=8); 0 chooses: the largest refine in 1..=4
-    /// leaving at least 2 points per cell on average (measured best on the bench workloads).
+    /// leaving at least `MIN_PER_CELL` points per cell on average (measured best on the benches).
     pub refine: usize,
 }
 
@@ -528,7 +545,7 @@ impl Grid {
                         .iter()
                         .map(|e| (e * r as f64 / rmax).floor().max(1.0))
                         .product();
-                    n as f64 / cells >= 2.0
+                    n as f64 / cells >= MIN_PER_CELL
                 })
                 .unwrap_or(1)
         };
@@ -662,6 +679,8 @@ struct Sorted {
     w: Vec<f64>,
     r: Vec<u32>,
     start: Vec<usize>,
+    /// Per cell: the tight bounding box of its points (min x, y, z, max x, y, z).
+    bbox: Vec<[f64; 6]>,
 }
 
 impl Sorted {
@@ -682,10 +701,35 @@ impl Sorted {
             order[next[c]] = i;
             next[c] += 1;
         }
+        let mut bbox = vec![
+            [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY
+            ];
+            nc
+        ];
+        for (p, &c) in s.pos.iter().zip(&cells) {
+            let b = &mut bbox[c];
+            for d in 0..3 {
+                b[d] = b[d].min(p[d]);
+                b[d + 3] = b[d + 3].max(p[d]);
+            }
+        }
+        // LANES padding entries past the last point: the ranged kernel reads whole groups.
+        let coord = |d: usize| -> Vec<f64> {
+            let mut v: Vec<f64> = order.iter().map(|&i| s.pos[i][d]).collect();
+            v.resize(n + LANES, 0.0);
+            v
+        };
         Sorted {
-            x: order.iter().map(|&i| s.pos[i][0]).collect(),
-            y: order.iter().map(|&i| s.pos[i][1]).collect(),
-            z: order.iter().map(|&i| s.pos[i][2]).collect(),
+            bbox,
+            x: coord(0),
+            y: coord(1),
+            z: coord(2),
             w: if s.weights.is_some() {
                 order.iter().map(|&i| s.weight(i)).collect()
             } else {
@@ -797,14 +841,265 @@ fn kernel<const W: bool, const J: bool, const MODE: u8>(
     }
 }
 
-/// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`).
-fn chunk<const W: bool, const J: bool>(
+/// Edges tested by compare-and-count per (point, cell) pair; wider spans use the lookup table.
+const MAX_EDGES: usize = 16;
+/// Kernel variants: portable Rust (auto-vectorised) or explicit AVX2.
+const PORTABLE: u8 = 0;
+const AVX2: u8 = 1;
+/// Vector group of the ranged kernel (a multiple of 4 and 8 lanes of f64).
+const LANES: usize = 8;
+
+/// Counts the pairs between point p and the points `from..` of cell `cell` of `b` (shifted by
+/// `sh` when SH), unweighted or weighted (W), no jackknife labels.
+///
+/// The separations from p to the cell's tight bounding box give a conservative range of r^2
+/// (widened by `delta` per axis and 1e-14 relative, far above the rounding of either side), so
+/// only the few bins meeting that range can hold a pair. When a single bin holds the whole
+/// range, the points are counted without any distance; otherwise each block of r^2 is compared
+/// with the <= `MAX_EDGES` edges of those bins (vectorised compare-and-count, no scatter into
+/// the histogram): bin k gets #(r2 >= e_k) - #(r2 >= e_{k+1}). Every comparison is the
+/// convention's `e_k <= r2`, so the counts are those of [`brute_auto`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn kernel_ranged<const W: bool, const SH: bool, const V: u8>(
+    bins: &Bins,
+    p: [f64; 3],
+    sh: [f64; 3],
+    wp: f64,
+    b: &Sorted,
+    cell: usize,
+    from: usize,
+    delta: f64,
+    h: &mut Hist,
+) {
+    let to = b.start[cell + 1];
+    if from >= to {
+        return;
+    }
+    let bb = &b.bbox[cell];
+    let (mut lo2, mut hi2) = (0.0f64, 0.0f64);
+    for d in 0..3 {
+        let (mut a, mut c) = (bb[d] - p[d], bb[d + 3] - p[d]);
+        if SH {
+            a += sh[d];
+            c += sh[d];
+        }
+        let gap = (a.max(-c)).max(0.0) - delta;
+        let far = a.abs().max(c.abs()) + delta;
+        if gap > 0.0 {
+            lo2 += gap * gap;
+        }
+        hi2 += far * far;
+    }
+    let lo2 = lo2 * (1.0 - 1e-14);
+    let hi2 = hi2 * (1.0 + 1e-14);
+    let nb = bins.len();
+    let e = &bins.ext2;
+    if lo2 >= e[nb] || hi2 < e[0] {
+        return;
+    }
+    let kmin = bins.bin_clamped(lo2);
+    let kmax = bins.bin_clamped(hi2).min(nb - 1);
+    if kmin == kmax && lo2 >= e[kmin] && hi2 < e[kmin + 1] {
+        h.counts[kmin] += (to - from) as u64;
+        if W {
+            let sw: f64 = b.w[from..to].iter().sum();
+            h.weighted[kmin] += wp * sw;
+        }
+        return;
+    }
+    let ne = kmax + 2 - kmin;
+    if ne > MAX_EDGES {
+        if SH {
+            kernel::<W, false, SHIFTED>(bins, p, sh, 0.0, wp, 0, b, from..to, h);
+        } else {
+            kernel::<W, false, PLAIN>(bins, p, sh, 0.0, wp, 0, b, from..to, h);
+        }
+        return;
+    }
+    h.evaluated += (to - from) as u64;
+    // cum[t] = #(r2 >= e[kmin + t]); the outer two are known when the range starts inside bin
+    // kmin (all pairs >= e[kmin]) and ends inside bin kmax (none >= e[kmax + 1]).
+    let n = (to - from) as u64;
+    let t0 = usize::from(lo2 >= e[kmin]);
+    let t1 = ne - usize::from(hi2 < e[kmax + 1]);
+    let mut cum = [0u64; MAX_EDGES];
+    if t0 == 1 {
+        cum[0] = n;
+    }
+    let mut wsum = [0.0f64; MAX_EDGES];
+    let mut buf = [0.0f64; BLOCK];
+    let mut base = from;
+    while base < to {
+        let m = (to - base).min(BLOCK);
+        #[cfg(target_arch = "x86_64")]
+        if V == AVX2 && !W {
+            // SAFETY: V == AVX2 only inside Job::run_avx2, which runs on AVX2 CPUs only; the
+            // coordinate arrays carry LANES padding entries, so whole groups stay in bounds.
+            unsafe {
+                avx2::block::<SH>(
+                    b,
+                    base,
+                    m,
+                    p,
+                    sh,
+                    &e[kmin + t0..kmin + t1],
+                    &mut cum[t0..t1],
+                    &mut buf,
+                )
+            };
+            base += m;
+            continue;
+        }
+        // Whole groups of LANES (the arrays carry LANES padding entries past the last point);
+        // the extra r^2 are set to NaN, which no comparison counts.
+        let mp = m.div_ceil(LANES) * LANES;
+        let (bx, by, bz) = (
+            &b.x[base..base + mp],
+            &b.y[base..base + mp],
+            &b.z[base..base + mp],
+        );
+        for (((o, gx), gy), gz) in buf[..mp]
+            .chunks_exact_mut(LANES)
+            .zip(bx.chunks_exact(LANES))
+            .zip(by.chunks_exact(LANES))
+            .zip(bz.chunks_exact(LANES))
+        {
+            for l in 0..LANES {
+                let (mut dx, mut dy, mut dz) = (gx[l] - p[0], gy[l] - p[1], gz[l] - p[2]);
+                if SH {
+                    dx += sh[0];
+                    dy += sh[1];
+                    dz += sh[2];
+                }
+                o[l] = (dx * dx + dy * dy) + dz * dz;
+            }
+        }
+        buf[m..mp].fill(f64::NAN);
+        let r2s = &buf[..mp];
+        for t in t0..t1 {
+            let ek = e[kmin + t];
+            let mut acc = [0u64; LANES];
+            for g in r2s.chunks_exact(LANES) {
+                for (a, &r2) in acc.iter_mut().zip(g) {
+                    *a += (r2 >= ek) as u64;
+                }
+            }
+            cum[t] += acc.iter().sum::<u64>();
+        }
+        if W {
+            let ws = &b.w[base..base + m];
+            for t in 0..ne - 1 {
+                let (ea, eb) = (e[kmin + t], e[kmin + t + 1]);
+                let mut sw = 0.0;
+                for (&r2, &w) in r2s.iter().zip(ws) {
+                    sw += if r2 >= ea && r2 < eb { w } else { 0.0 };
+                }
+                wsum[t] += sw;
+            }
+        }
+        base += m;
+    }
+    for t in 0..ne - 1 {
+        h.counts[kmin + t] += cum[t] - cum[t + 1];
+        if W {
+            h.weighted[kmin + t] += wp * wsum[t];
+        }
+    }
+}
+
+/// The AVX2 block of [`kernel_ranged`]: r^2 of 4 points at a time with exactly the
+/// convention's operations (subtract, optional shift, (dx dx + dy dy) + dz dz, no fused
+/// multiply-add), then for each edge a vector compare `r2 >= e` counted in 64-bit lanes.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{BLOCK, LANES, Sorted};
+    use std::arch::x86_64::*;
+
+    /// Adds to `cum[t]` the number of the `m` points from `base` with r2 >= `edges[t]`.
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn block<const SH: bool>(
+        b: &Sorted,
+        base: usize,
+        m: usize,
+        p: [f64; 3],
+        sh: [f64; 3],
+        edges: &[f64],
+        cum: &mut [u64],
+        buf: &mut [f64; BLOCK],
+    ) {
+        // SAFETY: base + mp <= x.len() (LANES padding entries past the last point) and
+        // mp <= BLOCK, so every vector load and store is in bounds; AVX2 is present (caller).
+        unsafe {
+            let mp = m.div_ceil(LANES) * LANES;
+            debug_assert!(base + mp <= b.x.len() && mp <= BLOCK);
+            let (px, py, pz) = (
+                _mm256_set1_pd(p[0]),
+                _mm256_set1_pd(p[1]),
+                _mm256_set1_pd(p[2]),
+            );
+            let (sx, sy, sz) = (
+                _mm256_set1_pd(sh[0]),
+                _mm256_set1_pd(sh[1]),
+                _mm256_set1_pd(sh[2]),
+            );
+            let (x, y, z) = (
+                b.x.as_ptr().add(base),
+                b.y.as_ptr().add(base),
+                b.z.as_ptr().add(base),
+            );
+            let out = buf.as_mut_ptr();
+            let mut k = 0;
+            while k < mp {
+                let mut dx = _mm256_sub_pd(_mm256_loadu_pd(x.add(k)), px);
+                let mut dy = _mm256_sub_pd(_mm256_loadu_pd(y.add(k)), py);
+                let mut dz = _mm256_sub_pd(_mm256_loadu_pd(z.add(k)), pz);
+                if SH {
+                    dx = _mm256_add_pd(dx, sx);
+                    dy = _mm256_add_pd(dy, sy);
+                    dz = _mm256_add_pd(dz, sz);
+                }
+                let r2 = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                    _mm256_mul_pd(dz, dz),
+                );
+                _mm256_storeu_pd(out.add(k), r2);
+                k += 4;
+            }
+            buf[m..mp].fill(f64::NAN);
+            for (c, &e) in cum.iter_mut().zip(edges) {
+                let ev = _mm256_set1_pd(e);
+                let (mut a0, mut a1) = (_mm256_setzero_si256(), _mm256_setzero_si256());
+                let mut k = 0;
+                while k < mp {
+                    let m0 = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_loadu_pd(out.add(k)), ev);
+                    let m1 = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_loadu_pd(out.add(k + 4)), ev);
+                    // A true lane is all ones (-1 as i64): subtracting counts it.
+                    a0 = _mm256_sub_epi64(a0, _mm256_castpd_si256(m0));
+                    a1 = _mm256_sub_epi64(a1, _mm256_castpd_si256(m1));
+                    k += 8;
+                }
+                let mut lanes = [0u64; 4];
+                _mm256_storeu_si256(lanes.as_mut_ptr().cast(), _mm256_add_epi64(a0, a1));
+                *c += lanes.iter().sum::<u64>();
+            }
+        }
+    }
+}
+
+/// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`). `delta` bounds the
+/// rounding of one separation component (see [`kernel_ranged`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn chunk<const W: bool, const J: bool, const V: u8>(
     grid: &Grid,
     bins: &Bins,
     a: &Sorted,
     b: Option<&Sorted>,
     cells: std::ops::Range<usize>,
     regions: usize,
+    delta: f64,
 ) -> Hist {
     let nb = bins.len();
     let mut h = Hist {
@@ -853,7 +1148,11 @@ fn chunk<const W: bool, const J: bool>(
         if auto {
             for i in s..e {
                 let (p, wp, rp) = pt(i);
-                kernel::<W, J, PLAIN>(bins, p, z, l, wp, rp, other, i + 1..e, &mut h);
+                if J {
+                    kernel::<W, J, PLAIN>(bins, p, z, l, wp, rp, other, i + 1..e, &mut h);
+                } else {
+                    kernel_ranged::<W, false, V>(bins, p, z, wp, other, ci, i + 1, delta, &mut h);
+                }
             }
         }
         for &o in offsets {
@@ -866,7 +1165,13 @@ fn chunk<const W: bool, const J: bool>(
             }
             for i in s..e {
                 let (p, wp, rp) = pt(i);
-                if sh == z {
+                if !J {
+                    if sh == z {
+                        kernel_ranged::<W, false, V>(bins, p, z, wp, other, cj, s2, delta, &mut h);
+                    } else {
+                        kernel_ranged::<W, true, V>(bins, p, sh, wp, other, cj, s2, delta, &mut h);
+                    }
+                } else if sh == z {
                     kernel::<W, J, PLAIN>(bins, p, z, l, wp, rp, other, s2..e2, &mut h);
                 } else {
                     kernel::<W, J, SHIFTED>(bins, p, sh, l, wp, rp, other, s2..e2, &mut h);
@@ -877,7 +1182,74 @@ fn chunk<const W: bool, const J: bool>(
     h
 }
 
-fn run(a: &Sample, b: Option<&Sample>, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
+/// One count's shared inputs; `run` picks the widest vector unit the CPU has (the results are
+/// the same integers and the same f64 sums either way: no fused operations are used).
+struct Job<'a> {
+    grid: &'a Grid,
+    bins: &'a Bins,
+    a: &'a Sorted,
+    b: Option<&'a Sorted>,
+    regions: usize,
+    delta: f64,
+    kernel: Kernel,
+}
+
+impl Job<'_> {
+    fn run<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self.kernel == Kernel::Auto && std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.run_avx2::<W, J>(cells) };
+            }
+        }
+        self.run_base::<W, J>(cells)
+    }
+
+    fn run_base<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+        chunk::<W, J, PORTABLE>(
+            self.grid,
+            self.bins,
+            self.a,
+            self.b,
+            cells,
+            self.regions,
+            self.delta,
+        )
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+        chunk::<W, J, AVX2>(
+            self.grid,
+            self.bins,
+            self.a,
+            self.b,
+            cells,
+            self.regions,
+            self.delta,
+        )
+    }
+}
+
+/// Which inner loop counts the pairs; both give identical counts (a test checks it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kernel {
+    /// Explicit AVX2 when the CPU has it (x86-64), else portable.
+    #[default]
+    Auto,
+    /// Portable Rust only (auto-vectorised by the compiler).
+    Portable,
+}
+
+fn run(
+    a: &Sample,
+    b: Option<&Sample>,
+    bins: &Bins,
+    cfg: &Config,
+    kernel: Kernel,
+) -> Result<PairCounts> {
     check_common(bins, cfg)?;
     a.check("data", cfg.boundary)?;
     if let Some(b) = b {
@@ -912,13 +1284,31 @@ fn run(a: &Sample, b: Option<&Sample>, bins: &Bins, cfg: &Config) -> Result<Pair
         .map(|k| k * per..((k + 1) * per).min(nc))
         .collect();
     let jk = regions > 0;
+    // A separation component is fl(fl(q - p) + s) and a box gap fl(fl(b + s) - p): each within
+    // 2u (|q| + |p| + |s|) <= 2u * 3 scale of the exact value, so 16 eps * scale covers both.
+    let scale = sets
+        .iter()
+        .flat_map(|s| s.iter())
+        .flat_map(|p| p.iter())
+        .fold(0.0f64, |m, c| m.max(c.abs()))
+        + grid.periodic.unwrap_or(0.0);
+    let delta = 16.0 * f64::EPSILON * scale;
+    let job = Job {
+        grid: &grid,
+        bins,
+        a: &sa,
+        b: sb.as_ref(),
+        regions,
+        delta,
+        kernel,
+    };
     let hists: Vec<Hist> = ranges
         .into_par_iter()
         .map(|r| match (weighted, jk) {
-            (false, false) => chunk::<false, false>(&grid, bins, &sa, sb.as_ref(), r, regions),
-            (true, false) => chunk::<true, false>(&grid, bins, &sa, sb.as_ref(), r, regions),
-            (false, true) => chunk::<false, true>(&grid, bins, &sa, sb.as_ref(), r, regions),
-            (true, true) => chunk::<true, true>(&grid, bins, &sa, sb.as_ref(), r, regions),
+            (false, false) => job.run::<false, false>(r),
+            (true, false) => job.run::<true, false>(r),
+            (false, true) => job.run::<false, true>(r),
+            (true, true) => job.run::<true, true>(r),
         })
         .collect();
     let mut out = empty_counts(bins, regions);
@@ -944,10 +1334,26 @@ fn run(a: &Sample, b: Option<&Sample>, bins: &Bins, cfg: &Config) -> Result<Pair
 
 /// Auto counts DD: every unordered pair of `s` once, in the convention of the module docs.
 pub fn count_auto(s: &Sample, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
-    run(s, None, bins, cfg)
+    run(s, None, bins, cfg, Kernel::Auto)
+}
+
+/// [`count_auto`] with a chosen inner loop.
+pub fn count_auto_with(s: &Sample, bins: &Bins, cfg: &Config, k: Kernel) -> Result<PairCounts> {
+    run(s, None, bins, cfg, k)
 }
 
 /// Cross counts DR: every pair (a_i, b_j) once.
 pub fn count_cross(a: &Sample, b: &Sample, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
-    run(a, Some(b), bins, cfg)
+    run(a, Some(b), bins, cfg, Kernel::Auto)
+}
+
+/// [`count_cross`] with a chosen inner loop.
+pub fn count_cross_with(
+    a: &Sample,
+    b: &Sample,
+    bins: &Bins,
+    cfg: &Config,
+    k: Kernel,
+) -> Result<PairCounts> {
+    run(a, Some(b), bins, cfg, k)
 }
