@@ -8,6 +8,7 @@
 
 pub mod coords;
 pub mod fits;
+pub mod fits_read;
 pub mod readers;
 pub mod stats;
 pub mod writers;

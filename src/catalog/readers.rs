@@ -1,5 +1,6 @@
 //! Readers for the survey formats: 2dFGRS text, RC3 (VizieR VII/155 fixed width), 2MRS-NED
-//! ('|' separated), the SDSS-like zcat and its randoms, and plain CSV.
+//! ('|' separated), the SDSS-like zcat and its randoms, plain CSV, and FITS binary tables
+//! (decoded by [`super::fits_read`], mapped to rows here).
 //!
 //! A malformed line is an error naming file and line, unless `skip_bad` is set: then it is
 //! counted by reason in [`ReadReport::malformed`]. Rows that are well formed but lack what the
@@ -25,17 +26,20 @@ pub enum Format {
     ZcatRandoms,
     /// CSV with a header row naming columns (`ra`, `dec` required; `z`, `mag`, ... optional).
     Csv,
+    /// FITS binary table with columns RA, DEC, Z (required) and ID, MAG, WEIGHT, TAG, FLAGS.
+    Fits,
 }
 
 impl Format {
     /// All formats with their command-line names.
-    pub const ALL: [(&'static str, Format); 6] = [
+    pub const ALL: [(&'static str, Format); 7] = [
         ("2dfgrs", Format::TwoDfGrs),
         ("rc3", Format::Rc3),
         ("2mrs-ned", Format::TwoMrsNed),
         ("zcat", Format::Zcat),
         ("zcat-randoms", Format::ZcatRandoms),
         ("csv", Format::Csv),
+        ("fits", Format::Fits),
     ];
 
     /// The command-line name of the format.
@@ -96,14 +100,24 @@ impl Default for ReadOptions {
     }
 }
 
+/// Column names (case-insensitive, first match wins) of the CSV and FITS readers.
+pub(super) const ID_COLS: &[&str] = &["id", "name"];
+pub(super) const RA_COLS: &[&str] = &["ra", "ra_deg", "raj2000"];
+pub(super) const DEC_COLS: &[&str] = &["dec", "dec_deg", "dej2000", "de"];
+pub(super) const Z_COLS: &[&str] = &["z", "redshift"];
+pub(super) const MAG_COLS: &[&str] = &["mag", "magnitude", "m"];
+pub(super) const WEIGHT_COLS: &[&str] = &["weight", "w"];
+pub(super) const TAG_COLS: &[&str] = &["tag"];
+pub(super) const FLAGS_COLS: &[&str] = &["flags"];
+
 /// Why a line is malformed: a short reason (the counting key) and the detail.
 #[derive(Debug)]
-struct Bad {
-    reason: &'static str,
-    detail: String,
+pub(super) struct Bad {
+    pub(super) reason: &'static str,
+    pub(super) detail: String,
 }
 
-fn bad(reason: &'static str, detail: impl Into<String>) -> Bad {
+pub(super) fn bad(reason: &'static str, detail: impl Into<String>) -> Bad {
     Bad {
         reason,
         detail: detail.into(),
@@ -112,18 +126,18 @@ fn bad(reason: &'static str, detail: impl Into<String>) -> Bad {
 
 /// A parsed row before it becomes a galaxy.
 #[derive(Debug, Default)]
-struct Row {
-    id: String,
-    ra: f64,
-    dec: f64,
-    z: Option<f64>,
-    mag: Option<f64>,
-    weight: f64,
-    tag: i64,
-    flags: u32,
+pub(super) struct Row {
+    pub(super) id: String,
+    pub(super) ra: f64,
+    pub(super) dec: f64,
+    pub(super) z: Option<f64>,
+    pub(super) mag: Option<f64>,
+    pub(super) weight: f64,
+    pub(super) tag: i64,
+    pub(super) flags: u32,
 }
 
-enum Outcome {
+pub(super) enum Outcome {
     Keep(Row),
     Exclude(&'static str),
 }
@@ -163,7 +177,7 @@ fn int(field: &str, name: &str) -> Result<i64, Bad> {
 }
 
 /// Validates a position: RA in [0, 360] (360 wraps to 0), Dec in [-90, 90].
-fn position(ra: f64, dec: f64) -> Result<(f64, f64), Bad> {
+pub(super) fn position(ra: f64, dec: f64) -> Result<(f64, f64), Bad> {
     if !(0.0..=360.0).contains(&ra) {
         return Err(bad(
             "RA out of range",
@@ -180,7 +194,7 @@ fn position(ra: f64, dec: f64) -> Result<(f64, f64), Bad> {
 }
 
 /// Validates a redshift: -0.01 <= z <= 20 (local blueshifts allowed, nothing unphysical).
-fn redshift(z: f64) -> Result<f64, Bad> {
+pub(super) fn redshift(z: f64) -> Result<f64, Bad> {
     if !(-0.01..=20.0).contains(&z) {
         return Err(bad(
             "redshift out of range",
@@ -191,7 +205,7 @@ fn redshift(z: f64) -> Result<f64, Bad> {
 }
 
 /// Validates an apparent magnitude: -5 <= m <= 40.
-fn magnitude(m: f64) -> Result<f64, Bad> {
+pub(super) fn magnitude(m: f64) -> Result<f64, Bad> {
     if !(-5.0..=40.0).contains(&m) {
         return Err(bad(
             "magnitude out of range",
@@ -203,6 +217,9 @@ fn magnitude(m: f64) -> Result<f64, Bad> {
 
 /// Reads `path` in `format`.
 pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> {
+    if format == Format::Fits {
+        return super::fits_read::read_catalog(path, opts);
+    }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let text = String::from_utf8_lossy(&bytes);
     read_str(&text, path, format, opts)
@@ -210,6 +227,12 @@ pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> 
 
 /// Reads catalog text (as if from `path`, which only labels errors).
 pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> {
+    if format == Format::Fits {
+        return Err(Error::Input(format!(
+            "{}: FITS is binary: read it with `catalog::read`",
+            path.display()
+        )));
+    }
     let mut cat = Catalog::new(&path.display().to_string(), format.name());
     cat.cosmology = opts.cosmology;
     cat.m_sun = opts.m_sun;
@@ -240,36 +263,21 @@ pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> 
             Format::TwoMrsNed => parse_2mrs(line),
             Format::Zcat => parse_zcat(line, lineno),
             Format::ZcatRandoms => parse_randoms(line, lineno),
+            Format::Fits => unreachable!("rejected above"),
         };
         report.lines += 1;
-        match parsed {
-            Ok(Outcome::Keep(r)) => {
-                let mut g = cat.make_galaxy(r.id, r.ra, r.dec, r.z, r.mag);
-                g.weight = r.weight;
-                g.tag = r.tag;
-                g.flags |= r.flags;
-                cat.galaxies.push(g);
+        record(&mut cat, &mut report, parsed, opts.skip_bad, |b| {
+            Error::Parse {
+                path: path.into(),
+                line: lineno,
+                message: format!(
+                    "{}: {} (format {}; use --skip-bad to count and skip such lines)",
+                    b.reason,
+                    b.detail,
+                    format.name()
+                ),
             }
-            Ok(Outcome::Exclude(reason)) => {
-                *report.excluded.entry(reason.to_string()).or_default() += 1;
-            }
-            Err(b) => {
-                if opts.skip_bad {
-                    *report.malformed.entry(b.reason.to_string()).or_default() += 1;
-                } else {
-                    return Err(Error::Parse {
-                        path: path.into(),
-                        line: lineno,
-                        message: format!(
-                            "{}: {} (format {}; use --skip-bad to count and skip such lines)",
-                            b.reason,
-                            b.detail,
-                            format.name()
-                        ),
-                    });
-                }
-            }
-        }
+        })?;
     }
     if format == Format::Csv && csv_cols.is_none() {
         return Err(Error::Input(format!(
@@ -280,6 +288,34 @@ pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> 
     report.rows = cat.galaxies.len();
     cat.report = report;
     Ok(cat)
+}
+
+/// Adds a parsed row to the catalog: kept, counted as excluded, or, if malformed, counted
+/// under `skip_bad` or returned as the error `at` builds.
+pub(super) fn record(
+    cat: &mut Catalog,
+    report: &mut ReadReport,
+    parsed: Result<Outcome, Bad>,
+    skip_bad: bool,
+    at: impl FnOnce(&Bad) -> Error,
+) -> Result<()> {
+    match parsed {
+        Ok(Outcome::Keep(r)) => {
+            let mut g = cat.make_galaxy(r.id, r.ra, r.dec, r.z, r.mag);
+            g.weight = r.weight;
+            g.tag = r.tag;
+            g.flags |= r.flags;
+            cat.galaxies.push(g);
+        }
+        Ok(Outcome::Exclude(reason)) => {
+            *report.excluded.entry(reason.to_string()).or_default() += 1;
+        }
+        Err(b) if skip_bad => {
+            *report.malformed.entry(b.reason.to_string()).or_default() += 1;
+        }
+        Err(b) => return Err(at(&b)),
+    }
+    Ok(())
 }
 
 /// 2dFGRS final-release text layout (speccat.html, `best.observations.idz`), whitespace tokens:
@@ -528,14 +564,14 @@ impl CsvColumns {
         };
         Ok(CsvColumns {
             n: names.len(),
-            id: find(&["id", "name"]),
-            ra: need(&["ra", "ra_deg", "raj2000"])?,
-            dec: need(&["dec", "dec_deg", "dej2000", "de"])?,
-            z: find(&["z", "redshift"]),
-            mag: find(&["mag", "magnitude", "m"]),
-            weight: find(&["weight", "w"]),
-            tag: find(&["tag"]),
-            flags: find(&["flags"]),
+            id: find(ID_COLS),
+            ra: need(RA_COLS)?,
+            dec: need(DEC_COLS)?,
+            z: find(Z_COLS),
+            mag: find(MAG_COLS),
+            weight: find(WEIGHT_COLS),
+            tag: find(TAG_COLS),
+            flags: find(FLAGS_COLS),
         })
     }
 

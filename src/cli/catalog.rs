@@ -34,7 +34,7 @@ pub enum CatalogCommand {
 pub struct ReadArgs {
     /// The catalog file.
     pub file: PathBuf,
-    /// Input format: 2dfgrs, rc3, 2mrs-ned, zcat, zcat-randoms, csv.
+    /// Input format: 2dfgrs, rc3, 2mrs-ned, zcat, zcat-randoms, csv, fits.
     #[arg(long, short = 'f')]
     pub format: String,
     /// Count and skip malformed lines (by reason) instead of stopping at the first.

@@ -3,7 +3,7 @@
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
-use voronet::catalog::{self, Cosmology, Format, ReadOptions};
+use voronet::catalog::{self, Cosmology, Format, ReadOptions, fits_read};
 use voronet::correlation::randoms::{Footprint, Radial, sky, to_cartesian, uniform_box};
 use voronet::correlation::survey::{Measurement, SkyPoints, measure, ra_regions};
 use voronet::correlation::thick::{LocalParams, Method, local_analysis};
@@ -13,10 +13,12 @@ use voronet::correlation::*;
 #[derive(Debug, clap::Args)]
 pub struct CorrelateArgs {
     /// Data file: `x y z [w]` points (format xyz) or a catalog (see --format). Not needed with
-    /// --simulate.
+    /// --simulate. Files named *.fits, *.fit, *.fts (optionally .gz, optionally with an HDU
+    /// `FILE.fits[NAME]`) are FITS tables: points from X_MPC,Y_MPC,Z_MPC or X,Y,Z columns
+    /// with format xyz, sky catalogs (RA, DEC, Z) with any catalog format.
     #[arg(required_unless_present = "simulate")]
     pub data: Option<PathBuf>,
-    /// Data format: xyz (Cartesian points), or a catalog format: zcat, csv, 2dfgrs, rc3,
+    /// Data format: xyz (Cartesian points), or a catalog format: zcat, csv, fits, 2dfgrs, rc3,
     /// 2mrs-ned (positions from RA, Dec and D = c z / H0).
     #[arg(long, short = 'f', default_value = "xyz")]
     pub format: String,
@@ -86,7 +88,8 @@ pub struct CorrelateArgs {
 /// Arguments of `voronet paircount`.
 #[derive(Debug, clap::Args)]
 pub struct PaircountArgs {
-    /// Points file, whitespace-separated `x y z` lines.
+    /// Points file, whitespace-separated `x y z` lines, or a FITS table (*.fits, *.fit, *.fts,
+    /// optionally .gz) with X_MPC,Y_MPC,Z_MPC or X,Y,Z columns.
     #[arg(long)]
     pub data: PathBuf,
     /// Second points file: adds DR (cross) and RR (its auto) counts.
@@ -117,6 +120,9 @@ pub struct PaircountArgs {
 type Points = (Vec<[f64; 3]>, Option<Vec<f64>>);
 
 fn read_xyz(path: &Path) -> anyhow::Result<Points> {
+    if fits_read::is_fits_path(path) {
+        return Ok(fits_read::read_points(path)?);
+    }
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let pts = voronet::seeds::parse_points(&text, path)?;
@@ -148,6 +154,15 @@ fn read_sky(path: &Path, format: Format, h0: f64, need_z: bool) -> anyhow::Resul
         ..ReadOptions::default()
     };
     Ok(SkyPoints::of(&catalog::read(path, format, &opts)?, need_z))
+}
+
+/// The format of a catalog file: FITS when its name says so, else `given`.
+fn catalog_format(path: &Path, given: Format) -> Format {
+    if fits_read::is_fits_path(path) {
+        Format::Fits
+    } else {
+        given
+    }
 }
 
 fn bins_of(a: &CorrelateArgs) -> voronet::Result<Bins> {
@@ -266,7 +281,7 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
             let nr = r.as_ref().map_or(0, |r| r.len());
             (m, label, d.len(), nr)
         } else {
-            let format: Format = a.format.parse()?;
+            let format = catalog_format(path, a.format.parse()?);
             let d = read_sky(path, format, a.h0, true)?;
             let (dpos, dw, dra, dz) = (&d.pos, &d.w, &d.ra, &d.z);
             let per_z = Cosmology::with_h0(a.h0)?.distance_mpc(1.0);
@@ -304,6 +319,7 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
                         None if format == Format::Zcat => Format::ZcatRandoms,
                         None => format,
                     };
+                    let rf = catalog_format(Path::new(&rs_spec), rf);
                     let r = read_sky(Path::new(&rs_spec), rf, a.h0, false)?;
                     // Randoms without redshifts get them from the radial law.
                     (r.place(&radial, per_z, a.seed)?, r.ra)
@@ -413,15 +429,9 @@ pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
         refine: a.refine,
     };
     let pool = super::common::pool(a.threads)?;
-    let text = std::fs::read_to_string(&a.data)
-        .with_context(|| format!("reading {}", a.data.display()))?;
-    let d = voronet::seeds::parse_points(&text, &a.data)?;
+    let d = read_xyz(&a.data)?.0;
     let r = match &a.randoms {
-        Some(p) => {
-            let t =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            Some(voronet::seeds::parse_points(&t, p)?)
-        }
+        Some(p) => Some(read_xyz(p)?.0),
         None => None,
     };
     let t0 = std::time::Instant::now();

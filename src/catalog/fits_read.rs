@@ -1,0 +1,931 @@
+//! A FITS binary-table reader (FITS Standard 4.0), hand-written like the writer in
+//! [`super::fits`] so the library needs no C library: 2880-byte blocks of 80-character header
+//! cards, HDUs walked by their data sizes, one BINTABLE decoded from its big-endian rows.
+//!
+//! Supported TFORM codes: L, X, B, I, J, K, A, E, D (and C, M, P, Q parsed for the row layout;
+//! their values cannot be read). TSCALn/TZEROn are applied to numeric columns (physical =
+//! TZERO + TSCAL x stored, cfitsio's formula), TNULLn marks integer nulls. The heap of
+//! variable-length arrays is skipped. Gzip-compressed files (`.fits.gz`) are decompressed in
+//! memory. A path may name its HDU in cfitsio's way: `file.fits[CATALOG]` (EXTNAME,
+//! case-insensitive) or `file.fits[2]` (HDU number, 0 = primary); otherwise the first binary
+//! table is read.
+
+use super::readers::{
+    self, Bad, DEC_COLS, FLAGS_COLS, ID_COLS, MAG_COLS, Outcome, RA_COLS, ReadOptions, Row,
+    TAG_COLS, WEIGHT_COLS, Z_COLS, bad,
+};
+use super::{Axes, Catalog, ReadReport};
+use crate::error::{Error, Result};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+const BLOCK: usize = 2880;
+const CARD: usize = 80;
+
+/// Which HDU of a file to read.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum HduSelect {
+    /// The first binary table.
+    FirstTable,
+    /// The HDU whose EXTNAME matches (case-insensitive).
+    Name(String),
+    /// The HDU of this number (0 = primary).
+    Index(usize),
+}
+
+/// A header keyword value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Logical(bool),
+    Int(i64),
+    Real(f64),
+    Str(String),
+    /// A blank value field.
+    Undefined,
+    /// A value this reader does not interpret (complex numbers), as written.
+    Other(String),
+}
+
+/// The keyword cards of one header, in order (COMMENT, HISTORY and cards without `= ` left out).
+#[derive(Debug, Clone, Default)]
+pub struct Keywords(pub Vec<(String, Value)>);
+
+impl Keywords {
+    /// The first card with this keyword (keywords are upper case in FITS).
+    pub fn get(&self, key: &str) -> Option<&Value> {
+        self.0.iter().find(|(k, _)| k == key).map(|(_, v)| v)
+    }
+
+    pub fn int(&self, key: &str) -> Option<i64> {
+        match self.get(key) {
+            Some(Value::Int(v)) => Some(*v),
+            _ => None,
+        }
+    }
+
+    /// A real or integer value as f64.
+    pub fn real(&self, key: &str) -> Option<f64> {
+        match self.get(key) {
+            Some(Value::Real(v)) => Some(*v),
+            Some(Value::Int(v)) => Some(*v as f64),
+            _ => None,
+        }
+    }
+
+    pub fn string(&self, key: &str) -> Option<&str> {
+        match self.get(key) {
+            Some(Value::Str(s)) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// A binary-table column type (the TFORM letter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// L: logical, one byte 'T', 'F' or 0 (null).
+    Logical,
+    /// X: bits, packed most significant first.
+    Bit,
+    /// B: unsigned byte.
+    Byte,
+    /// I: 16-bit integer.
+    Short,
+    /// J: 32-bit integer.
+    Int,
+    /// K: 64-bit integer.
+    Long,
+    /// A: character.
+    Char,
+    /// E: 32-bit IEEE float.
+    Float,
+    /// D: 64-bit IEEE float.
+    Double,
+    /// C: complex of two E.
+    Complex,
+    /// M: complex of two D.
+    DoubleComplex,
+    /// P: variable-length array descriptor (two 32-bit integers into the heap).
+    VarP,
+    /// Q: variable-length array descriptor (two 64-bit integers into the heap).
+    VarQ,
+}
+
+impl Kind {
+    fn of(code: char) -> Option<Kind> {
+        Some(match code {
+            'L' => Kind::Logical,
+            'X' => Kind::Bit,
+            'B' => Kind::Byte,
+            'I' => Kind::Short,
+            'J' => Kind::Int,
+            'K' => Kind::Long,
+            'A' => Kind::Char,
+            'E' => Kind::Float,
+            'D' => Kind::Double,
+            'C' => Kind::Complex,
+            'M' => Kind::DoubleComplex,
+            'P' => Kind::VarP,
+            'Q' => Kind::VarQ,
+            _ => return None,
+        })
+    }
+
+    /// Bytes in the row for `repeat` elements.
+    fn width(self, repeat: usize) -> Option<usize> {
+        let per = match self {
+            Kind::Bit => return Some(repeat.div_ceil(8)),
+            Kind::Logical | Kind::Byte | Kind::Char => 1,
+            Kind::Short => 2,
+            Kind::Int | Kind::Float => 4,
+            Kind::Long | Kind::Double | Kind::Complex | Kind::VarP => 8,
+            Kind::DoubleComplex | Kind::VarQ => 16,
+        };
+        repeat.checked_mul(per)
+    }
+
+    fn is_integer(self) -> bool {
+        matches!(self, Kind::Byte | Kind::Short | Kind::Int | Kind::Long)
+    }
+}
+
+/// One column of a binary table.
+#[derive(Debug, Clone)]
+pub struct Column {
+    /// Column number n of TTYPEn/TFORMn (1-based).
+    pub number: usize,
+    /// TTYPEn (trailing blanks removed), empty when absent.
+    pub name: String,
+    /// TFORMn as written.
+    pub tform: String,
+    pub kind: Kind,
+    /// Elements per row (bits for X, characters for A).
+    pub repeat: usize,
+    /// Byte offset in the row and byte width.
+    pub offset: usize,
+    pub width: usize,
+    /// TSCALn, TZEROn (1 and 0 when absent).
+    pub scale: f64,
+    pub zero: f64,
+    /// TNULLn (integer columns only).
+    pub null: Option<i64>,
+    pub unit: Option<String>,
+}
+
+impl Column {
+    fn label(&self) -> String {
+        format!(
+            "column {} `{}` (TFORM{} = '{}')",
+            self.number, self.name, self.number, self.tform
+        )
+    }
+
+    fn scaled(&self) -> bool {
+        self.scale != 1.0 || self.zero != 0.0
+    }
+}
+
+/// A stored number before scaling.
+enum Raw {
+    I(i64),
+    F(f64),
+}
+
+/// A binary table read from a file: its header, columns and the raw rows.
+#[derive(Debug, Clone)]
+pub struct Table {
+    /// The file (without an `[HDU]` suffix).
+    pub path: PathBuf,
+    /// HDU number (0 = primary) and EXTNAME.
+    pub hdu: usize,
+    pub extname: Option<String>,
+    pub rows: usize,
+    /// NAXIS1.
+    pub row_bytes: usize,
+    pub columns: Vec<Column>,
+    pub keywords: Keywords,
+    bytes: Vec<u8>,
+    data_start: usize,
+}
+
+/// One HDU's header and the extent of its data.
+struct Hdu {
+    keywords: Keywords,
+    data_start: usize,
+    data_len: usize,
+}
+
+/// True for names ending in .fits, .fit or .fts, optionally followed by .gz and an `[HDU]`.
+pub fn is_fits_path(path: &Path) -> bool {
+    let (p, _) = split_spec(path);
+    let name = p
+        .file_name()
+        .map(|s| s.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let name = name.strip_suffix(".gz").unwrap_or(&name);
+    [".fits", ".fit", ".fts"].iter().any(|e| name.ends_with(e))
+}
+
+/// Splits `file.fits[NAME]` / `file.fits[2]` into the file and the HDU (only when the path as
+/// given is not an existing file).
+pub fn split_spec(path: &Path) -> (PathBuf, HduSelect) {
+    let s = path.to_string_lossy();
+    if !path.exists()
+        && let Some(open) = s.rfind('[')
+        && s.ends_with(']')
+        && open > 0
+    {
+        let inner = s[open + 1..s.len() - 1].trim();
+        let sel = match inner.parse::<usize>() {
+            Ok(i) => HduSelect::Index(i),
+            Err(_) => HduSelect::Name(inner.to_string()),
+        };
+        return (PathBuf::from(&s[..open]), sel);
+    }
+    (path.to_path_buf(), HduSelect::FirstTable)
+}
+
+/// The file's bytes, gunzipped when they start with the gzip magic number.
+fn load(path: &Path) -> Result<Vec<u8>> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        let mut out = Vec::new();
+        flate2::read::MultiGzDecoder::new(bytes.as_slice())
+            .read_to_end(&mut out)
+            .map_err(|e| Error::Input(format!("{}: gzip: {e}", path.display())))?;
+        return Ok(out);
+    }
+    Ok(bytes)
+}
+
+/// Parses a card's value field (columns 11-80): a quoted string (doubled quotes inside), T/F,
+/// an integer, a real (E or D exponent), or something else; a comment after `/` is dropped.
+fn parse_value(field: &str) -> std::result::Result<Value, String> {
+    let t = field.trim_start();
+    if let Some(rest) = t.strip_prefix('\'') {
+        let mut s = String::new();
+        let mut chars = rest.chars().peekable();
+        loop {
+            match chars.next() {
+                None => return Err(format!("unterminated string {t:?}")),
+                Some('\'') if chars.peek() == Some(&'\'') => {
+                    chars.next();
+                    s.push('\'');
+                }
+                Some('\'') => break,
+                Some(c) => s.push(c),
+            }
+        }
+        return Ok(Value::Str(s.trim_end().to_string()));
+    }
+    let v = t.split('/').next().unwrap_or("").trim();
+    Ok(match v {
+        "" => Value::Undefined,
+        "T" => Value::Logical(true),
+        "F" => Value::Logical(false),
+        _ => {
+            if let Ok(i) = v.parse::<i64>() {
+                Value::Int(i)
+            } else if let Ok(x) = v.replace(['D', 'd'], "E").parse::<f64>() {
+                Value::Real(x)
+            } else {
+                Value::Other(v.to_string())
+            }
+        }
+    })
+}
+
+/// Reads the header starting at byte `start` and sizes the data that follows.
+fn read_hdu(bytes: &[u8], start: usize, index: usize, path: &Path) -> Result<Hdu> {
+    let at = |msg: String| Error::Input(format!("{}: HDU {index}: {msg}", path.display()));
+    let mut keywords = Keywords::default();
+    let mut pos = start;
+    loop {
+        if pos + CARD > bytes.len() {
+            return Err(at(format!(
+                "no END card before the end of the file (byte {}): truncated, or not FITS",
+                bytes.len()
+            )));
+        }
+        let card = String::from_utf8_lossy(&bytes[pos..pos + CARD]).into_owned();
+        let n = (pos - start) / CARD + 1;
+        pos += CARD;
+        let key = card.get(..8).unwrap_or("").trim_end().to_string();
+        if n == 1 {
+            let ok = if index == 0 {
+                key == "SIMPLE"
+            } else {
+                key == "XTENSION"
+            };
+            if !ok {
+                let first: String = card.chars().take(30).collect();
+                return Err(at(if index == 0 {
+                    format!("not a FITS file: the first card is {first:?}, not `SIMPLE = T`")
+                } else {
+                    format!("extension header starts with {first:?}, not XTENSION")
+                }));
+            }
+        }
+        if key == "END" {
+            break;
+        }
+        if card.get(8..10) != Some("= ") {
+            continue;
+        }
+        let value = parse_value(card.get(10..).unwrap_or(""))
+            .map_err(|e| at(format!("card {n} ({key}): {e}")))?;
+        keywords.0.push((key, value));
+    }
+    if index == 0 && keywords.get("SIMPLE") != Some(&Value::Logical(true)) {
+        return Err(at(
+            "SIMPLE is not T: the file does not conform to FITS".into()
+        ));
+    }
+    let need = |k: &str| {
+        keywords
+            .int(k)
+            .ok_or_else(|| at(format!("mandatory keyword {k} missing or not an integer")))
+    };
+    let bitpix = need("BITPIX")?;
+    if ![8, 16, 32, 64, -32, -64].contains(&bitpix) {
+        return Err(at(format!(
+            "BITPIX = {bitpix} is not one of 8, 16, 32, 64, -32, -64"
+        )));
+    }
+    let naxis = need("NAXIS")?;
+    if !(0..=999).contains(&naxis) {
+        return Err(at(format!("NAXIS = {naxis} not in 0..=999")));
+    }
+    let mut axes = Vec::new();
+    for k in 1..=naxis {
+        let v = need(&format!("NAXIS{k}"))?;
+        if v < 0 {
+            return Err(at(format!("NAXIS{k} = {v} is negative")));
+        }
+        axes.push(v as u64);
+    }
+    let (pcount, gcount) = if index == 0 {
+        (
+            keywords.int("PCOUNT").unwrap_or(0),
+            keywords.int("GCOUNT").unwrap_or(1),
+        )
+    } else {
+        (need("PCOUNT")?, need("GCOUNT")?)
+    };
+    if pcount < 0 || gcount < 0 {
+        return Err(at(format!(
+            "PCOUNT = {pcount}, GCOUNT = {gcount}: negative"
+        )));
+    }
+    // Random groups (primary, NAXIS1 = 0, GROUPS = T) leave NAXIS1 out of the product.
+    let groups = index == 0
+        && axes.first() == Some(&0)
+        && keywords.get("GROUPS") == Some(&Value::Logical(true));
+    let overflow = || at("data size overflows".into());
+    let data_len = if naxis == 0 {
+        0
+    } else {
+        let elems = axes[usize::from(groups)..]
+            .iter()
+            .try_fold(1u64, |a, &n| a.checked_mul(n))
+            .ok_or_else(overflow)?;
+        (pcount as u64)
+            .checked_add(elems)
+            .and_then(|e| e.checked_mul(gcount as u64))
+            .and_then(|e| e.checked_mul(bitpix.unsigned_abs() / 8))
+            .ok_or_else(overflow)?
+    };
+    let data_start = pos.div_ceil(BLOCK) * BLOCK;
+    let data_len = usize::try_from(data_len).map_err(|_| overflow())?;
+    if data_start
+        .checked_add(data_len)
+        .is_none_or(|end| end > bytes.len())
+    {
+        return Err(at(format!(
+            "truncated: the data need {data_len} bytes from byte {data_start}, the file has {}",
+            bytes.len()
+        )));
+    }
+    Ok(Hdu {
+        keywords,
+        data_start,
+        data_len,
+    })
+}
+
+impl Table {
+    /// Reads the table a path names (`file.fits`, `file.fits[NAME]`, `file.fits[2]`).
+    pub fn open(path: &Path) -> Result<Table> {
+        let (file, sel) = split_spec(path);
+        Table::from_bytes(load(&file)?, &file, &sel)
+    }
+
+    /// Finds and decodes the selected table in a file's bytes (`path` labels errors).
+    pub fn from_bytes(bytes: Vec<u8>, path: &Path, sel: &HduSelect) -> Result<Table> {
+        let mut start = 0;
+        let mut seen = Vec::new();
+        let mut index = 0;
+        loop {
+            let hdu = read_hdu(&bytes, start, index, path)?;
+            let kind = if index == 0 {
+                "primary".to_string()
+            } else {
+                hdu.keywords.string("XTENSION").unwrap_or("?").to_string()
+            };
+            let name = hdu.keywords.string("EXTNAME").map(str::to_string);
+            let wanted = match sel {
+                HduSelect::FirstTable => kind == "BINTABLE",
+                HduSelect::Name(n) => name.as_deref().is_some_and(|e| e.eq_ignore_ascii_case(n)),
+                HduSelect::Index(i) => *i == index,
+            };
+            if wanted {
+                if kind != "BINTABLE" {
+                    return Err(Error::Input(format!(
+                        "{}: HDU {index}{} is {kind}, not a binary table (BINTABLE)",
+                        path.display(),
+                        name.map(|n| format!(" `{n}`")).unwrap_or_default()
+                    )));
+                }
+                return Table::decode(bytes, path, index, hdu);
+            }
+            seen.push(format!(
+                "{index} {kind}{}",
+                name.map(|n| format!(" `{n}`")).unwrap_or_default()
+            ));
+            start = hdu.data_start + hdu.data_len.div_ceil(BLOCK) * BLOCK;
+            // Another HDU follows only if an XTENSION card starts the next block.
+            if bytes.len() < start + CARD || &bytes[start..start + 8] != b"XTENSION" {
+                let what = match sel {
+                    HduSelect::FirstTable => "no binary table (BINTABLE)".to_string(),
+                    HduSelect::Name(n) => format!("no HDU with EXTNAME `{n}`"),
+                    HduSelect::Index(i) => format!("no HDU {i}"),
+                };
+                return Err(Error::Input(format!(
+                    "{}: {what}; the HDUs are: {}",
+                    path.display(),
+                    seen.join(", ")
+                )));
+            }
+            index += 1;
+        }
+    }
+
+    fn decode(bytes: Vec<u8>, path: &Path, index: usize, hdu: Hdu) -> Result<Table> {
+        let kw = hdu.keywords;
+        let extname = kw.string("EXTNAME").map(str::to_string);
+        let at = |msg: String| {
+            Error::Input(format!(
+                "{}: HDU {index}{}: {msg}",
+                path.display(),
+                extname
+                    .as_ref()
+                    .map(|n| format!(" `{n}`"))
+                    .unwrap_or_default()
+            ))
+        };
+        let need = |k: &str| {
+            kw.int(k)
+                .ok_or_else(|| at(format!("mandatory keyword {k} missing or not an integer")))
+        };
+        if need("BITPIX")? != 8 || need("NAXIS")? != 2 || need("GCOUNT")? != 1 {
+            return Err(at(
+                "a binary table needs BITPIX = 8, NAXIS = 2, GCOUNT = 1".into()
+            ));
+        }
+        let row_bytes = need("NAXIS1")? as usize;
+        let rows = need("NAXIS2")? as usize;
+        let tfields = need("TFIELDS")?;
+        if !(0..=999).contains(&tfields) {
+            return Err(at(format!("TFIELDS = {tfields} not in 0..=999")));
+        }
+        let mut columns = Vec::new();
+        let mut offset = 0usize;
+        for n in 1..=tfields as usize {
+            let key = |k: &str| format!("{k}{n}");
+            let tform = kw
+                .string(&key("TFORM"))
+                .ok_or_else(|| at(format!("TFORM{n} missing or not a string")))?
+                .trim()
+                .to_string();
+            let digits = tform.bytes().take_while(u8::is_ascii_digit).count();
+            let repeat = if digits == 0 {
+                1
+            } else {
+                tform[..digits]
+                    .parse::<usize>()
+                    .map_err(|_| at(format!("TFORM{n} = '{tform}': bad repeat count")))?
+            };
+            let kind = tform[digits..]
+                .chars()
+                .next()
+                .and_then(Kind::of)
+                .ok_or_else(|| {
+                    at(format!(
+                        "TFORM{n} = '{tform}': unknown type (expected rT with T one of \
+                         L X B I J K A E D C M P Q)"
+                    ))
+                })?;
+            let width = kind
+                .width(repeat)
+                .ok_or_else(|| at(format!("TFORM{n} = '{tform}': width overflows")))?;
+            let real = |k: &str, default: f64| match kw.get(&key(k)) {
+                None => Ok(default),
+                Some(Value::Real(v)) if v.is_finite() => Ok(*v),
+                Some(Value::Int(v)) => Ok(*v as f64),
+                Some(v) => Err(at(format!("{k}{n} = {v:?} is not a number"))),
+            };
+            let null = match kw.get(&key("TNULL")) {
+                None => None,
+                Some(Value::Int(v)) => Some(*v),
+                Some(v) => return Err(at(format!("TNULL{n} = {v:?} is not an integer"))),
+            };
+            columns.push(Column {
+                number: n,
+                name: kw.string(&key("TTYPE")).unwrap_or("").trim().to_string(),
+                tform,
+                kind,
+                repeat,
+                offset,
+                width,
+                scale: real("TSCAL", 1.0)?,
+                zero: real("TZERO", 0.0)?,
+                null,
+                unit: kw.string(&key("TUNIT")).map(str::to_string),
+            });
+            offset = offset
+                .checked_add(width)
+                .ok_or_else(|| at("row width overflows".into()))?;
+        }
+        if offset != row_bytes {
+            return Err(at(format!(
+                "the TFORMs make rows of {offset} bytes, NAXIS1 = {row_bytes}"
+            )));
+        }
+        Ok(Table {
+            path: path.to_path_buf(),
+            hdu: index,
+            extname,
+            rows,
+            row_bytes,
+            columns,
+            keywords: kw,
+            bytes,
+            data_start: hdu.data_start,
+        })
+    }
+
+    /// "file: HDU k `NAME`", the prefix of errors about this table.
+    pub fn location(&self) -> String {
+        format!(
+            "{}: HDU {}{}",
+            self.path.display(),
+            self.hdu,
+            self.extname
+                .as_ref()
+                .map(|n| format!(" `{n}`"))
+                .unwrap_or_default()
+        )
+    }
+
+    fn err(&self, msg: String) -> Error {
+        Error::Input(format!("{}: {msg}", self.location()))
+    }
+
+    /// The column names, in order.
+    pub fn names(&self) -> Vec<&str> {
+        self.columns.iter().map(|c| c.name.as_str()).collect()
+    }
+
+    /// The first column whose name (case-insensitive) is one of `aliases`, in alias order.
+    pub fn find(&self, aliases: &[&str]) -> Option<&Column> {
+        aliases
+            .iter()
+            .find_map(|a| self.columns.iter().find(|c| c.name.eq_ignore_ascii_case(a)))
+    }
+
+    /// Like [`Table::find`], but a missing column is an error naming it and listing the
+    /// table's columns.
+    pub fn column(&self, aliases: &[&str]) -> Result<&Column> {
+        self.find(aliases).ok_or_else(|| {
+            let also = if aliases.len() > 1 {
+                format!(" (or {})", aliases[1..].join(", "))
+            } else {
+                String::new()
+            };
+            self.err(format!(
+                "no column `{}`{also}; the table has: {}",
+                aliases[0],
+                self.names().join(", ")
+            ))
+        })
+    }
+
+    fn cell(&self, c: &Column, row: usize) -> &[u8] {
+        let s = self.data_start + row * self.row_bytes + c.offset;
+        &self.bytes[s..s + c.width]
+    }
+
+    /// Checks that a column holds one number per row.
+    fn scalar(&self, c: &Column) -> Result<()> {
+        let what = match c.kind {
+            Kind::VarP | Kind::VarQ => {
+                Some("a variable-length array (P/Q, heap data), which this reader does not read")
+            }
+            Kind::Char => Some("text, not a number"),
+            Kind::Logical => Some("logical, not a number"),
+            Kind::Bit => Some("a bit field, not a number"),
+            Kind::Complex | Kind::DoubleComplex => Some("complex, not a real number"),
+            _ => None,
+        };
+        if let Some(w) = what {
+            return Err(self.err(format!("{} is {w}", c.label())));
+        }
+        if c.repeat != 1 {
+            return Err(self.err(format!(
+                "{} has {} elements per row; a scalar column is needed",
+                c.label(),
+                c.repeat
+            )));
+        }
+        Ok(())
+    }
+
+    fn raw(&self, c: &Column, row: usize) -> Raw {
+        let b = self.cell(c, row);
+        match c.kind {
+            Kind::Byte => Raw::I(b[0] as i64),
+            Kind::Short => Raw::I(i16::from_be_bytes([b[0], b[1]]) as i64),
+            Kind::Int => Raw::I(i32::from_be_bytes(b[..4].try_into().unwrap()) as i64),
+            Kind::Long => Raw::I(i64::from_be_bytes(b[..8].try_into().unwrap())),
+            Kind::Float => Raw::F(f32::from_be_bytes(b[..4].try_into().unwrap()) as f64),
+            Kind::Double => Raw::F(f64::from_be_bytes(b[..8].try_into().unwrap())),
+            _ => unreachable!("scalar() admits numeric kinds only"),
+        }
+    }
+
+    /// Physical values of a numeric scalar column (B, I, J, K, E, D): TZERO + TSCAL x stored
+    /// (stored as is when TSCAL = 1, TZERO = 0), NaN for TNULL integers and float nulls.
+    pub fn f64s(&self, c: &Column) -> Result<Vec<f64>> {
+        self.scalar(c)?;
+        Ok((0..self.rows)
+            .map(|r| {
+                let v = match self.raw(c, r) {
+                    Raw::I(i) if Some(i) == c.null => return f64::NAN,
+                    Raw::I(i) => i as f64,
+                    Raw::F(x) => x,
+                };
+                if c.scaled() { c.zero + c.scale * v } else { v }
+            })
+            .collect())
+    }
+
+    /// Integer values of a column: integers (exact with TSCAL = 1 and an integral TZERO, such
+    /// as the unsigned offsets 2^15, 2^31, 2^63), integral reals, logicals (T 1, F 0) or bit
+    /// fields of at most 63 bits (first bit most significant); `None` for nulls.
+    pub fn i64s(&self, c: &Column) -> Result<Vec<Option<i64>>> {
+        if c.kind == Kind::Logical && c.repeat == 1 {
+            return Ok((0..self.rows)
+                .map(|r| match self.cell(c, r)[0] {
+                    b'T' => Some(1),
+                    b'F' => Some(0),
+                    _ => None,
+                })
+                .collect());
+        }
+        if c.kind == Kind::Bit && (1..=63).contains(&c.repeat) {
+            return Ok((0..self.rows)
+                .map(|r| {
+                    let b = self.cell(c, r);
+                    let mut v = 0u64;
+                    for k in 0..c.repeat {
+                        v = (v << 1) | ((b[k / 8] >> (7 - k % 8)) & 1) as u64;
+                    }
+                    Some(v as i64)
+                })
+                .collect());
+        }
+        self.scalar(c)?;
+        let exact = c.kind.is_integer() && c.scale == 1.0 && c.zero.fract() == 0.0;
+        (0..self.rows)
+            .map(|r| {
+                let v = match self.raw(c, r) {
+                    Raw::I(i) if Some(i) == c.null => return Ok(None),
+                    Raw::I(i) if exact => {
+                        let v = i as i128 + c.zero as i128;
+                        return i64::try_from(v).map(Some).map_err(|_| {
+                            self.err(format!("{}, row {}: {v} exceeds 64 bits", c.label(), r + 1))
+                        });
+                    }
+                    Raw::I(i) => c.zero + c.scale * i as f64,
+                    Raw::F(x) if x.is_nan() => return Ok(None),
+                    Raw::F(x) if c.scaled() => c.zero + c.scale * x,
+                    Raw::F(x) => x,
+                };
+                if v.fract() != 0.0 || !(-9.2e18..=9.2e18).contains(&v) {
+                    return Err(self.err(format!(
+                        "{}, row {}: {v} is not an integer",
+                        c.label(),
+                        r + 1
+                    )));
+                }
+                Ok(Some(v as i64))
+            })
+            .collect()
+    }
+
+    /// Text of a column: A (up to the first NUL, trailing blanks removed), or a numeric scalar
+    /// formatted (integers as integers, reals in shortest round-trip form; empty for nulls).
+    pub fn strings(&self, c: &Column) -> Result<Vec<String>> {
+        if c.kind == Kind::Char {
+            return Ok((0..self.rows)
+                .map(|r| {
+                    let b = self.cell(c, r);
+                    let end = b.iter().position(|&x| x == 0).unwrap_or(b.len());
+                    String::from_utf8_lossy(&b[..end]).trim_end().to_string()
+                })
+                .collect());
+        }
+        self.scalar(c)?;
+        if c.kind.is_integer() && !c.scaled() {
+            return Ok(self
+                .i64s(c)?
+                .into_iter()
+                .map(|v| v.map(|i| i.to_string()).unwrap_or_default())
+                .collect());
+        }
+        Ok(self
+            .f64s(c)?
+            .into_iter()
+            .map(|v| {
+                if v.is_nan() {
+                    String::new()
+                } else {
+                    v.to_string()
+                }
+            })
+            .collect())
+    }
+}
+
+/// Points and optional weights.
+pub type Points = (Vec<[f64; 3]>, Option<Vec<f64>>);
+
+/// Cartesian points of a FITS table: columns X_MPC, Y_MPC, Z_MPC (our writer's) or X, Y, Z,
+/// weights from WEIGHT when present. A non-finite coordinate or weight is an error naming the
+/// row (our writer stores NaN positions for galaxies without a distance: read such files as
+/// sky catalogs, which leave those galaxies out).
+pub fn read_points(path: &Path) -> Result<Points> {
+    let t = Table::open(path)?;
+    let cols = match (t.find(&["x_mpc"]), t.find(&["y_mpc"]), t.find(&["z_mpc"])) {
+        (Some(x), Some(y), Some(z)) => [x, y, z],
+        _ => match (t.find(&["x"]), t.find(&["y"]), t.find(&["z"])) {
+            (Some(x), Some(y), Some(z)) => [x, y, z],
+            _ => {
+                let hint = if t.find(RA_COLS).is_some() {
+                    " (it has RA/DEC: read it as a sky catalog, `--format fits`)"
+                } else {
+                    ""
+                };
+                return Err(t.err(format!(
+                    "no Cartesian columns X_MPC, Y_MPC, Z_MPC or X, Y, Z{hint}; the table \
+                     has: {}",
+                    t.names().join(", ")
+                )));
+            }
+        },
+    };
+    let xyz = [t.f64s(cols[0])?, t.f64s(cols[1])?, t.f64s(cols[2])?];
+    let w = t.find(WEIGHT_COLS).map(|c| t.f64s(c)).transpose()?;
+    let mut pts = Vec::with_capacity(t.rows);
+    for r in 0..t.rows {
+        let p = [xyz[0][r], xyz[1][r], xyz[2][r]];
+        if let Some(k) = (0..3).find(|&k| !p[k].is_finite()) {
+            return Err(t.err(format!(
+                "row {}: {} = {} (a point needs finite coordinates)",
+                r + 1,
+                cols[k].name,
+                p[k]
+            )));
+        }
+        if let Some(w) = &w
+            && !w[r].is_finite()
+        {
+            return Err(t.err(format!("row {}: weight = {}", r + 1, w[r])));
+        }
+        pts.push(p);
+    }
+    Ok((pts, w))
+}
+
+/// A finite coordinate of a row, or a malformed-row reason.
+fn finite(v: f64, col: &Column) -> Result<f64, Bad> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(bad(
+            "non-finite number",
+            format!("column `{}` = {v}", col.name),
+        ))
+    }
+}
+
+/// Reads a FITS binary table as a sky catalog: RA, DEC (deg) and Z required (same names and
+/// aliases as the CSV reader, case-insensitive), ID, MAG, WEIGHT, TAG, FLAGS optional; NaN
+/// or null Z and MAG mean unknown. Distances use the read options' cosmology (as every
+/// format); OBS_X/Y/Z, AXES and BAND keywords, when present, set the observer, axes and band.
+pub fn read_catalog(path: &Path, opts: &ReadOptions) -> Result<Catalog> {
+    let t = Table::open(path)?;
+    if t.find(RA_COLS).is_none() && t.find(&["x_mpc", "x"]).is_some() {
+        return Err(t.err(format!(
+            "no RA/DEC columns, only Cartesian ones (read them as points, `--format xyz`); the \
+             table has: {}",
+            t.names().join(", ")
+        )));
+    }
+    let (ra_c, dec_c, z_c) = (t.column(RA_COLS)?, t.column(DEC_COLS)?, t.column(Z_COLS)?);
+    let (ra, dec, z) = (t.f64s(ra_c)?, t.f64s(dec_c)?, t.f64s(z_c)?);
+    let opt = |aliases: &[&str]| {
+        t.find(aliases)
+            .map(|c| t.f64s(c).map(|v| (c, v)))
+            .transpose()
+    };
+    let (mag, weight) = (opt(MAG_COLS)?, opt(WEIGHT_COLS)?);
+    let ints = |aliases: &[&str]| {
+        t.find(aliases)
+            .map(|c| t.i64s(c).map(|v| (c, v)))
+            .transpose()
+    };
+    let (tag, flags) = (ints(TAG_COLS)?, ints(FLAGS_COLS)?);
+    let id = t.find(ID_COLS).map(|c| t.strings(c)).transpose()?;
+
+    let mut cat = Catalog::new(&t.path.display().to_string(), "fits");
+    cat.cosmology = opts.cosmology;
+    cat.m_sun = opts.m_sun;
+    let kw = &t.keywords;
+    cat.band = kw
+        .string("BAND")
+        .filter(|b| !b.is_empty() && *b != "none")
+        .map(str::to_string);
+    if let (Some(x), Some(y), Some(z)) = (kw.real("OBS_X"), kw.real("OBS_Y"), kw.real("OBS_Z")) {
+        cat.observer = [x, y, z];
+    }
+    match kw.string("AXES").map(str::to_ascii_lowercase).as_deref() {
+        Some("galactic") => cat.axes = Axes::Galactic,
+        Some("equatorial") | None => {}
+        Some(other) => {
+            return Err(t.err(format!("AXES = '{other}': expected equatorial or galactic")));
+        }
+    }
+    let mut report = ReadReport::default();
+    for r in 0..t.rows {
+        let parsed = (|| -> Result<Outcome, Bad> {
+            let (ra, dec) = readers::position(finite(ra[r], ra_c)?, finite(dec[r], dec_c)?)?;
+            let z = match z[r] {
+                v if v.is_nan() => None,
+                v => Some(readers::redshift(finite(v, z_c)?)?),
+            };
+            let mag = match &mag {
+                Some((_, m)) if m[r].is_nan() => None,
+                Some((c, m)) => Some(readers::magnitude(finite(m[r], c)?)?),
+                None => None,
+            };
+            let weight = match &weight {
+                Some((c, w)) => finite(w[r], c)?,
+                None => 1.0,
+            };
+            let flags = match &flags {
+                Some((c, f)) => match f[r] {
+                    None => 0,
+                    Some(v) => u32::try_from(v).map_err(|_| {
+                        bad("flags out of range", format!("column `{}` = {v}", c.name))
+                    })?,
+                },
+                None => 0,
+            };
+            Ok(Outcome::Keep(Row {
+                id: id
+                    .as_ref()
+                    .map_or_else(|| (r + 1).to_string(), |v| v[r].clone()),
+                ra,
+                dec,
+                z,
+                mag,
+                weight,
+                tag: tag.as_ref().and_then(|(_, v)| v[r]).unwrap_or(0),
+                flags,
+            }))
+        })();
+        report.lines += 1;
+        readers::record(&mut cat, &mut report, parsed, opts.skip_bad, |b| {
+            t.err(format!(
+                "row {}: {}: {} (format fits; use --skip-bad to count and skip such rows)",
+                r + 1,
+                b.reason,
+                b.detail
+            ))
+        })?;
+    }
+    report.rows = cat.galaxies.len();
+    cat.report = report;
+    Ok(cat)
+}
