@@ -407,34 +407,54 @@ fn reads_a_table_written_by_cfitsio() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// A FITS file written by hand: empty primary, one BINTABLE `T` with the given
-/// (TTYPE, TFORM) columns, `extra` cards, and `data` (rows of `naxis1` bytes).
-fn hand_fits(cols: &[(&str, &str)], naxis1: usize, data: &[u8], extra: &[(&str, &str)]) -> Vec<u8> {
+/// An empty primary HDU, written by hand with the writer's card builder.
+fn primary() -> Vec<u8> {
     let mut p = Header::default();
     p.logical("SIMPLE", true, "");
     p.int("BITPIX", 8, "");
     p.int("NAXIS", 0, "");
+    p.logical("EXTEND", true, "");
+    p.finish()
+}
+
+/// A BINTABLE extension `name` with the given (TTYPE, TFORM) columns, `data` (rows of
+/// `naxis1` bytes), a `heap` after them (PCOUNT) and `extra` (keyword, value) cards.
+fn bintable(
+    name: &str,
+    cols: &[(&str, &str)],
+    naxis1: usize,
+    data: &[u8],
+    heap: &[u8],
+    extra: &[(&str, &str)],
+) -> Vec<u8> {
     let mut h = Header::default();
     h.string("XTENSION", "BINTABLE", "");
     h.int("BITPIX", 8, "");
     h.int("NAXIS", 2, "");
     h.int("NAXIS1", naxis1 as i64, "");
     h.int("NAXIS2", (data.len() / naxis1.max(1)) as i64, "");
-    h.int("PCOUNT", 0, "");
+    h.int("PCOUNT", heap.len() as i64, "");
     h.int("GCOUNT", 1, "");
     h.int("TFIELDS", cols.len() as i64, "");
     for (i, (name, form)) in cols.iter().enumerate() {
         h.string(&format!("TTYPE{}", i + 1), name, "");
         h.string(&format!("TFORM{}", i + 1), form, "");
     }
-    h.string("EXTNAME", "T", "");
+    h.string("EXTNAME", name, "");
     for (k, v) in extra {
         h.value(k, v, "");
     }
-    let mut out = p.finish();
-    out.extend(h.finish());
+    let mut out = h.finish();
     out.extend_from_slice(data);
+    out.extend_from_slice(heap);
     out.resize(out.len().div_ceil(2880) * 2880, 0);
+    out
+}
+
+/// A file with one hand-written table `T` after an empty primary.
+fn hand_fits(cols: &[(&str, &str)], naxis1: usize, data: &[u8], extra: &[(&str, &str)]) -> Vec<u8> {
+    let mut out = primary();
+    out.extend(bintable("T", cols, naxis1, data, &[], extra));
     out
 }
 
@@ -580,6 +600,33 @@ fn bad_files_fail_with_path_hdu_column_and_row() {
     assert!(
         e.contains("AXES = 'sideways': expected equatorial or galactic"),
         "{e}"
+    );
+
+    // A table with a heap (a variable-length column) before the one asked for: its data
+    // are skipped by NAXIS1 x NAXIS2 + PCOUNT; the heap is never read.
+    let mut row = 10.0f64.to_be_bytes().to_vec();
+    row.extend([2i32, 0].iter().flat_map(|v| v.to_be_bytes())); // 2 elements at heap offset 0
+    let heap: Vec<u8> = [1.5f32, 2.5].iter().flat_map(|v| v.to_be_bytes()).collect();
+    let mut two = primary();
+    two.extend(bintable(
+        "VAR",
+        &[("RA", "D"), ("V", "1PE(2)")],
+        16,
+        &row,
+        &heap,
+        &[],
+    ));
+    two.extend(bintable("SKY", &radecz, 24, &good, &[], &[]));
+    let p = write("heap.fits", &two);
+    let t = Table::open(&p).unwrap();
+    assert_eq!((t.hdu, t.extname.as_deref()), (1, Some("VAR")));
+    assert_eq!(t.f64s(t.column(&["ra"]).unwrap()).unwrap(), [10.0]);
+    assert_eq!(t.column(&["v"]).unwrap().kind, Kind::VarP);
+    let sky = PathBuf::from(format!("{}[sky]", p.display()));
+    let c = catalog::read(&sky, Format::Fits, &ReadOptions::default()).unwrap();
+    assert_eq!(
+        c.galaxies.iter().map(|g| g.dec).collect::<Vec<_>>(),
+        [20.0, -40.0]
     );
 
     // Unknown (NaN) redshift in a sky table: kept without a position, like a blank CSV z.
