@@ -24,6 +24,18 @@ fn fixture(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
+/// Writes `FILE.gz` beside `file`, gzip-compressed.
+fn gzip(file: &Path) -> PathBuf {
+    let gz = PathBuf::from(format!("{}.gz", file.display()));
+    let mut enc = flate2::write::GzEncoder::new(
+        std::fs::File::create(&gz).unwrap(),
+        flate2::Compression::fast(),
+    );
+    enc.write_all(&std::fs::read(file).unwrap()).unwrap();
+    enc.finish().unwrap();
+    gz
+}
+
 /// Reads with Format::Fits and returns the error text (panics if the read succeeds).
 fn fits_error(path: &Path) -> String {
     match catalog::read(path, Format::Fits, &ReadOptions::default()) {
@@ -124,13 +136,7 @@ fn own_writer_round_trips_bit_for_bit() {
         ..ReadOptions::default()
     };
     // Gzip-compressed copy (the reader gunzips in memory).
-    let gz = d.join("cat.fits.gz");
-    let mut enc = flate2::write::GzEncoder::new(
-        std::fs::File::create(&gz).unwrap(),
-        flate2::Compression::fast(),
-    );
-    enc.write_all(&std::fs::read(&p).unwrap()).unwrap();
-    enc.finish().unwrap();
+    let gz = gzip(&p);
     for path in [&p, &gz] {
         let back = catalog::read(path, Format::Fits, &opts).unwrap();
         assert_eq!(back.format, "fits");
@@ -639,7 +645,8 @@ fn bad_files_fail_with_path_hdu_column_and_row() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-fn voronet(args: &[&str]) -> serde_json::Value {
+/// Runs the program, which must succeed; returns its standard output.
+fn run_ok(args: &[&str]) -> Vec<u8> {
     let out = Command::new(env!("CARGO_BIN_EXE_voronet"))
         .args(args)
         .output()
@@ -649,7 +656,12 @@ fn voronet(args: &[&str]) -> serde_json::Value {
         "{args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    out.stdout
+}
+
+/// The `--json` output of a successful run.
+fn voronet(args: &[&str]) -> serde_json::Value {
+    serde_json::from_slice(&run_ok(args)).unwrap()
 }
 
 #[test]
@@ -659,22 +671,8 @@ fn correlate_and_paircount_on_fits_equal_csv_and_text() {
     let csv = csv.to_str().unwrap();
     let fits = d.join("sky.fits");
     let fits = fits.to_str().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_voronet"))
-        .args(["catalog", "convert", csv, "--format", "csv", "--out", fits])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let gz = d.join("sky.fits.gz");
-    let mut enc = flate2::write::GzEncoder::new(
-        std::fs::File::create(&gz).unwrap(),
-        flate2::Compression::fast(),
-    );
-    enc.write_all(&std::fs::read(fits).unwrap()).unwrap();
-    enc.finish().unwrap();
+    run_ok(&["catalog", "convert", csv, "--format", "csv", "--out", fits]);
+    let gz = gzip(Path::new(fits));
     let gz = gz.to_str().unwrap();
 
     // Randoms as files: directions only, in CSV and FITS.

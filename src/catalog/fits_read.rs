@@ -215,6 +215,16 @@ struct Hdu {
     data_len: usize,
 }
 
+/// " `NAME`" for an EXTNAME, nothing without one.
+fn named(extname: Option<&str>) -> String {
+    extname.map(|n| format!(" `{n}`")).unwrap_or_default()
+}
+
+/// "file: HDU k `NAME`", the prefix of errors about one HDU.
+fn hdu_label(path: &Path, index: usize, extname: Option<&str>) -> String {
+    format!("{}: HDU {index}{}", path.display(), named(extname))
+}
+
 /// True for names ending in .fits, .fit or .fts, optionally followed by .gz and an `[HDU]`.
 pub fn is_fits_path(path: &Path) -> bool {
     let (p, _) = split_spec(path);
@@ -441,17 +451,13 @@ impl Table {
             if wanted {
                 if kind != "BINTABLE" {
                     return Err(Error::Input(format!(
-                        "{}: HDU {index}{} is {kind}, not a binary table (BINTABLE)",
-                        path.display(),
-                        name.map(|n| format!(" `{n}`")).unwrap_or_default()
+                        "{} is {kind}, not a binary table (BINTABLE)",
+                        hdu_label(path, index, name.as_deref())
                     )));
                 }
                 return Table::decode(bytes, path, index, hdu);
             }
-            seen.push(format!(
-                "{index} {kind}{}",
-                name.map(|n| format!(" `{n}`")).unwrap_or_default()
-            ));
+            seen.push(format!("{index} {kind}{}", named(name.as_deref())));
             start = hdu.data_start + hdu.data_len.div_ceil(BLOCK) * BLOCK;
             // Another HDU follows only if an XTENSION card starts the next block.
             if bytes.len() < start + CARD || &bytes[start..start + 8] != b"XTENSION" {
@@ -475,12 +481,8 @@ impl Table {
         let extname = kw.string("EXTNAME").map(str::to_string);
         let at = |msg: String| {
             Error::Input(format!(
-                "{}: HDU {index}{}: {msg}",
-                path.display(),
-                extname
-                    .as_ref()
-                    .map(|n| format!(" `{n}`"))
-                    .unwrap_or_default()
+                "{}: {msg}",
+                hdu_label(path, index, extname.as_deref())
             ))
         };
         let need = |k: &str| {
@@ -576,15 +578,7 @@ impl Table {
 
     /// "file: HDU k `NAME`", the prefix of errors about this table.
     pub fn location(&self) -> String {
-        format!(
-            "{}: HDU {}{}",
-            self.path.display(),
-            self.hdu,
-            self.extname
-                .as_ref()
-                .map(|n| format!(" `{n}`"))
-                .unwrap_or_default()
-        )
+        hdu_label(&self.path, self.hdu, self.extname.as_deref())
     }
 
     fn err(&self, msg: String) -> Error {

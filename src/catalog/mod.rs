@@ -1,6 +1,7 @@
 //! Galaxy catalogs: the record and catalog types (with their units and cosmology), sky
-//! coordinates, readers for the survey formats the paper uses or we validate on, writers (CSV with
-//! a commented header, FITS binary tables), and the statistics the `catalog` commands report.
+//! coordinates, readers for the survey formats the paper uses or we validate on (and FITS binary
+//! tables, [`fits_read`]), writers (CSV with a commented header, FITS binary tables), and the
+//! statistics the `catalog` commands report.
 //!
 //! Units everywhere: angles in degrees, redshift dimensionless, distances and Cartesian positions
 //! in Mpc (D = c z / H0, Euclidean), apparent magnitudes in the catalog's band, flux in
