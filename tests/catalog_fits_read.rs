@@ -531,6 +531,27 @@ fn bad_files_fail_with_path_hdu_column_and_row() {
     let e = fits_error(&write("xyz.fits", &hand_fits(&xyz, 12, &[0; 12], &[])));
     assert!(e.contains("no RA/DEC columns, only Cartesian ones"), "{e}");
 
+    // Beside X and Y, `Z` is Cartesian, never taken for the redshift.
+    let both = [
+        ("RA", "D"),
+        ("DEC", "D"),
+        ("X", "D"),
+        ("Y", "D"),
+        ("Z", "D"),
+    ];
+    let row = doubles(&[&[1.0, 2.0, 3.0, 4.0, 5.0]]);
+    let e = fits_error(&write("both.fits", &hand_fits(&both, 40, &row, &[])));
+    assert!(
+        e.contains("no column `redshift`, and `Z` is the Cartesian z beside X and Y"),
+        "{e}"
+    );
+    let mut with_z = both.to_vec();
+    with_z.push(("REDSHIFT", "D"));
+    let row = doubles(&[&[1.0, 2.0, 3.0, 4.0, 5.0, 0.04]]);
+    let p = write("both_z.fits", &hand_fits(&with_z, 48, &row, &[]));
+    let c = catalog::read(&p, Format::Fits, &ReadOptions::default()).unwrap();
+    assert_eq!(c.galaxies[0].z, Some(0.04));
+
     // Wrong types: text, variable-length arrays, a TFORM the standard does not have, and
     // TFORMs that disagree with NAXIS1.
     let e = fits_error(&write(

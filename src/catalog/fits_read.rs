@@ -836,7 +836,20 @@ pub fn read_catalog(path: &Path, opts: &ReadOptions) -> Result<Catalog> {
             t.names().join(", ")
         )));
     }
-    let (ra_c, dec_c, z_c) = (t.column(RA_COLS)?, t.column(DEC_COLS)?, t.column(Z_COLS)?);
+    let (ra_c, dec_c) = (t.column(RA_COLS)?, t.column(DEC_COLS)?);
+    // Beside X and Y columns, Z is the Cartesian one: the redshift must then be REDSHIFT.
+    let cartesian = t.find(&["x"]).is_some() && t.find(&["y"]).is_some();
+    let z_c = if cartesian {
+        t.column(&Z_COLS[1..]).map_err(|_| {
+            t.err(format!(
+                "no column `redshift`, and `Z` is the Cartesian z beside X and Y; the table \
+                 has: {}",
+                t.names().join(", ")
+            ))
+        })?
+    } else {
+        t.column(Z_COLS)?
+    };
     let (ra, dec, z) = (t.f64s(ra_c)?, t.f64s(dec_c)?, t.f64s(z_c)?);
     let opt = |aliases: &[&str]| {
         t.find(aliases)
