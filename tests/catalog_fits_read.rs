@@ -738,7 +738,18 @@ fn correlate_and_paircount_on_fits_equal_csv_and_text() {
         assert_eq!(a["bins"], b["bins"], "{data} --format {fmt}");
     }
     let a = run(csv, "csv", rcsv);
-    let b = run(fits, "fits", rfits);
+    // (The data as `--data FILE`, the spelling, here.)
+    let mut args = vec![
+        "correlate",
+        "--data",
+        fits,
+        "--format",
+        "fits",
+        "--randoms",
+        rfits,
+    ];
+    args.extend(common);
+    let b = voronet(&args);
     assert_eq!(a["bins"], b["bins"], "randoms from files");
     assert!(a["bins"][0]["dr"].as_f64().unwrap() > 0.0);
 

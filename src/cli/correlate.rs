@@ -16,8 +16,11 @@ pub struct CorrelateArgs {
     /// --simulate. Files named *.fits, *.fit, *.fts (optionally .gz, optionally with an HDU
     /// `FILE.fits[NAME]`) are FITS tables: points from X_MPC,Y_MPC,Z_MPC or X,Y,Z columns
     /// with format xyz, sky catalogs (RA, DEC, Z) with any catalog format.
-    #[arg(required_unless_present = "simulate")]
+    #[arg(required_unless_present_any = ["simulate", "data_flag"])]
     pub data: Option<PathBuf>,
+    /// The data file as an option (as in paircount), instead of the positional argument.
+    #[arg(long = "data", value_name = "FILE", conflicts_with = "data")]
+    pub data_flag: Option<PathBuf>,
     /// Data format: xyz (Cartesian points), or a catalog format: zcat, csv, fits, 2dfgrs, rc3,
     /// 2mrs-ned (positions from RA, Dec and D = c z / H0).
     #[arg(long, short = 'f', default_value = "xyz")]
@@ -230,7 +233,8 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
         })?;
         (m, format!("simulation {sim}"), res.galaxies.len(), r.len())
     } else {
-        let path = a.data.as_ref().expect("clap requires data");
+        let path = a.data.as_ref().or(a.data_flag.as_ref());
+        let path = path.expect("clap requires data");
         let label = path.display().to_string();
         if a.format == "xyz" {
             let (d, dw) = read_xyz(path)?;
