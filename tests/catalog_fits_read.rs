@@ -519,13 +519,29 @@ fn bad_files_fail_with_path_hdu_column_and_row() {
 
     // A missing required column is named, with the columns the table has.
     let e = fits_error(&write(
-        "noz.fits",
-        &hand_fits(&radecz[..2], 16, &doubles(&[&[1.0, 2.0]]), &[]),
+        "nodec.fits",
+        &hand_fits(&[radecz[0], radecz[2]], 16, &doubles(&[&[1.0, 0.1]]), &[]),
     ));
     assert!(
-        e.contains("noz.fits: HDU 1 `T`: no column `z` (or redshift); the table has: RA, DEC"),
+        e.contains(
+            "nodec.fits: HDU 1 `T`: no column `dec` (or dec_deg, dej2000, de); the table has: RA, Z"
+        ),
         "{e}"
     );
+    // Without a redshift column the catalog is angular (as a CSV without `z`): z unknown.
+    let angular = write(
+        "noz.fits",
+        &hand_fits(
+            &radecz[..2],
+            16,
+            &doubles(&[&[1.0, 2.0], &[3.0, -4.0]]),
+            &[],
+        ),
+    );
+    let c = catalog::read(&angular, Format::Fits, &ReadOptions::default()).unwrap();
+    assert_eq!(c.galaxies.len(), 2);
+    assert!(c.galaxies.iter().all(|g| g.z.is_none()));
+    assert_eq!((c.galaxies[1].ra, c.galaxies[1].dec), (3.0, -4.0));
     // Cartesian-only tables point to `--format xyz` for correlate.
     let xyz = [("X", "E"), ("Y", "E"), ("Z", "E")];
     let e = fits_error(&write("xyz.fits", &hand_fits(&xyz, 12, &[0; 12], &[])));

@@ -823,9 +823,9 @@ fn finite(v: f64, col: &Column) -> Result<f64, Bad> {
     }
 }
 
-/// Reads a FITS binary table as a sky catalog: RA, DEC (deg) and Z required (same names and
-/// aliases as the CSV reader, case-insensitive), ID, MAG, WEIGHT, TAG, FLAGS optional; NaN
-/// or null Z and MAG mean unknown. Distances use the read options' cosmology (as every
+/// Reads a FITS binary table as a sky catalog: RA, DEC (deg) required, Z optional (same names
+/// and aliases as the CSV reader, case-insensitive), ID, MAG, WEIGHT, TAG, FLAGS optional; NaN,
+/// null or absent Z and MAG mean unknown. Distances use the read options' cosmology (as every
 /// format); OBS_X/Y/Z, AXES and BAND keywords, when present, set the observer, axes and band.
 pub fn read_catalog(path: &Path, opts: &ReadOptions) -> Result<Catalog> {
     let t = Table::open(path)?;
@@ -839,18 +839,23 @@ pub fn read_catalog(path: &Path, opts: &ReadOptions) -> Result<Catalog> {
     let (ra_c, dec_c) = (t.column(RA_COLS)?, t.column(DEC_COLS)?);
     // Beside X and Y columns, Z is the Cartesian one: the redshift must then be REDSHIFT.
     let cartesian = t.find(&["x"]).is_some() && t.find(&["y"]).is_some();
+    // Without a redshift column the catalog is angular (as a CSV without one): z unknown.
     let z_c = if cartesian {
-        t.column(&Z_COLS[1..]).map_err(|_| {
+        Some(t.column(&Z_COLS[1..]).map_err(|_| {
             t.err(format!(
                 "no column `redshift`, and `Z` is the Cartesian z beside X and Y; the table \
                  has: {}",
                 t.names().join(", ")
             ))
-        })?
+        })?)
     } else {
-        t.column(Z_COLS)?
+        t.find(Z_COLS)
     };
-    let (ra, dec, z) = (t.f64s(ra_c)?, t.f64s(dec_c)?, t.f64s(z_c)?);
+    let (ra, dec) = (t.f64s(ra_c)?, t.f64s(dec_c)?);
+    let z = match z_c {
+        Some(c) => t.f64s(c)?,
+        None => vec![f64::NAN; t.rows],
+    };
     let opt = |aliases: &[&str]| {
         t.find(aliases)
             .map(|c| t.f64s(c).map(|v| (c, v)))
@@ -887,9 +892,9 @@ pub fn read_catalog(path: &Path, opts: &ReadOptions) -> Result<Catalog> {
     for r in 0..t.rows {
         let parsed = (|| -> Result<Outcome, Bad> {
             let (ra, dec) = readers::position(finite(ra[r], ra_c)?, finite(dec[r], dec_c)?)?;
-            let z = match z[r] {
-                v if v.is_nan() => None,
-                v => Some(readers::redshift(finite(v, z_c)?)?),
+            let z = match (z[r], z_c) {
+                (v, Some(c)) if !v.is_nan() => Some(readers::redshift(finite(v, c)?)?),
+                _ => None,
             };
             let mag = match &mag {
                 Some((_, m)) if m[r].is_nan() => None,
