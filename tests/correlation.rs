@@ -83,7 +83,8 @@ fn auto_and_cross_equal_brute_force_walled_and_periodic() {
 /// inputs aimed at each path of the ranged kernel: the bounding-box range rounding at large
 /// coordinates (1e6 offset: the margin `delta` matters), whole point-cell ranges inside one bin
 /// (counted without distances), ranges spanning many narrow bins (lookup-table fallback),
-/// weights (vectorised masked sums), and exact edge hits on a lattice.
+/// weights (vectorised masked sums), jackknife labels (cells in one region and cells across
+/// two), and exact edge hits on a lattice.
 #[test]
 fn both_kernels_equal_brute_force_on_every_path() {
     let mut far = clustered(600, 4.0, 21);
@@ -123,6 +124,8 @@ fn both_kernels_equal_brute_force_on_every_path() {
     let w: Vec<f64> = (0..far.len())
         .map(|i| 0.5 + (i % 7) as f64 * 0.25)
         .collect();
+    // Jackknife slabs 1 wide in x: cells wholly inside one slab and cells across two.
+    let reg: Vec<u32> = far.iter().map(|p| ((p[0] - 1e6) as u32).min(3)).collect();
     for (what, pts, bins) in &cases {
         for refine in [1, 2, 4] {
             let cfg = Config {
@@ -143,16 +146,25 @@ fn both_kernels_equal_brute_force_on_every_path() {
                     &format!("cross {what} refine {refine} {k:?}"),
                 );
                 if pts.len() == w.len() {
-                    let sw = Sample {
-                        pos: pts,
-                        weights: Some(&w),
-                        regions: None,
-                    };
-                    assert_same(
-                        &count_auto_with(&sw, bins, &cfg, k).unwrap(),
-                        &brute_auto(&sw, bins, &cfg).unwrap(),
-                        &format!("weighted {what} refine {refine} {k:?}"),
-                    );
+                    for (weights, regions) in [
+                        (Some(&w[..]), None),
+                        (None, Some(&reg[..])),
+                        (Some(&w[..]), Some(&reg[..])),
+                    ] {
+                        let sw = Sample {
+                            pos: pts,
+                            weights,
+                            regions,
+                        };
+                        let what = format!(
+                            "{what} refine {refine} {k:?} weights {} regions {}",
+                            weights.is_some(),
+                            regions.is_some()
+                        );
+                        let g = count_auto_with(&sw, bins, &cfg, k).unwrap();
+                        assert_eq!(g.regions, regions.map_or(0, |_| 4), "{what}");
+                        assert_same(&g, &brute_auto(&sw, bins, &cfg).unwrap(), &what);
+                    }
                 }
             }
         }

@@ -681,7 +681,12 @@ struct Sorted {
     start: Vec<usize>,
     /// Per cell: the tight bounding box of its points (min x, y, z, max x, y, z).
     bbox: Vec<[f64; 6]>,
+    /// Per cell: the jackknife region of all its points, or `MIXED` (empty without labels).
+    cell_region: Vec<u32>,
 }
+
+/// A cell whose points lie in more than one jackknife region.
+const MIXED: u32 = u32::MAX;
 
 impl Sorted {
     fn new(grid: &Grid, s: &Sample) -> Sorted {
@@ -741,7 +746,24 @@ impl Sorted {
                 Vec::new()
             },
             start,
+            cell_region: Vec::new(),
         }
+    }
+
+    /// Fills `cell_region` from the labels `r` (all zero when the sample has none).
+    fn label_cells(&mut self) {
+        self.cell_region = self
+            .start
+            .windows(2)
+            .map(|w| {
+                let rs = &self.r[w[0]..w[1]];
+                match rs.first() {
+                    Some(&r0) if rs.iter().all(|&r| r == r0) => r0,
+                    Some(_) => MIXED,
+                    None => 0,
+                }
+            })
+            .collect();
     }
 }
 
@@ -861,11 +883,12 @@ const LANES: usize = 8;
 /// convention's `e_k <= r2`, so the counts are those of [`brute_auto`].
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kernel_ranged<const W: bool, const SH: bool, const V: u8>(
+fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
     bins: &Bins,
     p: [f64; 3],
     sh: [f64; 3],
     wp: f64,
+    rp: u32,
     b: &Sorted,
     cell: usize,
     from: usize,
@@ -876,6 +899,31 @@ fn kernel_ranged<const W: bool, const SH: bool, const V: u8>(
     if from >= to {
         return;
     }
+    // Jackknife labels need one region for the whole cell (then every pair of p with the cell
+    // involves the regions rp and rq); mixed cells go pair by pair.
+    let rq = if J { b.cell_region[cell] } else { 0 };
+    if J && rq == MIXED {
+        if SH {
+            kernel::<W, J, SHIFTED>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
+        } else {
+            kernel::<W, J, PLAIN>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
+        }
+        return;
+    }
+    let nb = bins.len();
+    let add = |h: &mut Hist, k: usize, count: u64, w: f64| {
+        h.counts[k] += count;
+        if W || J {
+            let w = if W { wp * w } else { count as f64 };
+            h.weighted[k] += w;
+            if J {
+                h.involving[rp as usize * nb + k] += w;
+                if rq != rp {
+                    h.involving[rq as usize * nb + k] += w;
+                }
+            }
+        }
+    };
     let bb = &b.bbox[cell];
     let (mut lo2, mut hi2) = (0.0f64, 0.0f64);
     for d in 0..3 {
@@ -893,7 +941,6 @@ fn kernel_ranged<const W: bool, const SH: bool, const V: u8>(
     }
     let lo2 = lo2 * (1.0 - 1e-14);
     let hi2 = hi2 * (1.0 + 1e-14);
-    let nb = bins.len();
     let e = &bins.ext2;
     if lo2 >= e[nb] || hi2 < e[0] {
         return;
@@ -901,19 +948,16 @@ fn kernel_ranged<const W: bool, const SH: bool, const V: u8>(
     let kmin = bins.bin_clamped(lo2);
     let kmax = bins.bin_clamped(hi2).min(nb - 1);
     if kmin == kmax && lo2 >= e[kmin] && hi2 < e[kmin + 1] {
-        h.counts[kmin] += (to - from) as u64;
-        if W {
-            let sw: f64 = b.w[from..to].iter().sum();
-            h.weighted[kmin] += wp * sw;
-        }
+        let sw: f64 = if W { b.w[from..to].iter().sum() } else { 0.0 };
+        add(h, kmin, (to - from) as u64, sw);
         return;
     }
     let ne = kmax + 2 - kmin;
     if ne > MAX_EDGES {
         if SH {
-            kernel::<W, false, SHIFTED>(bins, p, sh, 0.0, wp, 0, b, from..to, h);
+            kernel::<W, J, SHIFTED>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
         } else {
-            kernel::<W, false, PLAIN>(bins, p, sh, 0.0, wp, 0, b, from..to, h);
+            kernel::<W, J, PLAIN>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
         }
         return;
     }
@@ -1001,10 +1045,7 @@ fn kernel_ranged<const W: bool, const SH: bool, const V: u8>(
         base += m;
     }
     for t in 0..ne - 1 {
-        h.counts[kmin + t] += cum[t] - cum[t + 1];
-        if W {
-            h.weighted[kmin + t] += wp * wsum[t];
-        }
+        add(h, kmin + t, cum[t] - cum[t + 1], wsum[t]);
     }
 }
 
@@ -1148,11 +1189,18 @@ fn chunk<const W: bool, const J: bool, const V: u8>(
         if auto {
             for i in s..e {
                 let (p, wp, rp) = pt(i);
-                if J {
-                    kernel::<W, J, PLAIN>(bins, p, z, l, wp, rp, other, i + 1..e, &mut h);
-                } else {
-                    kernel_ranged::<W, false, V>(bins, p, z, wp, other, ci, i + 1, delta, &mut h);
-                }
+                kernel_ranged::<W, J, false, V>(
+                    bins,
+                    p,
+                    z,
+                    wp,
+                    rp,
+                    other,
+                    ci,
+                    i + 1,
+                    delta,
+                    &mut h,
+                );
             }
         }
         for &o in offsets {
@@ -1165,16 +1213,14 @@ fn chunk<const W: bool, const J: bool, const V: u8>(
             }
             for i in s..e {
                 let (p, wp, rp) = pt(i);
-                if !J {
-                    if sh == z {
-                        kernel_ranged::<W, false, V>(bins, p, z, wp, other, cj, s2, delta, &mut h);
-                    } else {
-                        kernel_ranged::<W, true, V>(bins, p, sh, wp, other, cj, s2, delta, &mut h);
-                    }
-                } else if sh == z {
-                    kernel::<W, J, PLAIN>(bins, p, z, l, wp, rp, other, s2..e2, &mut h);
+                if sh == z {
+                    kernel_ranged::<W, J, false, V>(
+                        bins, p, z, wp, rp, other, cj, s2, delta, &mut h,
+                    );
                 } else {
-                    kernel::<W, J, SHIFTED>(bins, p, sh, l, wp, rp, other, s2..e2, &mut h);
+                    kernel_ranged::<W, J, true, V>(
+                        bins, p, sh, wp, rp, other, cj, s2, delta, &mut h,
+                    );
                 }
             }
         }
@@ -1271,8 +1317,11 @@ fn run(
         if weighted && so.w.is_empty() {
             so.w = vec![1.0; so.x.len()];
         }
-        if regions > 0 && so.r.is_empty() {
-            so.r = vec![0; so.x.len()];
+        if regions > 0 {
+            if so.r.is_empty() {
+                so.r = vec![0; so.x.len()];
+            }
+            so.label_cells();
         }
         so
     };
