@@ -681,12 +681,11 @@ struct Sorted {
     start: Vec<usize>,
     /// Per cell: the tight bounding box of its points (min x, y, z, max x, y, z).
     bbox: Vec<[f64; 6]>,
-    /// Per cell: the jackknife region of all its points, or `MIXED` (empty without labels).
-    cell_region: Vec<u32>,
+    /// Jackknife labels: the runs of equal region inside each cell, `(start, region)`, cell c
+    /// owning `runs[cell_runs[c]..cell_runs[c + 1]]` (empty without labels).
+    runs: Vec<(usize, u32)>,
+    cell_runs: Vec<usize>,
 }
-
-/// A cell whose points lie in more than one jackknife region.
-const MIXED: u32 = u32::MAX;
 
 impl Sorted {
     fn new(grid: &Grid, s: &Sample) -> Sorted {
@@ -705,6 +704,13 @@ impl Sorted {
         for (i, &c) in cells.iter().enumerate() {
             order[next[c]] = i;
             next[c] += 1;
+        }
+        // With jackknife labels, each cell's points are grouped by region (stable), so that the
+        // ranged kernel takes one region run at a time.
+        if s.regions.is_some() {
+            for w in start.windows(2) {
+                order[w[0]..w[1]].sort_by_key(|&i| s.region(i));
+            }
         }
         let mut bbox = vec![
             [
@@ -736,7 +742,9 @@ impl Sorted {
             y: coord(1),
             z: coord(2),
             w: if s.weights.is_some() {
-                order.iter().map(|&i| s.weight(i)).collect()
+                let mut w: Vec<f64> = order.iter().map(|&i| s.weight(i)).collect();
+                w.resize(n + LANES, 0.0);
+                w
             } else {
                 Vec::new()
             },
@@ -746,24 +754,35 @@ impl Sorted {
                 Vec::new()
             },
             start,
-            cell_region: Vec::new(),
+            runs: Vec::new(),
+            cell_runs: Vec::new(),
         }
     }
 
-    /// Fills `cell_region` from the labels `r` (all zero when the sample has none).
+    /// Fills the region runs from the labels `r` (all zero when the sample has none).
     fn label_cells(&mut self) {
-        self.cell_region = self
-            .start
-            .windows(2)
-            .map(|w| {
-                let rs = &self.r[w[0]..w[1]];
-                match rs.first() {
-                    Some(&r0) if rs.iter().all(|&r| r == r0) => r0,
-                    Some(_) => MIXED,
-                    None => 0,
+        self.runs.clear();
+        self.cell_runs = Vec::with_capacity(self.start.len());
+        for w in self.start.windows(2) {
+            self.cell_runs.push(self.runs.len());
+            for i in w[0]..w[1] {
+                if i == w[0] || self.r[i] != self.r[i - 1] {
+                    self.runs.push((i, self.r[i]));
                 }
-            })
-            .collect();
+            }
+        }
+        self.cell_runs.push(self.runs.len());
+    }
+
+    /// The region runs of cell c clipped to `from..`: (start, end, region).
+    fn runs_of(&self, c: usize, from: usize) -> impl Iterator<Item = (usize, usize, u32)> + '_ {
+        let rs = &self.runs[self.cell_runs[c]..self.cell_runs[c + 1]];
+        let end = self.start[c + 1];
+        rs.iter().enumerate().filter_map(move |(k, &(s, r))| {
+            let e = rs.get(k + 1).map_or(end, |x| x.0);
+            let s = s.max(from);
+            (s < e).then_some((s, e, r))
+        })
     }
 }
 
@@ -871,8 +890,8 @@ const AVX2: u8 = 1;
 /// Vector group of the ranged kernel (a multiple of 4 and 8 lanes of f64).
 const LANES: usize = 8;
 
-/// Counts the pairs between point p and the points `from..` of cell `cell` of `b` (shifted by
-/// `sh` when SH), unweighted or weighted (W), no jackknife labels.
+/// Counts the pairs between point p (region rp) and the points `from..to` of cell `cell` of `b`
+/// (shifted by `sh` when SH; all in region rq when J), unweighted or weighted (W).
 ///
 /// The separations from p to the cell's tight bounding box give a conservative range of r^2
 /// (widened by `delta` per axis and 1e-14 relative, far above the rounding of either side), so
@@ -891,23 +910,11 @@ fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
     rp: u32,
     b: &Sorted,
     cell: usize,
-    from: usize,
+    (from, to, rq): (usize, usize, u32),
     delta: f64,
     h: &mut Hist,
 ) {
-    let to = b.start[cell + 1];
     if from >= to {
-        return;
-    }
-    // Jackknife labels need one region for the whole cell (then every pair of p with the cell
-    // involves the regions rp and rq); mixed cells go pair by pair.
-    let rq = if J { b.cell_region[cell] } else { 0 };
-    if J && rq == MIXED {
-        if SH {
-            kernel::<W, J, SHIFTED>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
-        } else {
-            kernel::<W, J, PLAIN>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
-        }
         return;
     }
     let nb = bins.len();
@@ -977,9 +984,10 @@ fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
     while base < to {
         let m = (to - base).min(BLOCK);
         #[cfg(target_arch = "x86_64")]
-        if V == AVX2 && !W {
+        if V == AVX2 {
             // SAFETY: V == AVX2 only inside Job::run_avx2, which runs on AVX2 CPUs only; the
-            // coordinate arrays carry LANES padding entries, so whole groups stay in bounds.
+            // coordinate and weight arrays carry LANES padding entries, so whole groups stay
+            // in bounds.
             unsafe {
                 avx2::block::<SH>(
                     b,
@@ -990,7 +998,10 @@ fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
                     &e[kmin + t0..kmin + t1],
                     &mut cum[t0..t1],
                     &mut buf,
-                )
+                );
+                if W {
+                    avx2::weights(b, base, m, &e[kmin..kmin + ne], &mut wsum, &buf);
+                }
             };
             base += m;
             continue;
@@ -1127,6 +1138,76 @@ mod avx2 {
             }
         }
     }
+
+    /// Adds to `wsum[t]` the sum of the weights of the `m` points from `base` whose r^2 in
+    /// `buf` (filled by [`block`], NaN past m) lies in [edges[t], edges[t + 1]), 4 lanes.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn weights(
+        b: &Sorted,
+        base: usize,
+        m: usize,
+        edges: &[f64],
+        wsum: &mut [f64],
+        buf: &[f64; BLOCK],
+    ) {
+        let mp = m.div_ceil(LANES) * LANES;
+        debug_assert!(base + mp <= b.w.len() && mp <= BLOCK);
+        // SAFETY: base + mp <= w.len() (LANES padding entries) and mp <= BLOCK: in bounds.
+        unsafe {
+            let w = b.w.as_ptr().add(base);
+            let r = buf.as_ptr();
+            for (t, ws) in wsum.iter_mut().enumerate().take(edges.len() - 1) {
+                let (ea, eb) = (_mm256_set1_pd(edges[t]), _mm256_set1_pd(edges[t + 1]));
+                let mut acc = _mm256_setzero_pd();
+                let mut k = 0;
+                while k < mp {
+                    let r2 = _mm256_loadu_pd(r.add(k));
+                    let inside = _mm256_and_pd(
+                        _mm256_cmp_pd::<_CMP_GE_OQ>(r2, ea),
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(r2, eb),
+                    );
+                    acc = _mm256_add_pd(acc, _mm256_and_pd(inside, _mm256_loadu_pd(w.add(k))));
+                    k += 4;
+                }
+                let mut lanes = [0.0f64; 4];
+                _mm256_storeu_pd(lanes.as_mut_ptr(), acc);
+                *ws += (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+            }
+        }
+    }
+}
+
+/// [`kernel_ranged`] over the points `from..` of cell `cell`: in one call, or with jackknife
+/// labels one call per region run of the cell.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn ranged<const W: bool, const J: bool, const V: u8>(
+    bins: &Bins,
+    p: [f64; 3],
+    sh: [f64; 3],
+    wp: f64,
+    rp: u32,
+    b: &Sorted,
+    cell: usize,
+    from: usize,
+    delta: f64,
+    h: &mut Hist,
+) {
+    let shifted = sh != [0.0; 3];
+    let mut go = |r: (usize, usize, u32)| {
+        if shifted {
+            kernel_ranged::<W, J, true, V>(bins, p, sh, wp, rp, b, cell, r, delta, h);
+        } else {
+            kernel_ranged::<W, J, false, V>(bins, p, sh, wp, rp, b, cell, r, delta, h);
+        }
+    };
+    if J {
+        for r in b.runs_of(cell, from) {
+            go(r);
+        }
+    } else {
+        go((from, b.start[cell + 1], 0));
+    }
 }
 
 /// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`). `delta` bounds the
@@ -1189,39 +1270,20 @@ fn chunk<const W: bool, const J: bool, const V: u8>(
         if auto {
             for i in s..e {
                 let (p, wp, rp) = pt(i);
-                kernel_ranged::<W, J, false, V>(
-                    bins,
-                    p,
-                    z,
-                    wp,
-                    rp,
-                    other,
-                    ci,
-                    i + 1,
-                    delta,
-                    &mut h,
-                );
+                ranged::<W, J, V>(bins, p, z, wp, rp, other, ci, i + 1, delta, &mut h);
             }
         }
         for &o in offsets {
             let Some((cj, sh)) = grid.neighbour(c3, o) else {
                 continue;
             };
-            let (s2, e2) = (other.start[cj], other.start[cj + 1]);
-            if s2 == e2 {
+            if other.start[cj] == other.start[cj + 1] {
                 continue;
             }
             for i in s..e {
                 let (p, wp, rp) = pt(i);
-                if sh == z {
-                    kernel_ranged::<W, J, false, V>(
-                        bins, p, z, wp, rp, other, cj, s2, delta, &mut h,
-                    );
-                } else {
-                    kernel_ranged::<W, J, true, V>(
-                        bins, p, sh, wp, rp, other, cj, s2, delta, &mut h,
-                    );
-                }
+                let from = other.start[cj];
+                ranged::<W, J, V>(bins, p, sh, wp, rp, other, cj, from, delta, &mut h);
             }
         }
     }
