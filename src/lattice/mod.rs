@@ -13,6 +13,7 @@ pub mod crosscheck;
 pub mod format;
 mod nearest;
 mod raster;
+pub mod sections;
 
 pub use nearest::{Nearest, NearestSeed, naive_nearest};
 pub use raster::{RasterStats, Rasteriser};
