@@ -154,6 +154,11 @@ pub struct RegionLattice {
     /// Points labelled (the region's points and their neighbours).
     pub labelled: u64,
     pub ties: u64,
+    /// Index box [lo, hi] (inclusive) of the region's points and their neighbours, and the
+    /// position in `index` of each of its points (u32::MAX outside the region), x fastest.
+    box_lo: [usize; 3],
+    box_hi: [usize; 3],
+    pos: Vec<u32>,
 }
 
 impl RegionLattice {
@@ -175,9 +180,14 @@ impl RegionLattice {
 
     /// Position in the region's list of the lattice point (i, j, k), if it is inside.
     pub fn find(&self, i: usize, j: usize, k: usize) -> Option<usize> {
-        let p = self.lattice.pixels as u64;
-        let n = (k as u64 * p + j as u64) * p + i as u64;
-        self.index.binary_search(&n).ok()
+        let (l, h) = (self.box_lo, self.box_hi);
+        if i < l[0] || j < l[1] || k < l[2] || i > h[0] || j > h[1] || k > h[2] {
+            return None;
+        }
+        let (nx, ny) = (h[0] - l[0] + 1, h[1] - l[1] + 1);
+        let at = ((k - l[2]) * ny + (j - l[1])) * nx + (i - l[0]);
+        let m = self.pos[at];
+        (m != u32::MAX).then_some(m as usize)
     }
 
     /// Number of face pixels.
@@ -187,7 +197,8 @@ impl RegionLattice {
 }
 
 /// The lattice points within the box [lo, hi] that satisfy `inside`, labelled with their 6
-/// neighbours (only those points are labelled), with the paper's face-pixel flags.
+/// neighbours (only those points are labelled), with the paper's face-pixel flags. Memory:
+/// 8 bytes per lattice point of the box (a dense map of the box).
 pub fn region_lattice(
     ns: &NearestSeed,
     lattice: &super::Lattice,
@@ -197,99 +208,115 @@ pub fn region_lattice(
 ) -> Result<RegionLattice> {
     let p = lattice.pixels;
     let pu = p as u64;
+    let empty = || {
+        Error::Input("the region holds no lattice point: use more pixels or a larger region".into())
+    };
     let ranges: Vec<(usize, usize)> = (0..3)
         .map(|a| lattice.index_range(a, lo[a], hi[a]))
         .collect::<Option<_>>()
-        .unwrap_or_default();
-    let linear = |i: usize, j: usize, k: usize| (k as u64 * pu + j as u64) * pu + i as u64;
-    let index: Vec<u64> = if ranges.len() == 3 {
-        let ((i0, i1), (j0, j1), (k0, k1)) = (ranges[0], ranges[1], ranges[2]);
-        (k0..=k1)
-            .into_par_iter()
-            .flat_map_iter(|k| {
-                let mut v = Vec::new();
-                for j in j0..=j1 {
-                    for i in i0..=i1 {
-                        if inside(lattice.point(i, j, k)) {
-                            v.push(linear(i, j, k));
-                        }
-                    }
-                }
-                v
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    if index.is_empty() {
-        return Err(Error::Input(
-            "the region holds no lattice point: use more pixels or a larger region".into(),
-        ));
-    }
-    // The region's points and their 6 neighbours (inside the lattice), each once.
-    let ijk = |n: u64| {
-        [
-            (n % pu) as usize,
-            ((n / pu) % pu) as usize,
-            (n / (pu * pu)) as usize,
-        ]
-    };
-    let neighbours = |n: u64| {
-        let [i, j, k] = ijk(n);
+        .ok_or_else(empty)?;
+    // The dense box: the range widened by one point for the neighbours.
+    let bl = [0, 1, 2].map(|a| ranges[a].0.saturating_sub(1));
+    let bh = [0, 1, 2].map(|a| (ranges[a].1 + 1).min(p - 1));
+    let (nx, ny, nz) = (bh[0] - bl[0] + 1, bh[1] - bl[1] + 1, bh[2] - bl[2] + 1);
+    let slot = |i: usize, j: usize, k: usize| ((k - bl[2]) * ny + (j - bl[1])) * nx + (i - bl[0]);
+    let ((i0, i1), (j0, j1), (k0, k1)) = (ranges[0], ranges[1], ranges[2]);
+    let inside_flags: Vec<bool> = (0..nx * ny * nz)
+        .into_par_iter()
+        .map(|s| {
+            let (i, j, k) = (bl[0] + s % nx, bl[1] + (s / nx) % ny, bl[2] + s / (nx * ny));
+            (i0..=i1).contains(&i)
+                && (j0..=j1).contains(&j)
+                && (k0..=k1).contains(&k)
+                && inside(lattice.point(i, j, k))
+        })
+        .collect();
+    // Points needed: inside, or a 6-neighbour of an inside point (all within the box).
+    let neighbours = |i: usize, j: usize, k: usize| {
         let mut v = [None; 6];
         if i > 0 {
-            v[0] = Some(n - 1);
+            v[0] = Some((i - 1, j, k));
         }
         if i + 1 < p {
-            v[1] = Some(n + 1);
+            v[1] = Some((i + 1, j, k));
         }
         if j > 0 {
-            v[2] = Some(n - pu);
+            v[2] = Some((i, j - 1, k));
         }
         if j + 1 < p {
-            v[3] = Some(n + pu);
+            v[3] = Some((i, j + 1, k));
         }
         if k > 0 {
-            v[4] = Some(n - pu * pu);
+            v[4] = Some((i, j, k - 1));
         }
         if k + 1 < p {
-            v[5] = Some(n + pu * pu);
+            v[5] = Some((i, j, k + 1));
         }
         v
     };
-    let mut all: Vec<u64> = index
-        .iter()
-        .flat_map(|&n| std::iter::once(n).chain(neighbours(n).into_iter().flatten()))
+    let coords = |s: usize| (bl[0] + s % nx, bl[1] + (s / nx) % ny, bl[2] + s / (nx * ny));
+    let needed: Vec<usize> = (0..nx * ny * nz)
+        .into_par_iter()
+        .filter(|&s| {
+            let (i, j, k) = coords(s);
+            inside_flags[s]
+                || neighbours(i, j, k).into_iter().flatten().any(|(a, b, c)| {
+                    (i0..=i1).contains(&a)
+                        && (j0..=j1).contains(&b)
+                        && (k0..=k1).contains(&c)
+                        && inside_flags[slot(a, b, c)]
+                })
+        })
         .collect();
-    all.par_sort_unstable();
-    all.dedup();
-    let pts: Vec<V3> = all
+    let pts: Vec<V3> = needed
         .iter()
-        .map(|&n| {
-            let [i, j, k] = ijk(n);
+        .map(|&s| {
+            let (i, j, k) = coords(s);
             lattice.point(i, j, k)
         })
         .collect();
-    let (all_labels, ties) = ns.label_points(&pts);
-    let label_of = |n: u64| all_labels[all.binary_search(&n).expect("labelled")];
-    let (labels, face): (Vec<u32>, Vec<bool>) = index
+    let (got, ties) = ns.label_points(&pts);
+    let mut lab = vec![u32::MAX; nx * ny * nz];
+    for (&s, &l) in needed.iter().zip(&got) {
+        lab[s] = l;
+    }
+    let inside_slots: Vec<usize> = (0..nx * ny * nz).filter(|&s| inside_flags[s]).collect();
+    if inside_slots.is_empty() {
+        return Err(empty());
+    }
+    let mut pos = vec![u32::MAX; nx * ny * nz];
+    for (m, &s) in inside_slots.iter().enumerate() {
+        pos[s] = m as u32;
+    }
+    let (labels, face): (Vec<u32>, Vec<bool>) = inside_slots
         .par_iter()
-        .map(|&n| {
-            let l = label_of(n);
-            let f = neighbours(n)
+        .map(|&s| {
+            let (i, j, k) = coords(s);
+            let l = lab[s];
+            let f = neighbours(i, j, k)
                 .into_iter()
                 .flatten()
-                .any(|m| label_of(m) != l);
+                .any(|(a, b, c)| lab[slot(a, b, c)] != l);
             (l, f)
         })
         .unzip();
+    let index = inside_slots
+        .iter()
+        .map(|&s| {
+            let (i, j, k) = coords(s);
+            (k as u64 * pu + j as u64) * pu + i as u64
+        })
+        .collect();
     Ok(RegionLattice {
         lattice: *lattice,
         index,
         labels,
         face,
-        labelled: all.len() as u64,
+        labelled: needed.len() as u64,
         ties,
+        box_lo: bl,
+        box_hi: bh,
+        pos,
     })
 }
 
@@ -612,9 +639,9 @@ pub fn slice_agreement(
         .collect();
     let area: f64 = weights.iter().map(|w| w.0).sum();
     let expected: f64 = weights.iter().map(|(a, sn)| 2.0 * a * sn / (d * d)).sum();
-    // Samples of the exact faces inside the slice on a grid of spacing d/2 in each face's
+    // Samples of the exact faces inside the slice on a grid of one spacing in each face's
     // plane, kept where the whole lattice cube around them lies in the slice.
-    let h = 0.5 * d;
+    let h = d;
     let samples: Vec<V3> = faces
         .par_iter()
         .flat_map_iter(|f| {
@@ -804,4 +831,126 @@ pub fn shell_agreement(
         paper_face_pixels: None,
         paper_within_1: None,
     }
+}
+
+const FACE_COLOR: plotters::style::RGBColor = plotters::style::RGBColor(0, 90, 200);
+
+/// Overlay of the plane lattice on the exact plane cut, in the square of half-width `half`
+/// about `centre`: in-plane face pixels (blue), the paper's extra 6-neighbour face pixels
+/// (orange: faces nearly parallel to the plane) and the exact segments (black).
+pub fn plane_overlay(
+    section: &PlaneSection,
+    lat: &PlaneLattice,
+    centre: [f64; 2],
+    half: f64,
+    title: &str,
+    unit: &str,
+) -> crate::sections::figures::LinesPlot {
+    use crate::sections::figures::{Dots, plane_figure};
+    let mut fig = plane_figure(section, centre, &[], half, title, unit);
+    let m = 1.05 * half;
+    let (mut own, mut extra) = (Vec::new(), Vec::new());
+    for (n, (&f, &fp)) in lat.face.iter().zip(&lat.face_paper).enumerate() {
+        let x = lat.point(n % lat.pixels, n / lat.pixels);
+        if (x[0] - centre[0]).abs() > m || (x[1] - centre[1]).abs() > m {
+            continue;
+        }
+        if f {
+            own.push((x[0], x[1]));
+        } else if fp {
+            extra.push((x[0], x[1]));
+        }
+    }
+    let size = if 2.0 * half / lat.spacing < 150.0 {
+        2
+    } else {
+        1
+    };
+    fig.dots = vec![
+        Dots {
+            label: "face pixels (in-plane 4-neighbours)".into(),
+            points: own,
+            color: FACE_COLOR,
+            size,
+        },
+        Dots {
+            label: "extra face pixels of the paper's 6-neighbour rule".into(),
+            points: extra,
+            color: plotters::style::RGBColor(240, 140, 0),
+            size,
+        },
+    ];
+    fig.line_label = "exact section V_p(2,3)".into();
+    fig
+}
+
+/// Overlay of the slice lattice's face pixels (projected on X-Y) on the exact slice cut, in
+/// the whole slice or in a zoom window ((x0, x1), (y0, y1)).
+pub fn slice_overlay(
+    faces: &[FaceInSlice],
+    s: &Slice,
+    reg: &RegionLattice,
+    zoom: Option<((f64, f64), (f64, f64))>,
+    title: &str,
+    unit: &str,
+) -> crate::sections::figures::LinesPlot {
+    use crate::sections::figures::{Dots, slice_figure};
+    let mut fig = slice_figure(faces, s, title, unit);
+    if let Some(w) = zoom {
+        fig.window = w;
+    }
+    let ((x0, x1), (y0, y1)) = fig.window;
+    let points: Vec<(f64, f64)> = (0..reg.index.len())
+        .filter(|&m| reg.face[m])
+        .map(|m| {
+            let x = reg.point(m);
+            (x[0], x[1])
+        })
+        .filter(|q| q.0 >= x0 && q.0 <= x1 && q.1 >= y0 && q.1 <= y1)
+        .collect();
+    let size = if (x1 - x0) / reg.lattice.spacing < 150.0 {
+        2
+    } else {
+        1
+    };
+    fig.dots = vec![Dots {
+        label: "lattice face pixels in the slice (projected)".into(),
+        points,
+        color: FACE_COLOR,
+        size,
+    }];
+    fig.line_label = "exact boundary of faces ∩ slice".into();
+    fig
+}
+
+/// Hammer-Aitoff map of the shell lattice's face pixels (directions seen from the observer)
+/// over the exact arcs of the sphere section.
+pub fn shell_overlay(
+    arcs: &[Arc],
+    observer: V3,
+    reg: &RegionLattice,
+    title: &str,
+    note: &str,
+) -> crate::plots::sky::SkyMap {
+    let mut map = crate::sections::figures::sphere_map(arcs, title, note, 1.0);
+    for c in &mut map.curves {
+        c.color = plotters::style::RGBColor(0, 0, 0);
+    }
+    let lon_lat = (0..reg.index.len())
+        .filter(|&m| reg.face[m])
+        .map(|m| {
+            let x = sub(reg.point(m), observer);
+            (
+                x[1].atan2(x[0]).to_degrees(),
+                (x[2] / norm(x)).clamp(-1.0, 1.0).asin().to_degrees(),
+            )
+        })
+        .collect();
+    map.points.push(crate::plots::sky::SkyPoints {
+        label: "lattice face pixels in the shell |r - R| <= spacing/2".into(),
+        lon_lat,
+        color: plotters::style::RGBColor(240, 120, 0),
+        size: 1,
+    });
+    map
 }

@@ -105,6 +105,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 
     // Spheres at z = 0.04 and 0.09 (r = c z in km/s).
     let mut sphere_numbers = Vec::new();
+    let mut arcs_04 = Vec::new();
     for (z, key) in [
         (0.04, "sections_aitof_sphere"),
         (0.09, "sections_aitof_sphere_2"),
@@ -130,6 +131,9 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         ]);
         sphere_numbers.push(serde_json::json!({"z": z, "radius": r, "arcs": arcs.len(),
             "total_arc_length": len, "elapsed_s": sphere_s, "ratio_to_theory": ratio}));
+        if z == 0.04 {
+            arcs_04 = arcs;
+        }
     }
     report.para(&format!(
         "Network: {params} (walled seeded cube {:.0} km/s, observer at the centre), seed {}, \
@@ -155,9 +159,11 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         report.output(&format!("{f}.svg"));
         report.para(&format!("![{cap}]({f}.png)"));
     }
+    let lattice = lattice_crosscheck(ctx, report, &net, &ps, &faces, &sl, &arcs_04, &params)?;
     report.numbers.insert(
         "sections".into(),
         serde_json::json!({
+            "lattice": lattice,
             "seeds": n, "tessellate_s": tess_s,
             "plane": {"segments": ps.network().count(), "section_cells": ps.cells.len(),
                 "total_length": ps.total_length(), "elapsed_s": plane_s,
@@ -169,4 +175,173 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         }),
     );
     Ok(())
+}
+
+/// The lattice ("pixel") versions of the plane cut, the slice and the sphere at z = 0.04 at the
+/// paper's resolution (pixels = 600 over the analysis cube; 150 when quick), overlaid on the
+/// exact sections, with the agreement table (docs/sections.md, "Lattice cross-check").
+#[allow(clippy::too_many_arguments)]
+fn lattice_crosscheck(
+    ctx: &PaperContext,
+    report: &mut Report,
+    net: &super::PaperNetwork,
+    ps: &plane::PlaneSection,
+    faces: &[crate::sections::slice::FaceInSlice],
+    sl: &Slice,
+    arcs: &[sphere::Arc],
+    params: &str,
+) -> Result<serde_json::Value> {
+    use crate::lattice::{Lattice, NearestSeed, sections as ls};
+    let pixels = if ctx.quick { 150 } else { 600 };
+    let t = &net.tessellation;
+    let analysis = net.preset.analysis_box()?;
+    let lat = Lattice::over(&analysis, pixels)?;
+    lat.check_inside(&net.domain)?;
+    let half = 0.5 * net.preset.side;
+    let r = C_KMS * 0.04;
+    let t0 = std::time::Instant::now();
+    let ns = NearestSeed::new(&net.seeds, lat)?;
+    let tree_s = t0.elapsed().as_secs_f64();
+    let secs = |t0: std::time::Instant| t0.elapsed().as_secs_f64();
+    let t0 = std::time::Instant::now();
+    let pl = ls::plane_lattice(&ns, 0.0, [-half, -half], net.preset.side, pixels)?;
+    let plane_a = ls::plane_agreement(t, ps, &pl);
+    let plane_s = secs(t0);
+    let t0 = std::time::Instant::now();
+    let sreg = ls::slice_lattice(&ns, &lat, sl)?;
+    let slice_a = ls::slice_agreement(t, faces, sl, &sreg);
+    let slice_s = secs(t0);
+    let t0 = std::time::Instant::now();
+    let hreg = ls::shell_lattice(&ns, &lat, [0.0; 3], r)?;
+    let shell_a = ls::shell_agreement(t, arcs, [0.0; 3], r, &hreg);
+    let shell_s = secs(t0);
+    let spacing = lat.spacing;
+    let zoom = 12_000.0;
+    let fig = ls::plane_overlay(
+        ps,
+        &pl,
+        [0.0, 0.0],
+        zoom,
+        &format!(
+            "Plane Z = 0: lattice ({pixels} pixels, spacing {spacing:.0} km/s) vs exact; {params}"
+        ),
+        "km/s",
+    );
+    let (fw, fh) = crate::sections::figures::size_for(fig.window, 1000);
+    plots::save(&fig, &ctx.path("sections_lattice_plane"), fw, fh)?;
+    for (zoom, key) in [
+        (None, "sections_lattice_slice"),
+        (
+            Some(((0.45 * half, 0.65 * half), (-0.1 * half, 0.1 * half))),
+            "sections_lattice_slice_zoom",
+        ),
+    ] {
+        let fig = ls::slice_overlay(
+            faces,
+            sl,
+            &sreg,
+            zoom,
+            &format!("Slice 2 x 75° x 3°: lattice ({pixels} pixels) vs exact; {params}"),
+            "km/s",
+        );
+        let (fw, fh) = crate::sections::figures::size_for(fig.window, 1000);
+        plots::save(&fig, &ctx.path(key), fw, fh)?;
+    }
+    let map = ls::shell_overlay(
+        arcs,
+        [0.0; 3],
+        &hreg,
+        &format!(
+            "Sphere z = 0.04 (r = {r:.0} km/s): lattice ({pixels} pixels) vs exact arcs; {params}"
+        ),
+        &format!(
+            "{} arcs (black), {} face pixels (orange).",
+            arcs.len(),
+            shell_a.face_pixels
+        ),
+    );
+    plots::save(&map, &ctx.path("sections_lattice_sphere"), 1200, 700)?;
+    let pct = |v: &[[f64; 2]], d: f64| {
+        v.iter()
+            .find(|x| (x[0] - d).abs() < 1e-12)
+            .map_or("-".into(), |x| format!("{:.2}%", 100.0 * x[1]))
+    };
+    let rows: Vec<Vec<String>> = [
+        (&plane_a, plane_s),
+        (&slice_a, slice_s),
+        (&shell_a, shell_s),
+    ]
+    .iter()
+    .map(|(a, s)| {
+        vec![
+            a.section.to_string(),
+            format!("{:.2}", s),
+            format!("{}", a.labelled),
+            format!("{}", a.face_pixels),
+            format!("{:.4}", a.density_ratio),
+            format!("{:.3}", a.dist_max),
+            pct(&a.within, 1.0),
+            pct(&a.covered, std::f64::consts::FRAC_1_SQRT_2),
+            pct(&a.covered, ls::RADII[3]),
+            format!("{}", a.label_disagreements),
+        ]
+    })
+    .collect();
+    report.para(&format!(
+        "Lattice cross-check (issue 4 item 4) at pixels = {pixels} over the analysis cube (spacing \
+         {spacing:.1} km/s; kd-tree built in {tree_s:.2} s): the plane Z = 0 on a {pixels} x {pixels} \
+         grid (face pixel: an in-plane neighbour has another label), the lattice points of the \
+         slice, and those of the shell |r - R| <= spacing/2 at z = 0.04 (face pixel: one of the 6 \
+         neighbours has another label). Columns: labelled points, face pixels, face pixels over \
+         their first-order expectation (2 |n|_inf x length / spacing, or x area / spacing^2), \
+         largest distance of a face pixel to the exact section of its cell (spacings; proven <= 1 \
+         for plane and slice), face pixels within one spacing, exact section within 1/sqrt(2) and \
+         sqrt(3) spacings of a face pixel (proven 100% at 1/sqrt(2) for the plane and at sqrt(3) \
+         for the slice, where the sample's lattice cube lies in the slice), and lattice points \
+         outside the exact cell of their label. The paper's 6-neighbour rule on the plane gives {} \
+         face pixels, {:.1}% of them within one spacing of the section (the rest belong to faces \
+         nearly parallel to the plane). Theory: docs/sections.md.",
+        plane_a.paper_face_pixels.unwrap_or(0),
+        100.0 * plane_a.paper_within_1.unwrap_or(0.0)
+    ));
+    report.table(
+        &[
+            "section",
+            "time (s)",
+            "labelled",
+            "face pixels",
+            "count / expected",
+            "max dist",
+            "within 1",
+            "covered 1/sqrt2",
+            "covered sqrt3",
+            "label errors",
+        ],
+        &rows,
+    );
+    for (f, cap) in [
+        (
+            "sections_lattice_plane",
+            "plane cut, lattice vs exact (zoom)",
+        ),
+        ("sections_lattice_slice", "slice, lattice vs exact"),
+        (
+            "sections_lattice_slice_zoom",
+            "slice, lattice vs exact (zoom)",
+        ),
+        (
+            "sections_lattice_sphere",
+            "sphere z = 0.04, lattice vs exact",
+        ),
+    ] {
+        report.output(&format!("{f}.png"));
+        report.output(&format!("{f}.svg"));
+        report.para(&format!("![{cap}]({f}.png)"));
+    }
+    Ok(serde_json::json!({
+        "pixels": pixels, "spacing": spacing, "tree_s": tree_s,
+        "plane": plane_a, "plane_s": plane_s,
+        "slice": slice_a, "slice_s": slice_s,
+        "sphere_z0.04": shell_a, "sphere_s": shell_s,
+    }))
 }

@@ -19,6 +19,20 @@ pub struct LinesPlot {
     /// Outlines of the region (strip edges, distance arcs), drawn in grey.
     pub outlines: Vec<Vec<(f64, f64)>>,
     pub color: RGBColor,
+    /// Points drawn under the lines (e.g. lattice face pixels), each set with a legend entry.
+    pub dots: Vec<Dots>,
+    /// Legend entry of the lines (drawn only when there are dots).
+    pub line_label: String,
+}
+
+/// A set of points of a [`LinesPlot`].
+#[derive(Debug, Clone)]
+pub struct Dots {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    /// Marker radius in pixels (1: single pixels).
+    pub size: u32,
 }
 
 impl Plot for LinesPlot {
@@ -48,9 +62,39 @@ impl Plot for LinesPlot {
                 .draw_series(LineSeries::new(o.clone(), grey.stroke_width(1)))
                 .map_err(|e| e.to_string())?;
         }
-        for l in &self.lines {
-            chart
+        for d in &self.dots {
+            let (c, r) = (d.color, d.size);
+            let a = if r <= 1 {
+                chart
+                    .draw_series(d.points.iter().map(|&p| Pixel::new(p, c.filled())))
+                    .map_err(|e| e.to_string())?
+            } else {
+                chart
+                    .draw_series(d.points.iter().map(|&p| Circle::new(p, r, c.filled())))
+                    .map_err(|e| e.to_string())?
+            };
+            a.label(d.label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+        }
+        for (k, l) in self.lines.iter().enumerate() {
+            let a = chart
                 .draw_series(LineSeries::new(l.clone(), self.color.stroke_width(1)))
+                .map_err(|e| e.to_string())?;
+            if k == 0 && !self.dots.is_empty() {
+                let c = self.color;
+                a.label(self.line_label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            }
+        }
+        if !self.dots.is_empty() {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FONT, 15))
+                .draw()
                 .map_err(|e| e.to_string())?;
         }
         Ok(())
@@ -148,6 +192,8 @@ pub fn plane_figure(
             strip_outlines(observer, strips, r_max)
         },
         color: RGBColor(0, 0, 0),
+        dots: Vec::new(),
+        line_label: String::new(),
     }
 }
 
@@ -179,5 +225,7 @@ pub fn slice_figure(
         lines,
         outlines: strip_outlines([o[0], o[1]], &slice.strips, slice.r_max),
         color: RGBColor(0, 0, 0),
+        dots: Vec::new(),
+        line_label: String::new(),
     }
 }
