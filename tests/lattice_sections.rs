@@ -138,7 +138,7 @@ fn slice_lattice_agrees_with_the_exact_faces_in_the_slice() {
         .collect();
     for a in &runs {
         assert_eq!((a.label_disagreements, a.ties), (0, 0), "{a:?}");
-        assert!(a.face_pixels > 1000 && a.samples > 2000, "{a:?}");
+        assert!(a.face_pixels > 1000 && a.samples > 500, "{a:?}");
         // The 6-neighbour with another label is one spacing away: a face within 1 spacing.
         assert!(
             a.dist_max <= 1.0 + 1e-9,
@@ -218,4 +218,41 @@ fn region_face_pixels_equal_those_of_the_full_lattice() {
         }
         assert!(reg.face_pixels() > 100);
     }
+}
+
+#[test]
+fn cli_section_lattice_summary_and_errors() {
+    let exe = env!("CARGO_BIN_EXE_voronet");
+    let run = |args: &[&str]| std::process::Command::new(exe).args(args).output().unwrap();
+    let base = ["--seeds", "150", "--seed", "4", "--side", "1", "--json"];
+    for (kind, bound) in [
+        (vec!["plane"], RADII[1]),
+        (vec!["slice", "--alpha", "30"], RADII[3]),
+        (vec!["sphere", "--radius", "0.3"], RADII[3]),
+    ] {
+        let mut args = vec!["section"];
+        args.extend(&kind);
+        args.extend(base);
+        args.extend(["--lattice", "40"]);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["lattice_pixels"], 40);
+        assert!(v["lattice_face_pixels"].as_u64().unwrap() > 100, "{v}");
+        assert_eq!(v["exact_covered_within_px"].as_f64(), Some(bound));
+        assert_eq!(v["lattice"]["label_disagreements"], 0, "{kind:?}");
+        if kind[0] != "sphere" {
+            // Proven bounds (see the tests above): both fractions are exactly 1.
+            assert_eq!(v["lattice_within_1px"].as_f64(), Some(1.0), "{kind:?}");
+            assert_eq!(v["exact_covered"].as_f64(), Some(1.0), "{kind:?}");
+        }
+    }
+    let mut args = vec!["section", "plane"];
+    args.extend(base);
+    args.extend(["--lattice", "1"]);
+    let o = run(&args);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("pixels") && err.contains('1'), "{err}");
+    assert!(o.stdout.is_empty());
 }

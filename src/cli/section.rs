@@ -5,10 +5,35 @@
 
 use super::common::{SeedArgs, progress_bar};
 use std::path::PathBuf;
+use voronet::lattice as ls;
 use voronet::photometry::flux::C_KMS;
 use voronet::presets::NetworkPreset;
 use voronet::sections::{self, plane, slice::Slice, sphere};
 use voronet::tessellate::{Domain, Options, Tessellation};
+
+/// Adds the lattice agreement to the summary: the whole record under `lattice`, plus the
+/// headline keys (face pixels within one spacing of the exact section; exact section within
+/// the proven bound of a face pixel: 1/sqrt(2) spacing for the plane, sqrt(3) in 3D).
+fn put_lattice(
+    out: &mut serde_json::Value,
+    ag: &ls::sections::Agreement,
+    pixels: usize,
+    t0: std::time::Instant,
+) {
+    let bound = if ag.section == "plane" {
+        ls::sections::RADII[1]
+    } else {
+        ls::sections::RADII[3]
+    };
+    let frac = |v: &[[f64; 2]], d: f64| v.iter().find(|x| x[0] == d).map(|x| x[1]);
+    out["lattice_pixels"] = pixels.into();
+    out["lattice_face_pixels"] = ag.face_pixels.into();
+    out["lattice_within_1px"] = frac(&ag.within, 1.0).into();
+    out["exact_covered"] = frac(&ag.covered, bound).into();
+    out["exact_covered_within_px"] = bound.into();
+    out["lattice_s"] = t0.elapsed().as_secs_f64().into();
+    out["lattice"] = serde_json::to_value(ag).unwrap_or_default();
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Kind {
@@ -70,6 +95,11 @@ pub struct SectionArgs {
     /// Print one JSON summary object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Also compute the section by the lattice method (PIXELS^3 points over the analysis cube;
+    /// the plane on a PIXELS^2 grid) and add the agreement to the summary (`lattice`); with
+    /// --figure, also writes STEM_lattice.png/svg (lattice over exact).
+    #[arg(long, value_name = "PIXELS")]
+    pub lattice: Option<usize>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -107,6 +137,26 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
         voronet::output::check_writable(&stem.with_extension("png"))?;
     }
     let (domain, seeds, obs, half, unit) = network(&a)?;
+    // The lattice's cube: the preset's analysis cube, else the whole (walled) box.
+    let lattice = match a.lattice {
+        Some(px) => {
+            let cube = match a.preset {
+                Some(Preset::Paper) => NetworkPreset::PAPER.analysis_box()?,
+                None => domain,
+            };
+            let lat = voronet::lattice::Lattice::over(&cube, px)?;
+            lat.check_inside(&domain)?;
+            Some(lat)
+        }
+        None => None,
+    };
+    let lattice_stem = figure.as_ref().map(|f| {
+        let s = f.with_extension("");
+        PathBuf::from(format!("{}_lattice.x", s.display()))
+    });
+    if let (Some(_), Some(stem)) = (&lattice, &lattice_stem) {
+        voronet::output::check_writable(&stem.with_extension("png"))?;
+    }
     let radius = match (a.radius, a.z) {
         (Some(r), _) => Some(r),
         (None, Some(z)) => {
@@ -223,6 +273,33 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 let (w, h) = sections::figures::size_for(fig.window, 1000);
                 voronet::plots::save(&fig, stem, w, h)?;
             }
+            if let Some(lat) = &lattice {
+                let t1 = std::time::Instant::now();
+                let ns = ls::NearestSeed::new(&seeds, *lat)?;
+                let side = lat.hi()[0] - lat.lo[0];
+                let pl = pool.install(|| {
+                    ls::sections::plane_lattice(&ns, z, [lat.lo[0], lat.lo[1]], side, lat.pixels)
+                })?;
+                let ag = pool.install(|| ls::sections::plane_agreement(&t, &s, &pl));
+                put_lattice(&mut out, &ag, lat.pixels, t1);
+                if let Some(stem) = &lattice_stem {
+                    let c = [lat.lo[0] + 0.5 * side, lat.lo[1] + 0.5 * side];
+                    let fig = ls::sections::plane_overlay(
+                        &s,
+                        &pl,
+                        c,
+                        0.5 * side,
+                        &format!(
+                            "Plane z = {z}: lattice {} pixels vs exact ({} seeds)",
+                            lat.pixels,
+                            seeds.len()
+                        ),
+                        &unit,
+                    );
+                    let (w, h) = sections::figures::size_for(fig.window, 1000);
+                    voronet::plots::save(&fig, stem, w, h)?;
+                }
+            }
         }
         Kind::Slice => {
             let sl = Slice {
@@ -292,6 +369,29 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 let (w, h) = sections::figures::size_for(fig.window, 1000);
                 voronet::plots::save(&fig, stem, w, h)?;
             }
+            if let Some(lat) = &lattice {
+                let t1 = std::time::Instant::now();
+                let ns = ls::NearestSeed::new(&seeds, *lat)?;
+                let reg = pool.install(|| ls::sections::slice_lattice(&ns, lat, &sl))?;
+                let ag = pool.install(|| ls::sections::slice_agreement(&t, &faces, &sl, &reg));
+                put_lattice(&mut out, &ag, lat.pixels, t1);
+                if let Some(stem) = &lattice_stem {
+                    let fig = ls::sections::slice_overlay(
+                        &faces,
+                        &sl,
+                        &reg,
+                        None,
+                        &format!(
+                            "Slice: lattice {} pixels vs exact ({} seeds)",
+                            lat.pixels,
+                            seeds.len()
+                        ),
+                        &unit,
+                    );
+                    let (w, h) = sections::figures::size_for(fig.window, 1000);
+                    voronet::plots::save(&fig, stem, w, h)?;
+                }
+            }
         }
         Kind::Sphere => {
             let Some(r) = radius else {
@@ -351,6 +451,26 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 };
                 let map = sections::figures::sphere_map(&arcs, &title, "", 1.0);
                 voronet::plots::save(&map, stem, 1200, 700)?;
+            }
+            if let Some(lat) = &lattice {
+                let t1 = std::time::Instant::now();
+                let ns = ls::NearestSeed::new(&seeds, *lat)?;
+                let reg = pool.install(|| ls::sections::shell_lattice(&ns, lat, obs, r))?;
+                let ag = pool.install(|| ls::sections::shell_agreement(&t, &arcs, obs, r, &reg));
+                put_lattice(&mut out, &ag, lat.pixels, t1);
+                if let Some(stem) = &lattice_stem {
+                    let map = ls::sections::shell_overlay(
+                        &arcs,
+                        obs,
+                        &reg,
+                        &format!(
+                            "Sphere r = {r:.0} {unit}: lattice {} pixels vs exact",
+                            lat.pixels
+                        ),
+                        "",
+                    );
+                    voronet::plots::save(&map, stem, 1200, 700)?;
+                }
             }
         }
     }
