@@ -9,7 +9,7 @@
 //! Hook for the lattice method (issue 4, item 4): [`slice::Slice::contains`],
 //! [`sphere::in_shell`] and [`plane::near_plane`] are the membership predicates a labelled set
 //! of sample points (face pixels) is filtered with, so lattice and analytic sections are cut by
-//! the same regions.
+//! the same regions; `crate::lattice::sections` makes that comparison.
 
 pub mod figures;
 pub mod plane;
