@@ -363,6 +363,47 @@ pub struct Agreement {
     pub paper_within_1: Option<f64>,
 }
 
+/// Inputs of an [`Agreement`] besides the distances.
+struct Parts {
+    section: &'static str,
+    spacing: f64,
+    points: u64,
+    labelled: u64,
+    ties: u64,
+    label_disagreements: u64,
+    within_predicted: Option<Vec<[f64; 2]>>,
+    exact_measure: f64,
+    expected_face_pixels: f64,
+}
+
+impl Parts {
+    /// The record from the face pixels' distances to the section and the exact samples'
+    /// distances to the face pixels (both in spacings).
+    fn finish(self, dist: &[f64], near: &[f64]) -> Agreement {
+        let face_pixels = dist.len() as u64;
+        Agreement {
+            section: self.section,
+            spacing: self.spacing,
+            points: self.points,
+            labelled: self.labelled,
+            ties: self.ties,
+            face_pixels,
+            label_disagreements: self.label_disagreements,
+            dist_max: dist.iter().copied().fold(0.0, f64::max),
+            within: fractions(dist),
+            within_predicted: self.within_predicted,
+            exact_measure: self.exact_measure,
+            expected_face_pixels: self.expected_face_pixels,
+            density_ratio: face_pixels as f64 / self.expected_face_pixels,
+            samples: near.len() as u64,
+            covered: fractions(near),
+            covered_max: near.iter().copied().fold(0.0, f64::max),
+            paper_face_pixels: None,
+            paper_within_1: None,
+        }
+    }
+}
+
 /// Fractions of `dist` (in spacings) within each of [`RADII`].
 fn fractions(dist: &[f64]) -> Vec<[f64; 2]> {
     let n = dist.len().max(1) as f64;
@@ -527,29 +568,22 @@ pub fn plane_agreement(t: &Tessellation, section: &PlaneSection, lat: &PlaneLatt
         })
         .collect();
     let points: Vec<V3> = (0..p * p).map(|m| lat.point(m % p, m / p)).collect();
-    let face_pixels = dist.len() as u64;
-    Agreement {
+    let mut a = Parts {
         section: "plane",
         spacing: d,
         points: (p * p) as u64,
         labelled: 3 * (p * p) as u64,
         ties: lat.ties,
-        face_pixels,
         label_disagreements: label_disagreements(t, &points, &lat.labels),
-        dist_max: dist.iter().copied().fold(0.0, f64::max),
-        within: fractions(&dist),
         within_predicted: Some(predicted(&weights)),
         exact_measure: length,
         expected_face_pixels: expected,
-        density_ratio: face_pixels as f64 / expected,
-        samples: near.len() as u64,
-        covered: fractions(&near),
-        covered_max: near.iter().copied().fold(0.0, f64::max),
-        paper_face_pixels: Some(paper.len() as u64),
-        paper_within_1: Some(
-            paper.iter().filter(|&&x| x <= 1.0).count() as f64 / paper.len().max(1) as f64,
-        ),
     }
+    .finish(&dist, &near);
+    a.paper_face_pixels = Some(paper.len() as u64);
+    a.paper_within_1 =
+        Some(paper.iter().filter(|&&x| x <= 1.0).count() as f64 / paper.len().max(1) as f64);
+    a
 }
 
 /// Distances (in spacings) from each exact sample point to the nearest face pixel of a region
@@ -687,27 +721,18 @@ pub fn slice_agreement(
         })
         .collect();
     let near = region_coverage(reg, &samples);
-    let face_pixels = dist.len() as u64;
-    Agreement {
+    Parts {
         section: "slice",
         spacing: d,
         points: m_all as u64,
         labelled: reg.labelled,
         ties: reg.ties,
-        face_pixels,
         label_disagreements: label_disagreements(t, &points, &reg.labels),
-        dist_max: dist.iter().copied().fold(0.0, f64::max),
-        within: fractions(&dist),
         within_predicted: Some(predicted(&weights)),
         exact_measure: area,
         expected_face_pixels: expected,
-        density_ratio: face_pixels as f64 / expected,
-        samples: samples.len() as u64,
-        covered: fractions(&near),
-        covered_max: near.iter().copied().fold(0.0, f64::max),
-        paper_face_pixels: None,
-        paper_within_1: None,
     }
+    .finish(&dist, &near)
 }
 
 /// The lattice points of the spherical shell |r - R| <= spacing/2 about `observer`, labelled.
@@ -810,27 +835,18 @@ pub fn shell_agreement(
         })
         .collect();
     let near = region_coverage(reg, &samples);
-    let face_pixels = dist.len() as u64;
-    Agreement {
+    Parts {
         section: "sphere",
         spacing: d,
         points: m_all as u64,
         labelled: reg.labelled,
         ties: reg.ties,
-        face_pixels,
         label_disagreements: label_disagreements(t, &points, &reg.labels),
-        dist_max: dist.iter().copied().fold(0.0, f64::max),
-        within: fractions(&dist),
         within_predicted: None,
         exact_measure: length,
         expected_face_pixels: expected,
-        density_ratio: face_pixels as f64 / expected,
-        samples: samples.len() as u64,
-        covered: fractions(&near),
-        covered_max: near.iter().copied().fold(0.0, f64::max),
-        paper_face_pixels: None,
-        paper_within_1: None,
     }
+    .finish(&dist, &near)
 }
 
 const FACE_COLOR: plotters::style::RGBColor = plotters::style::RGBColor(0, 90, 200);
