@@ -33,7 +33,7 @@ const Z0: f64 = 0.0123;
 fn plane_run(ad: &Domain, ns: &NearestSeed, t: &Tessellation, px: usize) -> Agreement {
     let ps = plane::plane_section(t, Z0).unwrap();
     let pl = ls::plane_lattice(ns, Z0, [ad.lo[0], ad.lo[1]], 1.0, px).unwrap();
-    ls::plane_agreement(t, &ps, &pl)
+    ls::plane_agreement(t, &ps, &pl).unwrap()
 }
 
 #[test]
@@ -66,6 +66,10 @@ fn plane_labels_are_the_nearest_seeds_and_the_exact_cells() {
     assert_eq!(checked, 3600);
     let a = plane_run(&ad, &ns, &t, 60);
     assert_eq!((a.label_disagreements, a.ties), (0, 0), "{a:?}");
+    // A lattice plane and a section at different heights are refused.
+    let other = plane::plane_section(&t, Z0 + 0.1).unwrap();
+    let e = ls::plane_agreement(&t, &other, &pl).unwrap_err().to_string();
+    assert!(e.contains("section's plane"), "{e}");
 }
 
 #[test]

@@ -280,7 +280,7 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 let pl = pool.install(|| {
                     ls::sections::plane_lattice(&ns, z, [lat.lo[0], lat.lo[1]], side, lat.pixels)
                 })?;
-                let ag = pool.install(|| ls::sections::plane_agreement(&t, &s, &pl));
+                let ag = pool.install(|| ls::sections::plane_agreement(&t, &s, &pl))?;
                 put_lattice(&mut out, &ag, lat.pixels, t1);
                 if let Some(stem) = &lattice_stem {
                     let c = [lat.lo[0] + 0.5 * side, lat.lo[1] + 0.5 * side];

@@ -485,8 +485,22 @@ fn by_cell(t: &Tessellation, faces: impl Iterator<Item = u32>) -> Vec<Vec<u32>> 
 }
 
 /// Agreement of the plane lattice with the exact plane section (walled tessellation of the
-/// same seeds; the section at the lattice's z).
-pub fn plane_agreement(t: &Tessellation, section: &PlaneSection, lat: &PlaneLattice) -> Agreement {
+/// same seeds; the section must be at the lattice's z).
+pub fn plane_agreement(
+    t: &Tessellation,
+    section: &PlaneSection,
+    lat: &PlaneLattice,
+) -> Result<Agreement> {
+    if section.z != lat.z {
+        return Err(Error::param(
+            "z",
+            lat.z,
+            format!(
+                "the lattice plane must be the section's plane z = {}",
+                section.z
+            ),
+        ));
+    }
     let p = lat.pixels;
     let d = lat.spacing;
     let hi = [
@@ -583,7 +597,7 @@ pub fn plane_agreement(t: &Tessellation, section: &PlaneSection, lat: &PlaneLatt
     a.paper_face_pixels = Some(paper.len() as u64);
     a.paper_within_1 =
         Some(paper.iter().filter(|&&x| x <= 1.0).count() as f64 / paper.len().max(1) as f64);
-    a
+    Ok(a)
 }
 
 /// Distances (in spacings) from each exact sample point to the nearest face pixel of a region

@@ -1,6 +1,7 @@
 //! Paper section: the analytic sections of the paper's network (figures cut_middle,
 //! voro_fetta_tutte, aitof_sphere at z = 0.04 and aitof_sphere_2 at z = 0.09), with timings
-//! and the stereological checks against the isotropic Poisson-Voronoi expectations.
+//! and the stereological checks against the isotropic Poisson-Voronoi expectations; then the
+//! lattice versions of the plane, slice and z = 0.04 sphere, overlaid and compared.
 
 use super::{PaperContext, Report};
 use crate::error::Result;
@@ -205,7 +206,7 @@ fn lattice_crosscheck(
     let secs = |t0: std::time::Instant| t0.elapsed().as_secs_f64();
     let t0 = std::time::Instant::now();
     let pl = ls::plane_lattice(&ns, 0.0, [-half, -half], net.preset.side, pixels)?;
-    let plane_a = ls::plane_agreement(t, ps, &pl);
+    let plane_a = ls::plane_agreement(t, ps, &pl)?;
     let plane_s = secs(t0);
     let t0 = std::time::Instant::now();
     let sreg = ls::slice_lattice(&ns, &lat, sl)?;
