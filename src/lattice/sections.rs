@@ -198,7 +198,7 @@ impl RegionLattice {
 
 /// The lattice points within the box [lo, hi] that satisfy `inside`, labelled with their 6
 /// neighbours (only those points are labelled), with the paper's face-pixel flags. Memory:
-/// 8 bytes per lattice point of the box (a dense map of the box).
+/// about 9 bytes per lattice point of the index box (dense maps) and 40 per labelled point.
 pub fn region_lattice(
     ns: &NearestSeed,
     lattice: &super::Lattice,
