@@ -68,7 +68,9 @@ fn plane_labels_are_the_nearest_seeds_and_the_exact_cells() {
     assert_eq!((a.label_disagreements, a.ties), (0, 0), "{a:?}");
     // A lattice plane and a section at different heights are refused.
     let other = plane::plane_section(&t, Z0 + 0.1).unwrap();
-    let e = ls::plane_agreement(&t, &other, &pl).unwrap_err().to_string();
+    let e = ls::plane_agreement(&t, &other, &pl)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("section's plane"), "{e}");
 }
 
