@@ -15,7 +15,7 @@ pub struct CorrelateArgs {
     /// Data file: `x y z [w]` points (format xyz) or a catalog (see --format). Not needed with
     /// --simulate. Files named *.fits, *.fit, *.fts (optionally .gz, optionally with an HDU
     /// `FILE.fits[NAME]`) are FITS tables: points from X_MPC,Y_MPC,Z_MPC or X,Y,Z columns
-    /// with format xyz, sky catalogs (RA, DEC, Z) with any catalog format.
+    /// with format xyz, sky catalogs (RA, DEC and, except for randoms, Z) with any catalog format.
     #[arg(required_unless_present_any = ["simulate", "data_flag"])]
     pub data: Option<PathBuf>,
     /// The data file as an option (as in paircount), instead of the positional argument.
