@@ -180,7 +180,7 @@ fn prepare_out(stem: &Path) -> anyhow::Result<()> {
     if let Some(dir) = stem.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    voronet::output::check_writable(&stem.with_extension("png"))?;
+    voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
     Ok(())
 }
 

@@ -192,7 +192,7 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
         voronet::output::check_writable(p)?;
     }
     if let Some(p) = &a.plot {
-        voronet::output::check_writable(&p.with_extension("png"))?;
+        voronet::output::check_writable(&voronet::plots::figure_path(p, "png"))?;
     }
     let est: Estimator = a.estimator.parse()?;
     let bins = bins_of(&a)?;

@@ -160,7 +160,10 @@ pub fn run_lattice(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
     if a.csv.is_some() && pixels > 128 {
         anyhow::bail!("invalid --csv with --pixels {pixels}: CSV output is for pixels <= 128");
     }
-    let png = a.png.as_ref().map(|s| s.with_extension("png"));
+    let png = a
+        .png
+        .as_ref()
+        .map(|s| voronet::plots::figure_path(s, "png"));
     for p in [&a.labels, &a.volumes, &a.csv, &png].into_iter().flatten() {
         check_writable(p)?;
     }

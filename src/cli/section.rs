@@ -128,13 +128,11 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
     for p in [&a.csv].into_iter().flatten() {
         voronet::output::check_writable(p)?;
     }
-    // The figure's stem keeps any dots (e.g. `sphere_z0.04`): PNG and SVG are appended.
-    let figure = a
-        .figure
-        .as_ref()
-        .map(|s| PathBuf::from(format!("{}.x", s.display())));
+    // The figure's stem keeps any dots (e.g. `sphere_z0.04`): PNG and SVG are appended
+    // (plots::figure_path).
+    let figure = a.figure.clone();
     if let Some(stem) = &figure {
-        voronet::output::check_writable(&stem.with_extension("png"))?;
+        voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
     }
     let (domain, seeds, obs, half, unit) = network(&a)?;
     // The lattice's cube: the preset's analysis cube, else the whole (walled) box.
@@ -151,11 +149,12 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
         None => None,
     };
     let lattice_stem = figure.as_ref().map(|f| {
-        let s = f.with_extension("");
-        PathBuf::from(format!("{}_lattice.x", s.display()))
+        let png = voronet::plots::figure_path(f, "png");
+        let s = png.to_string_lossy();
+        PathBuf::from(format!("{}_lattice", &s[..s.len() - ".png".len()]))
     });
     if let (Some(_), Some(stem)) = (&lattice, &lattice_stem) {
-        voronet::output::check_writable(&stem.with_extension("png"))?;
+        voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
     }
     let radius = match (a.radius, a.z) {
         (Some(r), _) => Some(r),

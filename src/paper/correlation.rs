@@ -66,9 +66,22 @@ pub fn xi_plot(
     if ymax > 0.0 {
         p.y_range = Some(((0.5 * ymin).max(1e-4 * ymax), 3.0 * ymax));
     }
+    // Power laws drawn only where they lie inside the y range (from where they enter at the
+    // top to where they leave at the bottom), not pinned to the frame.
+    let yr = p.y_range;
     let curve = |r0: f64, g: f64| -> Vec<(f64, f64)> {
+        let (mut a, mut b) = (lo, hi);
+        if let Some((y0, y1)) = yr
+            && g > 0.0
+        {
+            a = a.max(r0 * y1.powf(-1.0 / g));
+            b = b.min(r0 * y0.powf(-1.0 / g));
+        }
+        if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
+            return Vec::new();
+        }
         (0..=40)
-            .map(|i| lo * (hi / lo).powf(i as f64 / 40.0))
+            .map(|i| a * (b / a).powf(i as f64 / 40.0))
             .map(|r| (r, (r / r0).powf(-g)))
             .collect()
     };

@@ -35,11 +35,24 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Input(format!("rendering {}: {e}", path.display()))
 }
 
+/// The file `<stem>.<ext>`: the extension is appended (a stem such as `sphere_z0.04` keeps its
+/// dot), except that a stem already ending in `.png` or `.svg` has that suffix replaced.
+pub fn figure_path(stem: &Path, ext: &str) -> PathBuf {
+    let base = match stem.extension().and_then(|e| e.to_str()) {
+        Some("png" | "svg") => stem.with_extension(""),
+        _ => stem.to_path_buf(),
+    };
+    let mut s = base.into_os_string();
+    s.push(".");
+    s.push(ext);
+    PathBuf::from(s)
+}
+
 /// Renders `plot` to `<stem>.png` and `<stem>.svg` (size `w` x `h` pixels); returns both paths.
 pub fn save<P: Plot>(plot: &P, stem: &Path, w: u32, h: u32) -> Result<Vec<PathBuf>> {
     init_fonts();
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
+    let png = figure_path(stem, "png");
+    let svg = figure_path(stem, "svg");
     // PNG: rendered into a memory buffer, encoded, then written atomically.
     let mut buf = vec![255u8; (w as usize) * (h as usize) * 3];
     {
@@ -325,6 +338,16 @@ mod tests {
             PALETTE[0],
         ));
         let files = save(&p, &dir.join("t"), 400, 300).unwrap();
+        // Stems keep their dots; a given .png/.svg suffix is replaced, not doubled.
+        assert_eq!(
+            figure_path(Path::new("a/z0.04"), "png"),
+            Path::new("a/z0.04.png")
+        );
+        assert_eq!(
+            figure_path(Path::new("a/fig.png"), "svg"),
+            Path::new("a/fig.svg")
+        );
+        assert_eq!(figure_path(Path::new("fig"), "png"), Path::new("fig.png"));
         let png = std::fs::read(&files[0]).unwrap();
         // PNG signature and a non-trivial size: the figure was drawn, not left blank.
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
