@@ -804,6 +804,52 @@ const PLAIN: u8 = 0;
 const SHIFTED: u8 = 1;
 const MINIMAGE: u8 = 2;
 
+/// Fills `buf[..mp]` with the r^2 from p to the points `base..base + m` of `b` (mp = m rounded
+/// up to whole groups of LANES: the arrays carry LANES padding entries; the extra values are
+/// set to NaN, which no comparison counts). MODE: plain, shifted by `sh`, or minimum image in
+/// a cube of side `l`, always the convention's arithmetic. Returns mp.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn fill_r2<const MODE: u8>(
+    b: &Sorted,
+    base: usize,
+    m: usize,
+    p: [f64; 3],
+    sh: [f64; 3],
+    l: f64,
+    buf: &mut [f64; BLOCK],
+) -> usize {
+    let mp = m.div_ceil(LANES) * LANES;
+    let half = 0.5 * l;
+    let (bx, by, bz) = (
+        &b.x[base..base + mp],
+        &b.y[base..base + mp],
+        &b.z[base..base + mp],
+    );
+    for (((o, gx), gy), gz) in buf[..mp]
+        .chunks_exact_mut(LANES)
+        .zip(bx.chunks_exact(LANES))
+        .zip(by.chunks_exact(LANES))
+        .zip(bz.chunks_exact(LANES))
+    {
+        for l_ in 0..LANES {
+            let (mut dx, mut dy, mut dz) = (gx[l_] - p[0], gy[l_] - p[1], gz[l_] - p[2]);
+            if MODE == SHIFTED {
+                dx += sh[0];
+                dy += sh[1];
+                dz += sh[2];
+            } else if MODE == MINIMAGE {
+                dx = min_image(dx, l, half);
+                dy = min_image(dy, l, half);
+                dz = min_image(dz, l, half);
+            }
+            o[l_] = (dx * dx + dy * dy) + dz * dz;
+        }
+    }
+    buf[m..mp].fill(f64::NAN);
+    mp
+}
+
 /// Counts the pairs between point p and the points of `b` in `range` into `h`. W: weighted,
 /// J: jackknife labels. Pass 1 fills a block of r^2 (vectorisable), pass 2 bins branch-free.
 #[inline(always)]
@@ -820,39 +866,15 @@ fn kernel<const W: bool, const J: bool, const MODE: u8>(
     h: &mut Hist,
 ) {
     let nb = bins.len();
-    let half = 0.5 * l;
-    let (xs, ys, zs) = (
-        &b.x[range.clone()],
-        &b.y[range.clone()],
-        &b.z[range.clone()],
-    );
-    h.evaluated += xs.len() as u64;
+    h.evaluated += range.len() as u64;
     let (r2lo, r2hi) = (bins.edges2[0], bins.edges2[nb]);
     let mut buf = [0.0f64; BLOCK];
     let mut val = [0.0f64; BLOCK];
     let mut idx = [0u8; BLOCK];
     let mut base = 0;
-    while base < xs.len() {
-        let m = (xs.len() - base).min(BLOCK);
-        let (bx, by, bz) = (
-            &xs[base..base + m],
-            &ys[base..base + m],
-            &zs[base..base + m],
-        );
-        #[allow(clippy::needless_range_loop)] // indexed form vectorises
-        for k in 0..m {
-            let (mut dx, mut dy, mut dz) = (bx[k] - p[0], by[k] - p[1], bz[k] - p[2]);
-            if MODE == SHIFTED {
-                dx += sh[0];
-                dy += sh[1];
-                dz += sh[2];
-            } else if MODE == MINIMAGE {
-                dx = min_image(dx, l, half);
-                dy = min_image(dy, l, half);
-                dz = min_image(dz, l, half);
-            }
-            buf[k] = (dx * dx + dy * dy) + dz * dz;
-        }
+    while base < range.len() {
+        let m = (range.len() - base).min(BLOCK);
+        fill_r2::<MODE>(b, range.start + base, m, p, sh, l, &mut buf);
         // Branch-free compaction of the in-range separations (index and r^2), then binning:
         // out-of-range pairs never touch the histogram.
         let mut kept = 0;
@@ -1006,31 +1028,11 @@ fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
             base += m;
             continue;
         }
-        // Whole groups of LANES (the arrays carry LANES padding entries past the last point);
-        // the extra r^2 are set to NaN, which no comparison counts.
-        let mp = m.div_ceil(LANES) * LANES;
-        let (bx, by, bz) = (
-            &b.x[base..base + mp],
-            &b.y[base..base + mp],
-            &b.z[base..base + mp],
-        );
-        for (((o, gx), gy), gz) in buf[..mp]
-            .chunks_exact_mut(LANES)
-            .zip(bx.chunks_exact(LANES))
-            .zip(by.chunks_exact(LANES))
-            .zip(bz.chunks_exact(LANES))
-        {
-            for l in 0..LANES {
-                let (mut dx, mut dy, mut dz) = (gx[l] - p[0], gy[l] - p[1], gz[l] - p[2]);
-                if SH {
-                    dx += sh[0];
-                    dy += sh[1];
-                    dz += sh[2];
-                }
-                o[l] = (dx * dx + dy * dy) + dz * dz;
-            }
-        }
-        buf[m..mp].fill(f64::NAN);
+        let mp = if SH {
+            fill_r2::<SHIFTED>(b, base, m, p, sh, 0.0, &mut buf)
+        } else {
+            fill_r2::<PLAIN>(b, base, m, p, sh, 0.0, &mut buf)
+        };
         let r2s = &buf[..mp];
         for t in t0..t1 {
             let ek = e[kmin + t];
