@@ -135,9 +135,24 @@ fn own_writer_round_trips_bit_for_bit() {
         m_sun: c.m_sun,
         ..ReadOptions::default()
     };
-    // Gzip-compressed copy (the reader gunzips in memory).
+    // Gzip-compressed copy (the reader gunzips in memory), and the writer's own `.fits.gz`
+    // (chosen by the name), which must gunzip to the very same bytes.
     let gz = gzip(&p);
-    for path in [&p, &gz] {
+    let own_gz = d.join("own.fits.gz");
+    catalog::writers::write_by_extension(&c, &own_gz, &[("command".into(), "test".into())])
+        .unwrap();
+    let mut plain = Vec::new();
+    std::io::Read::read_to_end(
+        &mut flate2::read::GzDecoder::new(std::fs::File::open(&own_gz).unwrap()),
+        &mut plain,
+    )
+    .unwrap();
+    assert_eq!(
+        plain,
+        std::fs::read(&p).unwrap(),
+        "own .fits.gz gunzips to the .fits bytes"
+    );
+    for path in [&p, &gz, &own_gz] {
         let back = catalog::read(path, Format::Fits, &opts).unwrap();
         assert_eq!(back.format, "fits");
         assert_eq!(back.band.as_deref(), Some("bJ"));

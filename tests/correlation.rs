@@ -635,6 +635,20 @@ fn paircount_cli_equals_brute_force_and_reports_keys() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.txt:2"), "{err}");
+    // A sky catalog without redshifts cannot be the data: the error says why.
+    std::fs::write(dir.join("noz.csv"), "ra,dec\n10,1\n20,2\n30,3\n").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .arg("correlate")
+        .arg(dir.join("noz.csv"))
+        .args(["--format", "csv", "--randoms", "100"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("noz.csv: 0 galaxies with a redshift") && err.contains("--randoms"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -209,7 +209,11 @@ pub fn write_fits(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Res
 
     let primary = primary.finish();
     let header = h.finish();
-    crate::output::write_atomic(path, |w| {
+    // `name.fits.gz`: the same bytes, gzip-compressed (cfitsio and astropy read it directly).
+    let gz = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    let body = |w: &mut dyn std::io::Write| -> std::io::Result<()> {
         w.write_all(&primary)?;
         w.write_all(&header)?;
         let mut row = Vec::with_capacity(row_bytes);
@@ -241,7 +245,16 @@ pub fn write_fits(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Res
         }
         let data = row_bytes * cat.galaxies.len();
         let pad = (BLOCK - data % BLOCK) % BLOCK;
-        w.write_all(&vec![0u8; pad])?;
-        Ok(())
+        w.write_all(&vec![0u8; pad])
+    };
+    crate::output::write_atomic(path, |out| {
+        if gz {
+            let mut enc = flate2::write::GzEncoder::new(out, flate2::Compression::default());
+            body(&mut enc)?;
+            enc.finish()?;
+            Ok(())
+        } else {
+            body(out)
+        }
     })
 }

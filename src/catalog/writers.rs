@@ -108,13 +108,10 @@ pub fn write_csv(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Resu
     })
 }
 
-/// Writes CSV or FITS by the file extension (`.fits`/`.fit`/`.fts` -> FITS, otherwise CSV).
+/// Writes CSV or FITS by the file name (`.fits`/`.fit`/`.fts`, optionally `.gz`, -> FITS,
+/// gzip-compressed with `.gz`; otherwise CSV).
 pub fn write_by_extension(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Result<()> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    if matches!(ext.as_str(), "fits" | "fit" | "fts") {
+    if super::fits_read::is_fits_path(path) {
         super::fits::write_fits(cat, path, extra)
     } else {
         write_csv(cat, path, extra)

@@ -154,7 +154,7 @@ pub struct LatitudeArgs {
 pub struct ConvertArgs {
     #[command(flatten)]
     pub read: ReadArgs,
-    /// Output file: .fits/.fit/.fts writes a FITS binary table, anything else CSV.
+    /// Output file: .fits/.fit/.fts (optionally .gz, then gzip-compressed) writes a FITS binary table, anything else CSV.
     #[arg(long)]
     pub out: PathBuf,
     /// Observer position for Cartesian positions, "x,y,z" in Mpc.

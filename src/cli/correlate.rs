@@ -287,6 +287,14 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
         } else {
             let format = catalog_format(path, a.format.parse()?);
             let d = read_sky(path, format, a.h0, true)?;
+            if d.pos.len() < 2 {
+                anyhow::bail!(
+                    "{}: {} galaxies with a redshift (z > 0): the data need at least 2 (a \
+                     catalog without redshifts can serve only as --randoms)",
+                    path.display(),
+                    d.pos.len()
+                );
+            }
             let (dpos, dw, dra, dz) = (&d.pos, &d.w, &d.ra, &d.z);
             let per_z = Cosmology::with_h0(a.h0)?.distance_mpc(1.0);
             let radial = match a.random_z.as_str() {
