@@ -413,8 +413,173 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     Ok(())
 }
 
+/// The part of segment a-b inside the cube [lo, hi]^3 (Liang-Barsky), if any.
+pub fn clip_to_cube(a: [f64; 3], b: [f64; 3], lo: f64, hi: f64) -> Option<[[f64; 3]; 2]> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for d in 0..3 {
+        let dv = b[d] - a[d];
+        // Constraints pv t <= q: lo <= a + t dv and a + t dv <= hi.
+        for (q, pv) in [(a[d] - lo, -dv), (hi - a[d], dv)] {
+            if pv == 0.0 {
+                if q < 0.0 {
+                    return None;
+                }
+            } else {
+                let t = q / pv;
+                if pv < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+    }
+    (t0 < t1).then(|| {
+        // Unclipped ends are kept exactly (no a + 1 (b - a) rounding).
+        let at = |t: f64| match t {
+            0.0 => a,
+            1.0 => b,
+            _ => [0, 1, 2].map(|d| a[d] + t * (b[d] - a[d])),
+        };
+        [at(t0), at(t1)]
+    })
+}
+
+/// The paper's figures of the local network: the 3D view of its edges (spigoli3d_sb) and the
+/// cut z = 0 of the probability P = exp(-x^2 / (2 sigma^2)) of a galaxy at distance x from
+/// the nearest face (probability2d), on the network of the local analysis.
+fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+    use crate::plots::maps::{Edges3d, Heatmap};
+    use crate::tessellate::{Neighbor, Options, Tessellation};
+    use rayon::prelude::*;
+    let p = LocalParams::paper(Method::Exact, ctx.seed);
+    let domain = p.preset.seeded_box()?;
+    let seeds = crate::seeds::poisson(p.preset.seeds, &domain, ctx.seed);
+    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
+    let half = 0.5 * p.preset.side;
+    let mut segments = Vec::new();
+    for f in t
+        .faces
+        .iter()
+        .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
+    {
+        let v = t.face_vertices(f);
+        for k in 0..v.len() {
+            if let Some(s) = clip_to_cube(v[k], v[(k + 1) % v.len()], -half, half) {
+                segments.push(s);
+            }
+        }
+    }
+    let params = format!(
+        "N_s = {}, side = {} Mpc (amplify {}; seeds in the {:.2} Mpc cube), seed {}",
+        p.preset.seeds,
+        p.preset.side,
+        p.preset.amplify,
+        p.preset.side * p.preset.amplify,
+        ctx.seed
+    );
+    let fig = Edges3d {
+        title: "Edges of the Poisson-Voronoi network (exact faces, clipped to the cube)".into(),
+        unit: "Mpc".into(),
+        lo: [-half; 3],
+        hi: [half; 3],
+        segments,
+        note: format!("{params}; edges of the interior faces"),
+    };
+    plots::save(&fig, &ctx.path("correlation_edges3d"), 900, 850)?;
+
+    let net = crate::correlation::thick::FaceNetwork::new(&t, &seeds)?;
+    let n = if ctx.quick { 120 } else { 400 };
+    let step = p.preset.side / n as f64;
+    let two_s2 = 2.0 * p.sigma * p.sigma;
+    let values: Vec<f64> = (0..n * n)
+        .into_par_iter()
+        .map(|m| {
+            let (i, j) = (m % n, m / n);
+            let q = [
+                -half + (i as f64 + 0.5) * step,
+                -half + (j as f64 + 0.5) * step,
+                0.0,
+            ];
+            net.nearest_face(q)
+                .map_or(0.0, |(x, _)| (-x * x / two_s2).exp())
+        })
+        .collect();
+    let mean = values.iter().sum::<f64>() / values.len() as f64;
+    let above_half = values.iter().filter(|&&v| v > 0.5).count() as f64 / values.len() as f64;
+    let map = Heatmap {
+        title: format!(
+            "Cut z = 0 of P = exp(-x^2 / 2 sigma^2), sigma = {} Mpc",
+            p.sigma
+        ),
+        note: format!("{params}; x = exact distance to the nearest face, {n} x {n} samples"),
+        x_label: "X [Mpc]".into(),
+        y_label: "Y [Mpc]".into(),
+        bar_label: "P".into(),
+        x: (-half, half),
+        y: (-half, half),
+        nx: n,
+        ny: n,
+        values,
+        range: (0.0, 1.0),
+    };
+    plots::save(&map, &ctx.path("correlation_probability_cut"), 1000, 850)?;
+    for f in [
+        "correlation_edges3d.png",
+        "correlation_edges3d.svg",
+        "correlation_probability_cut.png",
+        "correlation_probability_cut.svg",
+    ] {
+        report.output(f);
+    }
+    report.para(&format!(
+        "The local network itself (the paper's figures spigoli3d_sb and probability2d): the edges of \
+         its {} exact interior faces clipped to the analysis cube, and P on the plane z = 0 sampled at \
+         {n} x {n} points with the exact distance to the nearest face (the paper's grid has 60 per side). \
+         Mean P on the plane {mean:.3}; fraction with P > 1/2 (within sigma sqrt(2 ln 2) = {:.3} Mpc of a \
+         face) {above_half:.3}.\n\n![edges](correlation_edges3d.png)\n\n![P cut](correlation_probability_cut.png)",
+        t.faces.iter().filter(|f| matches!(f.neighbor, Neighbor::Cell(_))).count(),
+        p.sigma * (2.0 * std::f64::consts::LN_2).sqrt()
+    ));
+    report.numbers.insert(
+        "correlation_probability_cut".into(),
+        serde_json::json!({"samples_per_side": n, "mean_p": mean, "fraction_above_half": above_half,
+            "sigma_mpc": p.sigma, "seed": ctx.seed}),
+    );
+    Ok(())
+}
+
 /// Runs the section.
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     local(ctx, report)?;
+    network_views(ctx, report)?;
     extended(ctx, report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip_to_cube;
+
+    #[test]
+    fn segments_are_clipped_to_the_cube() {
+        // Crossing the whole cube along x: cut at the two walls.
+        let s = clip_to_cube([-2.0, 0.5, 0.0], [2.0, 0.5, 0.0], -1.0, 1.0).unwrap();
+        assert_eq!(s, [[-1.0, 0.5, 0.0], [1.0, 0.5, 0.0]]);
+        // Inside: unchanged; outside (parallel to a wall, beyond it): none.
+        let a = [0.1, 0.2, 0.3];
+        let b = [-0.4, 0.5, -0.6];
+        assert_eq!(clip_to_cube(a, b, -1.0, 1.0), Some([a, b]));
+        assert_eq!(
+            clip_to_cube([2.0, 0.0, 0.0], [2.0, 1.0, 0.0], -1.0, 1.0),
+            None
+        );
+        // A diagonal entering through a corner region: the clipped ends lie on the walls.
+        let s = clip_to_cube([-3.0, -3.0, 0.0], [1.0, 1.0, 0.0], -1.0, 1.0).unwrap();
+        assert_eq!(s, [[-1.0, -1.0, 0.0], [1.0, 1.0, 0.0]]);
+        // Missing the cube (passes beside a corner): none.
+        assert_eq!(
+            clip_to_cube([0.0, 3.0, 0.0], [3.0, 0.0, 0.0], -1.0, 1.0),
+            None
+        );
+    }
 }

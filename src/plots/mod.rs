@@ -5,6 +5,7 @@
 //! `<stem>.svg`, each written atomically. [`XyPlot`] covers the common case of curves, points,
 //! error bars and step histograms on linear or log axes.
 
+pub mod maps;
 pub mod sky;
 
 use crate::error::{Error, Result};
