@@ -171,6 +171,38 @@ fn both_kernels_equal_brute_force_on_every_path() {
     }
 }
 
+/// Degenerate samples: no points, one point, all points identical (zero extent, every r^2 = 0),
+/// and duplicated points with r_min = 0 (r = 0 belongs to the first bin, 0 <= r < r_1).
+#[test]
+fn degenerate_samples_equal_brute_force() {
+    let bins = Bins::linear(0.0, 1.0, 4).unwrap();
+    let cfg = Config::default();
+    let empty: Vec<[f64; 3]> = Vec::new();
+    let one = vec![[0.3, 0.3, 0.3]];
+    let same = vec![[0.5, -2.0, 7.0]; 40];
+    let mut dup = uniform(200, 3.0, 31);
+    dup.extend_from_within(..50);
+    for (what, pts, first_bin) in [
+        ("empty", &empty, 0u64),
+        ("one point", &one, 0),
+        ("identical", &same, 40 * 39 / 2),
+        ("duplicates", &dup, 0),
+    ] {
+        let s = Sample::new(pts);
+        for k in [Kernel::Auto, Kernel::Portable] {
+            let g = count_auto_with(&s, &bins, &cfg, k).unwrap();
+            assert_same(&g, &brute_auto(&s, &bins, &cfg).unwrap(), what);
+            if first_bin > 0 {
+                assert_eq!(g.counts, vec![first_bin, 0, 0, 0], "{what}");
+            }
+        }
+    }
+    // The 50 duplicated pairs sit at r = 0, in the first bin with the close uniform pairs.
+    let s = Sample::new(&dup);
+    let g = count_auto(&s, &Bins::new(vec![0.0, 1e-100, 1.0]).unwrap(), &cfg).unwrap();
+    assert_eq!(g.counts[0], 50);
+}
+
 #[test]
 fn weights_and_regions_equal_brute_force() {
     let l = 8.0;
