@@ -532,6 +532,59 @@ fn polygon_distance_closed_forms() {
     }
 }
 
+/// The paper's P(i,j,k) from face pixels against the exact distance: a face pixel lies within
+/// one spacing of an exact face (its segment to a differently labelled neighbour leaves its
+/// cell through an interior face), so d_pix >= d_exact - delta; an exact face point whose
+/// lattice cube is inside the lattice has a face pixel at a corner of that cube (the corners
+/// of a convex cell's cube cannot all share one label when a face crosses it), so
+/// d_pix <= d_exact + sqrt(3) delta. Checked at every grid point whose exact nearest face point
+/// is at least one spacing inside the lattice (sigma = 50 Mpc keeps P far from underflow so
+/// that d = sigma sqrt(-2 ln P) is recovered to ~1e-6 Mpc).
+#[test]
+fn paper_pixel_probability_is_within_the_lattice_bounds_of_the_exact_one() {
+    use voronet::correlation::thick::{FaceNetwork, probability_grid, probability_grid_pixels};
+    use voronet::presets::NetworkPreset;
+    use voronet::tessellate::{Options, Tessellation};
+    let pre = NetworkPreset::LOCAL_CORRELATION;
+    let domain = pre.seeded_box().unwrap();
+    let seeds = voronet::seeds::poisson(pre.seeds, &domain, 4);
+    let t = Tessellation::new(&domain, &seeds, &Options::default()).unwrap();
+    let net = FaceNetwork::new(&t, &seeds).unwrap();
+    let (half, px, sigma) = (0.5 * pre.side, 30, 50.0);
+    let delta = pre.side / (px - 1) as f64;
+    let pe = probability_grid(&net, -half, half, px, sigma).unwrap();
+    let pp = probability_grid_pixels(&seeds, -half, half, px, sigma).unwrap();
+    let d = |p: f64| sigma * (-2.0 * p.ln()).max(0.0).sqrt();
+    let mut checked = 0;
+    let mut on_face = 0;
+    for n in 0..px * px * px {
+        let x = [n / (px * px), (n / px) % px, n % px].map(|i| -half + i as f64 * delta);
+        let (de, q) = net.nearest_face(x).unwrap();
+        assert!(
+            (d(pe[n]) - de).abs() < 1e-6,
+            "exact grid: {} vs {de}",
+            d(pe[n])
+        );
+        if pp[n] == 1.0 {
+            on_face += 1;
+        }
+        if q.iter().all(|c| c.abs() < half - delta) {
+            let dp = d(pp[n]);
+            assert!(
+                dp >= de - delta - 1e-6 && dp <= de + 3f64.sqrt() * delta + 1e-6,
+                "point {x:?}: face-pixel distance {dp} vs exact {de} (delta {delta})"
+            );
+            checked += 1;
+        }
+    }
+    // Most points qualify, and the face pixels (P = 1) are a real fraction of the lattice.
+    assert!(checked > px * px * px / 2, "{checked} points checked");
+    assert!(
+        on_face > 1000 && on_face < px * px * px / 2,
+        "{on_face} face pixels"
+    );
+}
+
 #[test]
 fn thick_faces_cluster_and_grid_agrees_with_exact_beyond_the_voxel() {
     // The local analysis at reduced size: xi > 0 and decreasing at small r (galaxies concentrate

@@ -64,7 +64,9 @@ pub struct CorrelateArgs {
     pub fit_min: Option<f64>,
     #[arg(long)]
     pub fit_max: Option<f64>,
-    /// Run the paper's local analysis instead of reading data: thick-exact or thick-grid.
+    /// Run the paper's local analysis instead of reading data: thick-exact (exact distance to
+    /// the nearest face), thick-grid (exact distance at the 60^3 grid points) or thick-pixels
+    /// (the paper's P(i,j,k): distance to the nearest face pixel of the 60^3 lattice).
     #[arg(long)]
     pub simulate: Option<String>,
     /// Galaxies of the simulation.
@@ -208,7 +210,10 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
         let method = match sim.as_str() {
             "thick-exact" => Method::Exact,
             "thick-grid" => Method::Grid { pixels: 60 },
-            _ => anyhow::bail!("invalid --simulate {sim:?}: expected thick-exact or thick-grid"),
+            "thick-pixels" => Method::Pixels { pixels: 60 },
+            _ => anyhow::bail!(
+                "invalid --simulate {sim:?}: expected thick-exact, thick-grid or thick-pixels"
+            ),
         };
         let mut p = LocalParams::paper(method, a.seed);
         p.galaxies = a.galaxies;

@@ -151,8 +151,11 @@ impl FaceNetwork {
 pub enum Method {
     /// Exact distance to the nearest face polygon, rejection sampling.
     Exact,
-    /// The paper's grid P(i,j,k) with `pixels` points per side (exact distance at grid points).
+    /// The grid P(i,j,k) with `pixels` points per side, exact distance at the grid points.
     Grid { pixels: usize },
+    /// The paper's P(i,j,k): the lattice method labels the `pixels^3` grid by nearest seed,
+    /// and P uses the distance from each grid point to the nearest face pixel.
+    Pixels { pixels: usize },
 }
 
 /// Parameters of the local analysis.
@@ -242,6 +245,66 @@ pub fn probability_grid(
         .collect())
 }
 
+/// The paper's P(i,j,k) ("in each lattice point we search for the nearest element belonging
+/// to a Voronoi face"): the `pixels^3` lattice over [lo, hi]^3 is labelled by nearest seed
+/// (`lattice::NearestSeed`, exact ties), face pixels are the points with a 6-neighbour of
+/// another label (`lattice::face_pixels`; walls are no faces), and
+/// P = exp(-d^2 / (2 sigma^2)) with d the distance to the nearest face pixel (0 on one). Same
+/// index layout as [`probability_grid`]; all zero when there is no face pixel.
+pub fn probability_grid_pixels(
+    seeds: &[[f64; 3]],
+    lo: f64,
+    hi: f64,
+    pixels: usize,
+    sigma: f64,
+) -> Result<Vec<f64>> {
+    use crate::lattice::{Lattice, NearestSeed, face_pixels, label_all};
+    use kiddo::{ImmutableKdTree, SquaredEuclidean};
+    if pixels < 2 {
+        return Err(Error::param("pixels", pixels, "must be at least 2"));
+    }
+    let lat = Lattice::new(pixels, [lo; 3], hi - lo)?;
+    let ns = NearestSeed::new(seeds, lat)?;
+    let (labels, _ties) = label_all(&ns);
+    let (p, plane) = (pixels, pixels * pixels);
+    let mut face = vec![false; plane * p];
+    for (k, out) in face.chunks_mut(plane).enumerate() {
+        let at = |k: usize| &labels[k * plane..(k + 1) * plane];
+        let below = (k > 0).then(|| at(k - 1));
+        let above = (k + 1 < p).then(|| at(k + 1));
+        face_pixels(p, below, at(k), above, out);
+    }
+    let pts: Vec<[f64; 3]> = face
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| **f)
+        .map(|(n, _)| lat.point(n % p, (n / p) % p, n / plane))
+        .collect();
+    if pts.is_empty() {
+        return Ok(vec![0.0; plane * p]);
+    }
+    let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&pts)
+        .map_err(|e| Error::Input(format!("building the kd-tree of face pixels: {e:?}")))?;
+    let one = std::num::NonZero::new(1).expect("1 is non-zero");
+    let two_s2 = 2.0 * sigma * sigma;
+    Ok((0..plane * p)
+        .into_par_iter()
+        .map(|n| {
+            let (i, j, k) = (n / plane, (n / p) % p, n % p);
+            if face[(k * p + j) * p + i] {
+                return 1.0;
+            }
+            let x = lat.point(i, j, k);
+            let d2 = tree
+                .query(&x)
+                .nearest_n::<SquaredEuclidean<f64>>(one)
+                .execute()[0]
+                .distance;
+            (-d2 / two_s2).exp()
+        })
+        .collect())
+}
+
 fn check(p: &LocalParams) -> Result<()> {
     p.preset.validate()?;
     if !(p.sigma.is_finite() && p.sigma > 0.0) {
@@ -301,8 +364,11 @@ pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
                 }
             }
         }
-        Method::Grid { pixels } => {
-            let grid = probability_grid(&net, -half, half, pixels, p.sigma)?;
+        Method::Grid { pixels } | Method::Pixels { pixels } => {
+            let grid = match p.method {
+                Method::Grid { .. } => probability_grid(&net, -half, half, pixels, p.sigma)?,
+                _ => probability_grid_pixels(&seeds, -half, half, pixels, p.sigma)?,
+            };
             let delta = p.preset.side / (pixels - 1) as f64;
             // Voxels (centred on grid points) whose centre lies in the sub-cube.
             let mut cdf = Vec::new();

@@ -127,6 +127,10 @@ fn local(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     for (name, method) in [
         ("exact distance (ours)", Method::Exact),
         ("grid P(i,j,k), pixels 60", Method::Grid { pixels: 60 }),
+        (
+            "paper's P(i,j,k): nearest face pixel, pixels 60",
+            Method::Pixels { pixels: 60 },
+        ),
     ] {
         let mut p = LocalParams::paper(method, ctx.seed);
         if ctx.quick {
@@ -147,10 +151,10 @@ fn local(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             exact_fit = r.fit;
         }
         numbers.insert(
-            if method == Method::Exact {
-                "exact".into()
-            } else {
-                "grid".into()
+            match method {
+                Method::Exact => "exact".into(),
+                Method::Grid { .. } => "grid".into(),
+                Method::Pixels { .. } => "pixels".into(),
             },
             serde_json::json!({
                 "params": p, "centre": r.centre, "centre_distance": r.centre_distance,
@@ -194,10 +198,13 @@ fn local(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         &rows,
     );
     report.para(
-        "The grid version evaluates P(i,j,k) at the 60^3 grid points with the exact point-to-face distance \
-         (the lattice labeller is a separate module), then draws galaxies voxel by voxel with probability \
-         proportional to P, uniformly inside the voxel (spacing 96.24/59 = 1.63 Mpc): below ~2 Mpc its xi is \
-         smoothed by the voxel size.",
+        "The grid version evaluates P(i,j,k) at the 60^3 grid points with the exact point-to-face distance; \
+         the paper's version (\"in each lattice point we search for the nearest element belonging to a Voronoi \
+         face\") labels the same grid by nearest seed (the lattice method), marks the face pixels (a 6-neighbour \
+         with another label) and uses the distance to the nearest face pixel. Both then draw galaxies voxel by \
+         voxel with probability proportional to P, uniformly inside the voxel (spacing 96.24/59 = 1.63 Mpc): \
+         below ~2 Mpc their xi is smoothed by the voxel size, and the face pixels, up to one spacing from the \
+         exact face, thicken the faces further.",
     );
     let refs = [
         ("paper: gamma 2.04, r_G 5.08 Mpc", PAPER_R_G, PAPER_GAMMA),
