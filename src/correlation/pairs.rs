@@ -9,10 +9,13 @@
 //! arithmetic and are the O(N^2) reference.
 //!
 //! Method: a linked-cell grid of cells at least r_max/refine wide; points sorted by cell into
-//! structure-of-arrays; auto counts visit only half of the neighbour offsets; a bin is found in
-//! constant time from a lookup table on r^2 followed by an exact edge correction; the cells are
-//! cut into a fixed number of chunks (independent of the thread count) whose histograms are
-//! summed in chunk order, so counts and weighted sums are identical for any thread count.
+//! structure-of-arrays (grouped by jackknife region inside a cell); auto counts visit only half
+//! of the neighbour offsets. Per (point, cell) the distances to the cell's bounding box bound
+//! every r^2, so only the few bins they meet are examined: vector compare-and-count against
+//! those edges (explicit AVX2 when present, [`Kernel`]), a whole cell at once when one bin
+//! holds it, and constant-time lookup-table binning for wide ranges. The cells are cut into a
+//! fixed number of chunks (independent of the thread count) whose histograms are summed in
+//! chunk order, so counts and weighted sums are identical for any thread count.
 
 use crate::error::{Error, Result};
 use rayon::prelude::*;
