@@ -500,6 +500,12 @@ impl Tessellation {
         let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut refs_at: Vec<u32> = vec![0; n];
         let mut all_refs: Vec<(bool, PlaneId)> = Vec::new();
+        // Exact sizes first: no reallocation while merging, nothing to shrink afterwards.
+        t.faces
+            .reserve_exact(chunks.iter().map(|c| c.faces.len()).sum());
+        t.vertices
+            .reserve_exact(chunks.iter().map(|c| c.vertices.len()).sum());
+        all_refs.reserve_exact(chunks.iter().map(|c| c.refs.len()).sum());
         for ch in chunks {
             let fbase = t.faces.len() as u32;
             let vbase = t.vertices.len() as u32;
@@ -522,15 +528,16 @@ impl Tessellation {
             t.vertices.extend_from_slice(&ch.vertices);
             all_refs.extend_from_slice(&ch.refs);
         }
-        // Resolve references, in seed-id order.
-        t.cell_face_start.push(0);
-        t.cell_faces.reserve(all_refs.len());
-        for i in 0..n {
+        // Resolve references, in seed-id order: each cell independently (in parallel, fixed
+        // blocks of cells concatenated in order, so the result does not depend on threads).
+        let faces = &t.faces;
+        let cells = &t.cells;
+        let resolve = |i: usize, out: &mut Vec<FaceRef>| -> Result<()> {
             let mut own_k = owned[i].0;
             let at = refs_at[i] as usize;
-            for &(own, id) in &all_refs[at..at + t.cells[i].faces as usize] {
+            for &(own, id) in &all_refs[at..at + cells[i].faces as usize] {
                 if own {
-                    t.cell_faces.push(FaceRef {
+                    out.push(FaceRef {
                         face: own_k,
                         reversed: false,
                     });
@@ -545,7 +552,7 @@ impl Tessellation {
                     };
                     let (start, len) = owned[j as usize];
                     let range = start as usize..(start + len) as usize;
-                    let keys = &t.faces[range.clone()];
+                    let keys = &faces[range.clone()];
                     let pos = keys.binary_search_by(|f| {
                         let k = match f.neighbor {
                             Neighbor::Cell(c) => PlaneId::Bisector {
@@ -557,7 +564,7 @@ impl Tessellation {
                         k.cmp(&back)
                     });
                     match pos {
-                        Ok(p) => t.cell_faces.push(FaceRef {
+                        Ok(p) => out.push(FaceRef {
                             face: (range.start + p) as u32,
                             reversed: true,
                         }),
@@ -569,11 +576,31 @@ impl Tessellation {
                     }
                 }
             }
-            t.cell_face_start.push(t.cell_faces.len() as u32);
+            Ok(())
+        };
+        const BLOCK: usize = 4096;
+        let blocks: Vec<Vec<FaceRef>> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let ids = b * BLOCK..((b + 1) * BLOCK).min(n);
+                let total: usize = ids.clone().map(|i| cells[i].faces as usize).sum();
+                let mut out = Vec::with_capacity(total);
+                for i in ids {
+                    resolve(i, &mut out)?;
+                }
+                Ok(out)
+            })
+            .collect::<Result<_>>()?;
+        t.cell_face_start.push(0);
+        let mut acc = 0u32;
+        for rec in t.cells.iter() {
+            acc += rec.faces;
+            t.cell_face_start.push(acc);
         }
-        t.faces.shrink_to_fit();
-        t.vertices.shrink_to_fit();
-        t.cell_faces.shrink_to_fit();
+        t.cell_faces.reserve_exact(acc as usize);
+        for b in blocks {
+            t.cell_faces.extend_from_slice(&b);
+        }
         Ok(t)
     }
 
