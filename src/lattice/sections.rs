@@ -963,6 +963,7 @@ pub fn shell_overlay(
     note: &str,
 ) -> crate::plots::sky::SkyMap {
     let mut map = crate::sections::figures::sphere_map(arcs, title, note, 1.0);
+    map.curves_over_points = true;
     for c in &mut map.curves {
         c.color = plotters::style::RGBColor(0, 0, 0);
     }

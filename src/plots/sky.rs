@@ -114,6 +114,8 @@ pub struct SkyMap {
     pub graticule: (f64, f64),
     pub points: Vec<SkyPoints>,
     pub curves: Vec<SkyCurve>,
+    /// Draw the curves after (over) the points; by default points go over curves.
+    pub curves_over_points: bool,
     /// A line of text under the map (sample, cuts, projection).
     pub note: String,
 }
@@ -130,6 +132,7 @@ impl SkyMap {
             graticule: (60.0, 30.0),
             points: Vec::new(),
             curves: Vec::new(),
+            curves_over_points: false,
             note: String::new(),
         }
     }
@@ -207,29 +210,34 @@ impl SkyMap {
         chart
             .draw_series(LineSeries::new(boundary, BLACK.stroke_width(2)))
             .map_err(|e| e.to_string())?;
-        // Curves, then points, each with a legend entry.
-        for c in &self.curves {
-            let color = c.color;
-            let mut first = true;
-            for run in self.runs(&c.lon_lat) {
-                let a = chart
-                    .draw_series(LineSeries::new(run, color.stroke_width(1)))
-                    .map_err(|e| e.to_string())?;
-                if first && !c.label.is_empty() {
-                    a.label(c.label.as_str()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
+        // Curves, then points (or the reverse), each with a legend entry.
+        for pass in 0..2 {
+            if (pass == 0) != self.curves_over_points {
+                for c in &self.curves {
+                    let color = c.color;
+                    let mut first = true;
+                    for run in self.runs(&c.lon_lat) {
+                        let a = chart
+                            .draw_series(LineSeries::new(run, color.stroke_width(1)))
+                            .map_err(|e| e.to_string())?;
+                        if first && !c.label.is_empty() {
+                            a.label(c.label.as_str()).legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                            });
+                        }
+                        first = false;
+                    }
                 }
-                first = false;
+            } else {
+                for set in &self.points {
+                    let pts = set
+                        .lon_lat
+                        .iter()
+                        .map(|&(l, b)| self.project(l, b))
+                        .collect();
+                    draw_points(&mut chart, pts, set.size, set.color, &set.label)?;
+                }
             }
-        }
-        for set in &self.points {
-            let pts = set
-                .lon_lat
-                .iter()
-                .map(|&(l, b)| self.project(l, b))
-                .collect();
-            draw_points(&mut chart, pts, set.size, set.color, &set.label)?;
         }
         // Labels: longitudes along the equator, latitudes along the left edge.
         let style = (FONT, 14).into_font().color(&BLACK);
