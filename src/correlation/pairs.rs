@@ -797,6 +797,33 @@ struct Hist {
     evaluated: u64,
 }
 
+impl Hist {
+    /// Adds `count` pairs of total weight `w` to bin k (of `nb`); with J, to the jackknife sums
+    /// of the regions rp and (if different) rq of their two members.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn add<const W: bool, const J: bool>(
+        &mut self,
+        nb: usize,
+        k: usize,
+        count: u64,
+        w: f64,
+        rp: u32,
+        rq: u32,
+    ) {
+        self.counts[k] += count;
+        if W || J {
+            self.weighted[k] += w;
+            if J {
+                self.involving[rp as usize * nb + k] += w;
+                if rq != rp {
+                    self.involving[rq as usize * nb + k] += w;
+                }
+            }
+        }
+    }
+}
+
 const BLOCK: usize = 64;
 /// Chunks of cells per count: fixed, so results do not depend on the thread count.
 const CHUNKS: usize = 256;
@@ -889,19 +916,10 @@ fn kernel<const W: bool, const J: bool, const MODE: u8>(
         for t in 0..kept {
             let r2 = val[t];
             let bin = bins.bin_or_overflow(r2);
-            h.counts[bin] += 1;
-            if W || J {
-                let q = range.start + base + idx[t] as usize;
-                let w = if W { wp * b.w[q] } else { 1.0 };
-                h.weighted[bin] += w;
-                if J {
-                    let rq = b.r[q];
-                    h.involving[rp as usize * nb + bin] += w;
-                    if rq != rp {
-                        h.involving[rq as usize * nb + bin] += w;
-                    }
-                }
-            }
+            let q = range.start + base + idx[t] as usize;
+            let w = if W { wp * b.w[q] } else { 1.0 };
+            let rq = if J { b.r[q] } else { 0 };
+            h.add::<W, J>(nb, bin, 1, w, rp, rq);
         }
         base += m;
     }
@@ -944,17 +962,8 @@ fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
     }
     let nb = bins.len();
     let add = |h: &mut Hist, k: usize, count: u64, w: f64| {
-        h.counts[k] += count;
-        if W || J {
-            let w = if W { wp * w } else { count as f64 };
-            h.weighted[k] += w;
-            if J {
-                h.involving[rp as usize * nb + k] += w;
-                if rq != rp {
-                    h.involving[rq as usize * nb + k] += w;
-                }
-            }
-        }
+        let w = if W { wp * w } else { count as f64 };
+        h.add::<W, J>(nb, k, count, w, rp, rq);
     };
     let bb = &b.bbox[cell];
     let (mut lo2, mut hi2) = (0.0f64, 0.0f64);

@@ -224,23 +224,31 @@ pub fn probability_grid(
     pixels: usize,
     sigma: f64,
 ) -> Result<Vec<f64>> {
+    let two_s2 = 2.0 * sigma * sigma;
+    on_grid(lo, hi, pixels, |_, p| {
+        net.nearest_face(p)
+            .map_or(0.0, |(x, _)| (-x * x / two_s2).exp())
+    })
+}
+
+/// `f([i, j, k], point)` at every point of the `pixels^3` grid over [lo, hi]^3 (spacing
+/// (hi-lo)/(pixels-1)), in the layout of [`probability_grid`]: index (i * pixels + j) * pixels
+/// + k, i along x. Computed in parallel, in index order.
+fn on_grid(
+    lo: f64,
+    hi: f64,
+    pixels: usize,
+    f: impl Fn([usize; 3], [f64; 3]) -> f64 + Sync,
+) -> Result<Vec<f64>> {
     if pixels < 2 {
         return Err(Error::param("pixels", pixels, "must be at least 2"));
     }
     let delta = (hi - lo) / (pixels - 1) as f64;
-    Ok((0..pixels * pixels)
+    Ok((0..pixels * pixels * pixels)
         .into_par_iter()
-        .flat_map_iter(|ij| {
-            let (i, j) = (ij / pixels, ij % pixels);
-            (0..pixels).map(move |k| {
-                let p = [
-                    lo + i as f64 * delta,
-                    lo + j as f64 * delta,
-                    lo + k as f64 * delta,
-                ];
-                net.nearest_face(p)
-                    .map_or(0.0, |(x, _)| (-x * x / (2.0 * sigma * sigma)).exp())
-            })
+        .map(|n| {
+            let ijk = [n / (pixels * pixels), (n / pixels) % pixels, n % pixels];
+            f(ijk, ijk.map(|i| lo + i as f64 * delta))
         })
         .collect())
 }
@@ -287,22 +295,30 @@ pub fn probability_grid_pixels(
         .map_err(|e| Error::Input(format!("building the kd-tree of face pixels: {e:?}")))?;
     let one = std::num::NonZero::new(1).expect("1 is non-zero");
     let two_s2 = 2.0 * sigma * sigma;
-    Ok((0..plane * p)
-        .into_par_iter()
-        .map(|n| {
-            let (i, j, k) = (n / plane, (n / p) % p, n % p);
-            if face[(k * p + j) * p + i] {
-                return 1.0;
-            }
-            let x = lat.point(i, j, k);
-            let d2 = tree
-                .query(&x)
-                .nearest_n::<SquaredEuclidean<f64>>(one)
-                .execute()[0]
-                .distance;
-            (-d2 / two_s2).exp()
-        })
-        .collect())
+    on_grid(lo, hi, pixels, |[i, j, k], x| {
+        if face[(k * p + j) * p + i] {
+            return 1.0;
+        }
+        let d2 = tree
+            .query(&x)
+            .nearest_n::<SquaredEuclidean<f64>>(one)
+            .execute()[0]
+            .distance;
+        (-d2 / two_s2).exp()
+    })
+}
+
+/// The network of the local analysis: `preset.seeds` Poisson seeds (RNG seed `seed`) in the
+/// preset's seeded (walled) box, its exact tessellation and its face network.
+pub fn local_network(
+    preset: &NetworkPreset,
+    seed: u64,
+) -> Result<(Vec<[f64; 3]>, Tessellation, FaceNetwork)> {
+    let domain = preset.seeded_box()?;
+    let seeds = poisson(preset.seeds, &domain, seed);
+    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
+    let net = FaceNetwork::new(&t, &seeds)?;
+    Ok((seeds, t, net))
 }
 
 fn check(p: &LocalParams) -> Result<()> {
@@ -328,10 +344,7 @@ fn check(p: &LocalParams) -> Result<()> {
 /// cube, Poisson errors, power-law fit.
 pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
     check(p)?;
-    let domain = p.preset.seeded_box()?;
-    let seeds = poisson(p.preset.seeds, &domain, p.seed);
-    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
-    let net = FaceNetwork::new(&t, &seeds)?;
+    let (seeds, t, net) = local_network(&p.preset, p.seed)?;
     let faces = t
         .faces
         .iter()

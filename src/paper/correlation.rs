@@ -457,19 +457,19 @@ pub fn clip_to_cube(a: [f64; 3], b: [f64; 3], lo: f64, hi: f64) -> Option<[[f64;
 /// the nearest face (probability2d), on the network of the local analysis.
 fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     use crate::plots::maps::{Edges3d, Heatmap};
-    use crate::tessellate::{Neighbor, Options, Tessellation};
+    use crate::tessellate::Neighbor;
     use rayon::prelude::*;
     let p = LocalParams::paper(Method::Exact, ctx.seed);
-    let domain = p.preset.seeded_box()?;
-    let seeds = crate::seeds::poisson(p.preset.seeds, &domain, ctx.seed);
-    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
+    let (_, t, net) = crate::correlation::thick::local_network(&p.preset, p.seed)?;
     let half = 0.5 * p.preset.side;
     let mut segments = Vec::new();
+    let mut interior_faces = 0;
     for f in t
         .faces
         .iter()
         .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
     {
+        interior_faces += 1;
         let v = t.face_vertices(f);
         for k in 0..v.len() {
             if let Some(s) = clip_to_cube(v[k], v[(k + 1) % v.len()], -half, half) {
@@ -495,7 +495,6 @@ fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     };
     plots::save(&fig, &ctx.path("correlation_edges3d"), 900, 850)?;
 
-    let net = crate::correlation::thick::FaceNetwork::new(&t, &seeds)?;
     let n = if ctx.quick { 120 } else { 400 };
     let step = p.preset.side / n as f64;
     let two_s2 = 2.0 * p.sigma * p.sigma;
@@ -545,7 +544,7 @@ fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
          {n} x {n} points with the exact distance to the nearest face (the paper's grid has 60 per side). \
          Mean P on the plane {mean:.3}; fraction with P > 1/2 (within sigma sqrt(2 ln 2) = {:.3} Mpc of a \
          face) {above_half:.3}.\n\n![edges](correlation_edges3d.png)\n\n![P cut](correlation_probability_cut.png)",
-        t.faces.iter().filter(|f| matches!(f.neighbor, Neighbor::Cell(_))).count(),
+        interior_faces,
         p.sigma * (2.0 * std::f64::consts::LN_2).sqrt()
     ));
     report.numbers.insert(
