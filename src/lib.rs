@@ -17,9 +17,11 @@ pub mod paper;
 pub mod photometry;
 pub mod plots;
 pub mod presets;
+pub mod sampling;
 pub mod sections;
 pub mod seeds;
 pub mod stats;
+pub mod surveys;
 pub mod tessellate;
 pub mod voids;
 

@@ -88,17 +88,7 @@ pub fn flux_limited_catalog(spec: &SyntheticSpec) -> Result<Vec<Galaxy>> {
             spec.z_max,
             target,
         )?;
-        let (x1, x2) = ((z / zc1).powi(2), (z / zc2).powi(2));
-        let (g1, g2) = (lf.shape_upper(x1)?, lf.shape_upper(x2)?);
-        let target = rng.random::<f64>() * (g1 - g2);
-        // F(x) = G(x1) - G(x) rises from 0 to G(x1) - G(x2) with slope phi(x).
-        let x = invert_increasing(
-            |x| Ok(g1 - lf.shape_upper(x)?),
-            |x| Ok(lf.shape(x)),
-            x1,
-            x2,
-            target,
-        )?;
+        let x = draw_x_given_z(lf, z, zc1, zc2, rng.random::<f64>())?;
         let lum = x * l_star;
         // Clamp away rounding at the band edges (~1e-12 mag).
         let mag = cosmo.apparent_mag(lum, z).clamp(spec.mag_min, spec.mag_max);
@@ -109,6 +99,43 @@ pub fn flux_limited_catalog(spec: &SyntheticSpec) -> Result<Vec<Galaxy>> {
         });
     }
     Ok(out)
+}
+
+/// L / L* of a galaxy at redshift z whose flux lies in the band with z_crit(f_min) = `zc1` and
+/// z_crit(f_max) = `zc2`, from the LF restricted to the band's luminosities at z: the quantile
+/// `u` in [0, 1) of the law with density phi(x) on [x1, x2], x_i = z^2 / zc_i^2, by inverting
+/// the closed-form cumulative G(x1) - G(x).
+pub fn draw_x_given_z(lf: &Lf, z: f64, zc1: f64, zc2: f64, u: f64) -> Result<f64> {
+    let (x1, x2) = ((z / zc1).powi(2), (z / zc2).powi(2));
+    let (g1, g2) = (lf.shape_upper(x1)?, lf.shape_upper(x2)?);
+    let target = u * (g1 - g2);
+    // F(x) = G(x1) - G(x) rises from 0 to G(x1) - G(x2) with slope phi(x).
+    invert_increasing(
+        |x| Ok(g1 - lf.shape_upper(x)?),
+        |x| Ok(lf.shape(x)),
+        x1,
+        x2,
+        target,
+    )
+}
+
+/// Apparent magnitude of a galaxy at redshift z drawn from the LF conditional on z and on its
+/// flux lying in [f_min, f_max] of the magnitude band [mag_min, mag_max] (quantile u in [0, 1)).
+/// Returns (apparent, absolute) magnitude; the apparent one is clamped to the band (rounding at
+/// the edges, ~1e-12 mag).
+pub fn draw_magnitude_given_z(
+    lf: &Lf,
+    cosmo: &Cosmology,
+    mag_band: (f64, f64),
+    z: f64,
+    u: f64,
+) -> Result<(f64, f64)> {
+    let band = cosmo.band(mag_band.0, mag_band.1)?;
+    let zc1 = z_crit(lf, cosmo, band.f_min)?;
+    let zc2 = z_crit(lf, cosmo, band.f_max)?;
+    let lum = draw_x_given_z(lf, z, zc1, zc2, u)? * lf.l_star(cosmo);
+    let mag = cosmo.apparent_mag(lum, z).clamp(mag_band.0, mag_band.1);
+    Ok((mag, cosmo.abs_mag(lum)))
 }
 
 /// Redshifts of `n` galaxies of a single flux `flux` (the model behind the MLEs): x = z^2 /

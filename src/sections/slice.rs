@@ -517,19 +517,13 @@ impl Region<'_> {
     }
 }
 
-/// The part of a convex polygon (counter-clockwise about the unit normal `n`, plane
-/// `n . x = offset`, global coordinates) inside the slice: exact area and boundary pieces.
-pub fn polygon_in_slice(vs: &[V3], n: V3, offset: f64, s: &Slice) -> (f64, Vec<Piece>) {
-    let mut pieces = Vec::new();
-    let mut area = 0.0;
-    if s.alpha == 0.0 || vs.len() < 3 {
-        return (0.0, pieces);
-    }
+/// Quick rejections (no allocation): plane beyond r_max, polygon within r_min, polygon inside
+/// one nappe of the polar cones (a convex set), polygon outside every strip. True only when
+/// the polygon has no part in the slice.
+fn slice_rejects(vs: &[V3], n: V3, offset: f64, s: &Slice) -> bool {
     let c = offset - dot(n, s.observer);
-    // Quick rejections (no allocation): plane beyond r_max, polygon within r_min, polygon
-    // inside one nappe of the polar cones (a convex set), polygon outside every strip.
     if c.abs() > s.r_max {
-        return (0.0, pieces);
+        return true;
     }
     let t = (0.5 * s.alpha).tan();
     let (mut far, mut all_above, mut all_below) = (0.0f64, true, true);
@@ -541,15 +535,39 @@ pub fn polygon_in_slice(vs: &[V3], n: V3, offset: f64, s: &Slice) -> (f64, Vec<P
         all_below &= -x[2] > lim;
     }
     if far.sqrt() < s.r_min || all_above || all_below {
-        return (0.0, pieces);
+        return true;
     }
     let outside = |h: V3| vs.iter().all(|&v| dot(h, sub(v, s.observer)) < 0.0);
-    if s.strips
+    s.strips
         .iter()
         .all(|&(p0, p1)| outside([-p0.sin(), p0.cos(), 0.0]) || outside([p1.sin(), -p1.cos(), 0.0]))
-    {
+}
+
+/// The part of a convex polygon (counter-clockwise about the unit normal `n`, plane
+/// `n . x = offset`, global coordinates) inside the slice: exact area and boundary pieces.
+pub fn polygon_in_slice(vs: &[V3], n: V3, offset: f64, s: &Slice) -> (f64, Vec<Piece>) {
+    polygon_in_slice_tol(vs, n, offset, s, 1e-15)
+}
+
+/// [`polygon_in_slice`] with the conic arcs' quadrature tolerance `rel_tol` x (polygon size)^2
+/// (the other boundary pieces are closed forms).
+pub fn polygon_in_slice_tol(
+    vs: &[V3],
+    n: V3,
+    offset: f64,
+    s: &Slice,
+    rel_tol: f64,
+) -> (f64, Vec<Piece>) {
+    let mut pieces = Vec::new();
+    let mut area = 0.0;
+    if s.alpha == 0.0 || vs.len() < 3 {
         return (0.0, pieces);
     }
+    if slice_rejects(vs, n, offset, s) {
+        return (0.0, pieces);
+    }
+    let c = offset - dot(n, s.observer);
+    let t = (0.5 * s.alpha).tan();
     let local: Vec<V3> = vs.iter().map(|&v| sub(v, s.observer)).collect();
     let size = local
         .iter()
@@ -582,7 +600,7 @@ pub fn polygon_in_slice(vs: &[V3], n: V3, offset: f64, s: &Slice) -> (f64, Vec<P
         if c == 0.0 {
             area += region.conic_through_apex(&mut pieces);
         } else {
-            area += region.conic(&mut pieces, 1e-15 * size * size);
+            area += region.conic(&mut pieces, rel_tol * size * size);
         }
     }
     (area.max(0.0), pieces)
@@ -612,6 +630,23 @@ pub fn slice_section(t: &Tessellation, s: &Slice) -> crate::Result<Vec<FaceInSli
 /// Face area within the slice per distance shell [edges[k], edges[k+1]] (clipped to the
 /// slice's [r_min, r_max]); for a sampler that needs area within slice x [z, z + dz].
 pub fn area_per_shell(vs: &[V3], n: V3, offset: f64, s: &Slice, edges: &[f64]) -> Vec<f64> {
+    area_per_shell_tol(vs, n, offset, s, edges, 1e-15)
+}
+
+/// [`area_per_shell`] with the conic quadrature tolerance of [`polygon_in_slice_tol`].
+pub fn area_per_shell_tol(
+    vs: &[V3],
+    n: V3,
+    offset: f64,
+    s: &Slice,
+    edges: &[f64],
+    rel_tol: f64,
+) -> Vec<f64> {
+    // One quick rejection for the whole slice first (most faces of a network miss a thin
+    // slice): no shell can hold area when the whole slice holds none.
+    if slice_rejects(vs, n, offset, s) {
+        return vec![0.0; edges.len().saturating_sub(1)];
+    }
     let rmax_v = vs
         .iter()
         .map(|&v| norm(sub(v, s.observer)))
@@ -629,7 +664,7 @@ pub fn area_per_shell(vs: &[V3], n: V3, offset: f64, s: &Slice, edges: &[f64]) -
                 r_max: b,
                 ..s.clone()
             };
-            polygon_in_slice(vs, n, offset, &sub).0
+            polygon_in_slice_tol(vs, n, offset, &sub, rel_tol).0
         })
         .collect()
 }

@@ -1,0 +1,219 @@
+//! The paper's simulated 2dFGRS: galaxies on the faces inside two slices 75 deg long and 3 deg
+//! wide about the observer at the centre of the network (z <= 0.2), distributed in z as the
+//! Schechter N(z) integrated over the catalog's flux range, each with an apparent magnitude
+//! from the LF conditional on its z; a magnitude band cut afterwards gives the paper's
+//! N_SC = N_C x (integral over the band) / (integral over the catalog's range).
+
+use super::{
+    DistanceScale, SimGalaxy, ZStats, draw_magnitudes, lf_shell_mass, mass_on_faces, z_edges,
+};
+use crate::error::{Error, Result};
+use crate::photometry::flux::Cosmology;
+use crate::photometry::lf::Lf;
+use crate::photometry::nz::band_counts;
+use crate::photometry::zmax::zpos_max_band;
+use crate::sampling::{AreaTable, Region, Slice, Thickness, multinomial_counts};
+use crate::tessellate::Tessellation;
+
+/// The paper's Table 4, 2dFGRS column (the real slice).
+pub const PAPER_2DFGRS: [f64; 5] = [62_559.0, 0.001, 0.029, 0.051, 0.2];
+/// The paper's Table 4, simulation column.
+pub const PAPER_SIMULATION: [f64; 5] = [62_563.0, 0.011, 0.042, 0.058, 0.2];
+/// The paper's band sub-sample (Fig. `voro_2df_cones_sel`): N_SC = 2186 for N_C = 62,559.
+pub const PAPER_BAND: (f64, f64) = (2186.0, 62_559.0);
+
+/// Parameters of the 2dFGRS simulation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TwoDfParams {
+    /// Opening angle of each slice (deg): |latitude| <= alpha / 2.
+    pub alpha_deg: f64,
+    /// Length of each slice in azimuth (deg); two slices centred on azimuths 0 and 180 deg.
+    pub strip_width_deg: f64,
+    /// Redshift range of the galaxies.
+    pub z_min: f64,
+    pub z_max: f64,
+    /// Number of galaxies N_C.
+    pub galaxies: usize,
+    /// The catalog's magnitude range (its flux limits).
+    pub catalog_mags: (f64, f64),
+    /// The band of the sub-sample.
+    pub band_mags: (f64, f64),
+    pub lf: Lf,
+    pub cosmo: Cosmology,
+    /// Number of equal shells in z over [z_min, z_max].
+    pub shells: usize,
+    pub thickness: Option<Thickness>,
+    /// Units of the network (r = per_z z).
+    pub scale: DistanceScale,
+    pub seed: u64,
+}
+
+impl TwoDfParams {
+    /// The paper's simulation: 3 x 75 deg slices, 0.001 <= z <= 0.2, 62,563 galaxies,
+    /// 13.34 <= bJ <= 16.94 (the paper's catalog range, Fig. `maximum_flux_all`), band
+    /// 15.02 <= bJ <= 15.31, Schechter LF of Madgwick et al. (2002), H0 = 62.3, M_sun = 5.33,
+    /// 200 shells (Delta z = 0.001, 300 km/s wide), thin faces, network in km/s.
+    pub fn paper(seed: u64) -> Result<TwoDfParams> {
+        let cosmo = Cosmology::default();
+        let (schechter, _) = Lf::paper_presets(&cosmo)?;
+        Ok(TwoDfParams {
+            alpha_deg: 3.0,
+            strip_width_deg: 75.0,
+            z_min: 0.001,
+            z_max: 0.2,
+            galaxies: 62_563,
+            catalog_mags: (13.34, 16.94),
+            band_mags: (15.02, 15.31),
+            lf: schechter,
+            cosmo,
+            shells: 200,
+            thickness: None,
+            scale: DistanceScale::KM_S,
+            seed,
+        })
+    }
+
+    fn validate(&self) -> Result<()> {
+        let (c0, c1) = self.catalog_mags;
+        let (b0, b1) = self.band_mags;
+        if !(c0.is_finite() && c1.is_finite() && c0 < c1) {
+            return Err(Error::param(
+                "mag-min",
+                format!("[{c0}, {c1}]"),
+                "the catalog's magnitude range needs finite mag_min < mag_max",
+            ));
+        }
+        if !(b0.is_finite() && b1.is_finite() && b0 < b1 && b0 >= c0 && b1 <= c1) {
+            return Err(Error::param(
+                "band",
+                format!("[{b0}, {b1}]"),
+                format!("the band must be a non-empty range inside the catalog's [{c0}, {c1}] mag"),
+            ));
+        }
+        if self.galaxies == 0 || self.galaxies > MAX_GALAXIES {
+            return Err(Error::param(
+                "galaxies",
+                self.galaxies,
+                format!("need 1 to {MAX_GALAXIES} galaxies"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The largest number of galaxies of one simulation (memory: ~100 B each, 10 GB).
+pub const MAX_GALAXIES: usize = 100_000_000;
+
+/// Result of the 2dFGRS simulation.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TwoDfResult {
+    pub params: TwoDfParams,
+    #[serde(skip)]
+    pub galaxies: Vec<SimGalaxy>,
+    /// Table 4 of all galaxies.
+    pub stats: ZStats,
+    /// Indices of the galaxies in the band.
+    #[serde(skip)]
+    pub band: Vec<usize>,
+    pub band_stats: Option<ZStats>,
+    pub band_galaxies: usize,
+    /// Expected band count given the drawn shell counts: sum_k n_k N_band,k / N_cat,k.
+    pub band_expected: f64,
+    /// Its binomial standard deviation.
+    pub band_sd: f64,
+    /// The paper's formula over [z_min, z_max]: N_C x int N_band / int N_cat.
+    pub band_expected_formula: f64,
+    /// z of the maximum of the theoretical N(z) of the catalog's range and of the band.
+    pub theory_z_pos_max: f64,
+    pub theory_band_z_pos_max: f64,
+    /// Fraction of the law's mass in shells without face area (dropped, renormalised).
+    pub law_mass_without_faces: f64,
+    /// Face area in the slices (network units squared) and face pieces (face x shell).
+    pub face_area: f64,
+    pub pieces: usize,
+    pub slice: Slice,
+    pub area_s: f64,
+    pub sample_s: f64,
+    pub magnitudes_s: f64,
+}
+
+/// The two slices of the simulation about `observer`.
+pub fn slices(p: &TwoDfParams, observer: [f64; 3]) -> Result<Slice> {
+    Slice::two_strips(
+        observer,
+        p.alpha_deg,
+        p.strip_width_deg,
+        p.z_min * p.scale.per_z,
+        p.z_max * p.scale.per_z,
+    )
+}
+
+/// Runs the simulation on a network with the observer at `observer`.
+pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result<TwoDfResult> {
+    p.validate()?;
+    let slice = slices(p, observer)?;
+    let zs = z_edges(p.z_min, p.z_max, p.shells)?;
+    let edges: Vec<f64> = zs.iter().map(|z| z * p.scale.per_z).collect();
+    let t0 = std::time::Instant::now();
+    let table = AreaTable::new(t, Region::Slice(slice.clone()), &edges)?;
+    let area_s = t0.elapsed().as_secs_f64();
+    let cat_mass = lf_shell_mass(&p.lf, &p.cosmo, p.catalog_mags, &zs)?;
+    let band_mass = lf_shell_mass(&p.lf, &p.cosmo, p.band_mags, &zs)?;
+    let (mass, lost) = mass_on_faces(&cat_mass, &table.shell_area);
+    if table.total_area() <= 0.0 {
+        return Err(Error::Input(format!(
+            "no face of the network lies in the slices for {} <= z <= {}",
+            p.z_min, p.z_max
+        )));
+    }
+    let counts = multinomial_counts(p.galaxies, &mass, p.seed)?;
+    let t1 = std::time::Instant::now();
+    let pts = table.sample(t, &counts, &|_, _| 1.0, p.thickness, p.seed)?;
+    let sample_s = t1.elapsed().as_secs_f64();
+    let mut gals: Vec<SimGalaxy> = pts
+        .iter()
+        .map(|q| SimGalaxy::at(q, observer, p.scale))
+        .collect();
+    let t2 = std::time::Instant::now();
+    draw_magnitudes(&mut gals, &p.lf, &p.cosmo, p.catalog_mags, p.seed)?;
+    let magnitudes_s = t2.elapsed().as_secs_f64();
+    let band: Vec<usize> = (0..gals.len())
+        .filter(|&i| gals[i].mag >= p.band_mags.0 && gals[i].mag <= p.band_mags.1)
+        .collect();
+    // Band count: binomial in each shell with probability N_band,k / N_cat,k.
+    let (mut e, mut var) = (0.0, 0.0);
+    for k in 0..counts.len() {
+        if cat_mass[k] > 0.0 {
+            let q = (band_mass[k] / cat_mass[k]).clamp(0.0, 1.0);
+            e += counts[k] as f64 * q;
+            var += counts[k] as f64 * q * (1.0 - q);
+        }
+    }
+    let cat_band = p.cosmo.band(p.catalog_mags.0, p.catalog_mags.1)?;
+    let sub_band = p.cosmo.band(p.band_mags.0, p.band_mags.1)?;
+    let formula = p.galaxies as f64
+        * band_counts(&p.lf, &p.cosmo, &sub_band, p.z_min, p.z_max)?
+        / band_counts(&p.lf, &p.cosmo, &cat_band, p.z_min, p.z_max)?;
+    let zs_all: Vec<f64> = gals.iter().map(|g| g.z).collect();
+    let zs_band: Vec<f64> = band.iter().map(|&i| gals[i].z).collect();
+    Ok(TwoDfResult {
+        params: p.clone(),
+        stats: ZStats::of(&zs_all, p.z_max).ok_or_else(|| Error::Input("no galaxies".into()))?,
+        band_stats: ZStats::of(&zs_band, p.z_max),
+        band_galaxies: band.len(),
+        band,
+        band_expected: e,
+        band_sd: var.sqrt(),
+        band_expected_formula: formula,
+        theory_z_pos_max: zpos_max_band(&p.lf, &p.cosmo, &cat_band)?,
+        theory_band_z_pos_max: zpos_max_band(&p.lf, &p.cosmo, &sub_band)?,
+        law_mass_without_faces: lost,
+        face_area: table.total_area(),
+        pieces: table.pieces.len(),
+        slice,
+        galaxies: gals,
+        area_s,
+        sample_s,
+        magnitudes_s,
+    })
+}
