@@ -98,3 +98,68 @@ pub fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar 
     );
     bar
 }
+
+/// An output directory written all or nothing: files go to a hidden staging directory inside
+/// it, and are renamed into place by [`StagedDir::commit`]; on an error (drop without commit)
+/// the staging directory is removed, and so is the output directory if this run created it.
+pub struct StagedDir {
+    dir: PathBuf,
+    tmp: PathBuf,
+    created: bool,
+    committed: bool,
+}
+
+impl StagedDir {
+    /// Prepares `dir` (created if missing; an existing non-directory is an error).
+    pub fn new(dir: &std::path::Path) -> anyhow::Result<StagedDir> {
+        if dir.exists() && !dir.is_dir() {
+            anyhow::bail!("output directory {} exists and is not a directory", dir.display());
+        }
+        let created = !dir.exists();
+        std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow::anyhow!("creating output directory {}: {e}", dir.display()))?;
+        let tmp = dir.join(format!(".voronet-staging-{}", std::process::id()));
+        if let Err(e) = std::fs::create_dir_all(&tmp) {
+            if created {
+                let _ = std::fs::remove_dir(dir);
+            }
+            anyhow::bail!("cannot write in output directory {}: {e}", dir.display());
+        }
+        Ok(StagedDir {
+            dir: dir.to_path_buf(),
+            tmp,
+            created,
+            committed: false,
+        })
+    }
+
+    /// Where the run writes its files.
+    pub fn path(&self) -> &std::path::Path {
+        &self.tmp
+    }
+
+    /// Moves every staged file into the output directory.
+    pub fn commit(mut self) -> anyhow::Result<()> {
+        let entries: Vec<_> = std::fs::read_dir(&self.tmp)?
+            .collect::<std::io::Result<Vec<_>>>()?;
+        for e in entries {
+            let to = self.dir.join(e.file_name());
+            std::fs::rename(e.path(), &to)
+                .map_err(|err| anyhow::anyhow!("moving {} into place: {err}", to.display()))?;
+        }
+        let _ = std::fs::remove_dir(&self.tmp);
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+            if self.created {
+                let _ = std::fs::remove_dir(&self.dir);
+            }
+        }
+    }
+}

@@ -9,6 +9,8 @@ mod lattice;
 mod paper;
 mod photometry;
 mod section;
+mod simulate;
+mod simulate_allsky;
 mod tessellate;
 mod volumes;
 
@@ -44,6 +46,8 @@ pub enum Command {
     Crosscheck(lattice::CrosscheckArgs),
     /// Analytic sections of the network: plane V_p(2,3), survey slice, sphere V_s(2,3).
     Section(section::SectionArgs),
+    /// Catalogs of galaxies on the faces: the 2dFGRS slices, all-sky catalogs, survey mocks.
+    Simulate(simulate::SimulateArgs),
     /// Two-point correlation function xi(r) of a catalog, points file or the thick-face simulation.
     Correlate(correlate::CorrelateArgs),
     /// Raw counts of unordered pairs in separation bins (DD, and DR, RR with --randoms).
@@ -64,6 +68,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Lattice(a) => lattice::run_lattice(a, progress),
         Command::Crosscheck(a) => lattice::run_crosscheck(a),
         Command::Section(a) => section::run(a, progress),
+        Command::Simulate(a) => simulate::run(a, progress),
         Command::Correlate(a) => correlate::run_correlate(a),
         Command::Paircount(a) => correlate::run_paircount(a),
     }

@@ -10,6 +10,7 @@ mod engine;
 pub mod lattice;
 pub mod photometry;
 mod sections;
+pub mod surveys;
 mod voids;
 
 use crate::error::{Error, Result};
@@ -160,6 +161,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "catalog",
             run: catalog::run,
+        },
+        Section {
+            key: "surveys",
+            run: surveys::run,
         },
         Section {
             key: "correlation",

@@ -14,7 +14,7 @@
 //! hold face area, and inside a shell the galaxies are uniform on the face area. The mass of
 //! shells without faces (near the observer, where a thin slice meets no face) is reported.
 
-// pub mod allsky;
+pub mod allsky;
 // pub mod mock;
 pub mod twodf;
 

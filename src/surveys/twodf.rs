@@ -217,3 +217,127 @@ pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result
         magnitudes_s,
     })
 }
+
+/// The lattice ("pixel") version of the simulation: the paper's face pixels of the slices
+/// (lattice points inside the slices with a 6-neighbour of another label, `pixels`^3 points
+/// over the analysis cube), selected shell by shell following the same N(z).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LatticeSummary {
+    pub pixels: usize,
+    /// Lattice spacing (network units).
+    pub spacing: f64,
+    /// Lattice points inside the slices and the face pixels among them.
+    pub points: usize,
+    pub face_pixels: usize,
+    /// Table 4 columns of the lattice sample.
+    pub stats: ZStats,
+    pub band_galaxies: usize,
+    pub band_stats: Option<ZStats>,
+    /// Face pixels per shell against the exact face area per shell / spacing^2: the pixel
+    /// density on the faces relative to one per spacing^2 (pooled over the shells).
+    pub pixels_per_area: f64,
+    /// Fraction of galaxies placed on a face pixel already taken (selection with replacement
+    /// where a shell asks for more galaxies than it has face pixels).
+    pub repeated: f64,
+    /// Mean distance (network units) of the selected pixels from the observer minus the exact
+    /// sample's mean: the radial bias of the pixel selection.
+    pub mean_r_difference: f64,
+    pub label_s: f64,
+}
+
+/// Result of the lattice version.
+#[derive(Debug, Clone)]
+pub struct TwoDfLattice {
+    pub summary: LatticeSummary,
+    pub galaxies: Vec<SimGalaxy>,
+    pub band: Vec<usize>,
+}
+
+/// Runs the lattice version beside an exact result `r` on the same seeds (`analysis`: the
+/// cube the lattice covers, inside the seeded box).
+pub fn simulate_lattice(
+    seeds: &[[f64; 3]],
+    analysis: &crate::tessellate::Domain,
+    r: &TwoDfResult,
+    pixels: usize,
+) -> Result<TwoDfLattice> {
+    use crate::lattice::{Lattice, NearestSeed, sections::slice_lattice};
+    use rand::Rng;
+    let p = &r.params;
+    let t0 = std::time::Instant::now();
+    let lat = Lattice::over(analysis, pixels)?;
+    let ns = NearestSeed::new(seeds, lat)?;
+    let reg = slice_lattice(&ns, &lat, &r.slice)?;
+    let label_s = t0.elapsed().as_secs_f64();
+    let zs = z_edges(p.z_min, p.z_max, p.shells)?;
+    let obs = r.slice.observer;
+    // Face pixels per shell.
+    let mut by_shell: Vec<Vec<usize>> = vec![Vec::new(); p.shells];
+    for m in 0..reg.index.len() {
+        if !reg.face[m] {
+            continue;
+        }
+        let q = reg.point(m);
+        let x = [q[0] - obs[0], q[1] - obs[1], q[2] - obs[2]];
+        let z = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() / p.scale.per_z;
+        if z >= zs[0] && z <= zs[p.shells] {
+            let k = zs.partition_point(|&e| e <= z).clamp(1, p.shells) - 1;
+            by_shell[k].push(m);
+        }
+    }
+    let face_pixels: usize = by_shell.iter().map(Vec::len).sum();
+    let cat_mass = lf_shell_mass(&p.lf, &p.cosmo, p.catalog_mags, &zs)?;
+    let have: Vec<f64> = by_shell.iter().map(|v| v.len() as f64).collect();
+    let (mass, _) = mass_on_faces(&cat_mass, &have);
+    let counts = multinomial_counts(p.galaxies, &mass, p.seed)?;
+    let mut gals = Vec::with_capacity(p.galaxies);
+    let mut repeated = 0usize;
+    for (k, &n) in counts.iter().enumerate() {
+        let mut rng = super::stream(p.seed, 0x6c61_7474, k as u64);
+        let pool = &by_shell[k];
+        let mut taken = std::collections::HashSet::new();
+        for _ in 0..n {
+            let m = pool[rng.random_range(0..pool.len())];
+            if !taken.insert(m) {
+                repeated += 1;
+            }
+            let q = reg.point(m);
+            let fp = crate::sampling::FacePoint {
+                pos: q,
+                face: reg.labels[m],
+                image: [0; 3],
+                shell: k as u32,
+                offset: 0.0,
+            };
+            gals.push(SimGalaxy::at(&fp, obs, p.scale));
+        }
+    }
+    draw_magnitudes(&mut gals, &p.lf, &p.cosmo, p.catalog_mags, p.seed ^ 0x6c61_7474)?;
+    let band: Vec<usize> = (0..gals.len())
+        .filter(|&i| gals[i].mag >= p.band_mags.0 && gals[i].mag <= p.band_mags.1)
+        .collect();
+    // Pixel density on the faces: face pixels / (exact area / spacing^2), shells pooled.
+    let exact_area = r.face_area;
+    let pixels_per_area = face_pixels as f64 / (exact_area / (lat.spacing * lat.spacing));
+    let mean_r = |g: &[SimGalaxy]| g.iter().map(|x| x.z).sum::<f64>() / g.len().max(1) as f64 * p.scale.per_z;
+    let zs_all: Vec<f64> = gals.iter().map(|g| g.z).collect();
+    let zs_band: Vec<f64> = band.iter().map(|&i| gals[i].z).collect();
+    Ok(TwoDfLattice {
+        summary: LatticeSummary {
+            pixels,
+            spacing: lat.spacing,
+            points: reg.index.len(),
+            face_pixels,
+            stats: ZStats::of(&zs_all, p.z_max)
+                .ok_or_else(|| Error::Input("the slices hold no face pixel".into()))?,
+            band_galaxies: band.len(),
+            band_stats: ZStats::of(&zs_band, p.z_max),
+            pixels_per_area,
+            repeated: repeated as f64 / gals.len().max(1) as f64,
+            mean_r_difference: mean_r(&gals) - mean_r(&r.galaxies),
+            label_s,
+        },
+        galaxies: gals,
+        band,
+    })
+}

@@ -1,0 +1,114 @@
+//! `voronet simulate allsky`: the paper's RC3 simulation for any all-sky catalog.
+
+use super::simulate::NetworkArgs;
+use std::path::PathBuf;
+use voronet::catalog::{self, Cosmology, Format, ReadOptions};
+
+/// Arguments of `voronet simulate allsky`.
+#[derive(Debug, clap::Args)]
+pub struct AllskyArgs {
+    #[command(flatten)]
+    pub network: NetworkArgs,
+    /// The all-sky catalog to follow (e.g. ../shared/data/2mrs-ned/allgalaxies_indexed.txt).
+    #[arg(long)]
+    pub like: PathBuf,
+    /// Its format: 2mrs-ned, rc3, zcat, csv, fits, 2dfgrs.
+    #[arg(long, short = 'f')]
+    pub format: String,
+    /// Output directory (catalogs, mix_rc3, noavoid_rc3, rc3_radio, latitudes, table5.csv).
+    #[arg(long, default_value = "out/simulate/allsky")]
+    pub out: PathBuf,
+    /// Upper redshift (default: the catalog's largest z).
+    #[arg(long)]
+    pub z_max: Option<f64>,
+    /// Shells in z over [0, z_max].
+    #[arg(long, default_value_t = 100)]
+    pub shells: usize,
+    /// Latitude strip width (deg), dividing 180.
+    #[arg(long, default_value_t = 6.0)]
+    pub strip: f64,
+    /// Probability that a galaxy is a radio source (the paper's p_rs).
+    #[arg(long, default_value_t = 0.09)]
+    pub p_radio: f64,
+    /// Count and skip malformed lines of the catalog instead of stopping at the first.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Print one JSON summary object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
+    use voronet::surveys::allsky::{AllskyParams, simulate};
+    let t_start = std::time::Instant::now();
+    let format: Format = a.format.parse()?;
+    let opts = ReadOptions {
+        skip_bad: a.skip_bad,
+        cosmology: Cosmology::default(),
+        ..ReadOptions::default()
+    };
+    let cat = catalog::read(&a.like, format, &opts)?;
+    let (zs, bs): (Vec<f64>, Vec<f64>) = cat
+        .galaxies
+        .iter()
+        .filter_map(|g| g.z.filter(|z| *z > 0.0 && z.is_finite()).map(|z| (z, g.b)))
+        .unzip();
+    if zs.len() < 2 {
+        anyhow::bail!(
+            "{}: {} galaxies with a redshift (z > 0): --like needs a catalog with redshifts (at least 2)",
+            a.like.display(),
+            zs.len()
+        );
+    }
+    let data_max = zs.iter().cloned().fold(0.0, f64::max);
+    let z_max = a.z_max.unwrap_or(data_max);
+    let preset = a.network.preset()?;
+    let limit = 0.5 * preset.side * preset.amplify / voronet::photometry::flux::C_KMS;
+    if !(z_max.is_finite() && z_max > 0.0 && z_max <= limit) {
+        anyhow::bail!(
+            "invalid z_max {z_max}{}: must be in (0, {limit}], where c z reaches the network's half side {} km/s (enlarge --side)",
+            if a.z_max.is_none() { " (the catalog's largest z)" } else { "" },
+            0.5 * preset.side * preset.amplify
+        );
+    }
+    let mut p = AllskyParams::paper(z_max, a.network.seed);
+    p.shells = a.shells;
+    p.strip_deg = a.strip;
+    p.p_radio = a.p_radio;
+    let staged = super::common::StagedDir::new(&a.out)?;
+    let dir = staged.path().to_path_buf();
+    let pool = super::common::pool(a.network.threads)?;
+    let (preset, _seeds, t, net_s) = pool.install(|| a.network.build(progress))?;
+    let r = pool.install(|| simulate(&t, [0.0; 3], &zs, &bs, &p))?;
+    let like = a
+        .like
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "catalog".into());
+    let network = a.network.describe(&preset);
+    let outputs = voronet::paper::surveys::write_allsky(&r, &like, &dir, "", &network)?;
+    let mut summary = voronet::paper::surveys::allsky_json(&r);
+    summary["network_s"] = net_s.into();
+    summary["like"] = a.like.display().to_string().into();
+    summary["total_s"] = t_start.elapsed().as_secs_f64().into();
+    let mut manifest = voronet::output::Manifest::new("simulate allsky", summary.clone());
+    manifest.outputs = outputs.clone();
+    manifest.elapsed_s = t_start.elapsed().as_secs_f64();
+    manifest.write(&dir.join("manifest.json"))?;
+    staged.commit()?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        eprintln!(
+            "{} galaxies like {like} ({} without avoidance, {} radio); z_pos-max {:.4} (data {:.4}); wrote {} files to {}",
+            r.mix_stats.n,
+            r.noavoid_stats.n,
+            r.radio.len(),
+            r.mix_stats.z_pos_max,
+            r.like.z_pos_max,
+            outputs.len() + 1,
+            a.out.display()
+        );
+    }
+    Ok(())
+}

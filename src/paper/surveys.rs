@@ -1,0 +1,499 @@
+//! Paper section: the simulated surveys (galaxies on the faces). The 2dFGRS slices (Table 4,
+//! Figs. `voro_2df_cones`, `voro_2df_cones_sel`, and its lattice version) and the all-sky
+//! simulation of a real all-sky catalog (Table 5, Figs. `mix_rc3`, `noavoid_rc3`, `rc3_radio`,
+//! the latitude histogram). The writers here are shared with `voronet simulate`.
+
+use super::{PaperContext, Report};
+use crate::catalog::{Axes, writers};
+use crate::error::Result;
+use crate::plots::{self, PALETTE, sky};
+use crate::surveys::allsky;
+use crate::surveys::twodf::{self, TwoDfResult};
+use crate::surveys::{SimGalaxy, ZStats, to_catalog};
+use std::path::Path;
+
+/// A cone diagram of simulated galaxies (all, or the listed ones): RA = azimuth of the box
+/// axes, radius z, the full disc (the two slices face each other across the observer).
+pub fn cone(gals: &[SimGalaxy], only: Option<&[usize]>, title: &str, note: &str, z_max: f64) -> sky::ConeDiagram {
+    let pts: Vec<(f64, f64)> = match only {
+        Some(idx) => idx.iter().map(|&i| (gals[i].lon, gals[i].z)).collect(),
+        None => gals.iter().map(|g| (g.lon, g.z)).collect(),
+    };
+    let size = if pts.len() > 20_000 { 1 } else { 2 };
+    sky::ConeDiagram {
+        title: title.into(),
+        ra_min: 0.0,
+        ra_max: 360.0,
+        z_max,
+        points: vec![sky::ConePoints {
+            label: format!("{} galaxies", pts.len()),
+            ra_z: pts,
+            color: PALETTE[0],
+            size,
+        }],
+        note: note.into(),
+    }
+}
+
+fn fmt_z(z: f64) -> String {
+    if z == 0.0 {
+        "0".into()
+    } else if z.abs() < 0.01 {
+        format!("{z:.2e}")
+    } else {
+        format!("{z:.3}")
+    }
+}
+
+/// Rows of a Table 4/5-style comparison: elements, z_min, z_pos-max, z_ave, z_max, each
+/// column a ZStats (or the paper's values).
+pub fn z_table_rows(columns: &[[f64; 5]]) -> Vec<Vec<String>> {
+    let names = ["elements", "z_min", "z_pos-max", "z_ave", "z_max"];
+    (0..5)
+        .map(|r| {
+            let mut row = vec![names[r].to_string()];
+            for c in columns {
+                row.push(if r == 0 {
+                    format!("{:.0}", c[0])
+                } else {
+                    fmt_z(c[r])
+                });
+            }
+            row
+        })
+        .collect()
+}
+
+/// The five numbers of a ZStats in table order.
+pub fn z_column(s: &ZStats) -> [f64; 5] {
+    [s.n as f64, s.z_min, s.z_pos_max, s.z_ave, s.z_max]
+}
+
+/// Writes a table as CSV (header row, then rows).
+pub fn write_table_csv(path: &Path, header: &[&str], rows: &[Vec<String>], comments: &[String]) -> Result<()> {
+    crate::output::write_atomic(path, |w| {
+        for c in comments {
+            writeln!(w, "# {c}")?;
+        }
+        writeln!(w, "{}", header.join(","))?;
+        for r in rows {
+            writeln!(w, "{}", r.join(","))?;
+        }
+        Ok(())
+    })
+}
+
+/// The run parameters of a 2dFGRS simulation, for file headers.
+pub fn twodf_header(r: &TwoDfResult, network: &str) -> Vec<(String, String)> {
+    let p = &r.params;
+    vec![
+        ("simulation".into(), "2dFGRS slices on the faces of the network".into()),
+        ("network".into(), network.into()),
+        ("seed".into(), p.seed.to_string()),
+        ("slices".into(), format!("two, {} deg long x {} deg wide, centred on RA 0 and 180 deg (box axes as equatorial)", p.strip_width_deg, p.alpha_deg)),
+        ("z_range".into(), format!("{} {}", p.z_min, p.z_max)),
+        ("catalog_mags".into(), format!("{} {}", p.catalog_mags.0, p.catalog_mags.1)),
+        ("band_mags".into(), format!("{} {}", p.band_mags.0, p.band_mags.1)),
+        ("lf".into(), format!("{:?}", p.lf)),
+        ("cosmology".into(), format!("{:?}", p.cosmo)),
+        ("shells".into(), p.shells.to_string()),
+        ("thickness_sigma".into(), p.thickness.map_or("none".into(), |t| t.sigma.to_string())),
+        ("distance_unit".into(), p.scale.unit.into()),
+    ]
+}
+
+/// The JSON summary of a 2dFGRS simulation (the CLI's `--json` keys).
+pub fn twodf_json(r: &TwoDfResult) -> serde_json::Value {
+    serde_json::json!({
+        "galaxies": r.stats.n,
+        "z_min": r.stats.z_min,
+        "z_pos_max": r.stats.z_pos_max,
+        "z_ave": r.stats.z_ave,
+        "z_median": r.stats.z_median,
+        "z_max": r.stats.z_max,
+        "band_galaxies": r.band_galaxies,
+        "band_expected": r.band_expected,
+        "band_sd": r.band_sd,
+        "band_expected_formula": r.band_expected_formula,
+        "band_stats": r.band_stats,
+        "theory_z_pos_max": r.theory_z_pos_max,
+        "theory_band_z_pos_max": r.theory_band_z_pos_max,
+        "law_mass_without_faces": r.law_mass_without_faces,
+        "face_area": r.face_area,
+        "pieces": r.pieces,
+        "area_s": r.area_s,
+        "sample_s": r.sample_s,
+        "magnitudes_s": r.magnitudes_s,
+        "params": r.params,
+    })
+}
+
+/// Table 4 beside the paper's: rows of (2dFGRS, paper simulation, ours).
+pub fn table4_rows(r: &TwoDfResult) -> Vec<Vec<String>> {
+    z_table_rows(&[twodf::PAPER_2DFGRS, twodf::PAPER_SIMULATION, z_column(&r.stats)])
+}
+
+/// Writes the 2dFGRS simulation's files into `dir` with names prefixed by `prefix`: the
+/// catalog (CSV and FITS), the two cone diagrams (all galaxies; the band), Table 4 (CSV).
+/// Returns the file names written (relative to `dir`).
+pub fn write_twodf(r: &TwoDfResult, dir: &Path, prefix: &str, network: &str) -> Result<Vec<String>> {
+    let p = &r.params;
+    let mut out = Vec::new();
+    let header = twodf_header(r, network);
+    let cat = to_catalog(&r.galaxies, "voronet simulate 2dfgrs", Axes::Equatorial, p.cosmo.h0, Some("bJ"), p.cosmo.msun)?;
+    for ext in ["csv", "fits"] {
+        let name = format!("{prefix}catalog.{ext}");
+        writers::write_by_extension(&cat, &dir.join(&name), &header)?;
+        out.push(name);
+    }
+    let note = format!(
+        "Two slices {} x {} deg, {} <= z <= {}; Schechter N(z) of {} <= bJ <= {}; seed {}.",
+        p.strip_width_deg, p.alpha_deg, p.z_min, p.z_max, p.catalog_mags.0, p.catalog_mags.1, p.seed
+    );
+    let c = cone(
+        &r.galaxies,
+        None,
+        &format!("voro_2df_cones: {} simulated galaxies on the faces (maximum of N(z) at z = {:.3})", r.stats.n, r.stats.z_pos_max),
+        &note,
+        p.z_max,
+    );
+    let (w, h) = c.size_for_width(1000);
+    for f in plots::save(&c, &dir.join(format!("{prefix}voro_2df_cones")), w, h)? {
+        out.push(file_name(&f));
+    }
+    let band_note = format!(
+        "{} <= bJ <= {}: N_SC = {} (expected {:.0} +- {:.0}; the paper's formula gives {:.0} for N_C = {}).",
+        p.band_mags.0, p.band_mags.1, r.band_galaxies, r.band_expected, r.band_sd, r.band_expected_formula, p.galaxies
+    );
+    let c = cone(
+        &r.galaxies,
+        Some(&r.band),
+        &format!(
+            "voro_2df_cones_sel: {} <= bJ <= {} ({} galaxies, maximum of N(z) at z = {:.3})",
+            p.band_mags.0,
+            p.band_mags.1,
+            r.band_galaxies,
+            r.band_stats.map_or(f64::NAN, |s| s.z_pos_max)
+        ),
+        &band_note,
+        p.z_max,
+    );
+    for f in plots::save(&c, &dir.join(format!("{prefix}voro_2df_cones_sel")), w, h)? {
+        out.push(file_name(&f));
+    }
+    let name = format!("{prefix}table4.csv");
+    write_table_csv(
+        &dir.join(&name),
+        &["quantity", "2dFGRS (paper)", "simulation (paper)", "simulation (voronet)"],
+        &table4_rows(r),
+        &header.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>(),
+    )?;
+    out.push(name);
+    Ok(out)
+}
+
+/// Table 4 with the lattice version beside the exact one.
+pub fn table4_lattice_rows(r: &TwoDfResult, lat: &twodf::TwoDfLattice) -> Vec<Vec<String>> {
+    z_table_rows(&[
+        twodf::PAPER_SIMULATION,
+        z_column(&r.stats),
+        z_column(&lat.summary.stats),
+    ])
+}
+
+/// Writes the lattice version's cone diagram and Table 4 (exact and lattice columns).
+pub fn write_twodf_lattice(
+    lat: &twodf::TwoDfLattice,
+    r: &TwoDfResult,
+    dir: &Path,
+    prefix: &str,
+) -> Result<Vec<String>> {
+    let p = &r.params;
+    let s = &lat.summary;
+    let mut out = Vec::new();
+    let c = cone(
+        &lat.galaxies,
+        None,
+        &format!(
+            "voro_2df_cones, lattice version: {} galaxies on face pixels ({} pixels, spacing {:.0} {})",
+            s.stats.n, s.pixels, s.spacing, p.scale.unit
+        ),
+        &format!(
+            "{} face pixels in the slices; {:.1}% of the galaxies on a pixel already taken; same N(z) shells as the exact version.",
+            s.face_pixels,
+            100.0 * s.repeated
+        ),
+        p.z_max,
+    );
+    let (w, h) = c.size_for_width(1000);
+    for f in plots::save(&c, &dir.join(format!("{prefix}voro_2df_cones_lattice")), w, h)? {
+        out.push(file_name(&f));
+    }
+    let name = format!("{prefix}table4_lattice.csv");
+    write_table_csv(
+        &dir.join(&name),
+        &["quantity", "simulation (paper, pixels)", "exact faces (voronet)", "face pixels (voronet)"],
+        &table4_lattice_rows(r, lat),
+        &[format!("lattice: {} pixels, spacing {} {}", s.pixels, s.spacing, p.scale.unit)],
+    )?;
+    out.push(name);
+    Ok(out)
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+/// The paper section.
+pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+    report.section("Simulated surveys: galaxies on the faces (Tables 4 and 5)");
+    let net = ctx.paper_network()?;
+    let t = &net.tessellation;
+    let mut p = twodf::TwoDfParams::paper(ctx.seed)?;
+    if ctx.quick {
+        p.galaxies = 10_000;
+    }
+    let ts = std::time::Instant::now();
+    let r = twodf::simulate(t, [0.0; 3], &p)?;
+    let sim_s = ts.elapsed().as_secs_f64();
+    let network = format!(
+        "N_s = {}, side = {} km/s, amplify = {} (walled), observer at the centre",
+        net.seeds.len(),
+        net.preset.side,
+        net.preset.amplify
+    );
+    for f in write_twodf(&r, &ctx.out_dir, "", &network)? {
+        report.output(&f);
+    }
+    report.para(&format!(
+        "**2dFGRS slices** (Figs. `voro_2df_cones`, `voro_2df_cones_sel`): {} galaxies drawn on \
+         the faces inside two slices {} deg long and {} deg wide about the observer, {} <= z <= {}, \
+         shell by shell ({} shells of dz = {}) following the closed-form Schechter N(z) of \
+         {} <= bJ <= {} (Table 1 parameters, M_sun = 5.33, h = 0.623); each galaxy's bJ is drawn \
+         from the LF conditional on its z. Network: {network}. Simulation {:.2} s (face areas \
+         {:.2} s, sampling {:.2} s, magnitudes {:.2} s) after the network ({:.2} s).",
+        r.stats.n,
+        p.strip_width_deg,
+        p.alpha_deg,
+        p.z_min,
+        p.z_max,
+        p.shells,
+        (p.z_max - p.z_min) / p.shells as f64,
+        p.catalog_mags.0,
+        p.catalog_mags.1,
+        sim_s,
+        r.area_s,
+        r.sample_s,
+        r.magnitudes_s,
+        net.elapsed_s
+    ));
+    report.para("Table 4 (`zvalori`): real and simulated data of the 75° x 3° slices.");
+    report.table(
+        &["", "2dFGRS (paper)", "simulation (paper)", "simulation (voronet)"],
+        &table4_rows(&r),
+    );
+    report.para(&format!(
+        "z_pos-max is the centre of the fullest of {} bins over [0, {}]; the theoretical maximum \
+         of N(z) for {} <= bJ <= {} is z = {:.4} (the paper's caption: 0.043). The band \
+         {} <= bJ <= {} holds N_SC = {} galaxies against {:.1} +- {:.1} expected from the drawn \
+         shell counts, and the paper's formula N_SC = N_C x (integral over the band) / (integral \
+         over the catalog's range) gives {:.1} for N_C = {} (the paper: {} for N_C = {}); its \
+         theoretical maximum is at z = {:.4} (the paper: 0.029). {:.2e} of the law's mass lies in \
+         shells without faces in the slices and was renormalised away.",
+        ZStats::BINS,
+        p.z_max,
+        p.catalog_mags.0,
+        p.catalog_mags.1,
+        r.theory_z_pos_max,
+        p.band_mags.0,
+        p.band_mags.1,
+        r.band_galaxies,
+        r.band_expected,
+        r.band_sd,
+        r.band_expected_formula,
+        p.galaxies,
+        twodf::PAPER_BAND.0,
+        twodf::PAPER_BAND.1,
+        r.theory_band_z_pos_max,
+        r.law_mass_without_faces
+    ));
+    report.numbers.insert(
+        "surveys".into(),
+        serde_json::json!({ "twodf": twodf_json(&r), "twodf_total_s": sim_s }),
+    );
+    Ok(())
+}
+
+/// The JSON summary of an all-sky simulation (the CLI's `--json` keys).
+pub fn allsky_json(r: &allsky::AllskyResult) -> serde_json::Value {
+    serde_json::json!({
+        "galaxies": r.mix_stats.n,
+        "z_min": r.mix_stats.z_min,
+        "z_pos_max": r.mix_stats.z_pos_max,
+        "z_ave": r.mix_stats.z_ave,
+        "z_median": r.mix_stats.z_median,
+        "z_max": r.mix_stats.z_max,
+        "noavoid_galaxies": r.noavoid_stats.n,
+        "noavoid_stats": r.noavoid_stats,
+        "radio": r.radio.len(),
+        "radio_stats": r.radio_stats,
+        "like_galaxies": r.like.n,
+        "like_z_median": r.like.z_median,
+        "like_stats": r.like,
+        "paper_m": r.latitudes.m,
+        "law_mass_without_faces": r.law_mass_without_faces,
+        "face_area": r.face_area,
+        "area_s": r.area_s,
+        "sample_s": r.sample_s,
+        "params": r.params,
+    })
+}
+
+/// Table 5 beside the paper's: RC3 and the paper's simulation without the Zone of Avoidance,
+/// then the catalog used and our three samples.
+pub fn table5_rows(r: &allsky::AllskyResult) -> Vec<Vec<String>> {
+    let mut cols = vec![
+        allsky::PAPER_RC3,
+        allsky::PAPER_NOAVOID,
+        z_column(&r.like),
+        z_column(&r.mix_stats),
+        z_column(&r.noavoid_stats),
+    ];
+    if let Some(s) = &r.radio_stats {
+        cols.push(z_column(s));
+    }
+    z_table_rows(&cols)
+}
+
+/// Column names of [`table5_rows`].
+pub fn table5_header(like: &str) -> Vec<String> {
+    vec![
+        "".into(),
+        "RC3 (paper)".into(),
+        "simulation without ZoA (paper)".into(),
+        format!("{like} (data)"),
+        "simulation with ZoA (voronet)".into(),
+        "without ZoA (voronet)".into(),
+        "radio sub-sample (voronet)".into(),
+    ]
+}
+
+fn sky_map(gals: &[SimGalaxy], only: Option<&[usize]>, title: &str, note: &str, color: usize) -> sky::SkyMap {
+    let mut m = sky::SkyMap::galactic(title);
+    let pts: Vec<(f64, f64)> = match only {
+        Some(idx) => idx.iter().map(|&i| (gals[i].lon, gals[i].lat)).collect(),
+        None => gals.iter().map(|g| (g.lon, g.lat)).collect(),
+    };
+    m.points.push(sky::SkyPoints {
+        label: format!("{} simulated galaxies", pts.len()),
+        lon_lat: pts,
+        color: PALETTE[color % PALETTE.len()],
+        size: 2,
+    });
+    m.note = note.into();
+    m
+}
+
+/// Writes the all-sky simulation's files: catalogs (with and without avoidance, CSV and FITS;
+/// the radio sub-sample as CSV), the maps `mix_rc3`, `noavoid_rc3`, `rc3_radio`, the latitude
+/// histogram (figure and CSV) and Table 5 (CSV).
+pub fn write_allsky(
+    r: &allsky::AllskyResult,
+    like: &str,
+    dir: &Path,
+    prefix: &str,
+    network: &str,
+) -> Result<Vec<String>> {
+    let p = &r.params;
+    let mut out = Vec::new();
+    let header: Vec<(String, String)> = vec![
+        ("simulation".into(), format!("all-sky catalog like {like} on the faces of the network")),
+        ("network".into(), network.into()),
+        ("seed".into(), p.seed.to_string()),
+        ("z_max".into(), p.z_max.to_string()),
+        ("shells".into(), p.shells.to_string()),
+        ("strip_deg".into(), p.strip_deg.to_string()),
+        ("p_radio".into(), p.p_radio.to_string()),
+        ("axes".into(), "box axes read as galactic (l from +X to +Y, b to +Z)".into()),
+        ("distance_unit".into(), p.scale.unit.into()),
+    ];
+    let h0 = crate::photometry::flux::H0_PAPER;
+    let radio: Vec<SimGalaxy> = r.radio.iter().map(|&i| r.noavoid[i]).collect();
+    for (gals, stem, what) in [
+        (&r.mix, "allsky_catalog", "with the Zone of Avoidance"),
+        (&r.noavoid, "allsky_noavoid", "without the Zone of Avoidance"),
+        (&radio, "allsky_radio", "radio sub-sample of the version without avoidance"),
+    ] {
+        let cat = to_catalog(gals, &format!("voronet simulate allsky ({what})"), Axes::Galactic, h0, None, 5.33)?;
+        let exts: &[&str] = if stem == "allsky_radio" { &["csv"] } else { &["csv", "fits"] };
+        for ext in exts {
+            let name = format!("{prefix}{stem}.{ext}");
+            writers::write_by_extension(&cat, &dir.join(&name), &header)?;
+            out.push(name);
+        }
+    }
+    let note = format!("Galactic coordinates (the box axes); 0 < z <= {}; seed {}.", p.z_max, p.seed);
+    for (m, stem) in [
+        (
+            sky_map(&r.mix, None, &format!("mix_rc3: {} galaxies on the faces following {like} in z and in latitude", r.mix.len()), &note, 0),
+            "mix_rc3",
+        ),
+        (
+            sky_map(&r.noavoid, None, &format!("noavoid_rc3: {} galaxies, 6° strips filled with N_i = M dOmega_i (no Zone of Avoidance)", r.noavoid.len()), &note, 1),
+            "noavoid_rc3",
+        ),
+        (
+            sky_map(&r.noavoid, Some(&r.radio), &format!("rc3_radio: {} radio sources (p_rs = {})", r.radio.len(), p.p_radio), &note, 2),
+            "rc3_radio",
+        ),
+    ] {
+        for f in plots::save(&m, &dir.join(format!("{prefix}{stem}")), 1100, 640)? {
+            out.push(file_name(&f));
+        }
+    }
+    let l = &r.latitudes;
+    let mix: Vec<f64> = l.mix.iter().map(|&c| c as f64).collect();
+    let ni: Vec<f64> = l.n_i.iter().map(|&c| c as f64).collect();
+    let fig = sky::latitude_plot(
+        &format!("Galaxies per {}° latitude strip: {like} and the simulations", p.strip_deg),
+        &l.edges,
+        &l.like,
+        &[
+            ("simulation with the Zone of Avoidance", &mix),
+            (&format!("N_i = M dOmega_i, M = {:.0} (simulation without avoidance)", l.m), &ni),
+        ],
+        &[],
+    );
+    for f in plots::save(&fig, &dir.join(format!("{prefix}allsky_latitude")), 1000, 600)? {
+        out.push(file_name(&f));
+    }
+    let rows: Vec<Vec<String>> = (0..l.like.len())
+        .map(|i| {
+            vec![
+                l.edges[i].to_string(),
+                l.edges[i + 1].to_string(),
+                l.solid_angle[i].to_string(),
+                l.like[i].to_string(),
+                l.mix[i].to_string(),
+                l.n_i[i].to_string(),
+                l.weight[i].to_string(),
+            ]
+        })
+        .collect();
+    let name = format!("{prefix}allsky_latitude.csv");
+    write_table_csv(
+        &dir.join(&name),
+        &["b_lo_deg", "b_hi_deg", "solid_angle_sr", "data", "simulation_with_zoa", "n_i_no_avoidance", "selection_weight"],
+        &rows,
+        &[format!("like: {like}"), format!("M = {}", l.m)],
+    )?;
+    out.push(name);
+    let name = format!("{prefix}table5.csv");
+    let hdr = table5_header(like);
+    let hdr: Vec<&str> = hdr.iter().map(String::as_str).collect();
+    let mut hdr = hdr;
+    hdr[0] = "quantity";
+    write_table_csv(&dir.join(&name), &hdr, &table5_rows(r), &header.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>())?;
+    out.push(name);
+    Ok(out)
+}
