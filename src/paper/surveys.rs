@@ -454,13 +454,15 @@ pub fn write_allsky(
     let l = &r.latitudes;
     let mix: Vec<f64> = l.mix.iter().map(|&c| c as f64).collect();
     let ni: Vec<f64> = l.n_i.iter().map(|&c| c as f64).collect();
+    let na: Vec<f64> = l.noavoid.iter().map(|&c| c as f64).collect();
     let fig = sky::latitude_plot(
         &format!("Galaxies per {}° latitude strip: {like} and the simulations", p.strip_deg),
         &l.edges,
         &l.like,
         &[
             ("simulation with the Zone of Avoidance", &mix),
-            (&format!("N_i = M dOmega_i, M = {:.0} (simulation without avoidance)", l.m), &ni),
+            (&format!("N_i = M dOmega_i, M = {:.0}", l.m), &ni),
+            ("simulation without avoidance", &na),
         ],
         &[],
     );
@@ -476,6 +478,7 @@ pub fn write_allsky(
                 l.like[i].to_string(),
                 l.mix[i].to_string(),
                 l.n_i[i].to_string(),
+                l.noavoid[i].to_string(),
                 l.weight[i].to_string(),
             ]
         })
@@ -483,7 +486,7 @@ pub fn write_allsky(
     let name = format!("{prefix}allsky_latitude.csv");
     write_table_csv(
         &dir.join(&name),
-        &["b_lo_deg", "b_hi_deg", "solid_angle_sr", "data", "simulation_with_zoa", "n_i_no_avoidance", "selection_weight"],
+        &["b_lo_deg", "b_hi_deg", "solid_angle_sr", "data", "simulation_with_zoa", "n_i", "simulation_without_zoa", "selection_weight"],
         &rows,
         &[format!("like: {like}"), format!("M = {}", l.m)],
     )?;

@@ -213,9 +213,27 @@ impl Region {
     /// The polygon clipped by half-spaces that contain region ∩ {a <= r <= b} (any superset
     /// keeps the rejection sampling exact; a tighter one only makes it faster).
     fn clip_to_bounds(&self, poly: Vec<V3>, a: f64, b: f64) -> Vec<V3> {
+        // The cube |x_c - o_c| <= b about the observer contains the ball of radius b.
+        let poly = match self.observer() {
+            Some(o) => {
+                let mut p = poly;
+                for c in 0..3 {
+                    for sg in [1.0, -1.0] {
+                        let mut h = [0.0; 3];
+                        h[c] = sg;
+                        p = clip(&p, o, h, b);
+                    }
+                }
+                p
+            }
+            None => poly,
+        };
         let Region::Slice(s) = self else {
             return poly;
         };
+        if poly.is_empty() {
+            return poly;
+        }
         let o = s.observer;
         let lat = 0.5 * s.alpha;
         // |Z| <= r sin(alpha/2) <= b sin(alpha/2) inside the slice.
@@ -354,11 +372,53 @@ pub fn polygon_ball_area(vs: &[V3], n: V3, offset: f64, centre: V3, radius: f64)
             [dot(d, e1), dot(d, e2)]
         })
         .collect();
+    // Decide disjoint / contained exactly in geometric terms first, so that a polygon the
+    // disk does not reach gets 0 (not the rounding residue of a sum of sectors).
+    let m = p2.len();
+    let d2 = |p: [f64; 2]| p[0] * p[0] + p[1] * p[1];
+    if p2.iter().all(|&p| d2(p) <= rho2) {
+        return polygon_area(vs);
+    }
+    if !origin_in_polygon(&p2) {
+        let mut best = f64::INFINITY;
+        for k in 0..m {
+            best = best.min(segment_dist2(p2[k], p2[(k + 1) % m]));
+        }
+        if best >= rho2 {
+            return 0.0;
+        }
+    }
     let mut area = 0.0;
-    for k in 0..p2.len() {
-        area += triangle_disk_area(p2[k], p2[(k + 1) % p2.len()], rho2);
+    for k in 0..m {
+        area += triangle_disk_area(p2[k], p2[(k + 1) % m], rho2);
     }
     area.abs()
+}
+
+/// Whether the origin lies inside (or on) a convex polygon of either orientation.
+fn origin_in_polygon(p: &[[f64; 2]]) -> bool {
+    let m = p.len();
+    let (mut pos, mut neg) = (false, false);
+    for k in 0..m {
+        let (a, b) = (p[k], p[(k + 1) % m]);
+        let c = a[0] * b[1] - a[1] * b[0];
+        pos |= c > 0.0;
+        neg |= c < 0.0;
+    }
+    !(pos && neg)
+}
+
+/// Squared distance from the origin to the segment [a, b].
+fn segment_dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let dd = d[0] * d[0] + d[1] * d[1];
+    let t = if dd > 0.0 {
+        (-(a[0] * d[0] + a[1] * d[1]) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let q = [a[0] + t * d[0], a[1] + t * d[1]];
+    q[0] * q[0] + q[1] * q[1]
 }
 
 /// Signed area of triangle (0, a, b) ∩ disk |x| <= sqrt(r2).

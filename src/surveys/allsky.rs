@@ -1,8 +1,8 @@
 //! The paper's all-sky simulation (its RC3 runs) for any all-sky catalog: face points selected
 //! to follow the catalog's distribution in z (shell by shell) and in galactic latitude (so the
-//! Zone of Avoidance comes out of the selection), the version without avoidance (each 6-deg
-//! latitude strip filled with N_i = M dOmega_i galaxies, M = max(F_i) / max(dOmega_i), eq.
-//! `nteorico`), and its radio sub-sample (each galaxy a radio source with probability p_rs).
+//! Zone of Avoidance comes out of the selection), the version without avoidance (sum_i N_i
+//! galaxies with N_i = M dOmega_i, M = max(F_i) / max(dOmega_i), eq. `nteorico`, drawn
+//! isotropically, so strip i holds N_i of them in expectation), and its radio sub-sample (each galaxy a radio source with probability p_rs).
 //!
 //! The network's axes are read as galactic: longitude l from +X towards +Y, latitude b towards
 //! +Z. The network is isotropic, so the latitude selection is a rejection of isotropic face
@@ -60,7 +60,9 @@ pub struct Latitudes {
     pub like: Vec<usize>,
     /// The simulation with avoidance.
     pub mix: Vec<usize>,
-    /// The paper's N_i = M dOmega_i (rounded: the no-avoidance counts), and M.
+    /// The simulation without avoidance (multinomial about N_i).
+    pub noavoid: Vec<usize>,
+    /// The paper's N_i = M dOmega_i (rounded), and M.
     pub n_i: Vec<usize>,
     pub m: f64,
     /// The selection probabilities w_i.
@@ -176,20 +178,15 @@ pub fn simulate(
     let w = |x: [f64; 3], _k: usize| weight[strip_of(lat_of(x), &be)];
     let pts = table.sample(t, &counts, &w, None, p.seed)?;
     let mix: Vec<SimGalaxy> = pts.iter().map(|q| SimGalaxy::at(q, obs, p.scale)).collect();
-    // Without avoidance: N_i galaxies in strip i, z shells as the catalog's.
-    let mut noavoid = Vec::new();
-    for (i, &n) in n_i.iter().enumerate() {
-        if n == 0 {
-            continue;
-        }
-        let seed_i = (p.seed ^ 0x6e6f_6176_6f69_6400).wrapping_add(i as u64);
-        let counts = multinomial_counts(n, &mass, seed_i)?;
-        let inside = |x: [f64; 3], _k: usize| {
-            if strip_of(lat_of(x), &be) == i { 1.0 } else { 0.0 }
-        };
-        let pts = table.sample(t, &counts, &inside, None, seed_i)?;
-        noavoid.extend(pts.iter().map(|q| SimGalaxy::at(q, obs, p.scale)));
-    }
+    // Without avoidance: sum N_i galaxies, z shells as the catalog's, no latitude selection.
+    // The network is isotropic, so the count of strip i has expectation
+    // sum_j N_j dOmega_i / 4 pi = N_i exactly (N_i ∝ dOmega_i); the realised counts are
+    // reported beside N_i.
+    let n_total: usize = n_i.iter().sum();
+    let seed_n = p.seed ^ 0x6e6f_6176_6f69_6400;
+    let counts = multinomial_counts(n_total, &mass, seed_n)?;
+    let pts = table.sample(t, &counts, &|_, _| 1.0, None, seed_n)?;
+    let noavoid: Vec<SimGalaxy> = pts.iter().map(|q| SimGalaxy::at(q, obs, p.scale)).collect();
     let sample_s = t1.elapsed().as_secs_f64();
     let mut rng = super::stream(p.seed, 0x7261_6469, 0);
     let radio: Vec<usize> = (0..noavoid.len())
@@ -198,6 +195,10 @@ pub fn simulate(
     let mut mix_counts = vec![0usize; ns];
     for g in &mix {
         mix_counts[strip_of(g.lat, &be)] += 1;
+    }
+    let mut noavoid_counts = vec![0usize; ns];
+    for g in &noavoid {
+        noavoid_counts[strip_of(g.lat, &be)] += 1;
     }
     let zs_of = |g: &[SimGalaxy]| g.iter().map(|x| x.z).collect::<Vec<f64>>();
     let radio_z: Vec<f64> = radio.iter().map(|&i| noavoid[i].z).collect();
@@ -216,6 +217,7 @@ pub fn simulate(
             solid_angle: omega,
             like: f,
             mix: mix_counts,
+            noavoid: noavoid_counts,
             n_i,
             m,
             weight,
