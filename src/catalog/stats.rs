@@ -89,6 +89,32 @@ pub fn strip_solid_angle(b1_deg: f64, b2_deg: f64) -> f64 {
     2.0 * std::f64::consts::PI * (b2_deg.to_radians().sin() - b1_deg.to_radians().sin())
 }
 
+/// Bin width (in z) of the N(z) histogram whose fullest bin gives z_pos-max (Tables 4, 5).
+pub const Z_POS_MAX_BIN: f64 = 0.002;
+
+/// Centre of the fullest bin of width `bin` (bins start at 0; negative z fall in the first;
+/// ties go to the lower bin).
+pub fn z_pos_max(zs: &[f64], bin: f64) -> Option<f64> {
+    if bin.is_nan() || bin <= 0.0 || zs.is_empty() {
+        return None;
+    }
+    let top = zs
+        .iter()
+        .cloned()
+        .filter(|z| z.is_finite())
+        .fold(0.0, f64::max);
+    let n = ((top / bin) as usize + 1).min(1 << 24);
+    let mut h = vec![0usize; n];
+    for &z in zs.iter().filter(|z| z.is_finite()) {
+        h[((z.max(0.0) / bin) as usize).min(n - 1)] += 1;
+    }
+    let (i, _) = h
+        .iter()
+        .enumerate()
+        .max_by_key(|&(i, c)| (*c, usize::MAX - i))?;
+    Some((i as f64 + 0.5) * bin)
+}
+
 /// Counts versus galactic latitude in strips of 360 deg x delta_b, with two isotropic
 /// expectations: the paper's N_i = M dOmega_i, M = max(F_i) / max(dOmega_i), and the
 /// isotropic law normalised on the high-latitude sky |b| >= `norm_abs_b` (unaffected by the

@@ -113,7 +113,10 @@ impl StagedDir {
     /// Prepares `dir` (created if missing; an existing non-directory is an error).
     pub fn new(dir: &std::path::Path) -> anyhow::Result<StagedDir> {
         if dir.exists() && !dir.is_dir() {
-            anyhow::bail!("output directory {} exists and is not a directory", dir.display());
+            anyhow::bail!(
+                "output directory {} exists and is not a directory",
+                dir.display()
+            );
         }
         let created = !dir.exists();
         std::fs::create_dir_all(dir)
@@ -140,8 +143,7 @@ impl StagedDir {
 
     /// Moves every staged file into the output directory.
     pub fn commit(mut self) -> anyhow::Result<()> {
-        let entries: Vec<_> = std::fs::read_dir(&self.tmp)?
-            .collect::<std::io::Result<Vec<_>>>()?;
+        let entries: Vec<_> = std::fs::read_dir(&self.tmp)?.collect::<std::io::Result<Vec<_>>>()?;
         for e in entries {
             let to = self.dir.join(e.file_name());
             std::fs::rename(e.path(), &to)

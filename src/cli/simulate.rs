@@ -66,7 +66,13 @@ impl NetworkArgs {
         let bar = progress_bar(progress, seeds.len() as u64, "cells");
         let cb = |n: usize| bar.set_position(n as u64);
         let t0 = std::time::Instant::now();
-        let t = Tessellation::new(&domain, &seeds, &Options { progress: Some(&cb) })?;
+        let t = Tessellation::new(
+            &domain,
+            &seeds,
+            &Options {
+                progress: Some(&cb),
+            },
+        )?;
         bar.finish_and_clear();
         Ok((p, seeds, t, t0.elapsed().as_secs_f64()))
     }
@@ -168,10 +174,11 @@ fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
     summary["network_s"] = net_s.into();
     if let Some(pixels) = a.lattice {
         let analysis = preset.analysis_box()?;
-        let lat = pool.install(|| {
-            voronet::surveys::twodf::simulate_lattice(&seeds, &analysis, &r, pixels)
-        })?;
-        outputs.extend(voronet::paper::surveys::write_twodf_lattice(&lat, &r, &dir, "")?);
+        let lat = pool
+            .install(|| voronet::surveys::twodf::simulate_lattice(&seeds, &analysis, &r, pixels))?;
+        outputs.extend(voronet::paper::surveys::write_twodf_lattice(
+            &lat, &r, &dir, "",
+        )?);
         summary["lattice"] = serde_json::to_value(&lat.summary)?;
     }
     summary["total_s"] = t_start.elapsed().as_secs_f64().into();

@@ -67,7 +67,11 @@ pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
     if !(z_max.is_finite() && z_max > 0.0 && z_max <= limit) {
         anyhow::bail!(
             "invalid z_max {z_max}{}: must be in (0, {limit}], where c z reaches the network's half side {} km/s (enlarge --side)",
-            if a.z_max.is_none() { " (the catalog's largest z)" } else { "" },
+            if a.z_max.is_none() {
+                " (the catalog's largest z)"
+            } else {
+                ""
+            },
             0.5 * preset.side * preset.amplify
         );
     }

@@ -21,32 +21,14 @@ pub fn data_dir() -> Option<PathBuf> {
 
 /// The paper's RC3 column of Table 5 ("Real and simulated data without the Zone of Avoidance").
 const PAPER_RC3: [(&str, f64); 5] = [
-    ("elements", 3316.0),
-    ("z_min", 5.7e-7),
-    ("z_pos-max", 5.6e-3),
-    ("z_ave", 1.52e-2),
-    ("z_max", 9.4e-2),
+    ("elements", crate::surveys::allsky::PAPER_RC3[0]),
+    ("z_min", crate::surveys::allsky::PAPER_RC3[1]),
+    ("z_pos-max", crate::surveys::allsky::PAPER_RC3[2]),
+    ("z_ave", crate::surveys::allsky::PAPER_RC3[3]),
+    ("z_max", crate::surveys::allsky::PAPER_RC3[4]),
 ];
 
-/// Bin width (in z) of the N(z) histogram whose fullest bin gives z_pos-max.
-pub const Z_POS_MAX_BIN: f64 = 0.002;
-
-/// Centre of the fullest bin of width `bin` (bins start at 0; negative z fall in the first).
-pub fn z_pos_max(zs: &[f64], bin: f64) -> Option<f64> {
-    if bin.is_nan() || bin <= 0.0 {
-        return None;
-    }
-    let n = (zs.iter().cloned().fold(0.0, f64::max) / bin) as usize + 1;
-    let mut h = vec![0usize; n];
-    for &z in zs {
-        h[((z.max(0.0) / bin) as usize).min(n - 1)] += 1;
-    }
-    let (i, _) = h
-        .iter()
-        .enumerate()
-        .max_by_key(|&(i, c)| (*c, usize::MAX - i))?;
-    (!zs.is_empty()).then_some((i as f64 + 0.5) * bin)
-}
+pub use crate::catalog::stats::{Z_POS_MAX_BIN, z_pos_max};
 
 /// Runs the section.
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {

@@ -406,8 +406,8 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     }
     report.para("![sdss](correlation_sdss.png)\n\n![sdss large](correlation_sdss_large.png)");
     report.para(
-        "Not done here: the same Landy-Szalay analysis on the simulated 2dFGRS slices (with the paper's z^2 \
-         randoms and N(z) randoms) comes with the survey simulations.",
+        "The same Landy-Szalay analysis on the simulated 2dFGRS slices (with the paper's z^2 randoms and \
+         N(z) randoms) is in the section on the simulated surveys (`correlation_due`).",
     );
     report.numbers.insert(
         "correlation_sdss".into(),

@@ -14,7 +14,13 @@ use std::path::Path;
 
 /// A cone diagram of simulated galaxies (all, or the listed ones): RA = azimuth of the box
 /// axes, radius z, the full disc (the two slices face each other across the observer).
-pub fn cone(gals: &[SimGalaxy], only: Option<&[usize]>, title: &str, note: &str, z_max: f64) -> sky::ConeDiagram {
+pub fn cone(
+    gals: &[SimGalaxy],
+    only: Option<&[usize]>,
+    title: &str,
+    note: &str,
+    z_max: f64,
+) -> sky::ConeDiagram {
     let pts: Vec<(f64, f64)> = match only {
         Some(idx) => idx.iter().map(|&i| (gals[i].lon, gals[i].z)).collect(),
         None => gals.iter().map(|g| (g.lon, g.z)).collect(),
@@ -70,7 +76,12 @@ pub fn z_column(s: &ZStats) -> [f64; 5] {
 }
 
 /// Writes a table as CSV (header row, then rows).
-pub fn write_table_csv(path: &Path, header: &[&str], rows: &[Vec<String>], comments: &[String]) -> Result<()> {
+pub fn write_table_csv(
+    path: &Path,
+    header: &[&str],
+    rows: &[Vec<String>],
+    comments: &[String],
+) -> Result<()> {
     crate::output::write_atomic(path, |w| {
         for c in comments {
             writeln!(w, "# {c}")?;
@@ -87,17 +98,35 @@ pub fn write_table_csv(path: &Path, header: &[&str], rows: &[Vec<String>], comme
 pub fn twodf_header(r: &TwoDfResult, network: &str) -> Vec<(String, String)> {
     let p = &r.params;
     vec![
-        ("simulation".into(), "2dFGRS slices on the faces of the network".into()),
+        (
+            "simulation".into(),
+            "2dFGRS slices on the faces of the network".into(),
+        ),
         ("network".into(), network.into()),
         ("seed".into(), p.seed.to_string()),
-        ("slices".into(), format!("two, {} deg long x {} deg wide, centred on RA 0 and 180 deg (box axes as equatorial)", p.strip_width_deg, p.alpha_deg)),
+        (
+            "slices".into(),
+            format!(
+                "two, {} deg long x {} deg wide, centred on RA 0 and 180 deg (box axes as equatorial)",
+                p.strip_width_deg, p.alpha_deg
+            ),
+        ),
         ("z_range".into(), format!("{} {}", p.z_min, p.z_max)),
-        ("catalog_mags".into(), format!("{} {}", p.catalog_mags.0, p.catalog_mags.1)),
-        ("band_mags".into(), format!("{} {}", p.band_mags.0, p.band_mags.1)),
+        (
+            "catalog_mags".into(),
+            format!("{} {}", p.catalog_mags.0, p.catalog_mags.1),
+        ),
+        (
+            "band_mags".into(),
+            format!("{} {}", p.band_mags.0, p.band_mags.1),
+        ),
         ("lf".into(), format!("{:?}", p.lf)),
         ("cosmology".into(), format!("{:?}", p.cosmo)),
         ("shells".into(), p.shells.to_string()),
-        ("thickness_sigma".into(), p.thickness.map_or("none".into(), |t| t.sigma.to_string())),
+        (
+            "thickness_sigma".into(),
+            p.thickness.map_or("none".into(), |t| t.sigma.to_string()),
+        ),
         ("distance_unit".into(), p.scale.unit.into()),
     ]
 }
@@ -130,17 +159,33 @@ pub fn twodf_json(r: &TwoDfResult) -> serde_json::Value {
 
 /// Table 4 beside the paper's: rows of (2dFGRS, paper simulation, ours).
 pub fn table4_rows(r: &TwoDfResult) -> Vec<Vec<String>> {
-    z_table_rows(&[twodf::PAPER_2DFGRS, twodf::PAPER_SIMULATION, z_column(&r.stats)])
+    z_table_rows(&[
+        twodf::PAPER_2DFGRS,
+        twodf::PAPER_SIMULATION,
+        z_column(&r.stats),
+    ])
 }
 
 /// Writes the 2dFGRS simulation's files into `dir` with names prefixed by `prefix`: the
 /// catalog (CSV and FITS), the two cone diagrams (all galaxies; the band), Table 4 (CSV).
 /// Returns the file names written (relative to `dir`).
-pub fn write_twodf(r: &TwoDfResult, dir: &Path, prefix: &str, network: &str) -> Result<Vec<String>> {
+pub fn write_twodf(
+    r: &TwoDfResult,
+    dir: &Path,
+    prefix: &str,
+    network: &str,
+) -> Result<Vec<String>> {
     let p = &r.params;
     let mut out = Vec::new();
     let header = twodf_header(r, network);
-    let cat = to_catalog(&r.galaxies, "voronet simulate 2dfgrs", Axes::Equatorial, p.cosmo.h0, Some("bJ"), p.cosmo.msun)?;
+    let cat = to_catalog(
+        &r.galaxies,
+        "voronet simulate 2dfgrs",
+        Axes::Equatorial,
+        p.cosmo.h0,
+        Some("bJ"),
+        p.cosmo.msun,
+    )?;
     for ext in ["csv", "fits"] {
         let name = format!("{prefix}catalog.{ext}");
         writers::write_by_extension(&cat, &dir.join(&name), &header)?;
@@ -148,12 +193,21 @@ pub fn write_twodf(r: &TwoDfResult, dir: &Path, prefix: &str, network: &str) -> 
     }
     let note = format!(
         "Two slices {} x {} deg, {} <= z <= {}; Schechter N(z) of {} <= bJ <= {}; seed {}.",
-        p.strip_width_deg, p.alpha_deg, p.z_min, p.z_max, p.catalog_mags.0, p.catalog_mags.1, p.seed
+        p.strip_width_deg,
+        p.alpha_deg,
+        p.z_min,
+        p.z_max,
+        p.catalog_mags.0,
+        p.catalog_mags.1,
+        p.seed
     );
     let c = cone(
         &r.galaxies,
         None,
-        &format!("voro_2df_cones: {} simulated galaxies on the faces (maximum of N(z) at z = {:.3})", r.stats.n, r.stats.z_pos_max),
+        &format!(
+            "voro_2df_cones: {} simulated galaxies on the faces (maximum of N(z) at z = {:.3})",
+            r.stats.n, r.stats.z_pos_max
+        ),
         &note,
         p.z_max,
     );
@@ -163,7 +217,13 @@ pub fn write_twodf(r: &TwoDfResult, dir: &Path, prefix: &str, network: &str) -> 
     }
     let band_note = format!(
         "{} <= bJ <= {}: N_SC = {} (expected {:.0} +- {:.0}; the paper's formula gives {:.0} for N_C = {}).",
-        p.band_mags.0, p.band_mags.1, r.band_galaxies, r.band_expected, r.band_sd, r.band_expected_formula, p.galaxies
+        p.band_mags.0,
+        p.band_mags.1,
+        r.band_galaxies,
+        r.band_expected,
+        r.band_sd,
+        r.band_expected_formula,
+        p.galaxies
     );
     let c = cone(
         &r.galaxies,
@@ -184,9 +244,17 @@ pub fn write_twodf(r: &TwoDfResult, dir: &Path, prefix: &str, network: &str) -> 
     let name = format!("{prefix}table4.csv");
     write_table_csv(
         &dir.join(&name),
-        &["quantity", "2dFGRS (paper)", "simulation (paper)", "simulation (voronet)"],
+        &[
+            "quantity",
+            "2dFGRS (paper)",
+            "simulation (paper)",
+            "simulation (voronet)",
+        ],
         &table4_rows(r),
-        &header.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>(),
+        &header
+            .iter()
+            .map(|(k, v)| format!("{k}: {v}"))
+            .collect::<Vec<_>>(),
     )?;
     out.push(name);
     Ok(out)
@@ -226,22 +294,37 @@ pub fn write_twodf_lattice(
         p.z_max,
     );
     let (w, h) = c.size_for_width(1000);
-    for f in plots::save(&c, &dir.join(format!("{prefix}voro_2df_cones_lattice")), w, h)? {
+    for f in plots::save(
+        &c,
+        &dir.join(format!("{prefix}voro_2df_cones_lattice")),
+        w,
+        h,
+    )? {
         out.push(file_name(&f));
     }
     let name = format!("{prefix}table4_lattice.csv");
     write_table_csv(
         &dir.join(&name),
-        &["quantity", "simulation (paper, pixels)", "exact faces (voronet)", "face pixels (voronet)"],
+        &[
+            "quantity",
+            "simulation (paper, pixels)",
+            "exact faces (voronet)",
+            "face pixels (voronet)",
+        ],
         &table4_lattice_rows(r, lat),
-        &[format!("lattice: {} pixels, spacing {} {}", s.pixels, s.spacing, p.scale.unit)],
+        &[format!(
+            "lattice: {} pixels, spacing {} {}",
+            s.pixels, s.spacing, p.scale.unit
+        )],
     )?;
     out.push(name);
     Ok(out)
 }
 
 fn file_name(p: &Path) -> String {
-    p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    p.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// The paper section.
@@ -289,19 +372,23 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     ));
     report.para("Table 4 (`zvalori`): real and simulated data of the 75° x 3° slices.");
     report.table(
-        &["", "2dFGRS (paper)", "simulation (paper)", "simulation (voronet)"],
+        &[
+            "",
+            "2dFGRS (paper)",
+            "simulation (paper)",
+            "simulation (voronet)",
+        ],
         &table4_rows(&r),
     );
     report.para(&format!(
-        "z_pos-max is the centre of the fullest of {} bins over [0, {}]; the theoretical maximum \
+        "z_pos-max is the centre of the fullest bin of width {} in z; the theoretical maximum \
          of N(z) for {} <= bJ <= {} is z = {:.4} (the paper's caption: 0.043). The band \
          {} <= bJ <= {} holds N_SC = {} galaxies against {:.1} +- {:.1} expected from the drawn \
          shell counts, and the paper's formula N_SC = N_C x (integral over the band) / (integral \
          over the catalog's range) gives {:.1} for N_C = {} (the paper: {} for N_C = {}); its \
          theoretical maximum is at z = {:.4} (the paper: 0.029). {:.2e} of the law's mass lies in \
          shells without faces in the slices and was renormalised away.",
-        ZStats::BINS,
-        p.z_max,
+        crate::catalog::stats::Z_POS_MAX_BIN,
         p.catalog_mags.0,
         p.catalog_mags.1,
         r.theory_z_pos_max,
@@ -317,11 +404,210 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         r.theory_band_z_pos_max,
         r.law_mass_without_faces
     ));
+    report.para(
+        "![voro_2df_cones](voro_2df_cones.png)\n\n![voro_2df_cones_sel](voro_2df_cones_sel.png)",
+    );
+    let lattice = twodf_lattice_part(ctx, report, &net, &r)?;
+    let xi = twodf_xi_part(ctx, report, &r)?;
+    let allsky = allsky_part(ctx, report, &net)?;
     report.numbers.insert(
         "surveys".into(),
-        serde_json::json!({ "twodf": twodf_json(&r), "twodf_total_s": sim_s }),
+        serde_json::json!({
+            "twodf": twodf_json(&r),
+            "twodf_total_s": sim_s,
+            "twodf_lattice": lattice,
+            "twodf_xi": xi,
+            "allsky": allsky,
+        }),
     );
     Ok(())
+}
+
+fn twodf_lattice_part(
+    ctx: &PaperContext,
+    report: &mut Report,
+    net: &super::PaperNetwork,
+    r: &TwoDfResult,
+) -> Result<serde_json::Value> {
+    let pixels = if ctx.quick { 150 } else { 600 };
+    let ts = std::time::Instant::now();
+    let lat = twodf::simulate_lattice(&net.seeds, &net.preset.analysis_box()?, r, pixels)?;
+    let lat_s = ts.elapsed().as_secs_f64();
+    for f in write_twodf_lattice(&lat, r, &ctx.out_dir, "")? {
+        report.output(&f);
+    }
+    let s = &lat.summary;
+    report.para(&format!(
+        "**Lattice version** (the paper's method): the {pixels}^3 lattice over the analysis cube (spacing {:.0} km/s) labelled by nearest seed, the face pixels of the slices (a 6-neighbour with another label: {} of the {} lattice points inside the slices), selected shell by shell with the same N(z) ({:.2} s). Table 4, exact faces and face pixels:",
+        s.spacing, s.face_pixels, s.points, lat_s
+    ));
+    report.table(
+        &[
+            "",
+            "simulation (paper, pixels)",
+            "exact faces (voronet)",
+            "face pixels (voronet)",
+        ],
+        &table4_lattice_rows(r, &lat),
+    );
+    report.para(&format!(
+        "The difference is the lattice's: (1) near the observer the slices are thinner than one spacing (at r < {:.0} km/s, i.e. z < {:.3}, half a spacing exceeds the slice's half height r sin(1.5°)), so the slices hold almost no lattice point there and the pixel z_min is {:.3} against {:.4} on the exact faces; the paper's pixel simulation has 0.011; (2) the face pixels form a layer about {:.2} pixels per spacing^2 of exact face area, so where N(z) asks for more galaxies than a shell has face pixels they repeat ({:.0}% of the galaxies sit on a pixel already taken); (3) pixel positions are quantised to the lattice, which moves the mean distance by {:+.0} km/s. z_pos-max and z_ave agree within the histogram bin.",
+        0.5 * s.spacing / (1.5f64).to_radians().sin(),
+        0.5 * s.spacing / (1.5f64).to_radians().sin() / crate::photometry::flux::C_KMS,
+        s.stats.z_min,
+        r.stats.z_min,
+        s.pixels_per_area,
+        100.0 * s.repeated,
+        s.mean_r_difference
+    ));
+    report.para("![lattice cones](voro_2df_cones_lattice.png)");
+    let mut v = serde_json::to_value(s).unwrap_or_default();
+    v["elapsed_s"] = lat_s.into();
+    Ok(v)
+}
+
+fn twodf_xi_part(
+    ctx: &PaperContext,
+    report: &mut Report,
+    r: &TwoDfResult,
+) -> Result<serde_json::Value> {
+    use crate::correlation::estimators::Estimator;
+    use crate::correlation::pairs::{Bins, Config, Sample};
+    use crate::correlation::survey::measure;
+    let p = &r.params;
+    // Mpc/h: km/s / (100 km/s/Mpc).
+    let to_mpch = |v: [f64; 3]| v.map(|c| c / 100.0);
+    let data: Vec<[f64; 3]> = r.galaxies.iter().map(|g| to_mpch(g.pos)).collect();
+    let zs: Vec<f64> = r.galaxies.iter().map(|g| g.z).collect();
+    let nr = data.len();
+    let bins = Bins::log(40.0, 200.0, 12)?;
+    let ds = Sample::new(&data);
+    let mut sets = Vec::new();
+    let mut out = serde_json::Map::new();
+    let ts = std::time::Instant::now();
+    for (law, name, key) in [
+        (
+            twodf::RandomLaw::Volume,
+            "randoms ∝ z^2 (the paper's)",
+            "volume",
+        ),
+        (
+            twodf::RandomLaw::DataNz,
+            "randoms with the data's N(z)",
+            "data_nz",
+        ),
+    ] {
+        let rnd: Vec<[f64; 3]> = twodf::slice_randoms(&r.slice, nr, law, &zs, p.scale, ctx.seed)?
+            .into_iter()
+            .map(to_mpch)
+            .collect();
+        let m = measure(
+            Estimator::LandySzalay,
+            &ds,
+            Some(&Sample::new(&rnd)),
+            &bins,
+            &Config::default(),
+        )?;
+        out.insert(
+            key.into(),
+            serde_json::to_value(&m.bins).unwrap_or_default(),
+        );
+        sets.push((name, m.bins));
+    }
+    let xi_s = ts.elapsed().as_secs_f64();
+    let refs: Vec<(&str, &[crate::correlation::estimators::XiBin])> =
+        sets.iter().map(|(n, b)| (*n, b.as_slice())).collect();
+    let fig = super::correlation::xi_plot(
+        "correlation_due: Landy-Szalay xi(s) of the simulated 2dFGRS slices, 40-200 Mpc/h",
+        "Mpc/h",
+        &refs,
+        None,
+        &[],
+    );
+    for f in plots::save(&fig, &ctx.path("correlation_due"), 900, 650)? {
+        report.output(&file_name(&f));
+    }
+    let rows: Vec<Vec<String>> = (0..sets[0].1.len())
+        .map(|i| {
+            let (a, b) = (&sets[0].1[i], &sets[1].1[i]);
+            vec![
+                format!("{:.1}", a.r),
+                format!("{:.4} ± {:.4}", a.xi, a.xi_err_poisson),
+                format!("{:.4} ± {:.4}", b.xi, b.xi_err_poisson),
+            ]
+        })
+        .collect();
+    report.para(&format!(
+        "**Extended correlation analysis of the simulated slices** (Fig. `correlation_due`): Landy-Szalay xi(s) of the {} simulated galaxies (positions in Mpc/h, D = c z / 100) against {nr} randoms in the slices' geometry, either uniform in volume (the paper's z^2 law) or with the galaxies' own N(z), 12 log bins over 40-200 Mpc/h, Poisson errors ({:.1} s). The z^2 randoms ignore the flux limit, so xi rises with the N(z) mismatch; with N(z) randoms xi is the network's own large-scale signal.",
+        data.len(),
+        xi_s
+    ));
+    report.table(
+        &["s [Mpc/h]", "xi_LS, z^2 randoms", "xi_LS, N(z) randoms"],
+        &rows,
+    );
+    report.para("![correlation_due](correlation_due.png)");
+    out.insert("elapsed_s".into(), xi_s.into());
+    Ok(serde_json::Value::Object(out))
+}
+
+fn allsky_part(
+    ctx: &PaperContext,
+    report: &mut Report,
+    net: &super::PaperNetwork,
+) -> Result<serde_json::Value> {
+    use crate::catalog::{self, Format, ReadOptions};
+    let file = super::catalog::data_dir().map(|d| d.join("2mrs-ned/allgalaxies_indexed.txt"));
+    let Some(file) = file.filter(|f| f.is_file()) else {
+        report.para(
+            "**All-sky simulation**: skipped, it follows a real all-sky catalog: the 2MRS with NED redshifts (`2mrs-ned/allgalaxies_indexed.txt` under `$VORONET_DATA` or `../shared/data`; the 2MASS Redshift Survey, Huchra et al. 2012, with NED redshifts), or RC3 (VizieR VII/155) with `voronet simulate allsky --like FILE --format rc3`.",
+        );
+        return Ok(serde_json::json!({"skipped": "data absent"}));
+    };
+    let cat = catalog::read(&file, Format::TwoMrsNed, &ReadOptions::default())?;
+    let (zs, bs): (Vec<f64>, Vec<f64>) = cat
+        .galaxies
+        .iter()
+        .filter_map(|g| g.z.filter(|z| *z > 0.0).map(|z| (z, g.b)))
+        .unzip();
+    let z_max = zs.iter().cloned().fold(0.0, f64::max);
+    let p = allsky::AllskyParams::paper(z_max, ctx.seed);
+    let ts = std::time::Instant::now();
+    let r = allsky::simulate(&net.tessellation, [0.0; 3], &zs, &bs, &p)?;
+    let sim_s = ts.elapsed().as_secs_f64();
+    let network = format!(
+        "N_s = {}, side = {} km/s, amplify = {}",
+        net.seeds.len(),
+        net.preset.side,
+        net.preset.amplify
+    );
+    for f in write_allsky(&r, "2MRS", &ctx.out_dir, "", &network)? {
+        report.output(&f);
+    }
+    report.para(&format!(
+        "**All-sky simulation** (the paper's RC3 runs; RC3 itself is not shipped, so the 2MRS with NED redshifts stands in): {} face points selected shell by shell ({} shells over 0 < z <= {:.4}) to follow the 2MRS z distribution, and by latitude (6° strips, acceptance ∝ F_i / dOmega_i) to follow its latitude distribution, so the Zone of Avoidance comes out of the selection (`mix_rc3`); the version without avoidance draws sum N_i = {} galaxies isotropically, N_i = M dOmega_i with M = {:.0} (`noavoid_rc3`); the radio sub-sample keeps each of those with p_rs = {} ({} sources, `rc3_radio`). {:.2} s. {:.2e} of the 2MRS galaxies lie in shells without faces (the 208 km/s about the observer) and were left out.",
+        r.mix_stats.n,
+        p.shells,
+        p.z_max,
+        r.noavoid_stats.n,
+        r.latitudes.m,
+        p.p_radio,
+        r.radio.len(),
+        sim_s,
+        r.law_mass_without_faces
+    ));
+    report.para("Table 5 (`rc3catalog`) beside the paper's:");
+    let hdr = table5_header("2MRS");
+    let hdr: Vec<&str> = hdr.iter().map(String::as_str).collect();
+    report.table(&hdr, &table5_rows(&r));
+    report.para(&format!(
+        "The paper's simulation column contradicts its own recipe: a sample selected to follow RC3's z distribution must have RC3's z_pos-max (5.6e-3) and z_ave (1.52e-2), yet the paper reports 8.9e-2 and 7.96e-2, and z_max 0.14 above RC3's 0.094; the numbers look like a sample uniform in volume up to z ~ 0.14 (whose z_ave would be 0.75 x 0.14 = 0.105, and whose z_pos-max is at the top of the range). Ours follow the recipe: z_pos-max {:.4} and z_ave {:.4} against the 2MRS {:.4} and {:.4}.",
+        r.mix_stats.z_pos_max, r.mix_stats.z_ave, r.like.z_pos_max, r.like.z_ave
+    ));
+    report.para("![mix_rc3](mix_rc3.png)\n\n![noavoid_rc3](noavoid_rc3.png)\n\n![rc3_radio](rc3_radio.png)\n\n![latitudes](allsky_latitude.png)");
+    let mut v = allsky_json(&r);
+    v["elapsed_s"] = sim_s.into();
+    Ok(v)
 }
 
 /// The JSON summary of an all-sky simulation (the CLI's `--json` keys).
@@ -378,7 +664,13 @@ pub fn table5_header(like: &str) -> Vec<String> {
     ]
 }
 
-fn sky_map(gals: &[SimGalaxy], only: Option<&[usize]>, title: &str, note: &str, color: usize) -> sky::SkyMap {
+fn sky_map(
+    gals: &[SimGalaxy],
+    only: Option<&[usize]>,
+    title: &str,
+    note: &str,
+    color: usize,
+) -> sky::SkyMap {
     let mut m = sky::SkyMap::galactic(title);
     let pts: Vec<(f64, f64)> = match only {
         Some(idx) => idx.iter().map(|&i| (gals[i].lon, gals[i].lat)).collect(),
@@ -407,43 +699,99 @@ pub fn write_allsky(
     let p = &r.params;
     let mut out = Vec::new();
     let header: Vec<(String, String)> = vec![
-        ("simulation".into(), format!("all-sky catalog like {like} on the faces of the network")),
+        (
+            "simulation".into(),
+            format!("all-sky catalog like {like} on the faces of the network"),
+        ),
         ("network".into(), network.into()),
         ("seed".into(), p.seed.to_string()),
         ("z_max".into(), p.z_max.to_string()),
         ("shells".into(), p.shells.to_string()),
         ("strip_deg".into(), p.strip_deg.to_string()),
         ("p_radio".into(), p.p_radio.to_string()),
-        ("axes".into(), "box axes read as galactic (l from +X to +Y, b to +Z)".into()),
+        (
+            "axes".into(),
+            "box axes read as galactic (l from +X to +Y, b to +Z)".into(),
+        ),
         ("distance_unit".into(), p.scale.unit.into()),
     ];
     let h0 = crate::photometry::flux::H0_PAPER;
     let radio: Vec<SimGalaxy> = r.radio.iter().map(|&i| r.noavoid[i]).collect();
     for (gals, stem, what) in [
         (&r.mix, "allsky_catalog", "with the Zone of Avoidance"),
-        (&r.noavoid, "allsky_noavoid", "without the Zone of Avoidance"),
-        (&radio, "allsky_radio", "radio sub-sample of the version without avoidance"),
+        (
+            &r.noavoid,
+            "allsky_noavoid",
+            "without the Zone of Avoidance",
+        ),
+        (
+            &radio,
+            "allsky_radio",
+            "radio sub-sample of the version without avoidance",
+        ),
     ] {
-        let cat = to_catalog(gals, &format!("voronet simulate allsky ({what})"), Axes::Galactic, h0, None, 5.33)?;
-        let exts: &[&str] = if stem == "allsky_radio" { &["csv"] } else { &["csv", "fits"] };
+        let cat = to_catalog(
+            gals,
+            &format!("voronet simulate allsky ({what})"),
+            Axes::Galactic,
+            h0,
+            None,
+            5.33,
+        )?;
+        let exts: &[&str] = if stem == "allsky_radio" {
+            &["csv"]
+        } else {
+            &["csv", "fits"]
+        };
         for ext in exts {
             let name = format!("{prefix}{stem}.{ext}");
             writers::write_by_extension(&cat, &dir.join(&name), &header)?;
             out.push(name);
         }
     }
-    let note = format!("Galactic coordinates (the box axes); 0 < z <= {}; seed {}.", p.z_max, p.seed);
+    let note = format!(
+        "Galactic coordinates (the box axes); 0 < z <= {}; seed {}.",
+        p.z_max, p.seed
+    );
     for (m, stem) in [
         (
-            sky_map(&r.mix, None, &format!("mix_rc3: {} galaxies on the faces following {like} in z and in latitude", r.mix.len()), &note, 0),
+            sky_map(
+                &r.mix,
+                None,
+                &format!(
+                    "mix_rc3: {} galaxies on the faces following {like} in z and in latitude",
+                    r.mix.len()
+                ),
+                &note,
+                0,
+            ),
             "mix_rc3",
         ),
         (
-            sky_map(&r.noavoid, None, &format!("noavoid_rc3: {} galaxies, 6° strips filled with N_i = M dOmega_i (no Zone of Avoidance)", r.noavoid.len()), &note, 1),
+            sky_map(
+                &r.noavoid,
+                None,
+                &format!(
+                    "noavoid_rc3: {} galaxies, 6° strips filled with N_i = M dOmega_i (no Zone of Avoidance)",
+                    r.noavoid.len()
+                ),
+                &note,
+                1,
+            ),
             "noavoid_rc3",
         ),
         (
-            sky_map(&r.noavoid, Some(&r.radio), &format!("rc3_radio: {} radio sources (p_rs = {})", r.radio.len(), p.p_radio), &note, 2),
+            sky_map(
+                &r.noavoid,
+                Some(&r.radio),
+                &format!(
+                    "rc3_radio: {} radio sources (p_rs = {})",
+                    r.radio.len(),
+                    p.p_radio
+                ),
+                &note,
+                2,
+            ),
             "rc3_radio",
         ),
     ] {
@@ -456,7 +804,10 @@ pub fn write_allsky(
     let ni: Vec<f64> = l.n_i.iter().map(|&c| c as f64).collect();
     let na: Vec<f64> = l.noavoid.iter().map(|&c| c as f64).collect();
     let fig = sky::latitude_plot(
-        &format!("Galaxies per {}° latitude strip: {like} and the simulations", p.strip_deg),
+        &format!(
+            "Galaxies per {}° latitude strip: {like} and the simulations",
+            p.strip_deg
+        ),
         &l.edges,
         &l.like,
         &[
@@ -466,7 +817,12 @@ pub fn write_allsky(
         ],
         &[],
     );
-    for f in plots::save(&fig, &dir.join(format!("{prefix}allsky_latitude")), 1000, 600)? {
+    for f in plots::save(
+        &fig,
+        &dir.join(format!("{prefix}allsky_latitude")),
+        1000,
+        600,
+    )? {
         out.push(file_name(&f));
     }
     let rows: Vec<Vec<String>> = (0..l.like.len())
@@ -486,7 +842,16 @@ pub fn write_allsky(
     let name = format!("{prefix}allsky_latitude.csv");
     write_table_csv(
         &dir.join(&name),
-        &["b_lo_deg", "b_hi_deg", "solid_angle_sr", "data", "simulation_with_zoa", "n_i", "simulation_without_zoa", "selection_weight"],
+        &[
+            "b_lo_deg",
+            "b_hi_deg",
+            "solid_angle_sr",
+            "data",
+            "simulation_with_zoa",
+            "n_i",
+            "simulation_without_zoa",
+            "selection_weight",
+        ],
         &rows,
         &[format!("like: {like}"), format!("M = {}", l.m)],
     )?;
@@ -496,7 +861,15 @@ pub fn write_allsky(
     let hdr: Vec<&str> = hdr.iter().map(String::as_str).collect();
     let mut hdr = hdr;
     hdr[0] = "quantity";
-    write_table_csv(&dir.join(&name), &hdr, &table5_rows(r), &header.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>())?;
+    write_table_csv(
+        &dir.join(&name),
+        &hdr,
+        &table5_rows(r),
+        &header
+            .iter()
+            .map(|(k, v)| format!("{k}: {v}"))
+            .collect::<Vec<_>>(),
+    )?;
     out.push(name);
     Ok(out)
 }

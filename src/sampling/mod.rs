@@ -28,8 +28,7 @@
 
 use crate::error::{Error, Result};
 use crate::sections::{
-    FaceImage, V3, add, cross, dot, faces_meeting, norm, plane_basis, scale, slice, sub,
-    with_face,
+    FaceImage, V3, add, cross, dot, faces_meeting, norm, plane_basis, scale, slice, sub, with_face,
 };
 use crate::tessellate::{Neighbor, Tessellation};
 use rand::{Rng, SeedableRng};
@@ -507,7 +506,10 @@ impl Fan {
     fn point<R: Rng>(&self, rng: &mut R) -> V3 {
         let total = *self.cum.last().expect("a fan has a triangle");
         let u = rng.random::<f64>() * total;
-        let k = self.cum.partition_point(|&c| c <= u).min(self.cum.len() - 1);
+        let k = self
+            .cum
+            .partition_point(|&c| c <= u)
+            .min(self.cum.len() - 1);
         let (a, b, c) = (self.v[0], self.v[k + 1], self.v[k + 2]);
         let (mut s, mut t): (f64, f64) = (rng.random(), rng.random());
         if s + t > 1.0 {
@@ -537,12 +539,8 @@ impl AreaTable {
     /// ```
     pub fn new(t: &Tessellation, region: Region, edges: &[f64]) -> Result<AreaTable> {
         region.validate()?;
-        let interior = |fi: &FaceImage| {
-            !matches!(
-                t.faces[fi.face as usize].neighbor,
-                Neighbor::Wall { .. }
-            )
-        };
+        let interior =
+            |fi: &FaceImage| !matches!(t.faces[fi.face as usize].neighbor, Neighbor::Wall { .. });
         let (edges, mut pieces): (Vec<f64>, Vec<Piece>) = match &region {
             Region::Network => {
                 let pieces = t
@@ -560,7 +558,9 @@ impl AreaTable {
                 (vec![0.0, 0.0], pieces)
             }
             _ => {
-                let (r0, r1) = region.distance_range().expect("observer regions have a range");
+                let (r0, r1) = region
+                    .distance_range()
+                    .expect("observer regions have a range");
                 check_edges(edges, r0, r1)?;
                 let obs = region.observer().expect("observer regions have one");
                 crate::sections::check_radius(t, obs, "r_max", r1)?;
@@ -885,7 +885,12 @@ mod tests {
     fn polygon_ball_area_matches_closed_forms() {
         // Unit square [0,1]^2 at z = 0 about the origin: radius 1 covers a quarter disk (pi/4),
         // radius sqrt(2) covers it all, radius 0.5 a quarter disk of pi/16.
-        let sq = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        let sq = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
         let n = [0.0, 0.0, 1.0];
         let a = |r: f64| polygon_ball_area(&sq, n, 0.0, [0.0; 3], r);
         assert!((a(1.0) - PI / 4.0).abs() < 1e-14);
@@ -901,7 +906,12 @@ mod tests {
         let up = polygon_ball_area(&sq, n, 0.0, [0.0, 0.0, -0.6], 1.0);
         assert!((up - PI * 0.64 / 4.0).abs() < 1e-14);
         // A disk strictly inside a polygon: pi r^2.
-        let big = [[-2.0, -2.0, 0.0], [2.0, -2.0, 0.0], [2.0, 2.0, 0.0], [-2.0, 2.0, 0.0]];
+        let big = [
+            [-2.0, -2.0, 0.0],
+            [2.0, -2.0, 0.0],
+            [2.0, 2.0, 0.0],
+            [-2.0, 2.0, 0.0],
+        ];
         let d = polygon_ball_area(&big, n, 0.0, [0.1, 0.2, 0.0], 0.7);
         assert!((d - PI * 0.49).abs() < 1e-14);
     }
@@ -913,7 +923,10 @@ mod tests {
         assert_eq!(c[1], 0);
         // Binomial sd of the last: sqrt(1e5 * 0.6 * 0.4) = 155; 5 sd.
         assert!((c[3] as f64 - 60_000.0).abs() < 775.0, "{c:?}");
-        assert_eq!(c, multinomial_counts(100_000, &[1.0, 0.0, 3.0, 6.0], 5).unwrap());
+        assert_eq!(
+            c,
+            multinomial_counts(100_000, &[1.0, 0.0, 3.0, 6.0], 5).unwrap()
+        );
         assert!(multinomial_counts(5, &[0.0, 0.0], 1).is_err());
     }
 

@@ -125,7 +125,11 @@ pub fn simulate(
         ));
     }
     if !(0.0..=1.0).contains(&p.p_radio) {
-        return Err(Error::param("p-radio", p.p_radio, "a probability in [0, 1]"));
+        return Err(Error::param(
+            "p-radio",
+            p.p_radio,
+            "a probability in [0, 1]",
+        ));
     }
     // The catalog's galaxies in range.
     let (zs, bs): (Vec<f64>, Vec<f64>) = like_z
@@ -141,7 +145,7 @@ pub fn simulate(
             p.z_max
         )));
     }
-    let like = ZStats::of(&zs, p.z_max).expect("non-empty");
+    let like = ZStats::of(&zs).ok_or_else(|| Error::Input("no finite redshifts".into()))?;
     let ze = z_edges(0.0, p.z_max, p.shells)?;
     let edges: Vec<f64> = ze.iter().map(|z| z * p.scale.per_z).collect();
     let t0 = std::time::Instant::now();
@@ -166,7 +170,11 @@ pub fn simulate(
     let dmax = dens.iter().cloned().fold(0.0, f64::max);
     let weight: Vec<f64> = dens.iter().map(|d| d / dmax).collect();
     let m = hist.paper_m;
-    let n_i: Vec<usize> = hist.expected_paper.iter().map(|e| e.round() as usize).collect();
+    let n_i: Vec<usize> = hist
+        .expected_paper
+        .iter()
+        .map(|e| e.round() as usize)
+        .collect();
     let obs = observer;
     let lat_of = |x: [f64; 3]| {
         let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
@@ -205,10 +213,10 @@ pub fn simulate(
     Ok(AllskyResult {
         params: p.clone(),
         like,
-        mix_stats: ZStats::of(&zs_of(&mix), p.z_max).ok_or_else(|| Error::Input("no galaxies".into()))?,
-        noavoid_stats: ZStats::of(&zs_of(&noavoid), p.z_max)
+        mix_stats: ZStats::of(&zs_of(&mix)).ok_or_else(|| Error::Input("no galaxies".into()))?,
+        noavoid_stats: ZStats::of(&zs_of(&noavoid))
             .ok_or_else(|| Error::Input("no galaxies".into()))?,
-        radio_stats: ZStats::of(&radio_z, p.z_max),
+        radio_stats: ZStats::of(&radio_z),
         mix,
         noavoid,
         radio,

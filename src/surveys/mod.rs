@@ -53,7 +53,7 @@ impl DistanceScale {
 pub struct ZStats {
     pub n: usize,
     pub z_min: f64,
-    /// Centre of the most populated bin of a histogram of `bins` equal bins over [0, z_hi].
+    /// Centre of the fullest bin of width [`catalog::stats::Z_POS_MAX_BIN`] (0.002).
     pub z_pos_max: f64,
     pub z_ave: f64,
     pub z_median: f64,
@@ -61,34 +61,18 @@ pub struct ZStats {
 }
 
 impl ZStats {
-    /// Bins of the z_pos-max histogram: 40 over [0, z_hi] (0.005 wide for the 2dFGRS's 0.2).
-    pub const BINS: usize = 40;
-
     /// The statistics of `zs` (finite values only); None when empty.
-    pub fn of(zs: &[f64], z_hi: f64) -> Option<ZStats> {
+    pub fn of(zs: &[f64]) -> Option<ZStats> {
         let mut v: Vec<f64> = zs.iter().copied().filter(|z| z.is_finite()).collect();
-        if v.is_empty() || !(z_hi > 0.0) {
+        if v.is_empty() {
             return None;
         }
         v.sort_by(f64::total_cmp);
         let n = v.len();
-        let mut counts = vec![0usize; Self::BINS];
-        for &z in &v {
-            if (0.0..=z_hi).contains(&z) {
-                let k = ((z / z_hi * Self::BINS as f64) as usize).min(Self::BINS - 1);
-                counts[k] += 1;
-            }
-        }
-        let mut best = 0;
-        for (k, &c) in counts.iter().enumerate() {
-            if c > counts[best] {
-                best = k;
-            }
-        }
         Some(ZStats {
             n,
             z_min: v[0],
-            z_pos_max: (best as f64 + 0.5) * z_hi / Self::BINS as f64,
+            z_pos_max: catalog::stats::z_pos_max(&v, catalog::stats::Z_POS_MAX_BIN)?,
             z_ave: v.iter().sum::<f64>() / n as f64,
             z_median: catalog::stats::quantile_sorted(&v, 0.5).unwrap_or(f64::NAN),
             z_max: v[n - 1],
@@ -237,7 +221,8 @@ pub fn to_catalog(
                 b,
                 z: Some(g.z),
                 mag,
-                flux: mag.map(|m| 10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)),
+                flux: mag
+                    .map(|m| 10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)),
                 pos,
                 weight: 1.0,
                 tag: g.face as i64,

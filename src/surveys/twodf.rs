@@ -191,15 +191,14 @@ pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result
     }
     let cat_band = p.cosmo.band(p.catalog_mags.0, p.catalog_mags.1)?;
     let sub_band = p.cosmo.band(p.band_mags.0, p.band_mags.1)?;
-    let formula = p.galaxies as f64
-        * band_counts(&p.lf, &p.cosmo, &sub_band, p.z_min, p.z_max)?
+    let formula = p.galaxies as f64 * band_counts(&p.lf, &p.cosmo, &sub_band, p.z_min, p.z_max)?
         / band_counts(&p.lf, &p.cosmo, &cat_band, p.z_min, p.z_max)?;
     let zs_all: Vec<f64> = gals.iter().map(|g| g.z).collect();
     let zs_band: Vec<f64> = band.iter().map(|&i| gals[i].z).collect();
     Ok(TwoDfResult {
         params: p.clone(),
-        stats: ZStats::of(&zs_all, p.z_max).ok_or_else(|| Error::Input("no galaxies".into()))?,
-        band_stats: ZStats::of(&zs_band, p.z_max),
+        stats: ZStats::of(&zs_all).ok_or_else(|| Error::Input("no galaxies".into()))?,
+        band_stats: ZStats::of(&zs_band),
         band_galaxies: band.len(),
         band,
         band_expected: e,
@@ -312,14 +311,22 @@ pub fn simulate_lattice(
             gals.push(SimGalaxy::at(&fp, obs, p.scale));
         }
     }
-    draw_magnitudes(&mut gals, &p.lf, &p.cosmo, p.catalog_mags, p.seed ^ 0x6c61_7474)?;
+    draw_magnitudes(
+        &mut gals,
+        &p.lf,
+        &p.cosmo,
+        p.catalog_mags,
+        p.seed ^ 0x6c61_7474,
+    )?;
     let band: Vec<usize> = (0..gals.len())
         .filter(|&i| gals[i].mag >= p.band_mags.0 && gals[i].mag <= p.band_mags.1)
         .collect();
     // Pixel density on the faces: face pixels / (exact area / spacing^2), shells pooled.
     let exact_area = r.face_area;
     let pixels_per_area = face_pixels as f64 / (exact_area / (lat.spacing * lat.spacing));
-    let mean_r = |g: &[SimGalaxy]| g.iter().map(|x| x.z).sum::<f64>() / g.len().max(1) as f64 * p.scale.per_z;
+    let mean_r = |g: &[SimGalaxy]| {
+        g.iter().map(|x| x.z).sum::<f64>() / g.len().max(1) as f64 * p.scale.per_z
+    };
     let zs_all: Vec<f64> = gals.iter().map(|g| g.z).collect();
     let zs_band: Vec<f64> = band.iter().map(|&i| gals[i].z).collect();
     Ok(TwoDfLattice {
@@ -328,10 +335,10 @@ pub fn simulate_lattice(
             spacing: lat.spacing,
             points: reg.index.len(),
             face_pixels,
-            stats: ZStats::of(&zs_all, p.z_max)
+            stats: ZStats::of(&zs_all)
                 .ok_or_else(|| Error::Input("the slices hold no face pixel".into()))?,
             band_galaxies: band.len(),
-            band_stats: ZStats::of(&zs_band, p.z_max),
+            band_stats: ZStats::of(&zs_band),
             pixels_per_area,
             repeated: repeated as f64 / gals.len().max(1) as f64,
             mean_r_difference: mean_r(&gals) - mean_r(&r.galaxies),
@@ -340,4 +347,64 @@ pub fn simulate_lattice(
         galaxies: gals,
         band,
     })
+}
+
+/// The radial law of random points in the slices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum RandomLaw {
+    /// Uniform in volume: p(r) ∝ r^2 (the paper's z^2 randoms).
+    Volume,
+    /// The galaxies' own redshifts, drawn at random (standard practice: randoms with the
+    /// data's N(z)).
+    DataNz,
+}
+
+/// `n` random points in the slice (relative to the observer, network units): directions
+/// uniform on the slice's solid angle (azimuth uniform over the strips, sin(latitude) uniform),
+/// distances by `law` (`data_z`: the galaxies' redshifts, for [`RandomLaw::DataNz`]).
+pub fn slice_randoms(
+    s: &Slice,
+    n: usize,
+    law: RandomLaw,
+    data_z: &[f64],
+    scale: DistanceScale,
+    seed: u64,
+) -> Result<Vec<[f64; 3]>> {
+    use rand::Rng;
+    s.validate()?;
+    if n > MAX_GALAXIES {
+        return Err(Error::param(
+            "randoms",
+            n,
+            format!("at most {MAX_GALAXIES}"),
+        ));
+    }
+    if law == RandomLaw::DataNz && data_z.is_empty() {
+        return Err(Error::Input(
+            "randoms with the data's N(z) need data redshifts".into(),
+        ));
+    }
+    let widths: Vec<f64> = s.strips.iter().map(|w| w.1 - w.0).collect();
+    let total: f64 = widths.iter().sum();
+    let sb = (0.5 * s.alpha).sin();
+    let mut rng = super::stream(seed, 0x7261_6e64, law as u64);
+    let (r0, r1) = (s.r_min.powi(3), s.r_max.powi(3));
+    Ok((0..n)
+        .map(|_| {
+            let mut u = rng.random::<f64>() * total;
+            let mut k = 0;
+            while k + 1 < widths.len() && u >= widths[k] {
+                u -= widths[k];
+                k += 1;
+            }
+            let phi = s.strips[k].0 + u.min(widths[k]);
+            let sinb = sb * (2.0 * rng.random::<f64>() - 1.0);
+            let cosb = (1.0 - sinb * sinb).sqrt();
+            let r = match law {
+                RandomLaw::Volume => (r0 + rng.random::<f64>() * (r1 - r0)).cbrt(),
+                RandomLaw::DataNz => data_z[rng.random_range(0..data_z.len())] * scale.per_z,
+            };
+            [r * cosb * phi.cos(), r * cosb * phi.sin(), r * sinb]
+        })
+        .collect())
 }
