@@ -10,14 +10,14 @@
 //! 1. a face piece is picked with probability proportional to its exact area in the shell;
 //! 2. a point is drawn uniformly on the face polygon, clipped first by planes that bound the
 //!    region (exactly: every clip is a half-space containing face ∩ region ∩ shell), by a
-//!    triangle fan weighted by triangle area;
-//! 3. the point is kept if it lies in the region and the shell (the region's exact boundary)
-//!    and passes the caller's weight w(p) in [0, 1] (a radial law inside the shell, a latitude
-//!    selection); otherwise steps 1-3 are repeated.
+//!    triangle fan weighted by triangle area, until it lies in the region and the shell (the
+//!    region's exact boundary): a uniform point of the piece;
+//! 3. the point is kept with the caller's weight w(p) in [0, 1] (a latitude selection, a sky
+//!    mask); otherwise steps 1-3 are repeated.
 //!
-//! Steps 1-3 give, for each shell, independent points with density proportional to w on the
-//! face area in the region and the shell, which is exact in distribution (rejection sampling
-//! of a uniform law on a set containing the target set). Each shell draws from its own random
+//! Steps 1-2 give uniform points on the face area in the region and the shell (a piece chosen
+//! by its area, then a uniform point of it by rejection from a superset), and step 3 turns
+//! them into points of density proportional to w: exact in distribution. Each shell draws from its own random
 //! stream (seed, shell), and shells run in parallel and are concatenated in shell order, so the
 //! output does not depend on the thread count.
 //!
@@ -730,14 +730,6 @@ impl AreaTable {
         let cap = TRIES_BASE + TRIES_PER_POINT * n as u64;
         let mut tries = 0u64;
         while out.len() < n {
-            tries += 1;
-            if tries > cap {
-                return Err(Error::Input(format!(
-                    "shell {k} ({}): only {} of {n} points placed after {cap} tries; the region's face area there is too small for its weight",
-                    self.shell_label(k),
-                    out.len()
-                )));
-            }
             let u = rng.random::<f64>() * acc;
             let j = cum.partition_point(|&c| c <= u).min(pieces.len() - 1);
             let piece = pieces[j];
@@ -749,11 +741,30 @@ impl AreaTable {
                 let poly = with_face(t, fi, |vs, _, _| vs.to_vec());
                 Fan::new(self.region.clip_to_bounds(poly, a, b))
             });
-            let Some(fan) = fan else { continue };
-            let p = fan.point(&mut rng);
-            if !self.region.contains(p, a, b) {
-                continue;
-            }
+            let Some(fan) = fan else {
+                return Err(Error::Input(format!(
+                    "shell {k} ({}): face {} has area {} in the shell but its bounding polygon is empty",
+                    self.shell_label(k),
+                    piece.face,
+                    piece.area
+                )));
+            };
+            // Uniform on the piece: retry inside the same piece until the point lies in the
+            // region and the shell (re-picking the piece would weight it by its acceptance).
+            let p = loop {
+                tries += 1;
+                if tries > cap {
+                    return Err(Error::Input(format!(
+                        "shell {k} ({}): only {} of {n} points placed after {cap} tries; the region's face area there is too small for its weight",
+                        self.shell_label(k),
+                        out.len()
+                    )));
+                }
+                let p = fan.point(&mut rng);
+                if self.region.contains(p, a, b) {
+                    break p;
+                }
+            };
             let rel = match self.region {
                 Region::Network => p,
                 _ => sub(p, obs),

@@ -128,6 +128,8 @@ pub struct TwoDfResult {
     pub theory_band_z_pos_max: f64,
     /// Fraction of the law's mass in shells without face area (dropped, renormalised).
     pub law_mass_without_faces: f64,
+    /// The shells without face area in the slices.
+    pub shells_without_faces: Vec<usize>,
     /// Face area in the slices (network units squared) and face pieces (face x shell).
     pub face_area: f64,
     pub pieces: usize,
@@ -207,6 +209,9 @@ pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result
         theory_z_pos_max: zpos_max_band(&p.lf, &p.cosmo, &cat_band)?,
         theory_band_z_pos_max: zpos_max_band(&p.lf, &p.cosmo, &sub_band)?,
         law_mass_without_faces: lost,
+        shells_without_faces: (0..table.shells())
+            .filter(|&k| table.shell_area[k] <= 0.0)
+            .collect(),
         face_area: table.total_area(),
         pieces: table.pieces.len(),
         slice,
