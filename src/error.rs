@@ -22,6 +22,12 @@ pub enum Error {
     /// Input data violates a precondition (duplicate seeds, points outside the box, ...).
     #[error("invalid input: {0}")]
     Input(String),
+    /// An output path refused by the output policy (`crate::output`), or outputs in conflict.
+    #[error("{0}")]
+    Output(String),
+    /// A bug: an internal consistency check failed (not the user's input).
+    #[error("internal error (please report): {0}")]
+    Internal(String),
     /// An I/O failure, with the path concerned. (The cause is printed in the message and not
     /// chained as a `source`, so it is not repeated by error reporters.)
     #[error("{}: {err}", path.display())]

@@ -1,7 +1,6 @@
 //! `voronet catalog info|map|cone|latitude|convert FILE --format F`: real catalogs read, summarised,
 //! drawn and written.
 
-use anyhow::Context;
 use std::path::{Path, PathBuf};
 use voronet::catalog::{self, Axes, Catalog, Cosmology, Format, ReadOptions, Summary};
 use voronet::plots::{self, sky};
@@ -177,10 +176,7 @@ pub fn run(a: CatalogArgs) -> anyhow::Result<()> {
 }
 
 fn prepare_out(stem: &Path) -> anyhow::Result<()> {
-    if let Some(dir) = stem.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
+    voronet::output::claim_figure("--out", stem)?;
     Ok(())
 }
 
@@ -439,10 +435,7 @@ fn convert(a: ConvertArgs) -> anyhow::Result<()> {
             );
         }
     };
-    if let Some(dir) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    voronet::output::check_writable(&a.out)?;
+    voronet::output::claim("--out", &a.out)?;
     let mut cat = a.read.load()?;
     let cosmology = cat.cosmology;
     cat.set_geometry(cosmology, observer, axes);

@@ -190,11 +190,11 @@ fn x_regions(d: &[[f64; 3]], r: &[[f64; 3]], k: usize) -> voronet::Result<(Vec<u
 }
 
 pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
-    for p in [&a.out].into_iter().flatten() {
-        voronet::output::check_writable(p)?;
+    if let Some(p) = &a.out {
+        voronet::output::claim("--out", p)?;
     }
     if let Some(p) = &a.plot {
-        voronet::output::check_writable(&voronet::plots::figure_path(p, "png"))?;
+        voronet::output::claim_figure("--plot", p)?;
     }
     let est: Estimator = a.estimator.parse()?;
     let bins = bins_of(&a)?;

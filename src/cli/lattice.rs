@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use voronet::lattice::{
     self, Labeller, Lattice, NearestSeed, Rasteriser, crosscheck, format::LabelWriter,
 };
-use voronet::output::{check_writable, write_atomic};
+use voronet::output::{claim, write_atomic};
 use voronet::paper::lattice::{MiddleCut, Strips};
 use voronet::presets::NetworkPreset;
 use voronet::tessellate::{Domain, Options, Tessellation};
@@ -160,12 +160,17 @@ pub fn run_lattice(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
     if a.csv.is_some() && pixels > 128 {
         anyhow::bail!("invalid --csv with --pixels {pixels}: CSV output is for pixels <= 128");
     }
-    let png = a
-        .png
-        .as_ref()
-        .map(|s| voronet::plots::figure_path(s, "png"));
-    for p in [&a.labels, &a.volumes, &a.csv, &png].into_iter().flatten() {
-        check_writable(p)?;
+    for (flag, p) in [
+        ("--labels", &a.labels),
+        ("--volumes", &a.volumes),
+        ("--csv", &a.csv),
+    ] {
+        if let Some(p) = p {
+            claim(flag, p)?;
+        }
+    }
+    if let Some(stem) = &a.png {
+        voronet::output::claim_figure("--png", stem)?;
     }
     let (seeded, analysis, seeds) = a.net.load(&preset)?;
     let pool = super::common::pool(a.threads)?;

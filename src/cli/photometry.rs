@@ -374,7 +374,7 @@ pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
             out,
         } => {
             let cat = read_catalog(&catalog, format.into())?;
-            std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+            voronet::output::create_dir(&out)?;
             let mut written = Vec::new();
             let name = catalog.display().to_string();
             let sum = photometric_figures(&cat.rows, &name, &cosmo, &out, &mut written)?;
@@ -428,11 +428,7 @@ pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
                 n,
                 seed,
             };
-            if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)
-                    .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-            }
-            voronet::output::check_writable(&out)?;
+            voronet::output::claim("--out", &out)?;
             let cat = flux_limited_catalog(&spec)?;
             voronet::output::write_atomic(&out, |w| {
                 writeln!(

@@ -125,14 +125,14 @@ fn network(a: &SectionArgs) -> anyhow::Result<Network> {
 }
 
 pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
-    for p in [&a.csv].into_iter().flatten() {
-        voronet::output::check_writable(p)?;
+    if let Some(p) = &a.csv {
+        voronet::output::claim("--csv", p)?;
     }
     // The figure's stem keeps any dots (e.g. `sphere_z0.04`): PNG and SVG are appended
     // (plots::figure_path).
     let figure = a.figure.clone();
     if let Some(stem) = &figure {
-        voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
+        voronet::output::claim_figure("--figure", stem)?;
     }
     let (domain, seeds, obs, half, unit) = network(&a)?;
     // The lattice's cube: the preset's analysis cube, else the whole (walled) box.
@@ -154,7 +154,7 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
         PathBuf::from(format!("{}_lattice", &s[..s.len() - ".png".len()]))
     });
     if let (Some(_), Some(stem)) = (&lattice, &lattice_stem) {
-        voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
+        voronet::output::claim_figure("--figure (lattice overlay)", stem)?;
     }
     let radius = match (a.radius, a.z) {
         (Some(r), _) => Some(r),

@@ -28,8 +28,10 @@ pub struct TessellateArgs {
 }
 
 pub fn run(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
-    for p in [&a.cells, &a.faces].into_iter().flatten() {
-        voronet::output::check_writable(p)?;
+    for (flag, p) in [("--cells", &a.cells), ("--faces", &a.faces)] {
+        if let Some(p) = p {
+            voronet::output::claim(flag, p)?;
+        }
     }
     let (domain, seeds) = a.seeds.load()?;
     let pool = super::common::pool(a.threads)?;

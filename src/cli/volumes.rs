@@ -70,7 +70,7 @@ fn check_lattice_pixels(p: i64) -> anyhow::Result<usize> {
 
 pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
     if let Some(p) = &a.histogram {
-        voronet::output::check_writable(p)?;
+        voronet::output::claim("--histogram", p)?;
     }
     if a.nbin < 2 {
         anyhow::bail!("invalid --nbin {}: at least 2 classes are needed", a.nbin);

@@ -12,7 +12,7 @@ pub mod photometry;
 mod sections;
 mod voids;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -170,7 +170,7 @@ pub fn sections() -> Vec<Section> {
 
 /// Runs every section and writes `report.md`, `numbers.json` and `manifest.json`.
 pub fn run(ctx: &PaperContext) -> Result<Report> {
-    std::fs::create_dir_all(&ctx.out_dir).map_err(|e| Error::io(&ctx.out_dir, e))?;
+    crate::output::create_dir(&ctx.out_dir)?;
     let t0 = std::time::Instant::now();
     let mut report = Report::default();
     let _ = writeln!(

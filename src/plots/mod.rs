@@ -52,6 +52,13 @@ pub fn figure_path(stem: &Path, ext: &str) -> PathBuf {
 /// Renders `plot` to `<stem>.png` and `<stem>.svg` (size `w` x `h` pixels); returns both paths.
 pub fn save<P: Plot>(plot: &P, stem: &Path, w: u32, h: u32) -> Result<Vec<PathBuf>> {
     init_fonts();
+    if stem.as_os_str().as_encoded_bytes().ends_with(b"/") || stem.is_dir() {
+        return Err(Error::Input(format!(
+            "figure stem {} names a directory: give a file name (written as <stem>.png and \
+             <stem>.svg)",
+            stem.display()
+        )));
+    }
     let png = figure_path(stem, "png");
     let svg = figure_path(stem, "svg");
     // PNG: rendered into a memory buffer, encoded, then written atomically.
