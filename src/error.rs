@@ -22,6 +22,9 @@ pub enum Error {
     /// Input data violates a precondition (duplicate seeds, points outside the box, ...).
     #[error("invalid input: {0}")]
     Input(String),
+    /// A command-line flag with an invalid value (the message names the flag and the value).
+    #[error("{0}")]
+    Flag(String),
     /// An output path refused by the output policy (`crate::output`), or outputs in conflict.
     #[error("{0}")]
     Output(String),

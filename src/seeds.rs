@@ -67,41 +67,70 @@ pub fn lattice(kind: Lattice, n: usize, side: f64) -> Vec<[f64; 3]> {
 /// starting with `#` are skipped; a header line of non-numbers is allowed as the first data line.
 /// Errors name the file, the line and the offending value.
 pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>> {
+    Ok(parse_points_weighted(text, path, false)?.0)
+}
+
+/// Points `x y z` and, when `weights` is set, an optional fourth column `w` (on every line or
+/// on none; finite and >= 0). Fields are separated by commas (CSV) or by whitespace, not both
+/// kinds mixed on one line, so a decimal comma (`0,5 0,2 0,1`) is an error, not (0, 5, 0); a
+/// line with more fields than `x y z [w]` is an error; a leading UTF-8 BOM is ignored.
+/// Errors name `file:line` and the field.
+pub fn parse_points_weighted(
+    text: &str,
+    path: &Path,
+    weights: bool,
+) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>)> {
+    let text = crate::input::strip_bom(text);
     let mut pts = Vec::new();
+    let mut ws: Vec<f64> = Vec::new();
+    // Line of the first point and whether it had a weight (all lines must agree).
+    let mut weighted: Option<(usize, bool)> = None;
     let mut first = true;
     for (ln, line) in text.lines().enumerate() {
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = t
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
         let err = |message: String| Error::Parse {
             path: path.to_path_buf(),
             line: ln + 1,
             message,
+        };
+        let fields: Vec<&str> = if t.contains(',') {
+            t.split(',').map(str::trim).collect()
+        } else {
+            t.split_whitespace().collect()
         };
         if first && fields.iter().all(|f| f.parse::<f64>().is_err()) {
             first = false;
             continue; // header
         }
         first = false;
-        if fields.len() < 3 {
-            return Err(err(format!(
-                "expected 3 coordinates `x y z`, found {} field(s): {t:?}",
+        let max = if weights { 4 } else { 3 };
+        if fields.len() < 3 || fields.len() > max {
+            let mut m = format!(
+                "expected {} fields `x y z{}`, found {}: {t:?}",
+                if weights { "3 or 4" } else { "3" },
+                if weights { " [w]" } else { "" },
                 fields.len()
-            )));
+            );
+            if t.contains(',') && t.contains(|c: char| c.is_whitespace()) {
+                m += " (decimal commas? numbers use '.', fields are separated by commas or by spaces)";
+            }
+            return Err(err(m));
         }
         let mut p = [0.0; 3];
         for c in 0..3 {
             let v: f64 = fields[c].parse().map_err(|_| {
-                err(format!(
+                let mut m = format!(
                     "coordinate {} is not a number: {:?}",
                     ["x", "y", "z"][c],
                     fields[c]
-                ))
+                );
+                if fields[c].contains(char::is_whitespace) {
+                    m += " (decimal commas? numbers use '.', fields are separated by commas or by spaces)";
+                }
+                err(m)
             })?;
             if !v.is_finite() {
                 return Err(err(format!(
@@ -112,14 +141,38 @@ pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>> {
             }
             p[c] = v;
         }
+        let has_w = fields.len() == 4;
+        match weighted {
+            None => weighted = Some((ln + 1, has_w)),
+            Some((l0, w0)) if w0 != has_w => {
+                return Err(err(format!(
+                    "{} fields where line {l0} has {}: a weight column is on every line or on none",
+                    fields.len(),
+                    if w0 { 4 } else { 3 }
+                )));
+            }
+            _ => {}
+        }
+        if has_w {
+            let w: f64 = fields[3]
+                .parse()
+                .map_err(|_| err(format!("weight is not a number: {:?}", fields[3])))?;
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(err(format!(
+                    "weight {} must be a finite number >= 0",
+                    fields[3]
+                )));
+            }
+            ws.push(w);
+        }
         pts.push(p);
     }
     if pts.is_empty() {
-        return Err(Error::Parse {
-            path: path.to_path_buf(),
-            line: 0,
-            message: "no points in file".into(),
-        });
+        return Err(Error::Input(format!(
+            "{}: no points in the file",
+            path.display()
+        )));
     }
-    Ok(pts)
+    let w = matches!(weighted, Some((_, true))).then_some(ws);
+    Ok((pts, w))
 }

@@ -239,6 +239,7 @@ pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> 
     cat.band = format.band().map(str::to_string);
     let mut report = ReadReport::default();
     let mut csv_cols: Option<CsvColumns> = None;
+    let text = crate::input::strip_bom(text);
     for (i, raw) in text.lines().enumerate() {
         let lineno = i + 1;
         let line = raw.trim_end_matches('\r');

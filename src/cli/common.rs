@@ -36,8 +36,7 @@ impl SeedArgs {
         let domain = Domain::cube(self.side, self.periodic)?;
         let seeds = match &self.points {
             Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("reading points file {}", p.display()))?;
+                let text = voronet::input::read_text(p).context("reading the --points file")?;
                 voronet::seeds::parse_points(&text, p)?
             }
             None => {
@@ -75,10 +74,7 @@ impl SeedArgs {
 /// RAYON_NUM_THREADS).
 pub fn pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = threads {
-        if t == 0 {
-            anyhow::bail!("invalid --threads 0: must be at least 1");
-        }
+    if let Some(t) = voronet::limits::threads(threads)? {
         b = b.num_threads(t);
     }
     Ok(b.build()?)

@@ -1,7 +1,6 @@
 //! `voronet correlate` (xi(r) of a catalog, points file or the thick-face simulation) and
 //! `voronet paircount` (raw counts of unordered pairs).
 
-use anyhow::Context;
 use std::path::{Path, PathBuf};
 use voronet::catalog::{self, Cosmology, Format, ReadOptions, fits_read};
 use voronet::correlation::randoms::{Footprint, Radial, sky, to_cartesian, uniform_box};
@@ -41,7 +40,7 @@ pub struct CorrelateArgs {
     #[arg(long, default_value = "ls")]
     pub estimator: String,
     /// Number of bins.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = voronet::limits::parse_count)]
     pub bins: usize,
     #[arg(long, default_value_t = 1.0)]
     pub rmin: f64,
@@ -54,7 +53,7 @@ pub struct CorrelateArgs {
     #[arg(long)]
     pub periodic: Option<f64>,
     /// Jackknife errors over K regions (equal-random slabs in RA for catalogs, in x for xyz).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub jackknife: Option<usize>,
     /// Hubble constant for catalog distances; 100 gives Mpc/h (D = c z / 100).
     #[arg(long, default_value_t = 100.0)]
@@ -70,7 +69,7 @@ pub struct CorrelateArgs {
     #[arg(long)]
     pub simulate: Option<String>,
     /// Galaxies of the simulation.
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(long, default_value_t = 20_000, value_parser = voronet::limits::parse_count)]
     pub galaxies: usize,
     /// RNG seed (randoms, simulation).
     #[arg(long, default_value_t = 1)]
@@ -78,7 +77,7 @@ pub struct CorrelateArgs {
     /// Cells of the pair counter are r_max/refine wide (0: automatic).
     #[arg(long, default_value_t = 0)]
     pub refine: usize,
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
     /// Write the bins as CSV (header echoes the parameters).
     #[arg(long)]
@@ -104,7 +103,7 @@ pub struct PaircountArgs {
     pub rmin: f64,
     #[arg(long)]
     pub rmax: f64,
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub nbins: usize,
     /// Logarithmic bins (default linear).
     #[arg(long)]
@@ -114,7 +113,7 @@ pub struct PaircountArgs {
     /// Cells of the pair counter are r_max/refine wide (0: automatic).
     #[arg(long, default_value_t = 0)]
     pub refine: usize,
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
     #[arg(long)]
     pub json: bool,
@@ -128,29 +127,8 @@ fn read_xyz(path: &Path) -> anyhow::Result<Points> {
     if fits_read::is_fits_path(path) {
         return Ok(fits_read::read_points(path)?);
     }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let pts = voronet::seeds::parse_points(&text, path)?;
-    // Weights: a fourth numeric column on every data line.
-    let mut w = Vec::new();
-    for line in text.lines() {
-        let t = line.trim();
-        if t.is_empty() || t.starts_with('#') {
-            continue;
-        }
-        let f: Vec<&str> = t
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
-        if f.iter().take(3).all(|x| x.parse::<f64>().is_ok()) {
-            match f.get(3).and_then(|x| x.parse::<f64>().ok()) {
-                Some(v) => w.push(v),
-                None => return Ok((pts, None)),
-            }
-        }
-    }
-    let ok = w.len() == pts.len();
-    Ok((pts, ok.then_some(w)))
+    let text = voronet::input::read_text(path)?;
+    Ok(voronet::seeds::parse_points_weighted(&text, path, true)?)
 }
 
 fn read_sky(path: &Path, format: Format, h0: f64, need_z: bool) -> anyhow::Result<SkyPoints> {
@@ -189,6 +167,93 @@ fn x_regions(d: &[[f64; 3]], r: &[[f64; 3]], k: usize) -> voronet::Result<(Vec<u
     ra_regions(&xd, &xr, k)
 }
 
+/// The count or file of `--randoms`: a count (`20000`, `1e6`) within the memory limit, else
+/// an existing file.
+enum RandomsSpec {
+    Count(usize),
+    File(PathBuf),
+}
+
+fn randoms_spec(s: &str) -> anyhow::Result<RandomsSpec> {
+    match voronet::limits::parse_count(s) {
+        Ok(n) => Ok(RandomsSpec::Count(voronet::limits::size_mem(
+            "--randoms",
+            n,
+            1,
+            voronet::limits::BYTES_PER_POINT,
+            "random point",
+            None,
+        )?)),
+        Err(why) => {
+            let p = PathBuf::from(s);
+            let base = fits_read::split_spec(&p).0;
+            if base.exists() {
+                Ok(RandomsSpec::File(p))
+            } else {
+                anyhow::bail!(
+                    "invalid --randoms {s}: neither a count of randoms to generate ({why}) nor an existing file"
+                )
+            }
+        }
+    }
+}
+
+/// Flag checks of `correlate` before any work: sizes, finite parameters, ranges, and flags
+/// that the chosen mode would ignore.
+fn check_correlate(a: &CorrelateArgs) -> anyhow::Result<()> {
+    use voronet::limits as l;
+    if let Some(k) = a.jackknife {
+        l::size_in("--jackknife", k, 2, l::MAX_JACKKNIFE, "regions are jackknife resamplings")?;
+    }
+    l::bins("--bins", a.bins, 1, a.jackknife)?;
+    l::finite("--rmin", a.rmin)?;
+    l::positive("--rmax", a.rmax)?;
+    l::range("--rmin", a.rmin, "--rmax", a.rmax)?;
+    l::size_in("--refine", a.refine, 0, 8, "cells r_max/refine wide; 0 is automatic")?;
+    if let Some(p) = a.periodic {
+        l::positive("--periodic", p)?;
+    }
+    l::within("--h0", a.h0, 1.0, 10_000.0)?;
+    for (f, v) in [("--fit-min", a.fit_min), ("--fit-max", a.fit_max)] {
+        if let Some(v) = v {
+            l::non_negative(f, v)?;
+        }
+    }
+    if let (Some(lo), Some(hi)) = (a.fit_min, a.fit_max) {
+        l::range("--fit-min", lo, "--fit-max", hi)?;
+    }
+    if a.simulate.is_some() {
+        l::size_mem(
+            "--galaxies",
+            a.galaxies,
+            2,
+            l::BYTES_PER_POINT,
+            "galaxy",
+            None,
+        )?;
+        if let Some(d) = a.data.as_ref().or(a.data_flag.as_ref()) {
+            anyhow::bail!(
+                "--simulate runs the thick-face simulation and reads no data: drop {} (or drop --simulate to measure that file)",
+                d.display()
+            );
+        }
+        for (flag, given) in [
+            ("--randoms", a.randoms.is_some()),
+            ("--randoms-format", a.randoms_format.is_some()),
+            ("--jackknife", a.jackknife.is_some()),
+            ("--periodic", a.periodic.is_some()),
+        ] {
+            if given {
+                anyhow::bail!(
+                    "{flag} does not apply to --simulate (the simulation draws its own Poisson \
+                     sample of equal size in its walled box)"
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.out {
         voronet::output::claim("--out", p)?;
@@ -197,6 +262,7 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
         voronet::output::claim_figure("--plot", p)?;
     }
     let est: Estimator = a.estimator.parse()?;
+    check_correlate(&a)?;
     let bins = bins_of(&a)?;
     let pool = super::common::pool(a.threads)?;
     let cfg = Config {
@@ -245,8 +311,8 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
             let (d, dw) = read_xyz(path)?;
             let (r, rw) = match &a.randoms {
                 None => (None, None),
-                Some(s) => match s.parse::<usize>() {
-                    Ok(n) => {
+                Some(s) => match randoms_spec(s)? {
+                    RandomsSpec::Count(n) => {
                         let (lo, hi) = match a.periodic {
                             Some(l) => ([0.0; 3], [l; 3]),
                             None => (
@@ -260,8 +326,8 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
                         };
                         (Some(uniform_box(n, lo, hi, a.seed)?), None)
                     }
-                    Err(_) => {
-                        let (r, w) = read_xyz(Path::new(s))?;
+                    RandomsSpec::File(f) => {
+                        let (r, w) = read_xyz(&f)?;
                         (Some(r), w)
                     }
                 },
@@ -318,8 +384,8 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
                 .randoms
                 .clone()
                 .ok_or_else(|| anyhow::anyhow!("catalog data need --randoms FILE or N"))?;
-            let (rpos, rra) = match rs_spec.parse::<usize>() {
-                Ok(n) => {
+            let (rpos, rra) = match randoms_spec(&rs_spec)? {
+                RandomsSpec::Count(n) => {
                     let fp = Footprint {
                         ra_min: dra.iter().cloned().fold(f64::INFINITY, f64::min),
                         ra_max: dra.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
@@ -330,7 +396,7 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
                     let ra = pts.iter().map(|p| p.0).collect();
                     (to_cartesian(&pts, per_z), ra)
                 }
-                Err(_) => {
+                RandomsSpec::File(_) => {
                     let rf: Format = match &a.randoms_format {
                         Some(f) => f.parse()?,
                         None if format == Format::Zcat => Format::ZcatRandoms,
@@ -357,7 +423,16 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
             (m, label, dpos.len(), rpos.len())
         }
     };
-    let fit = fit_power_law(&m.bins, fit_min, fit_max).ok();
+    let fit = match fit_power_law(&m.bins, fit_min, fit_max) {
+        Ok(f) => Some(f),
+        Err(e) if a.fit_min.is_some() || a.fit_max.is_some() => {
+            anyhow::bail!("power-law fit over --fit-min {fit_min} --fit-max {fit_max}: {e}")
+        }
+        Err(e) => {
+            eprintln!("voronet: note: no power-law fit over [{fit_min}, {fit_max}]: {e}");
+            None
+        }
+    };
     let elapsed = t0.elapsed().as_secs_f64();
     let params = serde_json::json!({
         "data": label, "format": a.format, "randoms": a.randoms, "random_z": a.random_z,
@@ -436,6 +511,17 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
 }
 
 pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
+    {
+        use voronet::limits as l;
+        l::bins("--nbins", a.nbins, 1, None)?;
+        l::finite("--rmin", a.rmin)?;
+        l::positive("--rmax", a.rmax)?;
+        l::range("--rmin", a.rmin, "--rmax", a.rmax)?;
+        l::size_in("--refine", a.refine, 0, 8, "cells r_max/refine wide; 0 is automatic")?;
+        if let Some(p) = a.periodic {
+            l::positive("--periodic", p)?;
+        }
+    }
     let bins = if a.log {
         Bins::log(a.rmin, a.rmax, a.nbins)?
     } else {

@@ -60,8 +60,7 @@ impl NetworkArgs {
         let analysis = p.analysis_box()?;
         let seeds = match &self.points {
             Some(f) => {
-                let text = std::fs::read_to_string(f)
-                    .with_context(|| format!("reading points file {}", f.display()))?;
+                let text = voronet::input::read_text(f).context("reading the --points file")?;
                 voronet::seeds::parse_points(&text, f)?
             }
             None => voronet::seeds::poisson(p.seeds, &seeded, self.seed),
@@ -127,7 +126,7 @@ pub struct LatticeArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 
@@ -148,7 +147,7 @@ pub struct CrosscheckArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 

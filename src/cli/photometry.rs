@@ -110,7 +110,7 @@ pub enum Sub {
         z_min: f64,
         #[arg(long, default_value_t = 0.15, allow_hyphen_values = true)]
         z_max: f64,
-        #[arg(long, default_value_t = 30)]
+        #[arg(long, default_value_t = 30, value_parser = voronet::limits::parse_count)]
         steps: usize,
     },
     /// Maximum-likelihood z_crit and z_pos-max from a catalog's redshifts.
@@ -130,7 +130,7 @@ pub enum Sub {
         #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
         z_max: f64,
         /// Bins over [z-min, z-max] for the observed maximum.
-        #[arg(long, default_value_t = 60)]
+        #[arg(long, default_value_t = 60, value_parser = voronet::limits::parse_count)]
         bins: usize,
     },
     /// The photometric test on a catalog: the paper's Figs. maximum_flux, maximum_flux_2,
@@ -146,7 +146,7 @@ pub enum Sub {
     /// Write a synthetic flux-limited catalog (CSV `z,mag,abs_mag`) drawn from --lf
     /// (default Schechter).
     Synth {
-        #[arg(long, default_value_t = 20_000)]
+        #[arg(long, default_value_t = 20_000, value_parser = voronet::limits::parse_count)]
         n: usize,
         #[arg(long, default_value_t = 13.34, allow_hyphen_values = true)]
         mag_min: f64,

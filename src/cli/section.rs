@@ -101,7 +101,7 @@ pub struct SectionArgs {
     #[arg(long, value_name = "PIXELS")]
     pub lattice: Option<usize>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 

@@ -23,7 +23,7 @@ pub struct TessellateArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores; RAYON_NUM_THREADS is respected).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 

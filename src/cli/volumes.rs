@@ -31,7 +31,7 @@ pub struct VolumesArgs {
     #[arg(long, conflicts_with_all = ["points", "periodic"])]
     pub cells: Option<PathBuf>,
     /// Number of histogram classes over [0, max V/<V>].
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 40, value_parser = voronet::limits::parse_count)]
     pub nbin: usize,
     /// Walled box: keep interior cells (no wall face) whose seed is in the central cube of side
     /// side / amplify.
@@ -54,7 +54,7 @@ pub struct VolumesArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 
@@ -82,7 +82,7 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
     let mut lattice_info = serde_json::Value::Null;
     let (volumes, source, selection) = match &a.cells {
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| voronet::Error::io(path, e))?;
+            let text = voronet::input::read_text(path)?;
             let v = parse_cell_volumes(&text, path)?;
             (
                 v,

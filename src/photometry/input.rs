@@ -34,7 +34,7 @@ pub enum Format {
 
 /// Reads a catalog file in the given format.
 pub fn read_catalog(path: &Path, format: Format) -> Result<Catalog> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path)?;
     match format {
         Format::Csv => parse_csv(&text, path),
         Format::TwoDf => parse_2dfgrs(&text, path),

@@ -1,0 +1,362 @@
+//! Size limits of every size flag, derived from memory, and the checks of user parameters
+//! (flag, value typed, allowed range) that run before any heavy work. See docs/limits.md.
+//!
+//! The **memory budget** is half the smaller of the physical memory and the process's
+//! address-space and data-segment limits (`ulimit -v`, `ulimit -d`), at least 64 MiB. A size
+//! flag whose memory grows with its value is limited to `budget / bytes-per-unit`, where
+//! bytes-per-unit is the measured or counted cost of one unit (a bin, a galaxy, a lattice
+//! plane point, ...). So a run that passes the checks fits in memory, and a run under
+//! `ulimit -v 2000000` gets a clear error instead of an allocation abort.
+
+use crate::error::{Error, Result};
+
+/// Lower bound of the budget, so that tiny limits still allow small runs.
+pub const MIN_BUDGET: u64 = 64 << 20;
+
+/// Histogram classes (`--bins`, `--nbins`, `--nbin`): at most this many. Beyond this no
+/// separation or volume resolution is meaningful, and each pair-counting worker keeps one
+/// histogram (counts, weights, jackknife sums) per chunk.
+pub const MAX_BINS: usize = 100_000;
+
+/// Histogram classes times jackknife regions: each chunk histogram holds `bins x regions`
+/// f64 sums (80 MB at this product).
+pub const MAX_BINS_X_REGIONS: usize = 10_000_000;
+
+/// Jackknife regions (`--jackknife`).
+pub const MAX_JACKKNIFE: usize = 10_000;
+
+/// Worker threads (`--threads`): at most this many (each costs a stack of 2 MiB and its
+/// buffers; more workers than cores only cost memory).
+pub const MAX_THREADS: usize = 256;
+
+/// Bytes of one point of a pair-counting sample (position, weight, region, cell index, sort
+/// order): `--randoms N`, `--galaxies`.
+pub const BYTES_PER_POINT: u64 = 96;
+
+/// Bytes of one synthetic galaxy (`photometry synth --n`): three f64 and the output row.
+pub const BYTES_PER_SYNTH_GALAXY: u64 = 64;
+
+/// Bytes of one N(z) row (`photometry nz --steps`): a JSON object and a text line.
+pub const BYTES_PER_NZ_STEP: u64 = 512;
+
+/// Bytes per lattice point of one z-plane for the streamed lattice (`lattice --pixels`,
+/// `volumes --lattice`, `crosscheck --pixels`): `SLAB + 2 = 18` planes of u32 labels, face
+/// flags and the label file's plane buffer.
+pub const BYTES_PER_PLANE_POINT: u64 = 96;
+
+/// Bytes per lattice point of the whole cube for the lattice sections
+/// (`section ... --lattice`): dense index maps over the section's box (at most the cube).
+pub const BYTES_PER_SECTION_POINT: u64 = 12;
+
+/// Bytes of one latitude strip (`catalog latitude --strip`): edges, counts, solid angles,
+/// the paper's N_i and the isotropic expectation, the text row and the figure's bar.
+pub const BYTES_PER_STRIP: u64 = 256;
+
+/// Latitude strips: at most this many (a strip of 0.001 deg), whatever the memory.
+pub const MAX_STRIPS: u64 = 180_000;
+
+/// Bytes of one decoded FITS table row beyond its own width (the catalog record built from
+/// it): `NAXIS2` times (NAXIS1 + this) must fit the budget.
+pub const BYTES_PER_FITS_ROW: u64 = 256;
+
+/// The memory budget in bytes (computed once).
+pub fn memory_budget() -> u64 {
+    static B: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *B.get_or_init(|| {
+        let mut m = physical_memory().unwrap_or(8 << 30);
+        for l in address_limits() {
+            m = m.min(l);
+        }
+        (m / 2).max(MIN_BUDGET)
+    })
+}
+
+#[cfg(unix)]
+fn physical_memory() -> Option<u64> {
+    // SAFETY: sysconf has no preconditions.
+    let (pages, size) = unsafe {
+        (
+            libc::sysconf(libc::_SC_PHYS_PAGES),
+            libc::sysconf(libc::_SC_PAGESIZE),
+        )
+    };
+    (pages > 0 && size > 0).then(|| pages as u64 * size as u64)
+}
+
+#[cfg(not(unix))]
+fn physical_memory() -> Option<u64> {
+    None
+}
+
+#[cfg(unix)]
+fn address_limits() -> Vec<u64> {
+    let mut out = Vec::new();
+    for res in [libc::RLIMIT_AS, libc::RLIMIT_DATA] {
+        let mut r = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: `r` is a valid rlimit struct for getrlimit to fill.
+        if unsafe { libc::getrlimit(res, &mut r) } == 0 && r.rlim_cur != libc::RLIM_INFINITY {
+            out.push(r.rlim_cur as u64);
+        }
+    }
+    out
+}
+
+#[cfg(not(unix))]
+fn address_limits() -> Vec<u64> {
+    Vec::new()
+}
+
+/// The budget as text, e.g. "11.6 GiB".
+pub fn budget_text() -> String {
+    format!("{:.1} GiB", memory_budget() as f64 / (1u64 << 30) as f64)
+}
+
+/// The largest value of a size whose every unit costs `bytes_per_unit`.
+pub fn max_units(bytes_per_unit: u64) -> u64 {
+    memory_budget() / bytes_per_unit.max(1)
+}
+
+fn flag_err(flag: &str, value: impl std::fmt::Display, reason: String) -> Error {
+    Error::Flag(format!("invalid {flag} {value}: {reason}"))
+}
+
+/// A number as a user would type it: `1e-308`, not 308 zeros.
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// A size flag in `min..=max` (fixed bounds).
+pub fn size_in(flag: &str, value: usize, min: usize, max: usize, why: &str) -> Result<usize> {
+    if value < min || value > max {
+        return Err(flag_err(
+            flag,
+            value,
+            format!("must be between {min} and {max} ({why}; docs/limits.md)"),
+        ));
+    }
+    Ok(value)
+}
+
+/// A size flag whose units each cost `bytes_per_unit` of memory: in `min..=budget/bytes`
+/// (and at most `cap`).
+pub fn size_mem(
+    flag: &str,
+    value: usize,
+    min: usize,
+    bytes_per_unit: u64,
+    what: &str,
+    cap: Option<usize>,
+) -> Result<usize> {
+    let mut max = max_units(bytes_per_unit).min(usize::MAX as u64) as usize;
+    if let Some(c) = cap {
+        max = max.min(c);
+    }
+    if value < min || value > max {
+        return Err(flag_err(
+            flag,
+            value,
+            format!(
+                "must be between {min} and {max} ({bytes_per_unit} bytes per {what} within the \
+                 memory budget of {}, half the smaller of the physical memory and the \
+                 address-space limit; docs/limits.md)",
+                budget_text()
+            ),
+        ));
+    }
+    Ok(value)
+}
+
+/// A lattice of `pixels` points per axis whose memory is `bytes_per_point x pixels^dims`.
+pub fn lattice_pixels(
+    flag: &str,
+    pixels: i64,
+    dims: u32,
+    bytes_per_point: u64,
+    what: &str,
+) -> Result<usize> {
+    let budget = memory_budget() as f64;
+    let max = ((budget / bytes_per_point as f64).powf(1.0 / dims as f64).floor() as i64)
+        .clamp(2, 65_536);
+    if pixels < 2 || pixels > max {
+        return Err(flag_err(
+            flag,
+            pixels,
+            format!(
+                "must be between 2 and {max} points per axis ({bytes_per_point} bytes per point \
+                 of {what} within the memory budget of {}; docs/limits.md)",
+                budget_text()
+            ),
+        ));
+    }
+    Ok(pixels as usize)
+}
+
+/// Worker threads: `1..=min(MAX_THREADS, budget / 8 MiB)`.
+pub fn threads(value: Option<usize>) -> Result<Option<usize>> {
+    match value {
+        None => Ok(None),
+        Some(t) => {
+            let max = (MAX_THREADS as u64).min((memory_budget() >> 23).max(1)) as usize;
+            size_in(
+                "--threads",
+                t,
+                1,
+                max,
+                "each worker costs a 2 MiB stack and its buffers; more than the cores gain nothing",
+            )
+            .map(Some)
+        }
+    }
+}
+
+/// Histogram classes with jackknife regions: `1..=MAX_BINS` (at least `min`) and
+/// `bins x regions <= MAX_BINS_X_REGIONS`.
+pub fn bins(flag: &str, value: usize, min: usize, regions: Option<usize>) -> Result<usize> {
+    size_in(
+        flag,
+        value,
+        min,
+        MAX_BINS,
+        "classes finer than this resolve nothing and cost memory per worker",
+    )?;
+    if let Some(k) = regions
+        && value.saturating_mul(k.max(1)) > MAX_BINS_X_REGIONS
+    {
+        return Err(flag_err(
+            flag,
+            value,
+            format!(
+                "with --jackknife {k}, bins x regions must be at most {MAX_BINS_X_REGIONS} \
+                 (each chunk histogram holds one f64 per bin and region; docs/limits.md)"
+            ),
+        ));
+    }
+    Ok(value)
+}
+
+/// A finite number.
+pub fn finite(flag: &str, v: f64) -> Result<f64> {
+    if !v.is_finite() {
+        return Err(flag_err(flag, num(v), "must be a finite number".into()));
+    }
+    Ok(v)
+}
+
+/// A positive finite number.
+pub fn positive(flag: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(flag_err(flag, num(v), "must be a positive finite number".into()));
+    }
+    Ok(v)
+}
+
+/// A non-negative finite number.
+pub fn non_negative(flag: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(flag_err(
+            flag,
+            num(v),
+            "must be a non-negative finite number".into(),
+        ));
+    }
+    Ok(v)
+}
+
+/// A finite number in `[lo, hi]`.
+pub fn within(flag: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
+    if !(v.is_finite() && v >= lo && v <= hi) {
+        return Err(flag_err(flag, num(v), format!("must be between {} and {}", num(lo), num(hi))));
+    }
+    Ok(v)
+}
+
+/// A range `lo < hi` given by two flags.
+pub fn range(flag_lo: &str, lo: f64, flag_hi: &str, hi: f64) -> Result<()> {
+    finite(flag_lo, lo)?;
+    finite(flag_hi, hi)?;
+    if lo >= hi {
+        return Err(Error::Flag(format!(
+            "invalid range {flag_lo} {} {flag_hi} {}: {flag_lo} must be below {flag_hi}",
+            num(lo),
+            num(hi)
+        )));
+    }
+    Ok(())
+}
+
+/// Parses a count typed as an integer or in exponent notation (`20000`, `1e6`, `2.5e3`):
+/// an exact non-negative integer.
+pub fn parse_count(s: &str) -> std::result::Result<usize, String> {
+    let t = s.trim();
+    if let Ok(n) = t.parse::<usize>() {
+        return Ok(n);
+    }
+    if t.starts_with('-') {
+        return Err(format!("{s:?} is negative: a count is a non-negative integer"));
+    }
+    if t.bytes().any(|b| b == b'e' || b == b'E')
+        && let Ok(x) = t.parse::<f64>()
+    {
+        if !x.is_finite() || x.fract() != 0.0 || x < 0.0 {
+            return Err(format!("{s:?} is not a whole number"));
+        }
+        if x >= usize::MAX as f64 {
+            return Err(format!("{s:?} is too large"));
+        }
+        return Ok(x as usize);
+    }
+    if t.parse::<u128>().is_ok() {
+        return Err(format!("{s:?} is too large"));
+    }
+    Err(format!(
+        "{s:?} is not a count (a non-negative integer such as 20000 or 1e6)"
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_parse() {
+        assert_eq!(parse_count("20000"), Ok(20000));
+        assert_eq!(parse_count("1e6"), Ok(1_000_000));
+        assert_eq!(parse_count("2.5E3"), Ok(2500));
+        assert!(parse_count("1.5").is_err());
+        assert!(parse_count("2.5e0").is_err());
+        assert!(parse_count("-3").unwrap_err().contains("negative"));
+        assert!(parse_count("18446744073709551616").unwrap_err().contains("large"));
+        assert!(parse_count("1e300").unwrap_err().contains("large"));
+        assert!(parse_count("nan").is_err());
+        assert!(parse_count("abc").is_err());
+    }
+
+    #[test]
+    fn budget_and_checks() {
+        assert!(memory_budget() >= MIN_BUDGET);
+        let e = size_mem("--n", usize::MAX, 1, 64, "galaxy", None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--n") && e.contains(&usize::MAX.to_string()), "{e}");
+        assert!(size_mem("--n", 1000, 1, 64, "galaxy", None).is_ok());
+        let e = bins("--bins", 1_000_000_000, 1, None).unwrap_err().to_string();
+        assert!(e.contains("--bins 1000000000") && e.contains("100000"), "{e}");
+        assert!(bins("--bins", 20_000, 1, Some(1000)).is_err());
+        assert!(threads(Some(100_000)).is_err());
+        assert!(threads(Some(0)).is_err());
+        assert_eq!(threads(Some(2)).unwrap(), Some(2));
+        assert!(lattice_pixels("--lattice", 65_536, 3, 12, "the cube").is_err());
+        assert!(lattice_pixels("--lattice", 50, 3, 12, "the cube").is_ok());
+        assert!(range("--a", 1.0, "--b", 0.5).is_err());
+        assert!(range("--a", f64::NAN, "--b", 0.5).is_err());
+        assert!(positive("--x", 0.0).is_err());
+    }
+}
