@@ -40,19 +40,19 @@ pub struct ReadArgs {
     #[arg(long)]
     pub skip_bad: bool,
     /// Hubble constant for distances D = c z / H0 [km/s/Mpc].
-    #[arg(long, default_value_t = 62.3)]
+    #[arg(long, default_value_t = 62.3, allow_hyphen_values = true)]
     pub h0: f64,
     /// Absolute magnitude of the Sun in the catalog's band, for fluxes.
-    #[arg(long, default_value_t = 5.33)]
+    #[arg(long, default_value_t = 5.33, allow_hyphen_values = true)]
     pub m_sun: f64,
     /// 2dFGRS: minimum redshift quality kept.
     #[arg(long, default_value_t = 3)]
     pub min_quality: i64,
     /// Keep only galaxies with z >= this.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub z_min: Option<f64>,
     /// Keep only galaxies with z <= this.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub z_max: Option<f64>,
     /// Print a JSON summary on standard output instead of text.
     #[arg(long)]
@@ -110,10 +110,10 @@ pub struct ConeArgs {
     #[arg(long, default_value = "out/catalog/cone")]
     pub out: PathBuf,
     /// Wedge start in RA [deg] (a wedge across RA = 0 has ra-min > ra-max).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub ra_min: f64,
     /// Wedge end in RA [deg]; ra-min = ra-max draws the full circle.
-    #[arg(long, default_value_t = 360.0)]
+    #[arg(long, default_value_t = 360.0, allow_hyphen_values = true)]
     pub ra_max: f64,
     /// Declination slice [deg].
     #[arg(long, default_value_t = -90.0, allow_hyphen_values = true)]
@@ -121,7 +121,7 @@ pub struct ConeArgs {
     #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
     pub dec_max: f64,
     /// Outer redshift of the diagram (default: the sample's 99th percentile).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub cone_z: Option<f64>,
     /// Figure title (default: from the file name).
     #[arg(long)]
@@ -136,13 +136,13 @@ pub struct LatitudeArgs {
     #[arg(long, default_value = "out/catalog/latitude")]
     pub out: PathBuf,
     /// Strip width in latitude [deg] (must divide 180).
-    #[arg(long, default_value_t = 6.0)]
+    #[arg(long, default_value_t = 6.0, allow_hyphen_values = true)]
     pub strip: f64,
     /// Half-width of the band whose deficit is measured [deg].
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
     pub b_cut: f64,
     /// The isotropic expectation is normalised on |b| >= this [deg].
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
     pub norm_b: f64,
     /// Figure title (default: from the file name).
     #[arg(long)]

@@ -17,7 +17,7 @@ pub struct SeedArgs {
     #[arg(long)]
     pub points: Option<PathBuf>,
     /// Side of the cube [0, side]^3.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub side: f64,
     /// Periodic box (in x, y and z) instead of walls.
     #[arg(long)]

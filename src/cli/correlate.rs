@@ -42,26 +42,26 @@ pub struct CorrelateArgs {
     /// Number of bins.
     #[arg(long, default_value_t = 20, value_parser = voronet::limits::parse_count)]
     pub bins: usize,
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub rmin: f64,
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
     pub rmax: f64,
     /// Linear bins (default logarithmic; linear allows --rmin 0).
     #[arg(long)]
     pub linear: bool,
     /// Periodic cube [0, L]^3 (minimum image); without randoms RR is then analytic.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub periodic: Option<f64>,
     /// Jackknife errors over K regions (equal-random slabs in RA for catalogs, in x for xyz).
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub jackknife: Option<usize>,
     /// Hubble constant for catalog distances; 100 gives Mpc/h (D = c z / 100).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
     pub h0: f64,
     /// Power-law fit range [Mpc or Mpc/h] (default: the whole bin range).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub fit_min: Option<f64>,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub fit_max: Option<f64>,
     /// Run the paper's local analysis instead of reading data: thick-exact (exact distance to
     /// the nearest face), thick-grid (exact distance at the 60^3 grid points) or thick-pixels
@@ -99,16 +99,16 @@ pub struct PaircountArgs {
     /// Second points file: adds DR (cross) and RR (its auto) counts.
     #[arg(long)]
     pub randoms: Option<PathBuf>,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub rmin: f64,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub rmax: f64,
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub nbins: usize,
     /// Logarithmic bins (default linear).
     #[arg(long)]
     pub log: bool,
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub periodic: Option<f64>,
     /// Cells of the pair counter are r_max/refine wide (0: automatic).
     #[arg(long, default_value_t = 0)]

@@ -26,10 +26,10 @@ pub struct NetworkArgs {
     #[arg(long)]
     pub points: Option<PathBuf>,
     /// Side of the analysis cube (km/s for the paper's preset).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub side: Option<f64>,
     /// Ratio of the seeded cube's side to the analysis cube's side (>= 1).
-    #[arg(long, default_value_t = 1.2)]
+    #[arg(long, default_value_t = 1.2, allow_hyphen_values = true)]
     pub amplify: f64,
 }
 
@@ -84,10 +84,13 @@ fn check_pixels(p: i64) -> anyhow::Result<usize> {
     if p < 2 {
         anyhow::bail!("invalid --pixels {p}: at least 2 are needed (spacing = side/(pixels-1))");
     }
-    if p > 65_536 {
-        anyhow::bail!("invalid --pixels {p}: at most 65536");
-    }
-    Ok(p as usize)
+    Ok(voronet::limits::lattice_pixels(
+        "--pixels",
+        p,
+        2,
+        voronet::limits::BYTES_PER_PLANE_POINT,
+        "a z-plane of the streamed lattice",
+    )?)
 }
 
 /// Which labeller `voronet lattice` uses.

@@ -66,25 +66,25 @@ pub struct SectionArgs {
     #[arg(long)]
     pub strips: bool,
     /// Sphere: radius in box units.
-    #[arg(long, conflicts_with = "z")]
+    #[arg(long, conflicts_with = "z", allow_hyphen_values = true)]
     pub radius: Option<f64>,
     /// Sphere: redshift; r = c z (km/s) or c z / H0 (Mpc with --h0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub z: Option<f64>,
     /// H0 in km/s/Mpc for redshift to distance (r = c z / H0 in Mpc); default: r = c z in km/s.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub h0: Option<f64>,
     /// Slice: opening angle alpha in degrees (|latitude| <= alpha / 2).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
     pub alpha: f64,
     /// Slice / strips: width of each azimuth strip (deg); two strips centred on 0 and 180 deg.
-    #[arg(long, default_value_t = 75.0)]
+    #[arg(long, default_value_t = 75.0, allow_hyphen_values = true)]
     pub strip_width: f64,
     /// Slice: minimum distance (box units).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub r_min: f64,
     /// Slice / strips: maximum distance (default: half the analysis cube, or the box).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub r_max: Option<f64>,
     /// Write the geometry (segments, slice boundary pieces, or arcs) to this CSV file.
     #[arg(long)]
@@ -103,6 +103,56 @@ pub struct SectionArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
+}
+
+/// Flag checks before any work: finite angles and distances, ordered ranges, lattice size.
+fn check_section(a: &SectionArgs) -> anyhow::Result<()> {
+    use voronet::limits as l;
+    l::finite("--offset", a.offset)?;
+    if a.alpha != 0.0 || a.kind == Kind::Slice {
+        let min = voronet::sections::slice::MIN_ALPHA_DEG;
+        if !(a.alpha.is_finite() && a.alpha >= min && a.alpha < 180.0) {
+            anyhow::bail!(
+                "invalid --alpha {}: the opening angle must be at least {min} deg (thinner \
+                 slices lose the face area to rounding) and below 180 deg",
+                l::num(a.alpha)
+            );
+        }
+    }
+    if !(a.strip_width.is_finite() && a.strip_width > 0.0 && a.strip_width <= 180.0) {
+        anyhow::bail!(
+            "invalid --strip-width {}: must be in (0, 180] deg",
+            l::num(a.strip_width)
+        );
+    }
+    l::non_negative("--r-min", a.r_min)?;
+    if let Some(r) = a.r_max {
+        l::positive("--r-max", r)?;
+        l::range("--r-min", a.r_min, "--r-max", r)?;
+    }
+    if let Some(r) = a.radius {
+        l::positive("--radius", r)?;
+    }
+    if let Some(h) = a.h0 {
+        l::within("--h0", h, 1.0, 10_000.0)?;
+    }
+    if let Some(z) = a.z {
+        l::within("--z", z, 1e-9, 1_000.0)?;
+    }
+    if let Some(px) = a.lattice {
+        let (dims, bytes, what) = match a.kind {
+            Kind::Plane => (2, l::BYTES_PER_PLANE_POINT, "the plane's grid"),
+            _ => (3, l::BYTES_PER_SECTION_POINT, "the analysis cube"),
+        };
+        l::lattice_pixels(
+            "--lattice",
+            px.min(i64::MAX as usize) as i64,
+            dims,
+            bytes,
+            what,
+        )?;
+    }
+    Ok(())
 }
 
 /// The box, the seeds, the observer, half the analysis cube and the distance unit.
@@ -134,7 +184,26 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
     if let Some(stem) = &figure {
         voronet::output::claim_figure("--figure", stem)?;
     }
+    check_section(&a)?;
     let (domain, seeds, obs, half, unit) = network(&a)?;
+    if a.kind == Kind::Plane {
+        let z = obs[2] + a.offset;
+        let (lo, hi) = (domain.lo[2], domain.hi[2]);
+        let ok = if domain.periodic {
+            z >= lo && z < hi
+        } else {
+            z > lo && z < hi
+        };
+        if !ok {
+            let half_h = 0.5 * (hi - lo);
+            anyhow::bail!(
+                "invalid --offset {}: the plane z = {z} must lie strictly inside the box ({lo} < \
+                 z < {hi}{}), i.e. |--offset| < {half_h}",
+                voronet::limits::num(a.offset),
+                if domain.periodic { "; periodic: z = lo allowed" } else { ", not on a wall" }
+            );
+        }
+    }
     // The lattice's cube: the preset's analysis cube, else the whole (walled) box.
     let lattice = match a.lattice {
         Some(px) => {

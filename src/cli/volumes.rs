@@ -35,7 +35,7 @@ pub struct VolumesArgs {
     pub nbin: usize,
     /// Walled box: keep interior cells (no wall face) whose seed is in the central cube of side
     /// side / amplify.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplify: f64,
     /// Walled box: use every cell, wall-clipped ones included (biased; for comparison).
     #[arg(long, conflicts_with = "periodic")]
@@ -58,22 +58,28 @@ pub struct VolumesArgs {
     pub threads: Option<usize>,
 }
 
-/// `--lattice PIXELS` checked (2 ..= 65536) before any heavy work.
+/// `--lattice PIXELS` checked (2 up to the memory limit of the streamed z-planes) before any
+/// heavy work.
 fn check_lattice_pixels(p: i64) -> anyhow::Result<usize> {
-    if !(2..=65_536).contains(&p) {
-        anyhow::bail!(
-            "invalid --lattice {p}: the lattice needs 2 to 65536 points per axis (spacing = side/(pixels-1))"
-        );
-    }
-    Ok(p as usize)
+    Ok(voronet::limits::lattice_pixels(
+        "--lattice",
+        p,
+        2,
+        voronet::limits::BYTES_PER_PLANE_POINT,
+        "a z-plane of the streamed lattice",
+    )?)
 }
 
 pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
     if let Some(p) = &a.histogram {
         voronet::output::claim("--histogram", p)?;
     }
-    if a.nbin < 2 {
-        anyhow::bail!("invalid --nbin {}: at least 2 classes are needed", a.nbin);
+    voronet::limits::bins("--nbin", a.nbin, 2, None)?;
+    if !(a.amplify.is_finite() && a.amplify >= 1.0) {
+        anyhow::bail!(
+            "invalid --amplify {}: must be a finite number >= 1 (seeded cube side / analysis cube side)",
+            voronet::limits::num(a.amplify)
+        );
     }
     let pixels = a.lattice.map(check_lattice_pixels).transpose()?;
     if pixels.is_none() && a.lattice_cells != LatticeCellsArg::Seen {
@@ -254,16 +260,16 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
 #[derive(Debug, clap::Args)]
 pub struct VoidsArgs {
     /// Size ratio R of the void to the mean cell (read both as a volume and as a diameter ratio).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub ratio: f64,
     /// Kiang d (c_k = 2d); the paper uses 2.75.
-    #[arg(long, default_value_t = 2.75)]
+    #[arg(long, default_value_t = 2.75, allow_hyphen_values = true)]
     pub kiang_d: f64,
     /// Survey volume, for the expected number of such voids (same units as --mean-volume).
-    #[arg(long, requires = "mean_volume")]
+    #[arg(long, requires = "mean_volume", allow_hyphen_values = true)]
     pub survey_volume: Option<f64>,
     /// Mean cell volume (same units as --survey-volume).
-    #[arg(long, requires = "survey_volume")]
+    #[arg(long, requires = "survey_volume", allow_hyphen_values = true)]
     pub mean_volume: Option<f64>,
     /// Print one JSON object on stdout.
     #[arg(long)]
@@ -271,6 +277,23 @@ pub struct VoidsArgs {
 }
 
 pub fn run_voids(a: VoidsArgs) -> anyhow::Result<()> {
+    {
+        use voronet::limits as l;
+        // R^3 must stay finite (the diameter reading), d such that Gamma(2d) is finite.
+        l::within("--ratio", a.ratio, 1e-100, 1e100)?;
+        if !(a.kiang_d.is_finite() && a.kiang_d > 0.0 && a.kiang_d <= 80.0) {
+            anyhow::bail!(
+                "invalid --kiang-d {}: must be in (0, 80] (c_k = 2d; Gamma(2d) overflows beyond)",
+                l::num(a.kiang_d)
+            );
+        }
+        if let Some(v) = a.survey_volume {
+            l::positive("--survey-volume", v)?;
+        }
+        if let Some(v) = a.mean_volume {
+            l::positive("--mean-volume", v)?;
+        }
+    }
     let p = ratio_probabilities(a.ratio, a.kiang_d)?;
     let (v, d) = (p.as_volume, p.as_diameter);
     let mut out = serde_json::json!({

@@ -91,11 +91,23 @@ pub fn cut_polygon(vs: &[V3], z0: f64) -> Option<([f64; 2], [f64; 2])> {
 /// their images shifted by one period in z, so the section of the torus is complete.
 pub fn plane_section(t: &Tessellation, z0: f64) -> crate::Result<PlaneSection> {
     let d = t.domain;
-    if !(z0.is_finite() && z0 >= d.lo[2] && z0 <= d.hi[2]) {
+    // A walled box's plane must cross it strictly inside: on a wall it would meet the wall
+    // faces edge-on (section area 0.23 instead of 1 on 300 seeds). A periodic box wraps z.
+    let inside = if d.periodic {
+        z0 >= d.lo[2] && z0 < d.hi[2]
+    } else {
+        z0 > d.lo[2] && z0 < d.hi[2]
+    };
+    if !(z0.is_finite() && inside) {
         return Err(crate::Error::param(
             "z",
             z0,
-            format!("the plane must lie in the box [{}, {}]", d.lo[2], d.hi[2]),
+            format!(
+                "the plane must lie inside the box: {} < z < {}{}",
+                d.lo[2],
+                d.hi[2],
+                if d.periodic { " (periodic: z = lo allowed)" } else { " (not on a wall)" }
+            ),
         ));
     }
     let inf = f64::INFINITY;

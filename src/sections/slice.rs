@@ -34,6 +34,11 @@ pub struct Slice {
     pub r_max: f64,
 }
 
+/// Smallest nonzero opening angle of a slice, in degrees. Below it the face area inside the
+/// slice loses digits to cancellation (measured on 300 seeds: relative error 1e-7 at 1e-4 deg,
+/// 1e-4 at 1e-5 deg, 8 % at 1e-7 deg, a factor 45 at 1e-9 deg), so such slices are refused.
+pub const MIN_ALPHA_DEG: f64 = 1e-3;
+
 impl Slice {
     /// The paper's 2dFGRS-like slice: two strips of `width_deg` centred on azimuths 0 and 180
     /// deg, opening `alpha_deg`, distances [r_min, r_max].
@@ -64,6 +69,16 @@ impl Slice {
                 "alpha",
                 format!("{} deg", self.alpha.to_degrees()),
                 "the opening angle must be in [0, 180) deg",
+            ));
+        }
+        if self.alpha > 0.0 && self.alpha < MIN_ALPHA_DEG.to_radians() {
+            return Err(Error::param(
+                "alpha",
+                format!("{} deg", self.alpha.to_degrees()),
+                format!(
+                    "a slice thinner than {MIN_ALPHA_DEG} deg loses the face area to rounding \
+                     (0 gives the empty slice)"
+                ),
             ));
         }
         for &(a, b) in &self.strips {
