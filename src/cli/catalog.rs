@@ -60,7 +60,50 @@ pub struct ReadArgs {
 }
 
 impl ReadArgs {
+    /// Flag checks before reading: finite H0 and M_sun, an ordered redshift range.
+    fn check(&self) -> anyhow::Result<()> {
+        use voronet::limits as l;
+        l::within("--h0", self.h0, 1.0, 10_000.0)?;
+        l::within("--m-sun", self.m_sun, -50.0, 50.0)?;
+        for (f, v) in [("--z-min", self.z_min), ("--z-max", self.z_max)] {
+            if let Some(v) = v {
+                l::finite(f, v)?;
+            }
+        }
+        if let (Some(lo), Some(hi)) = (self.z_min, self.z_max)
+            && lo > hi
+        {
+            anyhow::bail!(
+                "invalid range --z-min {} --z-max {}: --z-min must not exceed --z-max",
+                l::num(lo),
+                l::num(hi)
+            );
+        }
+        Ok(())
+    }
+
+    /// [`ReadArgs::load`] for the commands that draw or write the galaxies: an empty catalog
+    /// (no rows, or none left by --z-min/--z-max) is an error, not an empty figure or file.
+    fn load_nonempty(&self) -> anyhow::Result<Catalog> {
+        let cat = self.load()?;
+        if cat.galaxies.is_empty() {
+            let sel = if self.z_min.is_some() || self.z_max.is_some() {
+                " within --z-min/--z-max"
+            } else {
+                ""
+            };
+            anyhow::bail!(
+                "{}: no galaxies{sel} ({} data lines, {} rejected): nothing to draw or write",
+                self.file.display(),
+                cat.report.lines,
+                cat.report.rejected()
+            );
+        }
+        Ok(cat)
+    }
+
     fn load(&self) -> anyhow::Result<Catalog> {
+        self.check()?;
         let format: Format = self.format.parse()?;
         let opts = ReadOptions {
             skip_bad: self.skip_bad,
@@ -265,7 +308,7 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
 
 fn map(a: MapArgs) -> anyhow::Result<()> {
     prepare_out(&a.out)?;
-    let cat = a.read.load()?;
+    let cat = a.read.load_nonempty()?;
     let title = a.title.clone().unwrap_or_else(|| {
         format!(
             "{}: {} galaxies, {} coordinates",
@@ -294,8 +337,19 @@ fn map(a: MapArgs) -> anyhow::Result<()> {
 }
 
 fn cone(a: ConeArgs) -> anyhow::Result<()> {
+    {
+        use voronet::limits as l;
+        l::within("--ra-min", a.ra_min, 0.0, 360.0)?;
+        l::within("--ra-max", a.ra_max, 0.0, 360.0)?;
+        l::within("--dec-min", a.dec_min, -90.0, 90.0)?;
+        l::within("--dec-max", a.dec_max, -90.0, 90.0)?;
+        l::range("--dec-min", a.dec_min, "--dec-max", a.dec_max)?;
+        if let Some(z) = a.cone_z {
+            l::within("--cone-z", z, 1e-9, 20.0)?;
+        }
+    }
     prepare_out(&a.out)?;
-    let cat = a.read.load()?;
+    let cat = a.read.load_nonempty()?;
     let z_max = match a.cone_z {
         Some(z) => z,
         None => Summary::of(&cat)
@@ -335,8 +389,29 @@ fn cone(a: ConeArgs) -> anyhow::Result<()> {
 }
 
 fn latitude(a: LatitudeArgs) -> anyhow::Result<()> {
+    {
+        use voronet::limits as l;
+        l::within("--strip", a.strip, 1e-300, 90.0)?;
+        let max = l::MAX_STRIPS.min(l::max_units(l::BYTES_PER_STRIP));
+        let n = 180.0 / a.strip;
+        if n > max as f64 {
+            anyhow::bail!(
+                "invalid --strip {}: {} strips of 180 deg; at most {max} ({} bytes per strip \
+                 within the memory budget of {}, and at most {}; docs/limits.md), i.e. \
+                 --strip >= {}",
+                l::num(a.strip),
+                l::num(n.round()),
+                l::BYTES_PER_STRIP,
+                l::budget_text(),
+                l::MAX_STRIPS,
+                l::num(180.0 / max as f64)
+            );
+        }
+        l::within("--b-cut", a.b_cut, 0.0, 90.0)?;
+        l::within("--norm-b", a.norm_b, 0.0, 89.999)?;
+    }
     prepare_out(&a.out)?;
-    let cat = a.read.load()?;
+    let cat = a.read.load_nonempty()?;
     let bs: Vec<f64> = cat.galaxies.iter().map(|g| g.b).collect();
     let h = catalog::LatitudeHistogram::new(&bs, a.strip, a.norm_b)?;
     let z = catalog::ZoneOfAvoidance::measure(&bs, a.b_cut, a.norm_b)?;
@@ -436,7 +511,7 @@ fn convert(a: ConvertArgs) -> anyhow::Result<()> {
         }
     };
     voronet::output::claim("--out", &a.out)?;
-    let mut cat = a.read.load()?;
+    let mut cat = a.read.load_nonempty()?;
     let cosmology = cat.cosmology;
     cat.set_geometry(cosmology, observer, axes);
     let extra = vec![
