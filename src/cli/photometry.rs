@@ -227,7 +227,130 @@ fn print(json_out: bool, v: &Value, text: String) {
     }
 }
 
+/// A magnitude band `--mag-min <= --mag-max` of finite magnitudes.
+fn check_band(lo: f64, hi: f64) -> anyhow::Result<()> {
+    use voronet::limits as l;
+    l::within("--mag-min", lo, -50.0, 50.0)?;
+    l::within("--mag-max", hi, -50.0, 50.0)?;
+    if lo > hi {
+        anyhow::bail!(
+            "invalid range --mag-min {} --mag-max {}: --mag-min must not exceed --mag-max",
+            l::num(lo),
+            l::num(hi)
+        );
+    }
+    Ok(())
+}
+
+/// A redshift range `0 < --z-min < --z-max <= 20`.
+fn check_z_range(lo: f64, hi: f64) -> anyhow::Result<()> {
+    use voronet::limits as l;
+    l::within("--z-min", lo, 0.0, 20.0)?;
+    l::within("--z-max", hi, 0.0, 20.0)?;
+    if lo <= 0.0 {
+        anyhow::bail!("invalid --z-min {}: must be positive", l::num(lo));
+    }
+    l::range("--z-min", lo, "--z-max", hi)?;
+    Ok(())
+}
+
+/// Flag checks before any work: every parameter finite and in its physical range, named by
+/// its flag (the library's messages name its own variables).
+fn check_photometry(a: &PhotometryArgs) -> anyhow::Result<()> {
+    use voronet::limits as l;
+    let c = &a.common;
+    if let Some(h0) = c.h0 {
+        l::within("--h0", h0, 1.0, 10_000.0)?;
+    }
+    if let Some(h) = c.h {
+        l::within("--h", h, 0.01, 100.0)?;
+    }
+    l::within("--msun", c.msun, -50.0, 50.0)?;
+    l::within("--mstar", c.mstar, -50.0, 50.0)?;
+    l::within("--alpha", c.alpha, -10.0, 10.0)?;
+    l::positive("--phi-star", c.phi_star)?;
+    l::within("--ml-mstar", c.ml_mstar, -50.0, 50.0)?;
+    l::within("--ml-c", c.ml_c, 1e-6, 100.0)?;
+    l::within("--ml-a", c.ml_a, 1e-3, 100.0)?;
+    l::positive("--psi-star", c.psi_star)?;
+    match &a.cmd {
+        Sub::Flux { mag } => {
+            l::within("--mag", *mag, -50.0, 50.0)?;
+        }
+        Sub::Zmax(b) => check_band(b.mag_min, b.mag_max)?,
+        Sub::Nz {
+            band,
+            z_min,
+            z_max,
+            steps,
+        } => {
+            check_band(band.mag_min, band.mag_max)?;
+            check_z_range(*z_min, *z_max)?;
+            l::size_mem(
+                "--steps",
+                *steps,
+                2,
+                l::BYTES_PER_NZ_STEP,
+                "N(z) row",
+                None,
+            )?;
+        }
+        Sub::Mle {
+            mag_min,
+            mag_max,
+            z_min,
+            z_max,
+            bins,
+            ..
+        } => {
+            if let (Some(lo), Some(hi)) = (mag_min, mag_max) {
+                check_band(*lo, *hi)?;
+            }
+            l::finite("--z-min", *z_min)?;
+            l::within("--z-max", *z_max, 0.0, 20.0)?;
+            l::range("--z-min", *z_min, "--z-max", *z_max)?;
+            l::bins("--bins", *bins, 1, None)?;
+        }
+        Sub::Synth {
+            n,
+            mag_min,
+            mag_max,
+            z_min,
+            z_max,
+            ..
+        } => {
+            l::size_mem(
+                "--n",
+                *n,
+                1,
+                l::BYTES_PER_SYNTH_GALAXY,
+                "galaxy",
+                None,
+            )?;
+            check_band(*mag_min, *mag_max)?;
+            check_z_range(*z_min, *z_max)?;
+        }
+        Sub::Completeness {
+            mag_limit,
+            abs_min,
+            abs_max,
+            z,
+        } => {
+            l::within("--mag-limit", *mag_limit, -50.0, 50.0)?;
+            l::within("--abs-min", *abs_min, -50.0, 50.0)?;
+            l::within("--abs-max", *abs_max, -50.0, 50.0)?;
+            l::range("--abs-min", *abs_min, "--abs-max", *abs_max)?;
+            for &zi in z {
+                l::within("--z", zi, 1e-9, 20.0)?;
+            }
+        }
+        Sub::Test { .. } => {}
+    }
+    Ok(())
+}
+
 pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
+    check_photometry(&a)?;
     let c = &a.common;
     let cosmo = c.cosmology()?;
     let laws = c.laws(&cosmo)?;
@@ -271,9 +394,6 @@ pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
             steps,
         } => {
             let band = cosmo.band(b.mag_min, b.mag_max)?;
-            if !(z_min > 0.0 && z_min < z_max) || steps < 2 {
-                anyhow::bail!("need 0 < --z-min < --z-max and --steps >= 2");
-            }
             let mut rows = Vec::new();
             let mut t = format!(
                 "# N(z) = dN/(dOmega dz) [sr^-1], {} <= m <= {} ({:.3} <= f <= {:.3})\n# z",
