@@ -259,10 +259,23 @@ pub fn split_spec(path: &Path) -> (PathBuf, HduSelect) {
 fn load(path: &Path) -> Result<Vec<u8>> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     if bytes.starts_with(&[0x1f, 0x8b]) {
+        // Bounded inflation: a small .gz may expand to many GB (a "zip bomb" or a huge
+        // NAXIS2); at most a quarter of the memory budget is inflated, the rest is left for the
+        // decoded table.
+        let limit = crate::limits::memory_budget() / 4;
         let mut out = Vec::new();
         flate2::read::MultiGzDecoder::new(bytes.as_slice())
+            .take(limit + 1)
             .read_to_end(&mut out)
             .map_err(|e| Error::Input(format!("{}: gzip: {e}", path.display())))?;
+        if out.len() as u64 > limit {
+            return Err(Error::Input(format!(
+                "{}: inflates to more than {limit} bytes, a quarter of the memory budget of {} \
+                 (docs/limits.md): decompress it yourself or read a smaller table",
+                path.display(),
+                crate::limits::budget_text()
+            )));
+        }
         return Ok(out);
     }
     Ok(bytes)
@@ -494,8 +507,26 @@ impl Table {
                 "a binary table needs BITPIX = 8, NAXIS = 2, GCOUNT = 1".into()
             ));
         }
-        let row_bytes = need("NAXIS1")? as usize;
-        let rows = need("NAXIS2")? as usize;
+        let naxis1 = need("NAXIS1")?;
+        let naxis2 = need("NAXIS2")?;
+        if naxis1 < 0 || naxis2 < 0 {
+            return Err(at(format!(
+                "NAXIS1 = {naxis1}, NAXIS2 = {naxis2}: must not be negative"
+            )));
+        }
+        // The decoded rows (catalog records) cost about NAXIS1 + BYTES_PER_FITS_ROW bytes each.
+        let per_row = (naxis1 as u64).saturating_add(crate::limits::BYTES_PER_FITS_ROW);
+        let max_rows = crate::limits::memory_budget() / per_row;
+        if naxis2 as u64 > max_rows {
+            return Err(at(format!(
+                "NAXIS2 = {naxis2} rows of {naxis1} bytes: at most {max_rows} rows fit the memory \
+                 budget of {} ({} bytes per decoded row beyond its width; docs/limits.md)",
+                crate::limits::budget_text(),
+                crate::limits::BYTES_PER_FITS_ROW
+            )));
+        }
+        let row_bytes = naxis1 as usize;
+        let rows = naxis2 as usize;
         let tfields = need("TFIELDS")?;
         if !(0..=999).contains(&tfields) {
             return Err(at(format!("TFIELDS = {tfields} not in 0..=999")));
