@@ -80,7 +80,19 @@ pub fn parse_points_weighted(
     path: &Path,
     weights: bool,
 ) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>)> {
+    let (p, w, _) = parse_points_lines(text, path, weights)?;
+    Ok((p, w))
+}
+
+/// [`parse_points_weighted`] with the 1-based line of every point (for `file:line` errors).
+#[allow(clippy::type_complexity)]
+pub fn parse_points_lines(
+    text: &str,
+    path: &Path,
+    weights: bool,
+) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
     let text = crate::input::strip_bom(text);
+    let mut lines = Vec::new();
     let mut pts = Vec::new();
     let mut ws: Vec<f64> = Vec::new();
     // Line of the first point and whether it had a weight (all lines must agree).
@@ -166,6 +178,7 @@ pub fn parse_points_weighted(
             ws.push(w);
         }
         pts.push(p);
+        lines.push(ln + 1);
     }
     if pts.is_empty() {
         return Err(Error::Input(format!(
@@ -174,5 +187,59 @@ pub fn parse_points_weighted(
         )));
     }
     let w = matches!(weighted, Some((_, true))).then_some(ws);
-    Ok((pts, w))
+    Ok((pts, w, lines))
+}
+
+/// Checks points read from `path` (at `lines`) against the box `[lo, hi]^3`: a point outside
+/// or two identical points are errors naming `file:line` (the engine's own checks name 0-based
+/// seed indices).
+pub fn check_points_in_box(
+    pts: &[[f64; 3]],
+    lines: &[usize],
+    path: &Path,
+    lo: [f64; 3],
+    hi: [f64; 3],
+) -> Result<()> {
+    for (p, &ln) in pts.iter().zip(lines) {
+        for d in 0..3 {
+            if p[d] < lo[d] || p[d] > hi[d] {
+                return Err(Error::Parse {
+                    path: path.to_path_buf(),
+                    line: ln,
+                    message: format!(
+                        "point ({}, {}, {}) has {} = {} outside the box [{}, {}]",
+                        p[0],
+                        p[1],
+                        p[2],
+                        ["x", "y", "z"][d],
+                        p[d],
+                        lo[d],
+                        hi[d]
+                    ),
+                });
+            }
+        }
+    }
+    let mut order: Vec<usize> = (0..pts.len()).collect();
+    let key = |i: &usize| pts[*i];
+    order.sort_by(|a, b| {
+        let (p, q) = (key(a), key(b));
+        p[0].total_cmp(&q[0])
+            .then(p[1].total_cmp(&q[1]))
+            .then(p[2].total_cmp(&q[2]))
+    });
+    for w in order.windows(2) {
+        let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
+        if pts[a] == pts[b] {
+            return Err(Error::Parse {
+                path: path.to_path_buf(),
+                line: lines[b],
+                message: format!(
+                    "point ({}, {}, {}) repeats line {}: seeds must be distinct",
+                    pts[b][0], pts[b][1], pts[b][2], lines[a]
+                ),
+            });
+        }
+    }
+    Ok(())
 }

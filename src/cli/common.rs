@@ -37,7 +37,9 @@ impl SeedArgs {
         let seeds = match &self.points {
             Some(p) => {
                 let text = voronet::input::read_text(p).context("reading the --points file")?;
-                voronet::seeds::parse_points(&text, p)?
+                let (pts, _, lines) = voronet::seeds::parse_points_lines(&text, p, false)?;
+                voronet::seeds::check_points_in_box(&pts, &lines, p, domain.lo, domain.hi)?;
+                pts
             }
             None => {
                 if self.seeds == 0 {

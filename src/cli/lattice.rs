@@ -61,7 +61,9 @@ impl NetworkArgs {
         let seeds = match &self.points {
             Some(f) => {
                 let text = voronet::input::read_text(f).context("reading the --points file")?;
-                voronet::seeds::parse_points(&text, f)?
+                let (pts, _, lines) = voronet::seeds::parse_points_lines(&text, f, false)?;
+                voronet::seeds::check_points_in_box(&pts, &lines, f, seeded.lo, seeded.hi)?;
+                pts
             }
             None => voronet::seeds::poisson(p.seeds, &seeded, self.seed),
         };
