@@ -292,7 +292,7 @@ pub fn probability_grid_pixels(
         return Ok(vec![0.0; plane * p]);
     }
     let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&pts)
-        .map_err(|e| Error::Input(format!("building the kd-tree of face pixels: {e:?}")))?;
+        .map_err(|e| Error::Internal(format!("building the kd-tree of face pixels: {e:?}")))?;
     let one = std::num::NonZero::new(1).expect("1 is non-zero");
     let two_s2 = 2.0 * sigma * sigma;
     on_grid(lo, hi, pixels, |[i, j, k], x| {

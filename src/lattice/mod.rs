@@ -298,7 +298,7 @@ pub fn stream<L: Labeller + ?Sized>(
         let here = &window[emit - first];
         for &l in here.iter() {
             if l == UNLABELLED || l as usize >= n_seeds {
-                return Err(Error::Input(format!(
+                return Err(Error::Internal(format!(
                     "lattice plane {emit}: label {l} is not a seed index below {n_seeds}"
                 )));
             }

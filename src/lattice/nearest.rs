@@ -39,7 +39,7 @@ impl<'a> NearestSeed<'a> {
             )));
         }
         let tree = ImmutableKdTree::new_from_slice(seeds)
-            .map_err(|e| Error::Input(format!("building the kd-tree of seeds: {e:?}")))?;
+            .map_err(|e| Error::Internal(format!("building the kd-tree of seeds: {e:?}")))?;
         Ok(NearestSeed {
             seeds,
             tree,

@@ -250,7 +250,7 @@ pub fn fit_kiang_chi2(h: &Histogram) -> Result<KiangFit> {
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))
-        .ok_or_else(|| Error::Input("empty shape grid".into()))?;
+        .ok_or_else(|| Error::Internal("empty shape grid".into()))?;
     if !vals[imin].is_finite() {
         return Err(Error::Input(
             "chi^2 is infinite for every Kiang shape: the histogram has observed cells where every law predicts none".into(),
