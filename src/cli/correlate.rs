@@ -324,6 +324,16 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
                                 }),
                             ),
                         };
+                        if let Some(d) = (0..3).find(|&k| !(lo[k] < hi[k])) {
+                            anyhow::bail!(
+                                "invalid --randoms {s}: the data's bounding box is flat in {} \
+                                 ({} = {} for every point), so uniform randoms have no volume \
+                                 to fill: give a randoms file or --periodic L",
+                                ["x", "y", "z"][d],
+                                ["x", "y", "z"][d],
+                                lo[d]
+                            );
+                        }
                         (Some(uniform_box(n, lo, hi, a.seed)?), None)
                     }
                     RandomsSpec::File(f) => {
