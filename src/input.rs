@@ -31,7 +31,12 @@ pub fn text_of(bytes: Vec<u8>, path: &Path) -> Result<String> {
             let at = e.utf8_error().valid_up_to();
             let b = e.as_bytes();
             let line = b[..at].iter().filter(|&&c| c == b'\n').count() + 1;
-            let col = at - b[..at].iter().rposition(|&c| c == b'\n').map_or(0, |p| p + 1) + 1;
+            let col = at
+                - b[..at]
+                    .iter()
+                    .rposition(|&c| c == b'\n')
+                    .map_or(0, |p| p + 1)
+                + 1;
             Err(Error::Parse {
                 path: path.to_path_buf(),
                 line,
@@ -52,8 +57,13 @@ mod tests {
     fn bom_and_utf8_line() {
         let p = Path::new("f.txt");
         assert_eq!(text_of(b"\xef\xbb\xbfx y".to_vec(), p).unwrap(), "x y");
-        let e = text_of(b"a\nb\n1 2 \xff\n".to_vec(), p).unwrap_err().to_string();
-        assert!(e.starts_with("f.txt:3:") && e.contains("0xff") && e.contains("column 5"), "{e}");
+        let e = text_of(b"a\nb\n1 2 \xff\n".to_vec(), p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("f.txt:3:") && e.contains("0xff") && e.contains("column 5"),
+            "{e}"
+        );
         assert_eq!(strip_bom("\u{feff}ra,dec"), "ra,dec");
     }
 }

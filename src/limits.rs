@@ -59,6 +59,50 @@ pub const MAX_STRIPS: u64 = 180_000;
 /// it): `NAXIS2` times (NAXIS1 + this) must fit the budget.
 pub const BYTES_PER_FITS_ROW: u64 = 256;
 
+/// Box sides (`--side`) from `MIN_SIDE` to `MAX_SIDE`: the engine's exact predicates multiply
+/// up to five coordinate differences and the volumes are side^3, which must stay well inside
+/// f64's range (1e-308..1e308). Measured: sides 1e-30 to 1e50 tessellate correctly, while 1e-150
+/// aborts on an allocation and 1e-100 and 1e100 fail the engine's consistency checks.
+pub const MIN_SIDE: f64 = 1e-30;
+pub const MAX_SIDE: f64 = 1e30;
+
+/// `--side` in `[MIN_SIDE, MAX_SIDE]`.
+pub fn side(flag: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && (MIN_SIDE..=MAX_SIDE).contains(&v)) {
+        return Err(flag_err(
+            flag,
+            num(v),
+            format!(
+                "a box side must be between {} and {} (the exact predicates' products of \
+                 coordinates must stay inside f64's range; docs/limits.md)",
+                num(MIN_SIDE),
+                num(MAX_SIDE)
+            ),
+        ));
+    }
+    Ok(v)
+}
+
+/// `--amplify` (seeded cube side / analysis cube side): at most this. The analysis cube holds
+/// 1/amplify^3 of the seeds, one in a million at 100; beyond it the seeded box only grows the
+/// work (and the box side towards the engine's range).
+pub const MAX_AMPLIFY: f64 = 100.0;
+
+/// `--amplify` in `[1, MAX_AMPLIFY]`.
+pub fn amplify(v: f64) -> Result<f64> {
+    if !(v.is_finite() && (1.0..=MAX_AMPLIFY).contains(&v)) {
+        return Err(flag_err(
+            "--amplify",
+            num(v),
+            format!(
+                "must be between 1 and {MAX_AMPLIFY} (seeded cube side / analysis cube side; \
+                 docs/limits.md)"
+            ),
+        ));
+    }
+    Ok(v)
+}
+
 /// The memory budget in bytes (computed once).
 pub fn memory_budget() -> u64 {
     static B: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
@@ -183,7 +227,9 @@ pub fn lattice_pixels(
     what: &str,
 ) -> Result<usize> {
     let budget = memory_budget() as f64;
-    let max = ((budget / bytes_per_point as f64).powf(1.0 / dims as f64).floor() as i64)
+    let max = ((budget / bytes_per_point as f64)
+        .powf(1.0 / dims as f64)
+        .floor() as i64)
         .clamp(2, 65_536);
     if pixels < 2 || pixels > max {
         return Err(flag_err(
@@ -253,7 +299,11 @@ pub fn finite(flag: &str, v: f64) -> Result<f64> {
 /// A positive finite number.
 pub fn positive(flag: &str, v: f64) -> Result<f64> {
     if !(v.is_finite() && v > 0.0) {
-        return Err(flag_err(flag, num(v), "must be a positive finite number".into()));
+        return Err(flag_err(
+            flag,
+            num(v),
+            "must be a positive finite number".into(),
+        ));
     }
     Ok(v)
 }
@@ -273,7 +323,11 @@ pub fn non_negative(flag: &str, v: f64) -> Result<f64> {
 /// A finite number in `[lo, hi]`.
 pub fn within(flag: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
     if !(v.is_finite() && v >= lo && v <= hi) {
-        return Err(flag_err(flag, num(v), format!("must be between {} and {}", num(lo), num(hi))));
+        return Err(flag_err(
+            flag,
+            num(v),
+            format!("must be between {} and {}", num(lo), num(hi)),
+        ));
     }
     Ok(v)
 }
@@ -300,7 +354,9 @@ pub fn parse_count(s: &str) -> std::result::Result<usize, String> {
         return Ok(n);
     }
     if t.starts_with('-') {
-        return Err(format!("{s:?} is negative: a count is a non-negative integer"));
+        return Err(format!(
+            "{s:?} is negative: a count is a non-negative integer"
+        ));
     }
     if t.bytes().any(|b| b == b'e' || b == b'E')
         && let Ok(x) = t.parse::<f64>()
@@ -333,7 +389,11 @@ mod tests {
         assert!(parse_count("1.5").is_err());
         assert!(parse_count("2.5e0").is_err());
         assert!(parse_count("-3").unwrap_err().contains("negative"));
-        assert!(parse_count("18446744073709551616").unwrap_err().contains("large"));
+        assert!(
+            parse_count("18446744073709551616")
+                .unwrap_err()
+                .contains("large")
+        );
         assert!(parse_count("1e300").unwrap_err().contains("large"));
         assert!(parse_count("nan").is_err());
         assert!(parse_count("abc").is_err());
@@ -345,10 +405,18 @@ mod tests {
         let e = size_mem("--n", usize::MAX, 1, 64, "galaxy", None)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("--n") && e.contains(&usize::MAX.to_string()), "{e}");
+        assert!(
+            e.contains("--n") && e.contains(&usize::MAX.to_string()),
+            "{e}"
+        );
         assert!(size_mem("--n", 1000, 1, 64, "galaxy", None).is_ok());
-        let e = bins("--bins", 1_000_000_000, 1, None).unwrap_err().to_string();
-        assert!(e.contains("--bins 1000000000") && e.contains("100000"), "{e}");
+        let e = bins("--bins", 1_000_000_000, 1, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--bins 1000000000") && e.contains("100000"),
+            "{e}"
+        );
         assert!(bins("--bins", 20_000, 1, Some(1000)).is_err());
         assert!(threads(Some(100_000)).is_err());
         assert!(threads(Some(0)).is_err());

@@ -522,11 +522,9 @@ fn convert(a: ConvertArgs) -> anyhow::Result<()> {
             "z_range_selected".to_string(),
             match (a.read.z_min, a.read.z_max) {
                 (None, None) => "all".to_string(),
-                (lo, hi) => format!(
-                    "{} <= z <= {}",
-                    lo.map_or("-inf".into(), |v| v.to_string()),
-                    hi.map_or("inf".into(), |v| v.to_string())
-                ),
+                (Some(lo), None) => format!("z >= {lo}"),
+                (None, Some(hi)) => format!("z <= {hi}"),
+                (Some(lo), Some(hi)) => format!("{lo} <= z <= {hi}"),
             },
         ),
     ];

@@ -27,12 +27,7 @@ pub struct SeedArgs {
 impl SeedArgs {
     /// The box and the seeds (validated later by the library).
     pub fn load(&self) -> anyhow::Result<(Domain, Vec<[f64; 3]>)> {
-        if !(self.side.is_finite() && self.side > 0.0) {
-            anyhow::bail!(
-                "invalid --side {}: must be a positive finite number",
-                self.side
-            );
-        }
+        voronet::limits::side("--side", self.side)?;
         let domain = Domain::cube(self.side, self.periodic)?;
         let seeds = match &self.points {
             Some(p) => {

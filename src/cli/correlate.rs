@@ -203,13 +203,25 @@ fn randoms_spec(s: &str) -> anyhow::Result<RandomsSpec> {
 fn check_correlate(a: &CorrelateArgs) -> anyhow::Result<()> {
     use voronet::limits as l;
     if let Some(k) = a.jackknife {
-        l::size_in("--jackknife", k, 2, l::MAX_JACKKNIFE, "regions are jackknife resamplings")?;
+        l::size_in(
+            "--jackknife",
+            k,
+            2,
+            l::MAX_JACKKNIFE,
+            "regions are jackknife resamplings",
+        )?;
     }
     l::bins("--bins", a.bins, 1, a.jackknife)?;
     l::finite("--rmin", a.rmin)?;
     l::positive("--rmax", a.rmax)?;
     l::range("--rmin", a.rmin, "--rmax", a.rmax)?;
-    l::size_in("--refine", a.refine, 0, 8, "cells r_max/refine wide; 0 is automatic")?;
+    l::size_in(
+        "--refine",
+        a.refine,
+        0,
+        8,
+        "cells r_max/refine wide; 0 is automatic",
+    )?;
     if let Some(p) = a.periodic {
         l::positive("--periodic", p)?;
     }
@@ -527,7 +539,13 @@ pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
         l::finite("--rmin", a.rmin)?;
         l::positive("--rmax", a.rmax)?;
         l::range("--rmin", a.rmin, "--rmax", a.rmax)?;
-        l::size_in("--refine", a.refine, 0, 8, "cells r_max/refine wide; 0 is automatic")?;
+        l::size_in(
+            "--refine",
+            a.refine,
+            0,
+            8,
+            "cells r_max/refine wide; 0 is automatic",
+        )?;
         if let Some(p) = a.periodic {
             l::positive("--periodic", p)?;
         }

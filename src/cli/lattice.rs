@@ -43,6 +43,10 @@ impl NetworkArgs {
             Some(n) => n as usize,
             None => default_seeds,
         };
+        if let Some(s) = self.side {
+            voronet::limits::side("--side", s)?;
+        }
+        voronet::limits::amplify(self.amplify)?;
         let p = NetworkPreset {
             seeds,
             side: self.side.unwrap_or(default_side),

@@ -286,14 +286,7 @@ fn check_photometry(a: &PhotometryArgs) -> anyhow::Result<()> {
         } => {
             check_band(band.mag_min, band.mag_max)?;
             check_z_range(*z_min, *z_max)?;
-            l::size_mem(
-                "--steps",
-                *steps,
-                2,
-                l::BYTES_PER_NZ_STEP,
-                "N(z) row",
-                None,
-            )?;
+            l::size_mem("--steps", *steps, 2, l::BYTES_PER_NZ_STEP, "N(z) row", None)?;
         }
         Sub::Mle {
             mag_min,
@@ -319,14 +312,7 @@ fn check_photometry(a: &PhotometryArgs) -> anyhow::Result<()> {
             z_max,
             ..
         } => {
-            l::size_mem(
-                "--n",
-                *n,
-                1,
-                l::BYTES_PER_SYNTH_GALAXY,
-                "galaxy",
-                None,
-            )?;
+            l::size_mem("--n", *n, 1, l::BYTES_PER_SYNTH_GALAXY, "galaxy", None)?;
             check_band(*mag_min, *mag_max)?;
             check_z_range(*z_min, *z_max)?;
         }

@@ -200,7 +200,11 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 "invalid --offset {}: the plane z = {z} must lie strictly inside the box ({lo} < \
                  z < {hi}{}), i.e. |--offset| < {half_h}",
                 voronet::limits::num(a.offset),
-                if domain.periodic { "; periodic: z = lo allowed" } else { ", not on a wall" }
+                if domain.periodic {
+                    "; periodic: z = lo allowed"
+                } else {
+                    ", not on a wall"
+                }
             );
         }
     }

@@ -75,12 +75,7 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
         voronet::output::claim("--histogram", p)?;
     }
     voronet::limits::bins("--nbin", a.nbin, 2, None)?;
-    if !(a.amplify.is_finite() && a.amplify >= 1.0) {
-        anyhow::bail!(
-            "invalid --amplify {}: must be a finite number >= 1 (seeded cube side / analysis cube side)",
-            voronet::limits::num(a.amplify)
-        );
-    }
+    voronet::limits::amplify(a.amplify)?;
     let pixels = a.lattice.map(check_lattice_pixels).transpose()?;
     if pixels.is_none() && a.lattice_cells != LatticeCellsArg::Seen {
         anyhow::bail!("invalid --lattice-cells without --lattice PIXELS");

@@ -106,7 +106,11 @@ pub fn plane_section(t: &Tessellation, z0: f64) -> crate::Result<PlaneSection> {
                 "the plane must lie inside the box: {} < z < {}{}",
                 d.lo[2],
                 d.hi[2],
-                if d.periodic { " (periodic: z = lo allowed)" } else { " (not on a wall)" }
+                if d.periodic {
+                    " (periodic: z = lo allowed)"
+                } else {
+                    " (not on a wall)"
+                }
             ),
         ));
     }
