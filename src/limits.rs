@@ -236,7 +236,7 @@ pub fn lattice_pixels(
             flag,
             pixels,
             format!(
-                "must be between 2 and {max} points per axis ({bytes_per_point} bytes per point \
+                "must be between 2 and {max} pixels (points per axis; {bytes_per_point} bytes per point \
                  of {what} within the memory budget of {}; docs/limits.md)",
                 budget_text()
             ),

@@ -121,7 +121,7 @@ pub fn parse_points_lines(
         let max = if weights { 4 } else { 3 };
         if fields.len() < 3 || fields.len() > max {
             let mut m = format!(
-                "expected {} fields `x y z{}`, found {}: {t:?}",
+                "expected {} fields `x y z{}`, found {} field(s): {t:?}",
                 if weights { "3 or 4" } else { "3" },
                 if weights { " [w]" } else { "" },
                 fields.len()

@@ -136,7 +136,8 @@ fn bad_input_fails_cleanly() {
     fails_with(
         &[],
         Some("0.1 0.2 0.3\n0.4 1.5 0.5\n"),
-        &["seed 1", "1.5", "outside the box"],
+        // Named by file:line (issue 14), not by the 0-based seed index.
+        &["pts.txt:2:", "y = 1.5", "outside the box"],
     );
     fails_with(
         &[],
@@ -146,7 +147,7 @@ fn bad_input_fails_cleanly() {
     fails_with(
         &[],
         Some("0.1,0.2,0.3\n0.1,0.2,0.3\n"),
-        &["duplicate seeds 0 and 1"],
+        &["pts.txt:2:", "repeats line 1"],
     );
     fails_with(&["--seeds", "0"], None, &["--seeds 0"]);
     fails_with(&["--side=-1"], None, &["--side -1"]);

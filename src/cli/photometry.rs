@@ -234,7 +234,8 @@ fn check_band(lo: f64, hi: f64) -> anyhow::Result<()> {
     l::within("--mag-max", hi, -50.0, 50.0)?;
     if lo > hi {
         anyhow::bail!(
-            "invalid range --mag-min {} --mag-max {}: --mag-min must not exceed --mag-max",
+            "invalid range --mag-min {} --mag-max {}: --mag-min must not exceed --mag-max (the \
+             band would be empty)",
             l::num(lo),
             l::num(hi)
         );
@@ -325,7 +326,14 @@ fn check_photometry(a: &PhotometryArgs) -> anyhow::Result<()> {
             l::within("--mag-limit", *mag_limit, -50.0, 50.0)?;
             l::within("--abs-min", *abs_min, -50.0, 50.0)?;
             l::within("--abs-max", *abs_max, -50.0, 50.0)?;
-            l::range("--abs-min", *abs_min, "--abs-max", *abs_max)?;
+            if abs_min >= abs_max {
+                anyhow::bail!(
+                    "invalid range --abs-min {} --abs-max {}: the bright end M_min must be below \
+                     the faint end M_max",
+                    l::num(*abs_min),
+                    l::num(*abs_max)
+                );
+            }
             for &zi in z {
                 l::within("--z", zi, 1e-9, 20.0)?;
             }
