@@ -13,10 +13,11 @@ use crate::error::{Error, Result};
 /// Lower bound of the budget, so that tiny limits still allow small runs.
 pub const MIN_BUDGET: u64 = 64 << 20;
 
-/// Histogram classes (`--bins`, `--nbins`, `--nbin`): at most this many. Beyond this no
-/// separation or volume resolution is meaningful, and each pair-counting worker keeps one
-/// histogram (counts, weights, jackknife sums) per chunk.
-pub const MAX_BINS: usize = 100_000;
+/// Histogram classes (`--bins`, `--nbins`, `--nbin`): at most this many. The pair counter's
+/// lookup table holds u16 bin indices (65,534 is its own limit); beyond this no separation or
+/// volume resolution is meaningful, and each pair-counting worker keeps one histogram
+/// (counts, weights, jackknife sums) per chunk.
+pub const MAX_BINS: usize = 65_534;
 
 /// Histogram classes times jackknife regions: each chunk histogram holds `bins x regions`
 /// f64 sums (80 MB at this product).
@@ -332,6 +333,24 @@ pub fn within(flag: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
     Ok(v)
 }
 
+/// A separation range for pair-count bins: `--rmin < --rmax`, both within 1e-100..1e100 (their
+/// squares are compared), and `--rmin > 0` for logarithmic bins.
+pub fn separations(rmin: f64, rmax: f64, log: bool) -> Result<()> {
+    non_negative("--rmin", rmin)?;
+    within("--rmax", rmax, 1e-100, 1e100)?;
+    if log && rmin == 0.0 {
+        return Err(flag_err(
+            "--rmin",
+            0,
+            "logarithmic bins need --rmin > 0 (or linear bins from 0)".into(),
+        ));
+    }
+    if rmin != 0.0 {
+        within("--rmin", rmin, 1e-100, 1e100)?;
+    }
+    range("--rmin", rmin, "--rmax", rmax)
+}
+
 /// A range `lo < hi` given by two flags.
 pub fn range(flag_lo: &str, lo: f64, flag_hi: &str, hi: f64) -> Result<()> {
     finite(flag_lo, lo)?;
@@ -414,7 +433,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("--bins 1000000000") && e.contains("100000"),
+            e.contains("--bins 1000000000") && e.contains("65534"),
             "{e}"
         );
         assert!(bins("--bins", 20_000, 1, Some(1000)).is_err());

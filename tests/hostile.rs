@@ -501,7 +501,7 @@ fn size_flags_have_limits_named_in_the_error() {
     let cases: Vec<(Vec<&str>, &[&str])> = vec![
         (
             vec!["volumes", "--seeds", "50", "--nbin", "1000000000"],
-            &["--nbin 1000000000", "between 2 and 100000"],
+            &["--nbin 1000000000", "between 2 and 65534"],
         ),
         (
             vec![
@@ -1100,6 +1100,107 @@ fn messages_name_the_flag_and_value() {
         &d,
         &["photometry", "mle", "--catalog", "bomp.csv", "--json"],
     ));
+}
+
+#[test]
+fn box_distances_and_bins_name_their_flags() {
+    let d = tmp("boxes");
+    let pa = fixture("points_a.txt");
+    let cases: Vec<(Vec<&str>, &[&str])> = vec![
+        // Extreme box sides used to abort (1e-308: 4.6e18-byte allocation) or fail the engine.
+        (
+            vec!["tessellate", "--seeds", "40", "--side", "1e-308"],
+            &["--side 1e-308", "between 1e-30 and 1e30"],
+        ),
+        (
+            vec!["tessellate", "--seeds", "40", "--side", "1e100"],
+            &["--side 1e100"],
+        ),
+        // --amplify 1e308 gave no answer.
+        (
+            vec!["crosscheck", "--seeds", "20", "--amplify", "1e308"],
+            &["--amplify 1e308", "between 1 and 100"],
+        ),
+        (
+            vec!["section", "sphere", "--seeds", "60", "--z", "0.5"],
+            &["--z 0.5", "inside the box"],
+        ),
+        (
+            vec!["section", "sphere", "--seeds", "60", "--radius", "0.7"],
+            &["--radius 0.7", "inside the box"],
+        ),
+        (
+            vec!["section", "slice", "--seeds", "60", "--r-max", "3"],
+            &["--r-max 3", "at most 0.5"],
+        ),
+        (
+            vec!["correlate", &pa, "--randoms", "300", "--periodic", "50"],
+            &["--rmax 100 with --periodic 50", "at most half"],
+        ),
+        (
+            vec!["correlate", &pa, "--randoms", "300", "--rmin", "0"],
+            &["--rmin 0", "logarithmic bins"],
+        ),
+        (
+            vec!["correlate", &pa, "--randoms", "300", "--rmin", "1e-308"],
+            &["--rmin 1e-308"],
+        ),
+        (
+            vec![
+                "paircount",
+                "--data",
+                &pa,
+                "--rmin",
+                "0",
+                "--rmax",
+                "5",
+                "--nbins",
+                "3",
+                "--periodic",
+                "50",
+            ],
+            &["points_a.txt:2:", "y = 55.977239", "--periodic 50"],
+        ),
+        (
+            vec![
+                "paircount",
+                "--data",
+                &pa,
+                "--rmin",
+                "0",
+                "--rmax",
+                "5",
+                "--nbins",
+                "65535",
+            ],
+            &["--nbins 65535", "between 1 and 65534"],
+        ),
+    ];
+    for (args, needles) in &cases {
+        fails(&run(&d, args), needles);
+    }
+    // Inside the limits the same commands work.
+    let v = json(&run(
+        &d,
+        &["tessellate", "--seeds", "40", "--side", "1e-30", "--json"],
+    ));
+    assert_eq!(v["cells"], 40);
+    let v = json(&run(
+        &d,
+        &[
+            "paircount",
+            "--data",
+            &pa,
+            "--rmin",
+            "0",
+            "--rmax",
+            "5",
+            "--nbins",
+            "65534",
+            "--json",
+        ],
+    ));
+    assert_eq!(v["bins"].as_array().unwrap().len(), 65534);
 }
 
 // ---------------------------------------------------------------------------------------------

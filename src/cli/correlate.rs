@@ -123,12 +123,39 @@ pub struct PaircountArgs {
 /// Points and optional weights.
 type Points = (Vec<[f64; 3]>, Option<Vec<f64>>);
 
-fn read_xyz(path: &Path) -> anyhow::Result<Points> {
-    if fits_read::is_fits_path(path) {
-        return Ok(fits_read::read_points(path)?);
+fn read_xyz(path: &Path, periodic: Option<f64>) -> anyhow::Result<Points> {
+    let (pts, w, lines) = if fits_read::is_fits_path(path) {
+        let (p, w) = fits_read::read_points(path)?;
+        let rows = (1..=p.len()).collect();
+        (p, w, rows)
+    } else {
+        let text = voronet::input::read_text(path)?;
+        voronet::seeds::parse_points_lines(&text, path, true)?
+    };
+    // With --periodic L every point must lie in [0, L]^3: named by file:line (FITS: row).
+    if let Some(l) = periodic {
+        for (p, &ln) in pts.iter().zip(&lines) {
+            if let Some(d) = (0..3).find(|&d| !(p[d] >= 0.0 && p[d] <= l)) {
+                let at = if fits_read::is_fits_path(path) {
+                    format!("{} row {ln}", path.display())
+                } else {
+                    format!("{}:{ln}", path.display())
+                };
+                anyhow::bail!(
+                    "{at}: point ({}, {}, {}) has {} = {} outside the periodic box [0, {}]^3 of \
+                     --periodic {}",
+                    p[0],
+                    p[1],
+                    p[2],
+                    ["x", "y", "z"][d],
+                    p[d],
+                    l,
+                    l
+                );
+            }
+        }
     }
-    let text = voronet::input::read_text(path)?;
-    Ok(voronet::seeds::parse_points_weighted(&text, path, true)?)
+    Ok((pts, w))
 }
 
 fn read_sky(path: &Path, format: Format, h0: f64, need_z: bool) -> anyhow::Result<SkyPoints> {
@@ -198,6 +225,22 @@ fn randoms_spec(s: &str) -> anyhow::Result<RandomsSpec> {
     }
 }
 
+/// `--periodic L`: a positive side in the box range, and `--rmax <= L/2` (minimum image).
+fn periodic_rmax(l: f64, rmax: f64) -> anyhow::Result<()> {
+    use voronet::limits as lim;
+    lim::side("--periodic", l)?;
+    if rmax > 0.5 * l {
+        anyhow::bail!(
+            "invalid --rmax {} with --periodic {}: at most half the periodic side, {} (minimum \
+             image)",
+            lim::num(rmax),
+            lim::num(l),
+            lim::num(0.5 * l)
+        );
+    }
+    Ok(())
+}
+
 /// Flag checks of `correlate` before any work: sizes, finite parameters, ranges, and flags
 /// that the chosen mode would ignore.
 fn check_correlate(a: &CorrelateArgs) -> anyhow::Result<()> {
@@ -212,9 +255,7 @@ fn check_correlate(a: &CorrelateArgs) -> anyhow::Result<()> {
         )?;
     }
     l::bins("--bins", a.bins, 1, a.jackknife)?;
-    l::finite("--rmin", a.rmin)?;
-    l::positive("--rmax", a.rmax)?;
-    l::range("--rmin", a.rmin, "--rmax", a.rmax)?;
+    l::separations(a.rmin, a.rmax, !a.linear)?;
     l::size_in(
         "--refine",
         a.refine,
@@ -223,7 +264,7 @@ fn check_correlate(a: &CorrelateArgs) -> anyhow::Result<()> {
         "cells r_max/refine wide; 0 is automatic",
     )?;
     if let Some(p) = a.periodic {
-        l::positive("--periodic", p)?;
+        periodic_rmax(p, a.rmax)?;
     }
     l::within("--h0", a.h0, 1.0, 10_000.0)?;
     for (f, v) in [("--fit-min", a.fit_min), ("--fit-max", a.fit_max)] {
@@ -320,7 +361,7 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
         let path = path.expect("clap requires data");
         let label = path.display().to_string();
         if a.format == "xyz" {
-            let (d, dw) = read_xyz(path)?;
+            let (d, dw) = read_xyz(path, a.periodic)?;
             let (r, rw) = match &a.randoms {
                 None => (None, None),
                 Some(s) => match randoms_spec(s)? {
@@ -349,7 +390,7 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
                         (Some(uniform_box(n, lo, hi, a.seed)?), None)
                     }
                     RandomsSpec::File(f) => {
-                        let (r, w) = read_xyz(&f)?;
+                        let (r, w) = read_xyz(&f, a.periodic)?;
                         (Some(r), w)
                     }
                 },
@@ -536,9 +577,7 @@ pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
     {
         use voronet::limits as l;
         l::bins("--nbins", a.nbins, 1, None)?;
-        l::finite("--rmin", a.rmin)?;
-        l::positive("--rmax", a.rmax)?;
-        l::range("--rmin", a.rmin, "--rmax", a.rmax)?;
+        l::separations(a.rmin, a.rmax, a.log)?;
         l::size_in(
             "--refine",
             a.refine,
@@ -547,7 +586,7 @@ pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
             "cells r_max/refine wide; 0 is automatic",
         )?;
         if let Some(p) = a.periodic {
-            l::positive("--periodic", p)?;
+            periodic_rmax(p, a.rmax)?;
         }
     }
     let bins = if a.log {
@@ -560,9 +599,9 @@ pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
         refine: a.refine,
     };
     let pool = super::common::pool(a.threads)?;
-    let d = read_xyz(&a.data)?.0;
+    let d = read_xyz(&a.data, a.periodic)?.0;
     let r = match &a.randoms {
-        Some(p) => Some(read_xyz(p)?.0),
+        Some(p) => Some(read_xyz(p, a.periodic)?.0),
         None => None,
     };
     let t0 = std::time::Instant::now();

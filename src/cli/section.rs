@@ -244,6 +244,35 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
         (None, None) => None,
     };
     let r_max = a.r_max.unwrap_or(half);
+    // Distances must keep the section inside the network (checked here, before the
+    // tessellation, naming the flag; the library checks the same).
+    let inscribed = (0..3)
+        .map(|c| (obs[c] - domain.lo[c]).min(domain.hi[c] - obs[c]))
+        .fold(f64::INFINITY, f64::min);
+    let num = voronet::limits::num;
+    if a.kind == Kind::Sphere
+        && let Some(r) = radius
+        && r > inscribed
+    {
+        let given = match (a.radius, a.z) {
+            (Some(r), _) => format!("--radius {}", num(r)),
+            (None, Some(z)) => format!("--z {} (r = {} {unit})", num(z), num(r)),
+            _ => format!("radius {}", num(r)),
+        };
+        anyhow::bail!(
+            "invalid {given}: the sphere must stay inside the box, within {} {unit} of the \
+             observer (its distance to the nearest wall)",
+            num(inscribed)
+        );
+    }
+    if (a.kind == Kind::Slice || a.strips) && r_max > inscribed {
+        anyhow::bail!(
+            "invalid --r-max {}: must be at most {} {unit}, the observer's distance to the nearest \
+             wall",
+            num(r_max),
+            num(inscribed)
+        );
+    }
     let pool = super::common::pool(a.threads)?;
     let bar = progress_bar(progress, seeds.len() as u64, "cells");
     let cb = |n: usize| bar.set_position(n as u64);

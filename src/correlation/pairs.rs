@@ -59,11 +59,16 @@ impl Bins {
             }
         }
         let edges2: Vec<f64> = edges.iter().map(|e| e * e).collect();
-        if edges2.windows(2).any(|w| w[1] <= w[0]) {
+        if let Some(k) = edges2.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::param(
                 "bins",
-                format!("{edges:?}"),
-                "edges too close: squares not increasing",
+                format!(
+                    "edges {k} and {} = {:e}, {:e}",
+                    k + 1,
+                    edges[k],
+                    edges[k + 1]
+                ),
+                "edges too close: their squares are not increasing",
             ));
         }
         let nb = edges.len() - 1;
