@@ -14,8 +14,26 @@ pub fn strip_bom(text: &str) -> &str {
 
 /// Reads a text file as UTF-8 (BOM stripped). Invalid UTF-8 is an error at `path:line`.
 pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    text_of(bytes, path)
+    text_of(read_bytes(path)?, path)
+}
+
+/// Reads a whole input file, refusing one larger than a quarter of the memory budget (its
+/// parsed records take several times its size; docs/limits.md).
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    let limit = crate::limits::memory_budget() / 4;
+    if let Ok(m) = std::fs::metadata(path)
+        && m.is_file()
+        && m.len() > limit
+    {
+        return Err(Error::Input(format!(
+            "{}: {} bytes, more than a quarter of the memory budget of {} that reading it \
+             needs (docs/limits.md)",
+            path.display(),
+            m.len(),
+            crate::limits::budget_text()
+        )));
+    }
+    std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
 /// [`read_text`] on bytes already read from `path`.

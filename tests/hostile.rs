@@ -709,6 +709,28 @@ fn fits_gz_inflation_and_naxis2_are_bounded() {
     ];
     let r = run_in(&d, &args, lim);
     fails(&r, &["bomb.fits.gz", "inflates to more than"]);
+    // Any input file beyond a quarter of the budget is refused before it is read (a sparse
+    // 200 MB file: no disk is used).
+    let f = std::fs::File::create(d.join("huge.txt")).unwrap();
+    f.set_len(200 << 20).unwrap();
+    for args in [
+        vec!["tessellate", "--points", "huge.txt"],
+        vec!["catalog", "info", "huge.txt", "--format", "zcat"],
+        vec![
+            "paircount",
+            "--data",
+            "huge.txt",
+            "--rmin",
+            "0",
+            "--rmax",
+            "1",
+            "--nbins",
+            "2",
+        ],
+    ] {
+        let r = run_in(&d, &args, lim);
+        fails(&r, &["huge.txt: 209715200 bytes", "memory budget"]);
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

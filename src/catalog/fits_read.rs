@@ -257,7 +257,7 @@ pub fn split_spec(path: &Path) -> (PathBuf, HduSelect) {
 
 /// The file's bytes, gunzipped when they start with the gzip magic number.
 fn load(path: &Path) -> Result<Vec<u8>> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read_bytes(path)?;
     if bytes.starts_with(&[0x1f, 0x8b]) {
         // Bounded inflation: a small .gz may expand to many GB (a "zip bomb" or a huge
         // NAXIS2); at most a quarter of the memory budget is inflated, the rest is left for the

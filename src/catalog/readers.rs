@@ -220,7 +220,7 @@ pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> 
     if format == Format::Fits {
         return super::fits_read::read_catalog(path, opts);
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read_bytes(path)?;
     let text = String::from_utf8_lossy(&bytes);
     read_str(&text, path, format, opts)
 }
