@@ -1380,6 +1380,29 @@ mod random_flags {
                 ]),
                 vec!["--h0", "--m-sun", "--z-min"],
             ),
+            (
+                s(&[
+                    "catalog", "map", &sky, "--format", "csv", "--out", "map", "--json",
+                ]),
+                vec!["--h0", "--z-min", "--z-max", "--m-sun"],
+            ),
+            (
+                s(&[
+                    "correlate",
+                    "--simulate",
+                    "thick-exact",
+                    "--galaxies",
+                    "500",
+                    "--bins",
+                    "5",
+                    "--json",
+                ]),
+                vec!["--galaxies", "--rmin", "--rmax", "--bins", "--fit-min"],
+            ),
+            (
+                s(&["photometry", "test", "--catalog", &phot, "--out", "ptest"]),
+                vec!["--h0", "--msun", "--alpha", "--mstar"],
+            ),
         ]
     }
 
@@ -1416,7 +1439,7 @@ mod random_flags {
 
         #[test]
         fn no_panic_no_nan_bounded_memory(
-            t in 0usize..21,
+            t in 0usize..24,
             picks in proptest::collection::vec((0usize..8, 0usize..VALUES.len()), 1..3),
         ) {
             let d = tmp("prop");
