@@ -208,7 +208,13 @@ pub struct ConvertArgs {
 }
 
 /// Runs a catalog subcommand.
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: CatalogArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a))
+}
+
+fn run_body(a: CatalogArgs) -> anyhow::Result<()> {
     match a.command {
         CatalogCommand::Info(a) => info(a),
         CatalogCommand::Map(a) => map(a),

@@ -307,7 +307,13 @@ fn check_correlate(a: &CorrelateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_correlate_body(a))
+}
+
+fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.out {
         voronet::output::claim("--out", p)?;
     }
@@ -573,7 +579,13 @@ pub fn run_correlate(a: CorrelateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_paircount_body(a))
+}
+
+fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
     {
         use voronet::limits as l;
         l::bins("--nbins", a.nbins, 1, None)?;

@@ -160,7 +160,13 @@ pub struct CrosscheckArgs {
     pub threads: Option<usize>,
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_lattice(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_lattice_body(a, progress))
+}
+
+fn run_lattice_body(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
     let pixels = check_pixels(a.pixels)?;
     let preset = a
         .net
@@ -335,7 +341,13 @@ pub fn run_lattice(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_crosscheck(a: CrosscheckArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_crosscheck_body(a))
+}
+
+fn run_crosscheck_body(a: CrosscheckArgs) -> anyhow::Result<()> {
     let levels: Vec<usize> = a
         .pixels
         .iter()

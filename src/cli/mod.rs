@@ -54,9 +54,7 @@ pub enum Command {
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let progress = !cli.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    // Every command's outputs are committed together at the end, or none are
-    // (voronet::output, "The output policy").
-    voronet::output::transaction(|| match cli.command {
+    match cli.command {
         Command::Paper(a) => paper::run(a, progress),
         Command::Tessellate(a) => tessellate::run(a, progress),
         Command::Photometry(a) => photometry::run(a),
@@ -68,5 +66,5 @@ pub fn main() -> anyhow::Result<()> {
         Command::Section(a) => section::run(a, progress),
         Command::Correlate(a) => correlate::run_correlate(a),
         Command::Paircount(a) => correlate::run_paircount(a),
-    })
+    }
 }

@@ -16,7 +16,13 @@ pub struct PaperArgs {
     pub quick: bool,
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: PaperArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: PaperArgs, progress: bool) -> anyhow::Result<()> {
     let ctx = voronet::paper::PaperContext::new(a.out, a.seed, a.quick, progress);
     let report = voronet::paper::run(&ctx)?;
     eprintln!(

@@ -343,7 +343,13 @@ fn check_photometry(a: &PhotometryArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: PhotometryArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a))
+}
+
+fn run_body(a: PhotometryArgs) -> anyhow::Result<()> {
     check_photometry(&a)?;
     let c = &a.common;
     let cosmo = c.cosmology()?;

@@ -174,7 +174,13 @@ fn network(a: &SectionArgs) -> anyhow::Result<Network> {
     })
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
     if let Some(p) = &a.csv {
         voronet::output::claim("--csv", p)?;
     }

@@ -27,7 +27,13 @@ pub struct TessellateArgs {
     pub threads: Option<usize>,
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
     for (flag, p) in [("--cells", &a.cells), ("--faces", &a.faces)] {
         if let Some(p) = p {
             voronet::output::claim(flag, p)?;

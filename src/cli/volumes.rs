@@ -70,7 +70,13 @@ fn check_lattice_pixels(p: i64) -> anyhow::Result<usize> {
     )?)
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
     if let Some(p) = &a.histogram {
         voronet::output::claim("--histogram", p)?;
     }
@@ -271,7 +277,13 @@ pub struct VoidsArgs {
     pub json: bool,
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_voids(a: VoidsArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_voids_body(a))
+}
+
+fn run_voids_body(a: VoidsArgs) -> anyhow::Result<()> {
     {
         use voronet::limits as l;
         // R^3 must stay finite (the diameter reading), d such that Gamma(2d) is finite.
