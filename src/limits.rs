@@ -246,6 +246,36 @@ pub fn lattice_pixels(
     Ok(pixels as usize)
 }
 
+/// Library-side size check (the CLI names the flag first): `n` units of `bytes_per_unit`
+/// within the memory budget, else a parameter error naming `name`.
+pub fn units(name: &'static str, n: usize, bytes_per_unit: u64) -> Result<()> {
+    let max = max_units(bytes_per_unit);
+    if n as u64 > max {
+        return Err(Error::param(
+            name,
+            n,
+            format!(
+                "at most {max} ({bytes_per_unit} bytes each within the memory budget of {}; \
+                 docs/limits.md)",
+                budget_text()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Library-side histogram size check: at most [`MAX_BINS`] classes.
+pub fn classes(name: &'static str, n: usize) -> Result<()> {
+    if n > MAX_BINS {
+        return Err(Error::param(
+            name,
+            n,
+            format!("at most {MAX_BINS} classes (docs/limits.md)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Worker threads: `1..=min(MAX_THREADS, budget / 8 MiB)`.
 pub fn threads(value: Option<usize>) -> Result<Option<usize>> {
     match value {
@@ -445,5 +475,25 @@ mod tests {
         assert!(range("--a", 1.0, "--b", 0.5).is_err());
         assert!(range("--a", f64::NAN, "--b", 0.5).is_err());
         assert!(positive("--x", 0.0).is_err());
+        assert!(units("n", usize::MAX, 1).is_err());
+        assert!(classes("nbins", MAX_BINS + 1).is_err());
+        assert!(classes("nbins", MAX_BINS).is_ok());
+    }
+
+    /// The library refuses huge sizes before allocating (no abort on user input).
+    #[test]
+    fn library_constructors_check_sizes_first() {
+        use crate::correlation::Bins;
+        let e = Bins::linear(0.0, 1.0, 1_000_000_000)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nbins") && e.contains("1000000000"), "{e}");
+        let e = crate::correlation::randoms::uniform_box(usize::MAX, [0.0; 3], [1.0; 3], 1)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&usize::MAX.to_string()), "{e}");
+        assert!(crate::photometry::nztest::Histogram::new(&[0.1], 0.0, 1.0, 1 << 40).is_err());
+        assert!(crate::stats::fit::Histogram::new(&[0.5, 1.0], 1 << 40).is_err());
+        assert!(crate::catalog::LatitudeHistogram::new(&[0.0], 1e-9, 20.0).is_err());
     }
 }

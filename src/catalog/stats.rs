@@ -124,7 +124,19 @@ impl LatitudeHistogram {
         if !(0.0..90.0).contains(&norm_abs_b) {
             return Err(Error::param("norm_abs_b", norm_abs_b, "must be in [0, 90)"));
         }
+        if n > crate::limits::MAX_STRIPS as f64 {
+            return Err(Error::param(
+                "strip",
+                strip_deg,
+                format!(
+                    "{} strips: at most {} (docs/limits.md)",
+                    n.round(),
+                    crate::limits::MAX_STRIPS
+                ),
+            ));
+        }
         let n = n.round() as usize;
+        crate::limits::units("strips", n, crate::limits::BYTES_PER_STRIP)?;
         let edges: Vec<f64> = (0..=n).map(|i| -90.0 + i as f64 * strip_deg).collect();
         let mut counts = vec![0usize; n];
         for &b in bs {

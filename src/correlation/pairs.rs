@@ -220,6 +220,7 @@ fn check_range(rmin: f64, rmax: f64, n: usize, log: bool) -> Result<()> {
     if n == 0 {
         return Err(Error::param("nbins", n, "must be at least 1"));
     }
+    crate::limits::classes("nbins", n)?;
     if !(rmin.is_finite() && (rmin > 0.0 || (!log && rmin == 0.0))) {
         return Err(Error::param(
             "rmin",

@@ -14,6 +14,7 @@ pub fn rng(seed: u64, purpose: u64) -> Pcg64 {
 
 /// `n` points uniform in the box [lo, hi].
 pub fn uniform_box(n: usize, lo: [f64; 3], hi: [f64; 3], seed: u64) -> Result<Vec<[f64; 3]>> {
+    crate::limits::units("n", n, crate::limits::BYTES_PER_POINT)?;
     for d in 0..3 {
         if !(lo[d].is_finite() && hi[d].is_finite() && hi[d] > lo[d]) {
             return Err(Error::param(
@@ -174,6 +175,7 @@ impl Radial {
 
 /// `n` sky randoms (ra, dec, z) in a footprint with a radial law.
 pub fn sky(n: usize, fp: &Footprint, radial: &Radial, seed: u64) -> Result<Vec<(f64, f64, f64)>> {
+    crate::limits::units("n", n, crate::limits::BYTES_PER_POINT)?;
     fp.check()?;
     let zs = radial.sample(n, seed)?;
     let mut r = rng(seed, 3);

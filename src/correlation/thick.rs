@@ -344,6 +344,7 @@ fn check(p: &LocalParams) -> Result<()> {
 /// cube, Poisson errors, power-law fit.
 pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
     check(p)?;
+    crate::limits::units("galaxies", p.galaxies, crate::limits::BYTES_PER_POINT)?;
     let (seeds, t, net) = local_network(&p.preset, p.seed)?;
     let faces = t
         .faces

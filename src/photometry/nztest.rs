@@ -23,6 +23,7 @@ impl Histogram {
     /// Bins `zs` on `nbins` equal bins of [z_lo, z_hi] (values outside are ignored; z_hi is
     /// included in the last bin).
     pub fn new(zs: &[f64], z_lo: f64, z_hi: f64, nbins: usize) -> Result<Self> {
+        crate::limits::classes("nbins", nbins)?;
         if !(z_lo >= 0.0 && z_lo < z_hi && z_hi.is_finite()) {
             return Err(Error::param(
                 "z_lo",

@@ -57,6 +57,7 @@ impl SyntheticSpec {
 
 /// Draws the catalog (deterministic for a given seed).
 pub fn flux_limited_catalog(spec: &SyntheticSpec) -> Result<Vec<Galaxy>> {
+    crate::limits::units("n", spec.n, crate::limits::BYTES_PER_SYNTH_GALAXY)?;
     let band = spec.band()?;
     if !(spec.z_min > 0.0 && spec.z_min < spec.z_max && spec.z_max.is_finite()) {
         return Err(Error::param(

@@ -94,6 +94,7 @@ impl Histogram {
         if nbin < 2 {
             return Err(Error::param("nbin", nbin, "at least 2 classes are needed"));
         }
+        crate::limits::classes("nbin", nbin)?;
         if x.is_empty() {
             return Err(Error::Input("no volumes to histogram".into()));
         }
