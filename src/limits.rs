@@ -143,6 +143,7 @@ fn address_limits() -> Vec<u64> {
         };
         // SAFETY: `r` is a valid rlimit struct for getrlimit to fill.
         if unsafe { libc::getrlimit(res, &mut r) } == 0 && r.rlim_cur != libc::RLIM_INFINITY {
+            #[allow(clippy::unnecessary_cast)] // rlim_t is not u64 on every platform
             out.push(r.rlim_cur as u64);
         }
     }

@@ -70,16 +70,15 @@ pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>> {
     Ok(parse_points_weighted(text, path, false)?.0)
 }
 
+/// Points and their optional weights.
+pub type WeightedPoints = (Vec<[f64; 3]>, Option<Vec<f64>>);
+
 /// Points `x y z` and, when `weights` is set, an optional fourth column `w` (on every line or
 /// on none; finite and >= 0). Fields are separated by commas (CSV) or by whitespace, not both
 /// kinds mixed on one line, so a decimal comma (`0,5 0,2 0,1`) is an error, not (0, 5, 0); a
 /// line with more fields than `x y z [w]` is an error; a leading UTF-8 BOM is ignored.
 /// Errors name `file:line` and the field.
-pub fn parse_points_weighted(
-    text: &str,
-    path: &Path,
-    weights: bool,
-) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>)> {
+pub fn parse_points_weighted(text: &str, path: &Path, weights: bool) -> Result<WeightedPoints> {
     let (p, w, _) = parse_points_lines(text, path, weights)?;
     Ok((p, w))
 }

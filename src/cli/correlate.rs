@@ -383,7 +383,7 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
                                 }),
                             ),
                         };
-                        if let Some(d) = (0..3).find(|&k| !(lo[k] < hi[k])) {
+                        if let Some(d) = (0..3).find(|&k| lo[k] >= hi[k]) {
                             anyhow::bail!(
                                 "invalid --randoms {s}: the data's bounding box is flat in {} \
                                  ({} = {} for every point), so uniform randoms have no volume \
