@@ -615,7 +615,7 @@ fn fits_header(rows: u64) -> Vec<u8> {
     fn block(cards: &[String]) -> Vec<u8> {
         let mut s: String = cards.iter().map(|c| format!("{c:<80}")).collect();
         s += &format!("{:<80}", "END");
-        while s.len() % 2880 != 0 {
+        while !s.len().is_multiple_of(2880) {
             s.push(' ');
         }
         s.into_bytes()
