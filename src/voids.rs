@@ -157,7 +157,10 @@ pub fn parse_cell_volumes(text: &str, path: &std::path::Path) -> Result<Vec<f64>
         }
     }
     if column.is_none() {
-        return Err(err(0, "no header row with a `volume` column".into()));
+        return Err(Error::Input(format!(
+            "{}: no header row with a `volume` column",
+            path.display()
+        )));
     }
     if vols.len() < 2 {
         return Err(Error::Input(format!(

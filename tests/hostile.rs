@@ -1108,6 +1108,11 @@ fn messages_name_the_flag_and_value() {
         ),
         &["--randoms 100", "flat in x"],
     );
+    // No "file:0:" for a whole-file problem.
+    std::fs::write(d.join("nocells.csv"), "# only a comment\n").unwrap();
+    let r = run(&d, &["volumes", "--cells", "nocells.csv"]);
+    fails(&r, &["nocells.csv: no header row"]);
+    assert!(!r.stderr.contains(":0:"), "{r:?}");
     // BOM in a CSV catalog and in a photometry CSV.
     std::fs::write(d.join("bom.csv"), b"\xef\xbb\xbfra,dec,z\n10,10,0.01\n").unwrap();
     let r = run(
