@@ -67,41 +67,81 @@ pub fn lattice(kind: Lattice, n: usize, side: f64) -> Vec<[f64; 3]> {
 /// starting with `#` are skipped; a header line of non-numbers is allowed as the first data line.
 /// Errors name the file, the line and the offending value.
 pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>> {
+    Ok(parse_points_weighted(text, path, false)?.0)
+}
+
+/// Points and their optional weights.
+pub type WeightedPoints = (Vec<[f64; 3]>, Option<Vec<f64>>);
+
+/// Points `x y z` and, when `weights` is set, an optional fourth column `w` (on every line or
+/// on none; finite and >= 0). Fields are separated by commas (CSV) or by whitespace, not both
+/// kinds mixed on one line, so a decimal comma (`0,5 0,2 0,1`) is an error, not (0, 5, 0); a
+/// line with more fields than `x y z [w]` is an error; a leading UTF-8 BOM is ignored.
+/// Errors name `file:line` and the field.
+pub fn parse_points_weighted(text: &str, path: &Path, weights: bool) -> Result<WeightedPoints> {
+    let (p, w, _) = parse_points_lines(text, path, weights)?;
+    Ok((p, w))
+}
+
+/// [`parse_points_weighted`] with the 1-based line of every point (for `file:line` errors).
+#[allow(clippy::type_complexity)]
+pub fn parse_points_lines(
+    text: &str,
+    path: &Path,
+    weights: bool,
+) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
+    let text = crate::input::strip_bom(text);
+    let mut lines = Vec::new();
     let mut pts = Vec::new();
+    let mut ws: Vec<f64> = Vec::new();
+    // Line of the first point and whether it had a weight (all lines must agree).
+    let mut weighted: Option<(usize, bool)> = None;
     let mut first = true;
     for (ln, line) in text.lines().enumerate() {
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = t
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
         let err = |message: String| Error::Parse {
             path: path.to_path_buf(),
             line: ln + 1,
             message,
+        };
+        let fields: Vec<&str> = if t.contains(',') {
+            t.split(',').map(str::trim).collect()
+        } else {
+            t.split_whitespace().collect()
         };
         if first && fields.iter().all(|f| f.parse::<f64>().is_err()) {
             first = false;
             continue; // header
         }
         first = false;
-        if fields.len() < 3 {
-            return Err(err(format!(
-                "expected 3 coordinates `x y z`, found {} field(s): {t:?}",
+        let max = if weights { 4 } else { 3 };
+        if fields.len() < 3 || fields.len() > max {
+            let mut m = format!(
+                "expected {} fields `x y z{}`, found {} field(s): {t:?}",
+                if weights { "3 or 4" } else { "3" },
+                if weights { " [w]" } else { "" },
                 fields.len()
-            )));
+            );
+            if t.contains(',') && t.contains(|c: char| c.is_whitespace()) {
+                m += " (decimal commas? numbers use '.', fields are separated by commas or by spaces)";
+            }
+            return Err(err(m));
         }
         let mut p = [0.0; 3];
         for c in 0..3 {
             let v: f64 = fields[c].parse().map_err(|_| {
-                err(format!(
+                let mut m = format!(
                     "coordinate {} is not a number: {:?}",
                     ["x", "y", "z"][c],
                     fields[c]
-                ))
+                );
+                if fields[c].contains(char::is_whitespace) {
+                    m += " (decimal commas? numbers use '.', fields are separated by commas or by spaces)";
+                }
+                err(m)
             })?;
             if !v.is_finite() {
                 return Err(err(format!(
@@ -112,14 +152,93 @@ pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>> {
             }
             p[c] = v;
         }
+        let has_w = fields.len() == 4;
+        match weighted {
+            None => weighted = Some((ln + 1, has_w)),
+            Some((l0, w0)) if w0 != has_w => {
+                return Err(err(format!(
+                    "{} fields where line {l0} has {}: a weight column is on every line or on none",
+                    fields.len(),
+                    if w0 { 4 } else { 3 }
+                )));
+            }
+            _ => {}
+        }
+        if has_w {
+            let w: f64 = fields[3]
+                .parse()
+                .map_err(|_| err(format!("weight is not a number: {:?}", fields[3])))?;
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(err(format!(
+                    "weight {} must be a finite number >= 0",
+                    fields[3]
+                )));
+            }
+            ws.push(w);
+        }
         pts.push(p);
+        lines.push(ln + 1);
     }
     if pts.is_empty() {
-        return Err(Error::Parse {
-            path: path.to_path_buf(),
-            line: 0,
-            message: "no points in file".into(),
-        });
+        return Err(Error::Input(format!(
+            "{}: no points in the file",
+            path.display()
+        )));
     }
-    Ok(pts)
+    let w = matches!(weighted, Some((_, true))).then_some(ws);
+    Ok((pts, w, lines))
+}
+
+/// Checks points read from `path` (at `lines`) against the box `[lo, hi]^3`: a point outside
+/// or two identical points are errors naming `file:line` (the engine's own checks name 0-based
+/// seed indices).
+pub fn check_points_in_box(
+    pts: &[[f64; 3]],
+    lines: &[usize],
+    path: &Path,
+    lo: [f64; 3],
+    hi: [f64; 3],
+) -> Result<()> {
+    for (p, &ln) in pts.iter().zip(lines) {
+        for d in 0..3 {
+            if p[d] < lo[d] || p[d] > hi[d] {
+                return Err(Error::Parse {
+                    path: path.to_path_buf(),
+                    line: ln,
+                    message: format!(
+                        "point ({}, {}, {}) has {} = {} outside the box [{}, {}]",
+                        p[0],
+                        p[1],
+                        p[2],
+                        ["x", "y", "z"][d],
+                        p[d],
+                        lo[d],
+                        hi[d]
+                    ),
+                });
+            }
+        }
+    }
+    let mut order: Vec<usize> = (0..pts.len()).collect();
+    let key = |i: &usize| pts[*i];
+    order.sort_by(|a, b| {
+        let (p, q) = (key(a), key(b));
+        p[0].total_cmp(&q[0])
+            .then(p[1].total_cmp(&q[1]))
+            .then(p[2].total_cmp(&q[2]))
+    });
+    for w in order.windows(2) {
+        let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
+        if pts[a] == pts[b] {
+            return Err(Error::Parse {
+                path: path.to_path_buf(),
+                line: lines[b],
+                message: format!(
+                    "point ({}, {}, {}) repeats line {}: seeds must be distinct",
+                    pts[b][0], pts[b][1], pts[b][2], lines[a]
+                ),
+            });
+        }
+    }
+    Ok(())
 }

@@ -220,7 +220,7 @@ pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> 
     if format == Format::Fits {
         return super::fits_read::read_catalog(path, opts);
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read_bytes(path)?;
     let text = String::from_utf8_lossy(&bytes);
     read_str(&text, path, format, opts)
 }
@@ -239,6 +239,7 @@ pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> 
     cat.band = format.band().map(str::to_string);
     let mut report = ReadReport::default();
     let mut csv_cols: Option<CsvColumns> = None;
+    let text = crate::input::strip_bom(text);
     for (i, raw) in text.lines().enumerate() {
         let lineno = i + 1;
         let line = raw.trim_end_matches('\r');

@@ -1,7 +1,6 @@
 //! `voronet catalog info|map|cone|latitude|convert FILE --format F`: real catalogs read, summarised,
 //! drawn and written.
 
-use anyhow::Context;
 use std::path::{Path, PathBuf};
 use voronet::catalog::{self, Axes, Catalog, Cosmology, Format, ReadOptions, Summary};
 use voronet::plots::{self, sky};
@@ -41,19 +40,19 @@ pub struct ReadArgs {
     #[arg(long)]
     pub skip_bad: bool,
     /// Hubble constant for distances D = c z / H0 [km/s/Mpc].
-    #[arg(long, default_value_t = 62.3)]
+    #[arg(long, default_value_t = 62.3, allow_hyphen_values = true)]
     pub h0: f64,
     /// Absolute magnitude of the Sun in the catalog's band, for fluxes.
-    #[arg(long, default_value_t = 5.33)]
+    #[arg(long, default_value_t = 5.33, allow_hyphen_values = true)]
     pub m_sun: f64,
     /// 2dFGRS: minimum redshift quality kept.
     #[arg(long, default_value_t = 3)]
     pub min_quality: i64,
     /// Keep only galaxies with z >= this.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub z_min: Option<f64>,
     /// Keep only galaxies with z <= this.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub z_max: Option<f64>,
     /// Print a JSON summary on standard output instead of text.
     #[arg(long)]
@@ -61,7 +60,50 @@ pub struct ReadArgs {
 }
 
 impl ReadArgs {
+    /// Flag checks before reading: finite H0 and M_sun, an ordered redshift range.
+    fn check(&self) -> anyhow::Result<()> {
+        use voronet::limits as l;
+        l::within("--h0", self.h0, 1.0, 10_000.0)?;
+        l::within("--m-sun", self.m_sun, -50.0, 50.0)?;
+        for (f, v) in [("--z-min", self.z_min), ("--z-max", self.z_max)] {
+            if let Some(v) = v {
+                l::finite(f, v)?;
+            }
+        }
+        if let (Some(lo), Some(hi)) = (self.z_min, self.z_max)
+            && lo > hi
+        {
+            anyhow::bail!(
+                "invalid range --z-min {} --z-max {}: --z-min must not exceed --z-max",
+                l::num(lo),
+                l::num(hi)
+            );
+        }
+        Ok(())
+    }
+
+    /// [`ReadArgs::load`] for the commands that draw or write the galaxies: an empty catalog
+    /// (no rows, or none left by --z-min/--z-max) is an error, not an empty figure or file.
+    fn load_nonempty(&self) -> anyhow::Result<Catalog> {
+        let cat = self.load()?;
+        if cat.galaxies.is_empty() {
+            let sel = if self.z_min.is_some() || self.z_max.is_some() {
+                " within --z-min/--z-max"
+            } else {
+                ""
+            };
+            anyhow::bail!(
+                "{}: no galaxies{sel} ({} data lines, {} rejected): nothing to draw or write",
+                self.file.display(),
+                cat.report.lines,
+                cat.report.rejected()
+            );
+        }
+        Ok(cat)
+    }
+
     fn load(&self) -> anyhow::Result<Catalog> {
+        self.check()?;
         let format: Format = self.format.parse()?;
         let opts = ReadOptions {
             skip_bad: self.skip_bad,
@@ -111,10 +153,10 @@ pub struct ConeArgs {
     #[arg(long, default_value = "out/catalog/cone")]
     pub out: PathBuf,
     /// Wedge start in RA [deg] (a wedge across RA = 0 has ra-min > ra-max).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub ra_min: f64,
     /// Wedge end in RA [deg]; ra-min = ra-max draws the full circle.
-    #[arg(long, default_value_t = 360.0)]
+    #[arg(long, default_value_t = 360.0, allow_hyphen_values = true)]
     pub ra_max: f64,
     /// Declination slice [deg].
     #[arg(long, default_value_t = -90.0, allow_hyphen_values = true)]
@@ -122,7 +164,7 @@ pub struct ConeArgs {
     #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
     pub dec_max: f64,
     /// Outer redshift of the diagram (default: the sample's 99th percentile).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub cone_z: Option<f64>,
     /// Figure title (default: from the file name).
     #[arg(long)]
@@ -137,13 +179,13 @@ pub struct LatitudeArgs {
     #[arg(long, default_value = "out/catalog/latitude")]
     pub out: PathBuf,
     /// Strip width in latitude [deg] (must divide 180).
-    #[arg(long, default_value_t = 6.0)]
+    #[arg(long, default_value_t = 6.0, allow_hyphen_values = true)]
     pub strip: f64,
     /// Half-width of the band whose deficit is measured [deg].
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
     pub b_cut: f64,
     /// The isotropic expectation is normalised on |b| >= this [deg].
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
     pub norm_b: f64,
     /// Figure title (default: from the file name).
     #[arg(long)]
@@ -166,7 +208,13 @@ pub struct ConvertArgs {
 }
 
 /// Runs a catalog subcommand.
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: CatalogArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a))
+}
+
+fn run_body(a: CatalogArgs) -> anyhow::Result<()> {
     match a.command {
         CatalogCommand::Info(a) => info(a),
         CatalogCommand::Map(a) => map(a),
@@ -177,10 +225,7 @@ pub fn run(a: CatalogArgs) -> anyhow::Result<()> {
 }
 
 fn prepare_out(stem: &Path) -> anyhow::Result<()> {
-    if let Some(dir) = stem.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
+    voronet::output::claim_figure("--out", stem)?;
     Ok(())
 }
 
@@ -269,7 +314,7 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
 
 fn map(a: MapArgs) -> anyhow::Result<()> {
     prepare_out(&a.out)?;
-    let cat = a.read.load()?;
+    let cat = a.read.load_nonempty()?;
     let title = a.title.clone().unwrap_or_else(|| {
         format!(
             "{}: {} galaxies, {} coordinates",
@@ -298,8 +343,19 @@ fn map(a: MapArgs) -> anyhow::Result<()> {
 }
 
 fn cone(a: ConeArgs) -> anyhow::Result<()> {
+    {
+        use voronet::limits as l;
+        l::within("--ra-min", a.ra_min, 0.0, 360.0)?;
+        l::within("--ra-max", a.ra_max, 0.0, 360.0)?;
+        l::within("--dec-min", a.dec_min, -90.0, 90.0)?;
+        l::within("--dec-max", a.dec_max, -90.0, 90.0)?;
+        l::range("--dec-min", a.dec_min, "--dec-max", a.dec_max)?;
+        if let Some(z) = a.cone_z {
+            l::within("--cone-z", z, 1e-9, 20.0)?;
+        }
+    }
     prepare_out(&a.out)?;
-    let cat = a.read.load()?;
+    let cat = a.read.load_nonempty()?;
     let z_max = match a.cone_z {
         Some(z) => z,
         None => Summary::of(&cat)
@@ -339,8 +395,29 @@ fn cone(a: ConeArgs) -> anyhow::Result<()> {
 }
 
 fn latitude(a: LatitudeArgs) -> anyhow::Result<()> {
+    {
+        use voronet::limits as l;
+        l::within("--strip", a.strip, 1e-300, 90.0)?;
+        let max = l::MAX_STRIPS.min(l::max_units(l::BYTES_PER_STRIP));
+        let n = 180.0 / a.strip;
+        if n > max as f64 {
+            anyhow::bail!(
+                "invalid --strip {}: {} strips of 180 deg; at most {max} ({} bytes per strip \
+                 within the memory budget of {}, and at most {}; docs/limits.md), i.e. \
+                 --strip >= {}",
+                l::num(a.strip),
+                l::num(n.round()),
+                l::BYTES_PER_STRIP,
+                l::budget_text(),
+                l::MAX_STRIPS,
+                l::num(180.0 / max as f64)
+            );
+        }
+        l::within("--b-cut", a.b_cut, 0.0, 90.0)?;
+        l::within("--norm-b", a.norm_b, 0.0, 89.999)?;
+    }
     prepare_out(&a.out)?;
-    let cat = a.read.load()?;
+    let cat = a.read.load_nonempty()?;
     let bs: Vec<f64> = cat.galaxies.iter().map(|g| g.b).collect();
     let h = catalog::LatitudeHistogram::new(&bs, a.strip, a.norm_b)?;
     let z = catalog::ZoneOfAvoidance::measure(&bs, a.b_cut, a.norm_b)?;
@@ -439,11 +516,8 @@ fn convert(a: ConvertArgs) -> anyhow::Result<()> {
             );
         }
     };
-    if let Some(dir) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    voronet::output::check_writable(&a.out)?;
-    let mut cat = a.read.load()?;
+    voronet::output::claim("--out", &a.out)?;
+    let mut cat = a.read.load_nonempty()?;
     let cosmology = cat.cosmology;
     cat.set_geometry(cosmology, observer, axes);
     let extra = vec![
@@ -454,11 +528,9 @@ fn convert(a: ConvertArgs) -> anyhow::Result<()> {
             "z_range_selected".to_string(),
             match (a.read.z_min, a.read.z_max) {
                 (None, None) => "all".to_string(),
-                (lo, hi) => format!(
-                    "{} <= z <= {}",
-                    lo.map_or("-inf".into(), |v| v.to_string()),
-                    hi.map_or("inf".into(), |v| v.to_string())
-                ),
+                (Some(lo), None) => format!("z >= {lo}"),
+                (None, Some(hi)) => format!("z <= {hi}"),
+                (Some(lo), Some(hi)) => format!("{lo} <= z <= {hi}"),
             },
         ),
     ];

@@ -17,7 +17,7 @@ pub struct SeedArgs {
     #[arg(long)]
     pub points: Option<PathBuf>,
     /// Side of the cube [0, side]^3.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub side: f64,
     /// Periodic box (in x, y and z) instead of walls.
     #[arg(long)]
@@ -27,18 +27,14 @@ pub struct SeedArgs {
 impl SeedArgs {
     /// The box and the seeds (validated later by the library).
     pub fn load(&self) -> anyhow::Result<(Domain, Vec<[f64; 3]>)> {
-        if !(self.side.is_finite() && self.side > 0.0) {
-            anyhow::bail!(
-                "invalid --side {}: must be a positive finite number",
-                self.side
-            );
-        }
+        voronet::limits::side("--side", self.side)?;
         let domain = Domain::cube(self.side, self.periodic)?;
         let seeds = match &self.points {
             Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("reading points file {}", p.display()))?;
-                voronet::seeds::parse_points(&text, p)?
+                let text = voronet::input::read_text(p).context("reading the --points file")?;
+                let (pts, _, lines) = voronet::seeds::parse_points_lines(&text, p, false)?;
+                voronet::seeds::check_points_in_box(&pts, &lines, p, domain.lo, domain.hi)?;
+                pts
             }
             None => {
                 if self.seeds == 0 {
@@ -75,10 +71,7 @@ impl SeedArgs {
 /// RAYON_NUM_THREADS).
 pub fn pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = threads {
-        if t == 0 {
-            anyhow::bail!("invalid --threads 0: must be at least 1");
-        }
+    if let Some(t) = voronet::limits::threads(threads)? {
         b = b.num_threads(t);
     }
     Ok(b.build()?)

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use voronet::lattice::{
     self, Labeller, Lattice, NearestSeed, Rasteriser, crosscheck, format::LabelWriter,
 };
-use voronet::output::{check_writable, write_atomic};
+use voronet::output::{claim, write_atomic};
 use voronet::paper::lattice::{MiddleCut, Strips};
 use voronet::presets::NetworkPreset;
 use voronet::tessellate::{Domain, Options, Tessellation};
@@ -26,10 +26,10 @@ pub struct NetworkArgs {
     #[arg(long)]
     pub points: Option<PathBuf>,
     /// Side of the analysis cube (km/s for the paper's preset).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub side: Option<f64>,
     /// Ratio of the seeded cube's side to the analysis cube's side (>= 1).
-    #[arg(long, default_value_t = 1.2)]
+    #[arg(long, default_value_t = 1.2, allow_hyphen_values = true)]
     pub amplify: f64,
 }
 
@@ -43,6 +43,10 @@ impl NetworkArgs {
             Some(n) => n as usize,
             None => default_seeds,
         };
+        if let Some(s) = self.side {
+            voronet::limits::side("--side", s)?;
+        }
+        voronet::limits::amplify(self.amplify)?;
         let p = NetworkPreset {
             seeds,
             side: self.side.unwrap_or(default_side),
@@ -60,9 +64,10 @@ impl NetworkArgs {
         let analysis = p.analysis_box()?;
         let seeds = match &self.points {
             Some(f) => {
-                let text = std::fs::read_to_string(f)
-                    .with_context(|| format!("reading points file {}", f.display()))?;
-                voronet::seeds::parse_points(&text, f)?
+                let text = voronet::input::read_text(f).context("reading the --points file")?;
+                let (pts, _, lines) = voronet::seeds::parse_points_lines(&text, f, false)?;
+                voronet::seeds::check_points_in_box(&pts, &lines, f, seeded.lo, seeded.hi)?;
+                pts
             }
             None => voronet::seeds::poisson(p.seeds, &seeded, self.seed),
         };
@@ -85,10 +90,13 @@ fn check_pixels(p: i64) -> anyhow::Result<usize> {
     if p < 2 {
         anyhow::bail!("invalid --pixels {p}: at least 2 are needed (spacing = side/(pixels-1))");
     }
-    if p > 65_536 {
-        anyhow::bail!("invalid --pixels {p}: at most 65536");
-    }
-    Ok(p as usize)
+    Ok(voronet::limits::lattice_pixels(
+        "--pixels",
+        p,
+        2,
+        voronet::limits::BYTES_PER_PLANE_POINT,
+        "a z-plane of the streamed lattice",
+    )?)
 }
 
 /// Which labeller `voronet lattice` uses.
@@ -127,7 +135,7 @@ pub struct LatticeArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 
@@ -148,11 +156,17 @@ pub struct CrosscheckArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_lattice(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_lattice_body(a, progress))
+}
+
+fn run_lattice_body(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
     let pixels = check_pixels(a.pixels)?;
     let preset = a
         .net
@@ -160,12 +174,17 @@ pub fn run_lattice(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
     if a.csv.is_some() && pixels > 128 {
         anyhow::bail!("invalid --csv with --pixels {pixels}: CSV output is for pixels <= 128");
     }
-    let png = a
-        .png
-        .as_ref()
-        .map(|s| voronet::plots::figure_path(s, "png"));
-    for p in [&a.labels, &a.volumes, &a.csv, &png].into_iter().flatten() {
-        check_writable(p)?;
+    for (flag, p) in [
+        ("--labels", &a.labels),
+        ("--volumes", &a.volumes),
+        ("--csv", &a.csv),
+    ] {
+        if let Some(p) = p {
+            claim(flag, p)?;
+        }
+    }
+    if let Some(stem) = &a.png {
+        voronet::output::claim_figure("--png", stem)?;
     }
     let (seeded, analysis, seeds) = a.net.load(&preset)?;
     let pool = super::common::pool(a.threads)?;
@@ -322,7 +341,13 @@ pub fn run_lattice(a: LatticeArgs, progress: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_crosscheck(a: CrosscheckArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_crosscheck_body(a))
+}
+
+fn run_crosscheck_body(a: CrosscheckArgs) -> anyhow::Result<()> {
     let levels: Vec<usize> = a
         .pixels
         .iter()

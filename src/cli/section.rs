@@ -66,25 +66,25 @@ pub struct SectionArgs {
     #[arg(long)]
     pub strips: bool,
     /// Sphere: radius in box units.
-    #[arg(long, conflicts_with = "z")]
+    #[arg(long, conflicts_with = "z", allow_hyphen_values = true)]
     pub radius: Option<f64>,
     /// Sphere: redshift; r = c z (km/s) or c z / H0 (Mpc with --h0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub z: Option<f64>,
     /// H0 in km/s/Mpc for redshift to distance (r = c z / H0 in Mpc); default: r = c z in km/s.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub h0: Option<f64>,
     /// Slice: opening angle alpha in degrees (|latitude| <= alpha / 2).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
     pub alpha: f64,
     /// Slice / strips: width of each azimuth strip (deg); two strips centred on 0 and 180 deg.
-    #[arg(long, default_value_t = 75.0)]
+    #[arg(long, default_value_t = 75.0, allow_hyphen_values = true)]
     pub strip_width: f64,
     /// Slice: minimum distance (box units).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub r_min: f64,
     /// Slice / strips: maximum distance (default: half the analysis cube, or the box).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub r_max: Option<f64>,
     /// Write the geometry (segments, slice boundary pieces, or arcs) to this CSV file.
     #[arg(long)]
@@ -101,8 +101,58 @@ pub struct SectionArgs {
     #[arg(long, value_name = "PIXELS")]
     pub lattice: Option<usize>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
+}
+
+/// Flag checks before any work: finite angles and distances, ordered ranges, lattice size.
+fn check_section(a: &SectionArgs) -> anyhow::Result<()> {
+    use voronet::limits as l;
+    l::finite("--offset", a.offset)?;
+    if a.alpha != 0.0 || a.kind == Kind::Slice {
+        let min = voronet::sections::slice::MIN_ALPHA_DEG;
+        if !(a.alpha.is_finite() && a.alpha >= min && a.alpha < 180.0) {
+            anyhow::bail!(
+                "invalid --alpha {}: the opening angle must be at least {min} deg (thinner \
+                 slices lose the face area to rounding) and below 180 deg",
+                l::num(a.alpha)
+            );
+        }
+    }
+    if !(a.strip_width.is_finite() && a.strip_width > 0.0 && a.strip_width <= 180.0) {
+        anyhow::bail!(
+            "invalid --strip-width {}: must be in (0, 180] deg",
+            l::num(a.strip_width)
+        );
+    }
+    l::non_negative("--r-min", a.r_min)?;
+    if let Some(r) = a.r_max {
+        l::positive("--r-max", r)?;
+        l::range("--r-min", a.r_min, "--r-max", r)?;
+    }
+    if let Some(r) = a.radius {
+        l::positive("--radius", r)?;
+    }
+    if let Some(h) = a.h0 {
+        l::within("--h0", h, 1.0, 10_000.0)?;
+    }
+    if let Some(z) = a.z {
+        l::within("--z", z, 1e-9, 1_000.0)?;
+    }
+    if let Some(px) = a.lattice {
+        let (dims, bytes, what) = match a.kind {
+            Kind::Plane => (2, l::BYTES_PER_PLANE_POINT, "the plane's grid"),
+            _ => (3, l::BYTES_PER_SECTION_POINT, "the analysis cube"),
+        };
+        l::lattice_pixels(
+            "--lattice",
+            px.min(i64::MAX as usize) as i64,
+            dims,
+            bytes,
+            what,
+        )?;
+    }
+    Ok(())
 }
 
 /// The box, the seeds, the observer, half the analysis cube and the distance unit.
@@ -124,17 +174,46 @@ fn network(a: &SectionArgs) -> anyhow::Result<Network> {
     })
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
-    for p in [&a.csv].into_iter().flatten() {
-        voronet::output::check_writable(p)?;
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
+    if let Some(p) = &a.csv {
+        voronet::output::claim("--csv", p)?;
     }
     // The figure's stem keeps any dots (e.g. `sphere_z0.04`): PNG and SVG are appended
     // (plots::figure_path).
     let figure = a.figure.clone();
     if let Some(stem) = &figure {
-        voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
+        voronet::output::claim_figure("--figure", stem)?;
     }
+    check_section(&a)?;
     let (domain, seeds, obs, half, unit) = network(&a)?;
+    if a.kind == Kind::Plane {
+        let z = obs[2] + a.offset;
+        let (lo, hi) = (domain.lo[2], domain.hi[2]);
+        let ok = if domain.periodic {
+            z >= lo && z < hi
+        } else {
+            z > lo && z < hi
+        };
+        if !ok {
+            let half_h = 0.5 * (hi - lo);
+            anyhow::bail!(
+                "invalid --offset {}: the plane z = {z} must lie strictly inside the box ({lo} < \
+                 z < {hi}{}), i.e. |--offset| < {half_h}",
+                voronet::limits::num(a.offset),
+                if domain.periodic {
+                    "; periodic: z = lo allowed"
+                } else {
+                    ", not on a wall"
+                }
+            );
+        }
+    }
     // The lattice's cube: the preset's analysis cube, else the whole (walled) box.
     let lattice = match a.lattice {
         Some(px) => {
@@ -154,7 +233,7 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
         PathBuf::from(format!("{}_lattice", &s[..s.len() - ".png".len()]))
     });
     if let (Some(_), Some(stem)) = (&lattice, &lattice_stem) {
-        voronet::output::check_writable(&voronet::plots::figure_path(stem, "png"))?;
+        voronet::output::claim_figure("--figure (lattice overlay)", stem)?;
     }
     let radius = match (a.radius, a.z) {
         (Some(r), _) => Some(r),
@@ -171,6 +250,35 @@ pub fn run(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
         (None, None) => None,
     };
     let r_max = a.r_max.unwrap_or(half);
+    // Distances must keep the section inside the network (checked here, before the
+    // tessellation, naming the flag; the library checks the same).
+    let inscribed = (0..3)
+        .map(|c| (obs[c] - domain.lo[c]).min(domain.hi[c] - obs[c]))
+        .fold(f64::INFINITY, f64::min);
+    let num = voronet::limits::num;
+    if a.kind == Kind::Sphere
+        && let Some(r) = radius
+        && r > inscribed
+    {
+        let given = match (a.radius, a.z) {
+            (Some(r), _) => format!("--radius {}", num(r)),
+            (None, Some(z)) => format!("--z {} (r = {} {unit})", num(z), num(r)),
+            _ => format!("radius {}", num(r)),
+        };
+        anyhow::bail!(
+            "invalid {given}: the sphere must stay inside the box, within {} {unit} of the \
+             observer (its distance to the nearest wall)",
+            num(inscribed)
+        );
+    }
+    if (a.kind == Kind::Slice || a.strips) && r_max > inscribed {
+        anyhow::bail!(
+            "invalid --r-max {}: must be at most {} {unit}, the observer's distance to the nearest \
+             wall",
+            num(r_max),
+            num(inscribed)
+        );
+    }
     let pool = super::common::pool(a.threads)?;
     let bar = progress_bar(progress, seeds.len() as u64, "cells");
     let cb = |n: usize| bar.set_position(n as u64);

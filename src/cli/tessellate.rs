@@ -23,13 +23,21 @@ pub struct TessellateArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores; RAYON_NUM_THREADS is respected).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
-    for p in [&a.cells, &a.faces].into_iter().flatten() {
-        voronet::output::check_writable(p)?;
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
+    for (flag, p) in [("--cells", &a.cells), ("--faces", &a.faces)] {
+        if let Some(p) = p {
+            voronet::output::claim(flag, p)?;
+        }
     }
     let (domain, seeds) = a.seeds.load()?;
     let pool = super::common::pool(a.threads)?;

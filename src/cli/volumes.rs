@@ -31,11 +31,11 @@ pub struct VolumesArgs {
     #[arg(long, conflicts_with_all = ["points", "periodic"])]
     pub cells: Option<PathBuf>,
     /// Number of histogram classes over [0, max V/<V>].
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 40, value_parser = voronet::limits::parse_count)]
     pub nbin: usize,
     /// Walled box: keep interior cells (no wall face) whose seed is in the central cube of side
     /// side / amplify.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplify: f64,
     /// Walled box: use every cell, wall-clipped ones included (biased; for comparison).
     #[arg(long, conflicts_with = "periodic")]
@@ -54,27 +54,34 @@ pub struct VolumesArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
 }
 
-/// `--lattice PIXELS` checked (2 ..= 65536) before any heavy work.
+/// `--lattice PIXELS` checked (2 up to the memory limit of the streamed z-planes) before any
+/// heavy work.
 fn check_lattice_pixels(p: i64) -> anyhow::Result<usize> {
-    if !(2..=65_536).contains(&p) {
-        anyhow::bail!(
-            "invalid --lattice {p}: the lattice needs 2 to 65536 points per axis (spacing = side/(pixels-1))"
-        );
-    }
-    Ok(p as usize)
+    Ok(voronet::limits::lattice_pixels(
+        "--lattice",
+        p,
+        2,
+        voronet::limits::BYTES_PER_PLANE_POINT,
+        "a z-plane of the streamed lattice",
+    )?)
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
     if let Some(p) = &a.histogram {
-        voronet::output::check_writable(p)?;
+        voronet::output::claim("--histogram", p)?;
     }
-    if a.nbin < 2 {
-        anyhow::bail!("invalid --nbin {}: at least 2 classes are needed", a.nbin);
-    }
+    voronet::limits::bins("--nbin", a.nbin, 2, None)?;
+    voronet::limits::amplify(a.amplify)?;
     let pixels = a.lattice.map(check_lattice_pixels).transpose()?;
     if pixels.is_none() && a.lattice_cells != LatticeCellsArg::Seen {
         anyhow::bail!("invalid --lattice-cells without --lattice PIXELS");
@@ -82,7 +89,7 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
     let mut lattice_info = serde_json::Value::Null;
     let (volumes, source, selection) = match &a.cells {
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| voronet::Error::io(path, e))?;
+            let text = voronet::input::read_text(path)?;
             let v = parse_cell_volumes(&text, path)?;
             (
                 v,
@@ -254,23 +261,46 @@ pub fn run(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
 #[derive(Debug, clap::Args)]
 pub struct VoidsArgs {
     /// Size ratio R of the void to the mean cell (read both as a volume and as a diameter ratio).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub ratio: f64,
     /// Kiang d (c_k = 2d); the paper uses 2.75.
-    #[arg(long, default_value_t = 2.75)]
+    #[arg(long, default_value_t = 2.75, allow_hyphen_values = true)]
     pub kiang_d: f64,
     /// Survey volume, for the expected number of such voids (same units as --mean-volume).
-    #[arg(long, requires = "mean_volume")]
+    #[arg(long, requires = "mean_volume", allow_hyphen_values = true)]
     pub survey_volume: Option<f64>,
     /// Mean cell volume (same units as --survey-volume).
-    #[arg(long, requires = "survey_volume")]
+    #[arg(long, requires = "survey_volume", allow_hyphen_values = true)]
     pub mean_volume: Option<f64>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Runs the command in one output transaction: its outputs are committed together at the
+/// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_voids(a: VoidsArgs) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_voids_body(a))
+}
+
+fn run_voids_body(a: VoidsArgs) -> anyhow::Result<()> {
+    {
+        use voronet::limits as l;
+        // R^3 must stay finite (the diameter reading), d such that Gamma(2d) is finite.
+        l::within("--ratio", a.ratio, 1e-100, 1e100)?;
+        if !(a.kiang_d.is_finite() && a.kiang_d > 0.0 && a.kiang_d <= 80.0) {
+            anyhow::bail!(
+                "invalid --kiang-d {}: must be in (0, 80] (c_k = 2d; Gamma(2d) overflows beyond)",
+                l::num(a.kiang_d)
+            );
+        }
+        if let Some(v) = a.survey_volume {
+            l::positive("--survey-volume", v)?;
+        }
+        if let Some(v) = a.mean_volume {
+            l::positive("--mean-volume", v)?;
+        }
+    }
     let p = ratio_probabilities(a.ratio, a.kiang_d)?;
     let (v, d) = (p.as_volume, p.as_diameter);
     let mut out = serde_json::json!({

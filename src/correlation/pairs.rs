@@ -59,11 +59,16 @@ impl Bins {
             }
         }
         let edges2: Vec<f64> = edges.iter().map(|e| e * e).collect();
-        if edges2.windows(2).any(|w| w[1] <= w[0]) {
+        if let Some(k) = edges2.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::param(
                 "bins",
-                format!("{edges:?}"),
-                "edges too close: squares not increasing",
+                format!(
+                    "edges {k} and {} = {:e}, {:e}",
+                    k + 1,
+                    edges[k],
+                    edges[k + 1]
+                ),
+                "edges too close: their squares are not increasing",
             ));
         }
         let nb = edges.len() - 1;
@@ -215,6 +220,7 @@ fn check_range(rmin: f64, rmax: f64, n: usize, log: bool) -> Result<()> {
     if n == 0 {
         return Err(Error::param("nbins", n, "must be at least 1"));
     }
+    crate::limits::classes("nbins", n)?;
     if !(rmin.is_finite() && (rmin > 0.0 || (!log && rmin == 0.0))) {
         return Err(Error::param(
             "rmin",

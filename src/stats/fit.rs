@@ -94,6 +94,7 @@ impl Histogram {
         if nbin < 2 {
             return Err(Error::param("nbin", nbin, "at least 2 classes are needed"));
         }
+        crate::limits::classes("nbin", nbin)?;
         if x.is_empty() {
             return Err(Error::Input("no volumes to histogram".into()));
         }
@@ -250,7 +251,7 @@ pub fn fit_kiang_chi2(h: &Histogram) -> Result<KiangFit> {
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))
-        .ok_or_else(|| Error::Input("empty shape grid".into()))?;
+        .ok_or_else(|| Error::Internal("empty shape grid".into()))?;
     if !vals[imin].is_finite() {
         return Err(Error::Input(
             "chi^2 is infinite for every Kiang shape: the histogram has observed cells where every law predicts none".into(),
