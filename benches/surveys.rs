@@ -47,7 +47,12 @@ fn bench(c: &mut Criterion) {
     let m: usize = counts.iter().sum();
     g.throughput(Throughput::Elements(m as u64));
     g.bench_function(BenchmarkId::new("sampler-points", m), |b| {
-        b.iter(|| table.sample(&t, &counts, &|_, _| 1.0, None, 3).unwrap().len())
+        b.iter(|| {
+            table
+                .sample(&t, &counts, &|_, _| 1.0, None, 3)
+                .unwrap()
+                .len()
+        })
     });
     g.finish();
 }

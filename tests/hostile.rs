@@ -1263,6 +1263,7 @@ mod random_flags {
         let zcat = fixture("catalog/zcat_sample.dat");
         let sky = fixture("catalog/sky_sample.csv");
         let phot = fixture("photometry_sample.csv");
+        let twomrs = fixture("catalog/2mrs_sample.txt");
         let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
         vec![
             (
@@ -1408,6 +1409,38 @@ mod random_flags {
                 s(&["photometry", "test", "--catalog", &phot, "--out", "ptest"]),
                 vec!["--h0", "--msun", "--alpha", "--mstar"],
             ),
+            (
+                s(&[
+                    "simulate",
+                    "2dfgrs",
+                    "--seeds",
+                    "1500",
+                    "--galaxies",
+                    "300",
+                    "--json",
+                    "--out",
+                    "sim2df",
+                ]),
+                vec![
+                    "--z-min",
+                    "--z-max",
+                    "--alpha",
+                    "--strip-width",
+                    "--mag-min",
+                    "--band-max",
+                    "--sigma",
+                    "--shells",
+                    "--galaxies",
+                    "--side",
+                ],
+            ),
+            (
+                s(&[
+                    "simulate", "allsky", "--seeds", "1500", "--format", "2mrs-ned", "--like",
+                    &twomrs, "--json", "--out", "simall",
+                ]),
+                vec!["--z-max", "--shells", "--strip", "--p-radio", "--amplify"],
+            ),
         ]
     }
 
@@ -1444,7 +1477,7 @@ mod random_flags {
 
         #[test]
         fn no_panic_no_nan_bounded_memory(
-            t in 0usize..24,
+            t in 0usize..26,
             picks in proptest::collection::vec((0usize..8, 0usize..VALUES.len()), 1..3),
         ) {
             let d = tmp("prop");

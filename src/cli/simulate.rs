@@ -24,6 +24,33 @@ pub enum Kind {
     Allsky(super::simulate_allsky::AllskyArgs),
 }
 
+/// Memory of one cell of the network with its faces (docs/engine.md: about 1.7 KB stored,
+/// with the merge's working copy).
+const BYTES_PER_CELL: u64 = 4096;
+/// Memory per simulated galaxy: the face point, the galaxy, its catalog record and the
+/// writers' buffers.
+pub const BYTES_PER_GALAXY: u64 = 1024;
+
+/// Checks the number of galaxies and of shells of a simulation against the memory budget.
+pub fn check_sizes(galaxies: usize, shells: usize) -> anyhow::Result<()> {
+    voronet::limits::size_mem(
+        "--galaxies",
+        galaxies,
+        1,
+        BYTES_PER_GALAXY,
+        "galaxy",
+        Some(voronet::surveys::twodf::MAX_GALAXIES),
+    )?;
+    voronet::limits::size_in(
+        "--shells",
+        shells,
+        1,
+        voronet::sampling::MAX_SHELLS,
+        "the law is followed per shell; finer shells than 10^5 resolve nothing",
+    )?;
+    Ok(())
+}
+
 /// The network of a simulation: the paper's preset unless overridden.
 #[derive(Debug, Clone, clap::Args)]
 pub struct NetworkArgs {
@@ -46,6 +73,17 @@ pub struct NetworkArgs {
 
 impl NetworkArgs {
     pub fn preset(&self) -> anyhow::Result<NetworkPreset> {
+        use voronet::limits;
+        limits::size_mem(
+            "--seeds",
+            self.seeds,
+            1,
+            BYTES_PER_CELL,
+            "cell with its faces",
+            None,
+        )?;
+        limits::side("--side", self.side)?;
+        limits::amplify(self.amplify)?;
         let p = NetworkPreset {
             seeds: self.seeds,
             side: self.side,
@@ -142,6 +180,7 @@ fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
     use voronet::sampling::Thickness;
     use voronet::surveys::twodf::{TwoDfParams, simulate};
     let t_start = std::time::Instant::now();
+    check_sizes(a.galaxies, a.shells)?;
     let mut p = TwoDfParams::paper(a.network.seed)?;
     p.galaxies = a.galaxies;
     p.catalog_mags = (a.mag_min, a.mag_max);

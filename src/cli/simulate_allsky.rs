@@ -41,6 +41,10 @@ pub struct AllskyArgs {
 pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
     use voronet::surveys::allsky::{AllskyParams, simulate};
     let t_start = std::time::Instant::now();
+    super::simulate::check_sizes(1, a.shells)?;
+    if !(a.p_radio.is_finite() && (0.0..=1.0).contains(&a.p_radio)) {
+        anyhow::bail!("invalid --p-radio {}: a probability in [0, 1]", a.p_radio);
+    }
     let format: Format = a.format.parse()?;
     let opts = ReadOptions {
         skip_bad: a.skip_bad,

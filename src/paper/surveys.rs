@@ -515,15 +515,27 @@ fn twodf_xi_part(
         sets.push((name, m.bins));
     }
     let xi_s = ts.elapsed().as_secs_f64();
-    let refs: Vec<(&str, &[crate::correlation::estimators::XiBin])> =
-        sets.iter().map(|(n, b)| (*n, b.as_slice())).collect();
-    let fig = super::correlation::xi_plot(
+    // Linear xi (it changes sign with N(z) randoms) against log s.
+    let mut fig = plots::XyPlot::new(
         "correlation_due: Landy-Szalay xi(s) of the simulated 2dFGRS slices, 40-200 Mpc/h",
-        "Mpc/h",
-        &refs,
-        None,
-        &[],
+        "s [Mpc/h]",
+        "xi_LS(s)",
     );
+    fig.log_x = true;
+    for (k, (name, b)) in sets.iter().enumerate() {
+        fig.series.push(plots::Series {
+            label: name.to_string(),
+            points: b.iter().map(|x| (x.r, x.xi, x.xi_err_poisson)).collect(),
+            style: plots::Style::ErrorBars,
+            color: PALETTE[k],
+        });
+    }
+    fig.series.push(plots::Series::new(
+        "xi = 0",
+        [(40.0, 0.0), (200.0, 0.0)],
+        plots::Style::Dashed,
+        PALETTE[5],
+    ));
     for f in plots::save(&fig, &ctx.path("correlation_due"), 900, 650)? {
         report.output(&file_name(&f));
     }
