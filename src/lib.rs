@@ -3,8 +3,10 @@
 //!
 //! Layers (each depends only on those above it): `geometry` (exact predicates), `cell` (the
 //! convex cell clipped by half-spaces), `tessellate` (neighbour search and the tessellation with
-//! shared faces), then the sections, lattice, photometry, statistics, sampling, correlation,
-//! catalogs and plots. Only `output`, `paper`, catalogs and plots touch files.
+//! shared faces), then the `sections`, `lattice`, `sampling` (points on the faces), `photometry`,
+//! `stats`, `correlation`, `catalog`, `surveys` (the paper's simulated catalogs: sampling under
+//! the photometric laws, as catalogs), `plots`, `paper`. Only `output`, `paper`, catalogs and
+//! plots touch files.
 
 pub mod catalog;
 pub mod cell;
