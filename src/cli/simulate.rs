@@ -176,6 +176,23 @@ pub fn run(a: SimulateArgs, progress: bool) -> anyhow::Result<()> {
     }
 }
 
+/// Ends a simulation: the run manifest (parameters and outputs) beside the files, then every
+/// staged file moved into the output directory at once.
+pub fn finish(
+    staged: super::common::StagedDir,
+    command: &str,
+    summary: &mut serde_json::Value,
+    outputs: &[String],
+    t_start: std::time::Instant,
+) -> anyhow::Result<()> {
+    summary["total_s"] = t_start.elapsed().as_secs_f64().into();
+    let mut manifest = voronet::output::Manifest::new(command, summary.clone());
+    manifest.outputs = outputs.to_vec();
+    manifest.elapsed_s = t_start.elapsed().as_secs_f64();
+    manifest.write(&staged.path().join("manifest.json"))?;
+    staged.commit()
+}
+
 fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
     use voronet::sampling::Thickness;
     use voronet::surveys::twodf::{TwoDfParams, simulate};
@@ -220,12 +237,7 @@ fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
         )?);
         summary["lattice"] = serde_json::to_value(&lat.summary)?;
     }
-    summary["total_s"] = t_start.elapsed().as_secs_f64().into();
-    let mut manifest = voronet::output::Manifest::new("simulate 2dfgrs", summary.clone());
-    manifest.outputs = outputs.clone();
-    manifest.elapsed_s = t_start.elapsed().as_secs_f64();
-    manifest.write(&dir.join("manifest.json"))?;
-    staged.commit()?;
+    finish(staged, "simulate 2dfgrs", &mut summary, &outputs, t_start)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {

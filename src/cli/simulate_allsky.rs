@@ -98,12 +98,7 @@ pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
     let mut summary = voronet::paper::surveys::allsky_json(&r);
     summary["network_s"] = net_s.into();
     summary["like"] = a.like.display().to_string().into();
-    summary["total_s"] = t_start.elapsed().as_secs_f64().into();
-    let mut manifest = voronet::output::Manifest::new("simulate allsky", summary.clone());
-    manifest.outputs = outputs.clone();
-    manifest.elapsed_s = t_start.elapsed().as_secs_f64();
-    manifest.write(&dir.join("manifest.json"))?;
-    staged.commit()?;
+    super::simulate::finish(staged, "simulate allsky", &mut summary, &outputs, t_start)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {

@@ -467,20 +467,7 @@ fn triangle_disk_area(a: [f64; 2], b: [f64; 2], r2: f64) -> f64 {
 
 /// Clips a convex polygon by h . (x - o) <= k.
 fn clip(poly: &[V3], o: V3, h: V3, k: f64) -> Vec<V3> {
-    let n = poly.len();
-    let mut out = Vec::with_capacity(n + 2);
-    for i in 0..n {
-        let (p, q) = (poly[i], poly[(i + 1) % n]);
-        let (fp, fq) = (k - dot(h, sub(p, o)), k - dot(h, sub(q, o)));
-        if fp >= 0.0 {
-            out.push(p);
-        }
-        if (fp >= 0.0) != (fq >= 0.0) {
-            let t = fp / (fp - fq);
-            out.push(add(p, scale(sub(q, p), t)));
-        }
-    }
-    if out.len() < 3 { Vec::new() } else { out }
+    crate::sections::clip_polygon(poly, |x| k - dot(h, sub(x, o)))
 }
 
 /// A polygon ready for uniform sampling: fan triangles from vertex 0, cumulative areas.

@@ -44,6 +44,25 @@ pub(crate) fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// Clips a convex polygon to the side f(x) >= 0 of an affine function f (Sutherland-Hodgman):
+/// the one polygon clip of the sections and the sampler. Empty when fewer than 3 vertices stay.
+pub(crate) fn clip_polygon(poly: &[V3], f: impl Fn(V3) -> f64) -> Vec<V3> {
+    let n = poly.len();
+    let mut out = Vec::with_capacity(n + 2);
+    for k in 0..n {
+        let (p, q) = (poly[k], poly[(k + 1) % n]);
+        let (fp, fq) = (f(p), f(q));
+        if fp >= 0.0 {
+            out.push(p);
+        }
+        if (fp >= 0.0) != (fq >= 0.0) {
+            let t = fp / (fp - fq);
+            out.push(add(p, scale(sub(q, p), t)));
+        }
+    }
+    if out.len() < 3 { Vec::new() } else { out }
+}
+
 /// An orthonormal pair (e1, e2) spanning the plane of unit normal `n`, with e1 x e2 = n.
 pub(crate) fn plane_basis(n: V3) -> (V3, V3) {
     let helper = if n[0].abs() < 0.6 {

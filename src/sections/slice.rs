@@ -240,20 +240,7 @@ pub struct FaceInSlice {
 
 /// Clips a convex polygon by the half-space h . x >= 0 (Sutherland-Hodgman).
 fn clip_halfspace(poly: &[V3], h: V3) -> Vec<V3> {
-    let n = poly.len();
-    let mut out = Vec::with_capacity(n + 1);
-    for k in 0..n {
-        let (p, q) = (poly[k], poly[(k + 1) % n]);
-        let (fp, fq) = (dot(h, p), dot(h, q));
-        if fp >= 0.0 {
-            out.push(p);
-        }
-        if (fp >= 0.0) != (fq >= 0.0) {
-            let t = fp / (fp - fq);
-            out.push(add(p, scale(sub(q, p), t)));
-        }
-    }
-    if out.len() < 3 { Vec::new() } else { out }
+    super::clip_polygon(poly, |x| dot(h, x))
 }
 
 /// The constraints of one region in one face's plane (observer at the origin).
