@@ -520,9 +520,10 @@ impl AreaTable {
     /// let t = Tessellation::new(&d, &seeds, &Options::default()).unwrap();
     /// let sky = Region::Sky { shell: Shell { observer: [0.5; 3], r_min: 0.0, r_max: 0.4 }, mask: None };
     /// let table = AreaTable::new(&t, sky, &[0.0, 0.2, 0.4]).unwrap();
-    /// // Face area per unit volume is about 5.82 n^(1/3) for Poisson-Voronoi (n = 200).
-    /// let sv = table.shell_area.iter().sum::<f64>() / (4.0 / 3.0 * std::f64::consts::PI * 0.4f64.powi(3));
-    /// assert!((sv / (5.821 * 200f64.cbrt()) - 1.0).abs() < 0.15);
+    /// // Face area per unit volume (each face once) is S_V = 2.9105 n^(1/3) for Poisson-Voronoi
+    /// // (n = 200 seeds per unit volume); one realisation in a ball of 0.27: within 15%.
+    /// let sv = table.total_area() / (4.0 / 3.0 * std::f64::consts::PI * 0.4f64.powi(3));
+    /// assert!((sv / (2.9105 * 200f64.cbrt()) - 1.0).abs() < 0.15, "{sv}");
     /// ```
     pub fn new(t: &Tessellation, region: Region, edges: &[f64]) -> Result<AreaTable> {
         region.validate()?;
@@ -712,15 +713,16 @@ impl AreaTable {
         }
         let (a, b) = (self.edges[k], self.edges[k + 1]);
         let obs = self.region.observer().unwrap_or([0.0; 3]);
-        // Fans are built lazily per piece and cached (a piece is usually hit several times).
-        let mut fans: Vec<Option<Option<Fan>>> = (0..pieces.len()).map(|_| None).collect();
+        // Fans are built lazily per piece and cached (a piece is usually hit several times);
+        // the cache holds only the pieces hit, so its memory is bounded by the points drawn.
+        let mut fans: std::collections::HashMap<usize, Option<Fan>> = Default::default();
         let cap = TRIES_BASE + TRIES_PER_POINT * n as u64;
         let mut tries = 0u64;
         while out.len() < n {
             let u = rng.random::<f64>() * acc;
             let j = cum.partition_point(|&c| c <= u).min(pieces.len() - 1);
             let piece = pieces[j];
-            let fan = fans[j].get_or_insert_with(|| {
+            let fan = fans.entry(j).or_insert_with(|| {
                 let fi = FaceImage {
                     face: piece.face,
                     image: piece.image,
