@@ -15,7 +15,7 @@
 //! shells without faces (near the observer, where a thin slice meets no face) is reported.
 
 // pub mod allsky;
-// pub mod mock;
+pub mod mock;
 pub mod twodf;
 
 use crate::catalog::{self, Axes, Catalog, Galaxy};
@@ -237,7 +237,8 @@ pub fn to_catalog(
                 b,
                 z: Some(g.z),
                 mag,
-                flux: mag.map(|m| 10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)),
+                flux: mag
+                    .map(|m| 10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)),
                 pos,
                 weight: 1.0,
                 tag: g.face as i64,
