@@ -9,6 +9,7 @@ mod lattice;
 mod paper;
 mod photometry;
 mod section;
+mod simulate_survey;
 mod tessellate;
 mod volumes;
 
@@ -48,6 +49,9 @@ pub enum Command {
     Correlate(correlate::CorrelateArgs),
     /// Raw counts of unordered pairs in separation bins (DD, and DR, RR with --randoms).
     Paircount(correlate::PaircountArgs),
+    /// A mock of a real redshift survey on the faces of the network (to be wired as
+    /// `simulate survey`).
+    SimulateSurvey(simulate_survey::SurveyArgs),
 }
 
 /// Parses the arguments and runs the chosen command.
@@ -66,5 +70,6 @@ pub fn main() -> anyhow::Result<()> {
         Command::Section(a) => section::run(a, progress),
         Command::Correlate(a) => correlate::run_correlate(a),
         Command::Paircount(a) => correlate::run_paircount(a),
+        Command::SimulateSurvey(a) => simulate_survey::run(a, progress),
     }
 }
