@@ -237,8 +237,7 @@ pub fn to_catalog(
                 b,
                 z: Some(g.z),
                 mag,
-                flux: mag
-                    .map(|m| 10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)),
+                flux: mag.map(|m| 10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)),
                 pos,
                 weight: 1.0,
                 tag: g.face as i64,
