@@ -49,6 +49,9 @@ pub struct SurveyArgs {
     /// Randoms a mask pixel must hold to be in the footprint.
     #[arg(long, default_value_t = 1)]
     pub mask_min_randoms: usize,
+    /// Keep the mask's edge pixels whole (default: thinned by the randoms' completeness).
+    #[arg(long)]
+    pub no_edge_completeness: bool,
     /// Run the xi comparison of the data with mocks (this one and --models).
     #[arg(long)]
     pub compare: bool,
@@ -138,6 +141,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
         shell_dz: a.shell_dz,
         mask_rows: a.mask_rows,
         mask_min_randoms: a.mask_min_randoms,
+        edge_completeness: !a.no_edge_completeness,
         ..MockParams::new(a.seed)
     };
     let bar = super::common::progress_bar(progress, 0, "");
@@ -166,7 +170,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
             weights: Some(&d.w),
         };
         let c = pool.install(|| {
-            mock::compare(&dp, &dirs, &all, &params, &cfg, &[&m], |s| {
+            mock::compare(&dp, &dirs, &all, &params, &cfg, &[&m], true, |s| {
                 if progress {
                     eprintln!("{s}");
                 }
@@ -181,7 +185,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
         "footprint": a.footprint.display().to_string(), "footprint_format": ff.name(),
         "seed": a.seed, "cell_diameter_mpc_h": a.cell_diameter, "sigma_mpc_h": a.sigma,
         "shell_dz": a.shell_dz, "mask_rows": a.mask_rows, "mask_cols": params.mask_cols(),
-        "mask_min_randoms": a.mask_min_randoms, "margin_cells": params.margin_cells,
+        "mask_min_randoms": a.mask_min_randoms, "edge_completeness": params.edge_completeness, "margin_cells": params.margin_cells,
         "pilot_tries": params.pilot_tries, "distances": "D = c z / (100 km/s/Mpc), Mpc/h",
         "compare": a.compare, "models": if a.compare { Some(&a.models) } else { None },
         "jackknife": a.jackknife,

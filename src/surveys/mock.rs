@@ -13,9 +13,11 @@
 //!    a pixel in when it holds at least `mask_min_randoms` randoms. The default 114 x 358 grid
 //!    has pixels of 1.011 deg^2: for the SDSS zcat randoms (about 13 per deg^2 inside the
 //!    footprint) an interior pixel is empty with probability e^-13.5 = 1.4e-6, so the mask has
-//!    no holes that the randoms do not have, while its edge is 1 deg coarse (see
-//!    [`MockResult::mask_edge_fraction`]). Box axes are equatorial: longitude = RA, latitude =
-//!    Dec.
+//!    no holes that the randoms do not have, while its edge is 1 deg coarse. Edge pixels (fewer
+//!    than half the median randoms of the mask's pixels; [`MockResult::mask_edge_fraction`])
+//!    are thinned by their completeness count / median ([`pixel_completeness`]), so that the
+//!    mock's sky density follows the randoms' at the edge too. Box axes are equatorial:
+//!    longitude = RA, latitude = Dec.
 //! 3. **N(z) and total.** The data's redshift range [z_lo, z_hi] is cut into shells of width
 //!    about `shell_dz` (default 0.001, the correlation analysis's bins of the randoms' N(z));
 //!    the data's counts per shell ([`histogram_mass`]) are the law, and the mock's counts per
@@ -31,8 +33,8 @@
 //! 5. **Inside a shell** the points are uniform on the face area in the mask, thinned by the
 //!    weight (r_lo / r)^2 (r_lo the shell's inner distance): the expected density per unit
 //!    distance is then flat inside the shell, as for the randoms, whose redshifts are uniform
-//!    inside each bin of the data's N(z) (`Radial::Nz`). (Shells starting at r = 0 are not
-//!    thinned.)
+//!    inside each bin of the data's N(z) (`Radial::Nz`) (shells starting at r = 0 are not
+//!    thinned), and by the pixel's completeness.
 //! 6. **Thick faces** (optional sigma): each galaxy is moved along its face's normal by a
 //!    Gaussian offset (the paper's p(x)); a galaxy moved out of the survey's selection (out of
 //!    the mask or of [z_lo, z_hi]) is redrawn from its shell, so the mock keeps the footprint
@@ -95,14 +97,18 @@ pub struct MockParams {
     pub margin_cells: f64,
     /// Pilot points per shell for the empty-footprint test.
     pub pilot_tries: usize,
+    /// Thin the mask's edge pixels by their completeness ([`pixel_completeness`]), so that
+    /// the mock's sky density follows the randoms' at the footprint's edge.
+    pub edge_completeness: bool,
     /// Units of the network: r = per_z z (Mpc/h by default).
     pub scale: DistanceScale,
 }
 
 impl MockParams {
     /// The defaults: D = 27 Mpc/h (the paper's 2700 km/s), thin faces, shells of dz = 0.001,
-    /// a 114 x 358 mask (1.011 deg^2 pixels) with one random per pixel, a margin of 3 cell
-    /// diameters, 4096 pilot points per shell, Mpc/h units.
+    /// a 114 x 358 mask (1.011 deg^2 pixels) with one random per pixel, edge pixels thinned by
+    /// their completeness, a margin of 3 cell diameters, 4096 pilot points per shell, Mpc/h
+    /// units.
     pub fn new(seed: u64) -> MockParams {
         MockParams {
             cell_diameter: PAPER_CELL_DIAMETER,
@@ -113,6 +119,7 @@ impl MockParams {
             mask_min_randoms: 1,
             margin_cells: 3.0,
             pilot_tries: 4096,
+            edge_completeness: true,
             scale: DistanceScale::MPC_H,
         }
     }
@@ -391,13 +398,19 @@ pub fn simulate_on(
         },
         ..table
     };
+    let comp = pixel_completeness(&mask, footprint);
     let weight = |p: [f64; 3], k: usize| -> f64 {
+        let c = if params.edge_completeness {
+            comp.completeness[mask.pixel(p)]
+        } else {
+            1.0
+        };
         let a = edges[k];
         if a <= 0.0 {
-            return 1.0;
+            return c;
         }
         let r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-        (a * a / r2).min(1.0)
+        c * (a * a / r2).min(1.0)
     };
     // Redraw rounds: galaxies moved out of the selection by the thickness are redrawn from
     // their shell with the round's own streams.
@@ -446,25 +459,8 @@ pub fn simulate_on(
     let mz: Vec<f64> = galaxies.iter().map(|g| g.z).collect();
     let z_stats = ZStats::of(&mz, z_hi).ok_or_else(|| Error::Input("no galaxies".into()))?;
     let like = ZStats::of(&zs, z_hi).ok_or_else(|| Error::Input("no redshifts".into()))?;
-    // Edge pixels of the mask: fewer than half the median randoms of the mask's pixels.
-    let mut pix = vec![0usize; mask.pixels.len()];
-    for &(lo, la) in footprint {
-        if lo.is_finite() && la.is_finite() {
-            pix[mask.pixel_lon_lat(lo, la)] += 1;
-        }
-    }
-    let mut inside: Vec<usize> = (0..pix.len())
-        .filter(|&i| mask.pixels[i])
-        .map(|i| pix[i])
-        .collect();
-    inside.sort_unstable();
-    let median = inside[inside.len() / 2] as f64;
-    let mask_edge_fraction = inside
-        .iter()
-        .filter(|&&c| (c as f64) < 0.5 * median)
-        .count() as f64
-        / inside.len() as f64;
-    let footprint_inside = inside.iter().sum();
+    let mask_edge_fraction = comp.edge_fraction;
+    let footprint_inside = comp.inside;
     let face_area = table.total_area();
     let pieces = table.pieces.len();
     Ok(MockResult {
@@ -501,6 +497,58 @@ pub fn simulate_on(
         area_s,
         sample_s,
     })
+}
+
+/// The randoms' coverage of the mask's pixels.
+#[derive(Debug, Clone)]
+pub struct Completeness {
+    /// Per pixel: 0 outside the mask; inside, 1, or count / median for an edge pixel.
+    pub completeness: Vec<f64>,
+    /// Median randoms of the mask's pixels.
+    pub median: f64,
+    /// Fraction of the mask's pixels that are edge pixels.
+    pub edge_fraction: f64,
+    /// Directions inside the mask.
+    pub inside: usize,
+}
+
+/// The completeness of the mask's pixels from the randoms: an edge pixel (fewer than half the
+/// median count of the mask's pixels: the footprint covers part of it) has completeness
+/// count / median, the others 1. Interior pixels are left at 1, since their counts differ from
+/// the median by Poisson noise alone (about 27 % for 13 randoms), which thinning would imprint
+/// on the mock as spurious angular structure.
+pub fn pixel_completeness(mask: &SkyMask, footprint: &[(f64, f64)]) -> Completeness {
+    let mut pix = vec![0usize; mask.pixels.len()];
+    for &(lo, la) in footprint {
+        if lo.is_finite() && la.is_finite() {
+            pix[mask.pixel_lon_lat(lo, la)] += 1;
+        }
+    }
+    let mut inside: Vec<usize> = (0..pix.len())
+        .filter(|&i| mask.pixels[i])
+        .map(|i| pix[i])
+        .collect();
+    inside.sort_unstable();
+    let median = inside.get(inside.len() / 2).copied().unwrap_or(0).max(1) as f64;
+    let mut edge = 0usize;
+    let completeness = (0..pix.len())
+        .map(|i| {
+            if !mask.pixels[i] {
+                0.0
+            } else if (pix[i] as f64) < 0.5 * median {
+                edge += 1;
+                pix[i] as f64 / median
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    Completeness {
+        completeness,
+        median,
+        edge_fraction: edge as f64 / inside.len().max(1) as f64,
+        inside: inside.iter().sum(),
+    }
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -661,9 +709,11 @@ pub struct XiRow {
     /// Seconds: mock simulation (network included) and pair counts.
     pub simulate_s: f64,
     pub count_s: f64,
-    /// The mock's numbers (None for the data).
+    /// The mock's numbers (None for the data and the null sample).
     pub mock: Option<MockStats>,
     pub law_mass_dropped: Option<f64>,
+    /// The mock's seconds: tessellation, area table, sampling (pilot included).
+    pub stages_s: Option<[f64; 3]>,
 }
 
 /// The comparison: the data first, then one row per mock.
@@ -694,6 +744,7 @@ pub fn compare(
     base: &MockParams,
     cfg: &XiConfig,
     prebuilt: &[&MockResult],
+    with_null: bool,
     mut progress: impl FnMut(&str),
 ) -> Result<Comparison> {
     let zs = valid_redshifts(data.z)?;
@@ -719,6 +770,7 @@ pub fn compare(
         count_s: m.elapsed_s,
         mock: None,
         law_mass_dropped: None,
+        stages_s: None,
         bins: m.bins,
     }];
     for (k, &(d, s)) in models.iter().enumerate() {
@@ -764,6 +816,41 @@ pub fn compare(
             count_s: mm.elapsed_s,
             mock: Some(mock.stats),
             law_mass_dropped: Some(mock.law_mass_dropped),
+            stages_s: Some([mock.tessellate_s, mock.area_s, mock.sample_s]),
+            bins: mm.bins,
+        });
+    }
+    if with_null {
+        // The null sample: as many points uniform in the mask (no network), redshifts from the
+        // data's N(z). Its xi against the randoms measures what the mask's 1-degree edge and the
+        // in-shell radial law contribute on their own.
+        progress("xi of the null sample");
+        let mask = footprint_mask(footprint, base)?;
+        let comp = pixel_completeness(&mask, footprint);
+        let (pos, ra) = uniform_in_mask(
+            &mask,
+            base.edge_completeness
+                .then_some(comp.completeness.as_slice()),
+            zs.len(),
+            &law,
+            base.scale.per_z,
+            base.seed ^ 0x6e75_6c6c,
+        )?;
+        let mm = xi_of(&pos, &ra, None, &randoms, cfg)?;
+        let fit = fit_power_law(&mm.bins, cfg.fit_min, cfg.fit_max).ok();
+        let c = chi2(&mm.bins, &rows[0].bins, cfg.chi2_min, cfg.chi2_max)?;
+        rows.push(XiRow {
+            label: NULL_LABEL.into(),
+            cell_diameter: None,
+            sigma: None,
+            galaxies: pos.len(),
+            fit,
+            chi2: Some(c),
+            simulate_s: 0.0,
+            count_s: mm.elapsed_s,
+            mock: None,
+            law_mass_dropped: None,
+            stages_s: None,
             bins: mm.bins,
         });
     }
@@ -772,6 +859,47 @@ pub fn compare(
         randoms: randoms.pos.len(),
         rows,
     })
+}
+
+/// Label of the null sample of [`compare`].
+pub const NULL_LABEL: &str = "null: uniform in the mask, no network";
+
+/// `n` points uniform in the mask's pixels (uniform on the sphere inside the mask; a pixel kept
+/// with probability `completeness[pixel]` when given), with
+/// redshifts from `law`, at D = per_z z: positions and RA. Deterministic for a seed.
+pub fn uniform_in_mask(
+    mask: &SkyMask,
+    completeness: Option<&[f64]>,
+    n: usize,
+    law: &Radial,
+    per_z: f64,
+    seed: u64,
+) -> Result<(Vec<[f64; 3]>, Vec<f64>)> {
+    use rand::Rng;
+    let inside: Vec<usize> = (0..mask.pixels.len()).filter(|&i| mask.pixels[i]).collect();
+    if inside.is_empty() {
+        return Err(Error::Input(
+            "empty footprint: the mask has no pixel".into(),
+        ));
+    }
+    let zs = law.sample(n, seed)?;
+    let mut rng = super::stream(seed, 0x6d61_736b, 0);
+    let (rows, cols) = (mask.rows as f64, mask.cols as f64);
+    let mut pts = Vec::with_capacity(n);
+    for &z in &zs {
+        let p = loop {
+            let p = inside[rng.random_range(0..inside.len())];
+            if completeness.is_none_or(|c| c[p] >= 1.0 || rng.random::<f64>() < c[p]) {
+                break p;
+            }
+        };
+        let (row, col) = ((p / mask.cols) as f64, (p % mask.cols) as f64);
+        let s = -1.0 + 2.0 * (row + rng.random::<f64>()) / rows;
+        let ra = 360.0 * (col + rng.random::<f64>()) / cols;
+        pts.push((ra, s.clamp(-1.0, 1.0).asin().to_degrees(), z));
+    }
+    let ra = pts.iter().map(|p| p.0).collect();
+    Ok((crate::correlation::randoms::to_cartesian(&pts, per_z), ra))
 }
 
 /// "D = 27, thin" / "D = 27, sigma = 2" (Mpc/h).
@@ -850,45 +978,66 @@ pub fn comparison_plot(c: &Comparison, title: &str) -> XyPlot {
     let mut p = XyPlot::new(title, "s [Mpc/h]", "xi(s)");
     p.log_x = true;
     p.log_y = true;
-    let mut ys = Vec::new();
+    let mut ymax: f64 = 0.0;
     for (k, r) in c.rows.iter().enumerate() {
-        let color = PALETTE[k % PALETTE.len()];
-        let pts: Vec<(f64, f64, f64)> = r
-            .bins
-            .iter()
-            .filter(|b| b.xi > 0.0 && b.r > 0.0)
-            .map(|b| (b.r, b.xi, b.err().min(0.999 * b.xi)))
-            .collect();
-        ys.extend(pts.iter().map(|q| q.1));
+        let color = if r.label == NULL_LABEL {
+            plotters::style::RGBColor(150, 100, 40)
+        } else {
+            PALETTE[k % PALETTE.len()]
+        };
+        let fit = r
+            .fit
+            .map(|f| format!(": s0 = {:.2}, gamma = {:.2}", f.r0, f.gamma))
+            .unwrap_or_default();
         let chi = r
             .chi2
             .map(|x| format!(", chi2 = {:.0} / {}", x.chi2, x.bins))
             .unwrap_or_default();
+        let label = format!("{}{fit}{chi}", r.label);
+        ymax = r.bins.iter().map(|b| b.xi).fold(ymax, f64::max);
         if k == 0 {
             p.series.push(Series {
-                label: format!("{} (jackknife errors)", r.label),
-                points: pts,
+                label: format!("{label} (jackknife errors)"),
+                points: r
+                    .bins
+                    .iter()
+                    .filter(|b| b.xi > 0.0 && b.r > 0.0)
+                    .map(|b| (b.r, b.xi, b.err().min(0.999 * b.xi)))
+                    .collect(),
                 style: Style::ErrorBars,
                 color,
             });
         } else {
-            p.series.push(Series::new(
-                &format!("{}{chi}", r.label),
-                pts.iter().map(|q| (q.0, q.1)),
-                Style::Line,
-                color,
-            ));
-            p.series.push(Series::new(
-                "",
-                pts.iter().map(|q| (q.0, q.1)),
-                Style::Points,
-                color,
-            ));
+            // Runs of consecutive bins with xi > 0, each a line (a log axis has no xi <= 0).
+            let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for b in &r.bins {
+                if b.xi > 0.0 && b.r > 0.0 {
+                    runs.last_mut().expect("one run").push((b.r, b.xi));
+                } else if !runs.last().expect("one run").is_empty() {
+                    runs.push(Vec::new());
+                }
+            }
+            let mut first = true;
+            for run in runs.into_iter().filter(|r| !r.is_empty()) {
+                p.series.push(Series::new(
+                    if first { &label } else { "" },
+                    run.iter().copied(),
+                    if run.len() > 1 {
+                        Style::Line
+                    } else {
+                        Style::Points
+                    },
+                    color,
+                ));
+                p.series
+                    .push(Series::new("", run.iter().copied(), Style::Points, color));
+                first = false;
+            }
         }
         if let Some(f) = r.fit {
             let (a, b) = (c.cfg.fit_min, c.cfg.fit_max);
             p.series.push(Series::new(
-                &format!("  power law: s0 = {:.2}, gamma = {:.2}", f.r0, f.gamma),
+                "",
                 (0..=20).map(|i| {
                     let s = a * (b / a).powf(i as f64 / 20.0);
                     (s, f.at(s))
@@ -898,10 +1047,9 @@ pub fn comparison_plot(c: &Comparison, title: &str) -> XyPlot {
             ));
         }
     }
-    let ymax = ys.iter().cloned().fold(0.0, f64::max);
-    let ymin = ys.iter().cloned().fold(f64::INFINITY, f64::min);
+    // Room above the curves for the legend (upper right).
     if ymax > 0.0 {
-        p.y_range = Some(((0.5 * ymin).max(1e-4 * ymax), 3.0 * ymax));
+        p.y_range = Some((2e-3, 40.0 * ymax));
     }
     p.x_range = Some((0.8 * c.cfg.rmin, 1.25 * c.cfg.rmax));
     p
