@@ -8,6 +8,7 @@ mod catalog;
 pub mod correlation;
 mod engine;
 pub mod lattice;
+pub mod mock;
 pub mod photometry;
 mod sections;
 mod voids;
@@ -164,6 +165,10 @@ pub fn sections() -> Vec<Section> {
         Section {
             key: "correlation",
             run: correlation::run,
+        },
+        Section {
+            key: "mock",
+            run: mock::run,
         },
     ]
 }
