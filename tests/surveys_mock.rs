@@ -454,3 +454,42 @@ fn cli_bad_input_fails_without_files() {
         assert!(files.is_empty(), "case {k} left {files:?}");
     }
 }
+
+/// The paper's section on the real SDSS zcat at quick size (~10^4 galaxies, two mocks): about a
+/// minute, hence ignored by default; run with
+/// `cargo test --release --test surveys_mock -- --ignored --test-threads=1`. Then, with the data
+/// directory pointed at an empty folder, the section says which files it needs.
+#[test]
+#[ignore]
+fn paper_section_on_the_sdss_zcat_and_without_it() {
+    use voronet::paper::{PaperContext, Report};
+    let dir = tmpdir("paper");
+    let ctx = PaperContext::new(dir.clone(), 1, true, false);
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/sdss-main-zcat/zcat.dat")
+        .is_file()
+        || std::env::var_os("VORONET_DATA").is_some();
+    if data {
+        let mut r = Report::default();
+        voronet::paper::mock::run(&ctx, &mut r).unwrap();
+        let n = &r.numbers["mock_sdss"];
+        assert_eq!(n["rows"].as_array().unwrap().len(), 4, "data, two mocks, null");
+        assert!(dir.join("mock_sdss_xi.png").is_file() && dir.join("mock_sdss_xi.csv").is_file());
+        // The data's xi at the first bin (s = 1.12 Mpc/h) is far above 1 (about 14 in the full
+        // sample); the thin-face mock's is below the data's.
+        let d0 = n["rows"][0]["bins"][0]["xi"].as_f64().unwrap();
+        let m0 = n["rows"][1]["bins"][0]["xi"].as_f64().unwrap();
+        assert!(d0 > 3.0 && m0 < d0, "{d0} {m0}");
+    } else {
+        eprintln!("SDSS zcat absent: only the absent-data path is checked");
+    }
+    let empty = tmpdir("nodata");
+    // SAFETY: this ignored test runs alone (--test-threads=1), no other thread reads the
+    // environment meanwhile.
+    unsafe { std::env::set_var("VORONET_DATA", &empty) };
+    let mut r = Report::default();
+    voronet::paper::mock::run(&ctx, &mut r).unwrap();
+    assert!(r.markdown.contains("zcat.dat") && r.markdown.contains("sdss.org"));
+    assert_eq!(r.numbers["mock_sdss"]["skipped"], "data absent");
+    unsafe { std::env::remove_var("VORONET_DATA") };
+}

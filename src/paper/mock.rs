@@ -11,7 +11,8 @@ use crate::correlation::survey::SkyPoints;
 use crate::error::Result;
 use crate::plots;
 use crate::surveys::mock::{
-    self, Comparison, DataPoints, MockParams, XiConfig, comparison_plot, write_comparison_csv,
+    self, Comparison, DataPoints, MockParams, XiConfig, XiRow, comparison_plot,
+    write_comparison_csv,
 };
 
 /// The models of the full run: (cell diameter, sigma) in Mpc/h. D = 27 Mpc/h is the paper's
@@ -232,15 +233,20 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 /// What the numbers say, written from them: the best mock, and where the mocks miss the data.
 fn verdict(c: &Comparison) -> String {
     let data = &c.rows[0];
-    let best = c.rows[1..]
+    let mocks: Vec<&XiRow> = c.rows[1..]
         .iter()
+        .filter(|r| r.cell_diameter.is_some())
+        .collect();
+    let best = mocks
+        .iter()
+        .copied()
         .filter_map(|r| r.chi2.map(|x| (r, x)))
         .min_by(|a, b| a.1.chi2.total_cmp(&b.1.chi2));
     let Some((best, bx)) = best else {
         return "No mock could be compared.".into();
     };
     // The ratio of the mocks' xi to the data's in the chi^2 range.
-    let ratios: Vec<String> = c.rows[1..]
+    let ratios: Vec<String> = mocks
         .iter()
         .map(|r| {
             let q: Vec<f64> = r

@@ -837,14 +837,14 @@ pub fn compare(
             base.seed ^ 0x6e75_6c6c,
         )?;
         let mm = xi_of(&pos, &ra, None, &randoms, cfg)?;
-        let fit = fit_power_law(&mm.bins, cfg.fit_min, cfg.fit_max).ok();
         let c = chi2(&mm.bins, &rows[0].bins, cfg.chi2_min, cfg.chi2_max)?;
         rows.push(XiRow {
             label: NULL_LABEL.into(),
             cell_diameter: None,
             sigma: None,
             galaxies: pos.len(),
-            fit,
+            // Its xi is noise about 0: no power law to fit.
+            fit: None,
             chi2: Some(c),
             simulate_s: 0.0,
             count_s: mm.elapsed_s,
@@ -911,7 +911,7 @@ pub fn mock_label(d: f64, sigma: Option<f64>) -> String {
 }
 
 /// The comparison's table as CSV: one row per sample (fit and chi^2), then one row per sample
-/// and bin. `header` lines are written as `# ` comments first.
+/// and bin; labels are quoted (they hold commas). `header` lines are written as `# ` comments first.
 pub fn write_comparison_csv(c: &Comparison, path: &Path, header: &[String]) -> Result<()> {
     crate::output::write_atomic(path, |w| {
         for h in header {
@@ -938,7 +938,7 @@ pub fn write_comparison_csv(c: &Comparison, path: &Path, header: &[String]) -> R
         for r in &c.rows {
             writeln!(
                 w,
-                "summary,{},{},{},{},{},{},{},{},{},{},{},,,",
+                "summary,\"{}\",{},{},{},{},{},{},{},{},{},{},,,",
                 r.label,
                 o(r.cell_diameter),
                 o(r.sigma),
@@ -956,7 +956,7 @@ pub fn write_comparison_csv(c: &Comparison, path: &Path, header: &[String]) -> R
             for b in &r.bins {
                 writeln!(
                     w,
-                    "bin,{},{},{},{},,,,,,,,{},{},{}",
+                    "bin,\"{}\",{},{},{},,,,,,,,{},{},{}",
                     r.label,
                     o(r.cell_diameter),
                     o(r.sigma),
