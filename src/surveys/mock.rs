@@ -971,11 +971,18 @@ pub fn write_comparison_csv(c: &Comparison, path: &Path, header: &[String]) -> R
     })
 }
 
+/// Lower end of the figure's xi axis: bins below it (or negative) are not drawn.
+pub const Y_FLOOR: f64 = 2e-3;
+
 /// The figure: xi(s) of the data with jackknife error bars, each mock's xi (points joined by
 /// lines), and each sample's fitted power law (dashed, over its fit range); log-log, bins with
-/// xi > 0 only.
+/// xi >= [`Y_FLOOR`] only (the CSV has them all).
 pub fn comparison_plot(c: &Comparison, title: &str) -> XyPlot {
-    let mut p = XyPlot::new(title, "s [Mpc/h]", "xi(s)");
+    let mut p = XyPlot::new(
+        title,
+        "s [Mpc/h]",
+        "xi(s)  (bins with xi < 0.002 not drawn)",
+    );
     p.log_x = true;
     p.log_y = true;
     let mut ymax: f64 = 0.0;
@@ -1001,17 +1008,18 @@ pub fn comparison_plot(c: &Comparison, title: &str) -> XyPlot {
                 points: r
                     .bins
                     .iter()
-                    .filter(|b| b.xi > 0.0 && b.r > 0.0)
+                    .filter(|b| b.xi >= Y_FLOOR && b.r > 0.0)
                     .map(|b| (b.r, b.xi, b.err().min(0.999 * b.xi)))
                     .collect(),
                 style: Style::ErrorBars,
                 color,
             });
         } else {
-            // Runs of consecutive bins with xi > 0, each a line (a log axis has no xi <= 0).
+            // Runs of consecutive bins with xi above the axis' floor, each a line (a log axis
+            // has no xi <= 0); the null sample as points only.
             let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
             for b in &r.bins {
-                if b.xi > 0.0 && b.r > 0.0 {
+                if b.xi >= Y_FLOOR && b.r > 0.0 {
                     runs.last_mut().expect("one run").push((b.r, b.xi));
                 } else if !runs.last().expect("one run").is_empty() {
                     runs.push(Vec::new());
@@ -1022,7 +1030,7 @@ pub fn comparison_plot(c: &Comparison, title: &str) -> XyPlot {
                 p.series.push(Series::new(
                     if first { &label } else { "" },
                     run.iter().copied(),
-                    if run.len() > 1 {
+                    if run.len() > 1 && r.label != NULL_LABEL {
                         Style::Line
                     } else {
                         Style::Points
@@ -1049,7 +1057,7 @@ pub fn comparison_plot(c: &Comparison, title: &str) -> XyPlot {
     }
     // Room above the curves for the legend (upper right).
     if ymax > 0.0 {
-        p.y_range = Some((2e-3, 40.0 * ymax));
+        p.y_range = Some((Y_FLOOR, 40.0 * ymax));
     }
     p.x_range = Some((0.8 * c.cfg.rmin, 1.25 * c.cfg.rmax));
     p
