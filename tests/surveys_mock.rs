@@ -455,9 +455,9 @@ fn cli_bad_input_fails_without_files() {
     }
 }
 
-/// The paper's section on the real SDSS zcat at quick size (~10^4 galaxies, two mocks): about a
-/// minute, hence ignored by default; run with
-/// `cargo test --release --test surveys_mock -- --ignored --test-threads=1`. Then, with the data
+/// The paper's section on the real SDSS zcat at quick size (9,156 galaxies, two mocks): 20 s,
+/// hence ignored by default; run with
+/// `cargo test --test surveys_mock -- --ignored --test-threads=1`. Then, with the data
 /// directory pointed at an empty folder, the section says which files it needs.
 #[test]
 #[ignore]

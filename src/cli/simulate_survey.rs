@@ -57,7 +57,7 @@ pub struct SurveyArgs {
     pub compare: bool,
     /// Models of the comparison besides this one: D:SIGMA pairs in Mpc/h (SIGMA `thin` for
     /// thin faces), comma-separated.
-    #[arg(long, default_value = "27:thin,27:0.5,27:2,15:2,40:2")]
+    #[arg(long, default_value = "27:thin,27:0.5,27:2,15:2,40:2,60:thin")]
     pub models: String,
     /// Jackknife regions of the comparison (RA slabs of equal randoms).
     #[arg(long, default_value_t = 20)]
@@ -262,6 +262,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
                     "gamma": r.fit.map(|f| f.gamma), "gamma_err": r.fit.map(|f| f.sigma_gamma),
                     "chi2": r.chi2.map(|x| x.chi2), "chi2_both": r.chi2.map(|x| x.chi2_both),
                     "chi2_bins": r.chi2.map(|x| x.bins), "simulate_s": r.simulate_s, "count_s": r.count_s,
+                    "tessellate_area_sample_s": r.stages_s,
                 })
             })
             .collect::<Vec<_>>()

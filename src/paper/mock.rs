@@ -17,13 +17,15 @@ use crate::surveys::mock::{
 
 /// The models of the full run: (cell diameter, sigma) in Mpc/h. D = 27 Mpc/h is the paper's
 /// 2700 km/s mean void diameter, 15 and 40 bracket it; sigma = 0.5 Mpc/h is the paper's
-/// 0.8 Mpc (h = 0.623), 2 Mpc/h a thick face; thin faces are the model's limit.
-pub const MODELS: [(f64, Option<f64>); 5] = [
+/// 0.8 Mpc (h = 0.623), 2 Mpc/h a thick face; thin faces are the model's limit. D = 60 (thin)
+/// is the cell size whose xi matches the data's amplitude at 1-20 Mpc/h (docs/survey_mock.md).
+pub const MODELS: [(f64, Option<f64>); 6] = [
     (27.0, None),
     (27.0, Some(0.5)),
     (27.0, Some(2.0)),
     (15.0, Some(2.0)),
     (40.0, Some(2.0)),
+    (60.0, None),
 ];
 
 /// The quick run's models and redshift cut (a nearby sub-sample, so that the network is small).

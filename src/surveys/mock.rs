@@ -971,6 +971,18 @@ pub fn write_comparison_csv(c: &Comparison, path: &Path, header: &[String]) -> R
     })
 }
 
+/// The figure's colours: the shared palette, then two more (up to 8 samples without repeats).
+const COLORS: [plotters::style::RGBColor; 8] = [
+    PALETTE[0],
+    PALETTE[1],
+    PALETTE[2],
+    PALETTE[3],
+    PALETTE[4],
+    PALETTE[5],
+    plotters::style::RGBColor(0, 170, 190),
+    plotters::style::RGBColor(230, 90, 170),
+];
+
 /// Lower end of the figure's xi axis: bins below it (or negative) are not drawn.
 pub const Y_FLOOR: f64 = 2e-3;
 
@@ -990,7 +1002,7 @@ pub fn comparison_plot(c: &Comparison, title: &str) -> XyPlot {
         let color = if r.label == NULL_LABEL {
             plotters::style::RGBColor(150, 100, 40)
         } else {
-            PALETTE[k % PALETTE.len()]
+            COLORS[k % COLORS.len()]
         };
         let fit = r
             .fit
