@@ -11,6 +11,7 @@ mod photometry;
 mod section;
 mod simulate;
 mod simulate_allsky;
+mod simulate_survey;
 mod tessellate;
 mod volumes;
 

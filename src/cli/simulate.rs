@@ -22,6 +22,9 @@ pub enum Kind {
     /// An all-sky catalog like a real one (RC3, 2MRS): z and latitude distributions, the
     /// version without the Zone of Avoidance, the radio sub-sample, Table 5, sky maps.
     Allsky(super::simulate_allsky::AllskyArgs),
+    /// A mock of a real redshift survey: its footprint (from randoms), N(z) and total on the
+    /// faces; with --compare, xi(s) of the data against mocks of several cell sizes.
+    Survey(super::simulate_survey::SurveyArgs),
 }
 
 /// Memory of one cell of the network with its faces (docs/engine.md: about 1.7 KB stored,
@@ -173,6 +176,7 @@ pub fn run(a: SimulateArgs, progress: bool) -> anyhow::Result<()> {
     match a.kind {
         Kind::TwoDf(a) => run_twodf(a, progress),
         Kind::Allsky(a) => super::simulate_allsky::run(a, progress),
+        Kind::Survey(a) => super::simulate_survey::run(a, progress),
     }
 }
 

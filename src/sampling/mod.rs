@@ -12,8 +12,8 @@
 //!    region (exactly: every clip is a half-space containing face ∩ region ∩ shell), by a
 //!    triangle fan weighted by triangle area, until it lies in the region and the shell (the
 //!    region's exact boundary): a uniform point of the piece;
-//! 3. the point is kept with the caller's weight w(p) in [0, 1] (a latitude selection, a sky
-//!    mask); otherwise steps 1-3 are repeated.
+//! 3. the point is kept if it lies in the sky mask (if any) and then with the caller's weight
+//!    w(p) in [0, 1] (a latitude selection); otherwise steps 1-3 are repeated.
 //!
 //! Steps 1-2 give uniform points on the face area in the region and the shell (a piece chosen
 //! by its area, then a uniform point of it by rejection from a superset), and step 3 turns
@@ -192,7 +192,7 @@ impl Region {
     }
 
     /// Whether p lies in the region with its distance in [a, b] (the exact boundary, in floating
-    /// point).
+    /// point), the sky mask aside.
     fn contains(&self, p: V3, a: f64, b: f64) -> bool {
         match self {
             Region::Network => true,
@@ -201,11 +201,24 @@ impl Region {
                 let r2 = dot(x, x);
                 r2 >= a * a && r2 <= b * b && s.contains(p)
             }
-            Region::Sky { shell, mask } => {
+            Region::Sky { shell, .. } => {
                 let x = sub(p, shell.observer);
                 let r2 = dot(x, x);
-                r2 >= a * a && r2 <= b * b && mask.as_ref().is_none_or(|m| m.contains(x))
+                r2 >= a * a && r2 <= b * b
             }
+        }
+    }
+
+    /// Whether a point of the region's shells lies inside its sky mask (true without one). The
+    /// exact areas are those of the unmasked shells, so the mask acts as a rejection of whole
+    /// draws (step 3), never inside a piece.
+    fn in_mask(&self, p: V3) -> bool {
+        match self {
+            Region::Sky {
+                shell,
+                mask: Some(m),
+            } => m.contains(sub(p, shell.observer)),
+            _ => true,
         }
     }
 
@@ -754,6 +767,9 @@ impl AreaTable {
                     break p;
                 }
             };
+            if !self.region.in_mask(p) {
+                continue;
+            }
             let rel = match self.region {
                 Region::Network => p,
                 _ => sub(p, obs),

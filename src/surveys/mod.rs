@@ -15,7 +15,7 @@
 //! shells without faces (near the observer, where a thin slice meets no face) is reported.
 
 pub mod allsky;
-// pub mod mock;
+pub mod mock;
 pub mod twodf;
 
 use crate::catalog::{self, Axes, Catalog, Galaxy};
