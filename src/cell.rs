@@ -15,51 +15,30 @@ use crate::geometry::{self, Frame, Plane, PlaneId, Vertex};
 /// One vertex of the dual form: three plane indices (oriented) and its coordinates.
 #[derive(Clone, Copy, Debug)]
 struct Tri {
-    p: [u16; 3],
+    p: [u32; 3],
     v: Vertex,
-    /// Squared distance from the seed (cached for the security radius).
-    r2: f64,
-    /// A rigorous upper bound of the true distance from the seed: a plane at a larger distance
-    /// cannot cut this vertex (the cheap pre-test of `clip`).
+    /// A rigorous upper bound of the exact distance from the seed ([`Vertex::distance_bound`]):
+    /// a plane farther than this cannot cut this vertex (the pre-test of `clip`), and twice the
+    /// largest one is the security radius of the neighbour search. Never NaN.
     rmax: f64,
-}
-
-impl Tri {
-    fn new(p: [u16; 3], v: Vertex) -> Tri {
-        let [x, y, z] = v.position();
-        let r2 = x * x + y * y + z * z;
-        // |X~ - X| <= 40 u P < FILTER_DET P, so the position error is at most
-        // FILTER_DET (Px + Py + Pz + |x| 3 Pw) / (|W| - FILTER_DET Pw); doubled for the rounding of this bound.
-        let w = v.h[3];
-        let r = r2.sqrt();
-        let slack = geometry::FILTER_DET * v.p[3];
-        let err = if w > 2.0 * slack {
-            2.0 * geometry::FILTER_DET * (v.p[0] + v.p[1] + v.p[2] + 3.0 * r * v.p[3]) / (w - slack)
-        } else {
-            f64::INFINITY
-        };
-        Tri {
-            p,
-            v,
-            r2,
-            rmax: (r + err) * (1.0 + 4.0 * geometry::U),
-        }
-    }
 }
 
 /// A convex cell that can still be clipped.
 #[derive(Clone, Debug, Default)]
 pub struct ConvexCell {
     seed: usize,
+    /// The frame's [`Frame::underflow_slack`] (set by `reset`).
+    eta: f64,
     planes: Vec<Plane>,
     tris: Vec<Tri>,
-    /// Squared distance from the seed to the farthest vertex (valid when `!r2_dirty`).
-    r2: f64,
-    r2_dirty: bool,
+    /// Largest `rmax` of the vertices (valid when `!r_dirty`).
+    rb: f64,
+    r_dirty: bool,
     // scratch buffers
     out: Vec<bool>,
-    bnd: Vec<(u16, u16)>,
-    edges: Vec<(u16, u16)>,
+    bnd: Vec<(u32, u32)>,
+    edges: Vec<(u32, u32)>,
+    sorted: Vec<(u32, u32)>,
     new_tris: Vec<Tri>,
     fin: FinishScratch,
     stamp: Vec<u32>,
@@ -117,6 +96,10 @@ impl Polyhedron {
 }
 
 const BOX_PLANES: usize = 6;
+/// Cells with at most this many planes find the boundary of the removed region with a
+/// plane x plane stamp table (at most 256 KB); larger cells (e.g. a seed at the centre of
+/// thousands of co-spherical seeds) sort the removed edges instead, so memory stays linear.
+const STAMP_MAX: usize = 256;
 
 impl ConvexCell {
     /// An empty cell (use [`ConvexCell::reset`] before clipping).
@@ -128,24 +111,25 @@ impl ConvexCell {
     /// planes -x, +x, -y, +y, -z, +z (walls, or bisectors with the seed's own periodic images).
     pub fn reset(&mut self, frame: &Frame, seed: usize, ids: [PlaneId; BOX_PLANES]) {
         self.seed = seed;
+        self.eta = frame.underflow_slack();
         self.planes.clear();
         self.tris.clear();
         for id in ids {
             self.planes.push(Plane::new(frame, seed, id));
         }
-        for corner in 0..8u16 {
+        for corner in 0..8u32 {
             let px = corner & 1;
             let py = 2 + ((corner >> 1) & 1);
             let pz = 4 + ((corner >> 2) & 1);
             // det of the outward normals at this corner is the product of the signs.
             let positive = ((px & 1) ^ (py & 1) ^ (pz & 1)) == 1;
             let p = if positive { [px, py, pz] } else { [px, pz, py] };
-            let v = self
+            let (v, rmax) = self
                 .vertex(frame, p)
                 .expect("box corners are proper vertices");
-            self.tris.push(Tri::new(p, v));
+            self.tris.push(Tri { p, v, rmax });
         }
-        self.r2_dirty = true;
+        self.r_dirty = true;
     }
 
     /// The box cell for a walled box.
@@ -180,22 +164,40 @@ impl ConvexCell {
         );
     }
 
-    fn vertex(&self, frame: &Frame, p: [u16; 3]) -> Option<Vertex> {
+    fn vertex(&self, frame: &Frame, p: [u32; 3]) -> Option<(Vertex, f64)> {
         let pl = |k: usize| &self.planes[p[k] as usize];
-        Vertex::from_planes(frame, self.seed, pl(0), pl(1), pl(2))
+        Vertex::from_planes_bounded(frame, self.seed, pl(0), pl(1), pl(2), self.eta)
     }
 
-    /// Squared distance from the seed to the farthest vertex.
+    /// Squared distance from the seed to the farthest vertex, as computed in floating point
+    /// (an estimate; the neighbour search uses [`ConvexCell::radius_bound`]).
     pub fn max_radius2(&mut self) -> f64 {
-        if self.r2_dirty {
-            let mut r2: f64 = 0.0;
-            for t in &self.tris {
-                r2 = r2.max(t.r2);
-            }
-            self.r2 = r2;
-            self.r2_dirty = false;
+        let mut r2: f64 = 0.0;
+        for t in &self.tris {
+            let [x, y, z] = t.v.position();
+            r2 = r2.max(x * x + y * y + z * z);
         }
-        self.r2
+        r2
+    }
+
+    /// A rigorous upper bound of the exact distance from the seed to the farthest vertex of the
+    /// cell (`+inf` if some vertex has no finite bound; never NaN). A seed whose exact distance
+    /// is at least twice this cannot cut the cell.
+    pub fn radius_bound(&mut self) -> f64 {
+        if self.r_dirty {
+            let mut r: f64 = 0.0;
+            for t in &self.tris {
+                // rmax is never NaN; the test keeps a NaN from being dropped all the same
+                r = if t.rmax.is_nan() {
+                    f64::INFINITY
+                } else {
+                    r.max(t.rmax)
+                };
+            }
+            self.rb = r;
+            self.r_dirty = false;
+        }
+        self.rb
     }
 
     /// Number of (dual) vertices, counting coincident ones separately.
@@ -211,30 +213,32 @@ impl ConvexCell {
 
     fn clip_plane(&mut self, frame: &Frame, q: Plane) -> Clip {
         let seed = self.seed;
+        let eta = self.eta;
         self.out.clear();
         self.out.resize(self.tris.len(), false);
-        // Distance of the plane from the seed, rounded down: vertices nearer than this are
-        // certainly inside.
-        let dist = q.distance() * (1.0 - 8.0 * geometry::U);
+        // A rigorous lower bound of the exact plane's distance from the seed: a vertex whose
+        // rigorous distance bound is smaller is certainly strictly inside (docs/exactness.md).
+        let dist = q.distance_lower_bound();
         let mut any = false;
         let mut unsure = false;
         for (k, t) in self.tris.iter().enumerate() {
             if t.rmax < dist {
                 continue;
             }
-            let (v, b) = t.v.side_filter(&q);
+            let (v, b) = t.v.side_filter(&q, eta);
             let o = v > b;
             self.out[k] = o;
             any |= o;
-            unsure |= v.abs() <= b;
+            // undecided unless certainly outside or certainly inside (a NaN is undecided)
+            unsure |= !(o || v < -b);
         }
         if unsure {
             for (k, t) in self.tris.iter().enumerate() {
                 if t.rmax < dist {
                     continue;
                 }
-                let (v, b) = t.v.side_filter(&q);
-                if v.abs() <= b {
+                let (v, b) = t.v.side_filter(&q, eta);
+                if !(v > b || v < -b) {
                     let p = t.p;
                     let ids = [
                         self.planes[p[0] as usize].id,
@@ -252,47 +256,60 @@ impl ConvexCell {
         }
         // Boundary of the removed region: directed edges of removed triangles whose reverse
         // belongs to a kept triangle. They form one simple cycle (see module docs).
-        // Directed edges of removed triangles are stamped in a plane x plane table (generation
-        // counter, so it is never cleared); an edge is on the boundary when its reverse is not.
-        let np = self.planes.len() + 1;
-        if self.stamp_np < np {
-            self.stamp_np = (2 * np).max(64);
-            self.stamp = vec![0; self.stamp_np * self.stamp_np];
-            self.generation = 0;
-        }
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            self.stamp.fill(0);
-            self.generation = 1;
-        }
-        let (g, w) = (self.generation, self.stamp_np);
         self.edges.clear();
         for (k, t) in self.tris.iter().enumerate() {
             if !self.out[k] {
                 continue;
             }
             for e in 0..3 {
-                let (a, b) = (t.p[e], t.p[(e + 1) % 3]);
-                self.stamp[a as usize * w + b as usize] = g;
-                self.edges.push((a, b));
+                self.edges.push((t.p[e], t.p[(e + 1) % 3]));
             }
         }
         self.bnd.clear();
-        for &(a, b) in &self.edges {
-            if self.stamp[b as usize * w + a as usize] != g {
-                self.bnd.push((a, b));
+        let np = self.planes.len() + 1;
+        if np <= STAMP_MAX {
+            // Directed edges of removed triangles are stamped in a plane x plane table
+            // (generation counter, so it is never cleared); an edge is on the boundary when its
+            // reverse is not.
+            if self.stamp_np < np {
+                self.stamp_np = (2 * np).clamp(64, STAMP_MAX);
+                self.stamp = vec![0; self.stamp_np * self.stamp_np];
+                self.generation = 0;
+            }
+            self.generation = self.generation.wrapping_add(1);
+            if self.generation == 0 {
+                self.stamp.fill(0);
+                self.generation = 1;
+            }
+            let (g, w) = (self.generation, self.stamp_np);
+            for &(a, b) in &self.edges {
+                self.stamp[a as usize * w + b as usize] = g;
+            }
+            for &(a, b) in &self.edges {
+                if self.stamp[b as usize * w + a as usize] != g {
+                    self.bnd.push((a, b));
+                }
+            }
+        } else {
+            self.sorted.clear();
+            self.sorted.extend_from_slice(&self.edges);
+            self.sorted.sort_unstable();
+            for &(a, b) in &self.edges {
+                if self.sorted.binary_search(&(b, a)).is_err() {
+                    self.bnd.push((a, b));
+                }
             }
         }
-        let qi = self.planes.len() as u16;
+        let qi = self.planes.len() as u32;
         self.planes.push(q);
         self.new_tris.clear();
         for k in 0..self.bnd.len() {
             let (a, b) = self.bnd[k];
             let p = [a, b, qi];
-            let v = self
+            let (v, rmax) = self
                 .vertex(frame, p)
                 .expect("an edge with one endpoint strictly outside meets the plane in one point");
-            self.new_tris.push(Tri::new(p, v));
+            self.new_tris.push(Tri { p, v, rmax });
         }
         let mut k = 0;
         let out = &self.out;
@@ -302,7 +319,7 @@ impl ConvexCell {
             keep
         });
         self.tris.extend_from_slice(&self.new_tris);
-        self.r2_dirty = true;
+        self.r_dirty = true;
         Clip::Cut
     }
 
@@ -398,7 +415,8 @@ impl ConvexCell {
                     self.planes[tt1.p[1] as usize].id,
                     self.planes[tt1.p[2] as usize].id,
                 ];
-                if geometry::side(frame, self.seed, &tt1.v, ids, &self.planes[d as usize]) == 0 {
+                let q = &self.planes[d as usize];
+                if geometry::side_eta(frame, self.seed, &tt1.v, ids, q, self.eta) == 0 {
                     let (r1, r2) = (find(&mut sc.parent, t1), find(&mut sc.parent, t2));
                     if r1 != r2 {
                         let (lo, hi) = if r1 < r2 { (r1, r2) } else { (r2, r1) };
@@ -406,7 +424,7 @@ impl ConvexCell {
                     }
                 }
             }
-            sc.rings.push((a as u16, start as u32, len as u32));
+            sc.rings.push((a as u32, start as u32, len as u32));
         }
         // Vertex classes, numbered in order of first appearance.
         sc.class.clear();
@@ -489,10 +507,10 @@ impl ConvexCell {
 struct FinishScratch {
     count: Vec<u32>,
     fill: Vec<u32>,
-    ring: Vec<(u16, u16, u32)>,
+    ring: Vec<(u32, u32, u32)>,
     parent: Vec<u32>,
     seq: Vec<u32>,
-    rings: Vec<(u16, u32, u32)>,
+    rings: Vec<(u32, u32, u32)>,
     class: Vec<u32>,
 }
 

@@ -19,6 +19,17 @@ pub const U: f64 = f64::EPSILON * 0.5;
 pub const FILTER_TEST: f64 = 64.0 * U;
 /// Filter constant for the sign of a 3x3 determinant of plane coefficients: |W~ - W| <= 40 u P.
 pub const FILTER_DET: f64 = 48.0 * U;
+/// A vertex computed in floating point is kept only when its rigorous position error bound is
+/// at most this fraction of its distance from the seed; otherwise its coordinates are computed
+/// from the exact determinants (docs/exactness.md, "Vertex coordinates").
+pub const VERTEX_ACCURACY: f64 = 1.0 / (1u64 << 44) as f64;
+/// Largest supported magnitude of a box bound (and so of a seed coordinate): 2^128.
+pub const MAX_COORD: f64 = 340_282_366_920_938_463_463_374_607_431_768_211_456.0;
+/// Smallest supported side of a box: 2^-128.
+pub const MIN_SIDE: f64 = 1.0 / MAX_COORD;
+/// Largest supported ratio of the longest to the shortest side of a periodic box (periodic
+/// shifts are stored as `i8`; the search never needs a shift beyond 2 sqrt(3) x 64 + 3 < 127).
+pub const MAX_PERIODIC_ASPECT: f64 = 64.0;
 
 /// The exact identity of a half-space bounding a cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -38,6 +49,34 @@ pub struct Frame<'a> {
     /// Box side per axis (hi - lo), used for periodic shifts.
     pub period: [f64; 3],
 }
+
+impl Frame<'_> {
+    /// Largest magnitude `A` of a box bound, per axis.
+    pub fn extent(&self) -> [f64; 3] {
+        [0, 1, 2].map(|c| self.lo[c].abs().max(self.hi[c].abs()))
+    }
+
+    /// Absolute slack `eta` for gradual underflow, added to every float error bound (W, X, Y,
+    /// Z, the side test T): a product that underflows has an absolute error up to 2^-1075,
+    /// which is not relative to the magnitudes. With `K` a bound on every plane coefficient
+    /// magnitude (`m`, `sqrt(mr)`) of this frame and `L = max(1, K)`, the underflow errors of
+    /// the determinants are below 2^-1066 L^2 and that of T below 2^-1060 L^3; `eta` =
+    /// 2^-1058 L^3 covers both and the underflow of the bounds themselves (docs/exactness.md).
+    /// Never NaN for a frame of finite values; in the supported range at most 2^-630.
+    pub fn underflow_slack(&self) -> f64 {
+        let a = self.extent();
+        let mut k: f64 = 1.0;
+        for c in 0..3 {
+            // |n| <= |img| + |s| and |img| <= A + 127 L, m <= (|n| + |img| + |kL|)(1 + 2u)
+            k = k.max(4.0 * (2.0 * a[c] + 128.0 * self.period[c].abs()));
+        }
+        let k = 2.0 * k; // sqrt(mr) <= sqrt(1.5) max m
+        k * k * k * TWO_M1058
+    }
+}
+
+/// 2^-1058 (a subnormal power of two: mantissa bit 16).
+const TWO_M1058: f64 = f64::from_bits(1 << 16);
 
 /// A plane `n . x' <= rhs` in the local frame of the cell's seed (x' = x - s_i), with magnitude
 /// bounds `m` (for n) and `mr` (for rhs): each bounds the exact and the computed coefficient, and
@@ -66,10 +105,17 @@ impl Plane {
                         n[c] = p[c] - s[c];
                         m[c] = n[c].abs() * (1.0 + 2.0 * U);
                     } else {
-                        // the image coordinate p + kL is rounded first: error <= u |p + kL| + u |n|
-                        let img = p[c] + shift[c] as f64 * frame.period[c];
+                        // the image coordinate p + kL is rounded first: error <= u |p + kL| + u |n|,
+                        // plus u |kL| for the product kL when it is inexact (|k| > 2)
+                        let off = shift[c] as f64 * frame.period[c];
+                        let img = p[c] + off;
                         n[c] = img - s[c];
-                        m[c] = (n[c].abs() + img.abs()) * (1.0 + 2.0 * U);
+                        let kl = if shift[c].unsigned_abs() > 2 {
+                            off.abs()
+                        } else {
+                            0.0
+                        };
+                        m[c] = (n[c].abs() + img.abs() + kl) * (1.0 + 2.0 * U);
                     }
                 }
                 let rhs = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
@@ -94,11 +140,39 @@ impl Plane {
         }
     }
 
-    /// Euclidean distance from the seed (local origin) to the plane.
+    /// Euclidean distance from the seed (local origin) to the plane (float estimate).
     pub fn distance(&self) -> f64 {
         self.rhs / (self.n[0] * self.n[0] + self.n[1] * self.n[1] + self.n[2] * self.n[2]).sqrt()
     }
+
+    /// A rigorous lower bound of the exact distance from the seed to the exact plane (never
+    /// NaN for finite coefficients; 0 when nothing better is certain). Bisector with the exact
+    /// point p + kL: the distance is |d|/2 with d = p + kL - s, and each computed component has
+    /// |n~_c - d_c| <= u m_c, so |d| >= |n~| - u (m_0 + m_1 + m_2). Wall: the distance is the
+    /// exact rhs, computed with one rounding. Derivation in docs/exactness.md.
+    #[inline]
+    pub fn distance_lower_bound(&self) -> f64 {
+        let d = match self.id {
+            PlaneId::Wall { .. } => self.rhs.abs() * (1.0 - 2.0 * U),
+            PlaneId::Bisector { .. } => {
+                let nn =
+                    (self.n[0] * self.n[0] + self.n[1] * self.n[1] + self.n[2] * self.n[2]).sqrt();
+                let e = U * (1.0 + 4.0 * U) * (self.m[0] + self.m[1] + self.m[2]);
+                // sqrt of the rounded sum of squares is within 3u of |n~| (relative), plus at
+                // most 2^-536 absolute when the squares underflow (TINY_LENGTH).
+                0.5 * (nn * (1.0 - 4.0 * U) - e - TINY_LENGTH) * (1.0 - 2.0 * U)
+            }
+        };
+        if d > 0.0 { d } else { 0.0 }
+    }
 }
+
+/// 2^-530: covers the absolute error of a Euclidean norm whose squares underflow (at most
+/// sqrt(3 x 2^-1074) = 2^-536.2).
+pub const TINY_LENGTH: f64 = 1.0 / (1u128 << 106) as f64 / (1u128 << 106) as f64
+    / (1u128 << 106) as f64
+    / (1u128 << 106) as f64
+    / (1u128 << 106) as f64;
 
 /// A vertex: intersection of three planes, in homogeneous coordinates normalised to `W > 0`,
 /// with the permanents `p` that bound the rounding error of each coordinate.
@@ -123,7 +197,11 @@ fn perm3(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 
 impl Vertex {
     /// Intersection of three planes. The sign of W is certified (exactly, if the filter fails);
-    /// returns `None` if the planes do not meet in a single point.
+    /// returns `None` if the planes do not meet in a single point. The coordinates are accurate:
+    /// when the float evaluation cannot guarantee a position error below
+    /// [`VERTEX_ACCURACY`] times the distance from the seed (nearly parallel planes, e.g. the
+    /// bisectors with two seeds one ulp apart), the vertex is recomputed from the exact
+    /// determinants and stored normalised, `(x, y, z, 1)`, with matching bounds.
     pub fn from_planes(
         frame: &Frame,
         seed: usize,
@@ -131,6 +209,19 @@ impl Vertex {
         b: &Plane,
         c: &Plane,
     ) -> Option<Vertex> {
+        Self::from_planes_bounded(frame, seed, a, b, c, frame.underflow_slack()).map(|v| v.0)
+    }
+
+    /// As [`Vertex::from_planes`], with the frame's [`Frame::underflow_slack`] precomputed;
+    /// also returns [`Vertex::distance_bound`].
+    pub fn from_planes_bounded(
+        frame: &Frame,
+        seed: usize,
+        a: &Plane,
+        b: &Plane,
+        c: &Plane,
+        eta: f64,
+    ) -> Option<(Vertex, f64)> {
         let rows = [a, b, c];
         let col = |k: usize| -> [f64; 3] {
             [
@@ -152,20 +243,49 @@ impl Vertex {
         let pw = perm3(m0, m1, m2);
         let mut h = [det3(cr, c1, c2), det3(c0, cr, c2), det3(c0, c1, cr), w];
         let p = [perm3(mr, m1, m2), perm3(m0, mr, m2), perm3(m0, m1, mr), pw];
-        let sign = if w.abs() > FILTER_DET * pw {
-            w.signum()
-        } else {
-            match exact_w_sign(frame, seed, [a.id, b.id, c.id]) {
-                0 => return None,
-                s => s as f64,
+        let slack = FILTER_DET * pw + eta;
+        if w.abs() > 2.0 * slack {
+            if w < 0.0 {
+                for v in &mut h {
+                    *v = -*v;
+                }
             }
-        };
-        if sign < 0.0 {
-            for v in &mut h {
-                *v = -*v;
+            let v = Vertex { h, p };
+            let r = v.norm();
+            let err = v.position_error(eta);
+            // `<=` is false for NaN: an uncertain bound goes to the exact computation.
+            if err <= VERTEX_ACCURACY * r {
+                return Some((v, Self::bound(r, err)));
             }
         }
-        Some(Vertex { h, p })
+        let ids = [a.id, b.id, c.id];
+        let x = exact_position(frame, seed, ids)?;
+        let v = Vertex {
+            h: [x[0], x[1], x[2], 1.0],
+            p: [
+                x[0].abs() * (1.0 + 4.0 * U),
+                x[1].abs() * (1.0 + 4.0 * U),
+                x[2].abs() * (1.0 + 4.0 * U),
+                1.0,
+            ],
+        };
+        Some((v, v.distance_bound(eta)))
+    }
+
+    /// Euclidean norm of [`Vertex::position`] as computed (see [`Vertex::distance_bound`]).
+    #[inline]
+    fn norm(&self) -> f64 {
+        let [x, y, z] = self.position();
+        (x * x + y * y + z * z).sqrt()
+    }
+
+    /// Upper bound of the exact distance from the computed norm `r` and the position error.
+    #[inline]
+    fn bound(r: f64, err: f64) -> f64 {
+        // sqrt of the rounded sum of squares: relative error <= 3u, absolute <= 2^-536 when
+        // the squares underflow.
+        let b = ((r * (1.0 + 4.0 * U) + TINY_LENGTH) + err) * (1.0 + 2.0 * U);
+        if b.is_nan() { f64::INFINITY } else { b }
     }
 
     /// Cartesian position in the local frame.
@@ -175,13 +295,43 @@ impl Vertex {
         [self.h[0] / w, self.h[1] / w, self.h[2] / w]
     }
 
-    /// Floating-point side value and its error bound for plane `q`: the vertex is strictly
-    /// outside when `t > bound`, strictly inside when `t < -bound`.
+    /// A rigorous bound of the L1 distance between [`Vertex::position`] and the exact vertex
+    /// (`+inf` when W is not certainly away from zero, NaN only for NaN input). With
+    /// |X~ - X| <= FILTER_DET P_X + eta (each coordinate) and |W~ - W| <= FILTER_DET P_W + eta,
+    /// |x~ - x|_1 <= (sum |X~ - X| + |x~|_1 |W~ - W|) / (|W~| - |W~ - W|), doubled for the
+    /// rounding of the division and of this bound (docs/exactness.md).
     #[inline]
-    pub fn side_filter(&self, q: &Plane) -> (f64, f64) {
+    pub fn position_error(&self, eta: f64) -> f64 {
+        let w = self.h[3];
+        let slack = FILTER_DET * self.p[3] + eta;
+        if w > 2.0 * slack {
+            let [x, y, z] = self.position();
+            let l1 = x.abs() + y.abs() + z.abs();
+            2.0 * (FILTER_DET * (self.p[0] + self.p[1] + self.p[2]) + 3.0 * eta + l1 * slack)
+                / (w - slack)
+        } else if w.is_nan() {
+            f64::NAN
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// A rigorous upper bound of the exact vertex's distance from the seed (`+inf` when no
+    /// finite bound is certain; never NaN).
+    #[inline]
+    pub fn distance_bound(&self, eta: f64) -> f64 {
+        Self::bound(self.norm(), self.position_error(eta))
+    }
+
+    /// Floating-point side value and its error bound for plane `q`: the vertex is certainly
+    /// strictly outside when `t > bound`, certainly strictly inside when `t < -bound`, and
+    /// undecided otherwise (including a NaN value or bound). `eta` is the frame's
+    /// [`Frame::underflow_slack`].
+    #[inline]
+    pub fn side_filter(&self, q: &Plane, eta: f64) -> (f64, f64) {
         let t = q.n[0] * self.h[0] + q.n[1] * self.h[1] + q.n[2] * self.h[2] - q.rhs * self.h[3];
         let b = q.m[0] * self.p[0] + q.m[1] * self.p[1] + q.m[2] * self.p[2] + q.mr * self.p[3];
-        (t, FILTER_TEST * b)
+        (t, FILTER_TEST * b + eta)
     }
 }
 
@@ -189,7 +339,20 @@ impl Vertex {
 /// +1 strictly outside, 0 on the plane, -1 strictly inside. Uses the float filter first.
 #[inline]
 pub fn side(frame: &Frame, seed: usize, vert: &Vertex, v: [PlaneId; 3], q: &Plane) -> i8 {
-    let (t, b) = vert.side_filter(q);
+    side_eta(frame, seed, vert, v, q, frame.underflow_slack())
+}
+
+/// As [`side`], with the frame's [`Frame::underflow_slack`] precomputed.
+#[inline]
+pub fn side_eta(
+    frame: &Frame,
+    seed: usize,
+    vert: &Vertex,
+    v: [PlaneId; 3],
+    q: &Plane,
+    eta: f64,
+) -> i8 {
+    let (t, b) = vert.side_filter(q, eta);
     if t > b {
         1
     } else if t < -b {
@@ -258,8 +421,14 @@ impl Scaled {
             .unwrap_or(0);
         Scaled { emin }
     }
+    /// `x` as an integer in units of 2^emin. Every value passed here was collected by `values`
+    /// (zero has no exponent), so `e >= emin`.
     fn int(&self, x: f64) -> BigInt {
         let (m, e) = decompose(x);
+        if m == 0 {
+            return BigInt::zero();
+        }
+        debug_assert!(e >= self.emin, "value {x} not collected for the common scale");
         BigInt::from(m) << ((e - self.emin) as usize)
     }
 }
@@ -270,9 +439,16 @@ fn exact_row(frame: &Frame, seed: usize, id: PlaneId, sc: &Scaled) -> [BigInt; 4
     match id {
         PlaneId::Bisector { j, shift } => {
             let p = frame.seeds[j as usize];
+            // The period enters only for shifted components: `values` collects it only there,
+            // so the common scale may be finer than the period's exponent otherwise.
             let d: Vec<BigInt> = (0..3)
                 .map(|c| {
-                    sc.int(p[c]) + BigInt::from(shift[c]) * sc.int(frame.period[c]) - sc.int(s[c])
+                    let img = if shift[c] == 0 {
+                        sc.int(p[c])
+                    } else {
+                        sc.int(p[c]) + BigInt::from(shift[c]) * sc.int(frame.period[c])
+                    };
+                    img - sc.int(s[c])
                 })
                 .collect();
             let r = &d[0] * &d[0] + &d[1] * &d[1] + &d[2] * &d[2];
@@ -328,6 +504,53 @@ fn exact_vertex(frame: &Frame, seed: usize, v: [PlaneId; 3], sc: &Scaled) -> [Bi
         bdet3(&rows, [0, 1, 3]),
         bdet3(&rows, [0, 1, 2]),
     ]
+}
+
+/// `num / den * 2^e` to within 2.1 u relative (plus the absolute rounding of a subnormal
+/// result): the quotient is truncated to at least 66 significant bits, then rounded once.
+fn ratio_to_f64(num: &BigInt, den: &BigInt, e: i32) -> f64 {
+    if num.is_zero() {
+        return 0.0;
+    }
+    let k = 66 - (num.bits() as i64 - den.bits() as i64);
+    let q = if k >= 0 {
+        (num << k as usize) / den
+    } else {
+        num / (den << (-k) as usize)
+    };
+    // 65 <= bits(q) <= 67, so q fits an i128 and converts with one rounding.
+    let qf = i128::try_from(&q).map(|v| v as f64).unwrap_or(f64::NAN);
+    ldexp(qf, e as i64 - k)
+}
+
+/// x 2^n without intermediate overflow or underflow for |n| up to a few thousand.
+fn ldexp(mut x: f64, mut n: i64) -> f64 {
+    let big = 2f64.powi(900);
+    let small = 2f64.powi(-900);
+    while n > 900 {
+        x *= big;
+        n -= 900;
+    }
+    while n < -900 {
+        x *= small;
+        n += 900;
+    }
+    x * 2f64.powi(n as i32)
+}
+
+/// Exact vertex of three planes, rounded to f64 (each coordinate within 2.1 u relative);
+/// `None` if the planes do not meet in one point.
+fn exact_position(frame: &Frame, seed: usize, v: [PlaneId; 3]) -> Option<[f64; 3]> {
+    let mut vals = Vec::with_capacity(16);
+    values(frame, seed, &v, &mut vals);
+    let sc = Scaled::new(&vals);
+    let h = exact_vertex(frame, seed, v, &sc);
+    if h[3].is_zero() {
+        return None;
+    }
+    // Rows are integers in units of 2^emin (lengths) and 2^2emin (bisector rhs), so the
+    // Cramer quotient is the position in units of 2^emin.
+    Some([0, 1, 2].map(|c| ratio_to_f64(&h[c], &h[3], sc.emin)))
 }
 
 /// Exact sign of W = det(normals) of three planes.

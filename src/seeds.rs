@@ -6,7 +6,47 @@ use crate::tessellate::Domain;
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 
+/// Most seeds a tessellation takes: seed ids are `u32`, with `u32::MAX` reserved.
+pub const MAX_SEEDS: usize = u32::MAX as usize - 1;
+
+/// The one check of a seed count (used by [`try_poisson`] for every command that generates
+/// seeds, and by [`Domain::validate`]): at least one, at most [`MAX_SEEDS`].
+pub fn check_seed_count(n: usize) -> Result<()> {
+    if n == 0 {
+        return Err(Error::param("seeds", n, "at least one seed is needed"));
+    }
+    if n > MAX_SEEDS {
+        return Err(Error::param(
+            "seeds",
+            n,
+            format!("at most {MAX_SEEDS} seeds are supported (seed ids are 32-bit)"),
+        ));
+    }
+    Ok(())
+}
+
+/// As [`poisson`], for a user-given count: checks it ([`check_seed_count`]) and reports a
+/// failed allocation of the points (24 bytes each) as an error instead of aborting.
+pub fn try_poisson(n: usize, domain: &Domain, seed: u64) -> Result<Vec<[f64; 3]>> {
+    check_seed_count(n)?;
+    domain.check()?;
+    let mut probe: Vec<[f64; 3]> = Vec::new();
+    probe.try_reserve_exact(n).map_err(|_| {
+        Error::param(
+            "seeds",
+            n,
+            format!(
+                "cannot allocate {:.3e} bytes for the points (24 bytes per seed)",
+                n as f64 * 24.0
+            ),
+        )
+    })?;
+    drop(probe);
+    Ok(poisson(n, domain, seed))
+}
+
 /// `n` uniform points in the box, from the PCG64 stream of `seed` (same seed, same points).
+/// For a count given by a user, use [`try_poisson`].
 pub fn poisson(n: usize, domain: &Domain, seed: u64) -> Vec<[f64; 3]> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let side = domain.side();
@@ -63,10 +103,20 @@ pub fn lattice(kind: Lattice, n: usize, side: f64) -> Vec<[f64; 3]> {
     pts
 }
 
+/// Parses points as [`parse_points`] and checks each against the box as it is read, so that a
+/// point outside the box is reported with its file and line.
+pub fn read_points(text: &str, path: &Path, domain: &Domain) -> Result<Vec<[f64; 3]>> {
+    parse_points_with(text, path, Some(domain))
+}
+
 /// Parses points `x y z` (whitespace- or comma-separated, one per line). Blank lines and lines
 /// starting with `#` are skipped; a header line of non-numbers is allowed as the first data line.
 /// Errors name the file, the line and the offending value.
 pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>> {
+    parse_points_with(text, path, None)
+}
+
+fn parse_points_with(text: &str, path: &Path, domain: Option<&Domain>) -> Result<Vec<[f64; 3]>> {
     let mut pts = Vec::new();
     let mut first = true;
     for (ln, line) in text.lines().enumerate() {
@@ -111,6 +161,9 @@ pub fn parse_points(text: &str, path: &Path) -> Result<Vec<[f64; 3]>> {
                 )));
             }
             p[c] = v;
+        }
+        if let Some(why) = domain.and_then(|d| d.point_problem(&p)) {
+            return Err(err(format!("point {} has {why}", pts.len())));
         }
         pts.push(p);
     }

@@ -38,13 +38,13 @@ impl SeedArgs {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .with_context(|| format!("reading points file {}", p.display()))?;
-                voronet::seeds::parse_points(&text, p)?
+                voronet::seeds::read_points(&text, p, &domain)?
             }
             None => {
                 if self.seeds == 0 {
                     anyhow::bail!("invalid --seeds 0: at least one seed is needed");
                 }
-                voronet::seeds::poisson(self.seeds, &domain, self.seed)
+                voronet::seeds::try_poisson(self.seeds, &domain, self.seed)?
             }
         };
         domain.validate(&seeds)?;

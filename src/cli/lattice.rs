@@ -62,9 +62,9 @@ impl NetworkArgs {
             Some(f) => {
                 let text = std::fs::read_to_string(f)
                     .with_context(|| format!("reading points file {}", f.display()))?;
-                voronet::seeds::parse_points(&text, f)?
+                voronet::seeds::read_points(&text, f, &seeded)?
             }
-            None => voronet::seeds::poisson(p.seeds, &seeded, self.seed),
+            None => voronet::seeds::try_poisson(p.seeds, &seeded, self.seed)?,
         };
         seeded.validate(&seeds)?;
         Ok((seeded, analysis, seeds))

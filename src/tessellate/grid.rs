@@ -10,8 +10,11 @@ use crate::geometry::{Frame, PlaneId};
 pub const SEEDS_PER_BLOCK: f64 = 2.0;
 /// Size of the first sorted batch when a shell yields many candidates.
 const FIRST: usize = 16;
-/// Relative safety margin on the stopping tests (float rounding of distances).
-const MARGIN: f64 = 1e-9;
+/// Unit roundoff.
+const U: f64 = crate::geometry::U;
+/// Floor of the squared search limit: below 2^-1000 the rounding of squared distances is
+/// no longer relative (gradual underflow), so the search never stops closer than that.
+const LIM2_FLOOR: f64 = 9.332636185032189e-302;
 
 /// Seeds bucketed by block (CSR layout), with their coordinates copied in block order.
 #[derive(Debug, Clone)]
@@ -24,8 +27,30 @@ pub struct Grid {
     pts: Vec<[f64; 3]>,
 }
 
-/// A candidate neighbour: squared distance, seed index, periodic shift.
+/// A candidate neighbour: key, seed index, periodic shift. The key is a squared distance
+/// with `key (1 - 8u) <= D^2` for the exact distance D of the (image) seed: a rigorous lower
+/// bound up to that factor, which the search limit absorbs (docs/exactness.md).
 pub type Candidate = (f64, u32, [i8; 3]);
+
+/// The search limit on keys for a cell whose rigorous radius bound is `rb`: a candidate whose
+/// key exceeds it is at an exact distance D with D^2 >= key (1 - 8u) > 4 rb^2, so D > 2 rb and
+/// its bisector cannot cut the cell. Never NaN (an unbounded or NaN radius gives +inf).
+#[inline]
+fn search_limit(rb: f64) -> f64 {
+    let l = 4.0 * rb * rb * (1.0 + 16.0 * U);
+    if l.is_nan() {
+        f64::INFINITY
+    } else {
+        l.max(LIM2_FLOOR)
+    }
+}
+
+/// Absolute error bound of a coordinate difference or block edge computed in the grid on axis
+/// `c` for periodic shift `k`: 4u (A + (|k| + 2) L) with A = max(|lo|, |hi|) and L the side.
+#[inline]
+fn pad(a: f64, l: f64, k: i64) -> f64 {
+    4.0 * U * (a + (k.unsigned_abs() as f64 + 2.0) * l)
+}
 
 impl Grid {
     /// Buckets `seeds` into about `n / SEEDS_PER_BLOCK` blocks shaped like the box.
@@ -33,11 +58,28 @@ impl Grid {
         let side = domain.side();
         let vol = side[0] * side[1] * side[2];
         let target = (seeds.len() as f64 / SEEDS_PER_BLOCK).max(1.0);
-        let edge = (vol / target).cbrt();
+        let mut edge = (vol / target).cbrt();
         let mut dims = [1usize; 3];
         let mut block = [0.0; 3];
+        // At most 4 target + 64 blocks, whatever the box's shape (an elongated box could ask
+        // for 2^20 blocks on two axes): the edge grows until the count fits.
+        let cap = 4.0 * target + 64.0;
+        loop {
+            for c in 0..3 {
+                let d = side[c] / edge;
+                dims[c] = if d.is_finite() {
+                    (d.round() as usize).clamp(1, 1 << 20)
+                } else {
+                    1
+                };
+            }
+            if (dims[0] as f64) * (dims[1] as f64) * (dims[2] as f64) <= cap || !edge.is_finite()
+            {
+                break;
+            }
+            edge *= 1.25;
+        }
         for c in 0..3 {
-            dims[c] = ((side[c] / edge).round() as usize).clamp(1, 1 << 20);
             block[c] = side[c] / dims[c] as f64;
         }
         let nb = dims[0] * dims[1] * dims[2];
@@ -96,6 +138,10 @@ impl Grid {
 
     /// Builds the Voronoi cell of seed `i` into `cell`, clipping by neighbours nearest-first.
     /// Returns the number of clips attempted.
+    ///
+    /// Every stopping decision is rigorous (docs/exactness.md, "Neighbour search"): the radius
+    /// is the cell's [`ConvexCell::radius_bound`] capped by the farthest point of the box the
+    /// cell starts from, candidate keys and block gaps are lower bounds of exact distances.
     pub fn build_cell(
         &self,
         domain: &Domain,
@@ -105,13 +151,30 @@ impl Grid {
         cand: &mut Vec<Candidate>,
     ) -> usize {
         let s = frame.seeds[i];
+        let ext = frame.extent();
+        // The exact cell lies in the starting box: the walls, or (periodic) the half-periods
+        // around the seed; no vertex is farther than its farthest corner.
+        let box_r = if domain.periodic {
+            0.5 * (0..3)
+                .map(|c| frame.period[c] * frame.period[c])
+                .sum::<f64>()
+                .sqrt()
+        } else {
+            (0..3)
+                .map(|c| {
+                    let d = (s[c] - domain.lo[c]).abs().max((domain.hi[c] - s[c]).abs());
+                    d * d
+                })
+                .sum::<f64>()
+                .sqrt()
+        } * (1.0 + 8.0 * U);
+        let radius = |cell: &mut ConvexCell| -> f64 { search_limit(cell.radius_bound().min(box_r)) };
         if domain.periodic {
             cell.reset_periodic(frame, i);
         } else {
             cell.reset_walled(frame, i);
         }
         let home = self.block_of(&s);
-        let bmin = self.block[0].min(self.block[1]).min(self.block[2]);
         let mut clips = 0;
         let reach = (0..3)
             .map(|c| home[c].max(self.dims[c] - 1 - home[c]))
@@ -119,11 +182,17 @@ impl Grid {
             .unwrap_or(0) as i64;
         let mut r: i64 = 0;
         loop {
-            let r2 = cell.max_radius2();
-            let lim2 = 4.0 * r2 * (1.0 + MARGIN);
+            let lim2 = radius(cell);
             if r >= 2 {
-                let gap = (r - 1) as f64 * bmin * (1.0 - MARGIN);
-                if gap * gap > lim2 {
+                // Every block of shell r is at offset |o| = r on some axis c, so at an exact
+                // distance of at least (r - 1) block_c minus the rounding of block edges.
+                let mut gap = f64::INFINITY;
+                for c in 0..3 {
+                    let g = (r - 1) as f64 * self.block[c] * (1.0 - 2.0 * U)
+                        - pad(ext[c], frame.period[c], r + 1);
+                    gap = gap.min(g);
+                }
+                if gap > 0.0 && gap * gap * (1.0 - 4.0 * U) > lim2 {
                     break;
                 }
             }
@@ -136,7 +205,7 @@ impl Grid {
                 self.gather_shell(domain, frame, i, home, shell, lim2, cand);
             }
             // Nearest first. The gather order is deterministic, so is the order of equal keys
-            // (distances are non-negative, so their bit patterns order like the values). Large
+            // (keys are non-negative, so their bit patterns order like the values). Large
             // batches are split: the nearest FIRST are selected and sorted, clipped, and the
             // rest is filtered by the (much smaller) new radius before it is sorted.
             let key = |c: &Candidate| c.0.to_bits();
@@ -144,8 +213,8 @@ impl Grid {
             if cand.len() > 2 * FIRST {
                 cand.select_nth_unstable_by_key(FIRST, key);
                 cand[..FIRST].sort_unstable_by_key(key);
-                clips += Self::clip_sorted(cell, frame, &cand[..FIRST]);
-                let lim2 = 4.0 * cell.max_radius2() * (1.0 + MARGIN);
+                clips += Self::clip_sorted(cell, frame, &cand[..FIRST], &radius);
+                let lim2 = radius(cell);
                 let mut keep = FIRST;
                 for k in FIRST..cand.len() {
                     if cand[k].0 <= lim2 {
@@ -157,18 +226,23 @@ impl Grid {
                 from = FIRST;
             }
             cand[from..].sort_unstable_by_key(key);
-            clips += Self::clip_sorted(cell, frame, &cand[from..]);
+            clips += Self::clip_sorted(cell, frame, &cand[from..], &radius);
             r = r_hi + 1;
         }
         clips
     }
 
-    /// Clips by sorted candidates until the next one is beyond the security radius.
-    fn clip_sorted(cell: &mut ConvexCell, frame: &Frame, cand: &[Candidate]) -> usize {
+    /// Clips by sorted candidates until the next one is beyond the security radius (keys are
+    /// sorted, so every later one is beyond it too).
+    fn clip_sorted(
+        cell: &mut ConvexCell,
+        frame: &Frame,
+        cand: &[Candidate],
+        radius: &impl Fn(&mut ConvexCell) -> f64,
+    ) -> usize {
         let mut clips = 0;
-        for &(d2, j, shift) in cand {
-            let lim2 = 4.0 * cell.max_radius2() * (1.0 + MARGIN);
-            if d2 > lim2 {
+        for &(key, j, shift) in cand {
+            if key > radius(cell) {
                 break;
             }
             cell.clip(frame, PlaneId::Bisector { j, shift });
@@ -205,22 +279,29 @@ impl Grid {
             }
         };
         // Per axis and offset: wrapped block index, periodic shift, squared gap from the seed to
-        // the (shifted) block. Computed once per axis, so whole planes and rows of blocks beyond
-        // the search radius are skipped without visiting them.
+        // the (shifted) block, a lower bound of the exact one (block edges and the seed are
+        // rounded: `pad`). Computed once per axis, so whole planes and rows of blocks beyond
+        // the search radius are skipped without visiting them. A shift outside the i8 range
+        // cannot be within reach (docs/exactness.md) and is skipped as infinitely far.
+        let ext = frame.extent();
         let axis = |c: usize, o: i64| -> (usize, i8, f64) {
             let t = home[c] as i64 + o;
             let (k, b) = (t.div_euclid(dims[c]), t.rem_euclid(dims[c]));
             let lo = self.lo[c] + t as f64 * self.block[c];
             let hi = lo + self.block[c];
-            let pad = MARGIN * self.block[c];
-            let g = if s[c] < lo - pad {
-                lo - pad - s[c]
-            } else if s[c] > hi + pad {
-                s[c] - hi - pad
+            let e = pad(ext[c], frame.period[c], k);
+            let g = if s[c] < lo {
+                (lo - s[c] - e) * (1.0 - 3.0 * U)
+            } else if s[c] > hi {
+                (s[c] - hi - e) * (1.0 - 3.0 * U)
             } else {
                 0.0
             };
-            (b as usize, k as i8, g * g)
+            let g = if g > 0.0 { g } else { 0.0 };
+            match i8::try_from(k) {
+                Ok(k) => (b as usize, k, g * g * (1.0 - 2.0 * U)),
+                Err(_) => (b as usize, 0, f64::INFINITY),
+            }
         };
         let (x0, x1) = range(0);
         let (y0, y1) = range(1);
@@ -243,7 +324,7 @@ impl Grid {
                         continue;
                     }
                     let (bx, kx, gx) = xs[ix];
-                    if gx + gy + gz > lim2 {
+                    if (gx + gy + gz) * (1.0 - 4.0 * U) > lim2 {
                         continue;
                     }
                     let shift = [kx, ky, kz];
@@ -253,6 +334,13 @@ impl Grid {
                         ky as f64 * frame.period[1],
                         kz as f64 * frame.period[2],
                     ];
+                    // Unshifted: each difference is rounded once, so D^2 >= dd (1 - 5u).
+                    // Shifted: the image coordinate carries an absolute error (pad), so the
+                    // key is the square of a lower bound of D.
+                    let e_shift: f64 = (0..3)
+                        .filter(|&c| shift[c] != 0)
+                        .map(|c| pad(ext[c], frame.period[c], shift[c] as i64))
+                        .sum();
                     for at in self.start[f] as usize..self.start[f + 1] as usize {
                         let j = self.idx[at];
                         if j as usize == i && shift == [0; 3] {
@@ -263,8 +351,14 @@ impl Grid {
                         let dy = (p[1] + off[1]) - s[1];
                         let dz = (p[2] + off[2]) - s[2];
                         let dd = dx * dx + dy * dy + dz * dz;
-                        if dd <= lim2 {
-                            cand.push((dd, j, shift));
+                        let key = if e_shift == 0.0 {
+                            dd
+                        } else {
+                            let d = dd.sqrt() * (1.0 - 5.0 * U) - e_shift;
+                            if d > 0.0 { d * d } else { 0.0 }
+                        };
+                        if key <= lim2 {
+                            cand.push((key, j, shift));
                         }
                     }
                 }

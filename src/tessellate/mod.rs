@@ -9,7 +9,7 @@ pub mod grid;
 
 use crate::cell::{ConvexCell, Polyhedron};
 use crate::error::{Error, Result};
-use crate::geometry::{Frame, PlaneId};
+use crate::geometry::{Frame, MAX_COORD, MAX_PERIODIC_ASPECT, MIN_SIDE, PlaneId};
 use grid::{Candidate, Grid};
 use rayon::prelude::*;
 
@@ -27,18 +27,58 @@ impl Domain {
         Domain::new([0.0; 3], [side; 3], periodic)
     }
 
-    /// A box with finite `lo < hi` on every axis.
+    /// A box with finite `lo < hi` on every axis, inside the supported range (see
+    /// [`Domain::check`]).
     pub fn new(lo: [f64; 3], hi: [f64; 3], periodic: bool) -> Result<Domain> {
+        let d = Domain { lo, hi, periodic };
+        d.check()?;
+        Ok(d)
+    }
+
+    /// Checks that the box is inside the range the exact engine supports: on every axis finite
+    /// bounds with lo < hi, |lo|, |hi| <= 2^128 (about 3.4e38) and hi - lo >= 2^-128 (about
+    /// 2.9e-39); a periodic box also has its longest side at most 64 times its shortest. In
+    /// this range no floating-point quantity of the engine overflows and the filters stay
+    /// certified (derivation in docs/exactness.md, "Supported input range").
+    pub fn check(&self) -> Result<()> {
+        let (lo, hi) = (self.lo, self.hi);
+        let axis = ["x", "y", "z"];
         for c in 0..3 {
             if !(lo[c].is_finite() && hi[c].is_finite() && lo[c] < hi[c]) {
                 return Err(Error::param(
                     "box",
-                    format!("[{}, {}] on axis {}", lo[c], hi[c], c),
+                    format!("[{}, {}] on axis {}", lo[c], hi[c], axis[c]),
                     "bounds must be finite with lo < hi",
                 ));
             }
+            let side = hi[c] - lo[c];
+            if lo[c].abs() > MAX_COORD || hi[c].abs() > MAX_COORD || !(side >= MIN_SIDE) {
+                return Err(Error::param(
+                    "box",
+                    format!("[{:e}, {:e}] on axis {}", lo[c], hi[c], axis[c]),
+                    format!(
+                        "outside the supported range: bounds within [-2^128, 2^128] \
+                         (+-{MAX_COORD:.3e}) and sides at least 2^-128 ({MIN_SIDE:.3e}); \
+                         rescale the input (docs/exactness.md)"
+                    ),
+                ));
+            }
         }
-        Ok(Domain { lo, hi, periodic })
+        if self.periodic {
+            let s = self.side();
+            let (mn, mx) = (s[0].min(s[1]).min(s[2]), s[0].max(s[1]).max(s[2]));
+            if mx > MAX_PERIODIC_ASPECT * mn {
+                return Err(Error::param(
+                    "box",
+                    format!("sides {:e} x {:e} x {:e}", s[0], s[1], s[2]),
+                    format!(
+                        "a periodic box's longest side may be at most {MAX_PERIODIC_ASPECT} \
+                         times its shortest (periodic image shifts are bounded)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Side lengths.
@@ -65,39 +105,45 @@ impl Domain {
         }
     }
 
-    /// Checks the seeds: finite, inside the box (half-open [lo, hi) when periodic), no
-    /// duplicates (the error names both indices).
+    /// Why point `p` is not a valid seed of this box (finite, inside the box, half-open
+    /// [lo, hi) when periodic), or `None` if it is.
+    pub fn point_problem(&self, p: &[f64; 3]) -> Option<String> {
+        for c in 0..3 {
+            let x = p[c];
+            let inside = if self.periodic {
+                x >= self.lo[c] && x < self.hi[c]
+            } else {
+                x >= self.lo[c] && x <= self.hi[c]
+            };
+            if !x.is_finite() || !inside {
+                return Some(format!(
+                    "coordinate {} = {x}, outside the box [{}, {}{}",
+                    ["x", "y", "z"][c],
+                    self.lo[c],
+                    self.hi[c],
+                    if self.periodic {
+                        ") (periodic boxes are half-open)"
+                    } else {
+                        "]"
+                    }
+                ));
+            }
+        }
+        None
+    }
+
+    /// Checks the box ([`Domain::check`]) and the seeds: at most [`crate::seeds::MAX_SEEDS`],
+    /// finite, inside the box (half-open [lo, hi) when periodic), no duplicates (the error
+    /// names both indices).
     pub fn validate(&self, seeds: &[[f64; 3]]) -> Result<()> {
+        self.check()?;
         if seeds.is_empty() {
             return Err(Error::Input("no seeds: at least one is needed".into()));
         }
-        if seeds.len() > u32::MAX as usize - 1 {
-            return Err(Error::Input(format!(
-                "{} seeds exceed the u32 index range",
-                seeds.len()
-            )));
-        }
+        crate::seeds::check_seed_count(seeds.len())?;
         for (i, p) in seeds.iter().enumerate() {
-            for c in 0..3 {
-                let x = p[c];
-                let inside = if self.periodic {
-                    x >= self.lo[c] && x < self.hi[c]
-                } else {
-                    x >= self.lo[c] && x <= self.hi[c]
-                };
-                if !x.is_finite() || !inside {
-                    return Err(Error::Input(format!(
-                        "seed {i} has coordinate {} = {x}, outside the box [{}, {}{}",
-                        ["x", "y", "z"][c],
-                        self.lo[c],
-                        self.hi[c],
-                        if self.periodic {
-                            ") (periodic boxes are half-open)"
-                        } else {
-                            "]"
-                        }
-                    )));
-                }
+            if let Some(why) = self.point_problem(p) {
+                return Err(Error::Input(format!("seed {i} has {why}")));
             }
         }
         let mut order: Vec<u32> = (0..seeds.len() as u32).collect();
