@@ -22,7 +22,7 @@ pub const FILTER_DET: f64 = 48.0 * U;
 /// A vertex computed in floating point is kept only when its rigorous position error bound is
 /// at most this fraction of its distance from the seed; otherwise its coordinates are computed
 /// from the exact determinants (docs/exactness.md, "Vertex coordinates").
-pub const VERTEX_ACCURACY: f64 = 1.0 / (1u64 << 44) as f64;
+pub const VERTEX_ACCURACY: f64 = 1.0 / (1u64 << 36) as f64;
 /// Largest supported magnitude of a box bound (and so of a seed coordinate): 2^128.
 pub const MAX_COORD: f64 = 340_282_366_920_938_463_463_374_607_431_768_211_456.0;
 /// Smallest supported side of a box: 2^-128.
@@ -105,17 +105,18 @@ impl Plane {
                         n[c] = p[c] - s[c];
                         m[c] = n[c].abs() * (1.0 + 2.0 * U);
                     } else {
-                        // the image coordinate p + kL is rounded first: error <= u |p + kL| + u |n|,
-                        // plus u |kL| for the product kL when it is inexact (|k| > 2)
-                        let off = shift[c] as f64 * frame.period[c];
-                        let img = p[c] + off;
-                        n[c] = img - s[c];
-                        let kl = if shift[c].unsigned_abs() > 2 {
-                            off.abs()
-                        } else {
-                            0.0
-                        };
-                        m[c] = (n[c].abs() + img.abs() + kl) * (1.0 + 2.0 * U);
+                        // d = (p - s) + kL, summed without losing the small difference: p - s
+                        // and kL are split exactly into rounded parts and errors (TwoSum, fma),
+                        // the large parts added exactly, the errors folded in last. Error
+                        // <= u |n~| (1 + 2u) + 4u^2 (1 + 2u) (|p - s| + |kL|) <= u m
+                        // (docs/exactness.md).
+                        let (hi, lo) = two_sum(p[c], -s[c]);
+                        let k = shift[c] as f64;
+                        let kh = k * frame.period[c];
+                        let kl = k.mul_add(frame.period[c], -kh);
+                        let (t, te) = two_sum(hi, kh);
+                        n[c] = t + ((te + lo) + kl);
+                        m[c] = n[c].abs() * (1.0 + 2.0 * U) + 5.0 * U * (hi.abs() + kh.abs());
                     }
                 }
                 let rhs = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
@@ -167,9 +168,19 @@ impl Plane {
     }
 }
 
+/// `a + b` and its rounding error, exactly (Knuth's TwoSum; exact also for subnormals).
+#[inline]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
 /// 2^-530: covers the absolute error of a Euclidean norm whose squares underflow (at most
 /// sqrt(3 x 2^-1074) = 2^-536.2).
-pub const TINY_LENGTH: f64 = 1.0 / (1u128 << 106) as f64 / (1u128 << 106) as f64
+pub const TINY_LENGTH: f64 = 1.0
+    / (1u128 << 106) as f64
+    / (1u128 << 106) as f64
     / (1u128 << 106) as f64
     / (1u128 << 106) as f64
     / (1u128 << 106) as f64;
@@ -250,12 +261,19 @@ impl Vertex {
                     *v = -*v;
                 }
             }
-            let v = Vertex { h, p };
-            let r = v.norm();
-            let err = v.position_error(eta);
+            // As `position_error`, sharing the one division by W.
+            let aw = w.abs();
+            let inv = 1.0 / aw;
+            let (x, y, z) = (h[0] * inv, h[1] * inv, h[2] * inv);
+            let r = (x * x + y * y + z * z).sqrt();
+            let l1 = x.abs() + y.abs() + z.abs();
+            // 1/W rounded, then multiplied: two roundings per coordinate instead of one, which
+            // the factor 2 of the bound covers (docs/exactness.md).
+            let err =
+                2.0 * (FILTER_DET * (p[0] + p[1] + p[2]) + 3.0 * eta + l1 * slack) / (aw - slack);
             // `<=` is false for NaN: an uncertain bound goes to the exact computation.
             if err <= VERTEX_ACCURACY * r {
-                return Some((v, Self::bound(r, err)));
+                return Some((Vertex { h, p }, Self::bound(r, err)));
             }
         }
         let ids = [a.id, b.id, c.id];
@@ -428,7 +446,10 @@ impl Scaled {
         if m == 0 {
             return BigInt::zero();
         }
-        debug_assert!(e >= self.emin, "value {x} not collected for the common scale");
+        debug_assert!(
+            e >= self.emin,
+            "value {x} not collected for the common scale"
+        );
         BigInt::from(m) << ((e - self.emin) as usize)
     }
 }

@@ -73,8 +73,7 @@ impl Grid {
                     1
                 };
             }
-            if (dims[0] as f64) * (dims[1] as f64) * (dims[2] as f64) <= cap || !edge.is_finite()
-            {
+            if (dims[0] as f64) * (dims[1] as f64) * (dims[2] as f64) <= cap || !edge.is_finite() {
                 break;
             }
             edge *= 1.25;
@@ -168,7 +167,8 @@ impl Grid {
                 .sum::<f64>()
                 .sqrt()
         } * (1.0 + 8.0 * U);
-        let radius = |cell: &mut ConvexCell| -> f64 { search_limit(cell.radius_bound().min(box_r)) };
+        let radius =
+            |cell: &mut ConvexCell| -> f64 { search_limit(cell.radius_bound().min(box_r)) };
         if domain.periodic {
             cell.reset_periodic(frame, i);
         } else {
