@@ -163,7 +163,7 @@ fn parse_points_with(text: &str, path: &Path, domain: Option<&Domain>) -> Result
             p[c] = v;
         }
         if let Some(why) = domain.and_then(|d| d.point_problem(&p)) {
-            return Err(err(format!("point {} has {why}", pts.len())));
+            return Err(err(format!("seed {} has {why}", pts.len())));
         }
         pts.push(p);
     }

@@ -136,7 +136,7 @@ fn bad_input_fails_cleanly() {
     fails_with(
         &[],
         Some("0.1 0.2 0.3\n0.4 1.5 0.5\n"),
-        &["seed 1", "1.5", "outside the box"],
+        &["pts.txt:2:", "seed 1", "1.5", "outside the box"],
     );
     fails_with(
         &[],
