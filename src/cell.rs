@@ -187,12 +187,10 @@ impl ConvexCell {
         if self.r_dirty {
             let mut r: f64 = 0.0;
             for t in &self.tris {
-                // rmax is never NaN; the test keeps a NaN from being dropped all the same
-                r = if t.rmax.is_nan() {
-                    f64::INFINITY
-                } else {
-                    r.max(t.rmax)
-                };
+                // rmax is never NaN by construction (`Vertex::distance_bound` maps NaN to
+                // +inf), so `max` drops nothing
+                debug_assert!(!t.rmax.is_nan());
+                r = r.max(t.rmax);
             }
             self.rb = r;
             self.r_dirty = false;

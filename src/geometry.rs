@@ -100,11 +100,15 @@ impl Plane {
                 let mut n = [0.0; 3];
                 let mut m = [0.0; 3];
                 for c in 0..3 {
-                    if shift[c] == 0 {
-                        // one rounding: |n~ - n| <= u |n|
-                        n[c] = p[c] - s[c];
-                        m[c] = n[c].abs() * (1.0 + 2.0 * U);
-                    } else {
+                    // one rounding: |n~ - n| <= u |n|
+                    n[c] = p[c] - s[c];
+                    m[c] = n[c].abs() * (1.0 + 2.0 * U);
+                }
+                if shift != [0; 3] {
+                    for c in 0..3 {
+                        if shift[c] == 0 {
+                            continue;
+                        }
                         // d = (p - s) + kL, summed without losing the small difference: p - s
                         // and kL are split exactly into rounded parts and errors (TwoSum, fma),
                         // the large parts added exactly, the errors folded in last. Error
@@ -276,7 +280,18 @@ impl Vertex {
                 return Some((Vertex { h, p }, Self::bound(r, err)));
             }
         }
-        let ids = [a.id, b.id, c.id];
+        Self::exact_bounded(frame, seed, [a.id, b.id, c.id], eta)
+    }
+
+    /// The exact fallback of [`Vertex::from_planes_bounded`] (rare: kept out of line).
+    #[cold]
+    #[inline(never)]
+    fn exact_bounded(
+        frame: &Frame,
+        seed: usize,
+        ids: [PlaneId; 3],
+        eta: f64,
+    ) -> Option<(Vertex, f64)> {
         let x = exact_position(frame, seed, ids)?;
         let v = Vertex {
             h: [x[0], x[1], x[2], 1.0],

@@ -284,7 +284,7 @@ impl Grid {
         // the search radius are skipped without visiting them. A shift outside the i8 range
         // cannot be within reach (docs/exactness.md) and is skipped as infinitely far.
         let ext = frame.extent();
-        let axis = |c: usize, o: i64| -> (usize, i8, f64) {
+        let axis = |c: usize, o: i64| -> (usize, i8, f64, f64) {
             let t = home[c] as i64 + o;
             let (k, b) = (t.div_euclid(dims[c]), t.rem_euclid(dims[c]));
             let lo = self.lo[c] + t as f64 * self.block[c];
@@ -298,22 +298,24 @@ impl Grid {
                 0.0
             };
             let g = if g > 0.0 { g } else { 0.0 };
+            // the absolute error of a shifted image coordinate on this axis (0 unshifted)
+            let es = if k == 0 { 0.0 } else { e };
             match i8::try_from(k) {
-                Ok(k) => (b as usize, k, g * g * (1.0 - 2.0 * U)),
-                Err(_) => (b as usize, 0, f64::INFINITY),
+                Ok(k) => (b as usize, k, g * g * (1.0 - 2.0 * U), es),
+                Err(_) => (b as usize, 0, f64::INFINITY, 0.0),
             }
         };
         let (x0, x1) = range(0);
         let (y0, y1) = range(1);
         let (z0, z1) = range(2);
-        let xs: Vec<(usize, i8, f64)> = (x0..=x1).map(|o| axis(0, o)).collect();
+        let xs: Vec<(usize, i8, f64, f64)> = (x0..=x1).map(|o| axis(0, o)).collect();
         for oz in z0..=z1 {
-            let (bz, kz, gz) = axis(2, oz);
+            let (bz, kz, gz, ez) = axis(2, oz);
             if gz > lim2 {
                 continue;
             }
             for oy in y0..=y1 {
-                let (by, ky, gy) = axis(1, oy);
+                let (by, ky, gy, ey) = axis(1, oy);
                 if gy + gz > lim2 {
                     continue;
                 }
@@ -323,7 +325,7 @@ impl Grid {
                     if !on_shell_yz && ox.abs() != r {
                         continue;
                     }
-                    let (bx, kx, gx) = xs[ix];
+                    let (bx, kx, gx, ex) = xs[ix];
                     if (gx + gy + gz) * (1.0 - 4.0 * U) > lim2 {
                         continue;
                     }
@@ -337,10 +339,7 @@ impl Grid {
                     // Unshifted: each difference is rounded once, so D^2 >= dd (1 - 5u).
                     // Shifted: the image coordinate carries an absolute error (pad), so the
                     // key is the square of a lower bound of D.
-                    let e_shift: f64 = (0..3)
-                        .filter(|&c| shift[c] != 0)
-                        .map(|c| pad(ext[c], frame.period[c], shift[c] as i64))
-                        .sum();
+                    let e_shift = ex + ey + ez;
                     for at in self.start[f] as usize..self.start[f + 1] as usize {
                         let j = self.idx[at];
                         if j as usize == i && shift == [0; 3] {
