@@ -32,15 +32,13 @@ impl SeedArgs {
         let seeds = match &self.points {
             Some(p) => {
                 let text = voronet::input::read_text(p).context("reading the --points file")?;
-                let (pts, _, lines) = voronet::seeds::parse_points_lines(&text, p, false)?;
-                voronet::seeds::check_points_in_box(&pts, &lines, p, domain.lo, domain.hi)?;
-                pts
+                voronet::seeds::read_points(&text, p, &domain)?
             }
             None => {
                 if self.seeds == 0 {
                     anyhow::bail!("invalid --seeds 0: at least one seed is needed");
                 }
-                voronet::seeds::poisson(self.seeds, &domain, self.seed)
+                voronet::seeds::try_poisson(self.seeds, &domain, self.seed)?
             }
         };
         domain.validate(&seeds)?;

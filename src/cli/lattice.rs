@@ -65,11 +65,9 @@ impl NetworkArgs {
         let seeds = match &self.points {
             Some(f) => {
                 let text = voronet::input::read_text(f).context("reading the --points file")?;
-                let (pts, _, lines) = voronet::seeds::parse_points_lines(&text, f, false)?;
-                voronet::seeds::check_points_in_box(&pts, &lines, f, seeded.lo, seeded.hi)?;
-                pts
+                voronet::seeds::read_points(&text, f, &seeded)?
             }
-            None => voronet::seeds::poisson(p.seeds, &seeded, self.seed),
+            None => voronet::seeds::try_poisson(p.seeds, &seeded, self.seed)?,
         };
         seeded.validate(&seeds)?;
         Ok((seeded, analysis, seeds))

@@ -103,7 +103,7 @@ impl NetworkArgs {
     ) -> anyhow::Result<(NetworkPreset, Vec<[f64; 3]>, Tessellation, f64)> {
         let p = self.preset()?;
         let domain = p.seeded_box()?;
-        let seeds = voronet::seeds::poisson(p.seeds, &domain, self.seed);
+        let seeds = voronet::seeds::try_poisson(p.seeds, &domain, self.seed)?;
         let bar = progress_bar(progress, seeds.len() as u64, "cells");
         let cb = |n: usize| bar.set_position(n as u64);
         let t0 = std::time::Instant::now();

@@ -304,7 +304,7 @@ pub fn simulate(
     let edges_z = data_shells(&zs, params.shell_dz)?;
     let r_max = edges_z[edges_z.len() - 1] * params.scale.per_z;
     let (domain, n) = network_box(r_max, params)?;
-    let seeds = crate::seeds::poisson(n, &domain, params.seed);
+    let seeds = crate::seeds::try_poisson(n, &domain, params.seed)?;
     let t0 = std::time::Instant::now();
     let t = Tessellation::new(&domain, &seeds, &Options::default())?;
     let tessellate_s = t0.elapsed().as_secs_f64();
