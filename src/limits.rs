@@ -60,12 +60,12 @@ pub const MAX_STRIPS: u64 = 180_000;
 /// it): `NAXIS2` times (NAXIS1 + this) must fit the budget.
 pub const BYTES_PER_FITS_ROW: u64 = 256;
 
-/// Box sides (`--side`) from `MIN_SIDE` to `MAX_SIDE`: the engine's exact predicates multiply
-/// up to five coordinate differences and the volumes are side^3, which must stay well inside
-/// f64's range (1e-308..1e308). Measured: sides 1e-30 to 1e50 tessellate correctly, while 1e-150
-/// aborts on an allocation and 1e-100 and 1e100 fail the engine's consistency checks.
-pub const MIN_SIDE: f64 = 1e-30;
-pub const MAX_SIDE: f64 = 1e30;
+/// Box sides (`--side`) from `MIN_SIDE` to `MAX_SIDE`: the exact engine's supported range
+/// (`geometry::MIN_SIDE`, `geometry::MAX_COORD`: 2^-128 to 2^128, derived in
+/// docs/exactness.md from the largest float quantities of the filters), checked before any
+/// work.
+pub const MIN_SIDE: f64 = crate::geometry::MIN_SIDE;
+pub const MAX_SIDE: f64 = crate::geometry::MAX_COORD;
 
 /// `--side` in `[MIN_SIDE, MAX_SIDE]`.
 pub fn side(flag: &str, v: f64) -> Result<f64> {
@@ -73,12 +73,9 @@ pub fn side(flag: &str, v: f64) -> Result<f64> {
         return Err(flag_err(
             flag,
             num(v),
-            format!(
-                "a box side must be between {} and {} (the exact predicates' products of \
-                 coordinates must stay inside f64's range; docs/limits.md)",
-                num(MIN_SIDE),
-                num(MAX_SIDE)
-            ),
+            "a box side must lie in the engine's supported range [2^-128, 2^128] \
+             (docs/exactness.md, docs/limits.md)"
+                .to_string(),
         ));
     }
     Ok(v)

@@ -1137,7 +1137,7 @@ fn box_distances_and_bins_name_their_flags() {
         // Extreme box sides used to abort (1e-308: 4.6e18-byte allocation) or fail the engine.
         (
             vec!["tessellate", "--seeds", "40", "--side", "1e-308"],
-            &["--side 1e-308", "between 1e-30 and 1e30"],
+            &["--side 1e-308", "supported range [2^-128, 2^128]"],
         ),
         (
             vec!["tessellate", "--seeds", "40", "--side", "1e100"],
