@@ -1,6 +1,7 @@
 //! The paper's local correlation analysis on thick faces (section "The correlation function
 //! for galaxies", eq. `gaussian`): galaxies are placed with probability
-//! p(x) ~ exp(-x^2 / (2 sigma^2)) of the distance x to the nearest Voronoi face.
+//! p(x) ~ exp(-x^2 / (2 sigma^2)) of the distance x to the nearest Voronoi face (the one
+//! profile, [`crate::sampling::Thickness`], shared with the face sampler).
 //!
 //! Two samplers: [`Method::Exact`] uses the exact distance from each candidate point to the
 //! nearest face polygon of its cell (rejection sampling, our method); [`Method::Grid`] follows
@@ -14,6 +15,7 @@ use super::pairs::{Bins, Config, Sample, count_auto};
 use super::randoms::{rng, uniform_box};
 use crate::error::{Error, Result};
 use crate::presets::NetworkPreset;
+use crate::sampling::Thickness;
 use crate::seeds::poisson;
 use crate::tessellate::{Neighbor, Options, Tessellation};
 use rand::Rng;
@@ -224,10 +226,9 @@ pub fn probability_grid(
     pixels: usize,
     sigma: f64,
 ) -> Result<Vec<f64>> {
-    let two_s2 = 2.0 * sigma * sigma;
+    let th = Thickness::new(sigma)?;
     on_grid(lo, hi, pixels, |_, p| {
-        net.nearest_face(p)
-            .map_or(0.0, |(x, _)| (-x * x / two_s2).exp())
+        net.nearest_face(p).map_or(0.0, |(x, _)| th.weight(x))
     })
 }
 
@@ -294,7 +295,7 @@ pub fn probability_grid_pixels(
     let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&pts)
         .map_err(|e| Error::Internal(format!("building the kd-tree of face pixels: {e:?}")))?;
     let one = std::num::NonZero::new(1).expect("1 is non-zero");
-    let two_s2 = 2.0 * sigma * sigma;
+    let th = Thickness::new(sigma)?;
     on_grid(lo, hi, pixels, |[i, j, k], x| {
         if face[(k * p + j) * p + i] {
             return 1.0;
@@ -304,7 +305,7 @@ pub fn probability_grid_pixels(
             .nearest_n::<SquaredEuclidean<f64>>(one)
             .execute()[0]
             .distance;
-        (-d2 / two_s2).exp()
+        th.weight_sq(d2)
     })
 }
 
@@ -360,7 +361,7 @@ pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
     let c: [f64; 3] = centre.map(|x| x.clamp(-half + hs, half - hs));
     let lo = c.map(|x| x - hs);
     let hi = c.map(|x| x + hs);
-    let two_s2 = 2.0 * p.sigma * p.sigma;
+    let th = Thickness::new(p.sigma)?;
     let mut r = rng(p.seed, 10);
     let mut galaxies = Vec::with_capacity(p.galaxies);
     let mut tries = 0u64;
@@ -370,7 +371,7 @@ pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
                 let q = [0, 1, 2].map(|d| lo[d] + (hi[d] - lo[d]) * r.random::<f64>());
                 tries += 1;
                 let x = net.nearest_face(q).map_or(f64::INFINITY, |(x, _)| x);
-                if r.random::<f64>() < (-x * x / two_s2).exp() {
+                if r.random::<f64>() < th.weight(x) {
                     galaxies.push(q);
                 }
                 if tries > 1000 * p.galaxies as u64 {

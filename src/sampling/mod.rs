@@ -302,7 +302,12 @@ impl Thickness {
 
     /// p(x) / p(0) = exp(-x^2 / (2 sigma^2)).
     pub fn weight(&self, x: f64) -> f64 {
-        (-x * x / (2.0 * self.sigma * self.sigma)).exp()
+        self.weight_sq(x * x)
+    }
+
+    /// The same profile of the squared distance x^2.
+    pub fn weight_sq(&self, x2: f64) -> f64 {
+        (-x2 / (2.0 * self.sigma * self.sigma)).exp()
     }
 
     /// An offset along the normal drawn from p(x).
