@@ -212,9 +212,13 @@ pub fn write_twodf(
         p.z_max,
     );
     let (w, h) = c.size_for_width(1000);
-    for f in plots::save(&c, &dir.join(format!("{prefix}voro_2df_cones")), w, h)? {
-        out.push(file_name(&f));
-    }
+    save_plot(
+        &mut out,
+        &c,
+        &dir.join(format!("{prefix}voro_2df_cones")),
+        w,
+        h,
+    )?;
     let band_note = format!(
         "{} <= bJ <= {}: N_SC = {} (expected {:.0} +- {:.0}; the paper's formula gives {:.0} for N_C = {}).",
         p.band_mags.0,
@@ -238,12 +242,17 @@ pub fn write_twodf(
         &band_note,
         p.z_max,
     );
-    for f in plots::save(&c, &dir.join(format!("{prefix}voro_2df_cones_sel")), w, h)? {
-        out.push(file_name(&f));
-    }
-    let name = format!("{prefix}table4.csv");
-    write_table_csv(
-        &dir.join(&name),
+    save_plot(
+        &mut out,
+        &c,
+        &dir.join(format!("{prefix}voro_2df_cones_sel")),
+        w,
+        h,
+    )?;
+    save_table(
+        &mut out,
+        dir,
+        format!("{prefix}table4.csv"),
         &[
             "quantity",
             "2dFGRS (paper)",
@@ -256,7 +265,6 @@ pub fn write_twodf(
             .map(|(k, v)| format!("{k}: {v}"))
             .collect::<Vec<_>>(),
     )?;
-    out.push(name);
     Ok(out)
 }
 
@@ -294,17 +302,17 @@ pub fn write_twodf_lattice(
         p.z_max,
     );
     let (w, h) = c.size_for_width(1000);
-    for f in plots::save(
+    save_plot(
+        &mut out,
         &c,
         &dir.join(format!("{prefix}voro_2df_cones_lattice")),
         w,
         h,
-    )? {
-        out.push(file_name(&f));
-    }
-    let name = format!("{prefix}table4_lattice.csv");
-    write_table_csv(
-        &dir.join(&name),
+    )?;
+    save_table(
+        &mut out,
+        dir,
+        format!("{prefix}table4_lattice.csv"),
         &[
             "quantity",
             "simulation (paper, pixels)",
@@ -317,8 +325,35 @@ pub fn write_twodf_lattice(
             s.pixels, s.spacing, p.scale.unit
         )],
     )?;
-    out.push(name);
     Ok(out)
+}
+
+/// Saves a figure (PNG and SVG) into `dir` and records the file names in `out`.
+fn save_plot<P: plots::Plot>(
+    out: &mut Vec<String>,
+    plot: &P,
+    stem: &Path,
+    w: u32,
+    h: u32,
+) -> Result<()> {
+    for f in plots::save(plot, stem, w, h)? {
+        out.push(file_name(&f));
+    }
+    Ok(())
+}
+
+/// Writes a CSV table into `dir` and records its name in `out`.
+fn save_table(
+    out: &mut Vec<String>,
+    dir: &Path,
+    name: String,
+    header: &[&str],
+    rows: &[Vec<String>],
+    comments: &[String],
+) -> Result<()> {
+    write_table_csv(&dir.join(&name), header, rows, comments)?;
+    out.push(name);
+    Ok(())
 }
 
 fn file_name(p: &Path) -> String {
@@ -807,9 +842,13 @@ pub fn write_allsky(
             "rc3_radio",
         ),
     ] {
-        for f in plots::save(&m, &dir.join(format!("{prefix}{stem}")), 1100, 640)? {
-            out.push(file_name(&f));
-        }
+        save_plot(
+            &mut out,
+            &m,
+            &dir.join(format!("{prefix}{stem}")),
+            1100,
+            640,
+        )?;
     }
     let l = &r.latitudes;
     let mix: Vec<f64> = l.mix.iter().map(|&c| c as f64).collect();
@@ -829,14 +868,13 @@ pub fn write_allsky(
         ],
         &[],
     );
-    for f in plots::save(
+    save_plot(
+        &mut out,
         &fig,
         &dir.join(format!("{prefix}allsky_latitude")),
         1000,
         600,
-    )? {
-        out.push(file_name(&f));
-    }
+    )?;
     let rows: Vec<Vec<String>> = (0..l.like.len())
         .map(|i| {
             vec![
@@ -851,9 +889,10 @@ pub fn write_allsky(
             ]
         })
         .collect();
-    let name = format!("{prefix}allsky_latitude.csv");
-    write_table_csv(
-        &dir.join(&name),
+    save_table(
+        &mut out,
+        dir,
+        format!("{prefix}allsky_latitude.csv"),
         &[
             "b_lo_deg",
             "b_hi_deg",
@@ -867,7 +906,6 @@ pub fn write_allsky(
         &rows,
         &[format!("like: {like}"), format!("M = {}", l.m)],
     )?;
-    out.push(name);
     let name = format!("{prefix}table5.csv");
     let hdr = table5_header(like);
     let hdr: Vec<&str> = hdr.iter().map(String::as_str).collect();
