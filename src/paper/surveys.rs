@@ -295,7 +295,7 @@ pub fn write_twodf_lattice(
             s.stats.n, s.pixels, s.spacing, p.scale.unit
         ),
         &format!(
-            "{} face pixels in the slices; {:.1}% of the galaxies on a pixel already taken; same N(z) shells as the exact version.",
+            "{} face pixels in the slices; {:.1}% of the galaxies on a pixel already taken.",
             s.face_pixels,
             100.0 * s.repeated
         ),
