@@ -58,10 +58,32 @@ struct Limits {
     timeout_s: Option<u64>,
 }
 
+/// A copy of the binary in a fresh directory of mode 0755 under the system temp directory (made
+/// once per test process).
+fn executable_for_others() -> std::path::PathBuf {
+    static P: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    P.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("voronet-hostile-bin-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let exe = d.join("voronet");
+        std::fs::copy(env!("CARGO_BIN_EXE_voronet"), &exe).unwrap();
+        std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755)).unwrap();
+        exe
+    })
+    .clone()
+}
+
 fn run_in(dir: &Path, args: &[&str], lim: Limits) -> Run {
     let out = dir.join(format!(".stdout-{}", std::process::id()));
     let err = dir.join(format!(".stderr-{}", std::process::id()));
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_voronet"));
+    // Another user runs a copy in a world-readable directory: the build directory itself may
+    // sit in a folder only its owner can enter (a fresh `mktemp -d` clone).
+    let exe = match lim.uid {
+        Some(_) => executable_for_others(),
+        None => std::path::PathBuf::from(env!("CARGO_BIN_EXE_voronet")),
+    };
+    let mut cmd = Command::new(exe);
     cmd.args(args)
         .current_dir(dir)
         .stdin(Stdio::null())
