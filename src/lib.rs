@@ -16,6 +16,7 @@ pub mod geometry;
 pub mod input;
 pub mod lattice;
 pub mod limits;
+pub mod numeric;
 pub mod output;
 pub mod paper;
 pub mod photometry;
@@ -27,6 +28,6 @@ pub mod seeds;
 pub mod stats;
 pub mod surveys;
 pub mod tessellate;
-pub mod voids;
+pub mod volumes;
 
 pub use error::{Error, Result};

@@ -4,13 +4,14 @@
 use rand::SeedableRng;
 use rand_distr::{Distribution, Gamma};
 use std::process::Command;
+use voronet::numeric::gamma::{digamma, ln_gamma_p, ln_gamma_q, trigamma};
 use voronet::stats::fit::{Histogram, fit_kiang_chi2, fit_kiang_mle, moments};
-use voronet::stats::gamma::{chi2_sf, digamma, ln_gamma_p, ln_gamma_q, trigamma};
 use voronet::stats::laws::{ferenc_neda_paper_pdf, kiang_paper_pdf};
-use voronet::stats::voids::{eridanus_ratios, expected_count, ratio_probabilities};
+use voronet::stats::tails::chi2_sf;
+use voronet::stats::tails::{eridanus_ratios, expected_count, ratio_probabilities};
 use voronet::stats::{VolumeLaw, analyse};
 use voronet::tessellate::{Domain, Options, Tessellation, cell_statistics};
-use voronet::voids::{CellSelection, cell_volumes, parse_cell_volumes};
+use voronet::volumes::{CellSelection, cell_volumes, parse_cell_volumes};
 
 fn laws() -> Vec<VolumeLaw> {
     vec![
@@ -509,7 +510,7 @@ fn paper_section_quick_writes_table_and_figures() {
 #[test]
 fn lattice_volume_statistics_agree_with_exact_ones() {
     use voronet::lattice::crosscheck::cells_inside;
-    use voronet::voids::{lattice_run, lattice_volumes};
+    use voronet::volumes::{lattice_run, lattice_volumes};
     let seeded = Domain::new([-0.6; 3], [0.6; 3], false).unwrap();
     let analysis = Domain::new([-0.5; 3], [0.5; 3], false).unwrap();
     let seeds = voronet::seeds::poisson(1728, &seeded, 11);

@@ -4,11 +4,11 @@
 use super::common::{SeedArgs, progress_bar};
 use std::path::PathBuf;
 use voronet::lattice::{Lattice, crosscheck::cells_inside};
-use voronet::stats::gamma::format_log10;
-use voronet::stats::voids::{self as lv, ratio_probabilities};
+use voronet::stats::tails::format_log10;
+use voronet::stats::tails::{self as lv, ratio_probabilities};
 use voronet::stats::{VolumeLaw, analyse};
 use voronet::tessellate::{Options, Tessellation};
-use voronet::voids::{
+use voronet::volumes::{
     CellSelection, LatticeCells, cell_volumes, lattice_run, lattice_volumes, parse_cell_volumes,
 };
 

@@ -6,12 +6,12 @@ use super::{PaperContext, Report};
 use crate::error::Result;
 use crate::lattice::crosscheck::cells_inside;
 use crate::plots::{self, PALETTE, Series, Style, XyPlot};
-use crate::stats::gamma::format_log10;
-use crate::stats::voids::{
+use crate::stats::tails::format_log10;
+use crate::stats::tails::{
     PAPER_H, TailValues, eridanus_ratios, expected_count, ratio_probabilities,
 };
 use crate::stats::{VolumeLaw, VolumeStatistics, analyse};
-use crate::voids::{CellSelection, LatticeCells, cell_volumes, lattice_run, lattice_volumes};
+use crate::volumes::{CellSelection, LatticeCells, cell_volumes, lattice_run, lattice_volumes};
 
 /// Step histogram (as a density) with law curves, for gamma_kiang_6 and gamma_rumeni.
 fn histogram_figure(

@@ -7,8 +7,8 @@
 //! phi(x) = x^((c-a)/a) exp(-x^(1/a)) / (a Gamma(c)).
 
 use super::flux::Cosmology;
-use super::gamma::{gamma_fn, lower_gamma, upper_gamma};
 use crate::error::{Error, Result};
+use crate::numeric::incomplete::{gamma_fn, lower_gamma, upper_gamma};
 use std::f64::consts::LN_10;
 
 /// The Schechter function Phi(L) = (Phi*/L*) (L/L*)^alpha exp(-L/L*).
@@ -249,8 +249,7 @@ mod tests {
     use super::*;
 
     fn quad(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
-        let rough = quadrature::double_exponential::integrate(&f, a, b, 1e-3).integral;
-        quadrature::double_exponential::integrate(&f, a, b, 1e-13 * rough.abs()).integral
+        crate::numeric::integrate_de(f, a, b, 1e-13)
     }
 
     #[test]

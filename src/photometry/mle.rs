@@ -16,6 +16,7 @@ use super::lf::Lf;
 use super::nz::{band_counts, band_nz, z_crit};
 use super::zmax::zpos_max_band;
 use crate::error::{Error, Result};
+use crate::numeric::golden_max;
 
 fn check_sample(zs: &[f64]) -> Result<()> {
     if zs.is_empty() {
@@ -186,30 +187,6 @@ fn with_zcrit(lf: &Lf, zc_now: f64, zc: f64) -> Lf {
             Lf::Ml(m)
         }
     }
-}
-
-/// Golden-section maximiser of a unimodal `g` on [a, b], to an absolute width `tol`.
-pub(crate) fn golden_max(mut g: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
-    let r = (5f64.sqrt() - 1.0) / 2.0;
-    let mut c = b - r * (b - a);
-    let mut d = a + r * (b - a);
-    let (mut gc, mut gd) = (g(c), g(d));
-    while (b - a).abs() > tol {
-        if gc > gd {
-            b = d;
-            d = c;
-            gd = gc;
-            c = b - r * (b - a);
-            gc = g(c);
-        } else {
-            a = c;
-            c = d;
-            gc = gd;
-            d = a + r * (b - a);
-            gd = g(d);
-        }
-    }
-    0.5 * (a + b)
 }
 
 #[cfg(test)]

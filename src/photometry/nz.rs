@@ -59,11 +59,7 @@ pub fn band_nz_quadrature(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -
         joint_density(lf, cosmo, z, fl).unwrap_or(0.0) * fl
     };
     let (a, b) = (band.f_min.ln(), band.f_max.ln());
-    let rough = quadrature::double_exponential::integrate(f, a, b, 1e-300).integral;
-    if rough == 0.0 {
-        return Ok(0.0);
-    }
-    Ok(quadrature::double_exponential::integrate(f, a, b, 1e-14 * rough.abs()).integral)
+    Ok(crate::numeric::integrate_de(f, a, b, 1e-14))
 }
 
 /// Derivative dN/dz of the band's N(z), in closed form:

@@ -10,6 +10,7 @@ use super::flux::{Cosmology, FluxBand};
 use super::lf::Lf;
 use super::nz::{band_counts, band_counts_below, band_nz, z_crit};
 use crate::error::{Error, Result};
+use crate::numeric::invert_increasing;
 use rand::{Rng, SeedableRng};
 
 /// One synthetic galaxy.
@@ -173,36 +174,6 @@ pub fn single_flux_redshifts(
     Ok(out)
 }
 
-/// Solves F(t) = target for an increasing F on [lo, hi] (F(lo) <= target <= F(hi)) by Newton
-/// steps kept inside a shrinking bisection bracket.
-fn invert_increasing(
-    f: impl Fn(f64) -> Result<f64>,
-    df: impl Fn(f64) -> Result<f64>,
-    mut lo: f64,
-    mut hi: f64,
-    target: f64,
-) -> Result<f64> {
-    let mut t = 0.5 * (lo + hi);
-    for _ in 0..200 {
-        let r = f(t)? - target;
-        if r > 0.0 {
-            hi = t;
-        } else {
-            lo = t;
-        }
-        let d = df(t)?;
-        let mut next = if d > 0.0 { t - r / d } else { f64::NAN };
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        if (next - t).abs() <= 1e-13 * t.abs() || hi - lo <= 1e-15 * hi.abs() {
-            return Ok(next);
-        }
-        t = next;
-    }
-    Ok(t)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,12 +208,5 @@ mod tests {
             ..spec
         };
         assert!(flux_limited_catalog(&bad).is_err());
-    }
-
-    #[test]
-    fn invert_increasing_solves_a_known_cdf() {
-        // F(t) = t^3 on [0, 2]: F^-1(5) = 5^(1/3) (exact, 1e-12).
-        let t = invert_increasing(|t| Ok(t * t * t), |t| Ok(3.0 * t * t), 0.0, 2.0, 5.0).unwrap();
-        assert!((t - 5f64.powf(1.0 / 3.0)).abs() < 1e-12);
     }
 }

@@ -5,6 +5,7 @@ use super::flux::{Cosmology, FluxBand};
 use super::lf::Lf;
 use super::nz::{band_nz_derivative, z_crit};
 use crate::error::{Error, Result};
+use crate::numeric::bisect_decreasing;
 
 /// z_pos-max for a single flux f: z_crit(f) sqrt(alpha + 2) (Schechter) or
 /// z_crit(f) (c + a)^(a/2) (M-L).
@@ -31,18 +32,7 @@ pub fn zpos_max_band(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<f64>
             "no maximum of N(z) bracketed in [{lo}, {hi}] (dN/dz = {d_lo}, {d_hi})"
         )));
     }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if band_nz_derivative(lf, cosmo, band, mid)? > 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo < 1e-13 * hi {
-            break;
-        }
-    }
-    Ok(0.5 * (lo + hi))
+    bisect_decreasing(|z| band_nz_derivative(lf, cosmo, band, z), lo, hi, 1e-13)
 }
 
 #[cfg(test)]
@@ -52,7 +42,7 @@ mod tests {
 
     /// Golden-section maximum of g on [a, b] (independent of the derivative).
     fn golden_max(g: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
-        super::super::mle::golden_max(g, a, b, 1e-14)
+        crate::numeric::golden_max(g, a, b, 1e-14)
     }
 
     #[test]

@@ -236,7 +236,7 @@ pub fn clip_to_strips(
         let qa = e[0] * e[0] + e[1] * e[1];
         let qb = 2.0 * (a[0] * e[0] + a[1] * e[1]);
         let qc = a[0] * a[0] + a[1] * a[1] - r_max * r_max;
-        let r = super::quadratic_roots(qa, qb, qc);
+        let r = crate::numeric::quadratic_roots(qa, qb, qc);
         if r.len() == 2 {
             t0 = t0.max(r[0].min(r[1]));
             t1 = t1.min(r[0].max(r[1]));

@@ -14,9 +14,10 @@
 //! x(phi) = c d(phi) / (n . d(phi)), d the cone's generator at azimuth phi.
 
 use super::{
-    FaceImage, V3, add, check_radius, cross, dot, faces_meeting, integrate, norm, plane_basis,
-    quadratic_roots, scale, sub, trig_roots, with_face,
+    FaceImage, V3, add, check_radius, cross, dot, faces_meeting, norm, plane_basis, scale, sub,
+    trig_roots, with_face,
 };
+use crate::numeric::{integrate_gk, quadratic_roots};
 use crate::tessellate::Tessellation;
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
@@ -448,7 +449,7 @@ impl Region<'_> {
                     let xo = sub(x, o);
                     (0.5 * dot(n, cross(xo, dx)), (norm(x) + norm(xo)) * norm(dx))
                 };
-                area += integrate(&f, p0, p1, tol);
+                area += integrate_gk(&f, p0, p1, tol);
                 pieces.push(Piece::Conic {
                     n,
                     c,

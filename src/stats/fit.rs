@@ -6,10 +6,11 @@
 //! the left until each group holds at least `MIN_COUNT` observed cells (a grouping fixed by the
 //! data, so chi^2 is a smooth function of the fitted parameter).
 
-use super::gamma::{chi2_sf, digamma, trigamma};
 use super::laws::VolumeLaw;
+use super::tails::chi2_sf;
 use crate::error::{Error, Result};
-use crate::photometry::mle::golden_max;
+use crate::numeric::gamma::{digamma, trigamma};
+use crate::numeric::golden_max;
 
 /// Minimum observed count of a chi^2 group.
 pub const MIN_COUNT: u64 = 5;

@@ -3,8 +3,8 @@
 //! Kiang H(x; d) has k = c_k = 2d; Ferenc & Neda FN(x; d) has k = (3d + 1) / 2 (FN(x; 3) is the
 //! gamma of shape 5, variance 0.2).
 
-use super::gamma::{ln_gamma_pq, ln_gamma_q};
 use crate::error::{Error, Result};
+use crate::numeric::gamma::{ln_gamma_pq, ln_gamma_q};
 use statrs::function::gamma::{gamma, ln_gamma};
 use std::f64::consts::LN_10;
 

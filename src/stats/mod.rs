@@ -4,9 +4,8 @@
 //! a plain slice of volumes, so exact cells and lattice counts plug in alike.
 
 pub mod fit;
-pub mod gamma;
 pub mod laws;
-pub mod voids;
+pub mod tails;
 
 pub use fit::{ChiSquare, Histogram, KiangFit, Moments, VolumeStatistics, analyse};
 pub use laws::VolumeLaw;

@@ -97,12 +97,12 @@ pub fn gamma_fn(s: f64) -> f64 {
 
 /// gamma(s, x) = x^s e^-x sum_n x^n / (s (s+1) ... (s+n)), s > 0.
 fn lower_series(s: f64, x: f64) -> f64 {
-    crate::stats::gamma::lower_series(s, x) * (s * x.ln() - x).exp()
+    super::gamma::lower_series(s, x) * (s * x.ln() - x).exp()
 }
 
 /// Legendre continued fraction for Gamma(s, x), any real s, x > 0 (modified Lentz).
 fn upper_cf(s: f64, x: f64) -> f64 {
-    (s * x.ln() - x).exp() * crate::stats::gamma::legendre_cf(s, x)
+    (s * x.ln() - x).exp() * super::gamma::legendre_cf(s, x)
 }
 
 /// E1(x) = Gamma(0, x) = -gamma_E - ln x - sum_k (-x)^k / (k k!), for 0 < x < 1.

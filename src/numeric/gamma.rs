@@ -19,7 +19,7 @@ fn ln_prefactor(a: f64, x: f64) -> f64 {
 }
 
 /// The series S(a, x) = sum_n x^n / (a (a+1) ... (a+n)) with gamma(a, x) = x^a e^(-x) S(a, x),
-/// a > 0 (fast for x < a + 1; shared with `photometry::gamma`).
+/// a > 0 (fast for x < a + 1; shared with [`super::incomplete`]).
 pub fn lower_series(a: f64, x: f64) -> f64 {
     let mut term = 1.0 / a;
     let mut sum = term;
@@ -37,7 +37,7 @@ pub fn lower_series(a: f64, x: f64) -> f64 {
 
 /// The Legendre continued fraction C(a, x) with Gamma(a, x) = x^a e^(-x) C(a, x), for any real
 /// a and x > 0, converging fast for x >= a + 1 (modified Lentz; shared with
-/// `photometry::gamma`).
+/// [`super::incomplete`]).
 pub fn legendre_cf(a: f64, x: f64) -> f64 {
     let mut b = x + 1.0 - a;
     let mut c = 1.0 / TINY;
@@ -110,19 +110,8 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
     ln_gamma_q(a, x).exp()
 }
 
-/// Digamma psi(x) = d ln Gamma / dx for x > 0: recurrence up to x >= 12, then the asymptotic
-/// series (absolute error < 1e-14).
-pub fn digamma(mut x: f64) -> f64 {
-    let mut acc = 0.0;
-    while x < 12.0 {
-        acc -= 1.0 / x;
-        x += 1.0;
-    }
-    let f = 1.0 / (x * x);
-    acc + x.ln()
-        - 0.5 / x
-        - f * (1.0 / 12.0 - f * (1.0 / 120.0 - f * (1.0 / 252.0 - f * (1.0 / 240.0 - f / 132.0))))
-}
+/// Digamma psi(x) = d ln Gamma / dx (statrs' implementation).
+pub use statrs::function::gamma::digamma;
 
 /// Trigamma psi'(x) for x > 0: recurrence up to x >= 12, then the asymptotic series
 /// 1/x + 1/(2x^2) + sum B_2k / x^(2k+1) (absolute error < 1e-14).
@@ -137,28 +126,4 @@ pub fn trigamma(mut x: f64) -> f64 {
         + 0.5 * f
         + f / x
             * (1.0 / 6.0 - f * (1.0 / 30.0 - f * (1.0 / 42.0 - f * (1.0 / 30.0 - f * 5.0 / 66.0))))
-}
-
-/// Upper-tail probability of a chi^2 with `dof` degrees of freedom, as (p, log10 p): the
-/// log10 value stays finite when p underflows (chi^2 = 1778 on 37 dof gives ~1e-350).
-pub fn chi2_sf(chi2: f64, dof: f64) -> (f64, f64) {
-    let lq = ln_gamma_q(0.5 * dof, 0.5 * chi2.max(0.0));
-    (lq.exp(), lq / std::f64::consts::LN_10)
-}
-
-/// A probability given by its log10, printed as `m.mmme-N` even below f64's range.
-pub fn format_log10(log10: f64) -> String {
-    if log10 == f64::NEG_INFINITY {
-        return "0".into();
-    }
-    if !log10.is_finite() {
-        return format!("{}", 10f64.powf(log10));
-    }
-    let mut e = log10.floor();
-    let mut m = 10f64.powf(log10 - e);
-    if m >= 9.9995 {
-        m /= 10.0;
-        e += 1.0;
-    }
-    format!("{m:.3}e{e}")
 }

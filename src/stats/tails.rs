@@ -8,6 +8,30 @@
 use super::laws::VolumeLaw;
 use crate::error::{Error, Result};
 
+/// Upper-tail probability of a chi^2 with `dof` degrees of freedom, as (p, log10 p): the
+/// log10 value stays finite when p underflows (chi^2 = 1778 on 37 dof gives ~1e-350).
+pub fn chi2_sf(chi2: f64, dof: f64) -> (f64, f64) {
+    let lq = crate::numeric::gamma::ln_gamma_q(0.5 * dof, 0.5 * chi2.max(0.0));
+    (lq.exp(), lq / std::f64::consts::LN_10)
+}
+
+/// A probability given by its log10, printed as `m.mmme-N` even below f64's range.
+pub fn format_log10(log10: f64) -> String {
+    if log10 == f64::NEG_INFINITY {
+        return "0".into();
+    }
+    if !log10.is_finite() {
+        return format!("{}", 10f64.powf(log10));
+    }
+    let mut e = log10.floor();
+    let mut m = 10f64.powf(log10 - e);
+    if m >= 9.9995 {
+        m /= 10.0;
+        e += 1.0;
+    }
+    format!("{m:.3}e{e}")
+}
+
 /// Diameter of the Eridanus supervoid (Cold Spot) quoted by the paper, Mpc.
 pub const ERIDANUS_DIAMETER_MPC: f64 = 300.0;
 /// The paper's mean void diameter, 27/h Mpc (eq. dobserved), as the number 27 (units Mpc/h).
