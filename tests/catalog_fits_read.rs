@@ -1,4 +1,4 @@
-//! The FITS binary-table reader (`voronet::catalog::fits_read`): exact round trip of our own
+//! The FITS binary-table reader (`voronet::catalog::fits`): exact round trip of our own
 //! writer's tables, tables written by cfitsio (the `fitsio` dev-dependency: other column types,
 //! order and case, TSCAL/TZERO/TNULL, images before the table) compared value by value with
 //! cfitsio's own reading, the error cases, and `voronet correlate`/`paircount` giving the same
@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use voronet::Error;
 use voronet::catalog::fits::Header;
-use voronet::catalog::fits_read::{Kind, Table, read_points};
+use voronet::catalog::fits::{Kind, Table, read_points};
 use voronet::catalog::{
     self, Axes, Catalog, Cosmology, FLAG_NO_DISTANCE, FLAG_Z_FROM_21CM, Format, ReadOptions,
 };

@@ -1,6 +1,6 @@
 //! Galaxy catalogs: the record and catalog types (with their units and cosmology), sky
 //! coordinates, readers for the survey formats the paper uses or we validate on (and FITS binary
-//! tables, [`fits_read`]), writers (CSV with a commented header, FITS binary tables), and the
+//! tables, [`fits`]), writers (CSV with a commented header, FITS binary tables), and the
 //! statistics the `catalog` commands report.
 //!
 //! Units everywhere: angles in degrees, redshift dimensionless, distances and Cartesian positions
@@ -9,7 +9,6 @@
 
 pub mod coords;
 pub mod fits;
-pub mod fits_read;
 pub mod readers;
 pub mod stats;
 pub mod writers;

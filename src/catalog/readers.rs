@@ -1,6 +1,6 @@
 //! Readers for the survey formats: 2dFGRS text, RC3 (VizieR VII/155 fixed width), 2MRS-NED
 //! ('|' separated), the SDSS-like zcat and its randoms, plain CSV, and FITS binary tables
-//! (decoded by [`super::fits_read`], mapped to rows here).
+//! (decoded by [`super::fits`], mapped to rows here).
 //!
 //! A malformed line is an error naming file and line, unless `skip_bad` is set: then it is
 //! counted by reason in [`ReadReport::malformed`]. Rows that are well formed but lack what the
@@ -218,7 +218,7 @@ pub(super) fn magnitude(m: f64) -> Result<f64, Bad> {
 /// Reads `path` in `format`.
 pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> {
     if format == Format::Fits {
-        return super::fits_read::read_catalog(path, opts);
+        return super::fits::read_catalog(path, opts);
     }
     let bytes = crate::input::read_bytes(path)?;
     let text = String::from_utf8_lossy(&bytes);

@@ -111,7 +111,7 @@ pub fn write_csv(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Resu
 /// Writes CSV or FITS by the file name (`.fits`/`.fit`/`.fts`, optionally `.gz`, -> FITS,
 /// gzip-compressed with `.gz`; otherwise CSV).
 pub fn write_by_extension(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Result<()> {
-    if super::fits_read::is_fits_path(path) {
+    if super::fits::is_fits_path(path) {
         super::fits::write_fits(cat, path, extra)
     } else {
         write_csv(cat, path, extra)

@@ -2,7 +2,7 @@
 //! `voronet paircount` (raw counts of unordered pairs).
 
 use std::path::{Path, PathBuf};
-use voronet::catalog::{self, Cosmology, Format, ReadOptions, fits_read};
+use voronet::catalog::{self, Cosmology, Format, ReadOptions, fits};
 use voronet::correlation::randoms::{Footprint, Radial, sky, to_cartesian, uniform_box};
 use voronet::correlation::survey::{Measurement, SkyPoints, measure, ra_regions};
 use voronet::correlation::thick::{LocalParams, Method, local_analysis};
@@ -124,8 +124,8 @@ pub struct PaircountArgs {
 type Points = (Vec<[f64; 3]>, Option<Vec<f64>>);
 
 fn read_xyz(path: &Path, periodic: Option<f64>) -> anyhow::Result<Points> {
-    let (pts, w, lines) = if fits_read::is_fits_path(path) {
-        let (p, w) = fits_read::read_points(path)?;
+    let (pts, w, lines) = if fits::is_fits_path(path) {
+        let (p, w) = fits::read_points(path)?;
         let rows = (1..=p.len()).collect();
         (p, w, rows)
     } else {
@@ -136,7 +136,7 @@ fn read_xyz(path: &Path, periodic: Option<f64>) -> anyhow::Result<Points> {
     if let Some(l) = periodic {
         for (p, &ln) in pts.iter().zip(&lines) {
             if let Some(d) = (0..3).find(|&d| !(p[d] >= 0.0 && p[d] <= l)) {
-                let at = if fits_read::is_fits_path(path) {
+                let at = if fits::is_fits_path(path) {
                     format!("{} row {ln}", path.display())
                 } else {
                     format!("{}:{ln}", path.display())
@@ -168,7 +168,7 @@ fn read_sky(path: &Path, format: Format, h0: f64, need_z: bool) -> anyhow::Resul
 
 /// The format of a catalog file: FITS when its name says so, else `given`.
 fn catalog_format(path: &Path, given: Format) -> Format {
-    if fits_read::is_fits_path(path) {
+    if fits::is_fits_path(path) {
         Format::Fits
     } else {
         given
@@ -213,7 +213,7 @@ fn randoms_spec(s: &str) -> anyhow::Result<RandomsSpec> {
         )?)),
         Err(why) => {
             let p = PathBuf::from(s);
-            let base = fits_read::split_spec(&p).0;
+            let base = fits::split_spec(&p).0;
             if base.exists() {
                 Ok(RandomsSpec::File(p))
             } else {

@@ -369,7 +369,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
             }
             if let Some(stem) = &figure {
                 let st: &[(f64, f64)] = if a.strips { &strips } else { &[] };
-                let fig = sections::figures::plane_figure(
+                let fig = voronet::plots::sections::plane_figure(
                     &s,
                     [obs[0], obs[1]],
                     st,
@@ -377,7 +377,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                     &format!("Plane cut V_p(2,3) at z = {z} ({} seeds)", seeds.len()),
                     &unit,
                 );
-                let (w, h) = sections::figures::size_for(fig.window, 1000);
+                let (w, h) = voronet::plots::sections::size_for(fig.window, 1000);
                 voronet::plots::save(&fig, stem, w, h)?;
             }
             if let Some(lat) = &lattice {
@@ -391,7 +391,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 put_lattice(&mut out, &ag, lat.pixels, t1);
                 if let Some(stem) = &lattice_stem {
                     let c = [lat.lo[0] + 0.5 * side, lat.lo[1] + 0.5 * side];
-                    let fig = ls::sections::plane_overlay(
+                    let fig = voronet::plots::lattice::plane_overlay(
                         &s,
                         &pl,
                         c,
@@ -403,7 +403,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                         ),
                         &unit,
                     );
-                    let (w, h) = sections::figures::size_for(fig.window, 1000);
+                    let (w, h) = voronet::plots::sections::size_for(fig.window, 1000);
                     voronet::plots::save(&fig, stem, w, h)?;
                 }
             }
@@ -462,7 +462,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 })?;
             }
             if let Some(stem) = &figure {
-                let fig = sections::figures::slice_figure(
+                let fig = voronet::plots::sections::slice_figure(
                     &faces,
                     &sl,
                     &format!(
@@ -473,7 +473,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                     ),
                     &unit,
                 );
-                let (w, h) = sections::figures::size_for(fig.window, 1000);
+                let (w, h) = voronet::plots::sections::size_for(fig.window, 1000);
                 voronet::plots::save(&fig, stem, w, h)?;
             }
             if let Some(lat) = &lattice {
@@ -483,7 +483,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 let ag = pool.install(|| ls::sections::slice_agreement(&t, &faces, &sl, &reg));
                 put_lattice(&mut out, &ag, lat.pixels, t1);
                 if let Some(stem) = &lattice_stem {
-                    let fig = ls::sections::slice_overlay(
+                    let fig = voronet::plots::lattice::slice_overlay(
                         &faces,
                         &sl,
                         &reg,
@@ -495,7 +495,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                         ),
                         &unit,
                     );
-                    let (w, h) = sections::figures::size_for(fig.window, 1000);
+                    let (w, h) = voronet::plots::sections::size_for(fig.window, 1000);
                     voronet::plots::save(&fig, stem, w, h)?;
                 }
             }
@@ -556,7 +556,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                     ),
                     None => format!("V_s(2,3) at r = {r} {unit}, {} seeds", seeds.len()),
                 };
-                let map = sections::figures::sphere_map(&arcs, &title, "", 1.0);
+                let map = voronet::plots::sections::sphere_map(&arcs, &title, "", 1.0);
                 voronet::plots::save(&map, stem, 1200, 700)?;
             }
             if let Some(lat) = &lattice {
@@ -566,7 +566,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                 let ag = pool.install(|| ls::sections::shell_agreement(&t, &arcs, obs, r, &reg));
                 put_lattice(&mut out, &ag, lat.pixels, t1);
                 if let Some(stem) = &lattice_stem {
-                    let map = ls::sections::shell_overlay(
+                    let map = voronet::plots::lattice::shell_overlay(
                         &arcs,
                         obs,
                         &reg,

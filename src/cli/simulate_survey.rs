@@ -4,7 +4,7 @@
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
-use voronet::catalog::{self, Axes, Cosmology, Format, ReadOptions, fits_read};
+use voronet::catalog::{self, Axes, Cosmology, Format, ReadOptions, fits};
 use voronet::sampling::Thickness;
 use voronet::surveys::mock::{self, DataPoints, MockParams, XiConfig};
 
@@ -90,7 +90,7 @@ pub fn parse_models(s: &str) -> anyhow::Result<Vec<(f64, Option<f64>)>> {
 }
 
 fn format_of(path: &Path, given: Format) -> Format {
-    if fits_read::is_fits_path(path) {
+    if fits::is_fits_path(path) {
         Format::Fits
     } else {
         given
@@ -223,7 +223,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
         outputs.push(n.to_string());
     }
     if let Some(c) = &comparison {
-        mock::write_comparison_csv(
+        voronet::plots::mock::write_comparison_csv(
             c,
             &a.out.join("survey_xi.csv"),
             &[
@@ -234,7 +234,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
                 format!("parameters: {parameters}"),
             ],
         )?;
-        let fig = mock::comparison_plot(
+        let fig = voronet::plots::mock::comparison_plot(
             c,
             &format!(
                 "xi(s): {} and Voronoi-face mocks",

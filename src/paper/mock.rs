@@ -10,10 +10,7 @@ use crate::catalog::{self, Cosmology, Format, ReadOptions};
 use crate::correlation::survey::SkyPoints;
 use crate::error::Result;
 use crate::plots;
-use crate::surveys::mock::{
-    self, Comparison, DataPoints, MockParams, XiConfig, XiRow, comparison_plot,
-    write_comparison_csv,
-};
+use crate::surveys::mock::{self, Comparison, DataPoints, MockParams, XiConfig, XiRow};
 
 /// The models of the full run: (cell diameter, sigma) in Mpc/h. D = 27 Mpc/h is the paper's
 /// 2700 km/s mean void diameter, 15 and 40 bracket it; sigma = 0.5 Mpc/h is the paper's
@@ -192,12 +189,12 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         &["sample", "s ~ 1.3", "s ~ 3.2", "s ~ 10", "s ~ 32"],
         &xrows,
     );
-    let fig = comparison_plot(
+    let fig = plots::mock::comparison_plot(
         &c,
         "SDSS zcat and Voronoi-face mocks: redshift-space xi_LS(s)",
     );
     plots::save(&fig, &ctx.path("mock_sdss_xi"), 1000, 720)?;
-    write_comparison_csv(
+    plots::mock::write_comparison_csv(
         &c,
         &ctx.path("mock_sdss_xi.csv"),
         &[

@@ -7,7 +7,8 @@ use super::{PaperContext, Report};
 use crate::error::Result;
 use crate::photometry::flux::C_KMS;
 use crate::plots;
-use crate::sections::{figures, plane, slice::Slice, sphere};
+use crate::plots::sections as figures;
+use crate::sections::{plane, slice::Slice, sphere};
 
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.section("Analytic sections: plane V_p(2,3), slice, sphere V_s(2,3)");
@@ -218,7 +219,7 @@ fn lattice_crosscheck(
     let shell_s = secs(t0);
     let spacing = lat.spacing;
     let zoom = 12_000.0;
-    let fig = ls::plane_overlay(
+    let fig = plots::lattice::plane_overlay(
         ps,
         &pl,
         [0.0, 0.0],
@@ -228,7 +229,7 @@ fn lattice_crosscheck(
         ),
         "km/s",
     );
-    let (fw, fh) = crate::sections::figures::size_for(fig.window, 1000);
+    let (fw, fh) = figures::size_for(fig.window, 1000);
     plots::save(&fig, &ctx.path("sections_lattice_plane"), fw, fh)?;
     for (zoom, key) in [
         (None, "sections_lattice_slice"),
@@ -237,7 +238,7 @@ fn lattice_crosscheck(
             "sections_lattice_slice_zoom",
         ),
     ] {
-        let fig = ls::slice_overlay(
+        let fig = plots::lattice::slice_overlay(
             faces,
             sl,
             &sreg,
@@ -245,10 +246,10 @@ fn lattice_crosscheck(
             &format!("Slice 2 x 75° x 3°: lattice ({pixels} pixels) vs exact; {params}"),
             "km/s",
         );
-        let (fw, fh) = crate::sections::figures::size_for(fig.window, 1000);
+        let (fw, fh) = figures::size_for(fig.window, 1000);
         plots::save(&fig, &ctx.path(key), fw, fh)?;
     }
-    let map = ls::shell_overlay(
+    let map = plots::lattice::shell_overlay(
         arcs,
         [0.0; 3],
         &hreg,

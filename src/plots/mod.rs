@@ -5,7 +5,10 @@
 //! `<stem>.svg`, each written atomically. [`XyPlot`] covers the common case of curves, points,
 //! error bars and step histograms on linear or log axes.
 
+pub mod lattice;
 pub mod maps;
+pub mod mock;
+pub mod sections;
 pub mod sky;
 
 use crate::error::{Error, Result};

@@ -11,7 +11,6 @@
 //! of sample points (face pixels) is filtered with, so lattice and analytic sections are cut by
 //! the same regions; `crate::lattice::sections` makes that comparison.
 
-pub mod figures;
 pub mod plane;
 pub mod slice;
 pub mod sphere;

@@ -127,7 +127,12 @@ pub fn strip_outlines(o: [f64; 2], strips: &[(f64, f64)], r_max: f64) -> Vec<Vec
 
 /// A Hammer-Aitoff map of sphere-section arcs: each arc is a curve sampled every `step_deg`
 /// degrees of its own angle (endpoints exact, so neighbouring arcs meet at the cusps).
-pub fn sphere_map(arcs: &[super::sphere::Arc], title: &str, note: &str, step_deg: f64) -> SkyMap {
+pub fn sphere_map(
+    arcs: &[crate::sections::sphere::Arc],
+    title: &str,
+    note: &str,
+    step_deg: f64,
+) -> SkyMap {
     let mut map = SkyMap::galactic(title);
     map.lon_name = "longitude".into();
     map.lat_name = "latitude".into();
@@ -158,7 +163,7 @@ fn window(o: [f64; 2], r: f64) -> ((f64, f64), (f64, f64)) {
 /// The plane cut (the paper's cut_middle): network segments, optionally restricted to azimuth
 /// strips about `observer` out to `r_max` (`strips` empty: the whole plane within r_max).
 pub fn plane_figure(
-    section: &super::plane::PlaneSection,
+    section: &crate::sections::plane::PlaneSection,
     observer: [f64; 2],
     strips: &[(f64, f64)],
     r_max: f64,
@@ -175,7 +180,7 @@ pub fn plane_figure(
                 lines.push(vec![(s.a[0], s.a[1]), (s.b[0], s.b[1])]);
             }
         } else {
-            for (a, b) in super::plane::clip_to_strips(s, observer, strips, r_max) {
+            for (a, b) in crate::sections::plane::clip_to_strips(s, observer, strips, r_max) {
                 lines.push(vec![(a[0], a[1]), (b[0], b[1])]);
             }
         }
@@ -200,8 +205,8 @@ pub fn plane_figure(
 /// The slice cut (the paper's voro_fetta_tutte): the boundary of every face's part inside the
 /// slice, projected on the X-Y plane (curves sampled every ~1/40 of their parameter range).
 pub fn slice_figure(
-    faces: &[super::slice::FaceInSlice],
-    slice: &super::slice::Slice,
+    faces: &[crate::sections::slice::FaceInSlice],
+    slice: &crate::sections::slice::Slice,
     title: &str,
     unit: &str,
 ) -> LinesPlot {

@@ -1,108 +1,15 @@
-//! A small FITS binary-table writer (FITS Standard 4.0: 2880-byte blocks of 80-character
-//! ASCII cards, big-endian data), so writing FITS needs no C library. A test reads its output
+//! A small FITS binary-table writer, so writing FITS needs no C library. A test reads its output
 //! back with cfitsio (the `fitsio` crate, a dev-dependency) to prove real readers accept it.
 //!
 //! Layout: an empty primary HDU, then one BINTABLE extension `CATALOG` with columns ID (nA),
 //! RA, DEC, GLON, GLAT, Z, MAG, FLUX, X_MPC, Y_MPC, Z_MPC, WEIGHT (D: f64, NaN where unknown),
 //! TAG (K: i64) and FLAGS (J: i32). Run parameters go into header keywords and COMMENT cards.
 
-use super::Catalog;
-use super::writers::header_params;
+use super::header::{BLOCK, Header, ascii};
+use crate::catalog::Catalog;
+use crate::catalog::writers::header_params;
 use crate::error::Result;
 use std::path::Path;
-
-const BLOCK: usize = 2880;
-
-/// FITS header builder: 80-byte cards, padded with spaces to whole blocks on `finish`.
-#[derive(Debug, Default)]
-pub struct Header {
-    bytes: Vec<u8>,
-}
-
-/// Printable ASCII only (the standard allows 0x20-0x7E in headers).
-fn ascii(s: &str) -> String {
-    s.chars()
-        .map(|c| if (' '..='~').contains(&c) { c } else { '?' })
-        .collect()
-}
-
-/// A FITS real: shortest round-trip decimal, with an upper-case exponent and a decimal point.
-fn real(v: f64) -> String {
-    if !v.is_finite() {
-        return "0.0".into();
-    }
-    let s = format!("{v:?}").to_uppercase();
-    if s.contains(['.', 'E']) {
-        s
-    } else {
-        format!("{s}.0")
-    }
-}
-
-impl Header {
-    fn card(&mut self, text: &str) {
-        let mut c = ascii(text);
-        c.truncate(80);
-        self.bytes.extend_from_slice(format!("{c:<80}").as_bytes());
-    }
-
-    /// A fixed-format value (logical, integer or real) right-justified to column 30.
-    pub fn value(&mut self, key: &str, value: &str, comment: &str) {
-        let c = if comment.is_empty() {
-            String::new()
-        } else {
-            format!(" / {comment}")
-        };
-        self.card(&format!("{key:<8}= {value:>20}{c}"));
-    }
-
-    pub fn int(&mut self, key: &str, v: i64, comment: &str) {
-        self.value(key, &v.to_string(), comment);
-    }
-
-    pub fn real(&mut self, key: &str, v: f64, comment: &str) {
-        self.value(key, &real(v), comment);
-    }
-
-    pub fn logical(&mut self, key: &str, v: bool, comment: &str) {
-        self.value(key, if v { "T" } else { "F" }, comment);
-    }
-
-    /// A string value: quoted, inner quotes doubled, at least 8 characters, at most 68.
-    pub fn string(&mut self, key: &str, v: &str, comment: &str) {
-        let mut s = ascii(v).replace('\'', "''");
-        if s.len() > 66 {
-            s.truncate(63);
-            s.push_str("...");
-        }
-        let q = format!("'{s:<8}'");
-        let c = if comment.is_empty() {
-            String::new()
-        } else {
-            format!(" / {comment}")
-        };
-        self.card(&format!("{key:<8}= {q:<20}{c}"));
-    }
-
-    /// COMMENT cards, wrapped at 72 characters.
-    pub fn comment(&mut self, text: &str) {
-        let t = ascii(text);
-        let chars: Vec<char> = t.chars().collect();
-        for chunk in chars.chunks(72) {
-            let s: String = chunk.iter().collect();
-            self.card(&format!("COMMENT {s}"));
-        }
-    }
-
-    /// Appends END and pads to a whole number of blocks.
-    pub fn finish(mut self) -> Vec<u8> {
-        self.card("END");
-        while !self.bytes.len().is_multiple_of(BLOCK) {
-            self.bytes.push(b' ');
-        }
-        self.bytes
-    }
-}
 
 enum Col {
     Str(usize),
