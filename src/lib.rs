@@ -18,8 +18,10 @@ pub mod lattice;
 pub mod limits;
 pub mod numeric;
 pub mod output;
+#[cfg(all(feature = "plots", feature = "fits"))]
 pub mod paper;
 pub mod photometry;
+#[cfg(feature = "plots")]
 pub mod plots;
 pub mod presets;
 pub mod sampling;

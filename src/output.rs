@@ -715,6 +715,19 @@ pub fn create_dir(dir: &Path) -> Result<()> {
     }
 }
 
+/// The file `<stem>.<ext>`: the extension is appended (a stem such as `sphere_z0.04` keeps its
+/// dot), except that a stem already ending in `.png` or `.svg` has that suffix replaced.
+pub fn figure_path(stem: &Path, ext: &str) -> PathBuf {
+    let base = match stem.extension().and_then(|e| e.to_str()) {
+        Some("png" | "svg") => stem.with_extension(""),
+        _ => stem.to_path_buf(),
+    };
+    let mut s = base.into_os_string();
+    s.push(".");
+    s.push(ext);
+    PathBuf::from(s)
+}
+
 /// Checks a figure stem (`--png`, `--figure`, `--plot`): it must name a file (not end in `/`,
 /// not be a directory); both `<stem>.png` and `<stem>.svg` are claimed under `flag`.
 pub fn claim_figure(flag: &str, stem: &Path) -> Result<()> {
@@ -725,8 +738,8 @@ pub fn claim_figure(flag: &str, stem: &Path) -> Result<()> {
             stem.display()
         )));
     }
-    claim(flag, &crate::plots::figure_path(stem, "png"))?;
-    claim(flag, &crate::plots::figure_path(stem, "svg"))
+    claim(flag, &figure_path(stem, "png"))?;
+    claim(flag, &figure_path(stem, "svg"))
 }
 
 /// A run manifest: the command, its parameters, the crate version, and the outputs written.

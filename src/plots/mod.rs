@@ -39,18 +39,8 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Input(format!("rendering {}: {e}", path.display()))
 }
 
-/// The file `<stem>.<ext>`: the extension is appended (a stem such as `sphere_z0.04` keeps its
-/// dot), except that a stem already ending in `.png` or `.svg` has that suffix replaced.
-pub fn figure_path(stem: &Path, ext: &str) -> PathBuf {
-    let base = match stem.extension().and_then(|e| e.to_str()) {
-        Some("png" | "svg") => stem.with_extension(""),
-        _ => stem.to_path_buf(),
-    };
-    let mut s = base.into_os_string();
-    s.push(".");
-    s.push(ext);
-    PathBuf::from(s)
-}
+pub use crate::output::figure_path;
+
 
 /// Renders `plot` to `<stem>.png` and `<stem>.svg` (size `w` x `h` pixels); returns both paths.
 pub fn save<P: Plot>(plot: &P, stem: &Path, w: u32, h: u32) -> Result<Vec<PathBuf>> {

@@ -10,20 +10,11 @@
 //! table is read.
 
 use super::header::{BLOCK, CARD, Keywords, Value, parse_value};
+use super::path::{HduSelect, split_spec};
 use crate::error::{Error, Result};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// Which HDU of a file to read.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum HduSelect {
-    /// The first binary table.
-    FirstTable,
-    /// The HDU whose EXTNAME matches (case-insensitive).
-    Name(String),
-    /// The HDU of this number (0 = primary).
-    Index(usize),
-}
 
 /// A binary-table column type (the TFORM letter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -168,36 +159,6 @@ fn named(extname: Option<&str>) -> String {
 /// "file: HDU k `NAME`", the prefix of errors about one HDU.
 fn hdu_label(path: &Path, index: usize, extname: Option<&str>) -> String {
     format!("{}: HDU {index}{}", path.display(), named(extname))
-}
-
-/// True for names ending in .fits, .fit or .fts, optionally followed by .gz and an `[HDU]`.
-pub fn is_fits_path(path: &Path) -> bool {
-    let (p, _) = split_spec(path);
-    let name = p
-        .file_name()
-        .map(|s| s.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    let name = name.strip_suffix(".gz").unwrap_or(&name);
-    [".fits", ".fit", ".fts"].iter().any(|e| name.ends_with(e))
-}
-
-/// Splits `file.fits[NAME]` / `file.fits[2]` into the file and the HDU (only when the path as
-/// given is not an existing file).
-pub fn split_spec(path: &Path) -> (PathBuf, HduSelect) {
-    let s = path.to_string_lossy();
-    if !path.exists()
-        && let Some(open) = s.rfind('[')
-        && s.ends_with(']')
-        && open > 0
-    {
-        let inner = s[open + 1..s.len() - 1].trim();
-        let sel = match inner.parse::<usize>() {
-            Ok(i) => HduSelect::Index(i),
-            Err(_) => HduSelect::Name(inner.to_string()),
-        };
-        return (PathBuf::from(&s[..open]), sel);
-    }
-    (path.to_path_buf(), HduSelect::FirstTable)
 }
 
 /// The file's bytes, gunzipped when they start with the gzip magic number.
