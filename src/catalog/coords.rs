@@ -8,6 +8,7 @@
 //! taken as FK5 J2000; ICRS differs from it by the ~20 mas frame bias, negligible for galaxies.
 
 use crate::error::{Error, Result};
+use nalgebra::{Rotation3, Vector3};
 
 /// RA of the north galactic pole, J2000 (deg), astropy's `Galactic._ngp_J2000`.
 pub const NGP_RA_DEG: f64 = 192.859_481_206_534_8;
@@ -21,42 +22,27 @@ pub type Mat3 = [[f64; 3]; 3];
 
 /// The matrix taking equatorial J2000 unit vectors to galactic unit vectors.
 pub fn equatorial_to_galactic_matrix() -> Mat3 {
-    // R = Rz(180 deg - l_NCP) * Ry(90 deg - dec_NGP) * Rz(ra_NGP), the composition astropy uses.
-    let rz = |a: f64| -> Mat3 {
-        let (s, c) = a.to_radians().sin_cos();
-        [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]
-    };
-    let ry = |a: f64| -> Mat3 {
-        let (s, c) = a.to_radians().sin_cos();
-        [[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]]
-    };
-    mat_mul(
-        &mat_mul(&rz(180.0 - NCP_L_DEG), &ry(90.0 - NGP_DEC_DEG)),
-        &rz(NGP_RA_DEG),
-    )
+    let m = rotation();
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)]))
 }
 
-fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut m = [[0.0; 3]; 3];
-    for (i, row) in m.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    m
+/// R = Rz(180 deg - l_NCP) Ry(90 deg - dec_NGP) Rz(ra_NGP), the composition astropy uses, with
+/// the axis rotations of a change of frame (angle -a in nalgebra's active convention).
+fn rotation() -> &'static Rotation3<f64> {
+    static M: std::sync::OnceLock<Rotation3<f64>> = std::sync::OnceLock::new();
+    M.get_or_init(|| {
+        let rz = |a: f64| Rotation3::from_axis_angle(&Vector3::z_axis(), -a.to_radians());
+        let ry = |a: f64| Rotation3::from_axis_angle(&Vector3::y_axis(), -a.to_radians());
+        rz(180.0 - NCP_L_DEG) * ry(90.0 - NGP_DEC_DEG) * rz(NGP_RA_DEG)
+    })
 }
 
-fn apply(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+fn apply(v: [f64; 3]) -> [f64; 3] {
+    (rotation() * Vector3::from(v)).into()
 }
 
-fn apply_t(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2])
-}
-
-fn matrix() -> &'static Mat3 {
-    static M: std::sync::OnceLock<Mat3> = std::sync::OnceLock::new();
-    M.get_or_init(equatorial_to_galactic_matrix)
+fn apply_t(v: [f64; 3]) -> [f64; 3] {
+    (rotation().inverse() * Vector3::from(v)).into()
 }
 
 /// Unit vector of longitude/latitude in degrees (x toward lon 0, z toward lat +90).
@@ -82,12 +68,12 @@ pub fn lon_lat(v: [f64; 3]) -> (f64, f64) {
 
 /// Equatorial J2000 (RA, Dec) in degrees to galactic (l, b) in degrees, l in [0, 360).
 pub fn equatorial_to_galactic(ra_deg: f64, dec_deg: f64) -> (f64, f64) {
-    lon_lat(apply(matrix(), unit_vector(ra_deg, dec_deg)))
+    lon_lat(apply(unit_vector(ra_deg, dec_deg)))
 }
 
 /// Galactic (l, b) in degrees to equatorial J2000 (RA, Dec) in degrees, RA in [0, 360).
 pub fn galactic_to_equatorial(l_deg: f64, b_deg: f64) -> (f64, f64) {
-    lon_lat(apply_t(matrix(), unit_vector(l_deg, b_deg)))
+    lon_lat(apply_t(unit_vector(l_deg, b_deg)))
 }
 
 /// Units and constants that turn redshifts into distances: Euclidean D = c z / H0 (the paper's

@@ -41,7 +41,6 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 pub use crate::output::figure_path;
 
-
 /// Renders `plot` to `<stem>.png` and `<stem>.svg` (size `w` x `h` pixels); returns both paths.
 pub fn save<P: Plot>(plot: &P, stem: &Path, w: u32, h: u32) -> Result<Vec<PathBuf>> {
     init_fonts();

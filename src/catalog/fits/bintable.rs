@@ -15,7 +15,6 @@ use crate::error::{Error, Result};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-
 /// A binary-table column type (the TFORM letter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {

@@ -43,4 +43,3 @@ pub fn split_spec(path: &Path) -> (PathBuf, HduSelect) {
     }
     (path.to_path_buf(), HduSelect::FirstTable)
 }
-
