@@ -22,7 +22,8 @@
 //! assert!((s.total_volume - 1.0).abs() < 1e-12);
 //! // Mean number of faces of a Poisson-Voronoi cell: 48 pi^2 / 35 + 2 = 15.535 (sd of the
 //! // mean over 2000 cells ~0.075; 5 sd allowed).
-//! assert!((s.mean_faces - 15.535).abs() < 0.4, "{}", s.mean_faces);
+//! let theory = voronet::stats::poisson_voronoi::mean_faces();
+//! assert!((s.mean_faces - theory).abs() < 0.4, "{} vs {theory}", s.mean_faces);
 //! # Ok::<(), voronet::Error>(())
 //! ```
 //!
@@ -36,7 +37,8 @@
 //! # let t = Tessellation::new(&domain, &seeds, &Options::default())?;
 //! let cut = voronet::sections::plane::plane_section(&t, 0.5)?;
 //! let la = cut.total_length() / 1.0; // the plane's area in the unit cube is 1
-//! let expected = std::f64::consts::FRAC_PI_4 * 2.9105 * 2000f64.cbrt();
+//! let sv = voronet::stats::poisson_voronoi::face_area_per_volume(2000.0);
+//! let expected = std::f64::consts::FRAC_PI_4 * sv;
 //! assert!((la / expected - 1.0).abs() < 0.1, "{la} vs {expected}"); // one plane: ~3% scatter
 //! # Ok::<(), voronet::Error>(())
 //! ```

@@ -108,7 +108,18 @@ fn run_in(dir: &Path, args: &[&str], lim: Limits) -> Run {
     if let Some(u) = lim.uid {
         cmd.uid(u).gid(u);
     }
-    let mut child = cmd.spawn().expect("spawn voronet");
+    // ETXTBSY: another test thread may fork while the binary's copy was still open for writing
+    // (the descriptor lives in that child until it execs); the exec then succeeds a moment later.
+    let mut tries = 0;
+    let mut child = loop {
+        match cmd.spawn() {
+            Err(e) if e.raw_os_error() == Some(libc::ETXTBSY) && tries < 50 => {
+                tries += 1;
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            r => break r.expect("spawn voronet"),
+        }
+    };
     let t0 = Instant::now();
     let limit = Duration::from_secs(lim.timeout_s.unwrap_or(120));
     let mut timed_out = false;

@@ -57,6 +57,8 @@ fn quick_paper_run_writes_report_numbers_and_figures() {
         }
         let a = &numbers["surveys"]["allsky"];
         assert_eq!(a["galaxies"], a["like_galaxies"]);
+    } else {
+        eprintln!("skipped the all-sky checks: ../shared/data/2mrs-ned absent");
     }
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();

@@ -13,9 +13,9 @@ fn periodic_poisson_cells_match_literature() {
     let (cells, s) = cell_statistics(&d, &seeds, &Options::default()).unwrap();
     assert!((s.total_volume - d.volume()).abs() < 1e-12 * d.volume());
     let nf = n as f64;
-    let pi2 = std::f64::consts::PI.powi(2);
+    use voronet::stats::poisson_voronoi as pv;
     // Mean faces: 2 + 48 pi^2 / 35 = 15.5354 (Meijering 1953); sample sd ~3.33.
-    let mean_faces = 2.0 + 48.0 * pi2 / 35.0;
+    let mean_faces = pv::mean_faces();
     let se_f = s.var_faces.sqrt() / nf.sqrt();
     assert!(
         (s.mean_faces - mean_faces).abs() < 4.0 * se_f,
@@ -24,7 +24,7 @@ fn periodic_poisson_cells_match_literature() {
     );
     // Mean vertices: 96 pi^2 / 35 = 27.0709 (Meijering 1953). Vertices per cell are 2F - 4
     // for simple polyhedra, so its standard error is twice that of the faces.
-    let mean_vertices = 96.0 * pi2 / 35.0;
+    let mean_vertices = pv::mean_vertices();
     assert!(
         (s.mean_vertices - mean_vertices).abs() < 8.0 * se_f,
         "mean vertices {}",
@@ -40,8 +40,8 @@ fn periodic_poisson_cells_match_literature() {
         s.var_norm_volume
     );
     // Mean surface area at unit density: (256 pi / 3)^(1/3) Gamma(5/3) = 5.8209 (Meijering 1953).
-    let gamma_5_3 = 0.902_745_292_950_933_6_f64;
-    let mean_area = (256.0 * std::f64::consts::PI / 3.0).cbrt() * gamma_5_3;
+    let mean_area = pv::mean_cell_area(1.0);
+    assert!((mean_area - 5.8209).abs() < 1e-4, "{mean_area}");
     let sd_a = (cells
         .iter()
         .map(|c| (c.area - s.mean_area).powi(2))

@@ -226,6 +226,20 @@ pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> 
 }
 
 /// Reads catalog text (as if from `path`, which only labels errors).
+///
+/// ```
+/// use voronet::{Format, ReadOptions};
+/// let text = "ra,dec,z\n10.5,-2.25,0.05\n200.0,45.0,0.1\n";
+/// let path = std::path::Path::new("inline.csv");
+/// let c = voronet::catalog::read_str(text, path, Format::Csv, &ReadOptions::default())?;
+/// assert_eq!(c.galaxies.len(), 2);
+/// // Distances follow the paper's Hubble law D = c z / H0 with H0 = 62.3 km/s/Mpc:
+/// // 299792.458 * 0.05 / 62.3 = 240.604 Mpc.
+/// let p = c.galaxies[0].pos.unwrap();
+/// let d = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+/// assert!((d - 299_792.458 * 0.05 / 62.3).abs() < 1e-9, "{d}");
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> {
     if format == Format::Fits {
         return Err(Error::Input(format!(

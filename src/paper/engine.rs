@@ -54,10 +54,10 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let (pcells, ps): (_, Summary) =
         tessellate::cell_statistics(&pd, &pseeds, &Options::default())?;
     let p_elapsed = tp.elapsed().as_secs_f64();
-    let pi2 = std::f64::consts::PI.powi(2);
-    let lit_faces = 2.0 + 48.0 * pi2 / 35.0;
-    let lit_vertices = 96.0 * pi2 / 35.0;
-    let lit_area = (256.0 * std::f64::consts::PI / 3.0).cbrt() * 0.902_745_292_950_933_6;
+    use crate::stats::poisson_voronoi as pv;
+    let lit_faces = pv::mean_faces();
+    let lit_vertices = pv::mean_vertices();
+    let lit_area = pv::mean_cell_area(1.0);
     let threads = rayon::current_num_threads();
 
     report.para(&format!(

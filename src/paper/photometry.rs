@@ -167,21 +167,31 @@ pub fn photometric_figures(
         written.push(file_name(&csv));
         bands.push(t);
     }
-    let zeta = zeta_max_flux(rows, source, cosmo, &s, &m, z_complete, dir, written)?;
+    let laws = Laws {
+        cosmo,
+        schechter: &s,
+        ml: &m,
+    };
+    let zeta = zeta_max_flux(rows, source, &laws, z_complete, dir, written)?;
     Ok(FigureSummary { bands, zeta })
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The cosmology and the two luminosity functions a figure compares.
+struct Laws<'a> {
+    cosmo: &'a Cosmology,
+    schechter: &'a Lf,
+    ml: &'a Lf,
+}
+
 fn zeta_max_flux(
     rows: &[Row],
     source: &str,
-    cosmo: &Cosmology,
-    s: &Lf,
-    m: &Lf,
+    laws: &Laws,
     z_complete: f64,
     dir: &Path,
     written: &mut Vec<String>,
 ) -> Result<Vec<(f64, usize, f64, f64)>> {
+    let (cosmo, s, m) = (laws.cosmo, laws.schechter, laws.ml);
     // bJ bins of 0.2 mag over the paper's total band; bins with < 10 galaxies are skipped.
     let (lo, hi, w) = (13.34f64, 16.94f64, 0.2f64);
     let nb = ((hi - lo) / w).round() as usize;

@@ -27,10 +27,8 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     );
     // Density and the isotropic expectations (docs/sections.md).
     let lambda = n as f64 / domain.volume();
-    let g53 = 0.902_745_292_950_933_6f64;
-    let g43 = 0.892_979_511_569_249_2f64;
-    let sv = (32.0 * pi / 3.0).cbrt() * g53 * lambda.cbrt();
-    let lv = 16.0 / 15.0 * 0.75f64.cbrt() * pi.powf(5.0 / 3.0) * g43 * lambda.powf(2.0 / 3.0);
+    let sv = crate::stats::poisson_voronoi::face_area_per_volume(lambda);
+    let lv = crate::stats::poisson_voronoi::edge_length_per_volume(lambda);
     let mut rows = Vec::new();
 
     // Plane cut.
@@ -161,7 +159,13 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         report.output(&format!("{f}.svg"));
         report.para(&format!("![{cap}]({f}.png)"));
     }
-    let lattice = lattice_crosscheck(ctx, report, &net, &ps, &faces, &sl, &arcs_04, &params)?;
+    let exact = ExactSections {
+        plane: &ps,
+        slice_faces: &faces,
+        slice: &sl,
+        arcs: &arcs_04,
+    };
+    let lattice = lattice_crosscheck(ctx, report, &net, &exact, &params)?;
     report.numbers.insert(
         "sections".into(),
         serde_json::json!({
@@ -182,17 +186,22 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 /// The lattice ("pixel") versions of the plane cut, the slice and the sphere at z = 0.04 at the
 /// paper's resolution (pixels = 600 over the analysis cube; 150 when quick), overlaid on the
 /// exact sections, with the agreement table (docs/sections.md, "Lattice cross-check").
-#[allow(clippy::too_many_arguments)]
+/// The exact sections the lattice is compared with.
+struct ExactSections<'a> {
+    plane: &'a plane::PlaneSection,
+    slice_faces: &'a [crate::sections::slice::FaceInSlice],
+    slice: &'a Slice,
+    arcs: &'a [sphere::Arc],
+}
+
 fn lattice_crosscheck(
     ctx: &PaperContext,
     report: &mut Report,
     net: &super::PaperNetwork,
-    ps: &plane::PlaneSection,
-    faces: &[crate::sections::slice::FaceInSlice],
-    sl: &Slice,
-    arcs: &[sphere::Arc],
+    exact: &ExactSections,
     params: &str,
 ) -> Result<serde_json::Value> {
+    let (ps, faces, sl, arcs) = (exact.plane, exact.slice_faces, exact.slice, exact.arcs);
     use crate::lattice::{Lattice, NearestSeed, sections as ls};
     let pixels = if ctx.quick { 150 } else { 600 };
     let t = &net.tessellation;

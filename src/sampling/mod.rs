@@ -541,7 +541,8 @@ impl AreaTable {
     /// // Face area per unit volume (each face once) is S_V = 2.9105 n^(1/3) for Poisson-Voronoi
     /// // (n = 200 seeds per unit volume); one realisation in a ball of 0.27: within 15%.
     /// let sv = table.total_area() / (4.0 / 3.0 * std::f64::consts::PI * 0.4f64.powi(3));
-    /// assert!((sv / (2.9105 * 200f64.cbrt()) - 1.0).abs() < 0.15, "{sv}");
+    /// let theory = voronet::stats::poisson_voronoi::face_area_per_volume(200.0);
+    /// assert!((sv / theory - 1.0).abs() < 0.15, "{sv} vs {theory}");
     /// ```
     pub fn new(t: &Tessellation, region: Region, edges: &[f64]) -> Result<AreaTable> {
         region.validate()?;

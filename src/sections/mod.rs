@@ -186,12 +186,6 @@ pub fn inscribed_radius(t: &Tessellation, observer: V3) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The centre of the box (the default observer).
-pub fn box_centre(t: &Tessellation) -> V3 {
-    let d = t.domain;
-    [0, 1, 2].map(|c| 0.5 * (d.lo[c] + d.hi[c]))
-}
-
 /// Checks that a ball of radius `r` about `observer` lies in the box (no face exists beyond a
 /// wall; a periodic ball larger than half the period would meet itself).
 pub(crate) fn check_radius(

@@ -610,6 +610,24 @@ pub fn polygon_in_slice_tol(
 }
 
 /// Every face's part in the slice (faces with a non-empty part only), in face order.
+///
+/// ```
+/// use voronet::{Domain, Options, Slice, Tessellation, slice_section};
+/// let d = Domain::cube(1.0, true)?;
+/// let seeds = voronet::seeds::try_poisson(2000, &d, 7)?;
+/// let t = Tessellation::new(&d, &seeds, &Options::default())?;
+/// // Two 75 deg strips, opening 30 deg, distances 0.05-0.45 from the box centre.
+/// let s = Slice::two_strips([0.5; 3], 30.0, 75.0, 0.05, 0.45)?;
+/// let faces = slice_section(&t, &s)?;
+/// let area: f64 = faces.iter().map(|f| f.area).sum();
+/// // Face area per volume S_V = 2.9105 n^(1/3); the slice's volume is
+/// // 2 w (r1^3 - r0^3) / 3 * 2 sin(alpha / 2), about 80 cells' worth: within 20%.
+/// let vol = 2.0 * 75f64.to_radians() * (0.45f64.powi(3) - 0.05f64.powi(3)) / 3.0
+///     * 2.0 * 15f64.to_radians().sin();
+/// let expected = voronet::stats::poisson_voronoi::face_area_per_volume(2000.0) * vol;
+/// assert!((area / expected - 1.0).abs() < 0.2, "{area} vs {expected}");
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn slice_section(t: &Tessellation, s: &Slice) -> crate::Result<Vec<FaceInSlice>> {
     s.validate()?;
     check_radius(t, s.observer, "r_max", s.r_max)?;

@@ -144,6 +144,21 @@ pub fn polygon_arcs(vs: &[V3], n: V3, offset: f64, observer: V3, r: f64) -> Vec<
 }
 
 /// The sphere section at radius `r` about `observer`: every network face's arcs, in face order.
+///
+/// ```
+/// use voronet::{Domain, Options, Tessellation, sphere_section};
+/// let d = Domain::cube(1.0, true)?;
+/// let seeds = voronet::seeds::try_poisson(2000, &d, 7)?;
+/// let t = Tessellation::new(&d, &seeds, &Options::default())?;
+/// let arcs = sphere_section(&t, [0.5; 3], 0.3)?;
+/// // Arc length per unit sphere area is L_A = (pi / 4) S_V, S_V = 2.9105 n^(1/3) (an isotropic
+/// // section); over a sphere of area 1.13, about 40 cells' worth: within 15%.
+/// let length: f64 = arcs.iter().map(|a| a.length()).sum();
+/// let sv = voronet::stats::poisson_voronoi::face_area_per_volume(2000.0);
+/// let expected = std::f64::consts::FRAC_PI_4 * sv * 4.0 * std::f64::consts::PI * 0.09;
+/// assert!((length / expected - 1.0).abs() < 0.15, "{length} vs {expected}");
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn sphere_section(t: &Tessellation, observer: V3, r: f64) -> crate::Result<Vec<Arc>> {
     check_radius(t, observer, "radius", r)?;
     if r == 0.0 {

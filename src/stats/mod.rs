@@ -5,6 +5,7 @@
 
 pub mod fit;
 pub mod laws;
+pub mod poisson_voronoi;
 pub mod tails;
 
 pub use fit::{ChiSquare, Histogram, KiangFit, Moments, VolumeStatistics, analyse};

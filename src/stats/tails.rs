@@ -124,11 +124,6 @@ pub fn expected_count(
     Ok((cells, cells.log10() + log10_sf))
 }
 
-/// Volume of a sphere of diameter `d` (the paper equates the mean cell with such a sphere).
-pub fn sphere_volume(d: f64) -> f64 {
-    std::f64::consts::PI * d.powi(3) / 6.0
-}
-
 /// The Eridanus diameter ratios: (the paper's 300/27, which drops h, and 300 h / 27, which
 /// compares 300 Mpc with 27/h Mpc at h = `h`).
 pub fn eridanus_ratios(h: f64) -> (f64, f64) {
