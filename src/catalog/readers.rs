@@ -231,7 +231,7 @@ pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> 
 /// use voronet::{Format, ReadOptions};
 /// let text = "ra,dec,z\n10.5,-2.25,0.05\n200.0,45.0,0.1\n";
 /// let path = std::path::Path::new("inline.csv");
-/// let c = voronet::catalog::read_str(text, path, Format::Csv, &ReadOptions::default())?;
+/// let c = voronet::catalog::readers::read_str(text, path, Format::Csv, &ReadOptions::default())?;
 /// assert_eq!(c.galaxies.len(), 2);
 /// // Distances follow the paper's Hubble law D = c z / H0 with H0 = 62.3 km/s/Mpc:
 /// // 299792.458 * 0.05 / 62.3 = 240.604 Mpc.
