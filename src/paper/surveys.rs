@@ -444,6 +444,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     );
     let lattice = twodf_lattice_part(ctx, report, &net, &r)?;
     let xi = twodf_xi_part(ctx, report, &r)?;
+    let observer = observer_part(ctx, report, &p, &r)?;
     let allsky = allsky_part(ctx, report, &net)?;
     report.numbers.insert(
         "surveys".into(),
@@ -452,6 +453,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             "twodf_total_s": sim_s,
             "twodf_lattice": lattice,
             "twodf_xi": xi,
+            "observer_tessellation": observer,
             "allsky": allsky,
         }),
     );
@@ -596,6 +598,120 @@ fn twodf_xi_part(
     report.para("![correlation_due](correlation_due.png)");
     out.insert("elapsed_s".into(), xi_s.into());
     Ok(serde_json::Value::Object(out))
+}
+
+/// The distance range (km/s) of the observer's tessellation: where the simulated slices and
+/// the SDSS zcat are both dense (z from 0.03 to 0.08).
+const OBSERVER_CZ: (f64, f64) = (9_000.0, 24_000.0);
+
+/// One row of the observer's-tessellation table.
+fn observer_row(
+    label: &str,
+    pos: &[[f64; 3]],
+    inside: &dyn Fn([f64; 2]) -> bool,
+) -> Result<(Vec<String>, serde_json::Value)> {
+    use crate::surveys::observer::{project_on_slice_plane, projected_cells};
+    let pc = projected_cells(&project_on_slice_plane(pos, [0.0; 3]), inside)?;
+    Ok((
+        vec![
+            label.to_string(),
+            pos.len().to_string(),
+            pc.cells.len().to_string(),
+            format!("{:.4}", pc.var_norm_area),
+        ],
+        serde_json::json!({"label": label, "sites": pos.len(), "cells": pc.cells.len(),
+            "mean_area": pc.mean_area, "var_norm_area": pc.var_norm_area}),
+    ))
+}
+
+/// The observer's tessellation (spade's 2D Voronoi diagram of the slice's galaxies projected on
+/// its plane): cell-area variance of the simulated slices, of Poisson points in the same
+/// slices, and of the SDSS zcat's equatorial slice when the data are present.
+fn observer_part(
+    ctx: &PaperContext,
+    report: &mut Report,
+    p: &twodf::TwoDfParams,
+    r: &TwoDfResult,
+) -> Result<serde_json::Value> {
+    use crate::surveys::observer::POISSON_VAR_NORM_AREA_2D;
+    let (c0, c1) = OBSERVER_CZ;
+    let half = 0.5 * p.strip_width_deg - 1.0;
+    // The footprint: the distance range, and 1 deg inside either strip's edges (azimuths 0 and
+    // 180 deg, the paper's two slices).
+    let twodf_inside = move |q: [f64; 2]| {
+        let d = q[0].hypot(q[1]);
+        let az = q[1].atan2(q[0]).to_degrees().abs();
+        d >= c0 && d <= c1 && (az <= half || az >= 180.0 - half)
+    };
+    let sim: Vec<[f64; 3]> = r.galaxies.iter().map(|g| g.pos).collect();
+    let mut rows = Vec::new();
+    let mut json = Vec::new();
+    let (row, j) = observer_row(
+        "simulated 2dFGRS slices (galaxies on the faces)",
+        &sim,
+        &twodf_inside,
+    )?;
+    rows.push(row);
+    json.push(j);
+    let zs: Vec<f64> = r.galaxies.iter().map(|g| g.z).collect();
+    let slice = twodf::slices(p, [0.0; 3])?;
+    let poisson = twodf::slice_randoms(
+        &slice,
+        sim.len(),
+        twodf::RandomLaw::DataNz,
+        &zs,
+        p.scale,
+        ctx.seed ^ 0x0b5e_47e5,
+    )?;
+    let (row, j) = observer_row(
+        "Poisson points in the same slices, same N(z)",
+        &poisson,
+        &twodf_inside,
+    )?;
+    rows.push(row);
+    json.push(j);
+    let zcat = super::catalog::data_dir()
+        .map(|d| d.join("sdss-main-zcat/zcat.dat"))
+        .filter(|f| f.is_file());
+    if let Some(f) = zcat {
+        // Equatorial slice |Dec| <= 1.5 deg, RA 110-260 deg, distances r = c z (km/s).
+        let opts = crate::catalog::ReadOptions {
+            cosmology: crate::catalog::Cosmology::with_h0(1.0)?,
+            ..crate::catalog::ReadOptions::default()
+        };
+        let c = crate::catalog::read(&f, crate::catalog::Format::Zcat, &opts)?;
+        let pos: Vec<[f64; 3]> = c
+            .galaxies
+            .iter()
+            .filter(|g| g.dec.abs() <= 1.5 && g.ra >= 110.0 && g.ra <= 260.0)
+            .filter_map(|g| g.pos)
+            .collect();
+        let zcat_inside = move |q: [f64; 2]| {
+            let d = q[0].hypot(q[1]);
+            let ra = q[1].atan2(q[0]).to_degrees().rem_euclid(360.0);
+            d >= c0 && d <= c1 && (111.0..=259.0).contains(&ra)
+        };
+        let (row, j) = observer_row(
+            "SDSS zcat, |Dec| <= 1.5 deg, RA 110-260 deg",
+            &pos,
+            &zcat_inside,
+        )?;
+        rows.push(row);
+        json.push(j);
+    }
+    report.para(&format!(
+        "**The observer's tessellation** (`surveys::observer`, spade's Delaunay dual): the 2D \
+         Voronoi diagram of each slice's galaxies projected on its plane; cells counted when \
+         their whole polygon lies at {c0}-{c1} km/s and 1 deg inside the slice's edges. \
+         Poisson points in the plane give Var(A/<A>) = {POISSON_VAR_NORM_AREA_2D} (the 2D \
+         Poisson-Voronoi law); projected slices broaden it (the density grows with distance), \
+         and galaxies on the faces of the network broaden it further."
+    ));
+    report.table(
+        &["sample", "galaxies", "cells counted", "Var(A/<A>)"],
+        &rows,
+    );
+    Ok(serde_json::Value::Array(json))
 }
 
 fn allsky_part(

@@ -16,6 +16,7 @@
 
 pub mod allsky;
 pub mod mock;
+pub mod observer;
 pub mod twodf;
 
 use crate::catalog::{self, Axes, Catalog, Galaxy};
