@@ -692,7 +692,7 @@ fn observer_part(
             d >= c0 && d <= c1 && (111.0..=259.0).contains(&ra)
         };
         let (row, j) = observer_row(
-            "SDSS zcat, |Dec| <= 1.5 deg, RA 110-260 deg",
+            "SDSS zcat, -1.5 <= Dec <= 1.5 deg, RA 110-260 deg",
             &pos,
             &zcat_inside,
         )?;
