@@ -59,6 +59,19 @@ impl CellSelection {
 }
 
 /// Volumes of the selected cells, in cell order.
+///
+/// ```
+/// use voronet::volumes::{CellSelection, cell_volumes};
+/// use voronet::{Domain, Options, Tessellation};
+/// let d = Domain::cube(1.0, true)?;
+/// let seeds = voronet::seeds::try_poisson(500, &d, 2)?;
+/// let t = Tessellation::new(&d, &seeds, &Options::default())?;
+/// // Periodic: every cell enters, and the volumes tile the box.
+/// let v = cell_volumes(&t, &seeds, true, &CellSelection::Periodic)?;
+/// assert_eq!(v.len(), 500);
+/// assert!((v.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn cell_volumes(
     t: &Tessellation,
     seeds: &[[f64; 3]],
@@ -208,6 +221,18 @@ impl LatticeCells {
 /// Labels the paper's lattice of `pixels^3` points over the cubic `analysis` box (inside the
 /// walled `seeded` box) with the rasteriser: per-cell point counts and volumes (count x
 /// spacing^3). `progress` gets z-planes done.
+///
+/// ```
+/// use voronet::Domain;
+/// use voronet::volumes::lattice_run;
+/// let seeded = Domain::cube(1.0, false)?;
+/// let analysis = Domain::new([0.1; 3], [0.9; 3], false)?;
+/// let seeds = voronet::seeds::try_poisson(50, &seeded, 4)?;
+/// let run = lattice_run(&seeded, &analysis, &seeds, 40, None)?;
+/// // Every one of the 40^3 lattice points is labelled by exactly one seed.
+/// assert_eq!(run.counts.iter().sum::<u64>(), 40u64.pow(3));
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn lattice_run(
     seeded: &Domain,
     analysis: &Domain,

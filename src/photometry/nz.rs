@@ -37,6 +37,19 @@ fn band_scales(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<(f64, f64,
 }
 
 /// N(z) = dN/(dOmega dz) [sr^-1] for the flux band, in closed form (incomplete gammas).
+///
+/// ```
+/// use voronet::photometry::{Cosmology, Lf, nz};
+/// let c = Cosmology::default();
+/// let (schechter, _) = Lf::paper_presets(&c)?;
+/// let band = c.band(15.27, 15.65)?;
+/// // The closed form and the quadrature of the joint distribution over the flux agree to
+/// // better than 1e-10 (two independent computations of the same integral).
+/// let closed = nz::band_nz(&schechter, &c, &band, 0.03)?;
+/// let quad = nz::band_nz_quadrature(&schechter, &c, &band, 0.03)?;
+/// assert!((closed / quad - 1.0).abs() < 1e-10, "{closed} vs {quad}");
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn band_nz(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -> Result<f64> {
     check_z(z)?;
     let (z1, z2, k) = band_scales(lf, cosmo, band)?;

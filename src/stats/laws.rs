@@ -39,6 +39,17 @@ impl VolumeLaw {
     }
 
     /// The Kiang law with shape c_k = k (d = k / 2).
+    ///
+    /// ```
+    /// use voronet::VolumeLaw;
+    /// // Kiang with shape 6 (d = 3) is the gamma law of shape 6 and mean 1: cdf + sf = 1, and
+    /// // its variance is 1 / 6, so P(X > 1) = Q(6, 6) = 0.44568 (regularised upper gamma).
+    /// let k = VolumeLaw::kiang_shape(6.0)?;
+    /// assert!((k.mean() - 1.0).abs() < 1e-15);
+    /// assert!((k.cdf(1.0) + k.sf(1.0) - 1.0).abs() < 1e-15);
+    /// assert!((k.sf(1.0) - 0.445_679_641_364_611_2).abs() < 1e-13, "{}", k.sf(1.0));
+    /// # Ok::<(), voronet::Error>(())
+    /// ```
     pub fn kiang_shape(k: f64) -> Result<VolumeLaw> {
         VolumeLaw::kiang(0.5 * k)
     }
