@@ -434,36 +434,6 @@ fn dist2d(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (w[0] - t * e[0]).hypot(w[1] - t * e[1])
 }
 
-/// The part of segment ab inside the square [lo, hi]^2 (Liang-Barsky), if any.
-fn clip_square(
-    a: [f64; 2],
-    b: [f64; 2],
-    lo: [f64; 2],
-    hi: [f64; 2],
-) -> Option<([f64; 2], [f64; 2])> {
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for c in 0..2 {
-        let e = b[c] - a[c];
-        for (q, s) in [(a[c] - lo[c], -e), (hi[c] - a[c], e)] {
-            if s == 0.0 {
-                if q < 0.0 {
-                    return None;
-                }
-            } else {
-                // a + t e stays inside while s t <= q.
-                let r = q / s;
-                if s < 0.0 {
-                    t0 = t0.max(r);
-                } else {
-                    t1 = t1.min(r);
-                }
-            }
-        }
-    }
-    let at = |t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-    (t1 > t0).then(|| (at(t0), at(t1)))
-}
-
 /// The cells on each side of a network face (walls have one).
 fn face_cells(t: &Tessellation, face: u32) -> [Option<u32>; 2] {
     let f = &t.faces[face as usize];
@@ -535,7 +505,7 @@ pub fn plane_agreement(
     // The exact curve inside the grid's square, its orientation and its coverage.
     let clipped: Vec<([f64; 2], [f64; 2])> = segs
         .iter()
-        .filter_map(|s| clip_square(s.a, s.b, lat.lo, hi))
+        .filter_map(|s| crate::sections::segment_in_box(s.a, s.b, lat.lo, hi))
         .collect();
     let weights: Vec<(f64, f64)> = clipped
         .iter()

@@ -43,6 +43,49 @@ pub(crate) fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// The part of segment a-b inside the box [lo, hi] in D dimensions (Liang-Barsky), if any:
+/// the one segment clipper of the sections, the lattice figures and the paper's network views.
+/// Unclipped ends are returned exactly (no a + 1 (b - a) rounding).
+///
+/// ```
+/// use voronet::sections::segment_in_box;
+/// let s = segment_in_box([-2.0, 0.5], [2.0, 0.5], [-1.0; 2], [1.0; 2]).unwrap();
+/// assert_eq!(s, ([-1.0, 0.5], [1.0, 0.5]));
+/// assert_eq!(segment_in_box([2.0, 0.0], [2.0, 1.0], [-1.0; 2], [1.0; 2]), None);
+/// ```
+pub fn segment_in_box<const D: usize>(
+    a: [f64; D],
+    b: [f64; D],
+    lo: [f64; D],
+    hi: [f64; D],
+) -> Option<([f64; D], [f64; D])> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for c in 0..D {
+        let e = b[c] - a[c];
+        // a + t e stays inside while s t <= q, for both walls of the axis.
+        for (q, s) in [(a[c] - lo[c], -e), (hi[c] - a[c], e)] {
+            if s == 0.0 {
+                if q < 0.0 {
+                    return None;
+                }
+            } else {
+                let r = q / s;
+                if s < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+    }
+    let at = |t: f64| match t {
+        0.0 => a,
+        1.0 => b,
+        _ => std::array::from_fn(|c| a[c] + t * (b[c] - a[c])),
+    };
+    (t1 > t0).then(|| (at(t0), at(t1)))
+}
+
 /// Clips a convex polygon to the side f(x) >= 0 of an affine function f (Sutherland-Hodgman):
 /// the one polygon clip of the sections and the sampler. Empty when fewer than 3 vertices stay.
 pub(crate) fn clip_polygon(poly: &[V3], f: impl Fn(V3) -> f64) -> Vec<V3> {
