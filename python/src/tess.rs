@@ -263,21 +263,35 @@ impl PyTessellation {
     }
 }
 
+/// The box of `lo`, `hi`, or with `side` the cube [0, side]^3 checked as the CLI's `--side`.
+fn domain_of(side: Option<f64>, lo: [f64; 3], hi: [f64; 3], periodic: bool) -> PyResult<Domain> {
+    match side {
+        Some(s) => {
+            voronet::limits::side("--side", s).map_err(crate::convert::py_err)?;
+            Domain::cube(s, periodic)
+        }
+        None => Domain::new(lo, hi, periodic),
+    }
+    .map_err(crate::convert::py_err)
+}
+
 /// `voronet tessellate` on given points: the full tessellation (faces=True) or the per-cell
 /// records only (faces=False, the CLI's `--stream --cells`).
 #[pyfunction]
-#[pyo3(signature = (points, lo, hi, periodic=false, faces=true, threads=None))]
+#[pyo3(signature = (points, side, lo, hi, periodic=false, faces=true, threads=None))]
+#[allow(clippy::too_many_arguments)]
 fn tessellate(
     py: Python<'_>,
     points: PyReadonlyArray2<'_, f64>,
+    side: Option<f64>,
     lo: [f64; 3],
     hi: [f64; 3],
     periodic: bool,
     faces: bool,
     threads: Option<usize>,
 ) -> PyResult<PyTessellation> {
+    let domain = domain_of(side, lo, hi, periodic)?;
     let seeds = rows3("points", &points)?;
-    let domain = Domain::new(lo, hi, periodic).map_err(crate::convert::py_err)?;
     let opts = Options::default();
     let (full, cells, summary, elapsed_s, threads) = run(py, threads, || {
         let t0 = std::time::Instant::now();
@@ -303,10 +317,12 @@ fn tessellate(
 
 /// The Poisson seeds of `voronet tessellate --seeds N --seed K` in the box.
 #[pyfunction]
-#[pyo3(signature = (n, lo, hi, periodic=false, seed=1))]
+#[pyo3(signature = (n, side, lo, hi, periodic=false, seed=1))]
+#[allow(clippy::too_many_arguments)]
 fn poisson<'py>(
     py: Python<'py>,
     n: usize,
+    side: Option<f64>,
     lo: [f64; 3],
     hi: [f64; 3],
     periodic: bool,
@@ -315,7 +331,7 @@ fn poisson<'py>(
     if n == 0 {
         return Err(value_err("invalid --seeds 0: at least one seed is needed"));
     }
-    let domain = Domain::new(lo, hi, periodic).map_err(crate::convert::py_err)?;
+    let domain = domain_of(side, lo, hi, periodic)?;
     let pts = run(py, None, || voronet::seeds::try_poisson(n, &domain, seed))?;
     arr2(py, pts)
 }

@@ -43,16 +43,16 @@ __all__ = [
 ]
 
 
-def _box(box: Any) -> tuple[list[float], list[float]]:
-    """A box as (lo, hi): a side L (the cube [0, L]^3, as the CLI's --side) or a pair (lo, hi)
-    of 3-vectors."""
+def _box(box: Any) -> tuple[float | None, list[float], list[float]]:
+    """A box as (side, lo, hi): a side L (the cube [0, L]^3, checked as the CLI's --side) or a
+    pair (lo, hi) of 3-vectors (side None)."""
     if np.ndim(box) == 0:
         side = float(box)
-        return [0.0, 0.0, 0.0], [side, side, side]
+        return side, [0.0, 0.0, 0.0], [side, side, side]
     lo, hi = box
     lo = [float(v) for v in np.broadcast_to(np.asarray(lo, dtype=np.float64), (3,))]
     hi = [float(v) for v in np.broadcast_to(np.asarray(hi, dtype=np.float64), (3,))]
-    return lo, hi
+    return None, lo, hi
 
 
 def _points(points: Any, name: str = "points") -> np.ndarray:
@@ -197,17 +197,19 @@ def tessellate(
     in `box` (a side L for [0, L]^3, or (lo, hi)), walled or periodic. With faces=False only
     the per-cell records are kept (the CLI's `--stream --cells`). `threads`: worker threads
     (default all cores; the result does not depend on it)."""
+    side, lo, hi = _box(box)
     pts = _points(points)
-    lo, hi = _box(box)
-    raw = _voronet.tessellate(pts, lo, hi, bool(periodic), bool(faces), _threads(threads))
+    raw = _voronet.tessellate(pts, side, lo, hi, bool(periodic), bool(faces), _threads(threads))
     params = {"seeds": len(pts), "box": {"lo": lo, "hi": hi}, "periodic": bool(periodic)}
     return Tessellation(raw, params)
 
 
 def poisson(n: int, box: Any = 1.0, periodic: bool = False, seed: int = 1) -> np.ndarray:
     """The Poisson seeds of `voronet tessellate --seeds n --seed seed` in the box, (n, 3)."""
-    lo, hi = _box(box)
-    return _voronet.poisson(int(n), lo, hi, bool(periodic), int(seed))
+    if int(n) < 0:
+        raise ValueError(f'invalid --seeds {n}: "{n}" is negative: a count is a non-negative integer')
+    side, lo, hi = _box(box)
+    return _voronet.poisson(int(n), side, lo, hi, bool(periodic), int(seed))
 
 
 def _observer(observer: Any) -> list[float] | None:
