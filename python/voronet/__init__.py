@@ -287,7 +287,8 @@ def sample_faces(
 ) -> np.ndarray:
     """`n` points uniform on the interior faces of the network (or, with `r_max`, on the faces
     inside the shell r_min <= |x - observer| <= r_max), thick faces with `sigma`: a structured
-    array (x, y, z, face, image (3,), offset)."""
+    array (x, y, z, face, image (3,), offset). Positions are in the frame of the face's owner
+    cell: in a periodic box a point may lie outside [lo, hi) (wrap with numpy.mod)."""
     c = _voronet.sample_faces(
         t._raw, int(n), int(seed), sigma, _observer(observer), float(r_min), r_max,
         _threads(threads),
