@@ -51,6 +51,9 @@ fn sample_faces<'py>(
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = tess.tessellation()?;
+    // The library's point and the numpy columns made of it, within the memory budget.
+    let bytes = 2 * std::mem::size_of::<FacePoint>() as u64;
+    voronet::limits::size_mem("n", n, 0, bytes, "face point", None).map_err(py_err)?;
     let thickness = sigma.map(Thickness::new).transpose().map_err(py_err)?;
     let (region, edges) = match r_max {
         None => (Region::Network, Vec::new()),

@@ -27,3 +27,30 @@ def test_sampling_and_pair_counts_are_thread_independent():
         voronet.DD(1, 1, bins, x, y, z, weights1=w, periodic=True, boxsize=1.0),
         voronet.DD(1, 2, bins, x, y, z, weights1=w, periodic=True, boxsize=1.0),
     )
+
+
+def test_the_gil_is_released_during_computation():
+    # While one Python thread tessellates, another keeps running Python code: it ticks
+    # throughout the call (with the GIL held it could not tick at all between the call's start
+    # and end).
+    import threading
+    import time
+
+    pts = voronet.poisson(60_000, periodic=True, seed=13)
+    span = {}
+
+    def work():
+        span["start"] = time.perf_counter()
+        voronet.tessellate(pts, periodic=True, threads=1)
+        span["end"] = time.perf_counter()
+
+    th = threading.Thread(target=work)
+    ticks = []
+    th.start()
+    while th.is_alive():
+        ticks.append(time.perf_counter())
+        time.sleep(0.001)
+    th.join()
+    assert span["end"] - span["start"] > 0.3, "the call is too short to show anything"
+    inside = [x for x in ticks if span["start"] + 0.1 < x < span["end"] - 0.1]
+    assert len(inside) > 50, (len(inside), span)
