@@ -31,8 +31,9 @@ assert abs(t.volumes.sum() - 1.0) < 1e-12
 
 # %%
 st = voronet.volume_statistics(t.volumes)
-print(f"Kiang d: chi2 fit {st['kiang_d_chi2']:.3f} +- {st['kiang_d_chi2_sigma']:.3f}, "
-      f"MLE {st['kiang_d_mle']:.3f}")
+fit, mle = st["kiang_free_chi2"], st["kiang_mle"]
+print(f"Kiang d: chi2 fit {fit['d']:.3f} +- {fit['sigma_d']:.3f}, MLE {mle['d']:.3f} "
+      f"(the paper: 2.75)")
 print("P(V > 5 <V>) under Kiang d = 2.75:", voronet.volume_law([5.0], "kiang", 2.75, sf=True)[0])
 
 # %% [markdown]

@@ -1,7 +1,7 @@
 //! Void statistics (`voronet volumes`, `voronet voids`) and photometry (`voronet photometry`)
 //! as plain functions of numbers and arrays.
 
-use crate::convert::{arr1, json, py_err, run, slice1, value_err};
+use crate::convert::{arr1, json, py_err, run, slice1, to_py, value_err};
 use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -14,8 +14,8 @@ use voronet::stats::laws::VolumeLaw;
 use voronet::stats::voids::ratio_probabilities;
 
 /// `voronet volumes`: the volume statistics of Table 3 (normalised volumes, the Kiang fits by
-/// chi^2 and by maximum likelihood, chi^2 of Kiang and Ferenc-Neda at d = 3) with the keys of
-/// `voronet volumes --json`, plus the histogram.
+/// chi^2 and by maximum likelihood, chi^2 of Kiang and Ferenc-Neda at d = 3), as the library's
+/// record (`stats::fit::VolumeStatistics`), plus the histogram and the normalised volumes.
 #[pyfunction]
 #[pyo3(signature = (volumes, nbin=40))]
 fn volume_statistics<'py>(
@@ -26,31 +26,7 @@ fn volume_statistics<'py>(
     voronet::limits::bins("--nbin", nbin, 2, None).map_err(py_err)?;
     let v = slice1("volumes", &volumes)?;
     let st = run(py, None, || analyse(v, nbin))?;
-    let out = json!({
-        "cells": st.cells,
-        "nbin": st.nbin,
-        "kiang_d_chi2": st.kiang_free_chi2.d,
-        "kiang_d_chi2_sigma": st.kiang_free_chi2.sigma_d,
-        "kiang_d_mle": st.kiang_mle.d,
-        "kiang_d_mle_sigma": st.kiang_mle.sigma_d,
-        "chi2_kiang_free": st.kiang_free_chi2.chi2.chi2,
-        "chi2_kiang_mle": st.kiang_mle.chi2.chi2,
-        "chi2_kiang_d3": st.kiang_d3.chi2,
-        "chi2_fn_d3": st.fn_d3.chi2,
-        "dof_kiang_free": st.kiang_free_chi2.chi2.dof,
-        "dof_fixed": st.fn_d3.dof,
-        "log10_p_kiang_free": st.kiang_free_chi2.chi2.log10_p_value,
-        "log10_p_kiang_d3": st.kiang_d3.log10_p_value,
-        "log10_p_fn_d3": st.fn_d3.log10_p_value,
-        "mean": st.moments.mean,
-        "variance": st.moments.variance,
-        "variance_error": st.moments.variance_error,
-        "shape_moments": st.moments.shape_moments,
-    });
-    let d = PyDict::new(py);
-    for (k, v) in json(py, &out)?.cast_into::<PyDict>()?.iter() {
-        d.set_item(k, v)?;
-    }
+    let d = to_py(py, &st)?.cast_into::<PyDict>()?;
     d.set_item("edges", arr1(py, st.histogram.edges()))?;
     d.set_item("counts", arr1(py, st.histogram.counts.clone()))?;
     d.set_item("density", arr1(py, st.histogram.density()))?;
@@ -59,7 +35,8 @@ fn volume_statistics<'py>(
 }
 
 /// `voronet voids`: pdf and tail probabilities of a void `ratio` times the mean (FN d = 3,
-/// Kiang d = kiang_d), read as a volume ratio and as a diameter ratio.
+/// Kiang d = kiang_d), read as a volume ratio and as a diameter ratio (the library's
+/// `RatioProbabilities`).
 #[pyfunction]
 #[pyo3(signature = (ratio, kiang_d=2.75))]
 fn void_probabilities<'py>(py: Python<'py>, ratio: f64, kiang_d: f64) -> PyResult<Bound<'py, PyAny>> {
@@ -71,30 +48,7 @@ fn void_probabilities<'py>(py: Python<'py>, ratio: f64, kiang_d: f64) -> PyResul
             l::num(kiang_d)
         )));
     }
-    let p = ratio_probabilities(ratio, kiang_d).map_err(py_err)?;
-    let (v, d) = (p.as_volume, p.as_diameter);
-    json(
-        py,
-        &json!({
-            "ratio": ratio,
-            "kiang_d": kiang_d,
-            "fn_d": 3.0,
-            "x_volume": v.x,
-            "x_diameter": d.x,
-            "pdf_fn": v.pdf_fn,
-            "pdf_kiang": v.pdf_kiang,
-            "sf_fn_volume": v.sf_fn,
-            "sf_kiang_volume": v.sf_kiang,
-            "sf_fn_diameter": d.sf_fn,
-            "sf_kiang_diameter": d.sf_kiang,
-            "log10_pdf_fn": v.log10_pdf_fn,
-            "log10_pdf_kiang": v.log10_pdf_kiang,
-            "log10_sf_fn_volume": v.log10_sf_fn,
-            "log10_sf_kiang_volume": v.log10_sf_kiang,
-            "log10_sf_fn_diameter": d.log10_sf_fn,
-            "log10_sf_kiang_diameter": d.log10_sf_kiang,
-        }),
-    )
+    to_py(py, &ratio_probabilities(ratio, kiang_d).map_err(py_err)?)
 }
 
 /// The pdf (or with `sf=True` the survival function P(X > x)) of a volume law at the
@@ -144,6 +98,20 @@ fn laws(c: &Cosmology) -> PyResult<[Lf; 2]> {
     Ok([s, m])
 }
 
+/// Adds z_crit_<law> and z_pos_max_<law> of both laws to `v` (the keys of the CLI's JSON).
+fn per_law(
+    v: &mut serde_json::Value,
+    cosmo: &Cosmology,
+    f: impl Fn(&Lf) -> voronet::Result<(f64, f64)>,
+) -> PyResult<()> {
+    for lf in &laws(cosmo)? {
+        let (zc, zp) = f(lf).map_err(py_err)?;
+        v[format!("z_crit_{}", lf.key())] = json!(zc);
+        v[format!("z_pos_max_{}", lf.key())] = json!(zp);
+    }
+    Ok(())
+}
+
 /// `voronet photometry flux`: flux of an apparent magnitude, z_crit and z_pos-max of both
 /// luminosity functions (the paper's presets).
 #[pyfunction]
@@ -158,12 +126,9 @@ fn photometry_flux<'py>(
     let cosmo = cosmology(h0, h, msun)?;
     let f = cosmo.flux(mag).map_err(py_err)?;
     let mut v = json!({ "mag": mag, "flux": f });
-    for lf in &laws(&cosmo)? {
-        let zc = nz::z_crit(lf, &cosmo, f).map_err(py_err)?;
-        let zp = zmax::zpos_max_single(lf, &cosmo, f).map_err(py_err)?;
-        v[format!("z_crit_{}", lf.key())] = json!(zc);
-        v[format!("z_pos_max_{}", lf.key())] = json!(zp);
-    }
+    per_law(&mut v, &cosmo, |lf| {
+        Ok((nz::z_crit(lf, &cosmo, f)?, zmax::zpos_max_single(lf, &cosmo, f)?))
+    })?;
     json(py, &v)
 }
 
@@ -181,12 +146,9 @@ fn photometry_zmax<'py>(
     let cosmo = cosmology(h0, h, msun)?;
     let band = cosmo.band(mag_min, mag_max).map_err(py_err)?;
     let mut v = json!({ "flux_min": band.f_min, "flux_max": band.f_max });
-    for lf in &laws(&cosmo)? {
-        let zc = nz::z_crit(lf, &cosmo, band.f_min).map_err(py_err)?;
-        let zp = zmax::zpos_max_band(lf, &cosmo, &band).map_err(py_err)?;
-        v[format!("z_crit_{}", lf.key())] = json!(zc);
-        v[format!("z_pos_max_{}", lf.key())] = json!(zp);
-    }
+    per_law(&mut v, &cosmo, |lf| {
+        Ok((nz::z_crit(lf, &cosmo, band.f_min)?, zmax::zpos_max_band(lf, &cosmo, &band)?))
+    })?;
     json(py, &v)
 }
 

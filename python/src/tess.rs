@@ -57,26 +57,21 @@ impl PyTessellation {
             .as_ref()
             .map(|t| t.bytes())
             .unwrap_or(std::mem::size_of_val(self.cells.as_slice()));
-        let v = serde_json::json!({
-            "cells": s.cells,
-            "box_volume": s.box_volume,
-            "total_volume": s.total_volume,
-            "mean_faces": s.mean_faces,
-            "var_faces": s.var_faces,
-            "mean_volume": s.mean_volume,
-            "var_norm_volume": s.var_norm_volume,
-            "mean_area": s.mean_area,
-            "mean_vertices": s.mean_vertices,
-            "mean_clips": s.mean_clips,
-            "faces_stored": self.full.as_ref().map(|t| t.faces.len()),
-            "bytes": bytes,
-            "bytes_per_cell": bytes as f64 / s.cells as f64,
-            "elapsed_s": self.elapsed_s,
-            "cells_per_s": s.cells as f64 / self.elapsed_s,
-            "threads": self.threads,
-            "periodic": self.domain.periodic,
-            "stream": self.full.is_none(),
-        });
+        let mut v = serde_json::to_value(s)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("JSON: {e}")))?;
+        // The run's numbers beside the library's summary, under the CLI's keys.
+        for (k, x) in [
+            ("faces_stored", serde_json::json!(self.full.as_ref().map(|t| t.faces.len()))),
+            ("bytes", bytes.into()),
+            ("bytes_per_cell", (bytes as f64 / s.cells as f64).into()),
+            ("elapsed_s", self.elapsed_s.into()),
+            ("cells_per_s", (s.cells as f64 / self.elapsed_s).into()),
+            ("threads", self.threads.into()),
+            ("periodic", self.domain.periodic.into()),
+            ("stream", self.full.is_none().into()),
+        ] {
+            v[k] = x;
+        }
         crate::convert::json(py, &v)
     }
 

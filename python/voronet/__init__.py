@@ -493,14 +493,18 @@ def DD(
 
 def volume_statistics(volumes: Any, nbin: int = 40) -> dict:
     """`voronet volumes`: Table 3's statistics of cell volumes (normalised, Kiang fits by chi^2
-    and MLE, chi^2 of Kiang and Ferenc-Neda at d = 3), with the keys of `volumes --json`, and
-    the histogram (`edges`, `counts`, `density`) and the `normalised` volumes."""
+    and MLE, chi^2 of Kiang and Ferenc-Neda at d = 3) as the library's record (`cells`, `nbin`,
+    `moments`, `kiang_free_chi2`, `kiang_mle`, `kiang_d3`, `fn_d3`, `kiang_d275`; each fit with
+    `d`, `sigma_d`, `chi2`), and the histogram (`edges`, `counts`, `density`) and the
+    `normalised` volumes."""
     return _voronet.volume_statistics(_column(volumes, "volumes"), int(nbin))
 
 
 def void_probabilities(ratio: float, kiang_d: float = 2.75) -> dict:
     """`voronet voids`: pdf and P(X > x) of a void `ratio` times the mean volume, FN (d = 3)
-    and Kiang (d = kiang_d), with x = ratio (volumes) and x = ratio^3 (diameters)."""
+    and Kiang (d = kiang_d): {"ratio", "kiang_d", "as_volume": values at x = ratio,
+    "as_diameter": at x = ratio^3}, each with x, pdf_fn, pdf_kiang, sf_fn, sf_kiang and their
+    log10_* (the library's record; the paper quotes the pdf at x = ratio)."""
     return _voronet.void_probabilities(float(ratio), float(kiang_d))
 
 
