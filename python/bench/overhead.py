@@ -9,7 +9,8 @@
    `voronet.paircount` (an (n, 3) array, no copy) against `voronet paircount --json`'s
    `elapsed_s` on the same points (written to a file for the CLI) and bins.
 
-Runs are interleaved (CLI, Python, CLI, Python, ...) and the median of each is reported, so
+The CPU figures (user + system seconds of the CLI process, `time.process_time()` of the call)
+are less sensitive to other load than wall times. Runs are interleaved (CLI, Python, CLI, Python, ...) and the median of each is reported, so
 load from other processes affects both alike. The CLI binary: $VORONET_BIN or
 target/release/voronet.
 """
@@ -18,6 +19,7 @@ import argparse
 import json
 import os
 import pathlib
+import resource
 import statistics
 import subprocess
 import tempfile
@@ -30,10 +32,19 @@ import voronet
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+def children_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def cli(*args):
+    """The CLI's JSON output, with the process's CPU seconds (user + system) as `cpu_s`."""
     exe = os.environ.get("VORONET_BIN", str(ROOT / "target" / "release" / "voronet"))
+    c0 = children_cpu()
     out = subprocess.run([exe, *map(str, args)], check=True, capture_output=True, text=True)
-    return json.loads(out.stdout)
+    res = json.loads(out.stdout)
+    res["cpu_s"] = children_cpu() - c0
+    return res
 
 
 def main():
@@ -45,17 +56,24 @@ def main():
     a = ap.parse_args()
 
     pts = voronet.poisson(a.seeds, periodic=True, seed=1)
-    rust, py = [], []
+    rust, py, rust_cpu, py_cpu = [], [], [], []
     for _ in range(a.repeats):
-        rust.append(cli("tessellate", "--seeds", a.seeds, "--seed", 1, "--periodic", "--json",
-                        "--threads", a.threads)["elapsed_s"])
-        t0 = time.perf_counter()
+        ref = cli("tessellate", "--seeds", a.seeds, "--seed", 1, "--periodic", "--json",
+                  "--threads", a.threads)
+        rust.append(ref["elapsed_s"])
+        rust_cpu.append(ref["cpu_s"])
+        c0, t0 = time.process_time(), time.perf_counter()
         t = voronet.tessellate(pts, periodic=True, threads=a.threads)
         py.append(time.perf_counter() - t0)
+        py_cpu.append(time.process_time() - c0)
+        assert t.summary["total_volume"] == ref["total_volume"]
         del t
     r, p = statistics.median(rust), statistics.median(py)
+    rc, pc_ = statistics.median(rust_cpu), statistics.median(py_cpu)
     print(f"tessellate {a.seeds} periodic seeds, {a.threads} threads: CLI elapsed_s {r:.3f} s, "
-          f"voronet.tessellate {p:.3f} s, ratio {p / r:.3f}  (runs CLI {rust}, Python {py})")
+          f"voronet.tessellate {p:.3f} s, ratio {p / r:.3f}; CPU: CLI process {rc:.3f} s, "
+          f"Python call {pc_:.3f} s, ratio {pc_ / rc:.3f}  (runs CLI {rust}, Python {py}; "
+          f"CPU CLI {rust_cpu}, Python {py_cpu})")
 
     rng = np.random.default_rng(2)
     L = 100.0
