@@ -16,9 +16,12 @@ pub mod geometry;
 pub mod input;
 pub mod lattice;
 pub mod limits;
+pub mod numeric;
 pub mod output;
+#[cfg(all(feature = "plots", feature = "fits"))]
 pub mod paper;
 pub mod photometry;
+#[cfg(feature = "plots")]
 pub mod plots;
 pub mod presets;
 pub mod sampling;
@@ -27,6 +30,6 @@ pub mod seeds;
 pub mod stats;
 pub mod surveys;
 pub mod tessellate;
-pub mod voids;
+pub mod volumes;
 
 pub use error::{Error, Result};

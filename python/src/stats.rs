@@ -11,7 +11,7 @@ use voronet::photometry::lf::Lf;
 use voronet::photometry::{mle, nz, zmax};
 use voronet::stats::fit::analyse;
 use voronet::stats::laws::VolumeLaw;
-use voronet::stats::voids::ratio_probabilities;
+use voronet::stats::tails::ratio_probabilities;
 
 /// `voronet volumes`: the volume statistics of Table 3 (normalised volumes, the Kiang fits by
 /// chi^2 and by maximum likelihood, chi^2 of Kiang and Ferenc-Neda at d = 3), as the library's

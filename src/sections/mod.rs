@@ -11,7 +11,6 @@
 //! of sample points (face pixels) is filtered with, so lattice and analytic sections are cut by
 //! the same regions; `crate::lattice::sections` makes that comparison.
 
-pub mod figures;
 pub mod plane;
 pub mod slice;
 pub mod sphere;
@@ -90,86 +89,6 @@ pub(crate) fn trig_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
         v.pop();
     }
     v
-}
-
-/// Real roots of a t^2 + b t + c = 0 (numerically stable form; linear when a = 0).
-pub(crate) fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
-    if a == 0.0 {
-        return if b != 0.0 { vec![-c / b] } else { Vec::new() };
-    }
-    let disc = b * b - 4.0 * a * c;
-    if disc < 0.0 {
-        return Vec::new();
-    }
-    let q = -0.5 * (b + b.signum() * disc.sqrt());
-    if q == 0.0 {
-        return vec![0.0];
-    }
-    vec![q / a, c / q]
-}
-
-/// Adaptive Gauss-Kronrod (7-15) quadrature of `f` on [a, b] to absolute error `tol`;
-/// `f` returns (value, roundoff scale of the value): panels stop at 20 eps times the
-/// integral of the scale, below which the error estimate is only noise.
-pub(crate) fn integrate(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64) -> f64 {
-    const XK: [f64; 8] = [
-        0.991_455_371_120_812_6,
-        0.949_107_912_342_758_5,
-        0.864_864_423_359_769_1,
-        0.741_531_185_599_394_4,
-        0.586_087_235_467_691_1,
-        0.405_845_151_377_397_2,
-        0.207_784_955_007_898_5,
-        0.0,
-    ];
-    const WK: [f64; 8] = [
-        0.022_935_322_010_529_22,
-        0.063_092_092_629_978_55,
-        0.104_790_010_322_250_2,
-        0.140_653_259_715_525_9,
-        0.169_004_726_639_267_9,
-        0.190_350_578_064_785_4,
-        0.204_432_940_075_298_9,
-        0.209_482_141_084_727_8,
-    ];
-    const WG: [f64; 4] = [
-        0.129_484_966_168_869_7,
-        0.279_705_391_489_276_7,
-        0.381_830_050_505_118_9,
-        0.417_959_183_673_469_4,
-    ];
-    /// Kronrod estimate, error estimate |K - G|, and the integral of the roundoff scale.
-    fn gk(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64) -> (f64, f64, f64) {
-        let c = 0.5 * (a + b);
-        let h = 0.5 * (b - a);
-        let (fc, sc) = f(c);
-        let mut k = WK[7] * fc;
-        let mut g = WG[3] * fc;
-        let mut abs = WK[7] * sc;
-        for i in 0..7 {
-            let ((f1, s1), (f2, s2)) = (f(c - h * XK[i]), f(c + h * XK[i]));
-            k += WK[i] * (f1 + f2);
-            abs += WK[i] * (s1 + s2);
-            if i % 2 == 1 {
-                g += WG[i / 2] * (f1 + f2);
-            }
-        }
-        (k * h, (k - g).abs() * h.abs(), abs * h.abs())
-    }
-    /// Bisects until the error estimate meets the tolerance or the panel's roundoff floor, at
-    /// most 30 levels deep.
-    fn rec(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64, depth: u32) -> f64 {
-        let (k, err, abs) = gk(f, a, b);
-        if err <= tol || err <= 20.0 * f64::EPSILON * abs || depth >= 30 {
-            return k;
-        }
-        let m = 0.5 * (a + b);
-        rec(f, a, m, 0.5 * tol, depth + 1) + rec(f, m, b, 0.5 * tol, depth + 1)
-    }
-    if a == b {
-        return 0.0;
-    }
-    rec(f, a, b, tol, 0)
 }
 
 /// A face at one of its periodic images: index and image (zero in walled boxes).
