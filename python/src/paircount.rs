@@ -30,7 +30,10 @@ fn paircount<'py>(
     let b = match &points2 {
         Some(p) => Some(Sample {
             pos: rows3("points2", p)?,
-            weights: weights2.as_ref().map(|w| slice1("weights2", w)).transpose()?,
+            weights: weights2
+                .as_ref()
+                .map(|w| slice1("weights2", w))
+                .transpose()?,
             regions: None,
         }),
         None => None,

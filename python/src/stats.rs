@@ -39,7 +39,11 @@ fn volume_statistics<'py>(
 /// `RatioProbabilities`).
 #[pyfunction]
 #[pyo3(signature = (ratio, kiang_d=2.75))]
-fn void_probabilities<'py>(py: Python<'py>, ratio: f64, kiang_d: f64) -> PyResult<Bound<'py, PyAny>> {
+fn void_probabilities<'py>(
+    py: Python<'py>,
+    ratio: f64,
+    kiang_d: f64,
+) -> PyResult<Bound<'py, PyAny>> {
     use voronet::limits as l;
     l::within("--ratio", ratio, 1e-100, 1e100).map_err(py_err)?;
     if !(kiang_d.is_finite() && kiang_d > 0.0 && kiang_d <= 80.0) {
@@ -127,7 +131,10 @@ fn photometry_flux<'py>(
     let f = cosmo.flux(mag).map_err(py_err)?;
     let mut v = json!({ "mag": mag, "flux": f });
     per_law(&mut v, &cosmo, |lf| {
-        Ok((nz::z_crit(lf, &cosmo, f)?, zmax::zpos_max_single(lf, &cosmo, f)?))
+        Ok((
+            nz::z_crit(lf, &cosmo, f)?,
+            zmax::zpos_max_single(lf, &cosmo, f)?,
+        ))
     })?;
     json(py, &v)
 }
@@ -147,7 +154,10 @@ fn photometry_zmax<'py>(
     let band = cosmo.band(mag_min, mag_max).map_err(py_err)?;
     let mut v = json!({ "flux_min": band.f_min, "flux_max": band.f_max });
     per_law(&mut v, &cosmo, |lf| {
-        Ok((nz::z_crit(lf, &cosmo, band.f_min)?, zmax::zpos_max_band(lf, &cosmo, &band)?))
+        Ok((
+            nz::z_crit(lf, &cosmo, band.f_min)?,
+            zmax::zpos_max_band(lf, &cosmo, &band)?,
+        ))
     })?;
     json(py, &v)
 }
@@ -171,7 +181,9 @@ fn photometry_nz<'py>(
     let d = PyDict::new(py);
     for lf in laws(&cosmo)? {
         let n = run(py, None, || {
-            zs.iter().map(|&z| nz::band_nz(&lf, &cosmo, &band, z)).collect::<voronet::Result<Vec<f64>>>()
+            zs.iter()
+                .map(|&z| nz::band_nz(&lf, &cosmo, &band, z))
+                .collect::<voronet::Result<Vec<f64>>>()
         })?;
         d.set_item(format!("n_{}", lf.key()), arr1(py, n))?;
     }

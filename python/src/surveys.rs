@@ -81,7 +81,12 @@ fn sample_faces<'py>(
 
 /// The walled network of a simulation about the observer at the origin, as `voronet simulate`
 /// builds it (`--seeds --side --amplify --seed`).
-fn network(seeds: usize, side: f64, amplify: f64, seed: u64) -> voronet::Result<(Tessellation, f64)> {
+fn network(
+    seeds: usize,
+    side: f64,
+    amplify: f64,
+    seed: u64,
+) -> voronet::Result<(Tessellation, f64)> {
     let p = NetworkPreset {
         seeds,
         side,
@@ -152,6 +157,8 @@ fn simulate_2dfgrs<'py>(
         }
         None => {
             let preset = preset(seeds, side, amplify)?;
+            // Negated so that a NaN z_max fails the check (the CLI's test, its message).
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(z_max * p.scale.per_z <= 0.5 * preset.side * preset.amplify) {
                 return Err(value_err(format!(
                     "invalid --z-max {}: the slices reach r = c z = {} km/s, beyond the network's half side {} km/s",
@@ -173,7 +180,11 @@ fn simulate_2dfgrs<'py>(
         summary["network_s"] = s.into();
     }
     let band: Vec<i64> = r.band.iter().map(|&i| i as i64).collect();
-    Ok((galaxy_columns(py, &r.galaxies)?, arr1(py, band), json(py, &summary)?))
+    Ok((
+        galaxy_columns(py, &r.galaxies)?,
+        arr1(py, band),
+        json(py, &summary)?,
+    ))
 }
 
 /// `voronet simulate allsky`: a catalog like the one given by its redshifts and galactic
@@ -319,9 +330,7 @@ fn read_catalog<'py>(
     skip_bad: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     use voronet::catalog::{self, Format, ReadOptions};
-    let format: Format = format
-        .parse()
-        .map_err(|e: voronet::Error| py_err(e))?;
+    let format: Format = format.parse().map_err(|e: voronet::Error| py_err(e))?;
     let opts = ReadOptions {
         skip_bad,
         ..ReadOptions::default()
@@ -333,8 +342,14 @@ fn read_catalog<'py>(
     d.set_item("dec", arr1(py, g.iter().map(|g| g.dec).collect()))?;
     d.set_item("l", arr1(py, g.iter().map(|g| g.l).collect()))?;
     d.set_item("b", arr1(py, g.iter().map(|g| g.b).collect()))?;
-    d.set_item("z", arr1(py, g.iter().map(|g| g.z.unwrap_or(f64::NAN)).collect()))?;
-    d.set_item("mag", arr1(py, g.iter().map(|g| g.mag.unwrap_or(f64::NAN)).collect()))?;
+    d.set_item(
+        "z",
+        arr1(py, g.iter().map(|g| g.z.unwrap_or(f64::NAN)).collect()),
+    )?;
+    d.set_item(
+        "mag",
+        arr1(py, g.iter().map(|g| g.mag.unwrap_or(f64::NAN)).collect()),
+    )?;
     d.set_item("weight", arr1(py, g.iter().map(|g| g.weight).collect()))?;
     d.set_item("source", &cat.source)?;
     d.set_item("format", &cat.format)?;

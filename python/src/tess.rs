@@ -61,7 +61,10 @@ impl PyTessellation {
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("JSON: {e}")))?;
         // The run's numbers beside the library's summary, under the CLI's keys.
         for (k, x) in [
-            ("faces_stored", serde_json::json!(self.full.as_ref().map(|t| t.faces.len()))),
+            (
+                "faces_stored",
+                serde_json::json!(self.full.as_ref().map(|t| t.faces.len())),
+            ),
             ("bytes", bytes.into()),
             ("bytes_per_cell", (bytes as f64 / s.cells as f64).into()),
             ("elapsed_s", self.elapsed_s.into()),
@@ -85,10 +88,16 @@ impl PyTessellation {
         let c = self.cells();
         let d = PyDict::new(py);
         d.set_item("volumes", arr1(py, c.iter().map(|r| r.volume).collect()))?;
-        d.set_item("centroids", arr2(py, c.iter().map(|r| r.centroid).collect())?)?;
+        d.set_item(
+            "centroids",
+            arr2(py, c.iter().map(|r| r.centroid).collect())?,
+        )?;
         d.set_item("areas", arr1(py, c.iter().map(|r| r.area).collect()))?;
         d.set_item("face_counts", arr1(py, c.iter().map(|r| r.faces).collect()))?;
-        d.set_item("vertex_counts", arr1(py, c.iter().map(|r| r.vertices).collect()))?;
+        d.set_item(
+            "vertex_counts",
+            arr1(py, c.iter().map(|r| r.vertices).collect()),
+        )?;
         d.set_item("edge_counts", arr1(py, c.iter().map(|r| r.edges).collect()))?;
         Ok(d)
     }
@@ -136,12 +145,24 @@ impl PyTessellation {
         d.set_item("owner", arr1(py, t.faces.iter().map(|f| f.owner).collect()))?;
         d.set_item(
             "neighbor",
-            arr1(py, t.faces.iter().map(|f| neighbor_code(f.neighbor)).collect()),
+            arr1(
+                py,
+                t.faces.iter().map(|f| neighbor_code(f.neighbor)).collect(),
+            ),
         )?;
-        d.set_item("shift", arr2(py, t.faces.iter().map(|f| f.shift).collect())?)?;
+        d.set_item(
+            "shift",
+            arr2(py, t.faces.iter().map(|f| f.shift).collect())?,
+        )?;
         d.set_item("area", arr1(py, t.faces.iter().map(|f| f.area).collect()))?;
-        d.set_item("normal", arr2(py, t.faces.iter().map(|f| f.normal).collect())?)?;
-        d.set_item("offset", arr1(py, t.faces.iter().map(|f| f.offset).collect()))?;
+        d.set_item(
+            "normal",
+            arr2(py, t.faces.iter().map(|f| f.normal).collect())?,
+        )?;
+        d.set_item(
+            "offset",
+            arr1(py, t.faces.iter().map(|f| f.offset).collect()),
+        )?;
         d.set_item("vertex_offsets", arr1(py, offsets))?;
         d.set_item("vertices", arr2(py, verts)?)?;
         Ok(d)
@@ -161,15 +182,33 @@ impl PyTessellation {
         d.set_item("z", s.z)?;
         d.set_item("a", arr2(py, s.segments.iter().map(|g| g.a).collect())?)?;
         d.set_item("b", arr2(py, s.segments.iter().map(|g| g.b).collect())?)?;
-        d.set_item("face", arr1(py, s.segments.iter().map(|g| g.face).collect()))?;
-        d.set_item("image", arr2(py, s.segments.iter().map(|g| g.image).collect())?)?;
-        d.set_item("wall", arr1(py, s.segments.iter().map(|g| g.wall).collect()))?;
+        d.set_item(
+            "face",
+            arr1(py, s.segments.iter().map(|g| g.face).collect()),
+        )?;
+        d.set_item(
+            "image",
+            arr2(py, s.segments.iter().map(|g| g.image).collect())?,
+        )?;
+        d.set_item(
+            "wall",
+            arr1(py, s.segments.iter().map(|g| g.wall).collect()),
+        )?;
         d.set_item("total_length", s.total_length())?;
         d.set_item("total_area", s.total_area())?;
         d.set_item("cell", arr1(py, s.cells.iter().map(|c| c.cell).collect()))?;
-        d.set_item("cell_image", arr2(py, s.cells.iter().map(|c| c.image).collect())?)?;
-        d.set_item("cell_area", arr1(py, s.cells.iter().map(|c| c.area).collect()))?;
-        d.set_item("cell_sides", arr1(py, s.cells.iter().map(|c| c.sides).collect()))?;
+        d.set_item(
+            "cell_image",
+            arr2(py, s.cells.iter().map(|c| c.image).collect())?,
+        )?;
+        d.set_item(
+            "cell_area",
+            arr1(py, s.cells.iter().map(|c| c.area).collect()),
+        )?;
+        d.set_item(
+            "cell_sides",
+            arr1(py, s.cells.iter().map(|c| c.sides).collect()),
+        )?;
         Ok(d)
     }
 
@@ -198,7 +237,10 @@ impl PyTessellation {
         d.set_item("a", arr2(py, arcs.iter().map(|a| a.a).collect())?)?;
         d.set_item("b", arr2(py, arcs.iter().map(|a| a.b).collect())?)?;
         d.set_item("closed", arr1(py, arcs.iter().map(|a| a.closed).collect()))?;
-        d.set_item("length", arr1(py, arcs.iter().map(|a| a.length()).collect()))?;
+        d.set_item(
+            "length",
+            arr1(py, arcs.iter().map(|a| a.length()).collect()),
+        )?;
         Ok(d)
     }
 
