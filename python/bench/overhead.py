@@ -10,8 +10,9 @@
    `elapsed_s` on the same points (written to a file for the CLI) and bins.
 
 The CPU figures (user + system seconds of the CLI process, `time.process_time()` of the call)
-are less sensitive to other load than wall times. Runs are interleaved (CLI, Python, CLI, Python, ...) and the median of each is reported, so
-load from other processes affects both alike. The CLI binary: $VORONET_BIN or
+are less sensitive to other load than wall times. Runs are interleaved (CLI, Python, CLI,
+Python, ...) and the median of each is reported, so load from other processes affects both
+alike. The CLI binary: $VORONET_BIN or
 target/release/voronet.
 """
 

@@ -98,3 +98,21 @@ def test_survey_mock_equals_the_cli(cli, tmp_path):
     for k in ("z_min", "z_ave", "z_max"):
         assert s["z_stats"][k] == ref[k], k
     assert len(m["galaxies"]) == ref["galaxies"]
+
+
+def test_catalogs_become_astropy_tables_only_when_astropy_is_installed():
+    t = voronet.tessellate(voronet.poisson(2000, 1000.0, seed=5), 1000.0)
+    cat, band, _ = voronet.simulate_2dfgrs(t, galaxies=300, z_max=0.0015, z_min=0.0002,
+                                           shells=10)
+    assert len(cat) == 300 and cat.dtype.names == ("x", "y", "z", "redshift", "lon", "lat",
+                                                   "mag", "face")
+    # Distances are c z in the network's units (km/s): |x| = 299792.458 z to 1e-12.
+    r = np.sqrt(cat["x"] ** 2 + cat["y"] ** 2 + cat["z"] ** 2)
+    np.testing.assert_allclose(r, 299_792.458 * cat["redshift"], rtol=1e-12)
+    tab = voronet.as_table(cat)
+    try:
+        import astropy  # noqa: F401
+    except ImportError:
+        assert tab is cat
+    else:
+        assert list(tab.colnames) == list(cat.dtype.names) and len(tab) == 300
