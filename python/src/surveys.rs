@@ -58,7 +58,7 @@ fn sample_faces<'py>(
     let (region, edges) = match r_max {
         None => (Region::Network, Vec::new()),
         Some(r_max) => {
-            let observer = observer.unwrap_or_else(|| voronet::sections::box_centre(t));
+            let observer = crate::tess::observer_or_centre(t, observer);
             (
                 Region::Sky {
                     shell: Shell {
@@ -152,7 +152,7 @@ fn simulate_2dfgrs<'py>(
     let (r, net_s) = match tess {
         Some(pt) => {
             let t = pt.tessellation()?;
-            let obs = observer.unwrap_or_else(|| voronet::sections::box_centre(t));
+            let obs = crate::tess::observer_or_centre(t, observer);
             (run(py, threads, || twodf::simulate(t, obs, &p))?, None)
         }
         None => {

@@ -4,7 +4,7 @@ use crate::convert::{arr1, arr2, rows3, run, to_py, value_err};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use voronet::sections::{self, plane, slice, sphere};
+use voronet::sections::{plane, slice, sphere};
 use voronet::tessellate::{CellRecord, Domain, Neighbor, Options, Summary, Tessellation};
 
 /// A wall of the box as a neighbour code: -(1 + 2 axis + high), as in `voronet tessellate
@@ -42,8 +42,14 @@ impl PyTessellation {
     }
 }
 
-fn observer_or_centre(t: &Tessellation, observer: Option<[f64; 3]>) -> [f64; 3] {
-    observer.unwrap_or_else(|| sections::box_centre(t))
+/// The default observer: the centre of the tessellation's box.
+fn box_centre(t: &Tessellation) -> [f64; 3] {
+    let d = &t.domain;
+    [0, 1, 2].map(|c| 0.5 * (d.lo[c] + d.hi[c]))
+}
+
+pub fn observer_or_centre(t: &Tessellation, observer: Option<[f64; 3]>) -> [f64; 3] {
+    observer.unwrap_or_else(|| box_centre(t))
 }
 
 #[pymethods]
