@@ -217,6 +217,45 @@ pub fn size_mem(
     Ok(value)
 }
 
+/// Memory of one cell of a network with its faces (docs/engine.md: about 1.7 KB stored, with
+/// the merge's working copy).
+pub const BYTES_PER_CELL_WITH_FACES: u64 = 4096;
+/// Memory per simulated galaxy: the face point, the galaxy, its catalog record and the
+/// writers' buffers.
+pub const BYTES_PER_SIM_GALAXY: u64 = 1024;
+
+/// The sizes of a simulation (`voronet simulate`, and the Python module's `simulate_*`): the
+/// network's `seeds` when it is to be built, the number of galaxies and of shells, each
+/// within the memory budget and its own cap; errors name the CLI's flags.
+pub fn simulation(seeds: Option<usize>, galaxies: usize, shells: usize) -> Result<()> {
+    if let Some(n) = seeds {
+        size_mem(
+            "--seeds",
+            n,
+            1,
+            BYTES_PER_CELL_WITH_FACES,
+            "cell with its faces",
+            None,
+        )?;
+    }
+    size_mem(
+        "--galaxies",
+        galaxies,
+        1,
+        BYTES_PER_SIM_GALAXY,
+        "galaxy",
+        Some(crate::surveys::twodf::MAX_GALAXIES),
+    )?;
+    size_in(
+        "--shells",
+        shells,
+        1,
+        crate::sampling::MAX_SHELLS,
+        "the law is followed per shell; finer shells than 10^5 resolve nothing",
+    )?;
+    Ok(())
+}
+
 /// A lattice of `pixels` points per axis whose memory is `bytes_per_point x pixels^dims`.
 pub fn lattice_pixels(
     flag: &str,

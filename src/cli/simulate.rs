@@ -27,31 +27,9 @@ pub enum Kind {
     Survey(super::simulate_survey::SurveyArgs),
 }
 
-/// Memory of one cell of the network with its faces (docs/engine.md: about 1.7 KB stored,
-/// with the merge's working copy).
-const BYTES_PER_CELL: u64 = 4096;
-/// Memory per simulated galaxy: the face point, the galaxy, its catalog record and the
-/// writers' buffers.
-pub const BYTES_PER_GALAXY: u64 = 1024;
-
 /// Checks the number of galaxies and of shells of a simulation against the memory budget.
 pub fn check_sizes(galaxies: usize, shells: usize) -> anyhow::Result<()> {
-    voronet::limits::size_mem(
-        "--galaxies",
-        galaxies,
-        1,
-        BYTES_PER_GALAXY,
-        "galaxy",
-        Some(voronet::surveys::twodf::MAX_GALAXIES),
-    )?;
-    voronet::limits::size_in(
-        "--shells",
-        shells,
-        1,
-        voronet::sampling::MAX_SHELLS,
-        "the law is followed per shell; finer shells than 10^5 resolve nothing",
-    )?;
-    Ok(())
+    Ok(voronet::limits::simulation(None, galaxies, shells)?)
 }
 
 /// The network of a simulation: the paper's preset unless overridden.
@@ -77,14 +55,7 @@ pub struct NetworkArgs {
 impl NetworkArgs {
     pub fn preset(&self) -> anyhow::Result<NetworkPreset> {
         use voronet::limits;
-        limits::size_mem(
-            "--seeds",
-            self.seeds,
-            1,
-            BYTES_PER_CELL,
-            "cell with its faces",
-            None,
-        )?;
+        limits::simulation(Some(self.seeds), 1, 1)?;
         limits::side("--side", self.side)?;
         limits::amplify(self.amplify)?;
         let p = NetworkPreset {
