@@ -40,6 +40,7 @@ pub struct ConvexCell {
     edges: Vec<(u32, u32)>,
     sorted: Vec<(u32, u32)>,
     new_tris: Vec<Tri>,
+    holes: Vec<u32>,
     fin: FinishScratch,
     stamp: Vec<u32>,
     stamp_np: usize,
@@ -309,14 +310,23 @@ impl ConvexCell {
                 .expect("an edge with one endpoint strictly outside meets the plane in one point");
             self.new_tris.push(Tri { p, v, rmax });
         }
-        let mut k = 0;
-        let out = &self.out;
-        self.tris.retain(|_| {
-            let keep = !out[k];
-            k += 1;
-            keep
-        });
-        self.tris.extend_from_slice(&self.new_tris);
+        // The new triangles take the places of removed ones (no shifting of the kept ones);
+        // leftover holes are filled from the end, highest first, so the element moved into a
+        // hole is always a kept one.
+        let mut fresh = self.new_tris.iter();
+        self.holes.clear();
+        for (k, &o) in self.out.iter().enumerate() {
+            if o {
+                match fresh.next() {
+                    Some(t) => self.tris[k] = *t,
+                    None => self.holes.push(k as u32),
+                }
+            }
+        }
+        self.tris.extend(fresh);
+        for &h in self.holes.iter().rev() {
+            self.tris.swap_remove(h as usize);
+        }
         self.r_dirty = true;
         Clip::Cut
     }

@@ -197,19 +197,6 @@ pub struct Vertex {
     pub p: [f64; 4],
 }
 
-#[inline]
-fn det3(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-        + a[2] * (b[0] * c[1] - b[1] * c[0])
-}
-
-#[inline]
-fn perm3(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    a[0] * (b[1] * c[2] + b[2] * c[1])
-        + a[1] * (b[0] * c[2] + b[2] * c[0])
-        + a[2] * (b[0] * c[1] + b[1] * c[0])
-}
-
 impl Vertex {
     /// Intersection of three planes. The sign of W is certified (exactly, if the filter fails);
     /// returns `None` if the planes do not meet in a single point. The coordinates are accurate:
@@ -237,27 +224,42 @@ impl Vertex {
         c: &Plane,
         eta: f64,
     ) -> Option<(Vertex, f64)> {
-        let rows = [a, b, c];
-        let col = |k: usize| -> [f64; 3] {
-            [
-                if k == 3 { rows[0].rhs } else { rows[0].n[k] },
-                if k == 3 { rows[1].rhs } else { rows[1].n[k] },
-                if k == 3 { rows[2].rhs } else { rows[2].n[k] },
-            ]
-        };
-        let mcol = |k: usize| -> [f64; 3] {
-            [
-                if k == 3 { rows[0].mr } else { rows[0].m[k] },
-                if k == 3 { rows[1].mr } else { rows[1].m[k] },
-                if k == 3 { rows[2].mr } else { rows[2].m[k] },
-            ]
-        };
-        let (c0, c1, c2, cr) = (col(0), col(1), col(2), col(3));
-        let (m0, m1, m2, mr) = (mcol(0), mcol(1), mcol(2), mcol(3));
-        let w = det3(c0, c1, c2);
-        let pw = perm3(m0, m1, m2);
-        let mut h = [det3(cr, c1, c2), det3(c0, cr, c2), det3(c0, c1, cr), w];
-        let p = [perm3(mr, m1, m2), perm3(m0, mr, m2), perm3(m0, m1, mr), pw];
+        // X, Y, Z, W are the four 3x3 determinants of the 3x4 matrix of rows [n | rhs],
+        // expanded along the first row and sharing the six 2x2 minors of the other two rows
+        // (the permanents of the magnitudes likewise). Each term is a product of three entries
+        // with the roundings of any cofactor expansion, so FILTER_DET applies unchanged
+        // (docs/exactness.md).
+        let ra = [a.n[0], a.n[1], a.n[2], a.rhs];
+        let (rb, rc) = (
+            [b.n[0], b.n[1], b.n[2], b.rhs],
+            [c.n[0], c.n[1], c.n[2], c.rhs],
+        );
+        let ma = [a.m[0], a.m[1], a.m[2], a.mr];
+        let (mb, mc) = (
+            [b.m[0], b.m[1], b.m[2], b.mr],
+            [c.m[0], c.m[1], c.m[2], c.mr],
+        );
+        let mi = |i: usize, j: usize| rb[i] * rc[j] - rb[j] * rc[i];
+        let pi = |i: usize, j: usize| mb[i] * mc[j] + mb[j] * mc[i];
+        let (m01, m02, m03, m12, m13, m23) =
+            (mi(0, 1), mi(0, 2), mi(0, 3), mi(1, 2), mi(1, 3), mi(2, 3));
+        let (p01, p02, p03, p12, p13, p23) =
+            (pi(0, 1), pi(0, 2), pi(0, 3), pi(1, 2), pi(1, 3), pi(2, 3));
+        // det(columns i, j, k) = a_i m_jk - a_j m_ik + a_k m_ij (column 3 is rhs)
+        let w = ra[0] * m12 - ra[1] * m02 + ra[2] * m01;
+        let pw = ma[0] * p12 + ma[1] * p02 + ma[2] * p01;
+        let mut h = [
+            ra[3] * m12 + ra[1] * m23 - ra[2] * m13,
+            ra[2] * m03 - ra[0] * m23 - ra[3] * m02,
+            ra[0] * m13 - ra[1] * m03 + ra[3] * m01,
+            w,
+        ];
+        let p = [
+            ma[3] * p12 + ma[1] * p23 + ma[2] * p13,
+            ma[2] * p03 + ma[0] * p23 + ma[3] * p02,
+            ma[0] * p13 + ma[1] * p03 + ma[3] * p01,
+            pw,
+        ];
         let slack = FILTER_DET * pw + eta;
         if w.abs() > 2.0 * slack {
             if w < 0.0 {

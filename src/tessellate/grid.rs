@@ -107,6 +107,40 @@ impl Grid {
         g
     }
 
+    /// The duplicate seeds with the smallest index, as (i, j) with i < j the two smallest
+    /// indices of that point, or `None`. Equal points fall in the same block (the block index is
+    /// a function of the coordinates), so each block's seeds are sorted by coordinates and
+    /// compared with their successor: O(n log k) for blocks of k seeds.
+    pub fn duplicate(&self) -> Option<(u32, u32)> {
+        let mut best: Option<(u32, u32)> = None;
+        let mut at: Vec<usize> = Vec::new();
+        for b in 0..self.start.len() - 1 {
+            let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
+            if hi - lo < 2 {
+                continue;
+            }
+            at.clear();
+            at.extend(lo..hi);
+            let (pts, idx) = (&self.pts, &self.idx);
+            at.sort_unstable_by(|&a, &b| {
+                let (p, q) = (pts[a], pts[b]);
+                p[0].total_cmp(&q[0])
+                    .then(p[1].total_cmp(&q[1]))
+                    .then(p[2].total_cmp(&q[2]))
+                    .then(idx[a].cmp(&idx[b]))
+            });
+            for w in at.windows(2) {
+                if pts[w[0]] == pts[w[1]] {
+                    let pair = (idx[w[0]], idx[w[1]]);
+                    if best.is_none_or(|b| pair < b) {
+                        best = Some(pair);
+                    }
+                }
+            }
+        }
+        best
+    }
+
     /// Block coordinates of a point (clamped into the grid).
     pub fn block_of(&self, p: &[f64; 3]) -> [usize; 3] {
         let mut b = [0; 3];

@@ -134,8 +134,14 @@ impl Domain {
 
     /// Checks the box ([`Domain::check`]) and the seeds: at most [`crate::seeds::MAX_SEEDS`],
     /// finite, inside the box (half-open [lo, hi) when periodic), no duplicates (the error
-    /// names both indices).
+    /// names both indices: the duplicate with the smallest index).
     pub fn validate(&self, seeds: &[[f64; 3]]) -> Result<()> {
+        self.validated_grid(seeds).map(|_| ())
+    }
+
+    /// As [`Domain::validate`], returning the seed grid it builds for the duplicate check (the
+    /// engine's entry points use it for the neighbour search).
+    pub fn validated_grid(&self, seeds: &[[f64; 3]]) -> Result<Grid> {
         self.check()?;
         if seeds.is_empty() {
             return Err(Error::Input("no seeds: at least one is needed".into()));
@@ -146,24 +152,15 @@ impl Domain {
                 return Err(Error::Input(format!("seed {i} has {why}")));
             }
         }
-        let mut order: Vec<u32> = (0..seeds.len() as u32).collect();
-        order.par_sort_unstable_by(|&a, &b| {
-            let (p, q) = (seeds[a as usize], seeds[b as usize]);
-            p[0].total_cmp(&q[0])
-                .then(p[1].total_cmp(&q[1]))
-                .then(p[2].total_cmp(&q[2]))
-                .then(a.cmp(&b))
-        });
-        for w in order.windows(2) {
-            if seeds[w[0] as usize] == seeds[w[1] as usize] {
-                let p = seeds[w[0] as usize];
-                return Err(Error::Input(format!(
-                    "duplicate seeds {} and {} at ({}, {}, {})",
-                    w[0], w[1], p[0], p[1], p[2]
-                )));
-            }
+        let grid = Grid::new(self, seeds);
+        if let Some((a, b)) = grid.duplicate() {
+            let p = seeds[a as usize];
+            return Err(Error::Input(format!(
+                "duplicate seeds {a} and {b} at ({}, {}, {})",
+                p[0], p[1], p[2]
+            )));
         }
-        Ok(())
+        Ok(grid)
     }
 }
 
@@ -424,8 +421,7 @@ fn total(domain: &Domain, parts: impl Iterator<Item = Sums>) -> Summary {
 /// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
 /// is the seeds and the grid (about 60 bytes per seed).
 pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
-    domain.validate(seeds)?;
-    let grid = Grid::new(domain, seeds);
+    let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
     let parts = run_chunks(grid.order(), opts, |ids, w| {
         let mut sums = Sums::default();
@@ -446,8 +442,7 @@ pub fn cell_statistics(
     seeds: &[[f64; 3]],
     opts: &Options,
 ) -> Result<(Vec<CellRecord>, Summary)> {
-    domain.validate(seeds)?;
-    let grid = Grid::new(domain, seeds);
+    let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
     let chunks = run_chunks(grid.order(), opts, |ids, w| {
         let recs: Vec<CellRecord> = ids
@@ -477,8 +472,7 @@ pub fn cell_statistics(
 impl Tessellation {
     /// Builds the full tessellation with shared faces.
     pub fn new(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Tessellation> {
-        domain.validate(seeds)?;
-        let grid = Grid::new(domain, seeds);
+        let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
         let chunks = run_chunks(grid.order(), opts, |ids, w| {
             let mut ch = Chunk {
