@@ -35,7 +35,7 @@ pub struct ConvexCell {
     rb: f64,
     r_dirty: bool,
     // scratch buffers
-    out: Vec<bool>,
+    outs: Vec<u32>,
     bnd: Vec<(u32, u32)>,
     edges: Vec<(u32, u32)>,
     sorted: Vec<(u32, u32)>,
@@ -213,53 +213,58 @@ impl ConvexCell {
     fn clip_plane(&mut self, frame: &Frame, q: Plane) -> Clip {
         let seed = self.seed;
         let eta = self.eta;
-        self.out.clear();
-        self.out.resize(self.tris.len(), false);
         // A rigorous lower bound of the exact plane's distance from the seed: a vertex whose
         // rigorous distance bound is smaller is certainly strictly inside (docs/exactness.md).
         let dist = q.distance_lower_bound();
-        let mut any = false;
+        // Indices of the vertices strictly outside, ascending (most planes miss: nothing is
+        // written then).
+        self.outs.clear();
         let mut unsure = false;
         for (k, t) in self.tris.iter().enumerate() {
             if t.rmax < dist {
                 continue;
             }
             let (v, b) = t.v.side_filter(&q, eta);
-            let o = v > b;
-            self.out[k] = o;
-            any |= o;
-            // undecided unless certainly outside or certainly inside (a NaN is undecided)
-            unsure |= !(o || v < -b);
+            if v > b {
+                self.outs.push(k as u32);
+            } else if !(v < -b) {
+                // undecided unless certainly outside or certainly inside (a NaN is undecided)
+                unsure = true;
+            }
         }
         if unsure {
+            self.outs.clear();
             for (k, t) in self.tris.iter().enumerate() {
                 if t.rmax < dist {
                     continue;
                 }
                 let (v, b) = t.v.side_filter(&q, eta);
-                if !(v > b || v < -b) {
+                let o = if v > b {
+                    true
+                } else if v < -b {
+                    false
+                } else {
                     let p = t.p;
                     let ids = [
                         self.planes[p[0] as usize].id,
                         self.planes[p[1] as usize].id,
                         self.planes[p[2] as usize].id,
                     ];
-                    let o = geometry::exact_side(frame, seed, ids, q.id) > 0;
-                    self.out[k] = o;
-                    any |= o;
+                    geometry::exact_side(frame, seed, ids, q.id) > 0
+                };
+                if o {
+                    self.outs.push(k as u32);
                 }
             }
         }
-        if !any {
+        if self.outs.is_empty() {
             return Clip::Missed;
         }
         // Boundary of the removed region: directed edges of removed triangles whose reverse
         // belongs to a kept triangle. They form one simple cycle (see module docs).
         self.edges.clear();
-        for (k, t) in self.tris.iter().enumerate() {
-            if !self.out[k] {
-                continue;
-            }
+        for &k in &self.outs {
+            let t = &self.tris[k as usize];
             for e in 0..3 {
                 self.edges.push((t.p[e], t.p[(e + 1) % 3]));
             }
@@ -315,12 +320,10 @@ impl ConvexCell {
         // hole is always a kept one.
         let mut fresh = self.new_tris.iter();
         self.holes.clear();
-        for (k, &o) in self.out.iter().enumerate() {
-            if o {
-                match fresh.next() {
-                    Some(t) => self.tris[k] = *t,
-                    None => self.holes.push(k as u32),
-                }
+        for &k in &self.outs {
+            match fresh.next() {
+                Some(t) => self.tris[k as usize] = *t,
+                None => self.holes.push(k),
             }
         }
         self.tris.extend(fresh);

@@ -235,6 +235,78 @@ fn duplicate_seeds_are_rejected_naming_both() {
 }
 
 #[test]
+fn duplicates_are_found_in_crowded_blocks_and_with_signed_zeros() {
+    // The duplicate check sorts each grid block: 2,000 seeds crowded into a corner share few
+    // blocks; the duplicate with the smallest index (10, repeated at 2,001) is the one named.
+    let d = Domain::cube(1.0, false).unwrap();
+    let mut s: Vec<[f64; 3]> = poisson(2000, &d, 5)
+        .into_iter()
+        .map(|p| [p[0] * 1e-3, p[1] * 1e-3, p[2] * 1e-3])
+        .collect();
+    s.push(s[500]);
+    s.push(s[10]);
+    let e = Tessellation::new(&d, &s, &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("duplicate seeds 10 and 2001"), "{e}");
+    // -0.0 and +0.0 are the same point; a seed between them in a signed order (x = -0.0,
+    // larger y) must not hide the pair (a sort by total_cmp alone would).
+    let d = Domain::new([-1.0; 3], [1.0; 3], false).unwrap();
+    let s = [[0.0, 0.0, 0.0], [-0.0, 0.5, 0.0], [-0.0, 0.0, 0.0]];
+    let e = Tessellation::new(&d, &s, &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("duplicate seeds 0 and 2"), "{e}");
+}
+
+#[test]
+fn face_store_indexes_like_a_vector() {
+    // Faces live in per-chunk parts: indexing, iteration, the parallel iterator and the
+    // references of every cell must all agree on the global face ids.
+    use rayon::prelude::*;
+    let d = Domain::cube(1.0, true).unwrap();
+    let s = poisson(3000, &d, 7);
+    let t = build(&d, &s);
+    let n = t.faces.len();
+    assert!(n > 3000 * 7, "{n} faces");
+    assert_eq!(t.faces.iter().count(), n);
+    assert!(t.faces.get(n).is_none());
+    for (k, f) in t.faces.iter().enumerate() {
+        assert!(std::ptr::eq(f, &t.faces[k]), "face {k}");
+    }
+    let par: Vec<usize> = t
+        .faces
+        .par_iter()
+        .enumerate()
+        .map(|(k, f)| {
+            assert!(std::ptr::eq(f, &t.faces[k]));
+            k
+        })
+        .collect();
+    assert_eq!(par, (0..n).collect::<Vec<_>>());
+    // every face is referenced exactly once as owner and, unless a wall, once reversed
+    let mut seen = vec![(0u32, 0u32); n];
+    for i in 0..s.len() {
+        for r in t.cell_faces(i) {
+            let e = &mut seen[r.face as usize];
+            if r.reversed {
+                e.1 += 1
+            } else {
+                e.0 += 1
+            }
+            if !r.reversed {
+                assert_eq!(t.faces[r.face as usize].owner as usize, i);
+            }
+        }
+    }
+    for (k, f) in t.faces.iter().enumerate() {
+        let walls = matches!(f.neighbor, voronet::tessellate::Neighbor::Wall { .. });
+        assert_eq!(seen[k], (1, if walls { 0 } else { 1 }), "face {k}");
+        assert!(t.face_vertices(f).len() >= 3);
+    }
+}
+
+#[test]
 fn bad_seeds_are_rejected() {
     let d = Domain::cube(1.0, false).unwrap();
     let e = Tessellation::new(&d, &[[0.1, f64::NAN, 0.3]], &Options::default())

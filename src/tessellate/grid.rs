@@ -122,8 +122,11 @@ impl Grid {
             at.clear();
             at.extend(lo..hi);
             let (pts, idx) = (&self.pts, &self.idx);
+            // `+ 0.0` maps -0.0 to +0.0, so the order agrees with `==` (which the check uses):
+            // equal points are adjacent whatever the signs of their zeros.
+            let key = |k: usize| pts[k].map(|x| x + 0.0);
             at.sort_unstable_by(|&a, &b| {
-                let (p, q) = (pts[a], pts[b]);
+                let (p, q) = (key(a), key(b));
                 p[0].total_cmp(&q[0])
                     .then(p[1].total_cmp(&q[1]))
                     .then(p[2].total_cmp(&q[2]))

@@ -255,11 +255,111 @@ pub struct Options<'a> {
 pub struct Tessellation {
     pub domain: Domain,
     pub cells: Vec<CellRecord>,
-    pub faces: Vec<Face>,
-    vertices: Vec<[f64; 3]>,
+    pub faces: Faces,
+    /// Face polygons, in the per-chunk buffers the workers filled (no merge copy); `vbase[c]`
+    /// is the global index of the first vertex of part `c` ([`Face`] keeps global indices).
+    vparts: Vec<Vec<[f64; 3]>>,
+    vbase: Vec<u32>,
     cell_face_start: Vec<u32>,
     cell_faces: Vec<FaceRef>,
     summary: Summary,
+}
+
+/// The faces of a tessellation, kept in the per-chunk buffers the workers filled (merging them
+/// into one vector would copy every face and double the peak memory). Indexed by a global face
+/// id (chunks in order); `iter`, `par_iter`, indexing and `len` behave as for a `Vec<Face>`.
+#[derive(Debug, Clone, Default)]
+pub struct Faces {
+    parts: Vec<Vec<Face>>,
+    /// Global id of the first face of each part, then the total.
+    base: Vec<u32>,
+}
+
+impl Faces {
+    fn new(parts: Vec<Vec<Face>>) -> Faces {
+        let mut base = Vec::with_capacity(parts.len() + 1);
+        let mut acc = 0u32;
+        for p in &parts {
+            base.push(acc);
+            acc += p.len() as u32;
+        }
+        base.push(acc);
+        Faces { parts, base }
+    }
+
+    /// Number of faces.
+    pub fn len(&self) -> usize {
+        self.base.last().copied().unwrap_or(0) as usize
+    }
+
+    /// True when there is no face.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Face `k`, or `None` past the end.
+    pub fn get(&self, k: usize) -> Option<&Face> {
+        if k >= self.len() {
+            return None;
+        }
+        // the last part starting at or before k (empty parts share their base with the next)
+        let c = self.base.partition_point(|&b| b as usize <= k) - 1;
+        self.parts[c].get(k - self.base[c] as usize)
+    }
+
+    /// The faces in id order.
+    pub fn iter(&self) -> std::iter::Flatten<std::slice::Iter<'_, Vec<Face>>> {
+        self.parts.iter().flatten()
+    }
+
+    /// The faces in id order, in parallel (indexed: `enumerate` gives the face ids).
+    pub fn par_iter(&self) -> impl IndexedParallelIterator<Item = &Face> + '_ {
+        (0..self.len()).into_par_iter().map(move |k| &self[k])
+    }
+
+    /// Faces `start..start + len`, which must lie in one part (a cell's owned faces do).
+    fn run(&self, start: u32, len: u32) -> &[Face] {
+        if len == 0 {
+            return &[];
+        }
+        let c = self.base.partition_point(|&b| b <= start) - 1;
+        let at = (start - self.base[c]) as usize;
+        &self.parts[c][at..at + len as usize]
+    }
+
+    fn bytes(&self) -> usize {
+        self.parts
+            .iter()
+            .map(|p| p.capacity() * std::mem::size_of::<Face>())
+            .sum::<usize>()
+            + self.parts.capacity() * std::mem::size_of::<Vec<Face>>()
+            + self.base.capacity() * 4
+    }
+}
+
+impl std::ops::Index<usize> for Faces {
+    type Output = Face;
+    fn index(&self, k: usize) -> &Face {
+        match self.get(k) {
+            Some(f) => f,
+            None => panic!("face {k} out of range ({} faces)", self.len()),
+        }
+    }
+}
+
+/// Equal when the faces are equal in id order (however the parts are split).
+impl PartialEq for Faces {
+    fn eq(&self, other: &Faces) -> bool {
+        self.len() == other.len() && self.iter().eq(other.iter())
+    }
+}
+
+impl<'a> IntoIterator for &'a Faces {
+    type Item = &'a Face;
+    type IntoIter = std::iter::Flatten<std::slice::Iter<'a, Vec<Face>>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
 }
 
 /// Cells per parallel work unit (fixed, so results do not depend on the thread count).
@@ -312,6 +412,14 @@ fn neighbor_of(id: PlaneId) -> (Neighbor, [i8; 3]) {
     match id {
         PlaneId::Bisector { j, shift } => (Neighbor::Cell(j), shift),
         PlaneId::Wall { axis, high } => (Neighbor::Wall { axis, high }, [0; 3]),
+    }
+}
+
+/// The plane identity of a stored face, as seen from its owner.
+fn face_key(f: &Face) -> PlaneId {
+    match f.neighbor {
+        Neighbor::Cell(j) => PlaneId::Bisector { j, shift: f.shift },
+        Neighbor::Wall { axis, high } => PlaneId::Wall { axis, high },
     }
 }
 
@@ -524,63 +632,68 @@ impl Tessellation {
                 }
                 ch.ref_start.push(ch.refs.len() as u32);
             }
+            // The buffers are kept as the final storage: no growth slack.
+            ch.faces.shrink_to_fit();
+            ch.vertices.shrink_to_fit();
             ch
         });
-        // Merge chunks in order; per-cell tables are indexed by seed id.
+        // The chunks' face and vertex buffers become the storage (no copy); per-cell tables are
+        // indexed by seed id.
         let n = seeds.len();
-        let mut t = Tessellation {
-            domain: *domain,
-            cells: vec![CellRecord::EMPTY; n],
-            summary: total(domain, chunks.iter().map(|c| c.sums)),
-            faces: Vec::new(),
-            vertices: Vec::new(),
-            cell_face_start: Vec::with_capacity(n + 1),
-            cell_faces: Vec::new(),
-        };
+        let summary = total(domain, chunks.iter().map(|c| c.sums));
+        let mut cells = vec![CellRecord::EMPTY; n];
+        // per cell: (first owned face, owned count) and (chunk, offset of its keys)
         let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
-        let mut refs_at: Vec<u32> = vec![0; n];
-        let mut all_refs: Vec<(bool, PlaneId)> = Vec::new();
-        // Exact sizes first: no reallocation while merging, nothing to shrink afterwards.
-        t.faces
-            .reserve_exact(chunks.iter().map(|c| c.faces.len()).sum());
-        t.vertices
-            .reserve_exact(chunks.iter().map(|c| c.vertices.len()).sum());
-        all_refs.reserve_exact(chunks.iter().map(|c| c.refs.len()).sum());
-        for ch in chunks {
-            let fbase = t.faces.len() as u32;
-            let vbase = t.vertices.len() as u32;
-            let rbase = all_refs.len() as u32;
+        let mut refs_at: Vec<(u32, u32)> = vec![(0, 0); n];
+        let mut fparts = Vec::with_capacity(chunks.len());
+        let mut vparts = Vec::with_capacity(chunks.len());
+        let mut vbase = Vec::with_capacity(chunks.len() + 1);
+        let mut keys = Vec::with_capacity(chunks.len());
+        let (mut fi, mut vi) = (0u32, 0u32);
+        for (ci, ch) in chunks.into_iter().enumerate() {
             // owned faces of each cell are contiguous and in key order
-            let mut fi = fbase;
             for (c, rec) in ch.cells.iter().enumerate() {
                 let id = rec.id as usize;
                 let r = &ch.refs[ch.ref_start[c] as usize..ch.ref_start[c + 1] as usize];
                 let k = r.iter().filter(|x| x.0).count() as u32;
                 owned[id] = (fi, k);
                 fi += k;
-                refs_at[id] = rbase + ch.ref_start[c];
-                t.cells[id] = *rec;
+                refs_at[id] = (ci as u32, ch.ref_start[c]);
+                cells[id] = *rec;
             }
-            t.faces.extend(ch.faces.into_iter().map(|mut f| {
-                f.vstart += vbase;
-                f
-            }));
-            t.vertices.extend_from_slice(&ch.vertices);
-            all_refs.extend_from_slice(&ch.refs);
+            let mut faces = ch.faces;
+            for f in &mut faces {
+                f.vstart += vi;
+            }
+            vbase.push(vi);
+            vi += ch.vertices.len() as u32;
+            fparts.push(faces);
+            vparts.push(ch.vertices);
+            keys.push(ch.refs);
         }
+        vbase.push(vi);
+        let faces = Faces::new(fparts);
         // Resolve references, in seed-id order: each cell independently (in parallel, fixed
-        // blocks of cells concatenated in order, so the result does not depend on threads).
-        let faces = &t.faces;
-        let cells = &t.cells;
-        let resolve = |i: usize, out: &mut Vec<FaceRef>| -> Result<()> {
+        // blocks of cells, each written into its own range of the final table, so the result
+        // does not depend on threads).
+        let mut cell_face_start = Vec::with_capacity(n + 1);
+        cell_face_start.push(0u32);
+        let mut acc = 0u32;
+        for rec in &cells {
+            acc += rec.faces;
+            cell_face_start.push(acc);
+        }
+        let resolve = |i: usize, out: &mut [FaceRef]| -> Result<()> {
             let mut own_k = owned[i].0;
-            let at = refs_at[i] as usize;
-            for &(own, id) in &all_refs[at..at + cells[i].faces as usize] {
+            let (ci, at) = refs_at[i];
+            let at = at as usize;
+            let mine = &keys[ci as usize][at..at + cells[i].faces as usize];
+            for (slot, &(own, id)) in out.iter_mut().zip(mine) {
                 if own {
-                    out.push(FaceRef {
+                    *slot = FaceRef {
                         face: own_k,
                         reversed: false,
-                    });
+                    };
                     own_k += 1;
                 } else {
                     let PlaneId::Bisector { j, shift } = id else {
@@ -591,23 +704,17 @@ impl Tessellation {
                         shift: [-shift[0], -shift[1], -shift[2]],
                     };
                     let (start, len) = owned[j as usize];
-                    let range = start as usize..(start + len) as usize;
-                    let keys = &faces[range.clone()];
-                    let pos = keys.binary_search_by(|f| {
-                        let k = match f.neighbor {
-                            Neighbor::Cell(c) => PlaneId::Bisector {
-                                j: c,
-                                shift: f.shift,
-                            },
-                            Neighbor::Wall { axis, high } => PlaneId::Wall { axis, high },
-                        };
-                        k.cmp(&back)
-                    });
+                    // the owned faces of a cell are contiguous in one part, in key order
+                    let pos = faces
+                        .run(start, len)
+                        .binary_search_by(|f| face_key(f).cmp(&back));
                     match pos {
-                        Ok(p) => out.push(FaceRef {
-                            face: (range.start + p) as u32,
-                            reversed: true,
-                        }),
+                        Ok(p) => {
+                            *slot = FaceRef {
+                                face: start + p as u32,
+                                reversed: true,
+                            }
+                        }
                         Err(_) => {
                             return Err(Error::Input(format!(
                                 "internal inconsistency: cell {i} has a face with cell {j} that cell {j} does not have"
@@ -619,29 +726,45 @@ impl Tessellation {
             Ok(())
         };
         const BLOCK: usize = 4096;
-        let blocks: Vec<Vec<FaceRef>> = (0..n.div_ceil(BLOCK))
+        let mut cell_faces = vec![
+            FaceRef {
+                face: 0,
+                reversed: false
+            };
+            acc as usize
+        ];
+        let mut slices: Vec<(std::ops::Range<usize>, &mut [FaceRef])> =
+            Vec::with_capacity(n.div_ceil(BLOCK));
+        let mut rest: &mut [FaceRef] = &mut cell_faces;
+        for b in 0..n.div_ceil(BLOCK) {
+            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            let len = (cell_face_start[hi] - cell_face_start[lo]) as usize;
+            let (head, tail) = rest.split_at_mut(len);
+            slices.push((lo..hi, head));
+            rest = tail;
+        }
+        slices
             .into_par_iter()
-            .map(|b| {
-                let ids = b * BLOCK..((b + 1) * BLOCK).min(n);
-                let total: usize = ids.clone().map(|i| cells[i].faces as usize).sum();
-                let mut out = Vec::with_capacity(total);
+            .try_for_each(|(ids, out)| -> Result<()> {
+                let mut at = 0;
                 for i in ids {
-                    resolve(i, &mut out)?;
+                    let k = cells[i].faces as usize;
+                    resolve(i, &mut out[at..at + k])?;
+                    at += k;
                 }
-                Ok(out)
-            })
-            .collect::<Result<_>>()?;
-        t.cell_face_start.push(0);
-        let mut acc = 0u32;
-        for rec in t.cells.iter() {
-            acc += rec.faces;
-            t.cell_face_start.push(acc);
-        }
-        t.cell_faces.reserve_exact(acc as usize);
-        for b in blocks {
-            t.cell_faces.extend_from_slice(&b);
-        }
-        Ok(t)
+                Ok(())
+            })?;
+        drop(keys);
+        Ok(Tessellation {
+            domain: *domain,
+            cells,
+            faces,
+            vparts,
+            vbase,
+            cell_face_start,
+            cell_faces,
+            summary,
+        })
     }
 
     /// Summary statistics.
@@ -651,7 +774,10 @@ impl Tessellation {
 
     /// The polygon of a face (owner's orientation: counter-clockwise seen from outside the owner).
     pub fn face_vertices(&self, f: &Face) -> &[[f64; 3]] {
-        &self.vertices[f.vstart as usize..(f.vstart + f.vlen) as usize]
+        // the part holding global vertex index vstart (every polygon lies in one part)
+        let c = self.vbase.partition_point(|&b| b <= f.vstart) - 1;
+        let at = (f.vstart - self.vbase[c]) as usize;
+        &self.vparts[c][at..at + f.vlen as usize]
     }
 
     /// The faces of cell `i`.
@@ -662,8 +788,10 @@ impl Tessellation {
     /// Bytes held by the tessellation (cells, faces, vertices, references).
     pub fn bytes(&self) -> usize {
         self.cells.capacity() * std::mem::size_of::<CellRecord>()
-            + self.faces.capacity() * std::mem::size_of::<Face>()
-            + self.vertices.capacity() * 24
+            + self.faces.bytes()
+            + self.vparts.iter().map(|p| p.capacity() * 24).sum::<usize>()
+            + self.vparts.capacity() * std::mem::size_of::<Vec<[f64; 3]>>()
+            + self.vbase.capacity() * 4
             + self.cell_face_start.capacity() * 4
             + self.cell_faces.capacity() * std::mem::size_of::<FaceRef>()
     }
