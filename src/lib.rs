@@ -128,4 +128,6 @@ pub use sections::plane::{PlaneSection, plane_section};
 pub use sections::slice::{FaceInSlice, Slice, slice_section};
 pub use sections::sphere::{Arc, sphere_section};
 pub use stats::{VolumeLaw, VolumeStatistics, analyse};
-pub use tessellate::{Domain, Face, Neighbor, Options, Summary, Tessellation};
+pub use tessellate::{
+    CellId, CellView, Domain, Face, FaceId, FaceView, Neighbor, Options, Summary, Tessellation,
+};

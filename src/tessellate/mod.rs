@@ -6,6 +6,8 @@
 //! the owner's frame (global coordinates, for periodic boxes unwrapped around the owner's seed).
 
 pub mod grid;
+mod handles;
+pub use handles::{CellId, CellView, FaceId, FaceView};
 
 use crate::cell::{ConvexCell, Polyhedron};
 use crate::error::{Error, Result};
