@@ -11,6 +11,7 @@
 pub mod catalog;
 pub mod cell;
 pub mod correlation;
+pub mod cosmology;
 pub mod error;
 pub mod geometry;
 pub mod input;
@@ -21,6 +22,7 @@ pub mod paper;
 pub mod photometry;
 pub mod plots;
 pub mod presets;
+pub mod rng;
 pub mod sampling;
 pub mod sections;
 pub mod seeds;

@@ -7,7 +7,6 @@
 //! carried to J2000; the Hipparcos volume 1 section 1.5.3 matrix to 10 digits). Input positions are
 //! taken as FK5 J2000; ICRS differs from it by the ~20 mas frame bias, negligible for galaxies.
 
-use crate::error::{Error, Result};
 
 /// RA of the north galactic pole, J2000 (deg), astropy's `Galactic._ngp_J2000`.
 pub const NGP_RA_DEG: f64 = 192.859_481_206_534_8;
@@ -90,51 +89,8 @@ pub fn galactic_to_equatorial(l_deg: f64, b_deg: f64) -> (f64, f64) {
     lon_lat(apply_t(matrix(), unit_vector(l_deg, b_deg)))
 }
 
-/// Units and constants that turn redshifts into distances: Euclidean D = c z / H0 (the paper's
-/// low-redshift law, valid for z up to ~0.1-0.3).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Cosmology {
-    /// Hubble constant in km/s/Mpc (the paper's 62.3 by default).
-    pub h0_km_s_mpc: f64,
-    /// Speed of light in km/s.
-    pub c_km_s: f64,
-}
-
-impl Default for Cosmology {
-    fn default() -> Self {
-        Cosmology {
-            h0_km_s_mpc: 62.3,
-            c_km_s: 299_792.458,
-        }
-    }
-}
-
-impl Cosmology {
-    /// A cosmology with the given H0 (km/s/Mpc); rejects non-positive or non-finite values.
-    pub fn with_h0(h0: f64) -> Result<Self> {
-        if !(h0.is_finite() && h0 > 0.0) {
-            return Err(Error::param(
-                "h0",
-                h0,
-                "must be a positive number (km/s/Mpc)",
-            ));
-        }
-        Ok(Cosmology {
-            h0_km_s_mpc: h0,
-            ..Cosmology::default()
-        })
-    }
-
-    /// Distance in Mpc of redshift z: D = c z / H0.
-    pub fn distance_mpc(&self, z: f64) -> f64 {
-        self.c_km_s * z / self.h0_km_s_mpc
-    }
-
-    /// Redshift of a distance in Mpc (inverse of [`Cosmology::distance_mpc`]).
-    pub fn redshift(&self, d_mpc: f64) -> f64 {
-        d_mpc * self.h0_km_s_mpc / self.c_km_s
-    }
-}
+/// Redshift-distance law (H0, c, Hubble law or flat Lambda-CDM): the crate's one type.
+pub use crate::cosmology::Cosmology;
 
 /// Which axes Cartesian positions use: equatorial (x to RA 0, z to the celestial pole) or
 /// galactic (x to the galactic centre, z to the north galactic pole).

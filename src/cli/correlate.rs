@@ -3,8 +3,11 @@
 
 use std::path::{Path, PathBuf};
 use voronet::catalog::{self, Cosmology, Format, ReadOptions, fits_read};
-use voronet::correlation::randoms::{Footprint, Radial, sky, to_cartesian, uniform_box};
-use voronet::correlation::survey::{Measurement, SkyPoints, measure, ra_regions};
+use voronet::correlation::randoms::{Footprint, Radial, sky, to_cartesian_in, uniform_around};
+use voronet::correlation::survey::{
+    Measurement, Measurement2, SkyPoints, measure, measure_theta, measure2, ra_regions,
+    regions_from_randoms, sky_regions,
+};
 use voronet::correlation::thick::{LocalParams, Method, local_analysis};
 use voronet::correlation::*;
 
@@ -52,12 +55,42 @@ pub struct CorrelateArgs {
     /// Periodic cube [0, L]^3 (minimum image); without randoms RR is then analytic.
     #[arg(long, allow_hyphen_values = true)]
     pub periodic: Option<f64>,
-    /// Jackknife errors over K regions (equal-random slabs in RA for catalogs, in x for xyz).
+    /// Jackknife errors over K regions (catalogs: K equal-area sky regions, cells of RA x Dec
+    /// holding equal numbers of randoms; xyz: equal-random slabs in x).
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub jackknife: Option<usize>,
-    /// Hubble constant for catalog distances; 100 gives Mpc/h (D = c z / 100).
+    /// Jackknife regions from the randoms file's own region column (zcat randoms: the third
+    /// column); each galaxy takes the region of its nearest random on the sky.
+    #[arg(long, conflicts_with = "jackknife")]
+    pub jackknife_column: bool,
+    /// Hubble constant for catalog distances; 100 gives Mpc/h.
     #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
     pub h0: f64,
+    /// Omega_m of the flat Lambda-CDM comoving distances of catalog positions.
+    #[arg(long, default_value_t = voronet::cosmology::OMEGA_M_FIDUCIAL, allow_hyphen_values = true)]
+    pub omega_m: f64,
+    /// Catalog distances by the paper's Hubble law D = c z / H0 instead of Lambda-CDM.
+    #[arg(long, conflicts_with = "omega_m")]
+    pub hubble_law: bool,
+    /// Projected correlation function w_p(r_p): --bins/--rmin/--rmax are r_p bins, pi bins up
+    /// to --pimax (line of sight: z axis for xyz, the pair's midpoint for catalogs).
+    #[arg(long, conflicts_with_all = ["multipoles", "theta"])]
+    pub wp: bool,
+    #[arg(long, default_value_t = 40.0, allow_hyphen_values = true)]
+    pub pimax: f64,
+    /// Number of pi bins (default: unit width, pimax of them).
+    #[arg(long, value_parser = voronet::limits::parse_count)]
+    pub npibins: Option<usize>,
+    /// Multipoles xi_0, xi_2 from xi(s, mu): --bins/--rmin/--rmax are s bins.
+    #[arg(long, conflicts_with = "theta")]
+    pub multipoles: bool,
+    #[arg(long, default_value_t = 20, value_parser = voronet::limits::parse_count)]
+    pub nmu: usize,
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub mu_max: f64,
+    /// Angular w(theta) of a sky catalog (redshifts not needed): --rmin/--rmax in degrees.
+    #[arg(long)]
+    pub theta: bool,
     /// Power-law fit range [Mpc or Mpc/h] (default: the whole bin range).
     #[arg(long, allow_hyphen_values = true)]
     pub fit_min: Option<f64>,
@@ -108,6 +141,26 @@ pub struct PaircountArgs {
     /// Logarithmic bins (default linear).
     #[arg(long)]
     pub log: bool,
+    /// r (3D separation), rppi (r_p bins x pi bins, as Corrfunc DDrppi), smu (s bins x mu
+    /// bins, DDsmu) or theta (angles between the points' directions from the origin, degrees,
+    /// DDtheta).
+    #[arg(long, default_value = "r")]
+    pub mode: String,
+    /// rppi: pi bins over [0, pimax) (pi < pimax, as Corrfunc).
+    #[arg(long, allow_hyphen_values = true)]
+    pub pimax: Option<f64>,
+    /// rppi: number of pi bins (default: unit width, pimax of them).
+    #[arg(long, value_parser = voronet::limits::parse_count)]
+    pub npibins: Option<usize>,
+    /// smu: number of mu bins over [0, mu_max).
+    #[arg(long, default_value_t = 10, value_parser = voronet::limits::parse_count)]
+    pub nmu: usize,
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub mu_max: f64,
+    /// Line of sight of rppi and smu: z (the z axis, Corrfunc's theory codes) or midpoint
+    /// (the direction of the pair's midpoint from the origin, Corrfunc's mocks).
+    #[arg(long, default_value = "z")]
+    pub los: String,
     #[arg(long, allow_hyphen_values = true)]
     pub periodic: Option<f64>,
     /// Cells of the pair counter are r_max/refine wide (0: automatic).
@@ -158,9 +211,14 @@ fn read_xyz(path: &Path, periodic: Option<f64>) -> anyhow::Result<Points> {
     Ok((pts, w))
 }
 
-fn read_sky(path: &Path, format: Format, h0: f64, need_z: bool) -> anyhow::Result<SkyPoints> {
+fn read_sky(
+    path: &Path,
+    format: Format,
+    cosmo: &Cosmology,
+    need_z: bool,
+) -> anyhow::Result<SkyPoints> {
     let opts = ReadOptions {
-        cosmology: Cosmology::with_h0(h0)?,
+        cosmology: *cosmo,
         ..ReadOptions::default()
     };
     Ok(SkyPoints::of(&catalog::read(path, format, &opts)?, need_z))
@@ -323,175 +381,46 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
     let est: Estimator = a.estimator.parse()?;
     check_correlate(&a)?;
     let bins = bins_of(&a)?;
+    let mode = Mode::of(&a)?;
     let pool = super::common::pool(a.threads)?;
     let cfg = Config {
         boundary: boundary(a.periodic),
         refine: a.refine,
     };
+    let t0 = std::time::Instant::now();
+    let input = pool.install(|| load(&a, &mode))?;
+    let (label, nd, nr) = (input.label.clone(), input.d.len(), input.r.as_ref().map_or(0, |r| r.len()));
+    let ds = Sample {
+        pos: &input.d,
+        weights: input.dw.as_deref(),
+        regions: input.regions.as_ref().map(|x| x.0.as_slice()),
+    };
+    let rs = input.r.as_ref().map(|r| Sample {
+        pos: r,
+        weights: input.rw.as_deref(),
+        regions: input.regions.as_ref().map(|x| x.1.as_slice()),
+    });
+    let params = serde_json::json!({
+        "data": label, "format": a.format, "randoms": a.randoms, "random_z": a.random_z,
+        "estimator": a.estimator, "nbins": a.bins, "rmin": a.rmin, "rmax": a.rmax,
+        "linear": a.linear, "periodic": a.periodic, "jackknife": a.jackknife,
+        "jackknife_column": a.jackknife_column, "regions": input.regions.as_ref().map(|x| x.2),
+        "h0": a.h0, "distance": if a.hubble_law { "hubble".to_string() } else { format!("flat lcdm omega_m {}", a.omega_m) },
+        "mode": mode.name(), "seed": a.seed, "refine": a.refine, "galaxies": nd, "random_points": nr,
+    });
+    if let Mode::Bins2(b2) = &mode {
+        let m = pool.install(|| measure2(est, &ds, rs.as_ref(), b2, &cfg))?;
+        return write2(&a, b2, &m, params, pool.current_num_threads(), t0);
+    }
+    let m: Measurement = match &mode {
+        Mode::Theta => {
+            let rs = rs.ok_or_else(|| anyhow::anyhow!("--theta needs --randoms"))?;
+            pool.install(|| measure_theta(est, &ds, &rs, &bins))?
+        }
+        _ => pool.install(|| measure(est, &ds, rs.as_ref(), &bins, &cfg))?,
+    };
     let fit_min = a.fit_min.unwrap_or(bins.rmin());
     let fit_max = a.fit_max.unwrap_or(bins.rmax());
-    let t0 = std::time::Instant::now();
-    let (m, label, nd, nr): (Measurement, String, usize, usize) = if let Some(sim) = &a.simulate {
-        let method = match sim.as_str() {
-            "thick-exact" => Method::Exact,
-            "thick-grid" => Method::Grid { pixels: 60 },
-            "thick-pixels" => Method::Pixels { pixels: 60 },
-            _ => anyhow::bail!(
-                "invalid --simulate {sim:?}: expected thick-exact, thick-grid or thick-pixels"
-            ),
-        };
-        let mut p = LocalParams::paper(method, a.seed);
-        p.galaxies = a.galaxies;
-        let res = pool.install(|| local_analysis(&p))?;
-        // Re-measure with the requested bins/estimator on the simulated galaxies (walled box).
-        let lo = res
-            .galaxies
-            .iter()
-            .fold([f64::INFINITY; 3], |m, q| [0, 1, 2].map(|d| m[d].min(q[d])));
-        let hi = res.galaxies.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
-            [0, 1, 2].map(|d| m[d].max(q[d]))
-        });
-        let r = uniform_box(res.galaxies.len(), lo, hi, a.seed.wrapping_add(7))?;
-        let m = pool.install(|| {
-            measure(
-                est,
-                &Sample::new(&res.galaxies),
-                Some(&Sample::new(&r)),
-                &bins,
-                &cfg,
-            )
-        })?;
-        (m, format!("simulation {sim}"), res.galaxies.len(), r.len())
-    } else {
-        let path = a.data.as_ref().or(a.data_flag.as_ref());
-        let path = path.expect("clap requires data");
-        let label = path.display().to_string();
-        if a.format == "xyz" {
-            let (d, dw) = read_xyz(path, a.periodic)?;
-            let (r, rw) = match &a.randoms {
-                None => (None, None),
-                Some(s) => match randoms_spec(s)? {
-                    RandomsSpec::Count(n) => {
-                        let (lo, hi) = match a.periodic {
-                            Some(l) => ([0.0; 3], [l; 3]),
-                            None => (
-                                d.iter().fold([f64::INFINITY; 3], |m, q| {
-                                    [0, 1, 2].map(|k| m[k].min(q[k]))
-                                }),
-                                d.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
-                                    [0, 1, 2].map(|k| m[k].max(q[k]))
-                                }),
-                            ),
-                        };
-                        if let Some(d) = (0..3).find(|&k| lo[k] >= hi[k]) {
-                            anyhow::bail!(
-                                "invalid --randoms {s}: the data's bounding box is flat in {} \
-                                 ({} = {} for every point), so uniform randoms have no volume \
-                                 to fill: give a randoms file or --periodic L",
-                                ["x", "y", "z"][d],
-                                ["x", "y", "z"][d],
-                                lo[d]
-                            );
-                        }
-                        (Some(uniform_box(n, lo, hi, a.seed)?), None)
-                    }
-                    RandomsSpec::File(f) => {
-                        let (r, w) = read_xyz(&f, a.periodic)?;
-                        (Some(r), w)
-                    }
-                },
-            };
-            let regions = match (a.jackknife, &r) {
-                (Some(k), Some(r)) => Some(x_regions(&d, r, k)?),
-                (Some(_), None) => anyhow::bail!("--jackknife needs --randoms"),
-                _ => None,
-            };
-            let ds = Sample {
-                pos: &d,
-                weights: dw.as_deref(),
-                regions: regions.as_ref().map(|x| x.0.as_slice()),
-            };
-            let m = match &r {
-                Some(r) => {
-                    let rs = Sample {
-                        pos: r,
-                        weights: rw.as_deref(),
-                        regions: regions.as_ref().map(|x| x.1.as_slice()),
-                    };
-                    pool.install(|| measure(est, &ds, Some(&rs), &bins, &cfg))?
-                }
-                None => pool.install(|| measure(est, &ds, None, &bins, &cfg))?,
-            };
-            let nr = r.as_ref().map_or(0, |r| r.len());
-            (m, label, d.len(), nr)
-        } else {
-            let format = catalog_format(path, a.format.parse()?);
-            let d = read_sky(path, format, a.h0, true)?;
-            if d.pos.len() < 2 {
-                anyhow::bail!(
-                    "{}: {} galaxies with a redshift (z > 0): the data need at least 2 (a \
-                     catalog without redshifts can serve only as --randoms)",
-                    path.display(),
-                    d.pos.len()
-                );
-            }
-            let (dpos, dw, dra, dz) = (&d.pos, &d.w, &d.ra, &d.z);
-            let per_z = Cosmology::with_h0(a.h0)?.distance_mpc(1.0);
-            let radial = match a.random_z.as_str() {
-                "nz" => Radial::nz_of(dz, 100)?,
-                "z2" => {
-                    let lo = dz.iter().cloned().fold(f64::INFINITY, f64::min);
-                    let hi = dz.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-                    Radial::Z2 {
-                        z_min: lo,
-                        z_max: hi,
-                    }
-                }
-                o => anyhow::bail!("invalid --random-z {o:?}: expected nz or z2"),
-            };
-            let rs_spec = a
-                .randoms
-                .clone()
-                .ok_or_else(|| anyhow::anyhow!("catalog data need --randoms FILE or N"))?;
-            let (rpos, rra) = match randoms_spec(&rs_spec)? {
-                RandomsSpec::Count(n) => {
-                    let fp = Footprint {
-                        ra_min: dra.iter().cloned().fold(f64::INFINITY, f64::min),
-                        ra_max: dra.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-                        dec_min: d.dec.iter().cloned().fold(f64::INFINITY, f64::min),
-                        dec_max: d.dec.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-                    };
-                    let pts = sky(n, &fp, &radial, a.seed)?;
-                    let ra = pts.iter().map(|p| p.0).collect();
-                    (to_cartesian(&pts, per_z), ra)
-                }
-                RandomsSpec::File(_) => {
-                    let rf: Format = match &a.randoms_format {
-                        Some(f) => f.parse()?,
-                        None if format == Format::Zcat => Format::ZcatRandoms,
-                        None => format,
-                    };
-                    let rf = catalog_format(Path::new(&rs_spec), rf);
-                    let r = read_sky(Path::new(&rs_spec), rf, a.h0, false)?;
-                    // Randoms without redshifts get them from the radial law.
-                    (r.place(&radial, per_z, a.seed)?, r.ra)
-                }
-            };
-            let regions = a.jackknife.map(|k| ra_regions(dra, &rra, k)).transpose()?;
-            let ds = Sample {
-                pos: dpos,
-                weights: Some(dw),
-                regions: regions.as_ref().map(|x| x.0.as_slice()),
-            };
-            let rs = Sample {
-                pos: &rpos,
-                weights: None,
-                regions: regions.as_ref().map(|x| x.1.as_slice()),
-            };
-            let m = pool.install(|| measure(est, &ds, Some(&rs), &bins, &cfg))?;
-            (m, label, dpos.len(), rpos.len())
-        }
-    };
     let fit = match fit_power_law(&m.bins, fit_min, fit_max) {
         Ok(f) => Some(f),
         Err(e) if a.fit_min.is_some() || a.fit_max.is_some() => {
@@ -503,17 +432,12 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
         }
     };
     let elapsed = t0.elapsed().as_secs_f64();
-    let params = serde_json::json!({
-        "data": label, "format": a.format, "randoms": a.randoms, "random_z": a.random_z,
-        "estimator": a.estimator, "nbins": a.bins, "rmin": a.rmin, "rmax": a.rmax,
-        "linear": a.linear, "periodic": a.periodic, "jackknife": a.jackknife, "h0": a.h0,
-        "seed": a.seed, "refine": a.refine, "galaxies": nd, "random_points": nr,
-    });
+    let (lo, hi) = if matches!(mode, Mode::Theta) { ("theta_min", "theta_max") } else { ("rmin", "rmax") };
     if let Some(p) = &a.out {
         voronet::output::write_atomic(p, |w| {
             writeln!(w, "# voronet {} correlate", env!("CARGO_PKG_VERSION"))?;
             writeln!(w, "# parameters: {params}")?;
-            writeln!(w, "rmin,rmax,r,dd,dr,rr,xi,xi_err_poisson,xi_err_jack")?;
+            writeln!(w, "{lo},{hi},r,dd,dr,rr,xi,xi_err_poisson,xi_err_jack")?;
             for b in &m.bins {
                 writeln!(
                     w,
@@ -535,7 +459,7 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
     if let Some(stem) = &a.plot {
         let plot = voronet::paper::correlation::xi_plot(
             &format!("xi(r): {label}"),
-            "r",
+            if matches!(mode, Mode::Theta) { "theta" } else { "r" },
             &[("data", &m.bins)],
             fit.as_ref(),
             &[],
@@ -544,7 +468,7 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
     }
     let out = serde_json::json!({
         "bins": m.bins.iter().map(|b| serde_json::json!({
-            "rmin": b.rmin, "rmax": b.rmax, "r": b.r, "dd": b.dd, "dr": b.dr, "rr": b.rr,
+            lo: b.rmin, hi: b.rmax, "r": b.r, "dd": b.dd, "dr": b.dr, "rr": b.rr,
             "xi": b.xi, "xi_err": b.err(), "xi_err_poisson": b.xi_err_poisson, "xi_err_jack": b.xi_err_jack,
         })).collect::<Vec<_>>(),
         "r0": fit.map(|f| f.r0), "r0_err": fit.map(|f| f.sigma_r0),
@@ -579,6 +503,321 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// What `correlate` measures.
+enum Mode {
+    R,
+    Theta,
+    Bins2(Bins2),
+}
+
+impl Mode {
+    fn of(a: &CorrelateArgs) -> anyhow::Result<Mode> {
+        let sky = a.format != "xyz" && a.simulate.is_none();
+        let los = if sky { Los::Midpoint } else { Los::Z };
+        Ok(if a.wp {
+            let npi = match a.npibins {
+                Some(n) => n,
+                None => {
+                    let n = a.pimax.round();
+                    if !(n >= 1.0 && n <= 10_000.0 && (a.pimax - n).abs() < 1e-9) {
+                        anyhow::bail!(
+                            "invalid --pimax {}: unit-width pi bins need a whole number in \
+                             1..=10000; give --npibins K for other widths",
+                            a.pimax
+                        );
+                    }
+                    n as usize
+                }
+            };
+            voronet::limits::bins("--npibins", npi * a.bins, 1, a.jackknife)?;
+            Mode::Bins2(Bins2::rppi(bins_of(a)?, a.pimax, npi, los)?)
+        } else if a.multipoles {
+            voronet::limits::bins("--nmu", a.nmu * a.bins, 1, a.jackknife)?;
+            Mode::Bins2(Bins2::smu(bins_of(a)?, a.mu_max, a.nmu, los)?)
+        } else if a.theta {
+            if a.periodic.is_some() {
+                anyhow::bail!("--theta counts angles on the sky: --periodic does not apply");
+            }
+            Mode::Theta
+        } else {
+            Mode::R
+        })
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            Mode::R => "r",
+            Mode::Theta => "theta",
+            Mode::Bins2(b) if b.kind == Kind::RpPi => "rppi",
+            Mode::Bins2(_) => "smu",
+        }
+    }
+}
+
+/// The points of one measurement: data, randoms, weights and jackknife labels (data, randoms,
+/// number of regions).
+struct Input {
+    label: String,
+    d: Vec<[f64; 3]>,
+    dw: Option<Vec<f64>>,
+    r: Option<Vec<[f64; 3]>>,
+    rw: Option<Vec<f64>>,
+    regions: Option<(Vec<u32>, Vec<u32>, usize)>,
+}
+
+fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
+    if let Some(sim) = &a.simulate {
+        let method = match sim.as_str() {
+            "thick-exact" => Method::Exact,
+            "thick-grid" => Method::Grid { pixels: 60 },
+            "thick-pixels" => Method::Pixels { pixels: 60 },
+            _ => anyhow::bail!(
+                "invalid --simulate {sim:?}: expected thick-exact, thick-grid or thick-pixels"
+            ),
+        };
+        let mut p = LocalParams::paper(method, a.seed);
+        p.galaxies = a.galaxies;
+        let res = local_analysis(&p)?;
+        // Re-measure with the requested bins/estimator on the simulated galaxies (walled box).
+        let r = uniform_around(&res.galaxies, None, res.galaxies.len(), a.seed.wrapping_add(7))?;
+        return Ok(Input {
+            label: format!("simulation {sim}"),
+            d: res.galaxies,
+            dw: None,
+            r: Some(r),
+            rw: None,
+            regions: None,
+        });
+    }
+    let path = a.data.as_ref().or(a.data_flag.as_ref());
+    let path = path.expect("clap requires data");
+    let label = path.display().to_string();
+    if a.jackknife_column && a.format == "xyz" {
+        anyhow::bail!("--jackknife-column needs a sky catalog whose randoms file has a region column (e.g. zcat randoms)");
+    }
+    if a.format == "xyz" {
+        let (mut d, dw) = read_xyz(path, a.periodic)?;
+        let (mut r, rw) = match &a.randoms {
+            None => (None, None),
+            Some(s) => match randoms_spec(s)? {
+                RandomsSpec::Count(n) => (Some(uniform_around(&d, a.periodic, n, a.seed).map_err(|e| anyhow::anyhow!("invalid --randoms {s}: {e}"))?), None),
+                RandomsSpec::File(f) => {
+                    let (r, w) = read_xyz(&f, a.periodic)?;
+                    (Some(r), w)
+                }
+            },
+        };
+        let regions = match (a.jackknife, &r) {
+            (Some(k), Some(r)) => {
+                let (x, y) = x_regions(&d, r, k)?;
+                Some((x, y, k))
+            }
+            (Some(_), None) => anyhow::bail!("--jackknife needs --randoms"),
+            _ => None,
+        };
+        if matches!(mode, Mode::Theta) {
+            // Directions of the points seen from the origin.
+            let unit = |v: &mut Vec<[f64; 3]>| -> anyhow::Result<()> {
+                for p in v.iter_mut() {
+                    let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+                    if !(n > 0.0) {
+                        anyhow::bail!("--theta: a point at the origin has no direction");
+                    }
+                    *p = p.map(|c| c / n);
+                }
+                Ok(())
+            };
+            unit(&mut d)?;
+            if let Some(r) = r.as_mut() {
+                unit(r)?;
+            }
+        }
+        return Ok(Input { label, d, dw, r, rw, regions });
+    }
+    let format = catalog_format(path, a.format.parse()?);
+    let cosmo = if a.hubble_law {
+        Cosmology::with_h0(a.h0)?
+    } else {
+        Cosmology::flat_lcdm(a.h0, a.omega_m)?
+    };
+    let theta = matches!(mode, Mode::Theta);
+    let d = read_sky(path, format, &cosmo, !theta)?;
+    if d.ra.len() < 2 {
+        anyhow::bail!(
+            "{}: {} galaxies{}: the data need at least 2 (a catalog without redshifts can serve \
+             only as --randoms, or with --theta)",
+            path.display(),
+            d.ra.len(),
+            if theta { "" } else { " with a redshift (z > 0)" }
+        );
+    }
+    let dz: Vec<f64> = d.z.iter().copied().filter(|z| z.is_finite()).collect();
+    let radial = || -> anyhow::Result<Radial> {
+        Ok(match a.random_z.as_str() {
+            "nz" => Radial::nz_of(&dz, 100)?,
+            "z2" => Radial::Z2 {
+                z_min: dz.iter().cloned().fold(f64::INFINITY, f64::min),
+                z_max: dz.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            },
+            o => anyhow::bail!("invalid --random-z {o:?}: expected nz or z2"),
+        })
+    };
+    let rs_spec = a
+        .randoms
+        .clone()
+        .ok_or_else(|| anyhow::anyhow!("catalog data need --randoms FILE or N"))?;
+    let rsky: SkyPoints = match randoms_spec(&rs_spec)? {
+        RandomsSpec::Count(n) => {
+            if a.jackknife_column {
+                anyhow::bail!("--jackknife-column needs a randoms file with a region column, not a number of randoms");
+            }
+            let fp = Footprint {
+                ra_min: d.ra.iter().cloned().fold(f64::INFINITY, f64::min),
+                ra_max: d.ra.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+                dec_min: d.dec.iter().cloned().fold(f64::INFINITY, f64::min),
+                dec_max: d.dec.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            };
+            let rad = if theta { Radial::Z2 { z_min: 0.01, z_max: 0.02 } } else { radial()? };
+            let pts = sky(n, &fp, &rad, a.seed)?;
+            SkyPoints {
+                pos: to_cartesian_in(&pts, &cosmo),
+                w: vec![1.0; pts.len()],
+                ra: pts.iter().map(|p| p.0).collect(),
+                dec: pts.iter().map(|p| p.1).collect(),
+                z: pts.iter().map(|p| p.2).collect(),
+                tag: vec![0; pts.len()],
+            }
+        }
+        RandomsSpec::File(_) => {
+            let rf: Format = match &a.randoms_format {
+                Some(f) => f.parse()?,
+                None if format == Format::Zcat => Format::ZcatRandoms,
+                None => format,
+            };
+            let rf = catalog_format(Path::new(&rs_spec), rf);
+            let mut r = read_sky(Path::new(&rs_spec), rf, &cosmo, false)?;
+            if !theta {
+                // Randoms without redshifts get them from the radial law.
+                r.pos = r.place(&radial()?, &cosmo, a.seed)?;
+            }
+            r
+        }
+    };
+    let regions = if a.jackknife_column {
+        Some(regions_from_randoms(&d.directions(), &rsky.directions(), &rsky.tag)?)
+    } else {
+        a.jackknife
+            .map(|k| sky_regions((&d.ra, &d.dec), (&rsky.ra, &rsky.dec), k).map(|(x, y)| (x, y, k)))
+            .transpose()?
+    };
+    let (dpos, rpos) = if theta {
+        (d.directions(), rsky.directions())
+    } else {
+        (d.pos.clone(), rsky.pos)
+    };
+    Ok(Input {
+        label,
+        d: dpos,
+        dw: Some(d.w),
+        r: Some(rpos),
+        rw: None,
+        regions,
+    })
+}
+
+/// Outputs of a w_p or multipoles measurement: JSON with every 2D bin's edges and counts, the
+/// projected or multipole values, and CSV of the latter.
+fn write2(
+    a: &CorrelateArgs,
+    b2: &Bins2,
+    m: &Measurement2,
+    params: serde_json::Value,
+    threads: usize,
+    t0: std::time::Instant,
+) -> anyhow::Result<()> {
+    let cells = bins2_json(b2, &m.dd, m.dr.as_ref(), m.rr.as_ref(), Some(&m.xi.xi));
+    let (name, rows): (&str, Vec<serde_json::Value>) = match (&m.wp, &m.multipoles) {
+        (Some(w), _) => ("wp", w.iter().map(|b| serde_json::json!({
+            "rp_min": b.rp_min, "rp_max": b.rp_max, "rp": b.rp, "wp": b.wp, "wp_err": b.err(),
+            "wp_err_poisson": b.wp_err_poisson, "wp_err_jack": b.wp_err_jack,
+        })).collect()),
+        (_, Some(ml)) => ("multipoles", ml.iter().map(|b| serde_json::json!({
+            "s_min": b.s_min, "s_max": b.s_max, "s": b.s, "xi0": b.xi0, "xi2": b.xi2,
+            "xi0_err_jack": b.xi0_err_jack, "xi2_err_jack": b.xi2_err_jack,
+        })).collect()),
+        _ => unreachable!("measure2 fills w_p or the multipoles"),
+    };
+    if let Some(p) = &a.out {
+        voronet::output::write_atomic(p, |w| {
+            writeln!(w, "# voronet {} correlate", env!("CARGO_PKG_VERSION"))?;
+            writeln!(w, "# parameters: {params}")?;
+            if let Some(v) = &m.wp {
+                writeln!(w, "rp_min,rp_max,rp,wp,wp_err_poisson,wp_err_jack")?;
+                for b in v {
+                    writeln!(w, "{:e},{:e},{:e},{:e},{:e},{}", b.rp_min, b.rp_max, b.rp, b.wp,
+                        b.wp_err_poisson, b.wp_err_jack.map_or(String::new(), |x| format!("{x:e}")))?;
+                }
+            }
+            if let Some(v) = &m.multipoles {
+                writeln!(w, "s_min,s_max,s,xi0,xi2,xi0_err_jack,xi2_err_jack")?;
+                for b in v {
+                    let f = |x: Option<f64>| x.map_or(String::new(), |x| format!("{x:e}"));
+                    writeln!(w, "{:e},{:e},{:e},{:e},{:e},{},{}", b.s_min, b.s_max, b.s, b.xi0,
+                        b.xi2, f(b.xi0_err_jack), f(b.xi2_err_jack))?;
+                }
+            }
+            Ok(())
+        })?;
+    }
+    let out = serde_json::json!({
+        name: rows, "bins": cells, "pairs_per_s": m.pairs_per_s, "count_s": m.elapsed_s,
+        "elapsed_s": t0.elapsed().as_secs_f64(), "threads": threads, "parameters": params,
+    });
+    if a.json {
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        for r in &rows {
+            eprintln!("{r}");
+        }
+    }
+    Ok(())
+}
+
+/// Every 2D bin with its edges (`rp_min rp_max pi_min pi_max` or `s_min s_max mu_min mu_max`)
+/// and counts.
+fn bins2_json(
+    b2: &Bins2,
+    dd: &PairCounts,
+    dr: Option<&PairCounts>,
+    rr: Option<&PairCounts>,
+    xi: Option<&[f64]>,
+) -> Vec<serde_json::Value> {
+    let (eo, ei) = (b2.outer.edges(), b2.inner.edges());
+    let ni = b2.inner.len();
+    let (o0, o1, i0, i1) = match b2.kind {
+        Kind::RpPi => ("rp_min", "rp_max", "pi_min", "pi_max"),
+        Kind::SMu => ("s_min", "s_max", "mu_min", "mu_max"),
+    };
+    (0..b2.len())
+        .map(|k| {
+            let (o, i) = (k / ni, k % ni);
+            let mut v = serde_json::json!({
+                o0: eo[o], o1: eo[o + 1], i0: ei[i], i1: ei[i + 1], "dd": dd.counts[k],
+                "dd_weighted": dd.weighted[k],
+            });
+            if let Some(c) = dr {
+                v["dr"] = c.counts[k].into();
+            }
+            if let Some(c) = rr {
+                v["rr"] = c.counts[k].into();
+            }
+            if let Some(x) = xi {
+                v["xi"] = x[k].into();
+            }
+            v
+        })
+        .collect()
+}
+
 /// Runs the command in one output transaction: its outputs are committed together at the
 /// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
@@ -597,7 +836,9 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
             8,
             "cells r_max/refine wide; 0 is automatic",
         )?;
-        if let Some(p) = a.periodic {
+        if let Some(p) = a.periodic
+            && a.mode == "r"
+        {
             periodic_rmax(p, a.rmax)?;
         }
     }
@@ -606,22 +847,80 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
     } else {
         Bins::linear(a.rmin, a.rmax, a.nbins)?
     };
+    let los = match a.los.as_str() {
+        "z" => Los::Z,
+        "midpoint" => Los::Midpoint,
+        o => anyhow::bail!("invalid --los {o:?}: expected z or midpoint"),
+    };
+    let b2 = match a.mode.as_str() {
+        "r" | "theta" => None,
+        "rppi" => {
+            let pimax = a
+                .pimax
+                .ok_or_else(|| anyhow::anyhow!("--mode rppi needs --pimax P"))?;
+            let npi = match a.npibins {
+                Some(n) => n,
+                None if pimax.fract() == 0.0 && (1.0..=10_000.0).contains(&pimax) => {
+                    pimax as usize
+                }
+                None => anyhow::bail!(
+                    "invalid --pimax {pimax}: unit-width pi bins need a whole number in \
+                     1..=10000; give --npibins K for other widths"
+                ),
+            };
+            voronet::limits::bins("--npibins", npi * a.nbins, 1, None)?;
+            Some(Bins2::rppi(bins.clone(), pimax, npi, los)?)
+        }
+        "smu" => {
+            voronet::limits::bins("--nmu", a.nmu * a.nbins, 1, None)?;
+            Some(Bins2::smu(bins.clone(), a.mu_max, a.nmu, los)?)
+        }
+        o => anyhow::bail!("invalid --mode {o:?}: expected r, rppi, smu or theta"),
+    };
+    if a.mode == "theta" && a.periodic.is_some() {
+        anyhow::bail!("--mode theta counts angles between directions: --periodic does not apply");
+    }
     let cfg = Config {
         boundary: boundary(a.periodic),
         refine: a.refine,
     };
     let pool = super::common::pool(a.threads)?;
-    let d = read_xyz(&a.data, a.periodic)?.0;
-    let r = match &a.randoms {
-        Some(p) => Some(read_xyz(p, a.periodic)?.0),
-        None => None,
+    let theta = a.mode == "theta";
+    let load = |p: &Path| -> anyhow::Result<Vec<[f64; 3]>> {
+        let mut v = read_xyz(p, a.periodic)?.0;
+        if theta {
+            for (i, q) in v.iter_mut().enumerate() {
+                let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                if !(n > 0.0) {
+                    anyhow::bail!("{}: point {} is at the origin and has no direction", p.display(), i + 1);
+                }
+                *q = q.map(|c| c / n);
+            }
+        }
+        Ok(v)
+    };
+    let d = load(&a.data)?;
+    let r = a.randoms.as_deref().map(load).transpose()?;
+    let auto = |s: &Sample| -> voronet::Result<PairCounts> {
+        match (&b2, theta) {
+            (Some(b), _) => count_auto2(s, b, &cfg),
+            (None, true) => count_theta_auto(s, &bins),
+            (None, false) => count_auto(s, &bins, &cfg),
+        }
+    };
+    let cross = |x: &Sample, y: &Sample| -> voronet::Result<PairCounts> {
+        match (&b2, theta) {
+            (Some(b), _) => count_cross2(x, y, b, &cfg),
+            (None, true) => count_theta_cross(x, y, &bins),
+            (None, false) => count_cross(x, y, &bins, &cfg),
+        }
     };
     let t0 = std::time::Instant::now();
-    let dd = pool.install(|| count_auto(&Sample::new(&d), &bins, &cfg))?;
+    let dd = pool.install(|| auto(&Sample::new(&d)))?;
     let (dr, rr) = match &r {
         Some(r) => (
-            Some(pool.install(|| count_cross(&Sample::new(&d), &Sample::new(r), &bins, &cfg))?),
-            Some(pool.install(|| count_auto(&Sample::new(r), &bins, &cfg))?),
+            Some(pool.install(|| cross(&Sample::new(&d), &Sample::new(r)))?),
+            Some(pool.install(|| auto(&Sample::new(r)))?),
         ),
         None => (None, None),
     };
@@ -629,37 +928,41 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
     let total =
         dd.total() + dr.as_ref().map_or(0, |c| c.total()) + rr.as_ref().map_or(0, |c| c.total());
     let e = bins.edges();
-    let rows: Vec<_> = (0..bins.len())
-        .map(|k| {
-            serde_json::json!({
-                "rmin": e[k], "rmax": e[k + 1], "dd": dd.counts[k],
-                "dr": dr.as_ref().map(|c| c.counts[k]), "rr": rr.as_ref().map(|c| c.counts[k]),
+    let (lo, hi) = if theta { ("theta_min", "theta_max") } else { ("rmin", "rmax") };
+    let rows: Vec<_> = match &b2 {
+        Some(b) => bins2_json(b, &dd, dr.as_ref(), rr.as_ref(), None),
+        None => (0..bins.len())
+            .map(|k| {
+                serde_json::json!({
+                    lo: e[k], hi: e[k + 1], "dd": dd.counts[k],
+                    "dr": dr.as_ref().map(|c| c.counts[k]), "rr": rr.as_ref().map(|c| c.counts[k]),
+                })
             })
-        })
-        .collect();
+            .collect(),
+    };
     if a.json {
         println!(
             "{}",
             serde_json::to_string(&serde_json::json!({
-                "bins": rows, "data_points": d.len(), "random_points": r.as_ref().map(|r| r.len()),
+                "mode": a.mode, "bins": rows, "data_points": d.len(), "random_points": r.as_ref().map(|r| r.len()),
                 "periodic": a.periodic, "pairs_per_s": total as f64 / elapsed.max(1e-12),
                 "elapsed_s": elapsed, "distances_evaluated": dd.evaluated, "threads": pool.current_num_threads(),
             }))?
         );
     } else {
-        println!("# rmin rmax dd{}", if r.is_some() { " dr rr" } else { "" });
-        for k in 0..bins.len() {
-            match (&dr, &rr) {
-                (Some(x), Some(y)) => println!(
-                    "{} {} {} {} {}",
-                    e[k],
-                    e[k + 1],
-                    dd.counts[k],
-                    x.counts[k],
-                    y.counts[k]
-                ),
-                _ => println!("{} {} {}", e[k], e[k + 1], dd.counts[k]),
-            }
+        let mut keys: Vec<&str> = match b2.as_ref().map(|b| b.kind) {
+            None => vec![lo, hi],
+            Some(Kind::RpPi) => vec!["rp_min", "rp_max", "pi_min", "pi_max"],
+            Some(Kind::SMu) => vec!["s_min", "s_max", "mu_min", "mu_max"],
+        };
+        keys.push("dd");
+        if r.is_some() {
+            keys.extend(["dr", "rr"]);
+        }
+        println!("# {}", keys.join(" "));
+        for v in &rows {
+            let line: Vec<String> = keys.iter().map(|k| v[*k].to_string()).collect();
+            println!("{}", line.join(" "));
         }
     }
     Ok(())

@@ -109,14 +109,19 @@ impl Normalised {
     /// Expected RR of N uniform points in a periodic box of volume V: N(N-1)/2 x shell / V,
     /// normalised by N(N-1)/2 (so `counts / norm` is the shell's volume fraction).
     pub fn analytic_rr(bins: &Bins, n: usize, volume: f64) -> Normalised {
-        let npairs = n as f64 * (n as f64 - 1.0) / 2.0;
-        let counts = bins
+        let fractions: Vec<f64> = bins
             .edges()
             .windows(2)
-            .map(|e| npairs * shell_volume(e[0], e[1]) / volume)
+            .map(|e| shell_volume(e[0], e[1]) / volume)
             .collect();
+        Normalised::analytic(&fractions, n)
+    }
+
+    /// Expected pairs of N uniform points given each bin's fraction of the box volume.
+    pub fn analytic(fractions: &[f64], n: usize) -> Normalised {
+        let npairs = n as f64 * (n as f64 - 1.0) / 2.0;
         Normalised {
-            counts,
+            counts: fractions.iter().map(|f| npairs * f).collect(),
             norm: npairs,
             jack: Vec::new(),
         }
@@ -163,6 +168,86 @@ fn estimate(est: Estimator, dd: f64, dr: f64, rr: f64) -> f64 {
     }
 }
 
+/// xi per (flattened) bin and per delete-one jackknife resample (empty without resamples).
+#[derive(Debug, Clone)]
+pub struct XiFlat {
+    pub xi: Vec<f64>,
+    /// `jack[k][b]`: xi of bin b with region k removed.
+    pub jack: Vec<Vec<f64>>,
+}
+
+/// Delete-one jackknife error of the resampled values: sqrt((K-1)/K sum (x_k - mean)^2) over
+/// the finite ones.
+pub fn jackknife_error(xs: impl IntoIterator<Item = f64>) -> f64 {
+    let xs: Vec<f64> = xs.into_iter().filter(|x| x.is_finite()).collect();
+    let kk = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / kk;
+    ((kk - 1.0) / kk * xs.iter().map(|x| (x - m).powi(2)).sum::<f64>()).sqrt()
+}
+
+/// xi of every bin of the normalised counts (any binning, flattened), with the jackknife
+/// resamples when every count set carries the same K >= 2 of them.
+pub fn xi_flat(
+    est: Estimator,
+    dd: &Normalised,
+    dr: Option<&Normalised>,
+    rr: &Normalised,
+) -> Result<XiFlat> {
+    if est == Estimator::LandySzalay && dr.is_none() {
+        return Err(Error::param(
+            "estimator",
+            "ls",
+            "Landy-Szalay needs data-random cross counts",
+        ));
+    }
+    let nb = dd.counts.len();
+    for (name, n) in [
+        ("rr", rr.counts.len()),
+        ("dr", dr.map_or(nb, |d| d.counts.len())),
+    ] {
+        if n != nb {
+            return Err(Error::param(name, n, format!("expected {nb} bins")));
+        }
+    }
+    if dd.norm <= 0.0 || rr.norm <= 0.0 {
+        return Err(Error::param(
+            "counts",
+            dd.norm.min(rr.norm),
+            "need at least two data points and two randoms",
+        ));
+    }
+    let one = |dc: &[f64], dn: f64, x: Option<(&[f64], f64)>, rc: &[f64], rn: f64| -> Vec<f64> {
+        (0..nb)
+            .map(|b| estimate(est, dc[b] / dn, x.map_or(0.0, |(c, n)| c[b] / n), rc[b] / rn))
+            .collect()
+    };
+    let xi = one(
+        &dd.counts,
+        dd.norm,
+        dr.map(|d| (d.counts.as_slice(), d.norm)),
+        &rr.counts,
+        rr.norm,
+    );
+    let k = dd.jack.len();
+    let use_jack = k >= 2 && rr.jack.len() == k && dr.is_none_or(|d| d.jack.len() == k);
+    let jack = if use_jack {
+        (0..k)
+            .map(|j| {
+                one(
+                    &dd.jack[j].0,
+                    dd.jack[j].1,
+                    dr.map(|d| (d.jack[j].0.as_slice(), d.jack[j].1)),
+                    &rr.jack[j].0,
+                    rr.jack[j].1,
+                )
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Ok(XiFlat { xi, jack })
+}
+
 /// xi per bin. `dr` is required for Landy-Szalay; `dd_raw` are the unweighted DD counts (for
 /// the Poisson error). Jackknife errors when every count set carries the same K >= 2 resamples.
 pub fn xi(
@@ -181,42 +266,19 @@ pub fn xi(
         ));
     }
     let nb = bins.len();
-    for (name, n) in [("dd", dd.counts.len()), ("rr", rr.counts.len())] {
-        if n != nb {
-            return Err(Error::param(name, n, format!("expected {nb} bins")));
-        }
-    }
-    if dd.norm <= 0.0 || rr.norm <= 0.0 {
+    if dd.counts.len() != nb {
         return Err(Error::param(
-            "counts",
-            dd.norm.min(rr.norm),
-            "need at least two data points and two randoms",
+            "dd",
+            dd.counts.len(),
+            format!("expected {nb} bins"),
         ));
     }
-    let k = dd.jack.len();
-    let use_jack = k >= 2 && rr.jack.len() == k && dr.is_none_or(|d| d.jack.len() == k);
+    let f = xi_flat(est, dd, dr, rr)?;
     let centres = bins.centres();
+    let e = bins.edges();
     let mut out = Vec::with_capacity(nb);
     for b in 0..nb {
-        let d = dd.counts[b] / dd.norm;
-        let x = dr.map_or(0.0, |n| n.counts[b] / n.norm);
-        let r = rr.counts[b] / rr.norm;
-        let v = estimate(est, d, x, r);
-        let jack = use_jack.then(|| {
-            let xs: Vec<f64> = (0..k)
-                .map(|j| {
-                    let (dc, dn) = (&dd.jack[j].0, dd.jack[j].1);
-                    let (rc, rn) = (&rr.jack[j].0, rr.jack[j].1);
-                    let xj = dr.map_or(0.0, |n| n.jack[j].0[b] / n.jack[j].1);
-                    estimate(est, dc[b] / dn, xj, rc[b] / rn)
-                })
-                .filter(|x| x.is_finite())
-                .collect();
-            let m = xs.iter().sum::<f64>() / xs.len() as f64;
-            let kk = xs.len() as f64;
-            ((kk - 1.0) / kk * xs.iter().map(|x| (x - m).powi(2)).sum::<f64>()).sqrt()
-        });
-        let e = bins.edges();
+        let v = f.xi[b];
         out.push(XiBin {
             rmin: e[b],
             rmax: e[b + 1],
@@ -226,8 +288,112 @@ pub fn xi(
             rr: rr.counts[b],
             xi: v,
             xi_err_poisson: (1.0 + v).abs() / (dd_raw[b] as f64).sqrt(),
-            xi_err_jack: jack,
+            xi_err_jack: (!f.jack.is_empty()).then(|| jackknife_error(f.jack.iter().map(|x| x[b]))),
         });
     }
     Ok(out)
+}
+
+/// One bin of the projected correlation function w_p(r_p) = 2 sum_j xi(r_p, pi_j) dpi_j
+/// (Corrfunc's `wp` convention: the sum over the pi bins up to pi_max).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct WpBin {
+    pub rp_min: f64,
+    pub rp_max: f64,
+    pub rp: f64,
+    pub wp: f64,
+    /// sqrt(sum_j (2 dpi_j (1 + xi_j))^2 / DD_j): the Poisson errors of the pi bins combined.
+    pub wp_err_poisson: f64,
+    pub wp_err_jack: Option<f64>,
+}
+
+impl WpBin {
+    /// The quoted error: jackknife when available, Poisson otherwise.
+    pub fn err(&self) -> f64 {
+        self.wp_err_jack.unwrap_or(self.wp_err_poisson)
+    }
+}
+
+/// w_p per r_p bin from xi over r_p pi bins (`bins.kind` must be r_p pi).
+pub fn wp(bins: &crate::correlation::Bins2, f: &XiFlat, dd_raw: &[u64]) -> Result<Vec<WpBin>> {
+    if bins.kind != crate::correlation::Kind::RpPi {
+        return Err(Error::param("bins", "s mu", "w_p needs r_p pi bins"));
+    }
+    let ni = bins.inner.len();
+    let dpi: Vec<f64> = bins.inner.edges().windows(2).map(|e| e[1] - e[0]).collect();
+    let proj = |x: &[f64], o: usize| -> f64 {
+        (0..ni).map(|j| 2.0 * x[o * ni + j] * dpi[j]).sum::<f64>()
+    };
+    let (e, c) = (bins.outer.edges(), bins.outer.centres());
+    Ok((0..bins.outer.len())
+        .map(|o| {
+            let var: f64 = (0..ni)
+                .map(|j| {
+                    let k = o * ni + j;
+                    (2.0 * dpi[j] * (1.0 + f.xi[k])).powi(2) / dd_raw[k] as f64
+                })
+                .sum();
+            WpBin {
+                rp_min: e[o],
+                rp_max: e[o + 1],
+                rp: c[o],
+                wp: proj(&f.xi, o),
+                wp_err_poisson: var.sqrt(),
+                wp_err_jack: (!f.jack.is_empty())
+                    .then(|| jackknife_error(f.jack.iter().map(|x| proj(x, o)))),
+            }
+        })
+        .collect())
+}
+
+/// One bin of the multipoles xi_l(s) = (2l + 1) sum_j xi(s, mu_j) int_{mu_j}^{mu_j+1} P_l,
+/// l = 0, 2 (mu over [0, mu_max), symmetric in mu; the Legendre integrals are exact).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MultipoleBin {
+    pub s_min: f64,
+    pub s_max: f64,
+    pub s: f64,
+    pub xi0: f64,
+    pub xi2: f64,
+    pub xi0_err_jack: Option<f64>,
+    pub xi2_err_jack: Option<f64>,
+}
+
+/// int_a^b P_l(mu) dmu for l = 0 (mu) and l = 2 ((mu^3 - mu) / 2).
+fn legendre_integral(l: usize, a: f64, b: f64) -> f64 {
+    let prim = |m: f64| if l == 0 { m } else { 0.5 * (m * m * m - m) };
+    prim(b) - prim(a)
+}
+
+/// xi_0 and xi_2 per s bin from xi over s mu bins.
+pub fn multipoles(
+    bins: &crate::correlation::Bins2,
+    f: &XiFlat,
+) -> Result<Vec<MultipoleBin>> {
+    if bins.kind != crate::correlation::Kind::SMu {
+        return Err(Error::param("bins", "r_p pi", "multipoles need s mu bins"));
+    }
+    let ni = bins.inner.len();
+    let mu = bins.inner.edges();
+    let ell = |x: &[f64], o: usize, l: usize| -> f64 {
+        (2 * l + 1) as f64
+            * (0..ni)
+                .map(|j| x[o * ni + j] * legendre_integral(l, mu[j], mu[j + 1]))
+                .sum::<f64>()
+    };
+    let (e, c) = (bins.outer.edges(), bins.outer.centres());
+    let jk = |o: usize, l: usize| {
+        (!f.jack.is_empty()).then(|| jackknife_error(f.jack.iter().map(|x| ell(x, o, l))))
+    };
+    Ok((0..bins.outer.len())
+        .map(|o| MultipoleBin {
+            s_min: e[o],
+            s_max: e[o + 1],
+            s: c[o],
+            xi0: ell(&f.xi, o, 0),
+            xi2: ell(&f.xi, o, 2),
+            xi0_err_jack: jk(o, 0),
+            xi2_err_jack: jk(o, 2),
+        })
+        .collect())
 }

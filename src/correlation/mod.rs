@@ -5,6 +5,7 @@
 
 pub mod estimators;
 pub mod fit;
+pub mod modes;
 pub mod pairs;
 pub mod randoms;
 pub mod survey;
@@ -12,6 +13,7 @@ pub mod thick;
 
 pub use estimators::{Estimator, Normalised, XiBin, xi};
 pub use fit::{PowerLaw, fit_power_law};
+pub use modes::{Bins2, Kind, Los, count_auto2, count_cross2, count_theta_auto, count_theta_cross};
 pub use pairs::{
     Bins, Boundary, Config, Kernel, PairCounts, Sample, count_auto, count_auto_with, count_cross,
     count_cross_with,

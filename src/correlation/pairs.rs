@@ -263,7 +263,7 @@ impl<'a> Sample<'a> {
             regions: None,
         }
     }
-    fn check(&self, what: &'static str, boundary: Boundary) -> Result<()> {
+    pub(super) fn check(&self, what: &'static str, boundary: Boundary) -> Result<()> {
         let n = self.pos.len();
         for (i, p) in self.pos.iter().enumerate() {
             for &c in p {
@@ -312,10 +312,10 @@ impl<'a> Sample<'a> {
         }
         Ok(())
     }
-    fn weight(&self, i: usize) -> f64 {
+    pub(super) fn weight(&self, i: usize) -> f64 {
         self.weights.map_or(1.0, |w| w[i])
     }
-    fn region(&self, i: usize) -> u32 {
+    pub(super) fn region(&self, i: usize) -> u32 {
         self.regions.map_or(0, |r| r[i])
     }
     /// Sum of the weights and of their squares.
@@ -393,8 +393,9 @@ fn min_image(d: f64, l: f64, half: f64) -> f64 {
     }
 }
 
+/// The displacement b - a of the convention (minimum image in a periodic box).
 #[inline(always)]
-fn sep2(a: [f64; 3], b: [f64; 3], boundary: Boundary) -> f64 {
+pub(super) fn displacement(a: [f64; 3], b: [f64; 3], boundary: Boundary) -> [f64; 3] {
     let (mut dx, mut dy, mut dz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
     if let Boundary::Periodic(l) = boundary {
         let h = 0.5 * l;
@@ -402,10 +403,21 @@ fn sep2(a: [f64; 3], b: [f64; 3], boundary: Boundary) -> f64 {
         dy = min_image(dy, l, h);
         dz = min_image(dz, l, h);
     }
-    (dx * dx + dy * dy) + dz * dz
+    [dx, dy, dz]
 }
 
-fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
+/// The convention's r^2 of a displacement: (dx dx + dy dy) + dz dz.
+#[inline(always)]
+pub(super) fn norm2(d: [f64; 3]) -> f64 {
+    (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]
+}
+
+#[inline(always)]
+fn sep2(a: [f64; 3], b: [f64; 3], boundary: Boundary) -> f64 {
+    norm2(displacement(a, b, boundary))
+}
+
+pub(super) fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
     if cfg.refine > 8 {
         return Err(Error::param(
             "refine",
@@ -428,7 +440,7 @@ fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
     Ok(())
 }
 
-fn n_regions(samples: &[&Sample]) -> usize {
+pub(super) fn n_regions(samples: &[&Sample]) -> usize {
     samples
         .iter()
         .filter_map(|s| {
@@ -439,10 +451,14 @@ fn n_regions(samples: &[&Sample]) -> usize {
         .unwrap_or(0)
 }
 
-fn empty_counts(bins: &Bins, regions: usize) -> PairCounts {
-    let nb = bins.len();
+pub(super) fn empty_counts(bins: &Bins, regions: usize) -> PairCounts {
+    empty_flat(bins.edges.clone(), bins.len(), regions)
+}
+
+/// Zero counts for `nb` bins with the given edges (flattened 2D bins carry the outer edges).
+pub(super) fn empty_flat(edges: Vec<f64>, nb: usize, regions: usize) -> PairCounts {
     PairCounts {
-        edges: bins.edges.clone(),
+        edges,
         counts: vec![0; nb],
         weighted: vec![0.0; nb],
         regions,
@@ -451,7 +467,7 @@ fn empty_counts(bins: &Bins, regions: usize) -> PairCounts {
     }
 }
 
-fn add_pair(out: &mut PairCounts, b: usize, w: f64, ra: u32, rb: u32) {
+pub(super) fn add_pair(out: &mut PairCounts, b: usize, w: f64, ra: u32, rb: u32) {
     let nb = out.nbins();
     out.counts[b] += 1;
     out.weighted[b] += w;
@@ -509,21 +525,21 @@ pub fn brute_cross(a: &Sample, b: &Sample, bins: &Bins, cfg: &Config) -> Result<
 }
 
 /// The linked-cell grid: cell geometry and neighbour offsets.
-struct Grid {
+pub(super) struct Grid {
     lo: [f64; 3],
     inv: [f64; 3],
-    nc: [usize; 3],
-    periodic: Option<f64>,
+    pub(super) nc: [usize; 3],
+    pub(super) periodic: Option<f64>,
     /// Offsets (dx, dy, dz) within reach; `half` keeps those lexicographically > 0.
-    full: Vec<[i64; 3]>,
-    half: Vec<[i64; 3]>,
+    pub(super) full: Vec<[i64; 3]>,
+    pub(super) half: Vec<[i64; 3]>,
     /// Periodic grid too small for distinct images (nc < 2 reach + 1 on some axis): neighbour
     /// cells are deduplicated and separations use the minimum image directly.
-    wrapped: bool,
+    pub(super) wrapped: bool,
 }
 
 impl Grid {
-    fn new(points: &[&[[f64; 3]]], rmax: f64, refine: usize, boundary: Boundary) -> Grid {
+    pub(super) fn new(points: &[&[[f64; 3]]], rmax: f64, refine: usize, boundary: Boundary) -> Grid {
         let n: usize = points.iter().map(|p| p.len()).sum();
         let (lo, hi) = match boundary {
             Boundary::Periodic(l) => ([0.0; 3], [l; 3]),
@@ -625,7 +641,7 @@ impl Grid {
     }
 
     /// Distinct neighbour cells of `c` (wrapped mode), sorted.
-    fn distinct_neighbours(&self, c: [usize; 3]) -> Vec<usize> {
+    pub(super) fn distinct_neighbours(&self, c: [usize; 3]) -> Vec<usize> {
         let mut v: Vec<usize> = self
             .full
             .iter()
@@ -636,7 +652,7 @@ impl Grid {
         v
     }
 
-    fn ncells(&self) -> usize {
+    pub(super) fn ncells(&self) -> usize {
         self.nc[0] * self.nc[1] * self.nc[2]
     }
 
@@ -655,7 +671,7 @@ impl Grid {
 
     /// The neighbour cell of `c` at offset `o` and its periodic shift, or `None` off the grid.
     #[inline(always)]
-    fn neighbour(&self, c: [usize; 3], o: [i64; 3]) -> Option<(usize, [f64; 3])> {
+    pub(super) fn neighbour(&self, c: [usize; 3], o: [i64; 3]) -> Option<(usize, [f64; 3])> {
         let mut j = [0usize; 3];
         let mut s = [0.0; 3];
         for d in 0..3 {
@@ -681,15 +697,15 @@ impl Grid {
 }
 
 /// Points sorted by cell, structure of arrays.
-struct Sorted {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    z: Vec<f64>,
-    w: Vec<f64>,
-    r: Vec<u32>,
-    start: Vec<usize>,
+pub(super) struct Sorted {
+    pub(super) x: Vec<f64>,
+    pub(super) y: Vec<f64>,
+    pub(super) z: Vec<f64>,
+    pub(super) w: Vec<f64>,
+    pub(super) r: Vec<u32>,
+    pub(super) start: Vec<usize>,
     /// Per cell: the tight bounding box of its points (min x, y, z, max x, y, z).
-    bbox: Vec<[f64; 6]>,
+    pub(super) bbox: Vec<[f64; 6]>,
     /// Jackknife labels: the runs of equal region inside each cell, `(start, region)`, cell c
     /// owning `runs[cell_runs[c]..cell_runs[c + 1]]` (empty without labels).
     runs: Vec<(usize, u32)>,
@@ -697,7 +713,7 @@ struct Sorted {
 }
 
 impl Sorted {
-    fn new(grid: &Grid, s: &Sample) -> Sorted {
+    pub(super) fn new(grid: &Grid, s: &Sample) -> Sorted {
         let nc = grid.ncells();
         let cells: Vec<usize> = s.pos.iter().map(|p| grid.index(grid.cell3(*p))).collect();
         let mut start = vec![0usize; nc + 1];
@@ -832,7 +848,7 @@ impl Hist {
 
 const BLOCK: usize = 64;
 /// Chunks of cells per count: fixed, so results do not depend on the thread count.
-const CHUNKS: usize = 256;
+pub(super) const CHUNKS: usize = 256;
 
 /// How a separation is formed: plain q - p, a periodic image fl(fl(q - p) + shift), or the
 /// minimum image of fl(q - p) (the reference's arithmetic in every case).
@@ -939,6 +955,34 @@ const AVX2: u8 = 1;
 /// Vector group of the ranged kernel (a multiple of 4 and 8 lanes of f64).
 const LANES: usize = 8;
 
+/// A range [lo2, hi2] holding the computed r^2 from p to every point of the bounding box `bb`
+/// (shifted by `sh` when SH): each axis gap shrunk and far distance grown by `delta` (the
+/// rounding bound of one component, see [`run`]), then lo2 x (1 - 1e-14), hi2 x (1 + 1e-14)
+/// for the rounding of the sums of squares.
+#[inline(always)]
+pub(super) fn box_range<const SH: bool>(
+    bb: &[f64; 6],
+    p: [f64; 3],
+    sh: [f64; 3],
+    delta: f64,
+) -> (f64, f64) {
+    let (mut lo2, mut hi2) = (0.0f64, 0.0f64);
+    for d in 0..3 {
+        let (mut a, mut c) = (bb[d] - p[d], bb[d + 3] - p[d]);
+        if SH {
+            a += sh[d];
+            c += sh[d];
+        }
+        let gap = (a.max(-c)).max(0.0) - delta;
+        let far = a.abs().max(c.abs()) + delta;
+        if gap > 0.0 {
+            lo2 += gap * gap;
+        }
+        hi2 += far * far;
+    }
+    (lo2 * (1.0 - 1e-14), hi2 * (1.0 + 1e-14))
+}
+
 /// Counts the pairs between point p (region rp) and the points `from..to` of cell `cell` of `b`
 /// (shifted by `sh` when SH; all in region rq when J), unweighted or weighted (W).
 ///
@@ -971,23 +1015,7 @@ fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
         let w = if W { wp * w } else { count as f64 };
         h.add::<W, J>(nb, k, count, w, rp, rq);
     };
-    let bb = &b.bbox[cell];
-    let (mut lo2, mut hi2) = (0.0f64, 0.0f64);
-    for d in 0..3 {
-        let (mut a, mut c) = (bb[d] - p[d], bb[d + 3] - p[d]);
-        if SH {
-            a += sh[d];
-            c += sh[d];
-        }
-        let gap = (a.max(-c)).max(0.0) - delta;
-        let far = a.abs().max(c.abs()) + delta;
-        if gap > 0.0 {
-            lo2 += gap * gap;
-        }
-        hi2 += far * far;
-    }
-    let lo2 = lo2 * (1.0 - 1e-14);
-    let hi2 = hi2 * (1.0 + 1e-14);
+    let (lo2, hi2) = box_range::<SH>(&b.bbox[cell], p, sh, delta);
     let e = &bins.ext2;
     if lo2 >= e[nb] || hi2 < e[0] {
         return;
@@ -1415,15 +1443,7 @@ fn run(
         .map(|k| k * per..((k + 1) * per).min(nc))
         .collect();
     let jk = regions > 0;
-    // A separation component is fl(fl(q - p) + s) and a box gap fl(fl(b + s) - p): each within
-    // 2u (|q| + |p| + |s|) <= 2u * 3 scale of the exact value, so 16 eps * scale covers both.
-    let scale = sets
-        .iter()
-        .flat_map(|s| s.iter())
-        .flat_map(|p| p.iter())
-        .fold(0.0f64, |m, c| m.max(c.abs()))
-        + grid.periodic.unwrap_or(0.0);
-    let delta = 16.0 * f64::EPSILON * scale;
+    let delta = rounding_delta(&sets, grid.periodic);
     let job = Job {
         grid: &grid,
         bins,
@@ -1461,6 +1481,19 @@ fn run(
         out.weighted = out.counts.iter().map(|&c| c as f64).collect();
     }
     Ok(out)
+}
+
+/// The rounding bound of one computed separation component or box gap: each is
+/// within 2u (|q| + |p| + |s|) <= 2u * 3 scale of the exact value (scale = the largest
+/// |coordinate| + L), so 16 eps * scale covers both.
+pub(super) fn rounding_delta(sets: &[&[[f64; 3]]], periodic: Option<f64>) -> f64 {
+    let scale = sets
+        .iter()
+        .flat_map(|s| s.iter())
+        .flat_map(|p| p.iter())
+        .fold(0.0f64, |m, c| m.max(c.abs()))
+        + periodic.unwrap_or(0.0);
+    16.0 * f64::EPSILON * scale
 }
 
 /// Auto counts DD: every unordered pair of `s` once, in the convention of the module docs.

@@ -3,14 +3,8 @@
 //! Sky randoms are (ra, dec, z) triples; [`to_cartesian`] places them with a distance law.
 
 use crate::error::{Error, Result};
+use crate::rng::stream as rng;
 use rand::Rng;
-use rand::SeedableRng;
-use rand_pcg::Pcg64;
-
-/// The per-purpose RNG stream of (seed, purpose).
-pub fn rng(seed: u64, purpose: u64) -> Pcg64 {
-    Pcg64::seed_from_u64(seed ^ purpose.wrapping_mul(0x9E37_79B9_7F4A_7C15))
-}
 
 /// `n` points uniform in the box [lo, hi].
 pub fn uniform_box(n: usize, lo: [f64; 3], hi: [f64; 3], seed: u64) -> Result<Vec<[f64; 3]>> {
@@ -213,7 +207,51 @@ pub fn uniform_slice(
 
 /// Cartesian positions of sky points with distance D = `per_z` * z (e.g. c/100 for Mpc/h).
 pub fn to_cartesian(pts: &[(f64, f64, f64)], per_z: f64) -> Vec<[f64; 3]> {
+    to_cartesian_by(pts, |z| per_z * z)
+}
+
+/// [`to_cartesian`] at the distances of a cosmology (Hubble law or flat Lambda-CDM).
+pub fn to_cartesian_in(
+    pts: &[(f64, f64, f64)],
+    cosmo: &crate::cosmology::Cosmology,
+) -> Vec<[f64; 3]> {
+    to_cartesian_by(pts, |z| cosmo.distance_mpc(z))
+}
+
+fn to_cartesian_by(pts: &[(f64, f64, f64)], dist: impl Fn(f64) -> f64) -> Vec<[f64; 3]> {
     pts.iter()
-        .map(|&(ra, dec, z)| crate::catalog::coords::cartesian([0.0; 3], ra, dec, per_z * z))
+        .map(|&(ra, dec, z)| crate::catalog::coords::cartesian([0.0; 3], ra, dec, dist(z)))
         .collect()
+}
+
+/// `n` uniform randoms filling the periodic box [0, L]^3, or else the bounding box of `data`;
+/// an error names the flat axis when the data's box has no volume.
+pub fn uniform_around(
+    data: &[[f64; 3]],
+    periodic: Option<f64>,
+    n: usize,
+    seed: u64,
+) -> Result<Vec<[f64; 3]>> {
+    let (lo, hi) = match periodic {
+        Some(l) => ([0.0; 3], [l; 3]),
+        None => (
+            data.iter()
+                .fold([f64::INFINITY; 3], |m, q| [0, 1, 2].map(|k| m[k].min(q[k]))),
+            data.iter()
+                .fold([f64::NEG_INFINITY; 3], |m, q| [0, 1, 2].map(|k| m[k].max(q[k]))),
+        ),
+    };
+    if let Some(d) = (0..3).find(|&k| !(lo[k] < hi[k])) {
+        let ax = ["x", "y", "z"][d];
+        return Err(Error::param(
+            "randoms",
+            n,
+            format!(
+                "the data's bounding box is flat in {ax} ({ax} = {} for every point), so \
+                 uniform randoms have no volume to fill: give a randoms file or a periodic box",
+                lo[d]
+            ),
+        ));
+    }
+    uniform_box(n, lo, hi, seed)
 }

@@ -12,7 +12,8 @@
 use super::estimators::{Estimator, Normalised, Totals, XiBin, xi};
 use super::fit::{PowerLaw, fit_power_law};
 use super::pairs::{Bins, Config, Sample, count_auto};
-use super::randoms::{rng, uniform_box};
+use super::randoms::uniform_box;
+use crate::rng::stream as rng;
 use crate::error::{Error, Result};
 use crate::presets::NetworkPreset;
 use crate::sampling::Thickness;

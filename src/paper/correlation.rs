@@ -274,14 +274,13 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         cosmology: Cosmology::with_h0(100.0)?,
         ..ReadOptions::default()
     };
-    let per_z = opts.cosmology.distance_mpc(1.0);
     let mut d = SkyPoints::of(&catalog::read(&zf, Format::Zcat, &opts)?, true);
     let mut r = SkyPoints::of(&catalog::read(&rf, Format::ZcatRandoms, &opts)?, false);
     let (nd_all, nr_all) = (d.pos.len(), r.ra.len());
     if ctx.quick {
         // A random eighth of each (1/64 of the pairs). Not every 8th line: the file order
         // groups neighbours, and a stride thins close pairs preferentially.
-        let mut rng = crate::correlation::randoms::rng(ctx.seed, 20);
+        let mut rng = crate::rng::stream(ctx.seed, 20);
         let mut thin = |s: &mut SkyPoints| {
             use rand::Rng;
             let keep: Vec<bool> = (0..s.ra.len())
@@ -301,12 +300,13 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             s.ra = pick(&s.ra);
             s.dec = pick(&s.dec);
             s.z = pick(&s.z);
+            s.tag = s.tag.iter().zip(&keep).filter(|x| *x.1).map(|x| *x.0).collect();
         };
         thin(&mut d);
         thin(&mut r);
     }
     let radial = Radial::nz_of(&d.z, 145)?; // bins of 0.001 over 0.020-0.165
-    let rpos = r.place(&radial, per_z, ctx.seed)?;
+    let rpos = r.place(&radial, &opts.cosmology, ctx.seed)?;
     let k = 20;
     let (ld, lr) = ra_regions(&d.ra, &r.ra, k)?;
     let ds = Sample {

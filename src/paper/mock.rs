@@ -82,8 +82,9 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             ra: keep.iter().map(|&i| d.ra[i]).collect(),
             dec: keep.iter().map(|&i| d.dec[i]).collect(),
             z: keep.iter().map(|&i| d.z[i]).collect(),
+            tag: keep.iter().map(|&i| d.tag[i]).collect(),
         };
-        let mut rng = crate::correlation::randoms::rng(ctx.seed, 21);
+        let mut rng = crate::rng::stream(ctx.seed, 21);
         use rand::Rng;
         dirs.retain(|_| rng.random::<f64>() < 0.5);
         base.mask_rows = 57;

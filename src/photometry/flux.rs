@@ -4,10 +4,7 @@
 use crate::error::{Error, Result};
 use std::f64::consts::PI;
 
-/// Speed of light [km/s].
-pub const C_KMS: f64 = 299_792.458;
-/// The paper's Hubble constant [km/s/Mpc] (Sandage et al. 2006).
-pub const H0_PAPER: f64 = 62.3;
+pub use crate::cosmology::{C_KMS, H0_PAPER};
 /// Absolute magnitude of the Sun in b_J used by the paper (Einasto 2009; Eke 2004).
 pub const MSUN_BJ: f64 = 5.33;
 
@@ -52,14 +49,22 @@ impl Cosmology {
         Ok(Cosmology { h0, h, msun })
     }
 
+    /// The distance law of this setup (the paper's Hubble law with H0 = `h0`).
+    pub fn law(&self) -> crate::cosmology::Cosmology {
+        crate::cosmology::Cosmology {
+            h0_km_s_mpc: self.h0,
+            ..crate::cosmology::Cosmology::default()
+        }
+    }
+
     /// Hubble distance c / H0 [Mpc].
     pub fn hubble_distance(&self) -> f64 {
-        C_KMS / self.h0
+        self.law().hubble_distance()
     }
 
     /// Euclidean distance D = c z / H0 [Mpc] (eq. clz).
     pub fn distance(&self, z: f64) -> f64 {
-        self.hubble_distance() * z
+        self.law().distance_mpc(z)
     }
 
     /// Luminosity [L_sun] of absolute magnitude `abs_mag`: 10^(0.4 (M_sun - M)).

@@ -1,0 +1,434 @@
+//! Pair counts in two dimensions, as Corrfunc's `DDrppi` / `DDrppi_mocks` (projected
+//! separation r_p and line-of-sight separation pi) and `DDsmu` (separation s and mu, the cosine
+//! of its angle to the line of sight), and angular counts (`DDtheta`).
+//!
+//! Convention (exactness), extending the module [`super::pairs`]'s: d = q - p (minimum image
+//! in a periodic box), s2 = (dx dx + dy dy) + dz dz. The squared line-of-sight component par2
+//! is dz dz for [`Los::Z`] (Corrfunc's theory codes) and, for [`Los::Midpoint`] (its mocks:
+//! the line of sight is l = p + q, the direction of the pair's midpoint seen from the origin),
+//! par2 = dl dl / ll with dl = (dx lx + dy ly) + dz lz, ll = (lx lx + ly ly) + lz lz. Then
+//! - r_p pi: rp2 = max(s2 - par2, 0), bin (i, j) when rp_i^2 <= rp2 < rp_{i+1}^2 and
+//!   pi_j^2 <= par2 < pi_{j+1}^2 (pi bins from 0 to pimax, so pi < pimax as in Corrfunc);
+//! - s mu: s_i^2 <= s2 < s_{i+1}^2 and mu_j^2 <= mu2 < mu_{j+1}^2 with mu2 = par2 / s2 (0 when
+//!   s2 = 0), mu bins from 0 to mu_max (mu < mu_max, "no equality" as in Corrfunc).
+//! The flattened bin is i * (inner bins) + j. Every decision uses these computed values; the
+//! brute force [`brute_auto2`] / [`brute_cross2`] evaluates the same function per pair.
+//!
+//! Method: the linked-cell grid of [`super::pairs`] with search radius
+//! R = sqrt(rp_max^2 + pi_max^2) (r_p pi) or s_max (s mu), enlarged by 1e-9 relative and by
+//! the rounding bound of a component: a counted pair has rp2 + par2 (or s2) below the squared
+//! maximum up to rounding, so its exact separation is below R and the grid reaches it. Cells
+//! whose bounding box is farther than R from a point are skipped (the same conservative box
+//! range as the 1D kernel); every other pair is evaluated.
+//!
+//! Angular counts: directions are unit vectors, theta bins become chord bins 2 sin(theta/2),
+//! and the 1D counter counts the chords (its convention: chord^2 against the squared chord
+//! edges), so angular counts share the fast kernel and its brute-force reference.
+
+use super::pairs::{
+    Bins, Boundary, CHUNKS, Config, Grid, PairCounts, Sample, Sorted, add_pair, box_range,
+    displacement, empty_flat, n_regions, norm2, rounding_delta,
+};
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+
+/// The line of sight of a pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Los {
+    /// The z axis (Corrfunc's theory `DDrppi`, `DDsmu`: simulation boxes, x y z input).
+    Z,
+    /// The direction of p + q from the origin (Corrfunc's `DDrppi_mocks`, `DDsmu_mocks`: sky
+    /// catalogs with the observer at the origin). Walled only.
+    Midpoint,
+}
+
+/// Which two separations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Kind {
+    /// Projected r_p (outer) and line-of-sight pi (inner).
+    RpPi,
+    /// Separation s (outer) and mu = |cos| to the line of sight (inner).
+    SMu,
+}
+
+/// Two-dimensional bins: outer (r_p or s, any [`Bins`]) times inner (pi or mu, linear from 0).
+#[derive(Debug, Clone)]
+pub struct Bins2 {
+    pub kind: Kind,
+    pub los: Los,
+    pub outer: Bins,
+    pub inner: Bins,
+}
+
+impl Bins2 {
+    /// r_p bins times `npibins` equal pi bins over [0, pimax) (Corrfunc: unit-width bins,
+    /// `npibins = pimax`, by default).
+    pub fn rppi(rp: Bins, pimax: f64, npibins: usize, los: Los) -> Result<Bins2> {
+        if !(pimax.is_finite() && pimax > 0.0) {
+            return Err(Error::param("pimax", pimax, "must be finite and > 0"));
+        }
+        Ok(Bins2 {
+            kind: Kind::RpPi,
+            los,
+            outer: rp,
+            inner: Bins::linear(0.0, pimax, npibins)?,
+        })
+    }
+
+    /// s bins times `nmu` equal mu bins over [0, mu_max), 0 < mu_max <= 1.
+    pub fn smu(s: Bins, mu_max: f64, nmu: usize, los: Los) -> Result<Bins2> {
+        if !(mu_max > 0.0 && mu_max <= 1.0) {
+            return Err(Error::param("mu-max", mu_max, "must be in (0, 1]"));
+        }
+        Ok(Bins2 {
+            kind: Kind::SMu,
+            los,
+            outer: s,
+            inner: Bins::linear(0.0, mu_max, nmu)?,
+        })
+    }
+
+    /// Number of flattened bins.
+    pub fn len(&self) -> usize {
+        self.outer.len() * self.inner.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The largest exact separation of a counted pair, before rounding margins.
+    pub fn reach(&self) -> f64 {
+        match self.kind {
+            Kind::RpPi => self.outer.rmax().hypot(self.inner.rmax()),
+            Kind::SMu => self.outer.rmax(),
+        }
+    }
+
+    /// The flattened bin of the pair (p, q) with displacement d = q - p, or `None`.
+    #[inline(always)]
+    pub fn bin(&self, p: [f64; 3], q: [f64; 3], d: [f64; 3]) -> Option<usize> {
+        let s2 = norm2(d);
+        let par2 = match self.los {
+            Los::Z => d[2] * d[2],
+            Los::Midpoint => {
+                let l = [p[0] + q[0], p[1] + q[1], p[2] + q[2]];
+                let dl = (d[0] * l[0] + d[1] * l[1]) + d[2] * l[2];
+                let ll = norm2(l);
+                if ll > 0.0 { dl * dl / ll } else { 0.0 }
+            }
+        };
+        let (o, i) = match self.kind {
+            Kind::RpPi => (
+                self.outer.bin_of_r2((s2 - par2).max(0.0))?,
+                self.inner.bin_of_r2(par2)?,
+            ),
+            Kind::SMu => {
+                let o = self.outer.bin_of_r2(s2)?;
+                let mu2 = if s2 > 0.0 { par2 / s2 } else { 0.0 };
+                (o, self.inner.bin_of_r2(mu2)?)
+            }
+        };
+        Some(o * self.inner.len() + i)
+    }
+
+    /// Expected counts of N uniform points in a periodic box of volume V (z line of sight):
+    /// N(N-1)/2 x the volume of the bin / V, the volume pi (rp_b^2 - rp_a^2) 2 (pi_b - pi_a)
+    /// for r_p pi and 4 pi/3 (s_b^3 - s_a^3) (mu_b - mu_a) for s mu (|mu| is uniform).
+    pub fn analytic_fraction(&self, volume: f64) -> Vec<f64> {
+        let (eo, ei) = (self.outer.edges(), self.inner.edges());
+        let mut v = Vec::with_capacity(self.len());
+        for o in eo.windows(2) {
+            for i in ei.windows(2) {
+                let vol = match self.kind {
+                    Kind::RpPi => {
+                        std::f64::consts::PI * (o[1] * o[1] - o[0] * o[0]) * 2.0 * (i[1] - i[0])
+                    }
+                    Kind::SMu => super::estimators::shell_volume(o[0], o[1]) * (i[1] - i[0]),
+                };
+                v.push(vol / volume);
+            }
+        }
+        v
+    }
+
+    fn check(&self, cfg: &Config) -> Result<()> {
+        if cfg.refine > 8 {
+            return Err(Error::param(
+                "refine",
+                cfg.refine,
+                "must be in 0..=8 (0: automatic)",
+            ));
+        }
+        if let Boundary::Periodic(l) = cfg.boundary {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(Error::param("periodic", l, "box side must be positive"));
+            }
+            if self.los == Los::Midpoint {
+                return Err(Error::param(
+                    "los",
+                    "midpoint",
+                    "the midpoint line of sight needs an observer: walled (sky) samples only",
+                ));
+            }
+            if self.reach() > 0.5 * l {
+                return Err(Error::param(
+                    "rmax",
+                    self.reach(),
+                    format!(
+                        "the largest separation counted (sqrt(rp_max^2 + pi_max^2) or s_max) \
+                         must be <= half the periodic box side {l} (minimum image)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Pair counts in flattened 2D bins (`counts[i * inner + j]`); `edges` holds the outer edges.
+pub fn count_auto2(s: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+    run2(s, None, bins, cfg)
+}
+
+/// Cross counts in flattened 2D bins.
+pub fn count_cross2(a: &Sample, b: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+    run2(a, Some(b), bins, cfg)
+}
+
+/// O(N^2) reference of [`count_auto2`].
+pub fn brute_auto2(s: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+    brute2(s, None, bins, cfg)
+}
+
+/// O(N M) reference of [`count_cross2`].
+pub fn brute_cross2(a: &Sample, b: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+    brute2(a, Some(b), bins, cfg)
+}
+
+fn validate(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<usize> {
+    bins.check(cfg)?;
+    a.check("data", cfg.boundary)?;
+    if let Some(b) = b {
+        b.check("randoms", cfg.boundary)?;
+    }
+    Ok(match b {
+        Some(b) => n_regions(&[a, b]),
+        None => n_regions(&[a]),
+    })
+}
+
+fn brute2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+    let regions = validate(a, b, bins, cfg)?;
+    let mut out = empty_flat(bins.outer.edges().to_vec(), bins.len(), regions);
+    let other = b.unwrap_or(a);
+    for i in 0..a.pos.len() {
+        let from = if b.is_none() { i + 1 } else { 0 };
+        for j in from..other.pos.len() {
+            out.evaluated += 1;
+            let (p, q) = (a.pos[i], other.pos[j]);
+            if let Some(k) = bins.bin(p, q, displacement(p, q, cfg.boundary)) {
+                let w = a.weight(i) * other.weight(j);
+                add_pair(&mut out, k, w, a.region(i), other.region(j));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Everything one chunk of the 2D count reads.
+struct Job2<'a> {
+    grid: &'a Grid,
+    bins: &'a Bins2,
+    a: &'a Sorted,
+    b: Option<&'a Sorted>,
+    regions: usize,
+    delta: f64,
+    /// Squared search radius with its margins.
+    reach2: f64,
+    weighted: bool,
+}
+
+impl Job2<'_> {
+    /// Counts the pairs of point i of `a` with the points `from..to` of `b` (cell `cell`),
+    /// displaced by `sh`, or with the minimum image when `minimage`.
+    #[inline(always)]
+    fn pairs(&self, out: &mut PairCounts, i: usize, q: (usize, usize), sh: [f64; 3], mi: bool) {
+        let (a, b) = (self.a, self.b.unwrap_or(self.a));
+        let p = [a.x[i], a.y[i], a.z[i]];
+        let wp = if self.weighted { a.w[i] } else { 1.0 };
+        let rp = if self.regions > 0 { a.r[i] } else { 0 };
+        out.evaluated += (q.1 - q.0) as u64;
+        let boundary = match (mi, self.grid.periodic) {
+            (true, Some(l)) => Boundary::Periodic(l),
+            _ => Boundary::Walled,
+        };
+        for j in q.0..q.1 {
+            let qq = [b.x[j], b.y[j], b.z[j]];
+            let d = if mi {
+                displacement(p, qq, boundary)
+            } else {
+                let d = displacement(p, qq, Boundary::Walled);
+                [d[0] + sh[0], d[1] + sh[1], d[2] + sh[2]]
+            };
+            if let Some(k) = self.bins.bin(p, qq, d) {
+                let w = if self.weighted { wp * b.w[j] } else { 1.0 };
+                let rq = if self.regions > 0 { b.r[j] } else { 0 };
+                add_pair(out, k, w, rp, rq);
+            }
+        }
+    }
+
+    fn chunk(&self, cells: std::ops::Range<usize>) -> PairCounts {
+        let g = self.grid;
+        let mut out = empty_flat(Vec::new(), self.bins.len(), self.regions);
+        let auto = self.b.is_none();
+        let (a, other) = (self.a, self.b.unwrap_or(self.a));
+        let offsets = if auto { &g.half } else { &g.full };
+        let (n1, n2) = (g.nc[1], g.nc[2]);
+        for ci in cells {
+            let (s, e) = (a.start[ci], a.start[ci + 1]);
+            if s == e {
+                continue;
+            }
+            let c3 = [ci / (n1 * n2), (ci / n2) % n1, ci % n2];
+            if g.wrapped {
+                for cj in g.distinct_neighbours(c3) {
+                    if auto && cj < ci {
+                        continue;
+                    }
+                    let (s2, e2) = (other.start[cj], other.start[cj + 1]);
+                    for i in s..e {
+                        let from = if auto && cj == ci { i + 1 } else { s2 };
+                        self.pairs(&mut out, i, (from, e2), [0.0; 3], true);
+                    }
+                }
+                continue;
+            }
+            if auto {
+                for i in s..e {
+                    self.pairs(&mut out, i, (i + 1, e), [0.0; 3], false);
+                }
+            }
+            for &o in offsets {
+                let Some((cj, sh)) = g.neighbour(c3, o) else {
+                    continue;
+                };
+                let (s2, e2) = (other.start[cj], other.start[cj + 1]);
+                if s2 == e2 {
+                    continue;
+                }
+                for i in s..e {
+                    let p = [a.x[i], a.y[i], a.z[i]];
+                    let (lo2, _) = box_range::<true>(&other.bbox[cj], p, sh, self.delta);
+                    if lo2 < self.reach2 {
+                        self.pairs(&mut out, i, (s2, e2), sh, false);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+    let regions = validate(a, b, bins, cfg)?;
+    let sets: Vec<&[[f64; 3]]> = match b {
+        Some(b) => vec![a.pos, b.pos],
+        None => vec![a.pos],
+    };
+    let periodic = match cfg.boundary {
+        Boundary::Periodic(l) => Some(l),
+        Boundary::Walled => None,
+    };
+    let delta = rounding_delta(&sets, periodic);
+    // A counted pair has computed rp2 + par2 (or s2) < reach^2 up to a few ulps, and its
+    // computed components are within delta of the exact ones: reach (1 + 1e-9) + 2 delta
+    // bounds its exact separation.
+    let reach = bins.reach() * (1.0 + 1e-9) + 2.0 * delta;
+    // (A reach above L/2 by the margins alone makes the grid take its wrapped path, which
+    // uses the minimum image per pair: still exact.)
+    let grid = Grid::new(&sets, reach, cfg.refine, cfg.boundary);
+    let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
+    let fill = |s: &Sample| -> Sorted {
+        let mut so = Sorted::new(&grid, s);
+        if weighted && so.w.is_empty() {
+            so.w = vec![1.0; so.x.len()];
+        }
+        if regions > 0 && so.r.is_empty() {
+            so.r = vec![0; so.x.len()];
+        }
+        so
+    };
+    let sa = fill(a);
+    let sb = b.map(fill);
+    let job = Job2 {
+        grid: &grid,
+        bins,
+        a: &sa,
+        b: sb.as_ref(),
+        regions,
+        delta,
+        reach2: reach * reach * (1.0 + 1e-12),
+        weighted,
+    };
+    let nc = grid.ncells();
+    let per = nc.div_ceil(CHUNKS).max(1);
+    let parts: Vec<PairCounts> = (0..nc.div_ceil(per))
+        .into_par_iter()
+        .map(|k| job.chunk(k * per..((k + 1) * per).min(nc)))
+        .collect();
+    let mut out = empty_flat(bins.outer.edges().to_vec(), bins.len(), regions);
+    for h in &parts {
+        out.evaluated += h.evaluated;
+        for (o, c) in out.counts.iter_mut().zip(&h.counts) {
+            *o += c;
+        }
+        for (o, c) in out.weighted.iter_mut().zip(&h.weighted) {
+            *o += c;
+        }
+        for (o, c) in out.involving.iter_mut().zip(&h.involving) {
+            *o += c;
+        }
+    }
+    Ok(out)
+}
+
+/// Chord bins of angular bins: theta edges in degrees (0 <= theta <= 180) to 2 sin(theta/2).
+pub fn chord_bins(theta_deg: &Bins) -> Result<Bins> {
+    if theta_deg.rmax() > 180.0 {
+        return Err(Error::param(
+            "theta",
+            theta_deg.rmax(),
+            "angular separations are at most 180 degrees",
+        ));
+    }
+    Bins::new(
+        theta_deg
+            .edges()
+            .iter()
+            .map(|t| 2.0 * (0.5 * t.to_radians()).sin())
+            .collect(),
+    )
+}
+
+/// Unit vectors of (RA, Dec) in degrees.
+pub fn directions(ra: &[f64], dec: &[f64]) -> Vec<[f64; 3]> {
+    ra.iter()
+        .zip(dec)
+        .map(|(&a, &d)| crate::catalog::coords::unit_vector(a, d))
+        .collect()
+}
+
+/// Angular auto counts: `s` holds unit vectors ([`directions`]), bins in degrees.
+pub fn count_theta_auto(s: &Sample, theta_deg: &Bins) -> Result<PairCounts> {
+    let mut c = super::pairs::count_auto(s, &chord_bins(theta_deg)?, &Config::default())?;
+    c.edges = theta_deg.edges().to_vec();
+    Ok(c)
+}
+
+/// Angular cross counts of unit vectors, bins in degrees.
+pub fn count_theta_cross(a: &Sample, b: &Sample, theta_deg: &Bins) -> Result<PairCounts> {
+    let mut c = super::pairs::count_cross(a, b, &chord_bins(theta_deg)?, &Config::default())?;
+    c.edges = theta_deg.edges().to_vec();
+    Ok(c)
+}
