@@ -771,7 +771,7 @@ fn sdss_zcat_small_scale_slope_matches_the_literature() {
     let rpos_all = r
         .place(
             &Radial::nz_of(&d.z, 145).unwrap(),
-            opts.cosmology.distance_mpc(1.0),
+            &opts.cosmology,
             1,
         )
         .unwrap();
