@@ -210,9 +210,11 @@ fn wp_and_multipoles_of_a_constant_xi() {
         })
         .collect();
     let m = multipoles(&sm, &XiFlat { xi, jack: Vec::new() }).unwrap();
-    // Piecewise constant P_2 projected back: 5 sum_j avg_j^2 dmu = 1 - O(1/n^2).
+    // The bin averages of P_2 projected back: 5 sum_j avg_j^2 dmu = 1 - 5 int (P_2 - avg)^2,
+    // and P_2' = 3 mu gives 5 int 9 mu^2 h^2 / 12 = 1.25 h^2 (h = 1/n) to leading order.
+    let h2 = 1.0 / (n * n) as f64;
     assert!(m[0].xi0.abs() < 1e-14, "{}", m[0].xi0);
-    assert!((m[0].xi2 - 1.0).abs() < 0.01, "{}", m[0].xi2);
+    assert!((m[0].xi2 - (1.0 - 1.25 * h2)).abs() < 0.01 * h2, "{}", m[0].xi2);
 }
 
 #[test]
