@@ -559,7 +559,7 @@ impl Grid {
                 }
             }
         };
-        let refine = if refine > 0 {
+        let r0 = if refine > 0 {
             refine
         } else {
             let ext: Vec<f64> = (0..3).map(|d| (hi[d] - lo[d]).max(0.0)).collect();
@@ -574,6 +574,29 @@ impl Grid {
                 })
                 .unwrap_or(1)
         };
+        let g = Grid::build(lo, hi, n, rmax, r0, boundary);
+        if refine == 0 && g.wrapped {
+            // A periodic grid too coarse for distinct images (e.g. 4 cells of 125 for r_max
+            // 200 in a box of 500) takes the slow minimum-image path: a finer automatic grid
+            // avoids it when one exists (7 cells of 71.4 reach 200 in 3).
+            for r in r0 + 1..=8 {
+                let h = Grid::build(lo, hi, n, rmax, r, boundary);
+                if !h.wrapped {
+                    return h;
+                }
+            }
+        }
+        g
+    }
+
+    fn build(
+        lo: [f64; 3],
+        hi: [f64; 3],
+        n: usize,
+        rmax: f64,
+        refine: usize,
+        boundary: Boundary,
+    ) -> Grid {
         // Target width slightly above r_max/refine so that `refine` cells always reach r_max
         // despite rounding in the cell assignment; at most ~2 cells per point (memory O(N)).
         let mut target = rmax * (1.0 + 1e-9) / refine as f64;
