@@ -382,6 +382,22 @@ impl SkyPoints {
         s
     }
 
+    /// A random subset: each point kept with probability `p` (not a stride: file order groups
+    /// neighbours, and a stride would thin close pairs preferentially).
+    pub fn thinned(&self, p: f64, rng: &mut impl rand::Rng) -> SkyPoints {
+        let keep: Vec<usize> = (0..self.ra.len())
+            .filter(|_| rng.random::<f64>() < p)
+            .collect();
+        SkyPoints {
+            pos: keep.iter().map(|&i| self.pos[i]).collect(),
+            w: keep.iter().map(|&i| self.w[i]).collect(),
+            ra: keep.iter().map(|&i| self.ra[i]).collect(),
+            dec: keep.iter().map(|&i| self.dec[i]).collect(),
+            z: keep.iter().map(|&i| self.z[i]).collect(),
+            tag: keep.iter().map(|&i| self.tag[i]).collect(),
+        }
+    }
+
     /// Unit vectors of the directions.
     pub fn directions(&self) -> Vec<[f64; 3]> {
         super::modes::directions(&self.ra, &self.dec)

@@ -281,29 +281,8 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         // A random eighth of each (1/64 of the pairs). Not every 8th line: the file order
         // groups neighbours, and a stride thins close pairs preferentially.
         let mut rng = crate::rng::stream(ctx.seed, 20);
-        let mut thin = |s: &mut SkyPoints| {
-            use rand::Rng;
-            let keep: Vec<bool> = (0..s.ra.len())
-                .map(|_| rng.random::<f64>() < 0.125)
-                .collect();
-            let pick = |v: &[f64]| -> Vec<f64> {
-                v.iter().zip(&keep).filter(|x| *x.1).map(|x| *x.0).collect()
-            };
-            s.pos = s
-                .pos
-                .iter()
-                .zip(&keep)
-                .filter(|x| *x.1)
-                .map(|x| *x.0)
-                .collect();
-            s.w = pick(&s.w);
-            s.ra = pick(&s.ra);
-            s.dec = pick(&s.dec);
-            s.z = pick(&s.z);
-            s.tag = s.tag.iter().zip(&keep).filter(|x| *x.1).map(|x| *x.0).collect();
-        };
-        thin(&mut d);
-        thin(&mut r);
+        d = d.thinned(0.125, &mut rng);
+        r = r.thinned(0.125, &mut rng);
     }
     let radial = Radial::nz_of(&d.z, 145)?; // bins of 0.001 over 0.020-0.165
     let rpos = r.place(&radial, &opts.cosmology, ctx.seed)?;
@@ -556,10 +535,239 @@ fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 }
 
 /// Runs the section.
+/// Fits xi(r) = (r / r0)^-gamma to w_p(r_p) through w_p = r_p (r0/r_p)^gamma A(gamma),
+/// A = Gamma(1/2) Gamma((gamma - 1)/2) / Gamma(gamma/2) (Davis & Peebles 1983), by a grid in
+/// gamma (step 0.001) with the weighted linear fit of log w_p for log r0 at each gamma.
+fn fit_wp(rows: &[crate::correlation::estimators::WpBin], lo: f64, hi: f64) -> Option<(f64, f64)> {
+    use statrs::function::gamma::gamma;
+    let use_: Vec<_> = rows
+        .iter()
+        .filter(|b| b.rp >= lo && b.rp <= hi && b.wp > 0.0 && b.err() > 0.0)
+        .collect();
+    if use_.len() < 3 {
+        return None;
+    }
+    let mut best: Option<(f64, f64, f64)> = None;
+    for k in 1101..=2500 {
+        let g = k as f64 * 1e-3;
+        let a = gamma(0.5) * gamma(0.5 * (g - 1.0)) / gamma(0.5 * g);
+        // log w = log(a r_p) + g (log r0 - log r_p): one parameter, log r0.
+        let (mut sw, mut swy) = (0.0, 0.0);
+        for b in &use_ {
+            let s = b.err() / (b.wp * std::f64::consts::LN_10);
+            let w = 1.0 / (s * s);
+            let y = (b.wp.log10() - (a * b.rp).log10()) / g + b.rp.log10();
+            sw += w * g * g;
+            swy += w * g * g * y;
+        }
+        let l0 = swy / sw;
+        let chi2: f64 = use_
+            .iter()
+            .map(|b| {
+                let s = b.err() / (b.wp * std::f64::consts::LN_10);
+                let m = (a * b.rp).log10() + g * (l0 - b.rp.log10());
+                ((b.wp.log10() - m) / s).powi(2)
+            })
+            .sum();
+        if best.is_none_or(|x| chi2 < x.2) {
+            best = Some((10f64.powf(l0), g, chi2));
+        }
+    }
+    best.map(|(r0, g, _)| (r0, g))
+}
+
+/// w_p(r_p) and the multipoles xi_0, xi_2 of the SDSS zcat, in flat Lambda-CDM comoving
+/// distances (Omega_m = 0.3, Mpc/h), Landy-Szalay, jackknife over the randoms' own regions.
+fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+    use crate::correlation::modes::{Bins2, Los};
+    use crate::correlation::survey::{measure2, regions_from_randoms};
+    report.section("Correlation function: w_p(r_p), xi_0 and xi_2 of the SDSS zcat");
+    let files = data_dir().map(|d| {
+        (
+            d.join("sdss-main-zcat/zcat.dat"),
+            d.join("sdss-main-zcat/randoms.1E5.555.ijack"),
+        )
+    });
+    let Some((zf, rf)) = files.filter(|(a, b)| a.is_file() && b.is_file()) else {
+        report.para("skipped: data absent.");
+        report.numbers.insert(
+            "correlation_sdss_wp".into(),
+            serde_json::json!({"skipped": "data absent"}),
+        );
+        return Ok(());
+    };
+    let opts = ReadOptions {
+        cosmology: Cosmology::flat_lcdm(100.0, crate::cosmology::OMEGA_M_FIDUCIAL)?,
+        ..ReadOptions::default()
+    };
+    let d = SkyPoints::of(&catalog::read(&zf, Format::Zcat, &opts)?, true);
+    let r = SkyPoints::of(&catalog::read(&rf, Format::ZcatRandoms, &opts)?, false);
+    let (d, r) = if ctx.quick {
+        let mut rng = crate::rng::stream(ctx.seed, 22);
+        (d.thinned(0.125, &mut rng), r.thinned(0.125, &mut rng))
+    } else {
+        (d, r)
+    };
+    let radial = Radial::nz_of(&d.z, 145)?;
+    let rpos = r.place(&radial, &opts.cosmology, ctx.seed)?;
+    let (ld, lr, k) = regions_from_randoms(&d.directions(), &r.directions(), &r.tag)?;
+    let ds = Sample {
+        pos: &d.pos,
+        weights: Some(&d.w),
+        regions: Some(&ld),
+    };
+    let rs = Sample {
+        pos: &rpos,
+        weights: None,
+        regions: Some(&lr),
+    };
+    let cfg = Config::default();
+    let b_wp = Bins2::rppi(Bins::log(0.1, 30.0, 12)?, 40.0, 40, Los::Midpoint)?;
+    let mw = measure2(Estimator::LandySzalay, &ds, Some(&rs), &b_wp, &cfg)?;
+    let b_mu = Bins2::smu(Bins::log(1.0, 50.0, 12)?, 1.0, 20, Los::Midpoint)?;
+    let mm = measure2(Estimator::LandySzalay, &ds, Some(&rs), &b_mu, &cfg)?;
+    let wp = mw.wp.clone().unwrap_or_default();
+    let ml = mm.multipoles.clone().unwrap_or_default();
+    let fit = fit_wp(&wp, 0.3, 20.0);
+    report.para(&format!(
+        "{} galaxies, {} randoms{}; distances: flat Lambda-CDM comoving, Omega_m = 0.3, Mpc/h          (the Hubble law c z / H0 overstates them by 3.8% at z = 0.165); line of sight: the          pair's midpoint (Corrfunc's DDrppi_mocks convention); Landy-Szalay; jackknife over the          {k} regions of the randoms file's own index (each galaxy in the region of its nearest          random). w_p = 2 sum xi(r_p, pi) dpi over 40 unit pi bins to pi_max = 40 Mpc/h.          Counting: w_p {:.1} s, s-mu {:.1} s ({} threads).",
+        d.pos.len(),
+        rpos.len(),
+        if ctx.quick { " (QUICK: a random eighth of each)" } else { "" },
+        mw.elapsed_s,
+        mm.elapsed_s,
+        rayon::current_num_threads()
+    ));
+    let rows: Vec<Vec<String>> = wp
+        .iter()
+        .map(|b| {
+            vec![
+                format!("{:.3}-{:.3}", b.rp_min, b.rp_max),
+                format!("{:.2}", b.wp),
+                format!("{:.2}", b.err()),
+            ]
+        })
+        .collect();
+    report.table(&["r_p [Mpc/h]", "w_p [Mpc/h]", "jackknife error"], &rows);
+    if let Some((r0, g)) = fit {
+        report.para(&format!(
+            "Power-law fit of w_p over 0.3-20 Mpc/h (real-space xi = (r/r0)^-gamma,              Davis & Peebles 1983): r0 = {r0:.2} Mpc/h, gamma = {g:.3} (diagonal jackknife              errors; no covariance). Zehavi et al. 2011 (ApJ 736, 59) measure w_p of SDSS DR7              volume-limited samples with the same pi_max = 40 Mpc/h; their tabulated values are              not reproduced here (not retrieved in this session), so no number of theirs is              quoted: this flux-limited zcat mixes luminosities and is not one of their samples."
+        ));
+    }
+    let mrows: Vec<Vec<String>> = ml
+        .iter()
+        .map(|b| {
+            let f = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.4}"));
+            vec![
+                format!("{:.2}-{:.2}", b.s_min, b.s_max),
+                format!("{:.4}", b.xi0),
+                f(b.xi0_err_jack),
+                format!("{:.4}", b.xi2),
+                f(b.xi2_err_jack),
+            ]
+        })
+        .collect();
+    report.table(&["s [Mpc/h]", "xi_0", "error", "xi_2", "error"], &mrows);
+    report.numbers.insert(
+        "correlation_sdss_wp".into(),
+        serde_json::json!({
+            "galaxies": d.pos.len(), "randoms": rpos.len(), "jackknife_regions": k,
+            "wp": wp, "multipoles": ml, "wp_fit_r0": fit.map(|f| f.0), "wp_fit_gamma": fit.map(|f| f.1),
+            "count_wp_s": mw.elapsed_s, "count_smu_s": mm.elapsed_s, "quick": ctx.quick,
+        }),
+    );
+    Ok(())
+}
+
+/// 2MRS w(theta): the galaxies outside the zone of avoidance (|b| > 8 deg within 30 deg of
+/// the galactic centre, |b| > 5 deg elsewhere, the 2MRS mask of Huchra et al. 2012) against
+/// uniform randoms under the same mask; Landy-Szalay, equal-area jackknife regions.
+fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+    use crate::catalog::coords::equatorial_to_galactic;
+    use crate::correlation::modes::directions;
+    use crate::correlation::survey::{measure_theta, sky_regions};
+    use rand::Rng;
+    report.section("Correlation function: angular w(theta) of 2MRS");
+    let Some(f) = data_dir()
+        .map(|d| d.join("2mrs-ned/allgalaxies_indexed.txt"))
+        .filter(|f| f.is_file())
+    else {
+        report.para("skipped: data absent.");
+        report.numbers.insert(
+            "correlation_2mrs_theta".into(),
+            serde_json::json!({"skipped": "data absent"}),
+        );
+        return Ok(());
+    };
+    let outside = |ra: f64, dec: f64| {
+        let (l, b) = equatorial_to_galactic(ra, dec);
+        let lim = if !(30.0..=330.0).contains(&l) { 8.0 } else { 5.0 };
+        b.abs() > lim
+    };
+    let cat = catalog::read(&f, Format::TwoMrsNed, &ReadOptions::default())?;
+    let d = SkyPoints::of(&cat, false);
+    let keep: Vec<usize> = (0..d.ra.len()).filter(|&i| outside(d.ra[i], d.dec[i])).collect();
+    let (dra, ddec): (Vec<f64>, Vec<f64>) = keep.iter().map(|&i| (d.ra[i], d.dec[i])).unzip();
+    let nr = if ctx.quick { 20_000 } else { 100_000 };
+    let mut rng = crate::rng::stream(ctx.seed, 23);
+    let (mut rra, mut rdec) = (Vec::with_capacity(nr), Vec::with_capacity(nr));
+    while rra.len() < nr {
+        let ra = 360.0 * rng.random::<f64>();
+        let dec = (2.0 * rng.random::<f64>() - 1.0).asin().to_degrees();
+        if outside(ra, dec) {
+            rra.push(ra);
+            rdec.push(dec);
+        }
+    }
+    let k = 16;
+    let (ld, lr) = sky_regions((&dra, &ddec), (&rra, &rdec), k)?;
+    let (du, ru) = (directions(&dra, &ddec), directions(&rra, &rdec));
+    let ds = Sample { pos: &du, weights: None, regions: Some(&ld) };
+    let rs = Sample { pos: &ru, weights: None, regions: Some(&lr) };
+    let bins = Bins::log(0.5, 30.0, 12)?;
+    let m = measure_theta(Estimator::LandySzalay, &ds, &rs, &bins)?;
+    let fit = fit_power_law(&m.bins, 0.5, 10.0).ok();
+    report.para(&format!(
+        "{} of {} galaxies outside the zone of avoidance, {} uniform randoms under the same          mask; Landy-Szalay over 12 log bins 0.5-30 deg; jackknife over {k} equal-area regions          (RA x Dec cells of equal random counts). Counting {:.2} s.",
+        du.len(),
+        d.ra.len(),
+        ru.len(),
+        m.elapsed_s
+    ));
+    let rows: Vec<Vec<String>> = m
+        .bins
+        .iter()
+        .map(|b| {
+            vec![
+                format!("{:.2}-{:.2}", b.rmin, b.rmax),
+                format!("{:.4}", b.xi),
+                format!("{:.4}", b.err()),
+            ]
+        })
+        .collect();
+    report.table(&["theta [deg]", "w(theta)", "jackknife error"], &rows);
+    if let Some(f) = &fit {
+        report.para(&format!(
+            "Power-law fit over 0.5-10 deg: w = (theta/theta_0)^-(gamma) with theta_0 =              {:.3} ± {:.3} deg, slope {:.3} ± {:.3} (diagonal errors).",
+            f.r0, f.sigma_r0, f.gamma, f.sigma_gamma
+        ));
+    }
+    report.numbers.insert(
+        "correlation_2mrs_theta".into(),
+        serde_json::json!({
+            "galaxies": du.len(), "randoms": ru.len(), "jackknife_regions": k,
+            "bins": m.bins, "fit": fit, "count_s": m.elapsed_s, "quick": ctx.quick,
+        }),
+    );
+    Ok(())
+}
+
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     local(ctx, report)?;
     network_views(ctx, report)?;
-    extended(ctx, report)
+    extended(ctx, report)?;
+    projected(ctx, report)?;
+    angular_2mrs(ctx, report)
 }
 
 #[cfg(test)]
