@@ -578,7 +578,7 @@ fn fit_wp(rows: &[crate::correlation::estimators::WpBin], lo: f64, hi: f64) -> O
 
 /// w_p(r_p) and the multipoles xi_0, xi_2 of the SDSS zcat, in flat Lambda-CDM comoving
 /// distances (Omega_m = 0.3, Mpc/h), Landy-Szalay, jackknife over the randoms' own regions.
-fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+pub fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     use crate::correlation::modes::{Bins2, Los};
     use crate::correlation::survey::{measure2, regions_from_randoms};
     report.section("Correlation function: w_p(r_p), xi_0 and xi_2 of the SDSS zcat");
@@ -630,7 +630,12 @@ fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let ml = mm.multipoles.clone().unwrap_or_default();
     let fit = fit_wp(&wp, 0.3, 20.0);
     report.para(&format!(
-        "{} galaxies, {} randoms{}; distances: flat Lambda-CDM comoving, Omega_m = 0.3, Mpc/h          (the Hubble law c z / H0 overstates them by 3.8% at z = 0.165); line of sight: the          pair's midpoint (Corrfunc's DDrppi_mocks convention); Landy-Szalay; jackknife over the          {k} regions of the randoms file's own index (each galaxy in the region of its nearest          random). w_p = 2 sum xi(r_p, pi) dpi over 40 unit pi bins to pi_max = 40 Mpc/h.          Counting: w_p {:.1} s, s-mu {:.1} s ({} threads).",
+        "{} galaxies, {} randoms{}; distances: flat Lambda-CDM comoving, Omega_m = 0.3, Mpc/h \
+             (the Hubble law c z / H0 overstates them by 3.8% at z = 0.165); line of sight: the \
+             pair's midpoint (Corrfunc's DDrppi_mocks convention); Landy-Szalay; jackknife over the \
+             {k} regions of the randoms file's own index (each galaxy in the region of its nearest \
+             random). w_p = 2 sum xi(r_p, pi) dpi over 40 unit pi bins to pi_max = 40 Mpc/h. \
+             Counting: w_p {:.1} s, s-mu {:.1} s ({} threads).",
         d.pos.len(),
         rpos.len(),
         if ctx.quick { " (QUICK: a random eighth of each)" } else { "" },
@@ -651,7 +656,12 @@ fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.table(&["r_p [Mpc/h]", "w_p [Mpc/h]", "jackknife error"], &rows);
     if let Some((r0, g)) = fit {
         report.para(&format!(
-            "Power-law fit of w_p over 0.3-20 Mpc/h (real-space xi = (r/r0)^-gamma,              Davis & Peebles 1983): r0 = {r0:.2} Mpc/h, gamma = {g:.3} (diagonal jackknife              errors; no covariance). Zehavi et al. 2011 (ApJ 736, 59) measure w_p of SDSS DR7              volume-limited samples with the same pi_max = 40 Mpc/h; their tabulated values are              not reproduced here (not retrieved in this session), so no number of theirs is              quoted: this flux-limited zcat mixes luminosities and is not one of their samples."
+            "Power-law fit of w_p over 0.3-20 Mpc/h (real-space xi = (r/r0)^-gamma, \
+             Davis & Peebles 1983): r0 = {r0:.2} Mpc/h, gamma = {g:.3} (diagonal jackknife \
+             errors; no covariance). Zehavi et al. 2011 (ApJ 736, 59) measure w_p of SDSS DR7 \
+             volume-limited samples with the same pi_max = 40 Mpc/h; their values are not \
+             entered in this report (we did not have their tables at hand), so none is \
+             quoted: this flux-limited zcat mixes luminosities and is not one of their samples."
         ));
     }
     let mrows: Vec<Vec<String>> = ml
@@ -682,7 +692,7 @@ fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 /// 2MRS w(theta): the galaxies outside the zone of avoidance (|b| > 8 deg within 30 deg of
 /// the galactic centre, |b| > 5 deg elsewhere, the 2MRS mask of Huchra et al. 2012) against
 /// uniform randoms under the same mask; Landy-Szalay, equal-area jackknife regions.
-fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
+pub fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     use crate::catalog::coords::equatorial_to_galactic;
     use crate::correlation::modes::directions;
     use crate::correlation::survey::{measure_theta, sky_regions};
@@ -728,7 +738,9 @@ fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let m = measure_theta(Estimator::LandySzalay, &ds, &rs, &bins)?;
     let fit = fit_power_law(&m.bins, 0.5, 10.0).ok();
     report.para(&format!(
-        "{} of {} galaxies outside the zone of avoidance, {} uniform randoms under the same          mask; Landy-Szalay over 12 log bins 0.5-30 deg; jackknife over {k} equal-area regions          (RA x Dec cells of equal random counts). Counting {:.2} s.",
+        "{} of {} galaxies outside the zone of avoidance, {} uniform randoms under the same \
+             mask; Landy-Szalay over 12 log bins 0.5-30 deg; jackknife over {k} equal-area regions \
+             (RA x Dec cells of equal random counts). Counting {:.2} s.",
         du.len(),
         d.ra.len(),
         ru.len(),
@@ -748,7 +760,8 @@ fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     report.table(&["theta [deg]", "w(theta)", "jackknife error"], &rows);
     if let Some(f) = &fit {
         report.para(&format!(
-            "Power-law fit over 0.5-10 deg: w = (theta/theta_0)^-(gamma) with theta_0 =              {:.3} ± {:.3} deg, slope {:.3} ± {:.3} (diagonal errors).",
+            "Power-law fit over 0.5-10 deg: w = (theta/theta_0)^-(gamma) with theta_0 = \
+             {:.3} ± {:.3} deg, slope {:.3} ± {:.3} (diagonal errors).",
             f.r0, f.sigma_r0, f.gamma, f.sigma_gamma
         ));
     }
