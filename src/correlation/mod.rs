@@ -3,8 +3,11 @@
 //! ([`estimators`]), random catalogs ([`randoms`]), power-law fits ([`fit`]) and the paper's
 //! local analysis on thick Voronoi faces ([`thick`]).
 
+mod bins;
 pub mod estimators;
 pub mod fit;
+mod grid;
+mod kernel;
 pub mod modes;
 pub mod pairs;
 pub mod randoms;

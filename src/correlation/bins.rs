@@ -1,0 +1,222 @@
+//! Separation bins: edges, squared edges and the constant-time lookup of a squared separation.
+
+use crate::error::{Error, Result};
+
+/// Separation bins: strictly increasing edges r_0 < r_1 < ... < r_K (K >= 1), r_0 >= 0.
+#[derive(Debug, Clone)]
+pub struct Bins {
+    pub(super) edges: Vec<f64>,
+    pub(super) edges2: Vec<f64>,
+    /// edges2 followed by +infinity (the overflow sentinel of the branchless lookup).
+    pub(super) ext2: Vec<f64>,
+    lut: Vec<u16>,
+    lut_scale: f64,
+}
+
+impl Bins {
+    /// Bins from explicit edges; rejects fewer than two, negative, non-finite or non-increasing
+    /// edges.
+    pub fn new(edges: Vec<f64>) -> Result<Self> {
+        if edges.len() < 2 {
+            return Err(Error::param(
+                "bins",
+                edges.len(),
+                "need at least two edges (one bin)",
+            ));
+        }
+        for (k, e) in edges.iter().enumerate() {
+            if !(e.is_finite() && *e >= 0.0) {
+                return Err(Error::param(
+                    "bins",
+                    e,
+                    format!("edge {k} must be finite and >= 0"),
+                ));
+            }
+            if k > 0 && *e <= edges[k - 1] {
+                return Err(Error::param(
+                    "bins",
+                    e,
+                    format!("edge {k} is not larger than edge {}", k - 1),
+                ));
+            }
+        }
+        let edges2: Vec<f64> = edges.iter().map(|e| e * e).collect();
+        if let Some(k) = edges2.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::param(
+                "bins",
+                format!(
+                    "edges {k} and {} = {:e}, {:e}",
+                    k + 1,
+                    edges[k],
+                    edges[k + 1]
+                ),
+                "edges too close: their squares are not increasing",
+            ));
+        }
+        let nb = edges.len() - 1;
+        if nb >= u16::MAX as usize {
+            return Err(Error::param("bins", nb, "at most 65534 bins"));
+        }
+        let span = edges2[nb] - edges2[0];
+        let min_w = edges2
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        // At most ~2 corrections per lookup at the narrowest bin, capped in size.
+        let len = ((2.0 * span / min_w).ceil() as usize).clamp(64, 1 << 15);
+        let lut_scale = len as f64 / span;
+        let mut lut = Vec::with_capacity(len + 2);
+        let mut b = 0usize;
+        for k in 0..len + 2 {
+            // The bin holding the start of cell k-1: never above the true bin of any r2 that
+            // rounds into cell k, so the forward correction alone is exact.
+            let r2 = edges2[0] + (k.saturating_sub(1)) as f64 / lut_scale;
+            while b + 1 < nb && r2 >= edges2[b + 1] {
+                b += 1;
+            }
+            lut.push(b as u16);
+        }
+        let mut ext2 = edges2.clone();
+        ext2.push(f64::INFINITY);
+        Ok(Bins {
+            edges,
+            edges2,
+            ext2,
+            lut,
+            lut_scale,
+        })
+    }
+
+    /// `n` equal-width bins from `rmin` to `rmax`.
+    pub fn linear(rmin: f64, rmax: f64, n: usize) -> Result<Self> {
+        check_range(rmin, rmax, n, false)?;
+        Bins::new(
+            (0..=n)
+                .map(|k| {
+                    if k == n {
+                        rmax
+                    } else {
+                        rmin + (rmax - rmin) * k as f64 / n as f64
+                    }
+                })
+                .collect(),
+        )
+    }
+
+    /// `n` logarithmic bins from `rmin > 0` to `rmax`.
+    pub fn log(rmin: f64, rmax: f64, n: usize) -> Result<Self> {
+        check_range(rmin, rmax, n, true)?;
+        let (a, b) = (rmin.ln(), rmax.ln());
+        Bins::new(
+            (0..=n)
+                .map(|k| match k {
+                    0 => rmin,
+                    _ if k == n => rmax,
+                    _ => (a + (b - a) * k as f64 / n as f64).exp(),
+                })
+                .collect(),
+        )
+    }
+
+    pub fn edges(&self) -> &[f64] {
+        &self.edges
+    }
+    pub fn len(&self) -> usize {
+        self.edges.len() - 1
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn rmin(&self) -> f64 {
+        self.edges[0]
+    }
+    pub fn rmax(&self) -> f64 {
+        self.edges[self.len()]
+    }
+    /// Bin centres: geometric mean of the edges for rmin > 0 (log bins), arithmetic otherwise.
+    pub fn centres(&self) -> Vec<f64> {
+        self.edges
+            .windows(2)
+            .map(|w| {
+                if w[0] > 0.0 {
+                    (w[0] * w[1]).sqrt()
+                } else {
+                    0.5 * (w[0] + w[1])
+                }
+            })
+            .collect()
+    }
+
+    /// The bin of a squared separation, or `None` outside [r_0^2, r_K^2): constant time.
+    #[inline(always)]
+    pub fn bin_of_r2(&self, r2: f64) -> Option<usize> {
+        if !(r2 >= self.edges2[0] && r2 < self.edges2[self.len()]) {
+            return None;
+        }
+        Some(self.bin_in_range(r2))
+    }
+
+    /// The bin of r2 known to lie in [r_0^2, r_K^2).
+    #[inline(always)]
+    pub(super) fn bin_in_range(&self, r2: f64) -> usize {
+        let k = (((r2 - self.edges2[0]) * self.lut_scale) as usize).min(self.lut.len() - 1);
+        // SAFETY-free: indices are bounded by construction (lut entries < nbins).
+        let mut b = self.lut[k] as usize;
+        while r2 >= self.edges2[b + 1] {
+            b += 1;
+        }
+        b
+    }
+
+    /// The bin holding r2, clamped: 0 below r_0^2, `len()` at or above r_K^2.
+    #[inline(always)]
+    pub(super) fn bin_clamped(&self, r2: f64) -> usize {
+        if r2 >= self.edges2[self.len()] {
+            self.len()
+        } else if r2 >= self.edges2[0] {
+            self.bin_in_range(r2)
+        } else {
+            0
+        }
+    }
+
+    /// The bin of any r2 >= 0, or `len()` (the overflow slot) outside the range: two
+    /// branch-free correction steps, then a loop that almost never runs.
+    #[inline(always)]
+    pub(super) fn bin_or_overflow(&self, r2: f64) -> usize {
+        let nb = self.len();
+        // `as usize` saturates: negative (r2 < r_0^2) maps to 0.
+        let k = (((r2 - self.edges2[0]) * self.lut_scale) as usize).min(self.lut.len() - 1);
+        let e = &self.ext2;
+        let mut b = self.lut[k] as usize;
+        b += (r2 >= e[b + 1]) as usize;
+        b += (r2 >= e[b + 1]) as usize;
+        while r2 >= e[b + 1] {
+            b += 1;
+        }
+        if r2 < e[0] { nb } else { b }
+    }
+}
+
+fn check_range(rmin: f64, rmax: f64, n: usize, log: bool) -> Result<()> {
+    if n == 0 {
+        return Err(Error::param("nbins", n, "must be at least 1"));
+    }
+    crate::limits::classes("nbins", n)?;
+    if !(rmin.is_finite() && (rmin > 0.0 || (!log && rmin == 0.0))) {
+        return Err(Error::param(
+            "rmin",
+            rmin,
+            if log {
+                "must be > 0 for logarithmic bins"
+            } else {
+                "must be finite and >= 0"
+            },
+        ));
+    }
+    if !(rmax.is_finite() && rmax > rmin) {
+        return Err(Error::param("rmax", rmax, "must be finite and > rmin"));
+    }
+    Ok(())
+}
+

@@ -1,0 +1,321 @@
+//! The linked-cell grid of the pair counters (cell geometry, neighbour offsets, periodic
+//! images) and the points sorted by cell in structure-of-arrays form.
+
+use super::kernel::LANES;
+use super::pairs::{Boundary, Sample};
+
+/// Automatic refine: the largest refine in 1..=4 with at least this many points per cell. The
+/// ranged kernel pays a fixed cost per (point, cell) pair, so fuller cells win: on the bench's
+/// 40-bin workload refine 3 (182 points per cell) beat refine 4 (62) by 1.2-1.4x.
+const MIN_PER_CELL: f64 = 100.0;
+
+/// The linked-cell grid: cell geometry and neighbour offsets.
+pub(super) struct Grid {
+    lo: [f64; 3],
+    inv: [f64; 3],
+    pub(super) nc: [usize; 3],
+    pub(super) periodic: Option<f64>,
+    /// Offsets (dx, dy, dz) within reach; `half` keeps those lexicographically > 0.
+    pub(super) full: Vec<[i64; 3]>,
+    pub(super) half: Vec<[i64; 3]>,
+    /// Periodic grid too small for distinct images (nc < 2 reach + 1 on some axis): neighbour
+    /// cells are deduplicated and separations use the minimum image directly.
+    pub(super) wrapped: bool,
+}
+
+impl Grid {
+    pub(super) fn new(points: &[&[[f64; 3]]], rmax: f64, refine: usize, boundary: Boundary) -> Grid {
+        let n: usize = points.iter().map(|p| p.len()).sum();
+        let (lo, hi) = match boundary {
+            Boundary::Periodic(l) => ([0.0; 3], [l; 3]),
+            Boundary::Walled => {
+                let mut lo = [f64::INFINITY; 3];
+                let mut hi = [f64::NEG_INFINITY; 3];
+                for p in points.iter().flat_map(|s| s.iter()) {
+                    for d in 0..3 {
+                        lo[d] = lo[d].min(p[d]);
+                        hi[d] = hi[d].max(p[d]);
+                    }
+                }
+                if n == 0 {
+                    ([0.0; 3], [1.0; 3])
+                } else {
+                    (lo, hi)
+                }
+            }
+        };
+        let r0 = if refine > 0 {
+            refine
+        } else {
+            let ext: Vec<f64> = (0..3).map(|d| (hi[d] - lo[d]).max(0.0)).collect();
+            (1..=4usize)
+                .rev()
+                .find(|&r| {
+                    let cells: f64 = ext
+                        .iter()
+                        .map(|e| (e * r as f64 / rmax).floor().max(1.0))
+                        .product();
+                    n as f64 / cells >= MIN_PER_CELL
+                })
+                .unwrap_or(1)
+        };
+        let g = Grid::build(lo, hi, n, rmax, r0, boundary);
+        if refine == 0 && g.wrapped {
+            // A periodic grid too coarse for distinct images (e.g. 4 cells of 125 for r_max
+            // 200 in a box of 500) takes the slow minimum-image path: a finer automatic grid
+            // avoids it when one exists (7 cells of 71.4 reach 200 in 3).
+            for r in r0 + 1..=8 {
+                let h = Grid::build(lo, hi, n, rmax, r, boundary);
+                if !h.wrapped {
+                    return h;
+                }
+            }
+        }
+        g
+    }
+
+    pub(super) fn build(
+        lo: [f64; 3],
+        hi: [f64; 3],
+        n: usize,
+        rmax: f64,
+        refine: usize,
+        boundary: Boundary,
+    ) -> Grid {
+        // Target width slightly above r_max/refine so that `refine` cells always reach r_max
+        // despite rounding in the cell assignment; at most ~2 cells per point (memory O(N)).
+        let mut target = rmax * (1.0 + 1e-9) / refine as f64;
+        let ext: Vec<f64> = (0..3).map(|d| (hi[d] - lo[d]).max(0.0)).collect();
+        let cells_for = |t: f64| -> f64 {
+            ext.iter()
+                .map(|e| (e / t).floor().max(1.0))
+                .product::<f64>()
+        };
+        let cap = (2 * n).max(1) as f64;
+        while cells_for(target) > cap {
+            target *= 1.25;
+        }
+        let mut nc = [1usize; 3];
+        let mut inv = [0.0; 3];
+        let mut reach = [0i64; 3];
+        for d in 0..3 {
+            nc[d] = ((ext[d] / target).floor() as usize).max(1);
+            let w = ext[d] / nc[d] as f64;
+            inv[d] = if w > 0.0 { 1.0 / w } else { 0.0 };
+            reach[d] = if w > 0.0 {
+                ((rmax * (1.0 + 1e-9)) / w).ceil() as i64
+            } else {
+                0
+            };
+            if boundary == Boundary::Walled {
+                reach[d] = reach[d].min(nc[d] as i64 - 1);
+            }
+        }
+        // Offsets whose cells can hold a pair closer than r_max: the gap between closed cells
+        // |o|-1 widths apart (a small margin covers rounding in the cell assignment).
+        let widths: Vec<f64> = (0..3)
+            .map(|d| if inv[d] > 0.0 { 1.0 / inv[d] } else { 0.0 })
+            .collect();
+        let r2m = (rmax * (1.0 + 1e-6)).powi(2);
+        let mut full = Vec::new();
+        for dx in -reach[0]..=reach[0] {
+            for dy in -reach[1]..=reach[1] {
+                for dz in -reach[2]..=reach[2] {
+                    let o = [dx, dy, dz];
+                    let gap2: f64 = (0..3)
+                        .map(|d| ((o[d].abs() - 1).max(0) as f64 * widths[d]).powi(2))
+                        .sum();
+                    if gap2 < r2m {
+                        full.push(o);
+                    }
+                }
+            }
+        }
+        let half = full.iter().copied().filter(|o| *o > [0, 0, 0]).collect();
+        let wrapped =
+            boundary != Boundary::Walled && (0..3).any(|d| (nc[d] as i64) < 2 * reach[d] + 1);
+        Grid {
+            lo,
+            inv,
+            nc,
+            periodic: match boundary {
+                Boundary::Periodic(l) => Some(l),
+                Boundary::Walled => None,
+            },
+            full,
+            half,
+            wrapped,
+        }
+    }
+
+    /// Distinct neighbour cells of `c` (wrapped mode), sorted.
+    pub(super) fn distinct_neighbours(&self, c: [usize; 3]) -> Vec<usize> {
+        let mut v: Vec<usize> = self
+            .full
+            .iter()
+            .filter_map(|&o| self.neighbour(c, o).map(|(j, _)| j))
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    pub(super) fn ncells(&self) -> usize {
+        self.nc[0] * self.nc[1] * self.nc[2]
+    }
+
+    pub(super) fn cell3(&self, p: [f64; 3]) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for d in 0..3 {
+            let f = (p[d] - self.lo[d]) * self.inv[d];
+            c[d] = (f.max(0.0) as usize).min(self.nc[d] - 1);
+        }
+        c
+    }
+
+    pub(super) fn index(&self, c: [usize; 3]) -> usize {
+        (c[0] * self.nc[1] + c[1]) * self.nc[2] + c[2]
+    }
+
+    /// The neighbour cell of `c` at offset `o` and its periodic shift, or `None` off the grid.
+    #[inline(always)]
+    pub(super) fn neighbour(&self, c: [usize; 3], o: [i64; 3]) -> Option<(usize, [f64; 3])> {
+        let mut j = [0usize; 3];
+        let mut s = [0.0; 3];
+        for d in 0..3 {
+            let n = self.nc[d] as i64;
+            let mut v = c[d] as i64 + o[d];
+            match self.periodic {
+                None => {
+                    if v < 0 || v >= n {
+                        return None;
+                    }
+                }
+                Some(l) => {
+                    // v may be several boxes away when nc < 2 reach + 1: each image once.
+                    let k = v.div_euclid(n);
+                    v -= k * n;
+                    s[d] = k as f64 * l;
+                }
+            }
+            j[d] = v as usize;
+        }
+        Some((self.index(j), s))
+    }
+}
+
+/// Points sorted by cell, structure of arrays.
+pub(super) struct Sorted {
+    pub(super) x: Vec<f64>,
+    pub(super) y: Vec<f64>,
+    pub(super) z: Vec<f64>,
+    pub(super) w: Vec<f64>,
+    pub(super) r: Vec<u32>,
+    pub(super) start: Vec<usize>,
+    /// Per cell: the tight bounding box of its points (min x, y, z, max x, y, z).
+    pub(super) bbox: Vec<[f64; 6]>,
+    /// Jackknife labels: the runs of equal region inside each cell, `(start, region)`, cell c
+    /// owning `runs[cell_runs[c]..cell_runs[c + 1]]` (empty without labels).
+    runs: Vec<(usize, u32)>,
+    cell_runs: Vec<usize>,
+}
+
+impl Sorted {
+    pub(super) fn new(grid: &Grid, s: &Sample) -> Sorted {
+        let nc = grid.ncells();
+        let cells: Vec<usize> = s.pos.iter().map(|p| grid.index(grid.cell3(*p))).collect();
+        let mut start = vec![0usize; nc + 1];
+        for &c in &cells {
+            start[c + 1] += 1;
+        }
+        for k in 0..nc {
+            start[k + 1] += start[k];
+        }
+        let mut next = start.clone();
+        let n = s.pos.len();
+        let mut order = vec![0usize; n];
+        for (i, &c) in cells.iter().enumerate() {
+            order[next[c]] = i;
+            next[c] += 1;
+        }
+        // With jackknife labels, each cell's points are grouped by region (stable), so that the
+        // ranged kernel takes one region run at a time.
+        if s.regions.is_some() {
+            for w in start.windows(2) {
+                order[w[0]..w[1]].sort_by_key(|&i| s.region(i));
+            }
+        }
+        let mut bbox = vec![
+            [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY
+            ];
+            nc
+        ];
+        for (p, &c) in s.pos.iter().zip(&cells) {
+            let b = &mut bbox[c];
+            for d in 0..3 {
+                b[d] = b[d].min(p[d]);
+                b[d + 3] = b[d + 3].max(p[d]);
+            }
+        }
+        // LANES padding entries past the last point: the ranged kernel reads whole groups.
+        let coord = |d: usize| -> Vec<f64> {
+            let mut v: Vec<f64> = order.iter().map(|&i| s.pos[i][d]).collect();
+            v.resize(n + LANES, 0.0);
+            v
+        };
+        Sorted {
+            bbox,
+            x: coord(0),
+            y: coord(1),
+            z: coord(2),
+            w: if s.weights.is_some() {
+                let mut w: Vec<f64> = order.iter().map(|&i| s.weight(i)).collect();
+                w.resize(n + LANES, 0.0);
+                w
+            } else {
+                Vec::new()
+            },
+            r: if s.regions.is_some() {
+                order.iter().map(|&i| s.region(i)).collect()
+            } else {
+                Vec::new()
+            },
+            start,
+            runs: Vec::new(),
+            cell_runs: Vec::new(),
+        }
+    }
+
+    /// Fills the region runs from the labels `r` (all zero when the sample has none).
+    pub(super) fn label_cells(&mut self) {
+        self.runs.clear();
+        self.cell_runs = Vec::with_capacity(self.start.len());
+        for w in self.start.windows(2) {
+            self.cell_runs.push(self.runs.len());
+            for i in w[0]..w[1] {
+                if i == w[0] || self.r[i] != self.r[i - 1] {
+                    self.runs.push((i, self.r[i]));
+                }
+            }
+        }
+        self.cell_runs.push(self.runs.len());
+    }
+
+    /// The region runs of cell c clipped to `from..`: (start, end, region).
+    pub(super) fn runs_of(&self, c: usize, from: usize) -> impl Iterator<Item = (usize, usize, u32)> + '_ {
+        let rs = &self.runs[self.cell_runs[c]..self.cell_runs[c + 1]];
+        let end = self.start[c + 1];
+        rs.iter().enumerate().filter_map(move |(k, &(s, r))| {
+            let e = rs.get(k + 1).map_or(end, |x| x.0);
+            let s = s.max(from);
+            (s < e).then_some((s, e, r))
+        })
+    }
+}
+

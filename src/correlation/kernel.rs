@@ -1,0 +1,597 @@
+//! The inner loops of the 1D pair counter: per (point, cell) the conservative range of r^2
+//! from the cell's bounding box, whole-cell counts inside one bin, vector compare-and-count
+//! against the few edges in range (explicit AVX2 or portable), lookup-table binning for wide
+//! ranges, and the chunk loop over cells.
+
+use super::bins::Bins;
+use super::grid::{Grid, Sorted};
+use super::pairs::min_image;
+
+/// Histogram of one chunk: counts (with an overflow slot), weights and regions when asked.
+pub(super) struct Hist {
+    pub(super) counts: Vec<u64>,
+    pub(super) weighted: Vec<f64>,
+    pub(super) involving: Vec<f64>,
+    pub(super) evaluated: u64,
+}
+
+impl Hist {
+    /// Adds `count` pairs of total weight `w` to bin k (of `nb`); with J, to the jackknife sums
+    /// of the regions rp and (if different) rq of their two members.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn add<const W: bool, const J: bool>(
+        &mut self,
+        nb: usize,
+        k: usize,
+        count: u64,
+        w: f64,
+        rp: u32,
+        rq: u32,
+    ) {
+        self.counts[k] += count;
+        if W || J {
+            self.weighted[k] += w;
+            if J {
+                self.involving[rp as usize * nb + k] += w;
+                if rq != rp {
+                    self.involving[rq as usize * nb + k] += w;
+                }
+            }
+        }
+    }
+}
+
+pub(super) const BLOCK: usize = 64;
+/// Chunks of cells per count: fixed, so results do not depend on the thread count.
+pub(super) const CHUNKS: usize = 256;
+
+/// How a separation is formed: plain q - p, a periodic image fl(fl(q - p) + shift), or the
+/// minimum image of fl(q - p) (the reference's arithmetic in every case).
+pub(super) const PLAIN: u8 = 0;
+pub(super) const SHIFTED: u8 = 1;
+pub(super) const MINIMAGE: u8 = 2;
+
+/// Fills `buf[..mp]` with the r^2 from p to the points `base..base + m` of `b` (mp = m rounded
+/// up to whole groups of LANES: the arrays carry LANES padding entries; the extra values are
+/// set to NaN, which no comparison counts). MODE: plain, shifted by `sh`, or minimum image in
+/// a cube of side `l`, always the convention's arithmetic. Returns mp.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn fill_r2<const MODE: u8>(
+    b: &Sorted,
+    base: usize,
+    m: usize,
+    p: [f64; 3],
+    sh: [f64; 3],
+    l: f64,
+    buf: &mut [f64; BLOCK],
+) -> usize {
+    let mp = m.div_ceil(LANES) * LANES;
+    let half = 0.5 * l;
+    let (bx, by, bz) = (
+        &b.x[base..base + mp],
+        &b.y[base..base + mp],
+        &b.z[base..base + mp],
+    );
+    for (((o, gx), gy), gz) in buf[..mp]
+        .chunks_exact_mut(LANES)
+        .zip(bx.chunks_exact(LANES))
+        .zip(by.chunks_exact(LANES))
+        .zip(bz.chunks_exact(LANES))
+    {
+        for l_ in 0..LANES {
+            let (mut dx, mut dy, mut dz) = (gx[l_] - p[0], gy[l_] - p[1], gz[l_] - p[2]);
+            if MODE == SHIFTED {
+                dx += sh[0];
+                dy += sh[1];
+                dz += sh[2];
+            } else if MODE == MINIMAGE {
+                dx = min_image(dx, l, half);
+                dy = min_image(dy, l, half);
+                dz = min_image(dz, l, half);
+            }
+            o[l_] = (dx * dx + dy * dy) + dz * dz;
+        }
+    }
+    buf[m..mp].fill(f64::NAN);
+    mp
+}
+
+/// Counts the pairs between point p and the points of `b` in `range` into `h`. W: weighted,
+/// J: jackknife labels. Pass 1 fills a block of r^2 (vectorisable), pass 2 bins branch-free.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
+    bins: &Bins,
+    p: [f64; 3],
+    sh: [f64; 3],
+    l: f64,
+    wp: f64,
+    rp: u32,
+    b: &Sorted,
+    range: std::ops::Range<usize>,
+    h: &mut Hist,
+) {
+    let nb = bins.len();
+    h.evaluated += range.len() as u64;
+    let (r2lo, r2hi) = (bins.edges2[0], bins.edges2[nb]);
+    let mut buf = [0.0f64; BLOCK];
+    let mut val = [0.0f64; BLOCK];
+    let mut idx = [0u8; BLOCK];
+    let mut base = 0;
+    while base < range.len() {
+        let m = (range.len() - base).min(BLOCK);
+        fill_r2::<MODE>(b, range.start + base, m, p, sh, l, &mut buf);
+        // Branch-free compaction of the in-range separations (index and r^2), then binning:
+        // out-of-range pairs never touch the histogram.
+        let mut kept = 0;
+        for (k, &r2) in buf[..m].iter().enumerate() {
+            idx[kept] = k as u8;
+            val[kept] = r2;
+            kept += (r2 >= r2lo && r2 < r2hi) as usize;
+        }
+        for t in 0..kept {
+            let r2 = val[t];
+            let bin = bins.bin_or_overflow(r2);
+            let q = range.start + base + idx[t] as usize;
+            let w = if W { wp * b.w[q] } else { 1.0 };
+            let rq = if J { b.r[q] } else { 0 };
+            h.add::<W, J>(nb, bin, 1, w, rp, rq);
+        }
+        base += m;
+    }
+}
+
+/// Edges tested by compare-and-count per (point, cell) pair; wider spans use the lookup table.
+pub(super) const MAX_EDGES: usize = 16;
+/// Kernel variants: portable Rust (auto-vectorised) or explicit AVX2.
+pub(super) const PORTABLE: u8 = 0;
+pub(super) const AVX2: u8 = 1;
+/// Vector group of the ranged kernel (a multiple of 4 and 8 lanes of f64).
+pub(super) const LANES: usize = 8;
+
+/// A range [lo2, hi2] holding the computed r^2 from p to every point of the bounding box `bb`
+/// (shifted by `sh` when SH): each axis gap shrunk and far distance grown by `delta` (the
+/// rounding bound of one component, see [`run`]), then lo2 x (1 - 1e-14), hi2 x (1 + 1e-14)
+/// for the rounding of the sums of squares.
+#[inline(always)]
+pub(super) fn box_range<const SH: bool>(
+    bb: &[f64; 6],
+    p: [f64; 3],
+    sh: [f64; 3],
+    delta: f64,
+) -> (f64, f64) {
+    let (mut lo2, mut hi2) = (0.0f64, 0.0f64);
+    for d in 0..3 {
+        let (mut a, mut c) = (bb[d] - p[d], bb[d + 3] - p[d]);
+        if SH {
+            a += sh[d];
+            c += sh[d];
+        }
+        let gap = (a.max(-c)).max(0.0) - delta;
+        let far = a.abs().max(c.abs()) + delta;
+        if gap > 0.0 {
+            lo2 += gap * gap;
+        }
+        hi2 += far * far;
+    }
+    (lo2 * (1.0 - 1e-14), hi2 * (1.0 + 1e-14))
+}
+
+/// Counts the pairs between point p (region rp) and the points `from..to` of cell `cell` of `b`
+/// (shifted by `sh` when SH; all in region rq when J), unweighted or weighted (W).
+///
+/// The separations from p to the cell's tight bounding box give a conservative range of r^2
+/// (widened by `delta` per axis and 1e-14 relative, far above the rounding of either side), so
+/// only the few bins meeting that range can hold a pair. When a single bin holds the whole
+/// range, the points are counted without any distance; otherwise each block of r^2 is compared
+/// with the <= `MAX_EDGES` edges of those bins (vectorised compare-and-count, no scatter into
+/// the histogram): bin k gets #(r2 >= e_k) - #(r2 >= e_{k+1}). Every comparison is the
+/// convention's `e_k <= r2`, so the counts are those of [`brute_auto`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
+    bins: &Bins,
+    p: [f64; 3],
+    sh: [f64; 3],
+    wp: f64,
+    rp: u32,
+    b: &Sorted,
+    cell: usize,
+    (from, to, rq): (usize, usize, u32),
+    delta: f64,
+    h: &mut Hist,
+) {
+    if from >= to {
+        return;
+    }
+    let nb = bins.len();
+    let add = |h: &mut Hist, k: usize, count: u64, w: f64| {
+        let w = if W { wp * w } else { count as f64 };
+        h.add::<W, J>(nb, k, count, w, rp, rq);
+    };
+    let (lo2, hi2) = box_range::<SH>(&b.bbox[cell], p, sh, delta);
+    let e = &bins.ext2;
+    if lo2 >= e[nb] || hi2 < e[0] {
+        return;
+    }
+    let kmin = bins.bin_clamped(lo2);
+    let kmax = bins.bin_clamped(hi2).min(nb - 1);
+    if kmin == kmax && lo2 >= e[kmin] && hi2 < e[kmin + 1] {
+        let sw: f64 = if W { b.w[from..to].iter().sum() } else { 0.0 };
+        add(h, kmin, (to - from) as u64, sw);
+        return;
+    }
+    let ne = kmax + 2 - kmin;
+    if ne > MAX_EDGES {
+        if SH {
+            kernel::<W, J, SHIFTED>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
+        } else {
+            kernel::<W, J, PLAIN>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
+        }
+        return;
+    }
+    h.evaluated += (to - from) as u64;
+    // cum[t] = #(r2 >= e[kmin + t]); the outer two are known when the range starts inside bin
+    // kmin (all pairs >= e[kmin]) and ends inside bin kmax (none >= e[kmax + 1]).
+    let n = (to - from) as u64;
+    let t0 = usize::from(lo2 >= e[kmin]);
+    let t1 = ne - usize::from(hi2 < e[kmax + 1]);
+    let mut cum = [0u64; MAX_EDGES];
+    if t0 == 1 {
+        cum[0] = n;
+    }
+    let mut wsum = [0.0f64; MAX_EDGES];
+    let mut buf = [0.0f64; BLOCK];
+    let mut base = from;
+    while base < to {
+        let m = (to - base).min(BLOCK);
+        #[cfg(target_arch = "x86_64")]
+        if V == AVX2 {
+            // SAFETY: V == AVX2 only inside Job::run_avx2, which runs on AVX2 CPUs only; the
+            // coordinate and weight arrays carry LANES padding entries, so whole groups stay
+            // in bounds.
+            unsafe {
+                avx2::block::<SH>(
+                    b,
+                    base,
+                    m,
+                    p,
+                    sh,
+                    &e[kmin + t0..kmin + t1],
+                    &mut cum[t0..t1],
+                    &mut buf,
+                );
+                if W {
+                    avx2::weights(b, base, m, &e[kmin..kmin + ne], &mut wsum, &buf);
+                }
+            };
+            base += m;
+            continue;
+        }
+        let mp = if SH {
+            fill_r2::<SHIFTED>(b, base, m, p, sh, 0.0, &mut buf)
+        } else {
+            fill_r2::<PLAIN>(b, base, m, p, sh, 0.0, &mut buf)
+        };
+        let r2s = &buf[..mp];
+        for t in t0..t1 {
+            let ek = e[kmin + t];
+            let mut acc = [0u64; LANES];
+            for g in r2s.chunks_exact(LANES) {
+                for (a, &r2) in acc.iter_mut().zip(g) {
+                    *a += (r2 >= ek) as u64;
+                }
+            }
+            cum[t] += acc.iter().sum::<u64>();
+        }
+        if W {
+            let ws = &b.w[base..base + m];
+            for t in 0..ne - 1 {
+                let (ea, eb) = (e[kmin + t], e[kmin + t + 1]);
+                let mut sw = 0.0;
+                for (&r2, &w) in r2s.iter().zip(ws) {
+                    sw += if r2 >= ea && r2 < eb { w } else { 0.0 };
+                }
+                wsum[t] += sw;
+            }
+        }
+        base += m;
+    }
+    for t in 0..ne - 1 {
+        add(h, kmin + t, cum[t] - cum[t + 1], wsum[t]);
+    }
+}
+
+/// The AVX2 block of [`kernel_ranged`]: r^2 of 4 points at a time with exactly the
+/// convention's operations (subtract, optional shift, (dx dx + dy dy) + dz dz, no fused
+/// multiply-add), then for each edge a vector compare `r2 >= e` counted in 64-bit lanes.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{BLOCK, LANES, Sorted};
+    use std::arch::x86_64::*;
+
+    /// Adds to `cum[t]` the number of the `m` points from `base` with r2 >= `edges[t]`.
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn block<const SH: bool>(
+        b: &Sorted,
+        base: usize,
+        m: usize,
+        p: [f64; 3],
+        sh: [f64; 3],
+        edges: &[f64],
+        cum: &mut [u64],
+        buf: &mut [f64; BLOCK],
+    ) {
+        // SAFETY: base + mp <= x.len() (LANES padding entries past the last point) and
+        // mp <= BLOCK, so every vector load and store is in bounds; AVX2 is present (caller).
+        unsafe {
+            let mp = m.div_ceil(LANES) * LANES;
+            debug_assert!(base + mp <= b.x.len() && mp <= BLOCK);
+            let (px, py, pz) = (
+                _mm256_set1_pd(p[0]),
+                _mm256_set1_pd(p[1]),
+                _mm256_set1_pd(p[2]),
+            );
+            let (sx, sy, sz) = (
+                _mm256_set1_pd(sh[0]),
+                _mm256_set1_pd(sh[1]),
+                _mm256_set1_pd(sh[2]),
+            );
+            let (x, y, z) = (
+                b.x.as_ptr().add(base),
+                b.y.as_ptr().add(base),
+                b.z.as_ptr().add(base),
+            );
+            let out = buf.as_mut_ptr();
+            let mut k = 0;
+            while k < mp {
+                let mut dx = _mm256_sub_pd(_mm256_loadu_pd(x.add(k)), px);
+                let mut dy = _mm256_sub_pd(_mm256_loadu_pd(y.add(k)), py);
+                let mut dz = _mm256_sub_pd(_mm256_loadu_pd(z.add(k)), pz);
+                if SH {
+                    dx = _mm256_add_pd(dx, sx);
+                    dy = _mm256_add_pd(dy, sy);
+                    dz = _mm256_add_pd(dz, sz);
+                }
+                let r2 = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                    _mm256_mul_pd(dz, dz),
+                );
+                _mm256_storeu_pd(out.add(k), r2);
+                k += 4;
+            }
+            buf[m..mp].fill(f64::NAN);
+            for (c, &e) in cum.iter_mut().zip(edges) {
+                let ev = _mm256_set1_pd(e);
+                let (mut a0, mut a1) = (_mm256_setzero_si256(), _mm256_setzero_si256());
+                let mut k = 0;
+                while k < mp {
+                    let m0 = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_loadu_pd(out.add(k)), ev);
+                    let m1 = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_loadu_pd(out.add(k + 4)), ev);
+                    // A true lane is all ones (-1 as i64): subtracting counts it.
+                    a0 = _mm256_sub_epi64(a0, _mm256_castpd_si256(m0));
+                    a1 = _mm256_sub_epi64(a1, _mm256_castpd_si256(m1));
+                    k += 8;
+                }
+                let mut lanes = [0u64; 4];
+                _mm256_storeu_si256(lanes.as_mut_ptr().cast(), _mm256_add_epi64(a0, a1));
+                *c += lanes.iter().sum::<u64>();
+            }
+        }
+    }
+
+    /// Adds to `wsum[t]` the sum of the weights of the `m` points from `base` whose r^2 in
+    /// `buf` (filled by [`block`], NaN past m) lies in [edges[t], edges[t + 1]), 4 lanes.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn weights(
+        b: &Sorted,
+        base: usize,
+        m: usize,
+        edges: &[f64],
+        wsum: &mut [f64],
+        buf: &[f64; BLOCK],
+    ) {
+        let mp = m.div_ceil(LANES) * LANES;
+        debug_assert!(base + mp <= b.w.len() && mp <= BLOCK);
+        // SAFETY: base + mp <= w.len() (LANES padding entries) and mp <= BLOCK: in bounds.
+        unsafe {
+            let w = b.w.as_ptr().add(base);
+            let r = buf.as_ptr();
+            for (t, ws) in wsum.iter_mut().enumerate().take(edges.len() - 1) {
+                let (ea, eb) = (_mm256_set1_pd(edges[t]), _mm256_set1_pd(edges[t + 1]));
+                let mut acc = _mm256_setzero_pd();
+                let mut k = 0;
+                while k < mp {
+                    let r2 = _mm256_loadu_pd(r.add(k));
+                    let inside = _mm256_and_pd(
+                        _mm256_cmp_pd::<_CMP_GE_OQ>(r2, ea),
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(r2, eb),
+                    );
+                    acc = _mm256_add_pd(acc, _mm256_and_pd(inside, _mm256_loadu_pd(w.add(k))));
+                    k += 4;
+                }
+                let mut lanes = [0.0f64; 4];
+                _mm256_storeu_pd(lanes.as_mut_ptr(), acc);
+                *ws += (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+            }
+        }
+    }
+}
+
+/// [`kernel_ranged`] over the points `from..` of cell `cell`: in one call, or with jackknife
+/// labels one call per region run of the cell.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn ranged<const W: bool, const J: bool, const V: u8>(
+    bins: &Bins,
+    p: [f64; 3],
+    sh: [f64; 3],
+    wp: f64,
+    rp: u32,
+    b: &Sorted,
+    cell: usize,
+    from: usize,
+    delta: f64,
+    h: &mut Hist,
+) {
+    let shifted = sh != [0.0; 3];
+    let mut go = |r: (usize, usize, u32)| {
+        if shifted {
+            kernel_ranged::<W, J, true, V>(bins, p, sh, wp, rp, b, cell, r, delta, h);
+        } else {
+            kernel_ranged::<W, J, false, V>(bins, p, sh, wp, rp, b, cell, r, delta, h);
+        }
+    };
+    if J {
+        for r in b.runs_of(cell, from) {
+            go(r);
+        }
+    } else {
+        go((from, b.start[cell + 1], 0));
+    }
+}
+
+/// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`). `delta` bounds the
+/// rounding of one separation component (see [`kernel_ranged`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
+    grid: &Grid,
+    bins: &Bins,
+    a: &Sorted,
+    b: Option<&Sorted>,
+    cells: std::ops::Range<usize>,
+    regions: usize,
+    delta: f64,
+) -> Hist {
+    let nb = bins.len();
+    let mut h = Hist {
+        counts: vec![0; nb + 1],
+        weighted: if W || J { vec![0.0; nb] } else { Vec::new() },
+        involving: if J {
+            vec![0.0; regions * nb]
+        } else {
+            Vec::new()
+        },
+        evaluated: 0,
+    };
+    let auto = b.is_none();
+    let other = b.unwrap_or(a);
+    let offsets = if auto { &grid.half } else { &grid.full };
+    let l = grid.periodic.unwrap_or(0.0);
+    let (n1, n2) = (grid.nc[1], grid.nc[2]);
+    let z = [0.0; 3];
+    for ci in cells {
+        let (s, e) = (a.start[ci], a.start[ci + 1]);
+        if s == e {
+            continue;
+        }
+        let c3 = [ci / (n1 * n2), (ci / n2) % n1, ci % n2];
+        let pt = |i: usize| {
+            (
+                [a.x[i], a.y[i], a.z[i]],
+                if W { a.w[i] } else { 1.0 },
+                if J { a.r[i] } else { 0 },
+            )
+        };
+        if grid.wrapped {
+            for cj in grid.distinct_neighbours(c3) {
+                if auto && cj < ci {
+                    continue;
+                }
+                let (s2, e2) = (other.start[cj], other.start[cj + 1]);
+                for i in s..e {
+                    let (p, wp, rp) = pt(i);
+                    let from = if auto && cj == ci { i + 1 } else { s2 };
+                    kernel::<W, J, MINIMAGE>(bins, p, z, l, wp, rp, other, from..e2, &mut h);
+                }
+            }
+            continue;
+        }
+        if auto {
+            for i in s..e {
+                let (p, wp, rp) = pt(i);
+                ranged::<W, J, V>(bins, p, z, wp, rp, other, ci, i + 1, delta, &mut h);
+            }
+        }
+        for &o in offsets {
+            let Some((cj, sh)) = grid.neighbour(c3, o) else {
+                continue;
+            };
+            if other.start[cj] == other.start[cj + 1] {
+                continue;
+            }
+            for i in s..e {
+                let (p, wp, rp) = pt(i);
+                let from = other.start[cj];
+                ranged::<W, J, V>(bins, p, sh, wp, rp, other, cj, from, delta, &mut h);
+            }
+        }
+    }
+    h
+}
+
+/// One count's shared inputs; `run` picks the widest vector unit the CPU has (the results are
+/// the same integers and the same f64 sums either way: no fused operations are used).
+pub(super) struct Job<'a> {
+    pub(super) grid: &'a Grid,
+    pub(super) bins: &'a Bins,
+    pub(super) a: &'a Sorted,
+    pub(super) b: Option<&'a Sorted>,
+    pub(super) regions: usize,
+    pub(super) delta: f64,
+    pub(super) kernel: Kernel,
+}
+
+impl Job<'_> {
+    pub(super) fn run<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self.kernel == Kernel::Auto && std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.run_avx2::<W, J>(cells) };
+            }
+        }
+        self.run_base::<W, J>(cells)
+    }
+
+    pub(super) fn run_base<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+        chunk::<W, J, PORTABLE>(
+            self.grid,
+            self.bins,
+            self.a,
+            self.b,
+            cells,
+            self.regions,
+            self.delta,
+        )
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub(super) fn run_avx2<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+        chunk::<W, J, AVX2>(
+            self.grid,
+            self.bins,
+            self.a,
+            self.b,
+            cells,
+            self.regions,
+            self.delta,
+        )
+    }
+}
+
+/// Which inner loop counts the pairs; both give identical counts (a test checks it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kernel {
+    /// Explicit AVX2 when the CPU has it (x86-64), else portable.
+    #[default]
+    Auto,
+    /// Portable Rust only (auto-vectorised by the compiler).
+    Portable,
+}
+
