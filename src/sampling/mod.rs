@@ -26,6 +26,8 @@
 //! `gaussian`); [`Thickness::weight`] is the same profile, used by the thick-face correlation
 //! analysis ([`crate::correlation::thick`]).
 
+pub mod thick_faces;
+
 use crate::error::{Error, Result};
 use crate::sections::{
     FaceImage, V3, add, cross, dot, faces_meeting, norm, plane_basis, scale, slice, sub, with_face,
