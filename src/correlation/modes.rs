@@ -27,7 +27,7 @@
 
 use super::pairs::{
     Bins, Boundary, CHUNKS, Config, Grid, PairCounts, Sample, Sorted, add_pair, box_range,
-    displacement, empty_flat, n_regions, norm2, rounding_delta,
+    check_config, displacement, empty_flat, n_regions, norm2, rounding_delta,
 };
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -152,17 +152,7 @@ impl Bins2 {
     }
 
     fn check(&self, cfg: &Config) -> Result<()> {
-        if cfg.refine > 8 {
-            return Err(Error::param(
-                "refine",
-                cfg.refine,
-                "must be in 0..=8 (0: automatic)",
-            ));
-        }
-        if let Boundary::Periodic(l) = cfg.boundary {
-            if !(l.is_finite() && l > 0.0) {
-                return Err(Error::param("periodic", l, "box side must be positive"));
-            }
+        if let Some(l) = check_config(cfg)? {
             if self.los == Los::Midpoint {
                 return Err(Error::param(
                     "los",

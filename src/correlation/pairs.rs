@@ -199,7 +199,8 @@ fn sep2(a: [f64; 3], b: [f64; 3], boundary: Boundary) -> f64 {
     norm2(displacement(a, b, boundary))
 }
 
-pub(super) fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
+/// Checks the refine and the periodic side of `cfg`; returns the side when periodic.
+pub(super) fn check_config(cfg: &Config) -> Result<Option<f64>> {
     if cfg.refine > 8 {
         return Err(Error::param(
             "refine",
@@ -207,10 +208,17 @@ pub(super) fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
             "must be in 0..=8 (0: automatic)",
         ));
     }
-    if let Boundary::Periodic(l) = cfg.boundary {
-        if !(l.is_finite() && l > 0.0) {
-            return Err(Error::param("periodic", l, "box side must be positive"));
+    match cfg.boundary {
+        Boundary::Periodic(l) if !(l.is_finite() && l > 0.0) => {
+            Err(Error::param("periodic", l, "box side must be positive"))
         }
+        Boundary::Periodic(l) => Ok(Some(l)),
+        Boundary::Walled => Ok(None),
+    }
+}
+
+pub(super) fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
+    if let Some(l) = check_config(cfg)? {
         if bins.rmax() > 0.5 * l {
             return Err(Error::param(
                 "rmax",

@@ -535,6 +535,22 @@ fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 }
 
 /// Runs the section.
+/// Table rows "lo-hi", value, error with `e` decimals for the edges and `v` for the values.
+fn value_rows(
+    it: impl Iterator<Item = (f64, f64, f64, f64)>,
+    e: usize,
+    v: usize,
+) -> Vec<Vec<String>> {
+    it.map(|(lo, hi, x, err)| {
+        vec![
+            format!("{lo:.e$}-{hi:.e$}"),
+            format!("{x:.v$}"),
+            format!("{err:.v$}"),
+        ]
+    })
+    .collect()
+}
+
 /// Fits xi(r) = (r / r0)^-gamma to w_p(r_p) through w_p = r_p (r0/r_p)^gamma A(gamma),
 /// A = Gamma(1/2) Gamma((gamma - 1)/2) / Gamma(gamma/2) (Davis & Peebles 1983), by a grid in
 /// gamma (step 0.001) with the weighted linear fit of log w_p for log r0 at each gamma.
@@ -643,16 +659,7 @@ pub fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         mm.elapsed_s,
         rayon::current_num_threads()
     ));
-    let rows: Vec<Vec<String>> = wp
-        .iter()
-        .map(|b| {
-            vec![
-                format!("{:.3}-{:.3}", b.rp_min, b.rp_max),
-                format!("{:.2}", b.wp),
-                format!("{:.2}", b.err()),
-            ]
-        })
-        .collect();
+    let rows = value_rows(wp.iter().map(|b| (b.rp_min, b.rp_max, b.wp, b.err())), 3, 2);
     report.table(&["r_p [Mpc/h]", "w_p [Mpc/h]", "jackknife error"], &rows);
     if let Some((r0, g)) = fit {
         report.para(&format!(
@@ -746,17 +753,7 @@ pub fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         ru.len(),
         m.elapsed_s
     ));
-    let rows: Vec<Vec<String>> = m
-        .bins
-        .iter()
-        .map(|b| {
-            vec![
-                format!("{:.2}-{:.2}", b.rmin, b.rmax),
-                format!("{:.4}", b.xi),
-                format!("{:.4}", b.err()),
-            ]
-        })
-        .collect();
+    let rows = value_rows(m.bins.iter().map(|b| (b.rmin, b.rmax, b.xi, b.err())), 2, 4);
     report.table(&["theta [deg]", "w(theta)", "jackknife error"], &rows);
     if let Some(f) = &fit {
         report.para(&format!(
