@@ -145,8 +145,8 @@ mod tests {
     fn einstein_de_sitter_closed_form() {
         // Omega_m = 1: D_C = 2 c/H0 (1 - 1/sqrt(1 + z)).
         let c = Cosmology::flat_lcdm(100.0, 1.0).unwrap();
-        for z in [0.01, 0.165, 0.5, 1.0, 3.0] {
-            let exact = 2.0 * c.hubble_distance() * (1.0 - 1.0 / (1.0 + z as f64).sqrt());
+        for z in [0.01f64, 0.165, 0.5, 1.0, 3.0] {
+            let exact = 2.0 * c.hubble_distance() * (1.0 - 1.0 / (1.0 + z).sqrt());
             let d = c.distance_mpc(z);
             assert!((d - exact).abs() <= 1e-12 * exact, "z {z}: {d} vs {exact}");
         }

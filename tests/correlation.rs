@@ -769,11 +769,7 @@ fn sdss_zcat_small_scale_slope_matches_the_literature() {
         .copied()
         .collect();
     let rpos_all = r
-        .place(
-            &Radial::nz_of(&d.z, 145).unwrap(),
-            &opts.cosmology,
-            1,
-        )
+        .place(&Radial::nz_of(&d.z, 145).unwrap(), &opts.cosmology, 1)
         .unwrap();
     let rpos: Vec<[f64; 3]> = rpos_all
         .iter()

@@ -7,7 +7,6 @@
 //! carried to J2000; the Hipparcos volume 1 section 1.5.3 matrix to 10 digits). Input positions are
 //! taken as FK5 J2000; ICRS differs from it by the ~20 mas frame bias, negligible for galaxies.
 
-
 /// RA of the north galactic pole, J2000 (deg), astropy's `Galactic._ngp_J2000`.
 pub const NGP_RA_DEG: f64 = 192.859_481_206_534_8;
 /// Dec of the north galactic pole, J2000 (deg).

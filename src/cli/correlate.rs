@@ -389,7 +389,11 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
     };
     let t0 = std::time::Instant::now();
     let input = pool.install(|| load(&a, &mode))?;
-    let (label, nd, nr) = (input.label.clone(), input.d.len(), input.r.as_ref().map_or(0, |r| r.len()));
+    let (label, nd, nr) = (
+        input.label.clone(),
+        input.d.len(),
+        input.r.as_ref().map_or(0, |r| r.len()),
+    );
     let ds = Sample {
         pos: &input.d,
         weights: input.dw.as_deref(),
@@ -432,7 +436,11 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
         }
     };
     let elapsed = t0.elapsed().as_secs_f64();
-    let (lo, hi) = if matches!(mode, Mode::Theta) { ("theta_min", "theta_max") } else { ("rmin", "rmax") };
+    let (lo, hi) = if matches!(mode, Mode::Theta) {
+        ("theta_min", "theta_max")
+    } else {
+        ("rmin", "rmax")
+    };
     if let Some(p) = &a.out {
         voronet::output::write_atomic(p, |w| {
             writeln!(w, "# voronet {} correlate", env!("CARGO_PKG_VERSION"))?;
@@ -459,7 +467,11 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
     if let Some(stem) = &a.plot {
         let plot = voronet::paper::correlation::xi_plot(
             &format!("xi(r): {label}"),
-            if matches!(mode, Mode::Theta) { "theta" } else { "r" },
+            if matches!(mode, Mode::Theta) {
+                "theta"
+            } else {
+                "r"
+            },
             &[("data", &m.bins)],
             fit.as_ref(),
             &[],
@@ -507,7 +519,7 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
 enum Mode {
     R,
     Theta,
-    Bins2(Bins2),
+    Bins2(Box<Bins2>),
 }
 
 impl Mode {
@@ -519,7 +531,7 @@ impl Mode {
                 Some(n) => n,
                 None => {
                     let n = a.pimax.round();
-                    if !(n >= 1.0 && n <= 10_000.0 && (a.pimax - n).abs() < 1e-9) {
+                    if !((1.0..=10_000.0).contains(&n) && (a.pimax - n).abs() < 1e-9) {
                         anyhow::bail!(
                             "invalid --pimax {}: unit-width pi bins need a whole number in \
                              1..=10000; give --npibins K for other widths",
@@ -530,10 +542,10 @@ impl Mode {
                 }
             };
             voronet::limits::bins("--npibins", npi * a.bins, 1, a.jackknife)?;
-            Mode::Bins2(Bins2::rppi(bins_of(a)?, a.pimax, npi, los)?)
+            Mode::Bins2(Box::new(Bins2::rppi(bins_of(a)?, a.pimax, npi, los)?))
         } else if a.multipoles {
             voronet::limits::bins("--nmu", a.nmu * a.bins, 1, a.jackknife)?;
-            Mode::Bins2(Bins2::smu(bins_of(a)?, a.mu_max, a.nmu, los)?)
+            Mode::Bins2(Box::new(Bins2::smu(bins_of(a)?, a.mu_max, a.nmu, los)?))
         } else if a.theta {
             if a.periodic.is_some() {
                 anyhow::bail!("--theta counts angles on the sky: --periodic does not apply");
@@ -578,7 +590,12 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
         p.galaxies = a.galaxies;
         let res = local_analysis(&p)?;
         // Re-measure with the requested bins/estimator on the simulated galaxies (walled box).
-        let r = uniform_around(&res.galaxies, None, res.galaxies.len(), a.seed.wrapping_add(7))?;
+        let r = uniform_around(
+            &res.galaxies,
+            None,
+            res.galaxies.len(),
+            a.seed.wrapping_add(7),
+        )?;
         return Ok(Input {
             label: format!("simulation {sim}"),
             d: res.galaxies,
@@ -592,14 +609,22 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
     let path = path.expect("clap requires data");
     let label = path.display().to_string();
     if a.jackknife_column && a.format == "xyz" {
-        anyhow::bail!("--jackknife-column needs a sky catalog whose randoms file has a region column (e.g. zcat randoms)");
+        anyhow::bail!(
+            "--jackknife-column needs a sky catalog whose randoms file has a region column (e.g. zcat randoms)"
+        );
     }
     if a.format == "xyz" {
         let (mut d, dw) = read_xyz(path, a.periodic)?;
         let (mut r, rw) = match &a.randoms {
             None => (None, None),
             Some(s) => match randoms_spec(s)? {
-                RandomsSpec::Count(n) => (Some(uniform_around(&d, a.periodic, n, a.seed).map_err(|e| anyhow::anyhow!("invalid --randoms {s}: {e}"))?), None),
+                RandomsSpec::Count(n) => (
+                    Some(
+                        uniform_around(&d, a.periodic, n, a.seed)
+                            .map_err(|e| anyhow::anyhow!("invalid --randoms {s}: {e}"))?,
+                    ),
+                    None,
+                ),
                 RandomsSpec::File(f) => {
                     let (r, w) = read_xyz(&f, a.periodic)?;
                     (Some(r), w)
@@ -619,7 +644,7 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
             let unit = |v: &mut Vec<[f64; 3]>| -> anyhow::Result<()> {
                 for p in v.iter_mut() {
                     let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-                    if !(n > 0.0) {
+                    if n.is_nan() || n <= 0.0 {
                         anyhow::bail!("--theta: a point at the origin has no direction");
                     }
                     *p = p.map(|c| c / n);
@@ -631,7 +656,14 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
                 unit(r)?;
             }
         }
-        return Ok(Input { label, d, dw, r, rw, regions });
+        return Ok(Input {
+            label,
+            d,
+            dw,
+            r,
+            rw,
+            regions,
+        });
     }
     let format = catalog_format(path, a.format.parse()?);
     let cosmo = if a.hubble_law {
@@ -647,7 +679,11 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
              only as --randoms, or with --theta)",
             path.display(),
             d.ra.len(),
-            if theta { "" } else { " with a redshift (z > 0)" }
+            if theta {
+                ""
+            } else {
+                " with a redshift (z > 0)"
+            }
         );
     }
     let dz: Vec<f64> = d.z.iter().copied().filter(|z| z.is_finite()).collect();
@@ -668,7 +704,9 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
     let rsky: SkyPoints = match randoms_spec(&rs_spec)? {
         RandomsSpec::Count(n) => {
             if a.jackknife_column {
-                anyhow::bail!("--jackknife-column needs a randoms file with a region column, not a number of randoms");
+                anyhow::bail!(
+                    "--jackknife-column needs a randoms file with a region column, not a number of randoms"
+                );
             }
             let fp = Footprint {
                 ra_min: d.ra.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -676,7 +714,14 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
                 dec_min: d.dec.iter().cloned().fold(f64::INFINITY, f64::min),
                 dec_max: d.dec.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
             };
-            let rad = if theta { Radial::Z2 { z_min: 0.01, z_max: 0.02 } } else { radial()? };
+            let rad = if theta {
+                Radial::Z2 {
+                    z_min: 0.01,
+                    z_max: 0.02,
+                }
+            } else {
+                radial()?
+            };
             let pts = sky(n, &fp, &rad, a.seed)?;
             SkyPoints {
                 pos: to_cartesian_in(&pts, &cosmo),
@@ -703,7 +748,11 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
         }
     };
     let regions = if a.jackknife_column {
-        Some(regions_from_randoms(&d.directions(), &rsky.directions(), &rsky.tag)?)
+        Some(regions_from_randoms(
+            &d.directions(),
+            &rsky.directions(),
+            &rsky.tag,
+        )?)
     } else {
         a.jackknife
             .map(|k| sky_regions((&d.ra, &d.dec), (&rsky.ra, &rsky.dec), k).map(|(x, y)| (x, y, k)))
@@ -753,16 +802,33 @@ fn write2(
             if let Some(v) = &m.wp {
                 writeln!(w, "rp_min,rp_max,rp,wp,wp_err_poisson,wp_err_jack")?;
                 for b in v {
-                    writeln!(w, "{:e},{:e},{:e},{:e},{:e},{}", b.rp_min, b.rp_max, b.rp, b.wp,
-                        b.wp_err_poisson, b.wp_err_jack.map_or(String::new(), |x| format!("{x:e}")))?;
+                    writeln!(
+                        w,
+                        "{:e},{:e},{:e},{:e},{:e},{}",
+                        b.rp_min,
+                        b.rp_max,
+                        b.rp,
+                        b.wp,
+                        b.wp_err_poisson,
+                        b.wp_err_jack.map_or(String::new(), |x| format!("{x:e}"))
+                    )?;
                 }
             }
             if let Some(v) = &m.multipoles {
                 writeln!(w, "s_min,s_max,s,xi0,xi2,xi0_err_jack,xi2_err_jack")?;
                 for b in v {
                     let f = |x: Option<f64>| x.map_or(String::new(), |x| format!("{x:e}"));
-                    writeln!(w, "{:e},{:e},{:e},{:e},{:e},{},{}", b.s_min, b.s_max, b.s, b.xi0,
-                        b.xi2, f(b.xi0_err_jack), f(b.xi2_err_jack))?;
+                    writeln!(
+                        w,
+                        "{:e},{:e},{:e},{:e},{:e},{},{}",
+                        b.s_min,
+                        b.s_max,
+                        b.s,
+                        b.xi0,
+                        b.xi2,
+                        f(b.xi0_err_jack),
+                        f(b.xi2_err_jack)
+                    )?;
                 }
             }
             Ok(())
@@ -860,9 +926,7 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
                 .ok_or_else(|| anyhow::anyhow!("--mode rppi needs --pimax P"))?;
             let npi = match a.npibins {
                 Some(n) => n,
-                None if pimax.fract() == 0.0 && (1.0..=10_000.0).contains(&pimax) => {
-                    pimax as usize
-                }
+                None if pimax.fract() == 0.0 && (1.0..=10_000.0).contains(&pimax) => pimax as usize,
                 None => anyhow::bail!(
                     "invalid --pimax {pimax}: unit-width pi bins need a whole number in \
                      1..=10000; give --npibins K for other widths"
@@ -891,8 +955,12 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
         if theta {
             for (i, q) in v.iter_mut().enumerate() {
                 let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-                if !(n > 0.0) {
-                    anyhow::bail!("{}: point {} is at the origin and has no direction", p.display(), i + 1);
+                if n.is_nan() || n <= 0.0 {
+                    anyhow::bail!(
+                        "{}: point {} is at the origin and has no direction",
+                        p.display(),
+                        i + 1
+                    );
                 }
                 *q = q.map(|c| c / n);
             }
@@ -928,7 +996,11 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
     let total =
         dd.total() + dr.as_ref().map_or(0, |c| c.total()) + rr.as_ref().map_or(0, |c| c.total());
     let e = bins.edges();
-    let (lo, hi) = if theta { ("theta_min", "theta_max") } else { ("rmin", "rmax") };
+    let (lo, hi) = if theta {
+        ("theta_min", "theta_max")
+    } else {
+        ("rmin", "rmax")
+    };
     let rows: Vec<_> = match &b2 {
         Some(b) => bins2_json(b, &dd, dr.as_ref(), rr.as_ref(), None),
         None => (0..bins.len())

@@ -219,4 +219,3 @@ fn check_range(rmin: f64, rmax: f64, n: usize, log: bool) -> Result<()> {
     }
     Ok(())
 }
-

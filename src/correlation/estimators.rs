@@ -218,7 +218,14 @@ pub fn xi_flat(
     }
     let one = |dc: &[f64], dn: f64, x: Option<(&[f64], f64)>, rc: &[f64], rn: f64| -> Vec<f64> {
         (0..nb)
-            .map(|b| estimate(est, dc[b] / dn, x.map_or(0.0, |(c, n)| c[b] / n), rc[b] / rn))
+            .map(|b| {
+                estimate(
+                    est,
+                    dc[b] / dn,
+                    x.map_or(0.0, |(c, n)| c[b] / n),
+                    rc[b] / rn,
+                )
+            })
             .collect()
     };
     let xi = one(
@@ -321,9 +328,8 @@ pub fn wp(bins: &crate::correlation::Bins2, f: &XiFlat, dd_raw: &[u64]) -> Resul
     }
     let ni = bins.inner.len();
     let dpi: Vec<f64> = bins.inner.edges().windows(2).map(|e| e[1] - e[0]).collect();
-    let proj = |x: &[f64], o: usize| -> f64 {
-        (0..ni).map(|j| 2.0 * x[o * ni + j] * dpi[j]).sum::<f64>()
-    };
+    let proj =
+        |x: &[f64], o: usize| -> f64 { (0..ni).map(|j| 2.0 * x[o * ni + j] * dpi[j]).sum::<f64>() };
     let (e, c) = (bins.outer.edges(), bins.outer.centres());
     Ok((0..bins.outer.len())
         .map(|o| {
@@ -366,10 +372,7 @@ fn legendre_integral(l: usize, a: f64, b: f64) -> f64 {
 }
 
 /// xi_0 and xi_2 per s bin from xi over s mu bins.
-pub fn multipoles(
-    bins: &crate::correlation::Bins2,
-    f: &XiFlat,
-) -> Result<Vec<MultipoleBin>> {
+pub fn multipoles(bins: &crate::correlation::Bins2, f: &XiFlat) -> Result<Vec<MultipoleBin>> {
     if bins.kind != crate::correlation::Kind::SMu {
         return Err(Error::param("bins", "r_p pi", "multipoles need s mu bins"));
     }

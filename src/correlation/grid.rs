@@ -24,7 +24,12 @@ pub(super) struct Grid {
 }
 
 impl Grid {
-    pub(super) fn new(points: &[&[[f64; 3]]], rmax: f64, refine: usize, boundary: Boundary) -> Grid {
+    pub(super) fn new(
+        points: &[&[[f64; 3]]],
+        rmax: f64,
+        refine: usize,
+        boundary: Boundary,
+    ) -> Grid {
         let n: usize = points.iter().map(|p| p.len()).sum();
         let (lo, hi) = match boundary {
             Boundary::Periodic(l) => ([0.0; 3], [l; 3]),
@@ -308,7 +313,11 @@ impl Sorted {
     }
 
     /// The region runs of cell c clipped to `from..`: (start, end, region).
-    pub(super) fn runs_of(&self, c: usize, from: usize) -> impl Iterator<Item = (usize, usize, u32)> + '_ {
+    pub(super) fn runs_of(
+        &self,
+        c: usize,
+        from: usize,
+    ) -> impl Iterator<Item = (usize, usize, u32)> + '_ {
         let rs = &self.runs[self.cell_runs[c]..self.cell_runs[c + 1]];
         let end = self.start[c + 1];
         rs.iter().enumerate().filter_map(move |(k, &(s, r))| {
@@ -318,4 +327,3 @@ impl Sorted {
         })
     }
 }
-

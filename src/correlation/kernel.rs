@@ -7,6 +7,16 @@ use super::bins::Bins;
 use super::grid::{Grid, Sorted};
 use super::pairs::min_image;
 
+/// One point of the first sample as the kernels see it: position, the periodic shift of the
+/// neighbour cell being visited, weight and jackknife region.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Probe {
+    pub(super) p: [f64; 3],
+    pub(super) sh: [f64; 3],
+    pub(super) w: f64,
+    pub(super) r: u32,
+}
+
 /// Histogram of one chunk: counts (with an overflow slot), weights and regions when asked.
 pub(super) struct Hist {
     pub(super) counts: Vec<u64>,
@@ -19,7 +29,6 @@ impl Hist {
     /// Adds `count` pairs of total weight `w` to bin k (of `nb`); with J, to the jackknife sums
     /// of the regions rp and (if different) rq of their two members.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn add<const W: bool, const J: bool>(
         &mut self,
         nb: usize,
@@ -57,7 +66,6 @@ pub(super) const MINIMAGE: u8 = 2;
 /// set to NaN, which no comparison counts). MODE: plain, shifted by `sh`, or minimum image in
 /// a cube of side `l`, always the convention's arithmetic. Returns mp.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn fill_r2<const MODE: u8>(
     b: &Sorted,
     base: usize,
@@ -101,18 +109,20 @@ pub(super) fn fill_r2<const MODE: u8>(
 /// Counts the pairs between point p and the points of `b` in `range` into `h`. W: weighted,
 /// J: jackknife labels. Pass 1 fills a block of r^2 (vectorisable), pass 2 bins branch-free.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
     bins: &Bins,
-    p: [f64; 3],
-    sh: [f64; 3],
+    pr: &Probe,
     l: f64,
-    wp: f64,
-    rp: u32,
     b: &Sorted,
     range: std::ops::Range<usize>,
     h: &mut Hist,
 ) {
+    let Probe {
+        p,
+        sh,
+        w: wp,
+        r: rp,
+    } = *pr;
     let nb = bins.len();
     h.evaluated += range.len() as u64;
     let (r2lo, r2hi) = (bins.edges2[0], bins.edges2[nb]);
@@ -190,19 +200,21 @@ pub(super) fn box_range<const SH: bool>(
 /// the histogram): bin k gets #(r2 >= e_k) - #(r2 >= e_{k+1}). Every comparison is the
 /// convention's `e_k <= r2`, so the counts are those of [`brute_auto`].
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
     bins: &Bins,
-    p: [f64; 3],
-    sh: [f64; 3],
-    wp: f64,
-    rp: u32,
+    pr: &Probe,
     b: &Sorted,
     cell: usize,
     (from, to, rq): (usize, usize, u32),
     delta: f64,
     h: &mut Hist,
 ) {
+    let Probe {
+        p,
+        sh,
+        w: wp,
+        r: rp,
+    } = *pr;
     if from >= to {
         return;
     }
@@ -226,9 +238,9 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const 
     let ne = kmax + 2 - kmin;
     if ne > MAX_EDGES {
         if SH {
-            kernel::<W, J, SHIFTED>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
+            kernel::<W, J, SHIFTED>(bins, pr, 0.0, b, from..to, h);
         } else {
-            kernel::<W, J, PLAIN>(bins, p, sh, 0.0, wp, rp, b, from..to, h);
+            kernel::<W, J, PLAIN>(bins, pr, 0.0, b, from..to, h);
         }
         return;
     }
@@ -257,8 +269,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const 
                     b,
                     base,
                     m,
-                    p,
-                    sh,
+                    pr,
                     &e[kmin + t0..kmin + t1],
                     &mut cum[t0..t1],
                     &mut buf,
@@ -309,22 +320,21 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const 
 /// multiply-add), then for each edge a vector compare `r2 >= e` counted in 64-bit lanes.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{BLOCK, LANES, Sorted};
+    use super::{BLOCK, LANES, Probe, Sorted};
     use std::arch::x86_64::*;
 
     /// Adds to `cum[t]` the number of the `m` points from `base` with r2 >= `edges[t]`.
     #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
     pub(super) unsafe fn block<const SH: bool>(
         b: &Sorted,
         base: usize,
         m: usize,
-        p: [f64; 3],
-        sh: [f64; 3],
+        pr: &Probe,
         edges: &[f64],
         cum: &mut [u64],
         buf: &mut [f64; BLOCK],
     ) {
+        let (p, sh) = (pr.p, pr.sh);
         // SAFETY: base + mp <= x.len() (LANES padding entries past the last point) and
         // mp <= BLOCK, so every vector load and store is in bounds; AVX2 is present (caller).
         unsafe {
@@ -424,25 +434,21 @@ mod avx2 {
 /// [`kernel_ranged`] over the points `from..` of cell `cell`: in one call, or with jackknife
 /// labels one call per region run of the cell.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn ranged<const W: bool, const J: bool, const V: u8>(
     bins: &Bins,
-    p: [f64; 3],
-    sh: [f64; 3],
-    wp: f64,
-    rp: u32,
+    pr: &Probe,
     b: &Sorted,
     cell: usize,
     from: usize,
     delta: f64,
     h: &mut Hist,
 ) {
-    let shifted = sh != [0.0; 3];
+    let shifted = pr.sh != [0.0; 3];
     let mut go = |r: (usize, usize, u32)| {
         if shifted {
-            kernel_ranged::<W, J, true, V>(bins, p, sh, wp, rp, b, cell, r, delta, h);
+            kernel_ranged::<W, J, true, V>(bins, pr, b, cell, r, delta, h);
         } else {
-            kernel_ranged::<W, J, false, V>(bins, p, sh, wp, rp, b, cell, r, delta, h);
+            kernel_ranged::<W, J, false, V>(bins, pr, b, cell, r, delta, h);
         }
     };
     if J {
@@ -457,7 +463,6 @@ pub(super) fn ranged<const W: bool, const J: bool, const V: u8>(
 /// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`). `delta` bounds the
 /// rounding of one separation component (see [`kernel_ranged`]).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
     grid: &Grid,
     bins: &Bins,
@@ -506,7 +511,13 @@ pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
                 for i in s..e {
                     let (p, wp, rp) = pt(i);
                     let from = if auto && cj == ci { i + 1 } else { s2 };
-                    kernel::<W, J, MINIMAGE>(bins, p, z, l, wp, rp, other, from..e2, &mut h);
+                    let pr = Probe {
+                        p,
+                        sh: z,
+                        w: wp,
+                        r: rp,
+                    };
+                    kernel::<W, J, MINIMAGE>(bins, &pr, l, other, from..e2, &mut h);
                 }
             }
             continue;
@@ -514,7 +525,13 @@ pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
         if auto {
             for i in s..e {
                 let (p, wp, rp) = pt(i);
-                ranged::<W, J, V>(bins, p, z, wp, rp, other, ci, i + 1, delta, &mut h);
+                let pr = Probe {
+                    p,
+                    sh: z,
+                    w: wp,
+                    r: rp,
+                };
+                ranged::<W, J, V>(bins, &pr, other, ci, i + 1, delta, &mut h);
             }
         }
         for &o in offsets {
@@ -527,7 +544,13 @@ pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
             for i in s..e {
                 let (p, wp, rp) = pt(i);
                 let from = other.start[cj];
-                ranged::<W, J, V>(bins, p, sh, wp, rp, other, cj, from, delta, &mut h);
+                let pr = Probe {
+                    p,
+                    sh,
+                    w: wp,
+                    r: rp,
+                };
+                ranged::<W, J, V>(bins, &pr, other, cj, from, delta, &mut h);
             }
         }
     }
@@ -558,7 +581,10 @@ impl Job<'_> {
         self.run_base::<W, J>(cells)
     }
 
-    pub(super) fn run_base<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+    pub(super) fn run_base<const W: bool, const J: bool>(
+        &self,
+        cells: std::ops::Range<usize>,
+    ) -> Hist {
         chunk::<W, J, PORTABLE>(
             self.grid,
             self.bins,
@@ -572,7 +598,10 @@ impl Job<'_> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    pub(super) fn run_avx2<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
+    pub(super) fn run_avx2<const W: bool, const J: bool>(
+        &self,
+        cells: std::ops::Range<usize>,
+    ) -> Hist {
         chunk::<W, J, AVX2>(
             self.grid,
             self.bins,
@@ -594,4 +623,3 @@ pub enum Kernel {
     /// Portable Rust only (auto-vectorised by the compiler).
     Portable,
 }
-

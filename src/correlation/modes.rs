@@ -11,6 +11,7 @@
 //!   pi_j^2 <= par2 < pi_{j+1}^2 (pi bins from 0 to pimax, so pi < pimax as in Corrfunc);
 //! - s mu: s_i^2 <= s2 < s_{i+1}^2 and mu_j^2 <= mu2 < mu_{j+1}^2 with mu2 = par2 / s2 (0 when
 //!   s2 = 0), mu bins from 0 to mu_max (mu < mu_max, "no equality" as in Corrfunc).
+//!
 //! The flattened bin is i * (inner bins) + j. Every decision uses these computed values; the
 //! brute force [`brute_auto2`] / [`brute_cross2`] evaluates the same function per pair.
 //!

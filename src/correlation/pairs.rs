@@ -113,7 +113,6 @@ impl<'a> Sample<'a> {
     }
 }
 
-
 /// Counting options.
 #[derive(Debug, Clone, Copy)]
 pub struct Config {
@@ -218,14 +217,14 @@ pub(super) fn check_config(cfg: &Config) -> Result<Option<f64>> {
 }
 
 pub(super) fn check_common(bins: &Bins, cfg: &Config) -> Result<()> {
-    if let Some(l) = check_config(cfg)? {
-        if bins.rmax() > 0.5 * l {
-            return Err(Error::param(
-                "rmax",
-                bins.rmax(),
-                format!("must be <= half the periodic box side {l} (minimum image)"),
-            ));
-        }
+    if let Some(l) = check_config(cfg)?
+        && bins.rmax() > 0.5 * l
+    {
+        return Err(Error::param(
+            "rmax",
+            bins.rmax(),
+            format!("must be <= half the periodic box side {l} (minimum image)"),
+        ));
     }
     Ok(())
 }

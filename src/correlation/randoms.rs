@@ -237,11 +237,12 @@ pub fn uniform_around(
         None => (
             data.iter()
                 .fold([f64::INFINITY; 3], |m, q| [0, 1, 2].map(|k| m[k].min(q[k]))),
-            data.iter()
-                .fold([f64::NEG_INFINITY; 3], |m, q| [0, 1, 2].map(|k| m[k].max(q[k]))),
+            data.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
+                [0, 1, 2].map(|k| m[k].max(q[k]))
+            }),
         ),
     };
-    if let Some(d) = (0..3).find(|&k| !(lo[k] < hi[k])) {
+    if let Some(d) = (0..3).find(|&k| lo[k].is_nan() || lo[k] >= hi[k]) {
         let ax = ["x", "y", "z"][d];
         return Err(Error::param(
             "randoms",

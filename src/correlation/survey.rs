@@ -3,8 +3,7 @@
 //! with the data's N(z), jackknife regions as equal-random RA slabs).
 
 use super::estimators::{
-    Estimator, MultipoleBin, Normalised, Totals, WpBin, XiBin, XiFlat, multipoles, wp, xi,
-    xi_flat,
+    Estimator, MultipoleBin, Normalised, Totals, WpBin, XiBin, XiFlat, multipoles, wp, xi, xi_flat,
 };
 use super::modes::{Bins2, Kind, count_auto2, count_cross2, count_theta_auto, count_theta_cross};
 use super::pairs::{Bins, Boundary, Config, PairCounts, Sample, count_auto, count_cross};
@@ -276,7 +275,10 @@ pub fn sky_regions(
     randoms: (&[f64], &[f64]),
     k: usize,
 ) -> Result<(Vec<u32>, Vec<u32>)> {
-    let kdec = (1..=k).filter(|d| k % d == 0 && d * d <= k).max().unwrap_or(1);
+    let kdec = (1..=k)
+        .filter(|d| k.is_multiple_of(*d) && d * d <= k)
+        .max()
+        .unwrap_or(1);
     let kra = k / kdec;
     let (ld, lr) = ra_regions(data.0, randoms.0, kra.max(2))?;
     let (ld, lr) = if kra == 1 {

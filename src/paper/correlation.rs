@@ -718,12 +718,18 @@ pub fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     };
     let outside = |ra: f64, dec: f64| {
         let (l, b) = equatorial_to_galactic(ra, dec);
-        let lim = if !(30.0..=330.0).contains(&l) { 8.0 } else { 5.0 };
+        let lim = if !(30.0..=330.0).contains(&l) {
+            8.0
+        } else {
+            5.0
+        };
         b.abs() > lim
     };
     let cat = catalog::read(&f, Format::TwoMrsNed, &ReadOptions::default())?;
     let d = SkyPoints::of(&cat, false);
-    let keep: Vec<usize> = (0..d.ra.len()).filter(|&i| outside(d.ra[i], d.dec[i])).collect();
+    let keep: Vec<usize> = (0..d.ra.len())
+        .filter(|&i| outside(d.ra[i], d.dec[i]))
+        .collect();
     let (dra, ddec): (Vec<f64>, Vec<f64>) = keep.iter().map(|&i| (d.ra[i], d.dec[i])).unzip();
     let nr = if ctx.quick { 20_000 } else { 100_000 };
     let mut rng = crate::rng::stream(ctx.seed, 23);
@@ -739,8 +745,16 @@ pub fn angular_2mrs(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let k = 16;
     let (ld, lr) = sky_regions((&dra, &ddec), (&rra, &rdec), k)?;
     let (du, ru) = (directions(&dra, &ddec), directions(&rra, &rdec));
-    let ds = Sample { pos: &du, weights: None, regions: Some(&ld) };
-    let rs = Sample { pos: &ru, weights: None, regions: Some(&lr) };
+    let ds = Sample {
+        pos: &du,
+        weights: None,
+        regions: Some(&ld),
+    };
+    let rs = Sample {
+        pos: &ru,
+        weights: None,
+        regions: Some(&lr),
+    };
     let bins = Bins::log(0.5, 30.0, 12)?;
     let m = measure_theta(Estimator::LandySzalay, &ds, &rs, &bins)?;
     let fit = fit_power_law(&m.bins, 0.5, 10.0).ok();

@@ -146,4 +146,3 @@ pub fn local_network(
     let net = FaceNetwork::new(&t, &seeds)?;
     Ok((seeds, t, net))
 }
-
