@@ -14,10 +14,10 @@ pub const H0_PER_H: f64 = 100.0;
 /// Omega_m of the flat Lambda-CDM fiducial cosmology used by default for clustering.
 pub const OMEGA_M_FIDUCIAL: f64 = 0.3;
 
-/// Simpson intervals of the comoving-distance integral: the integrand is smooth and slowly
-/// varying on [0, z], so the error (~ z^5 max|f''''| / (180 n^4)) is below 1e-13 relative for
-/// z <= 3 (the tests compare with the Einstein-de Sitter closed form to 1e-12).
-const SIMPSON_INTERVALS: usize = 512;
+/// Absolute error asked of the comoving-distance quadrature (double-exponential, the
+/// integrand is analytic on [0, z]; the integral is of order z, so this is ~1e-14 relative at
+/// the survey redshifts; the tests compare with the Einstein-de Sitter closed form to 1e-12).
+const QUAD_ERROR: f64 = 1e-15;
 
 /// How a redshift becomes a distance.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -122,19 +122,13 @@ impl Cosmology {
     }
 }
 
-/// int_0^z dz' / sqrt(om (1 + z')^3 + 1 - om) by composite Simpson (negative z mirrors).
+/// int_0^z dz' / sqrt(om (1 + z')^3 + 1 - om) by double-exponential quadrature.
 fn comoving_integral(z: f64, om: f64) -> f64 {
     if z == 0.0 || !z.is_finite() {
         return if z.is_finite() { 0.0 } else { f64::NAN };
     }
     let f = |x: f64| 1.0 / (om * (1.0 + x).powi(3) + (1.0 - om)).sqrt();
-    let n = SIMPSON_INTERVALS;
-    let h = z / n as f64;
-    let mut s = f(0.0) + f(z);
-    for k in 1..n {
-        s += f(k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 };
-    }
-    s * h / 3.0
+    quadrature::double_exponential::integrate(f, 0.0, z, QUAD_ERROR).integral
 }
 
 #[cfg(test)]
@@ -154,7 +148,7 @@ mod tests {
 
     #[test]
     fn empty_universe_limit_is_the_hubble_law() {
-        // Omega_m = 0: E = 1, D_C = c z / H0 exactly as the paper's law (Simpson is exact).
+        // Omega_m = 0: E = 1, D_C = c z / H0, the paper's law.
         let l = Cosmology::flat_lcdm(100.0, 0.0).unwrap();
         let h = Cosmology::with_h0(100.0).unwrap();
         for z in [0.02, 0.165, 1.0] {
