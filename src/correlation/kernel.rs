@@ -155,9 +155,52 @@ pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
 
 /// Edges tested by compare-and-count per (point, cell) pair; wider spans use the lookup table.
 pub(super) const MAX_EDGES: usize = 16;
-/// Kernel variants: portable Rust (auto-vectorised) or explicit AVX2.
-pub(super) const PORTABLE: u8 = 0;
-pub(super) const AVX2: u8 = 1;
+/// Proof that the CPU has AVX2: [`Avx2::detect`] is the only way to make one, so the AVX2
+/// block runs only where a value of this type reached it (checked by the type system, not by
+/// a convention on a constant).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Avx2(());
+
+impl Avx2 {
+    /// `Some` exactly when the CPU supports AVX2.
+    pub(super) fn detect() -> Option<Avx2> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            return Some(Avx2(()));
+        }
+        None
+    }
+}
+
+/// The portable inner loop (auto-vectorised by the compiler).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Portable;
+
+/// The vector unit a count runs on: the portable loop, or AVX2 with its proof.
+pub(super) trait Unit: Copy {
+    fn avx2(self) -> Option<Avx2>;
+}
+impl Unit for Portable {
+    #[inline(always)]
+    fn avx2(self) -> Option<Avx2> {
+        None
+    }
+}
+impl Unit for Avx2 {
+    #[inline(always)]
+    fn avx2(self) -> Option<Avx2> {
+        Some(self)
+    }
+}
+
+/// What every (point, cell) kernel call shares: the bins, the rounding bound of a separation
+/// component (see [`super::pairs::rounding_delta`]) and the vector unit.
+#[derive(Clone, Copy)]
+pub(super) struct Ctx<'a, V> {
+    pub(super) bins: &'a Bins,
+    pub(super) delta: f64,
+    pub(super) unit: V,
+}
 /// Vector group of the ranged kernel (a multiple of 4 and 8 lanes of f64).
 pub(super) const LANES: usize = 8;
 
@@ -200,15 +243,15 @@ pub(super) fn box_range<const SH: bool>(
 /// the histogram): bin k gets #(r2 >= e_k) - #(r2 >= e_{k+1}). Every comparison is the
 /// convention's `e_k <= r2`, so the counts are those of [`brute_auto`].
 #[inline(always)]
-pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const V: u8>(
-    bins: &Bins,
+pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Unit>(
+    ctx: &Ctx<V>,
     pr: &Probe,
     b: &Sorted,
     cell: usize,
     (from, to, rq): (usize, usize, u32),
-    delta: f64,
     h: &mut Hist,
 ) {
+    let (bins, delta) = (ctx.bins, ctx.delta);
     let Probe {
         p,
         sh,
@@ -260,22 +303,22 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const 
     while base < to {
         let m = (to - base).min(BLOCK);
         #[cfg(target_arch = "x86_64")]
-        if V == AVX2 {
-            // SAFETY: V == AVX2 only inside Job::run_avx2, which runs on AVX2 CPUs only; the
+        if let Some(t) = ctx.unit.avx2() {
+            // SAFETY: `t` proves the CPU has AVX2 (only Avx2::detect makes one); the
             // coordinate and weight arrays carry LANES padding entries, so whole groups stay
             // in bounds.
             unsafe {
                 avx2::block::<SH>(
+                    t,
                     b,
-                    base,
-                    m,
+                    base..base + m,
                     pr,
                     &e[kmin + t0..kmin + t1],
                     &mut cum[t0..t1],
                     &mut buf,
                 );
                 if W {
-                    avx2::weights(b, base, m, &e[kmin..kmin + ne], &mut wsum, &buf);
+                    avx2::weights(t, b, base, m, &e[kmin..kmin + ne], &mut wsum, &buf);
                 }
             };
             base += m;
@@ -320,23 +363,24 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, const 
 /// multiply-add), then for each edge a vector compare `r2 >= e` counted in 64-bit lanes.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{BLOCK, LANES, Probe, Sorted};
+    use super::{Avx2, BLOCK, LANES, Probe, Sorted};
     use std::arch::x86_64::*;
 
     /// Adds to `cum[t]` the number of the `m` points from `base` with r2 >= `edges[t]`.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn block<const SH: bool>(
+        _proof: Avx2,
         b: &Sorted,
-        base: usize,
-        m: usize,
+        run: std::ops::Range<usize>,
         pr: &Probe,
         edges: &[f64],
         cum: &mut [u64],
         buf: &mut [f64; BLOCK],
     ) {
         let (p, sh) = (pr.p, pr.sh);
+        let (base, m) = (run.start, run.len());
         // SAFETY: base + mp <= x.len() (LANES padding entries past the last point) and
-        // mp <= BLOCK, so every vector load and store is in bounds; AVX2 is present (caller).
+        // mp <= BLOCK, so every vector load and store is in bounds; AVX2 is present (the `Avx2` proof).
         unsafe {
             let mp = m.div_ceil(LANES) * LANES;
             debug_assert!(base + mp <= b.x.len() && mp <= BLOCK);
@@ -397,6 +441,7 @@ mod avx2 {
     /// `buf` (filled by [`block`], NaN past m) lies in [edges[t], edges[t + 1]), 4 lanes.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn weights(
+        _proof: Avx2,
         b: &Sorted,
         base: usize,
         m: usize,
@@ -434,21 +479,20 @@ mod avx2 {
 /// [`kernel_ranged`] over the points `from..` of cell `cell`: in one call, or with jackknife
 /// labels one call per region run of the cell.
 #[inline(always)]
-pub(super) fn ranged<const W: bool, const J: bool, const V: u8>(
-    bins: &Bins,
+pub(super) fn ranged<const W: bool, const J: bool, V: Unit>(
+    ctx: &Ctx<V>,
     pr: &Probe,
     b: &Sorted,
     cell: usize,
     from: usize,
-    delta: f64,
     h: &mut Hist,
 ) {
     let shifted = pr.sh != [0.0; 3];
     let mut go = |r: (usize, usize, u32)| {
         if shifted {
-            kernel_ranged::<W, J, true, V>(bins, pr, b, cell, r, delta, h);
+            kernel_ranged::<W, J, true, V>(ctx, pr, b, cell, r, h);
         } else {
-            kernel_ranged::<W, J, false, V>(bins, pr, b, cell, r, delta, h);
+            kernel_ranged::<W, J, false, V>(ctx, pr, b, cell, r, h);
         }
     };
     if J {
@@ -463,15 +507,15 @@ pub(super) fn ranged<const W: bool, const J: bool, const V: u8>(
 /// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`). `delta` bounds the
 /// rounding of one separation component (see [`kernel_ranged`]).
 #[inline(always)]
-pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
+pub(super) fn chunk<const W: bool, const J: bool, V: Unit>(
     grid: &Grid,
-    bins: &Bins,
+    ctx: &Ctx<V>,
     a: &Sorted,
     b: Option<&Sorted>,
     cells: std::ops::Range<usize>,
     regions: usize,
-    delta: f64,
 ) -> Hist {
+    let bins = ctx.bins;
     let nb = bins.len();
     let mut h = Hist {
         counts: vec![0; nb + 1],
@@ -531,7 +575,7 @@ pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
                     w: wp,
                     r: rp,
                 };
-                ranged::<W, J, V>(bins, &pr, other, ci, i + 1, delta, &mut h);
+                ranged::<W, J, V>(ctx, &pr, other, ci, i + 1, &mut h);
             }
         }
         for &o in offsets {
@@ -550,7 +594,7 @@ pub(super) fn chunk<const W: bool, const J: bool, const V: u8>(
                     w: wp,
                     r: rp,
                 };
-                ranged::<W, J, V>(bins, &pr, other, cj, from, delta, &mut h);
+                ranged::<W, J, V>(ctx, &pr, other, cj, from, &mut h);
             }
         }
     }
@@ -572,45 +616,37 @@ pub(super) struct Job<'a> {
 impl Job<'_> {
     pub(super) fn run<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
         #[cfg(target_arch = "x86_64")]
+        if self.kernel == Kernel::Auto
+            && let Some(t) = Avx2::detect()
         {
-            if self.kernel == Kernel::Auto && std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
-                return unsafe { self.run_avx2::<W, J>(cells) };
-            }
+            // SAFETY: run_avx2 is compiled for AVX2, and `t` proves the CPU has it.
+            return unsafe { self.run_avx2::<W, J>(cells, t) };
         }
-        self.run_base::<W, J>(cells)
+        self.run_on::<W, J, Portable>(cells, Portable)
     }
 
-    pub(super) fn run_base<const W: bool, const J: bool>(
+    #[inline(always)]
+    fn run_on<const W: bool, const J: bool, V: Unit>(
         &self,
         cells: std::ops::Range<usize>,
+        unit: V,
     ) -> Hist {
-        chunk::<W, J, PORTABLE>(
-            self.grid,
-            self.bins,
-            self.a,
-            self.b,
-            cells,
-            self.regions,
-            self.delta,
-        )
+        let ctx = Ctx {
+            bins: self.bins,
+            delta: self.delta,
+            unit,
+        };
+        chunk::<W, J, V>(self.grid, &ctx, self.a, self.b, cells, self.regions)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    pub(super) fn run_avx2<const W: bool, const J: bool>(
+    fn run_avx2<const W: bool, const J: bool>(
         &self,
         cells: std::ops::Range<usize>,
+        t: Avx2,
     ) -> Hist {
-        chunk::<W, J, AVX2>(
-            self.grid,
-            self.bins,
-            self.a,
-            self.b,
-            cells,
-            self.regions,
-            self.delta,
-        )
+        self.run_on::<W, J, Avx2>(cells, t)
     }
 }
 
