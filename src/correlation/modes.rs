@@ -27,8 +27,8 @@
 //! edges), so angular counts share the fast kernel and its brute-force reference.
 
 use super::pairs::{
-    Bins, Boundary, CHUNKS, Config, Grid, PairCounts, Sample, Sorted, add_pair, box_range,
-    check_config, displacement, empty_flat, n_regions, norm2, rounding_delta,
+    Bins, Boundary, Config, Grid, PairCounts, Sample, Sorted, add_pair, box_range, check_config,
+    chunk_ranges, displacement, empty_flat, n_regions, norm2, rounding_delta, sorted_for,
 };
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -340,18 +340,8 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
     // uses the minimum image per pair: still exact.)
     let grid = Grid::new(&sets, reach, cfg.refine, cfg.boundary);
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
-    let fill = |s: &Sample| -> Sorted {
-        let mut so = Sorted::new(&grid, s);
-        if weighted && so.w.is_empty() {
-            so.w = vec![1.0; so.x.len()];
-        }
-        if regions > 0 && so.r.is_empty() {
-            so.r = vec![0; so.x.len()];
-        }
-        so
-    };
-    let sa = fill(a);
-    let sb = b.map(fill);
+    let sa = sorted_for(&grid, a, weighted, regions, false);
+    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, false));
     let job = Job2 {
         grid: &grid,
         bins,
@@ -362,11 +352,9 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
         reach2: reach * reach * (1.0 + 1e-12),
         weighted,
     };
-    let nc = grid.ncells();
-    let per = nc.div_ceil(CHUNKS).max(1);
-    let parts: Vec<PairCounts> = (0..nc.div_ceil(per))
+    let parts: Vec<PairCounts> = chunk_ranges(grid.ncells())
         .into_par_iter()
-        .map(|k| job.chunk(k * per..((k + 1) * per).min(nc)))
+        .map(|r| job.chunk(r))
         .collect();
     let mut out = empty_flat(bins.outer.edges().to_vec(), bins.len(), regions);
     for h in &parts {

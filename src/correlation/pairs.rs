@@ -336,26 +336,9 @@ fn run(
     let grid = Grid::new(&sets, bins.rmax(), cfg.refine, cfg.boundary);
     // Weighted when either side has weights; then both carry explicit weights.
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
-    let fill = |s: &Sample| -> Sorted {
-        let mut so = Sorted::new(&grid, s);
-        if weighted && so.w.is_empty() {
-            so.w = vec![1.0; so.x.len()];
-        }
-        if regions > 0 {
-            if so.r.is_empty() {
-                so.r = vec![0; so.x.len()];
-            }
-            so.label_cells();
-        }
-        so
-    };
-    let sa = fill(a);
-    let sb = b.map(fill);
-    let nc = grid.ncells();
-    let per = nc.div_ceil(CHUNKS).max(1);
-    let ranges: Vec<_> = (0..nc.div_ceil(per))
-        .map(|k| k * per..((k + 1) * per).min(nc))
-        .collect();
+    let sa = sorted_for(&grid, a, weighted, regions, true);
+    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, true));
+    let ranges = chunk_ranges(grid.ncells());
     let jk = regions > 0;
     let delta = rounding_delta(&sets, grid.periodic);
     let job = Job {
@@ -395,6 +378,38 @@ fn run(
         out.weighted = out.counts.iter().map(|&c| c as f64).collect();
     }
     Ok(out)
+}
+
+/// A sample sorted into `grid`, with explicit unit weights when the count is weighted and
+/// region 0 labels when it has regions (and, with `runs`, its per-cell region runs).
+pub(super) fn sorted_for(
+    grid: &Grid,
+    s: &Sample,
+    weighted: bool,
+    regions: usize,
+    runs: bool,
+) -> Sorted {
+    let mut so = Sorted::new(grid, s);
+    if weighted && so.w.is_empty() {
+        so.w = vec![1.0; so.x.len()];
+    }
+    if regions > 0 {
+        if so.r.is_empty() {
+            so.r = vec![0; so.x.len()];
+        }
+        if runs {
+            so.label_cells();
+        }
+    }
+    so
+}
+
+/// The fixed chunks of `nc` cells (at most CHUNKS, independent of the thread count).
+pub(super) fn chunk_ranges(nc: usize) -> Vec<std::ops::Range<usize>> {
+    let per = nc.div_ceil(CHUNKS).max(1);
+    (0..nc.div_ceil(per))
+        .map(|k| k * per..((k + 1) * per).min(nc))
+        .collect()
 }
 
 /// The rounding bound of one computed separation component or box gap: each is
