@@ -98,6 +98,7 @@
 pub mod catalog;
 pub mod cell;
 pub mod correlation;
+pub mod cosmology;
 pub mod error;
 pub mod geometry;
 pub mod input;
@@ -111,6 +112,7 @@ pub mod photometry;
 #[cfg(feature = "plots")]
 pub mod plots;
 pub mod presets;
+pub mod rng;
 pub mod sampling;
 pub mod sections;
 pub mod seeds;
