@@ -649,15 +649,19 @@ mod tests {
 
     #[test]
     fn exact_side_detects_cospherical_zero() {
-        // Seeds at the 8 corners of a cube around seed 0 at the centre: the vertex of three
-        // corner bisectors is equidistant from more corners, the fourth plane passes exactly
-        // through it (sign 0), while the float value is a rounding residue.
+        // Seed 0 and seeds 1-4 lie on one sphere (centre c = (0.5, 0.5, 0.5), radius 1/4, all
+        // coordinates dyadic, so exactly): seed 0 = c - e_z/4, seeds 1-4 = c +- e_x/4, c +- e_y/4.
+        // The vertex of the bisectors with 1, 2, 3 is the centre of the sphere through 0-3,
+        // which is c; seed 4 is on the same sphere, so its bisector passes exactly through the
+        // vertex: the exact sign is 0. A control seed 5 off the sphere gives a nonzero sign
+        // equal to the float filter's where that is certain.
         let seeds = [
-            [0.5, 0.5, 0.5],
-            [0.6, 0.6, 0.6],
-            [0.4, 0.6, 0.6],
-            [0.6, 0.4, 0.6],
-            [0.6, 0.6, 0.4],
+            [0.5, 0.5, 0.25],
+            [0.75, 0.5, 0.5],
+            [0.25, 0.5, 0.5],
+            [0.5, 0.75, 0.5],
+            [0.5, 0.25, 0.5],
+            [0.5, 0.5, 0.8],
         ];
         let frame = Frame {
             seeds: &seeds,
@@ -666,11 +670,12 @@ mod tests {
             period: [1.0; 3],
         };
         let b = |j: u32| PlaneId::Bisector { j, shift: [0; 3] };
-        // Vertex of (1,2,3): with 4 it is a generic test; sign must be consistent with floats
-        // where those are certain.
-        let planes: Vec<Plane> = (1..5).map(|j| Plane::new(&frame, 0, b(j))).collect();
+        assert_eq!(exact_side(&frame, 0, [b(1), b(2), b(3)], b(4)), 0);
+        let planes: Vec<Plane> = (1..6).map(|j| Plane::new(&frame, 0, b(j))).collect();
         let v = Vertex::from_planes(&frame, 0, &planes[0], &planes[1], &planes[2]).unwrap();
-        let s = side(&frame, 0, &v, [b(1), b(2), b(3)], &planes[3]);
-        assert_eq!(s, exact_side(&frame, 0, [b(1), b(2), b(3)], b(4)));
+        let s = side(&frame, 0, &v, [b(1), b(2), b(3)], &planes[4]);
+        let e = exact_side(&frame, 0, [b(1), b(2), b(3)], b(5));
+        assert_ne!(e, 0, "seed 5 is off the sphere");
+        assert_eq!(s, e);
     }
 }

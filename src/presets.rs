@@ -3,6 +3,10 @@
 use crate::error::{Error, Result};
 use crate::tessellate::Domain;
 
+/// Pixels per side of the paper's grid P(i,j,k) in the local thick-face analysis (its 60^3
+/// lattice over the local correlation box).
+pub const THICK_FACE_PIXELS: usize = 60;
+
 /// The network of the paper's 2dFGRS/RC3 simulations: N_s seeds in a cube `amplify` times the
 /// analysis cube, centred on the observer at the origin. Distances in km/s (r = c z).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

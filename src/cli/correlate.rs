@@ -580,8 +580,12 @@ fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
     if let Some(sim) = &a.simulate {
         let method = match sim.as_str() {
             "thick-exact" => Method::Exact,
-            "thick-grid" => Method::Grid { pixels: 60 },
-            "thick-pixels" => Method::Pixels { pixels: 60 },
+            "thick-grid" => Method::Grid {
+                pixels: voronet::presets::THICK_FACE_PIXELS,
+            },
+            "thick-pixels" => Method::Pixels {
+                pixels: voronet::presets::THICK_FACE_PIXELS,
+            },
             _ => anyhow::bail!(
                 "invalid --simulate {sim:?}: expected thick-exact, thick-grid or thick-pixels"
             ),

@@ -426,6 +426,21 @@ pub(super) fn rounding_delta(sets: &[&[[f64; 3]]], periodic: Option<f64>) -> f64
 }
 
 /// Auto counts DD: every unordered pair of `s` once, in the convention of the module docs.
+///
+/// ```
+/// use voronet::correlation::{Bins, Boundary, Config, Sample, count_auto, pairs::brute_auto};
+/// let pos = voronet::correlation::randoms::uniform_box(2000, [0.0; 3], [100.0; 3], 9)?;
+/// let s = Sample::new(&pos);
+/// let bins = Bins::log(0.5, 30.0, 12)?;
+/// for boundary in [Boundary::Walled, Boundary::Periodic(100.0)] {
+///     let cfg = Config { boundary, refine: 0 };
+///     // The linked-cell counter is exact: bin by bin equal to the O(N^2) loop.
+///     let fast = count_auto(&s, &bins, &cfg)?;
+///     let slow = brute_auto(&s, &bins, &cfg)?;
+///     assert_eq!(fast.counts, slow.counts);
+/// }
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn count_auto(s: &Sample, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
     run(s, None, bins, cfg, Kernel::Auto)
 }

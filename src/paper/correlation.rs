@@ -126,10 +126,17 @@ fn local(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let mut exact_fit = None;
     for (name, method) in [
         ("exact distance (ours)", Method::Exact),
-        ("grid P(i,j,k), pixels 60", Method::Grid { pixels: 60 }),
+        (
+            "grid P(i,j,k), pixels 60",
+            Method::Grid {
+                pixels: crate::presets::THICK_FACE_PIXELS,
+            },
+        ),
         (
             "paper's P(i,j,k): nearest face pixel, pixels 60",
-            Method::Pixels { pixels: 60 },
+            Method::Pixels {
+                pixels: crate::presets::THICK_FACE_PIXELS,
+            },
         ),
     ] {
         let mut p = LocalParams::paper(method, ctx.seed);
@@ -399,36 +406,9 @@ fn extended(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     Ok(())
 }
 
-/// The part of segment a-b inside the cube [lo, hi]^3 (Liang-Barsky), if any.
+/// The part of segment a-b inside the cube [lo, hi]^3 ([`crate::sections::segment_in_box`]).
 pub fn clip_to_cube(a: [f64; 3], b: [f64; 3], lo: f64, hi: f64) -> Option<[[f64; 3]; 2]> {
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for d in 0..3 {
-        let dv = b[d] - a[d];
-        // Constraints pv t <= q: lo <= a + t dv and a + t dv <= hi.
-        for (q, pv) in [(a[d] - lo, -dv), (hi - a[d], dv)] {
-            if pv == 0.0 {
-                if q < 0.0 {
-                    return None;
-                }
-            } else {
-                let t = q / pv;
-                if pv < 0.0 {
-                    t0 = t0.max(t);
-                } else {
-                    t1 = t1.min(t);
-                }
-            }
-        }
-    }
-    (t0 < t1).then(|| {
-        // Unclipped ends are kept exactly (no a + 1 (b - a) rounding).
-        let at = |t: f64| match t {
-            0.0 => a,
-            1.0 => b,
-            _ => [0, 1, 2].map(|d| a[d] + t * (b[d] - a[d])),
-        };
-        [at(t0), at(t1)]
-    })
+    crate::sections::segment_in_box(a, b, [lo; 3], [hi; 3]).map(|(p, q)| [p, q])
 }
 
 /// The paper's figures of the local network: the 3D view of its edges (spigoli3d_sb) and the
