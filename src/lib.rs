@@ -63,9 +63,9 @@
 //! z_pos-max, `docs/photometry.md`):
 //!
 //! ```
-//! use voronet::photometry::{Cosmology, Lf, zmax::zpos_max_band};
+//! use voronet::photometry::{PhotometricSetup, Lf, zmax::zpos_max_band};
 //!
-//! let c = Cosmology::default(); // the paper's H0 = 62.3, h = 0.623, M_sun(bJ) = 5.33
+//! let c = PhotometricSetup::default(); // the paper's H0 = 62.3, h = 0.623, M_sun(bJ) = 5.33
 //! let (schechter, _ml) = Lf::paper_presets(&c)?;
 //! let z = zpos_max_band(&schechter, &c, &c.band(15.27, 15.65)?)?;
 //! assert!((z - 0.0338).abs() < 5e-5, "{z}"); // docs/photometry.md, Table 1 row 15.27-15.65

@@ -10,10 +10,10 @@ use voronet::photometry::input::{Format, read_catalog};
 use voronet::photometry::mle::{band_mle, zcrit_mle, zcrit_mle_paper};
 use voronet::photometry::nz::{band_counts_below, z_crit};
 use voronet::photometry::synthetic::{SyntheticSpec, flux_limited_catalog, single_flux_redshifts};
-use voronet::photometry::{Cosmology, Lf};
+use voronet::photometry::{Lf, PhotometricSetup};
 
-fn setup() -> (Cosmology, Lf, Lf) {
-    let c = Cosmology::default();
+fn setup() -> (PhotometricSetup, Lf, Lf) {
+    let c = PhotometricSetup::default();
     let (s, m) = Lf::paper_presets(&c).unwrap();
     (c, s, m)
 }

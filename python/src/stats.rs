@@ -6,7 +6,7 @@ use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::json;
-use voronet::photometry::flux::Cosmology;
+use voronet::photometry::flux::PhotometricSetup;
 use voronet::photometry::lf::Lf;
 use voronet::photometry::{mle, nz, zmax};
 use voronet::stats::fit::analyse;
@@ -84,20 +84,20 @@ fn volume_law<'py>(
     Ok(arr1(py, y))
 }
 
-fn cosmology(h0: Option<f64>, h: Option<f64>, msun: f64) -> PyResult<Cosmology> {
+fn cosmology(h0: Option<f64>, h: Option<f64>, msun: f64) -> PyResult<PhotometricSetup> {
     let (h0, h) = match (h0, h) {
         (Some(h0), Some(h)) => (h0, h),
         (Some(h0), None) => (h0, h0 / 100.0),
         (None, Some(h)) => (100.0 * h, h),
         (None, None) => {
-            let c = Cosmology::default();
+            let c = PhotometricSetup::default();
             (c.h0, c.h)
         }
     };
-    Cosmology::new(h0, h, msun).map_err(py_err)
+    PhotometricSetup::new(h0, h, msun).map_err(py_err)
 }
 
-fn laws(c: &Cosmology) -> PyResult<[Lf; 2]> {
+fn laws(c: &PhotometricSetup) -> PyResult<[Lf; 2]> {
     let (s, m) = Lf::paper_presets(c).map_err(py_err)?;
     Ok([s, m])
 }
@@ -105,7 +105,7 @@ fn laws(c: &Cosmology) -> PyResult<[Lf; 2]> {
 /// Adds z_crit_<law> and z_pos_max_<law> of both laws to `v` (the keys of the CLI's JSON).
 fn per_law(
     v: &mut serde_json::Value,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     f: impl Fn(&Lf) -> voronet::Result<(f64, f64)>,
 ) -> PyResult<()> {
     for lf in &laws(cosmo)? {

@@ -7,7 +7,7 @@ use voronet::photometry::input::{Format, read_catalog};
 use voronet::photometry::malmquist::{ABS_MAX_H_PAPER, ABS_MIN_H_PAPER, M_LIMIT_2DFGRS};
 use voronet::photometry::synthetic::{SyntheticSpec, flux_limited_catalog};
 use voronet::photometry::{
-    Completeness, Cosmology, Lf, MassLuminosity, Schechter, mle, nz, nztest, zmax,
+    Completeness, Lf, MassLuminosity, PhotometricSetup, Schechter, mle, nz, nztest, zmax,
 };
 
 /// Arguments of `voronet photometry`.
@@ -187,17 +187,17 @@ pub struct BandArgs {
 }
 
 impl Common {
-    fn cosmology(&self) -> voronet::Result<Cosmology> {
+    fn cosmology(&self) -> voronet::Result<PhotometricSetup> {
         let (h0, h) = match (self.h0, self.h) {
             (Some(h0), Some(h)) => (h0, h),
             (Some(h0), None) => (h0, h0 / 100.0),
             (None, Some(h)) => (100.0 * h, h),
             (None, None) => (62.3, 0.623),
         };
-        Cosmology::new(h0, h, self.msun)
+        PhotometricSetup::new(h0, h, self.msun)
     }
 
-    fn laws(&self, cosmo: &Cosmology) -> voronet::Result<Vec<Lf>> {
+    fn laws(&self, cosmo: &PhotometricSetup) -> voronet::Result<Vec<Lf>> {
         let s = Lf::Schechter(Schechter::from_h_units(
             self.mstar,
             self.alpha,

@@ -11,7 +11,7 @@ use crate::photometry::mle::{mle_ratio, zcrit_mle, zcrit_mle_paper};
 use crate::photometry::nztest::{BandSpec, BandTest, band_test};
 use crate::photometry::synthetic::{SyntheticSpec, flux_limited_catalog, single_flux_redshifts};
 use crate::photometry::zmax::{zpos_max_band, zpos_max_single};
-use crate::photometry::{Completeness, Cosmology, Lf, nz};
+use crate::photometry::{Completeness, Lf, PhotometricSetup, nz};
 use crate::plots::{PALETTE, Series, Style, XyPlot, save};
 use serde_json::json;
 use std::path::Path;
@@ -89,7 +89,7 @@ pub struct FigureSummary {
 pub fn photometric_figures(
     rows: &[Row],
     source: &str,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     dir: &Path,
     written: &mut Vec<String>,
 ) -> Result<FigureSummary> {
@@ -178,7 +178,7 @@ pub fn photometric_figures(
 
 /// The cosmology and the two luminosity functions a figure compares.
 struct Laws<'a> {
-    cosmo: &'a Cosmology,
+    cosmo: &'a PhotometricSetup,
     schechter: &'a Lf,
     ml: &'a Lf,
 }
@@ -297,7 +297,7 @@ fn f(v: f64, d: usize) -> String {
 
 /// The paper section.
 pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
-    let cosmo = Cosmology::default();
+    let cosmo = PhotometricSetup::default();
     let (s, m) = Lf::paper_presets(&cosmo)?;
     report.section("Photometry: N(z) in flux bands, z_pos-max, MLE, Malmquist bias");
     let n_cat = if ctx.quick { 6_000 } else { 30_000 };

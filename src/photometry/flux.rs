@@ -8,9 +8,10 @@ pub use crate::cosmology::{C_KMS, H0_PAPER};
 /// Absolute magnitude of the Sun in b_J used by the paper (Einasto 2009; Eke 2004).
 pub const MSUN_BJ: f64 = 5.33;
 
-/// The observer's setup: Hubble constant, the h that scales the LF tables, and M_sun.
+/// The observer's photometric setup: Hubble constant, the h that scales the LF tables, and
+/// M_sun (not a cosmology: its distance law is [`crate::cosmology::Cosmology`], see `law()`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Cosmology {
+pub struct PhotometricSetup {
     /// Hubble constant [km/s/Mpc].
     pub h0: f64,
     /// The h of the LF tables' "M - 5 log10 h" and "h^3 Mpc^-3" (normally h0 / 100).
@@ -19,10 +20,10 @@ pub struct Cosmology {
     pub msun: f64,
 }
 
-impl Default for Cosmology {
+impl Default for PhotometricSetup {
     /// The paper's choice: H0 = 62.3, h = 0.623, M_sun = 5.33.
     fn default() -> Self {
-        Cosmology {
+        PhotometricSetup {
             h0: H0_PAPER,
             h: H0_PAPER / 100.0,
             msun: MSUN_BJ,
@@ -30,7 +31,7 @@ impl Default for Cosmology {
     }
 }
 
-impl Cosmology {
+impl PhotometricSetup {
     /// A validated setup (H0 > 0, h > 0, M_sun finite).
     pub fn new(h0: f64, h: f64, msun: f64) -> Result<Self> {
         if !(h0 > 0.0 && h0.is_finite()) {
@@ -46,7 +47,7 @@ impl Cosmology {
         if !msun.is_finite() {
             return Err(Error::param("msun", msun, "M_sun must be finite"));
         }
-        Ok(Cosmology { h0, h, msun })
+        Ok(PhotometricSetup { h0, h, msun })
     }
 
     /// The distance law of this setup (the paper's Hubble law with H0 = `h0`).
@@ -86,7 +87,7 @@ impl Cosmology {
         Ok(10f64.powf(0.4 * (self.msun + 25.0 - m)) / (4.0 * PI))
     }
 
-    /// Apparent magnitude of a flux [L_sun/Mpc^2] (inverse of [`Cosmology::flux`]).
+    /// Apparent magnitude of a flux [L_sun/Mpc^2] (inverse of [`PhotometricSetup::flux`]).
     pub fn mag(&self, flux: f64) -> Result<f64> {
         check_flux("flux", flux)?;
         Ok(self.msun + 25.0 - 2.5 * (4.0 * PI * flux).log10())
@@ -161,7 +162,7 @@ mod tests {
         // The paper quotes 59253 L_sun/Mpc^2 for bJ = 15.65; the formula gives 59264.6
         // (10^5.872 / 4 pi), 0.02% above: the paper rounded differently. 1 unit tolerance on
         // our own exact value, 0.05% on the paper's.
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let f = c.flux(15.65).unwrap();
         assert!((f - 10f64.powf(5.872) / (4.0 * PI)).abs() < 1e-6);
         assert!((f / 59253.0 - 1.0).abs() < 5e-4, "f = {f}");
@@ -169,7 +170,7 @@ mod tests {
 
     #[test]
     fn flux_mag_round_trip_and_inverse_square() {
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let m = c.mag(c.flux(17.3).unwrap()).unwrap();
         assert!((m - 17.3).abs() < 1e-12);
         // A galaxy of absolute magnitude M at D has flux L / (4 pi D^2): check both routes.
@@ -183,12 +184,12 @@ mod tests {
 
     #[test]
     fn bad_fluxes_and_bands() {
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         assert!(FluxBand::new(-1.0, 2.0).is_err());
         assert!(FluxBand::new(3.0, 2.0).is_err());
         assert!(c.band(16.0, 15.0).is_err());
         assert!(c.mag(0.0).is_err());
-        assert!(Cosmology::new(-62.3, 0.623, 5.33).is_err());
+        assert!(PhotometricSetup::new(-62.3, 0.623, 5.33).is_err());
         assert!(check_z(0.0).is_err());
     }
 }

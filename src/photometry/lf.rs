@@ -6,7 +6,7 @@
 //! the N(z) and MLE code is shared: Schechter phi(x) = x^alpha e^-x; M-L
 //! phi(x) = x^((c-a)/a) exp(-x^(1/a)) / (a Gamma(c)).
 
-use super::flux::Cosmology;
+use super::flux::PhotometricSetup;
 use crate::error::{Error, Result};
 use crate::numeric::incomplete::{gamma_fn, lower_gamma, upper_gamma};
 use std::f64::consts::LN_10;
@@ -88,7 +88,7 @@ pub enum Lf {
 
 impl Lf {
     /// The two 2dFGRS presets of the paper at the setup's h: (Schechter, M-L).
-    pub fn paper_presets(cosmo: &Cosmology) -> Result<(Lf, Lf)> {
+    pub fn paper_presets(cosmo: &PhotometricSetup) -> Result<(Lf, Lf)> {
         Ok((
             Lf::Schechter(Schechter::madgwick2002(cosmo.h)?),
             Lf::Ml(MassLuminosity::zaninetti2008_2dfgrs(cosmo.h)?),
@@ -120,7 +120,7 @@ impl Lf {
     }
 
     /// L* [L_sun] = 10^(0.4 (M_sun - M*)).
-    pub fn l_star(&self, cosmo: &Cosmology) -> f64 {
+    pub fn l_star(&self, cosmo: &PhotometricSetup) -> f64 {
         cosmo.luminosity(self.m_star())
     }
 
@@ -183,7 +183,7 @@ impl Lf {
     }
 
     /// Phi(L) [Mpc^-3 L_sun^-1].
-    pub fn per_luminosity(&self, lum: f64, cosmo: &Cosmology) -> f64 {
+    pub fn per_luminosity(&self, lum: f64, cosmo: &PhotometricSetup) -> f64 {
         let ls = self.l_star(cosmo);
         self.density() * self.shape(lum / ls) / ls
     }
@@ -195,7 +195,7 @@ impl Lf {
     }
 
     /// Number density [Mpc^-3] of galaxies with L in [l1, l2] (closed form).
-    pub fn number_density(&self, l1: f64, l2: f64, cosmo: &Cosmology) -> Result<f64> {
+    pub fn number_density(&self, l1: f64, l2: f64, cosmo: &PhotometricSetup) -> Result<f64> {
         if !(l1 > 0.0 && l1 <= l2) {
             return Err(Error::param("l1", l1, "need 0 < l1 <= l2"));
         }
@@ -204,7 +204,7 @@ impl Lf {
     }
 
     /// Luminosity density [L_sun Mpc^-3] = density L* int x phi(x) dx (finite for both laws).
-    pub fn luminosity_density(&self, cosmo: &Cosmology) -> Result<f64> {
+    pub fn luminosity_density(&self, cosmo: &PhotometricSetup) -> Result<f64> {
         Ok(self.density() * self.l_star(cosmo) * self.shape_moment(1.0)?)
     }
 
@@ -268,7 +268,7 @@ mod tests {
     fn integrals_in_luminosity_and_magnitude_agree_with_closed_forms() {
         // Number density in [0.1 L*, 10 L*] three ways: closed form (incomplete gammas),
         // quadrature of Phi(L) dL, quadrature of Phi(M) dM. 1e-10 relative.
-        let cosmo = Cosmology::default();
+        let cosmo = PhotometricSetup::default();
         let (s, m) = Lf::paper_presets(&cosmo).unwrap();
         for lf in [s, m] {
             let ls = lf.l_star(&cosmo);
@@ -286,7 +286,7 @@ mod tests {
         // int_x0^inf phi = Gamma(c, x0^(1/a)) / Gamma(c) checked by quadrature in u = ln x
         // (upper tail beyond e^6 is < 1e-40); as x0 -> 0 it tends to 1, the analytic remainder
         // being x0^(c/a) / ((c/a) a Gamma(c)) to leading order.
-        let cosmo = Cosmology::default();
+        let cosmo = PhotometricSetup::default();
         let (_, ml) = Lf::paper_presets(&cosmo).unwrap();
         for x0 in [1e-8f64, 0.1, 2.0] {
             let q = quad(|u| ml.shape(u.exp()) * u.exp(), x0.ln(), 6.0);
@@ -307,7 +307,7 @@ mod tests {
     #[test]
     fn luminosity_density_closed_form() {
         // j = Phi* L* Gamma(alpha + 2) for Schechter: quadrature of L Phi(L) over ln L.
-        let cosmo = Cosmology::default();
+        let cosmo = PhotometricSetup::default();
         let (s, _) = Lf::paper_presets(&cosmo).unwrap();
         let ls = s.l_star(&cosmo);
         let j = s.luminosity_density(&cosmo).unwrap();

@@ -1,7 +1,7 @@
 //! Malmquist bias: the faintest absolute magnitude visible at z in a catalog limited at m_L
 //! (eq. absolutel), the completeness eps(z) (eq. range), and the redshift where it ends.
 
-use super::flux::{Cosmology, check_z};
+use super::flux::{PhotometricSetup, check_z};
 use crate::error::{Error, Result};
 
 /// The 2dFGRS limiting magnitude quoted by the paper.
@@ -45,7 +45,7 @@ impl Completeness {
     }
 
     /// The paper's 2dFGRS case at the setup's h: m_L = 19.61, M - 5 log10 h in [-22, -16].
-    pub fn paper_2dfgrs(cosmo: &Cosmology) -> Self {
+    pub fn paper_2dfgrs(cosmo: &PhotometricSetup) -> Self {
         let s = 5.0 * cosmo.h.log10();
         Completeness {
             m_limit: M_LIMIT_2DFGRS,
@@ -55,19 +55,19 @@ impl Completeness {
     }
 
     /// M_L(z) = m_L - 5 log10(c z / H0) - 25 (eq. absolutel).
-    pub fn abs_limit(&self, cosmo: &Cosmology, z: f64) -> Result<f64> {
+    pub fn abs_limit(&self, cosmo: &PhotometricSetup, z: f64) -> Result<f64> {
         check_z(z)?;
         Ok(self.m_limit - 5.0 * cosmo.distance(z).log10() - 25.0)
     }
 
     /// eps(z) = (M_L - M_min) / (M_max - M_min) x 100 (eq. range); >= 100 means complete.
-    pub fn eps(&self, cosmo: &Cosmology, z: f64) -> Result<f64> {
+    pub fn eps(&self, cosmo: &PhotometricSetup, z: f64) -> Result<f64> {
         Ok((self.abs_limit(cosmo, z)? - self.abs_min) / (self.abs_max - self.abs_min) * 100.0)
     }
 
     /// The largest z with eps(z) >= 100, i.e. M_L(z) = M_max:
     /// z = (H0 / c) 10^((m_L - M_max - 25) / 5).
-    pub fn z_complete(&self, cosmo: &Cosmology) -> f64 {
+    pub fn z_complete(&self, cosmo: &PhotometricSetup) -> f64 {
         10f64.powf((self.m_limit - self.abs_max - 25.0) / 5.0) / cosmo.hubble_distance()
     }
 }
@@ -82,7 +82,7 @@ mod tests {
         // boundary is (100 / c) 10^2.122 = 0.044175, independent of h; tolerance 5e-5, the
         // paper's last digit.
         for h in [0.623, 1.0] {
-            let cosmo = Cosmology::new(100.0 * h, h, 5.33).unwrap();
+            let cosmo = PhotometricSetup::new(100.0 * h, h, 5.33).unwrap();
             let c = Completeness::paper_2dfgrs(&cosmo);
             let z = c.z_complete(&cosmo);
             assert!((z - 0.0442).abs() < 5e-5, "h = {h}: z = {z}");
@@ -95,7 +95,7 @@ mod tests {
     #[test]
     fn abs_limit_is_the_distance_modulus() {
         // M_L at D = 100 Mpc (z = 100 H0 / c) is m_L - 35 exactly.
-        let cosmo = Cosmology::default();
+        let cosmo = PhotometricSetup::default();
         let c = Completeness::new(19.61, -22.0, -16.0).unwrap();
         let z = 100.0 / cosmo.hubble_distance();
         assert!((c.abs_limit(&cosmo, z).unwrap() - (19.61 - 35.0)).abs() < 1e-12);

@@ -11,7 +11,7 @@
 //! normalisation and obtains sqrt(sum z^2 / (n |alpha|)) and (sum z^(2/a) / (n |c - a|))^(a/2)
 //! (eq. massimoschecherlike); those are the `_paper` functions here.
 
-use super::flux::{Cosmology, FluxBand, check_z};
+use super::flux::{FluxBand, PhotometricSetup, check_z};
 use super::lf::Lf;
 use super::nz::{band_counts, band_nz, z_crit};
 use super::zmax::zpos_max_band;
@@ -121,7 +121,7 @@ pub fn zcrit_mle_numeric(lf: &Lf, zs: &[f64]) -> Result<f64> {
 /// of the luminosity function held fixed. Returns (z_crit at f_min, z_pos-max of the band).
 pub fn band_mle(
     lf: &Lf,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     band: &FluxBand,
     zs: &[f64],
     z_range: (f64, f64),
@@ -197,7 +197,7 @@ mod tests {
     fn ratios_between_the_estimators() {
         // Closed forms: sqrt(1.19 / 1.31) = 0.953099 (Schechter, 2dFGRS alpha);
         // (1.2 / 2.05)^0.65 = 0.706038 (M-L, c = 0.1, a = 1.3). 1e-6.
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let (s, m) = Lf::paper_presets(&c).unwrap();
         assert!((mle_ratio(&s).unwrap() - (1.19f64 / 1.31).sqrt()).abs() < 1e-12);
         assert!((mle_ratio(&s).unwrap() - 0.953099).abs() < 1e-6);
@@ -210,7 +210,7 @@ mod tests {
         // Any sample: the numerical maximiser of the normalised log-likelihood equals the
         // closed form to the golden-section tolerance (1e-12 in ln z_crit -> 1e-9 relative,
         // limited by the flat top of the likelihood).
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let (s, m) = Lf::paper_presets(&c).unwrap();
         let zs = [0.012, 0.025, 0.031, 0.04, 0.018, 0.055, 0.029];
         for lf in [s, m] {
@@ -225,7 +225,7 @@ mod tests {
 
     #[test]
     fn bad_samples() {
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let (s, _) = Lf::paper_presets(&c).unwrap();
         assert!(zcrit_mle(&s, &[]).is_err());
         assert!(zcrit_mle(&s, &[0.01, 0.0]).is_err());

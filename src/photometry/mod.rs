@@ -20,6 +20,6 @@ pub mod nztest;
 pub mod synthetic;
 pub mod zmax;
 
-pub use flux::{C_KMS, Cosmology, FluxBand};
+pub use flux::{C_KMS, FluxBand, PhotometricSetup};
 pub use lf::{Lf, MassLuminosity, Schechter};
 pub use malmquist::Completeness;

@@ -8,20 +8,20 @@
 //! M-L. The paper says no analytic solution exists; [`band_nz_quadrature`] is the numerical
 //! cross-check (tanh-sinh in ln f).
 
-use super::flux::{Cosmology, FluxBand, check_z};
+use super::flux::{FluxBand, PhotometricSetup, check_z};
 use super::lf::Lf;
 use crate::error::{Error, Result};
 use std::f64::consts::PI;
 
 /// z_crit(f) = (H0/c) sqrt(L* / (4 pi f)): the redshift at which a galaxy of luminosity L*
 /// has flux f.
-pub fn z_crit(lf: &Lf, cosmo: &Cosmology, flux: f64) -> Result<f64> {
+pub fn z_crit(lf: &Lf, cosmo: &PhotometricSetup, flux: f64) -> Result<f64> {
     FluxBand::new(flux, flux)?;
     Ok((lf.l_star(cosmo) / (4.0 * PI * flux)).sqrt() / cosmo.hubble_distance())
 }
 
 /// dN/(dOmega dz df) [sr^-1 (L_sun/Mpc^2)^-1] at (z, f) (eqs. nfunctionz, nfunctionz_mia).
-pub fn joint_density(lf: &Lf, cosmo: &Cosmology, z: f64, flux: f64) -> Result<f64> {
+pub fn joint_density(lf: &Lf, cosmo: &PhotometricSetup, z: f64, flux: f64) -> Result<f64> {
     check_z(z)?;
     let zc = z_crit(lf, cosmo, flux)?;
     let dh = cosmo.hubble_distance();
@@ -30,7 +30,7 @@ pub fn joint_density(lf: &Lf, cosmo: &Cosmology, z: f64, flux: f64) -> Result<f6
 }
 
 /// The band's two z_crit (at f_min, f_max), and the prefactor (c/H0)^3 density.
-fn band_scales(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<(f64, f64, f64)> {
+fn band_scales(lf: &Lf, cosmo: &PhotometricSetup, band: &FluxBand) -> Result<(f64, f64, f64)> {
     let z1 = z_crit(lf, cosmo, band.f_min)?;
     let z2 = z_crit(lf, cosmo, band.f_max)?;
     Ok((z1, z2, cosmo.hubble_distance().powi(3) * lf.density()))
@@ -39,8 +39,8 @@ fn band_scales(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<(f64, f64,
 /// N(z) = dN/(dOmega dz) [sr^-1] for the flux band, in closed form (incomplete gammas).
 ///
 /// ```
-/// use voronet::photometry::{Cosmology, Lf, nz};
-/// let c = Cosmology::default();
+/// use voronet::photometry::{PhotometricSetup, Lf, nz};
+/// let c = PhotometricSetup::default();
 /// let (schechter, _) = Lf::paper_presets(&c)?;
 /// let band = c.band(15.27, 15.65)?;
 /// // The closed form and the quadrature of the joint distribution over the flux agree to
@@ -50,7 +50,7 @@ fn band_scales(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<(f64, f64,
 /// assert!((closed / quad - 1.0).abs() < 1e-10, "{closed} vs {quad}");
 /// # Ok::<(), voronet::Error>(())
 /// ```
-pub fn band_nz(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -> Result<f64> {
+pub fn band_nz(lf: &Lf, cosmo: &PhotometricSetup, band: &FluxBand, z: f64) -> Result<f64> {
     check_z(z)?;
     let (z1, z2, k) = band_scales(lf, cosmo, band)?;
     let g1 = lf.shape_upper((z / z1).powi(2))?;
@@ -60,7 +60,12 @@ pub fn band_nz(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -> Result<f6
 
 /// N(z) for the band by quadrature of the joint distribution over ln f (tanh-sinh, target
 /// relative error 1e-14; the two agree to better than 1e-10, see the tests).
-pub fn band_nz_quadrature(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -> Result<f64> {
+pub fn band_nz_quadrature(
+    lf: &Lf,
+    cosmo: &PhotometricSetup,
+    band: &FluxBand,
+    z: f64,
+) -> Result<f64> {
     check_z(z)?;
     if band.f_min == band.f_max {
         return Ok(0.0);
@@ -77,7 +82,12 @@ pub fn band_nz_quadrature(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -
 
 /// Derivative dN/dz of the band's N(z), in closed form:
 /// 2 k z [G(x1) - G(x2) - (x1 phi(x1) - x2 phi(x2))], x_i = z^2 / z_crit_i^2.
-pub fn band_nz_derivative(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -> Result<f64> {
+pub fn band_nz_derivative(
+    lf: &Lf,
+    cosmo: &PhotometricSetup,
+    band: &FluxBand,
+    z: f64,
+) -> Result<f64> {
     check_z(z)?;
     let (z1, z2, k) = band_scales(lf, cosmo, band)?;
     let (x1, x2) = ((z / z1).powi(2), (z / z2).powi(2));
@@ -87,7 +97,12 @@ pub fn band_nz_derivative(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -
 
 /// Cumulative counts N(< z) = int_0^z N(z') dz' [sr^-1], closed form: for each flux edge,
 /// z^3/3 G(z^2/z_c^2) + z_c^3/3 int_0^(z^2/z_c^2) x^(3/2) phi(x) dx (integration by parts).
-pub fn band_counts_below(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) -> Result<f64> {
+pub fn band_counts_below(
+    lf: &Lf,
+    cosmo: &PhotometricSetup,
+    band: &FluxBand,
+    z: f64,
+) -> Result<f64> {
     if z == 0.0 {
         return Ok(0.0);
     }
@@ -103,7 +118,7 @@ pub fn band_counts_below(lf: &Lf, cosmo: &Cosmology, band: &FluxBand, z: f64) ->
 
 /// Total counts of the band over all z [sr^-1]: (c/H0)^3 density int x^(3/2) phi / 3
 /// (z_c(f_min)^3 - z_c(f_max)^3), the Euclidean N(> f) ∝ f^(-3/2) law.
-pub fn band_total(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<f64> {
+pub fn band_total(lf: &Lf, cosmo: &PhotometricSetup, band: &FluxBand) -> Result<f64> {
     let (z1, z2, k) = band_scales(lf, cosmo, band)?;
     Ok(k * lf.shape_moment(1.5)? / 3.0 * (z1.powi(3) - z2.powi(3)))
 }
@@ -111,7 +126,7 @@ pub fn band_total(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<f64> {
 /// Expected counts [sr^-1] of the band in a redshift range [z_lo, z_hi].
 pub fn band_counts(
     lf: &Lf,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     band: &FluxBand,
     z_lo: f64,
     z_hi: f64,
@@ -130,8 +145,8 @@ pub fn band_counts(
 mod tests {
     use super::*;
 
-    fn setup() -> (Cosmology, Lf, Lf) {
-        let c = Cosmology::default();
+    fn setup() -> (PhotometricSetup, Lf, Lf) {
+        let c = PhotometricSetup::default();
         let (s, m) = Lf::paper_presets(&c).unwrap();
         (c, s, m)
     }

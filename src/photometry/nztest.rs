@@ -3,7 +3,7 @@
 //! maximum and the completeness boundary (the paper's Figs. maximum_flux, maximum_flux_2,
 //! maximum_flux_all).
 
-use super::flux::{Cosmology, FluxBand};
+use super::flux::{FluxBand, PhotometricSetup};
 use super::input::Row;
 use super::lf::Lf;
 use super::malmquist::Completeness;
@@ -112,7 +112,7 @@ pub fn chi_square(hist: &Histogram, expected: &[f64]) -> Result<ChiSquare> {
 /// histogram's total.
 pub fn expected_counts(
     lf: &Lf,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     band: &FluxBand,
     hist: &Histogram,
 ) -> Result<Vec<f64>> {
@@ -167,7 +167,7 @@ pub struct BandTest {
 pub fn band_test(
     rows: &[Row],
     lfs: &[Lf],
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     spec: &BandSpec,
     completeness: &Completeness,
 ) -> Result<BandTest> {

@@ -6,7 +6,7 @@
 //! Both draws invert closed-form cumulative distributions (incomplete gammas) by safeguarded
 //! Newton iteration, to ~1e-12 relative: no binning or rejection approximations.
 
-use super::flux::{Cosmology, FluxBand};
+use super::flux::{FluxBand, PhotometricSetup};
 use super::lf::Lf;
 use super::nz::{band_counts, band_counts_below, band_nz, z_crit};
 use crate::error::{Error, Result};
@@ -27,7 +27,7 @@ pub struct Galaxy {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SyntheticSpec {
     pub lf: Lf,
-    pub cosmo: Cosmology,
+    pub cosmo: PhotometricSetup,
     pub mag_min: f64,
     pub mag_max: f64,
     pub z_min: f64,
@@ -127,7 +127,7 @@ pub fn draw_x_given_z(lf: &Lf, z: f64, zc1: f64, zc2: f64, u: f64) -> Result<f64
 /// the edges, ~1e-12 mag).
 pub fn draw_magnitude_given_z(
     lf: &Lf,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     mag_band: (f64, f64),
     z: f64,
     u: f64,
@@ -145,7 +145,7 @@ pub fn draw_magnitude_given_z(
 /// cumulative distribution (a lower incomplete gamma).
 pub fn single_flux_redshifts(
     lf: &Lf,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     flux: f64,
     n: usize,
     seed: u64,
@@ -180,7 +180,7 @@ mod tests {
 
     #[test]
     fn galaxies_respect_the_band_and_the_luminosity_is_consistent() {
-        let cosmo = Cosmology::default();
+        let cosmo = PhotometricSetup::default();
         let (s, _) = Lf::paper_presets(&cosmo).unwrap();
         let spec = SyntheticSpec {
             lf: s,

@@ -1,7 +1,7 @@
 //! The photometric maximum z_pos-max: closed forms for a single flux (eqs. massimoschecher /
 //! zmax_sch and zmassimomia / zmax_mia) and the numerical maximum of N(z) for a flux band.
 
-use super::flux::{Cosmology, FluxBand};
+use super::flux::{FluxBand, PhotometricSetup};
 use super::lf::Lf;
 use super::nz::{band_nz_derivative, z_crit};
 use crate::error::{Error, Result};
@@ -9,14 +9,14 @@ use crate::numeric::bisect_decreasing;
 
 /// z_pos-max for a single flux f: z_crit(f) sqrt(alpha + 2) (Schechter) or
 /// z_crit(f) (c + a)^(a/2) (M-L).
-pub fn zpos_max_single(lf: &Lf, cosmo: &Cosmology, flux: f64) -> Result<f64> {
+pub fn zpos_max_single(lf: &Lf, cosmo: &PhotometricSetup, flux: f64) -> Result<f64> {
     Ok(z_crit(lf, cosmo, flux)? * lf.zpos_factor()?)
 }
 
 /// The redshift of the maximum of the band's N(z), found as the root of the closed-form
 /// dN/dz by bisection to 1e-13 relative. The root lies between the single-flux maxima of the
 /// band's two edges (each flux's n(z, f) rises below its own maximum and falls above it).
-pub fn zpos_max_band(lf: &Lf, cosmo: &Cosmology, band: &FluxBand) -> Result<f64> {
+pub fn zpos_max_band(lf: &Lf, cosmo: &PhotometricSetup, band: &FluxBand) -> Result<f64> {
     let mut lo = zpos_max_single(lf, cosmo, band.f_max)?;
     let mut hi = zpos_max_single(lf, cosmo, band.f_min)?;
     if hi - lo <= 1e-15 * hi {
@@ -49,7 +49,7 @@ mod tests {
     fn single_flux_closed_form_is_the_maximum_of_the_joint_distribution() {
         // Golden-section search on dN/dOmega dz df at fixed f: its maximiser has a flat top, so
         // agreement is ~sqrt(eps) relative (1e-6).
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let (s, m) = Lf::paper_presets(&c).unwrap();
         let f = c.flux(15.65).unwrap();
         for lf in [s, m] {
@@ -61,7 +61,7 @@ mod tests {
 
     #[test]
     fn band_maximum_matches_golden_section_and_lies_between_the_edges() {
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let (s, m) = Lf::paper_presets(&c).unwrap();
         let band = c.band(15.27, 15.65).unwrap();
         for lf in [s, m] {
@@ -79,7 +79,7 @@ mod tests {
         // The paper: observed maximum at z = 0.03 for 15.27 <= bJ <= 15.65, h = 0.623. The
         // Schechter band maximum from the stated inputs is 0.03377; we accept 0.03 +- 0.005 (the
         // paper's quoted precision is one digit).
-        let c = Cosmology::default();
+        let c = PhotometricSetup::default();
         let (s, _) = Lf::paper_presets(&c).unwrap();
         let band = c.band(15.27, 15.65).unwrap();
         let zb = zpos_max_band(&s, &c, &band).unwrap();

@@ -21,7 +21,7 @@ pub mod twodf;
 
 use crate::catalog::{self, Axes, Catalog, Galaxy};
 use crate::error::{Error, Result};
-use crate::photometry::flux::{C_KMS, Cosmology};
+use crate::photometry::flux::{C_KMS, PhotometricSetup};
 use crate::photometry::lf::Lf;
 use crate::photometry::nz::band_counts_below;
 use crate::sampling::FacePoint;
@@ -110,7 +110,12 @@ pub fn z_edges(z_lo: f64, z_hi: f64, shells: usize) -> Result<Vec<f64>> {
 
 /// The law's mass per shell for a luminosity function over a magnitude band: the exact
 /// integral of N(z) over each shell (closed form, [`band_counts_below`]), per steradian.
-pub fn lf_shell_mass(lf: &Lf, cosmo: &Cosmology, mags: (f64, f64), z: &[f64]) -> Result<Vec<f64>> {
+pub fn lf_shell_mass(
+    lf: &Lf,
+    cosmo: &PhotometricSetup,
+    mags: (f64, f64),
+    z: &[f64],
+) -> Result<Vec<f64>> {
     let band = cosmo.band(mags.0, mags.1)?;
     let cum: Vec<f64> = z
         .iter()
@@ -257,7 +262,7 @@ pub(crate) fn stream(seed: u64, purpose: u64, k: u64) -> rand_pcg::Pcg64 {
 pub fn draw_magnitudes(
     gals: &mut [SimGalaxy],
     lf: &Lf,
-    cosmo: &Cosmology,
+    cosmo: &PhotometricSetup,
     mags: (f64, f64),
     seed: u64,
 ) -> Result<()> {

@@ -8,7 +8,7 @@ use super::{
     DistanceScale, SimGalaxy, ZStats, draw_magnitudes, lf_shell_mass, mass_on_faces, z_edges,
 };
 use crate::error::{Error, Result};
-use crate::photometry::flux::Cosmology;
+use crate::photometry::flux::PhotometricSetup;
 use crate::photometry::lf::Lf;
 use crate::photometry::nz::band_counts;
 use crate::photometry::zmax::zpos_max_band;
@@ -39,7 +39,7 @@ pub struct TwoDfParams {
     /// The band of the sub-sample.
     pub band_mags: (f64, f64),
     pub lf: Lf,
-    pub cosmo: Cosmology,
+    pub cosmo: PhotometricSetup,
     /// Number of equal shells in z over [z_min, z_max].
     pub shells: usize,
     pub thickness: Option<Thickness>,
@@ -54,7 +54,7 @@ impl TwoDfParams {
     /// 15.02 <= bJ <= 15.31, Schechter LF of Madgwick et al. (2002), H0 = 62.3, M_sun = 5.33,
     /// 200 shells (Delta z = 0.001, 300 km/s wide), thin faces, network in km/s.
     pub fn paper(seed: u64) -> Result<TwoDfParams> {
-        let cosmo = Cosmology::default();
+        let cosmo = PhotometricSetup::default();
         let (schechter, _) = Lf::paper_presets(&cosmo)?;
         Ok(TwoDfParams {
             alpha_deg: 3.0,
