@@ -66,6 +66,19 @@ impl Cosmology {
     }
 
     /// Flat Lambda-CDM with the given H0 and 0 <= Omega_m <= 1.
+    ///
+    /// ```
+    /// use voronet::cosmology::Cosmology;
+    /// // Einstein-de Sitter (Omega_m = 1): D = (2 c / H0) (1 - 1 / sqrt(1 + z)) exactly.
+    /// let eds = Cosmology::flat_lcdm(100.0, 1.0)?;
+    /// let closed = 2.0 * eds.hubble_distance() * (1.0 - 1.0 / 1.5f64.sqrt());
+    /// assert!((eds.distance_mpc(0.5) / closed - 1.0).abs() < 1e-12);
+    /// // At low z every law tends to the paper's Hubble law c z / H0.
+    /// let lcdm = Cosmology::flat_lcdm(100.0, 0.3)?;
+    /// let hubble = Cosmology::with_h0(100.0)?;
+    /// assert!((lcdm.distance_mpc(1e-4) / hubble.distance_mpc(1e-4) - 1.0).abs() < 1e-4);
+    /// # Ok::<(), voronet::Error>(())
+    /// ```
     pub fn flat_lcdm(h0: f64, omega_m: f64) -> Result<Self> {
         if !(0.0..=1.0).contains(&omega_m) {
             return Err(Error::param(

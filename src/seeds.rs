@@ -27,6 +27,18 @@ pub fn check_seed_count(n: usize) -> Result<()> {
 
 /// As [`poisson`], for a user-given count: checks it ([`check_seed_count`]) and reports a
 /// failed allocation of the points (24 bytes each) as an error instead of aborting.
+///
+/// ```
+/// use voronet::Domain;
+/// let d = Domain::new([-1.0, 0.0, 2.5], [1.0, 0.3, 3.0], false)?;
+/// let p = voronet::seeds::try_poisson(1000, &d, 1)?;
+/// assert_eq!(p.len(), 1000);
+/// assert!(p.iter().all(|x| (0..3).all(|c| x[c] >= d.lo[c] && x[c] < d.hi[c])));
+/// // The same seed gives the same points; a count beyond the engine's range is an error.
+/// assert_eq!(p, voronet::seeds::try_poisson(1000, &d, 1)?);
+/// assert!(voronet::seeds::try_poisson(usize::MAX, &d, 1).is_err());
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn try_poisson(n: usize, domain: &Domain, seed: u64) -> Result<Vec<[f64; 3]>> {
     check_seed_count(n)?;
     domain.check()?;

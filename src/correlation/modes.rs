@@ -177,6 +177,18 @@ impl Bins2 {
 }
 
 /// Pair counts in flattened 2D bins (`counts[i * inner + j]`); `edges` holds the outer edges.
+///
+/// ```
+/// use voronet::correlation::modes::brute_auto2;
+/// use voronet::correlation::{Bins, Bins2, Boundary, Config, Los, Sample, count_auto2};
+/// let pos = voronet::correlation::randoms::uniform_box(1500, [0.0; 3], [60.0; 3], 4)?;
+/// let s = Sample::new(&pos);
+/// // Corrfunc's DDrppi: log r_p bins, unit pi bins to pi_max = 10, line of sight along z.
+/// let bins = Bins2::rppi(Bins::log(0.5, 12.0, 6)?, 10.0, 10, Los::Z)?;
+/// let cfg = Config { boundary: Boundary::Periodic(60.0), refine: 0 };
+/// assert_eq!(count_auto2(&s, &bins, &cfg)?.counts, brute_auto2(&s, &bins, &cfg)?.counts);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn count_auto2(s: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
     run2(s, None, bins, cfg)
 }

@@ -873,6 +873,15 @@ fn check_edges(edges: &[f64], r0: f64, r1: f64) -> Result<()> {
 
 /// Counts per shell drawn from a multinomial law: `n` points over shells with probabilities
 /// proportional to `mass` (shells of zero mass get none). Deterministic for a seed.
+///
+/// ```
+/// let c = voronet::sampling::multinomial_counts(10_000, &[1.0, 0.0, 3.0], 8)?;
+/// assert_eq!(c.iter().sum::<usize>(), 10_000);
+/// assert_eq!(c[1], 0);
+/// // Binomial(10^4, 1/4): mean 2500, sd 43; 5 sd allowed.
+/// assert!((c[0] as f64 - 2500.0).abs() < 220.0, "{c:?}");
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn multinomial_counts(n: usize, mass: &[f64], seed: u64) -> Result<Vec<usize>> {
     let total: f64 = mass.iter().sum();
     if !(total.is_finite() && total > 0.0) || mass.iter().any(|m| !(*m >= 0.0)) {
