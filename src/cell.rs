@@ -11,6 +11,7 @@
 //! zero-area faces and no duplicate vertices.
 
 use crate::geometry::{self, Frame, Plane, PlaneId, Vertex};
+use crate::vec3::{cross, dot};
 
 /// One vertex of the dual form: three plane indices (oriented) and its coordinates.
 #[derive(Clone, Copy, Debug)]
@@ -523,20 +524,6 @@ struct FinishScratch {
     seq: Vec<u32>,
     rings: Vec<(u32, u32, u32)>,
     class: Vec<u32>,
-}
-
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 #[cfg(test)]

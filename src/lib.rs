@@ -119,6 +119,7 @@ pub mod seeds;
 pub mod stats;
 pub mod surveys;
 pub mod tessellate;
+pub mod vec3;
 pub mod volumes;
 
 pub use error::{Error, Result};

@@ -6,20 +6,8 @@ use crate::error::{Error, Result};
 use crate::presets::NetworkPreset;
 use crate::seeds::poisson;
 use crate::tessellate::{Neighbor, Options, Tessellation};
+use crate::vec3::{cross, dot, sub};
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 fn axpy(p: [f64; 3], t: f64, d: [f64; 3]) -> [f64; 3] {
     [p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2]]
 }

@@ -61,6 +61,7 @@ use crate::sampling::{
     AreaTable, FacePoint, Region, Shell, SkyMask, Thickness, multinomial_counts,
 };
 use crate::tessellate::{Domain, Options, Tessellation};
+use crate::vec3::sub;
 use rayon::prelude::*;
 
 /// The paper's mean void diameter, 2700 km/s, in Mpc/h (D = v / 100 km/s/Mpc).
@@ -547,10 +548,6 @@ pub fn pixel_completeness(mask: &SkyMask, footprint: &[(f64, f64)]) -> Completen
         edge_fraction: edge as f64 / inside.len().max(1) as f64,
         inside: inside.iter().sum(),
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 // ---------------------------------------------------------------------------------------------
