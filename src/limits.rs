@@ -224,20 +224,23 @@ pub const BYTES_PER_CELL_WITH_FACES: u64 = 4096;
 /// writers' buffers.
 pub const BYTES_PER_SIM_GALAXY: u64 = 1024;
 
+/// The seeds of a network to be built with its faces (`voronet simulate --seeds`, and the
+/// Python module's `simulate_*`), within the memory budget.
+pub fn network_seeds(seeds: usize) -> Result<usize> {
+    size_mem(
+        "--seeds",
+        seeds,
+        1,
+        BYTES_PER_CELL_WITH_FACES,
+        "cell with its faces",
+        None,
+    )
+}
+
 /// The sizes of a simulation (`voronet simulate`, and the Python module's `simulate_*`): the
-/// network's `seeds` when it is to be built, the number of galaxies and of shells, each
-/// within the memory budget and its own cap; errors name the CLI's flags.
-pub fn simulation(seeds: Option<usize>, galaxies: usize, shells: usize) -> Result<()> {
-    if let Some(n) = seeds {
-        size_mem(
-            "--seeds",
-            n,
-            1,
-            BYTES_PER_CELL_WITH_FACES,
-            "cell with its faces",
-            None,
-        )?;
-    }
+/// number of galaxies and of shells, each within the memory budget and its own cap; errors
+/// name the CLI's flags.
+pub fn simulation(galaxies: usize, shells: usize) -> Result<()> {
     size_mem(
         "--galaxies",
         galaxies,

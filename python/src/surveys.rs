@@ -100,7 +100,7 @@ fn network(
 }
 
 fn preset(seeds: usize, side: f64, amplify: f64) -> PyResult<NetworkPreset> {
-    voronet::limits::simulation(Some(seeds), 1, 1).map_err(py_err)?;
+    voronet::limits::network_seeds(seeds).map_err(py_err)?;
     voronet::limits::side("--side", side).map_err(py_err)?;
     voronet::limits::amplify(amplify).map_err(py_err)?;
     let p = NetworkPreset {
@@ -149,7 +149,7 @@ fn simulate_2dfgrs<'py>(
     p.alpha_deg = alpha;
     p.strip_width_deg = strip_width;
     p.shells = shells;
-    voronet::limits::simulation(None, galaxies, shells).map_err(py_err)?;
+    voronet::limits::simulation(galaxies, shells).map_err(py_err)?;
     p.thickness = sigma.map(Thickness::new).transpose().map_err(py_err)?;
     let (r, net_s) = match tess {
         Some(pt) => {
@@ -214,7 +214,7 @@ fn simulate_allsky<'py>(
             "invalid --p-radio {p_radio}: a probability in [0, 1]"
         )));
     }
-    voronet::limits::simulation(None, 1, shells).map_err(py_err)?;
+    voronet::limits::simulation(1, shells).map_err(py_err)?;
     let (zs, bs) = (slice1("like_z", &like_z)?, slice1("like_b", &like_b)?);
     if zs.len() != bs.len() {
         return Err(value_err(format!(

@@ -29,7 +29,7 @@ pub enum Kind {
 
 /// Checks the number of galaxies and of shells of a simulation against the memory budget.
 pub fn check_sizes(galaxies: usize, shells: usize) -> anyhow::Result<()> {
-    Ok(voronet::limits::simulation(None, galaxies, shells)?)
+    Ok(voronet::limits::simulation(galaxies, shells)?)
 }
 
 /// The network of a simulation: the paper's preset unless overridden.
@@ -55,7 +55,7 @@ pub struct NetworkArgs {
 impl NetworkArgs {
     pub fn preset(&self) -> anyhow::Result<NetworkPreset> {
         use voronet::limits;
-        limits::simulation(Some(self.seeds), 1, 1)?;
+        limits::network_seeds(self.seeds)?;
         limits::side("--side", self.side)?;
         limits::amplify(self.amplify)?;
         let p = NetworkPreset {
