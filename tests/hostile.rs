@@ -18,12 +18,33 @@ fn fixture(p: &str) -> String {
     format!("{FIX}/{p}")
 }
 
-/// A fresh, empty directory for one test.
-fn tmp(tag: &str) -> PathBuf {
+/// A fresh, empty directory for one test, removed when the test ends (pass or fail).
+struct TmpDir(PathBuf);
+
+impl std::ops::Deref for TmpDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TmpDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TmpDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn tmp(tag: &str) -> TmpDir {
     let d = std::env::temp_dir().join(format!("voronet-hostile-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    TmpDir(d)
 }
 
 struct Run {
@@ -58,17 +79,26 @@ struct Limits {
     timeout_s: Option<u64>,
 }
 
-/// A copy of the binary in a fresh directory of mode 0755 under the system temp directory (made
-/// once per test process).
+/// A copy of the binary in a directory of mode 0755 under the system temp directory, made once
+/// per test process. The directory is named for the build's binary path, so repeated runs of one
+/// build reuse it instead of leaving a 100+ MB copy per run; the copy is written under a
+/// process-unique name and renamed into place, which is atomic for concurrent test processes
+/// (a running copy keeps its inode).
 fn executable_for_others() -> std::path::PathBuf {
+    use std::hash::{Hash, Hasher};
     static P: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     P.get_or_init(|| {
-        let d = std::env::temp_dir().join(format!("voronet-hostile-bin-{}", std::process::id()));
+        let src = env!("CARGO_BIN_EXE_voronet");
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        src.hash(&mut h);
+        let d = std::env::temp_dir().join(format!("voronet-hostile-bin-{:016x}", h.finish()));
         std::fs::create_dir_all(&d).unwrap();
         std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let part = d.join(format!("voronet.{}.part", std::process::id()));
+        std::fs::copy(src, &part).unwrap();
+        std::fs::set_permissions(&part, std::fs::Permissions::from_mode(0o755)).unwrap();
         let exe = d.join("voronet");
-        std::fs::copy(env!("CARGO_BIN_EXE_voronet"), &exe).unwrap();
-        std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755)).unwrap();
+        std::fs::rename(&part, &exe).unwrap();
         exe
     })
     .clone()
