@@ -201,23 +201,19 @@ pub fn write_twodf(
         p.catalog_mags.1,
         p.seed
     );
-    let c = cone(
-        &r.galaxies,
-        None,
-        &format!(
-            "voro_2df_cones: {} simulated galaxies on the faces (maximum of N(z) at z = {:.3})",
-            r.stats.n, r.stats.z_pos_max
-        ),
-        &note,
-        p.z_max,
-    );
-    let (w, h) = c.size_for_width(1000);
-    save_plot(
+    save_cone(
         &mut out,
-        &c,
         &dir.join(format!("{prefix}voro_2df_cones")),
-        w,
-        h,
+        &cone(
+            &r.galaxies,
+            None,
+            &format!(
+                "voro_2df_cones: {} simulated galaxies on the faces (maximum of N(z) at z = {:.3})",
+                r.stats.n, r.stats.z_pos_max
+            ),
+            &note,
+            p.z_max,
+        ),
     )?;
     let band_note = format!(
         "{} <= bJ <= {}: N_SC = {} (expected {:.0} +- {:.0}; the paper's formula gives {:.0} for N_C = {}).",
@@ -229,25 +225,22 @@ pub fn write_twodf(
         r.band_expected_formula,
         p.galaxies
     );
-    let c = cone(
-        &r.galaxies,
-        Some(&r.band),
-        &format!(
-            "voro_2df_cones_sel: {} <= bJ <= {} ({} galaxies, maximum of N(z) at z = {:.3})",
-            p.band_mags.0,
-            p.band_mags.1,
-            r.band_galaxies,
-            r.band_stats.map_or(f64::NAN, |s| s.z_pos_max)
-        ),
-        &band_note,
-        p.z_max,
-    );
-    save_plot(
+    save_cone(
         &mut out,
-        &c,
         &dir.join(format!("{prefix}voro_2df_cones_sel")),
-        w,
-        h,
+        &cone(
+            &r.galaxies,
+            Some(&r.band),
+            &format!(
+                "voro_2df_cones_sel: {} <= bJ <= {} ({} galaxies, maximum of N(z) at z = {:.3})",
+                p.band_mags.0,
+                p.band_mags.1,
+                r.band_galaxies,
+                r.band_stats.map_or(f64::NAN, |s| s.z_pos_max)
+            ),
+            &band_note,
+            p.z_max,
+        ),
     )?;
     save_table(
         &mut out,
@@ -287,27 +280,23 @@ pub fn write_twodf_lattice(
     let p = &r.params;
     let s = &lat.summary;
     let mut out = Vec::new();
-    let c = cone(
-        &lat.galaxies,
-        None,
-        &format!(
-            "voro_2df_cones, lattice version: {} galaxies on face pixels ({} pixels, spacing {:.0} {})",
-            s.stats.n, s.pixels, s.spacing, p.scale.unit
-        ),
-        &format!(
-            "{} face pixels in the slices; {:.1}% of the galaxies on a pixel already taken.",
-            s.face_pixels,
-            100.0 * s.repeated
-        ),
-        p.z_max,
-    );
-    let (w, h) = c.size_for_width(1000);
-    save_plot(
+    save_cone(
         &mut out,
-        &c,
         &dir.join(format!("{prefix}voro_2df_cones_lattice")),
-        w,
-        h,
+        &cone(
+            &lat.galaxies,
+            None,
+            &format!(
+                "voro_2df_cones, lattice version: {} galaxies on face pixels ({} pixels, spacing {:.0} {})",
+                s.stats.n, s.pixels, s.spacing, p.scale.unit
+            ),
+            &format!(
+                "{} face pixels in the slices; {:.1}% of the galaxies on a pixel already taken.",
+                s.face_pixels,
+                100.0 * s.repeated
+            ),
+            p.z_max,
+        ),
     )?;
     save_table(
         &mut out,
@@ -340,6 +329,12 @@ fn save_plot<P: plots::Plot>(
         out.push(file_name(&f));
     }
     Ok(())
+}
+
+/// Saves a cone diagram 1000 pixels wide (its height follows from the opening angle).
+fn save_cone(out: &mut Vec<String>, stem: &Path, c: &sky::ConeDiagram) -> Result<()> {
+    let (w, h) = c.size_for_width(1000);
+    save_plot(out, c, stem, w, h)
 }
 
 /// Writes a CSV table into `dir` and records its name in `out`.

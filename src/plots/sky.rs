@@ -15,7 +15,12 @@ type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoor
 /// A figure's drawing area and its note strip.
 type Areas<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
 
-/// Splits a figure into the title strip, the drawing area and a one-line note strip.
+/// Lines the note strip holds, and the pixel height of one line of its 13 px font.
+const NOTE_LINES: u32 = 3;
+const NOTE_LINE_PX: u32 = 16;
+
+/// Splits a figure into the title strip, the drawing area and a note strip of up to
+/// [`NOTE_LINES`] lines.
 fn frame<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -25,16 +30,50 @@ fn frame<DB: DrawingBackend>(
         .titled(title, (FONT, 20))
         .map_err(|e| e.to_string())?;
     let h_px = rest.dim_in_pixel().1;
-    Ok(rest.split_vertically(h_px.saturating_sub(30)))
+    Ok(rest.split_vertically(h_px.saturating_sub(NOTE_LINES * NOTE_LINE_PX + 6)))
 }
 
-/// Writes the note line under a figure.
+/// Writes the note under a figure, word-wrapped to the strip's width (a long note used to run
+/// off the right edge); words past the last line are cut with an ellipsis.
 fn draw_note<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     note: String,
 ) -> Result<(), String> {
-    area.draw(&Text::new(note, (12, 6), (FONT, 13).into_font()))
-        .map_err(|e| e.to_string())?;
+    let font = (FONT, 13).into_font();
+    let width = area.dim_in_pixel().0.saturating_sub(24);
+    let fits = |s: &str| {
+        area.estimate_text_size(s, &TextStyle::from(font.clone()))
+            .map(|(w, _)| w <= width)
+            .unwrap_or(true)
+    };
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in note.split_whitespace() {
+        let candidate = if line.is_empty() {
+            word.to_string()
+        } else {
+            format!("{line} {word}")
+        };
+        if line.is_empty() || fits(&candidate) {
+            line = candidate;
+        } else {
+            lines.push(std::mem::replace(&mut line, word.to_string()));
+        }
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    if lines.len() > NOTE_LINES as usize {
+        lines.truncate(NOTE_LINES as usize);
+        if let Some(last) = lines.last_mut() {
+            last.push_str(" ...");
+        }
+    }
+    for (k, l) in lines.into_iter().enumerate() {
+        let y = 4 + k as i32 * NOTE_LINE_PX as i32;
+        area.draw(&Text::new(l, (12, y), font.clone()))
+            .map_err(|e| e.to_string())?;
+    }
     Ok(())
 }
 
