@@ -32,44 +32,6 @@ impl PowerLaw {
     }
 }
 
-/// Weighted fit of (x_i, y_i) with errors s_i on y (s_i > 0): y = a + b x. Returns (a, b, var_a,
-/// var_b, cov_ab, chi2). Errors are the formal ones (no rescaling by chi^2).
-pub fn weighted_line(x: &[f64], y: &[f64], s: &[f64]) -> Result<(f64, f64, f64, f64, f64, f64)> {
-    if x.len() < 2 || x.len() != y.len() || x.len() != s.len() {
-        return Err(Error::param(
-            "fit",
-            x.len(),
-            "need at least two points with errors",
-        ));
-    }
-    let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for i in 0..x.len() {
-        if !(s[i] > 0.0 && s[i].is_finite()) {
-            return Err(Error::param(
-                "fit",
-                s[i],
-                format!("error of point {i} must be > 0"),
-            ));
-        }
-        let w = 1.0 / (s[i] * s[i]);
-        sw += w;
-        sx += w * x[i];
-        sy += w * y[i];
-        sxx += w * x[i] * x[i];
-        sxy += w * x[i] * y[i];
-    }
-    let det = sw * sxx - sx * sx;
-    if det.abs() <= 1e-300 {
-        return Err(Error::param("fit", det, "points have a single abscissa"));
-    }
-    let b = (sw * sxy - sx * sy) / det;
-    let a = (sxx * sy - sx * sxy) / det;
-    let chi2 = (0..x.len())
-        .map(|i| ((y[i] - a - b * x[i]) / s[i]).powi(2))
-        .sum();
-    Ok((a, b, sxx / det, sw / det, -sx / det, chi2))
-}
-
 /// Fits log10 xi = a + b log10 r over the bins with rmin <= r <= rmax and xi > 0, weighting by
 /// the bins' quoted errors (jackknife or Poisson) mapped to log space: s = err / (xi ln 10).
 pub fn fit_power_law(bins: &[XiBin], rmin: f64, rmax: f64) -> Result<PowerLaw> {
@@ -95,7 +57,15 @@ pub fn fit_power_law(bins: &[XiBin], rmin: f64, rmax: f64) -> Result<PowerLaw> {
     let x: Vec<f64> = used.iter().map(|b| b.r.log10()).collect();
     let y: Vec<f64> = used.iter().map(|b| b.xi.log10()).collect();
     let s: Vec<f64> = used.iter().map(|b| b.err() / (b.xi * ln10)).collect();
-    let (a, b, va, vb, cab, chi2) = weighted_line(&x, &y, &s)?;
+    let crate::numeric::lsq::LineFit {
+        a,
+        b,
+        var_a: va,
+        var_b: vb,
+        cov_ab: cab,
+        chi2,
+        ..
+    } = crate::numeric::lsq::fit_line(&x, &y, Some(&s))?;
     let r0 = 10f64.powf(-a / b);
     // ln r0 = -ln10 a / b: gradient (-ln10/b, ln10 a/b^2).
     let (ga, gb) = (-ln10 / b, ln10 * a / (b * b));

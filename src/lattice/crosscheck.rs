@@ -372,19 +372,11 @@ pub fn level(
 
 /// Convergence order: the least-squares slope of -log(err) against log(pixels).
 pub fn order(pixels: &[usize], err: &[f64]) -> f64 {
-    let pts: Vec<(f64, f64)> = pixels
+    let (x, y): (Vec<f64>, Vec<f64>) = pixels
         .iter()
         .zip(err)
         .filter(|(_, e)| **e > 0.0)
         .map(|(&p, &e)| ((p as f64).ln(), e.ln()))
-        .collect();
-    let n = pts.len() as f64;
-    if pts.len() < 2 {
-        return f64::NAN;
-    }
-    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    -sxy / sxx
+        .unzip();
+    crate::numeric::lsq::fit_line(&x, &y, None).map_or(f64::NAN, |f| -f.b)
 }

@@ -1,13 +1,15 @@
 //! Small numeric solvers shared by every layer above the geometry: roots, a golden-section
 //! maximiser, a bracketed Newton inversion, bisection on a sign change and two quadratures
 //! (adaptive Gauss-Kronrod with a roundoff floor, two-pass tanh-sinh to a relative target),
-//! plus the special functions of [`gamma`] and [`incomplete`]. Written once here so that
+//! plus the special functions of [`gamma`] and [`incomplete`] and the straight-line least
+//! squares of [`lsq`]. Written once here so that
 //! `stats`, `photometry`, `sections` and `surveys` do not import each other for them.
 
 use crate::error::Result;
 
 pub mod gamma;
 pub mod incomplete;
+pub mod lsq;
 
 /// Real roots of a t^2 + b t + c = 0 (numerically stable form; linear when a = 0).
 pub fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {

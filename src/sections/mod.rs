@@ -82,17 +82,20 @@ pub(crate) fn clip_polygon(poly: &[V3], f: impl Fn(V3) -> f64) -> Vec<V3> {
     if out.len() < 3 { Vec::new() } else { out }
 }
 
-/// An orthonormal pair (e1, e2) spanning the plane of unit normal `n`, with e1 x e2 = n.
+/// An orthonormal pair (e1, e2) spanning the plane of unit normal `n`, with e1 x e2 = n
+/// (nalgebra vectors; the helper axis is the one farther from `n`, so the cross product never
+/// degenerates).
 pub(crate) fn plane_basis(n: V3) -> (V3, V3) {
-    let helper = if n[0].abs() < 0.6 {
-        [1.0, 0.0, 0.0]
+    use nalgebra::Vector3;
+    let n = Vector3::from(n);
+    let helper = if n.x.abs() < 0.6 {
+        Vector3::x()
     } else {
-        [0.0, 1.0, 0.0]
+        Vector3::y()
     };
-    let e1 = cross(helper, n);
-    let e1 = scale(e1, 1.0 / norm(e1));
-    let e2 = cross(n, e1);
-    (e1, e2)
+    let e1 = helper.cross(&n).normalize();
+    let e2 = n.cross(&e1);
+    (e1.into(), e2.into())
 }
 
 /// Roots in [0, 2 pi) of A cos t + B sin t + C = 0 (none when A = B = 0 or |C| > hypot(A, B)).
