@@ -8,7 +8,7 @@ use std::path::Path;
 pub const BOM: char = '\u{feff}';
 
 /// `text` without a leading byte-order mark.
-pub fn strip_bom(text: &str) -> &str {
+pub(crate) fn strip_bom(text: &str) -> &str {
     text.strip_prefix(BOM).unwrap_or(text)
 }
 
@@ -19,7 +19,7 @@ pub fn read_text(path: &Path) -> Result<String> {
 
 /// Reads a whole input file, refusing one larger than a quarter of the memory budget (its
 /// parsed records take several times its size; docs/limits.md).
-pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     let limit = crate::limits::memory_budget() / 4;
     if let Ok(m) = std::fs::metadata(path)
         && m.is_file()
@@ -37,7 +37,7 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
 }
 
 /// [`read_text`] on bytes already read from `path`.
-pub fn text_of(bytes: Vec<u8>, path: &Path) -> Result<String> {
+pub(crate) fn text_of(bytes: Vec<u8>, path: &Path) -> Result<String> {
     match String::from_utf8(bytes) {
         Ok(mut s) => {
             if s.starts_with(BOM) {

@@ -102,7 +102,7 @@ pub fn amplify(v: f64) -> Result<f64> {
 }
 
 /// The memory budget in bytes (computed once).
-pub fn memory_budget() -> u64 {
+pub(crate) fn memory_budget() -> u64 {
     static B: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
     *B.get_or_init(|| {
         let mut m = physical_memory().unwrap_or(8 << 30);

@@ -93,7 +93,7 @@ impl ReadReport {
 
 /// Flux (L_sun/Mpc^2) of apparent magnitude m: f = 10^(0.4 (M_sun + 25 - m)) / (4 pi) (spec 5;
 /// reproduces the paper's bJ = 15.65 -> 59253 with M_sun = 5.33).
-pub fn flux_of_magnitude(m: f64, m_sun: f64) -> f64 {
+pub(crate) fn flux_of_magnitude(m: f64, m_sun: f64) -> f64 {
     10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)
 }
 

@@ -34,7 +34,7 @@ pub struct Summary {
 
 /// Quantile p in [0, 1] of sorted data, linear interpolation between order statistics
 /// (the "type 7" rule of R and numpy's default).
-pub fn quantile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
+pub(crate) fn quantile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
     if sorted.is_empty() || !(0.0..=1.0).contains(&p) {
         return None;
     }
@@ -85,7 +85,7 @@ impl Summary {
 /// Solid angle (sr) of the strip 360 deg x [b1, b2] in galactic latitude:
 /// 2 pi (sin b2 - sin b1). The paper's eq. (solid) writes the same with polar angles
 /// theta = 90 - b: 2 pi (cos theta1 - cos theta2).
-pub fn strip_solid_angle(b1_deg: f64, b2_deg: f64) -> f64 {
+pub(crate) fn strip_solid_angle(b1_deg: f64, b2_deg: f64) -> f64 {
     2.0 * std::f64::consts::PI * (b2_deg.to_radians().sin() - b1_deg.to_radians().sin())
 }
 

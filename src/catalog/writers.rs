@@ -24,7 +24,7 @@ pub const CSV_COLUMNS: [(&str, &str); 14] = [
 ];
 
 /// The run parameters every writer records: the catalog's own settings plus `extra`.
-pub fn header_params(cat: &Catalog, extra: &[(String, String)]) -> Vec<(String, String)> {
+pub(crate) fn header_params(cat: &Catalog, extra: &[(String, String)]) -> Vec<(String, String)> {
     let mut p = vec![
         (
             "program".to_string(),

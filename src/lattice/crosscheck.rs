@@ -55,7 +55,12 @@ pub struct Level {
 
 /// Distance from `x` to the convex polygon `v` (plane `n . y = offset`, `n` unit, vertices
 /// counter-clockwise seen from the side `n` points to).
-pub fn point_polygon_distance(x: &[f64; 3], v: &[[f64; 3]], n: &[f64; 3], offset: f64) -> f64 {
+pub(crate) fn point_polygon_distance(
+    x: &[f64; 3],
+    v: &[[f64; 3]],
+    n: &[f64; 3],
+    offset: f64,
+) -> f64 {
     let sub = |a: &[f64; 3], b: &[f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let h = dot(n, x) - offset;
@@ -91,7 +96,7 @@ pub fn point_polygon_distance(x: &[f64; 3], v: &[[f64; 3]], n: &[f64; 3], offset
 }
 
 /// Distance from `x` to the nearest face of cell `c` shared with another cell.
-pub fn distance_to_cell_faces(t: &Tessellation, c: usize, x: &[f64; 3]) -> f64 {
+pub(crate) fn distance_to_cell_faces(t: &Tessellation, c: usize, x: &[f64; 3]) -> f64 {
     let mut best = f64::INFINITY;
     for r in t.cell_faces(c) {
         let f = &t.faces[r.face as usize];

@@ -14,7 +14,7 @@ pub const VERSION: u32 = 1;
 pub const HEADER_BYTES: u64 = 64;
 
 /// Bytes of one plane record: labels then the bitmap.
-pub fn plane_bytes(pixels: usize) -> u64 {
+pub(crate) fn plane_bytes(pixels: usize) -> u64 {
     let n = (pixels * pixels) as u64;
     4 * n + n.div_ceil(8)
 }

@@ -161,7 +161,7 @@ impl Lattice {
 
 /// Squared distance in floating point (fixed evaluation order).
 #[inline]
-pub fn dist2(x: &[f64; 3], a: &[f64; 3]) -> f64 {
+pub(crate) fn dist2(x: &[f64; 3], a: &[f64; 3]) -> f64 {
     let d = [x[0] - a[0], x[1] - a[1], x[2] - a[2]];
     d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
@@ -170,7 +170,7 @@ pub fn dist2(x: &[f64; 3], a: &[f64; 3]) -> f64 {
 /// result is used when |da - db| > 8u (da + db) (each value is within 6u of exact: 3
 /// subtractions, 3 squares, 2 additions of non-negative terms), otherwise exact arithmetic.
 #[inline]
-pub fn cmp_dist2(x: &[f64; 3], a: &[f64; 3], da: f64, b: &[f64; 3], db: f64) -> Ordering {
+pub(crate) fn cmp_dist2(x: &[f64; 3], a: &[f64; 3], da: f64, b: &[f64; 3], db: f64) -> Ordering {
     if (da - db).abs() > 8.0 * U * (da + db) {
         da.total_cmp(&db)
     } else {

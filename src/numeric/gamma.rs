@@ -20,7 +20,7 @@ fn ln_prefactor(a: f64, x: f64) -> f64 {
 
 /// The series S(a, x) = sum_n x^n / (a (a+1) ... (a+n)) with gamma(a, x) = x^a e^(-x) S(a, x),
 /// a > 0 (fast for x < a + 1; shared with [`super::incomplete`]).
-pub fn lower_series(a: f64, x: f64) -> f64 {
+pub(crate) fn lower_series(a: f64, x: f64) -> f64 {
     let mut term = 1.0 / a;
     let mut sum = term;
     let mut ap = a;
@@ -38,7 +38,7 @@ pub fn lower_series(a: f64, x: f64) -> f64 {
 /// The Legendre continued fraction C(a, x) with Gamma(a, x) = x^a e^(-x) C(a, x), for any real
 /// a and x > 0, converging fast for x >= a + 1 (modified Lentz; shared with
 /// [`super::incomplete`]).
-pub fn legendre_cf(a: f64, x: f64) -> f64 {
+pub(crate) fn legendre_cf(a: f64, x: f64) -> f64 {
     let mut b = x + 1.0 - a;
     let mut c = 1.0 / TINY;
     let mut d = 1.0 / b;
@@ -70,7 +70,7 @@ fn valid(a: f64, x: f64) -> bool {
 }
 
 /// (ln P(a, x), ln Q(a, x)); NaN for a <= 0, non-finite a, or x < 0 / NaN.
-pub fn ln_gamma_pq(a: f64, x: f64) -> (f64, f64) {
+pub(crate) fn ln_gamma_pq(a: f64, x: f64) -> (f64, f64) {
     if !valid(a, x) {
         return (f64::NAN, f64::NAN);
     }

@@ -59,7 +59,7 @@ fn number(path: &Path, line: usize, what: &str, s: &str) -> Result<f64> {
 
 /// CSV with a header naming a `z` column and optionally `mag` (any order, other columns
 /// ignored, `#` comment lines and blank lines skipped). A row with z <= 0 is an error.
-pub fn parse_csv(text: &str, path: &Path) -> Result<Catalog> {
+pub(crate) fn parse_csv(text: &str, path: &Path) -> Result<Catalog> {
     let mut lines = text
         .lines()
         .enumerate()
@@ -109,7 +109,7 @@ const TWODF_ZHELIO: usize = 24;
 const TWODF_QUALITY: usize = 26;
 
 /// The 2dFGRS text layout (see the module doc).
-pub fn parse_2dfgrs(text: &str, path: &Path) -> Result<Catalog> {
+pub(crate) fn parse_2dfgrs(text: &str, path: &Path) -> Result<Catalog> {
     let mut rows = Vec::new();
     let mut unreliable = 0;
     for (i, l) in text.lines().enumerate() {

@@ -82,7 +82,7 @@ pub fn band_nz_quadrature(
 
 /// Derivative dN/dz of the band's N(z), in closed form:
 /// 2 k z [G(x1) - G(x2) - (x1 phi(x1) - x2 phi(x2))], x_i = z^2 / z_crit_i^2.
-pub fn band_nz_derivative(
+pub(crate) fn band_nz_derivative(
     lf: &Lf,
     cosmo: &PhotometricSetup,
     band: &FluxBand,
@@ -124,7 +124,7 @@ pub fn band_total(lf: &Lf, cosmo: &PhotometricSetup, band: &FluxBand) -> Result<
 }
 
 /// Expected counts [sr^-1] of the band in a redshift range [z_lo, z_hi].
-pub fn band_counts(
+pub(crate) fn band_counts(
     lf: &Lf,
     cosmo: &PhotometricSetup,
     band: &FluxBand,

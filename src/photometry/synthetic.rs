@@ -107,7 +107,7 @@ pub fn flux_limited_catalog(spec: &SyntheticSpec) -> Result<Vec<Galaxy>> {
 /// z_crit(f_max) = `zc2`, from the LF restricted to the band's luminosities at z: the quantile
 /// `u` in [0, 1) of the law with density phi(x) on [x1, x2], x_i = z^2 / zc_i^2, by inverting
 /// the closed-form cumulative G(x1) - G(x).
-pub fn draw_x_given_z(lf: &Lf, z: f64, zc1: f64, zc2: f64, u: f64) -> Result<f64> {
+pub(crate) fn draw_x_given_z(lf: &Lf, z: f64, zc1: f64, zc2: f64, u: f64) -> Result<f64> {
     let (x1, x2) = ((z / zc1).powi(2), (z / zc2).powi(2));
     let (g1, g2) = (lf.shape_upper(x1)?, lf.shape_upper(x2)?);
     let target = u * (g1 - g2);
@@ -125,7 +125,7 @@ pub fn draw_x_given_z(lf: &Lf, z: f64, zc1: f64, zc2: f64, u: f64) -> Result<f64
 /// flux lying in [f_min, f_max] of the magnitude band [mag_min, mag_max] (quantile u in [0, 1)).
 /// Returns (apparent, absolute) magnitude; the apparent one is clamped to the band (rounding at
 /// the edges, ~1e-12 mag).
-pub fn draw_magnitude_given_z(
+pub(crate) fn draw_magnitude_given_z(
     lf: &Lf,
     cosmo: &PhotometricSetup,
     mag_band: (f64, f64),

@@ -123,7 +123,7 @@ pub struct Heatmap {
 }
 
 /// A sequential colour map from white through blue to near black (monotone in lightness).
-pub fn sequential(t: f64) -> RGBColor {
+pub(crate) fn sequential(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
     let stops = [
         (0.0, [255.0, 255.0, 255.0]),

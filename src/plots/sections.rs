@@ -110,7 +110,11 @@ pub fn size_for(window: ((f64, f64), (f64, f64)), width: u32) -> (u32, u32) {
 }
 
 /// Outline of azimuth strips about `o` out to `r_max` (radial edges and the far arc).
-pub fn strip_outlines(o: [f64; 2], strips: &[(f64, f64)], r_max: f64) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn strip_outlines(
+    o: [f64; 2],
+    strips: &[(f64, f64)],
+    r_max: f64,
+) -> Vec<Vec<(f64, f64)>> {
     let mut out = Vec::new();
     for &(a, b) in strips {
         let mut l = vec![(o[0], o[1])];

@@ -530,7 +530,7 @@ fn trim_float(v: f64) -> String {
 
 /// A latitude histogram figure (the paper's Fig. "teta"): observed counts per strip as a step
 /// line with sqrt(N) error bars, and each expectation as a line through the strip centres.
-pub fn latitude_plot(
+pub(crate) fn latitude_plot(
     title: &str,
     edges: &[f64],
     counts: &[usize],

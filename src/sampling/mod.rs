@@ -373,7 +373,7 @@ const TRIES_BASE: u64 = 2_000_000;
 /// the ball |x - centre| <= radius, in closed form: the plane meets the ball in a disk, and
 /// the area is the sum over edges of the signed area of triangle (foot, p_i, p_i+1) ∩ disk
 /// (triangle parts inside, circular sectors outside).
-pub fn polygon_ball_area(vs: &[V3], n: V3, offset: f64, centre: V3, radius: f64) -> f64 {
+pub(crate) fn polygon_ball_area(vs: &[V3], n: V3, offset: f64, centre: V3, radius: f64) -> f64 {
     if vs.len() < 3 {
         return 0.0;
     }
@@ -813,7 +813,13 @@ impl AreaTable {
 
 /// Area of the polygon inside each shell [edges[k], edges[k+1]] about `centre` (differences of
 /// polygon ∩ ball areas).
-pub fn ball_areas_per_shell(vs: &[V3], n: V3, offset: f64, centre: V3, edges: &[f64]) -> Vec<f64> {
+pub(crate) fn ball_areas_per_shell(
+    vs: &[V3],
+    n: V3,
+    offset: f64,
+    centre: V3,
+    edges: &[f64],
+) -> Vec<f64> {
     let c = (offset - dot(n, centre)).abs();
     let far = vs
         .iter()

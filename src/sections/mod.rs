@@ -30,7 +30,7 @@ pub(crate) use crate::vec3::{V3, add, cross, dot, norm, scale, sub};
 /// assert_eq!(s, ([-1.0, 0.5], [1.0, 0.5]));
 /// assert_eq!(segment_in_box([2.0, 0.0], [2.0, 1.0], [-1.0; 2], [1.0; 2]), None);
 /// ```
-pub fn segment_in_box<const D: usize>(
+pub(crate) fn segment_in_box<const D: usize>(
     a: [f64; D],
     b: [f64; D],
     lo: [f64; D],
@@ -124,7 +124,7 @@ pub struct FaceImage {
 
 /// The faces (and, periodic, their images) whose bounding box meets the box [lo, hi]; only the
 /// axes flagged in `image_axes` are tried at shifted images. In face order, image order.
-pub fn faces_meeting(
+pub(crate) fn faces_meeting(
     t: &Tessellation,
     lo: V3,
     hi: V3,
@@ -189,7 +189,11 @@ pub fn faces_meeting(
 
 /// Calls `f(vertices, normal, offset)` with the polygon of a face image (translated only when
 /// the image is not zero).
-pub fn with_face<R>(t: &Tessellation, fi: FaceImage, f: impl FnOnce(&[V3], V3, f64) -> R) -> R {
+pub(crate) fn with_face<R>(
+    t: &Tessellation,
+    fi: FaceImage,
+    f: impl FnOnce(&[V3], V3, f64) -> R,
+) -> R {
     let face = &t.faces[fi.face as usize];
     let vs = t.face_vertices(face);
     if fi.image == [0; 3] {
@@ -202,7 +206,7 @@ pub fn with_face<R>(t: &Tessellation, fi: FaceImage, f: impl FnOnce(&[V3], V3, f
 }
 
 /// The largest radius of a ball about `observer` inside the box (distance to the nearest wall).
-pub fn inscribed_radius(t: &Tessellation, observer: V3) -> f64 {
+pub(crate) fn inscribed_radius(t: &Tessellation, observer: V3) -> f64 {
     let d = t.domain;
     (0..3)
         .map(|c| (observer[c] - d.lo[c]).min(d.hi[c] - observer[c]))

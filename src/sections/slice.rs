@@ -554,7 +554,7 @@ pub fn polygon_in_slice(vs: &[V3], n: V3, offset: f64, s: &Slice) -> (f64, Vec<P
 
 /// [`polygon_in_slice`] with the conic arcs' quadrature tolerance `rel_tol` x (polygon size)^2
 /// (the other boundary pieces are closed forms).
-pub fn polygon_in_slice_tol(
+pub(crate) fn polygon_in_slice_tol(
     vs: &[V3],
     n: V3,
     offset: f64,
@@ -655,7 +655,7 @@ pub fn area_per_shell(vs: &[V3], n: V3, offset: f64, s: &Slice, edges: &[f64]) -
 }
 
 /// [`area_per_shell`] with the conic quadrature tolerance of [`polygon_in_slice_tol`].
-pub fn area_per_shell_tol(
+pub(crate) fn area_per_shell_tol(
     vs: &[V3],
     n: V3,
     offset: f64,

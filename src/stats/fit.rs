@@ -181,7 +181,7 @@ pub struct ChiSquare {
 }
 
 /// chi^2 of `law` against `h`, `fitted` parameters having been adjusted on the data.
-pub fn chi_square(h: &Histogram, law: &VolumeLaw, fitted: usize) -> ChiSquare {
+pub(crate) fn chi_square(h: &Histogram, law: &VolumeLaw, fitted: usize) -> ChiSquare {
     let e = h.expected(law);
     let groups = h.groups();
     let mut chi2 = 0.0;

@@ -174,7 +174,7 @@ impl VolumeLaw {
 
 /// The paper's normalising constant of FN(x; d), written exactly as printed (used to check
 /// that FN is the gamma law of shape (3d + 1) / 2 and rate (3d + 1) / 2).
-pub fn ferenc_neda_const(d: f64) -> f64 {
+pub(crate) fn ferenc_neda_const(d: f64) -> f64 {
     2f64.sqrt() * (3.0 * d + 1.0).sqrt()
         / (2.0 * 2f64.powf(1.5 * d) * (3.0 * d + 1.0).powf(-1.5 * d) * gamma(1.5 * d + 0.5))
 }

@@ -252,7 +252,7 @@ pub fn valid_redshifts(data_z: &[f64]) -> Result<Vec<f64>> {
 
 /// The shells of the data: equal in z over [z_lo, z_hi] of the valid redshifts, about
 /// `shell_dz` wide. Returns the z edges.
-pub fn data_shells(zs: &[f64], shell_dz: f64) -> Result<Vec<f64>> {
+pub(crate) fn data_shells(zs: &[f64], shell_dz: f64) -> Result<Vec<f64>> {
     let lo = zs.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if !(hi > lo) {
@@ -266,7 +266,7 @@ pub fn data_shells(zs: &[f64], shell_dz: f64) -> Result<Vec<f64>> {
 }
 
 /// The radial law of the randoms: the data's counts per shell, uniform in z inside a shell.
-pub fn randoms_law(z_edges: &[f64], data_counts: &[f64]) -> Radial {
+pub(crate) fn randoms_law(z_edges: &[f64], data_counts: &[f64]) -> Radial {
     Radial::Nz {
         edges: z_edges.to_vec(),
         counts: data_counts.to_vec(),
@@ -274,7 +274,7 @@ pub fn randoms_law(z_edges: &[f64], data_counts: &[f64]) -> Radial {
 }
 
 /// The walled cube about the origin for a survey reaching `r_max`, with its seeds.
-pub fn network_box(r_max: f64, p: &MockParams) -> Result<(Domain, usize)> {
+pub(crate) fn network_box(r_max: f64, p: &MockParams) -> Result<(Domain, usize)> {
     let half = r_max + p.margin_cells * p.cell_diameter;
     let n = NetworkPreset::seeds_for_mean_diameter(2.0 * half, 1.0, p.cell_diameter)?;
     if n > MAX_SEEDS {
@@ -315,7 +315,7 @@ pub fn simulate(
 
 /// The mock on a given network with the observer at `observer` (box axes equatorial), for
 /// the valid redshifts `zs` and a footprint `mask` made from `footprint`.
-pub fn simulate_on(
+pub(crate) fn simulate_on(
     t: &Tessellation,
     observer: [f64; 3],
     data_z: &[f64],
@@ -516,7 +516,7 @@ pub struct Completeness {
 /// count / median, the others 1. Interior pixels are left at 1, since their counts differ from
 /// the median by Poisson noise alone (about 27 % for 13 randoms), which thinning would imprint
 /// on the mock as spurious angular structure.
-pub fn pixel_completeness(mask: &SkyMask, footprint: &[(f64, f64)]) -> Completeness {
+pub(crate) fn pixel_completeness(mask: &SkyMask, footprint: &[(f64, f64)]) -> Completeness {
     let mut pix = vec![0usize; mask.pixels.len()];
     for &(lo, la) in footprint {
         if lo.is_finite() && la.is_finite() {
@@ -661,7 +661,7 @@ impl Randoms {
 
 /// Landy-Szalay xi of points (positions, RA, optional weights) with the randoms, jackknife
 /// over `cfg.jackknife` RA slabs of equal randoms.
-pub fn xi_of(
+pub(crate) fn xi_of(
     pos: &[[f64; 3]],
     ra: &[f64],
     weights: Option<&[f64]>,
@@ -862,7 +862,7 @@ pub const NULL_LABEL: &str = "null: uniform in the mask, no network";
 /// `n` points uniform in the mask's pixels (uniform on the sphere inside the mask; a pixel kept
 /// with probability `completeness[pixel]` when given), with
 /// redshifts from `law`, at D = per_z z: positions and RA. Deterministic for a seed.
-pub fn uniform_in_mask(
+pub(crate) fn uniform_in_mask(
     mask: &SkyMask,
     completeness: Option<&[f64]>,
     n: usize,
@@ -898,7 +898,7 @@ pub fn uniform_in_mask(
 }
 
 /// "D = 27, thin" / "D = 27, sigma = 2" (Mpc/h).
-pub fn mock_label(d: f64, sigma: Option<f64>) -> String {
+pub(crate) fn mock_label(d: f64, sigma: Option<f64>) -> String {
     match sigma {
         Some(s) => format!("mock D = {d} Mpc/h, sigma = {s} Mpc/h"),
         None => format!("mock D = {d} Mpc/h, thin faces"),

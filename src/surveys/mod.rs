@@ -110,7 +110,7 @@ pub fn z_edges(z_lo: f64, z_hi: f64, shells: usize) -> Result<Vec<f64>> {
 
 /// The law's mass per shell for a luminosity function over a magnitude band: the exact
 /// integral of N(z) over each shell (closed form, [`band_counts_below`]), per steradian.
-pub fn lf_shell_mass(
+pub(crate) fn lf_shell_mass(
     lf: &Lf,
     cosmo: &PhotometricSetup,
     mags: (f64, f64),
@@ -137,7 +137,7 @@ pub fn histogram_mass(zs: &[f64], z: &[f64]) -> Vec<f64> {
 }
 
 /// The law's mass restricted to the shells that hold face area, and the fraction left out.
-pub fn mass_on_faces(mass: &[f64], shell_area: &[f64]) -> (Vec<f64>, f64) {
+pub(crate) fn mass_on_faces(mass: &[f64], shell_area: &[f64]) -> (Vec<f64>, f64) {
     let total: f64 = mass.iter().sum();
     let kept: Vec<f64> = mass
         .iter()
@@ -259,7 +259,7 @@ pub(crate) fn stream(seed: u64, purpose: u64, k: u64) -> rand_pcg::Pcg64 {
 
 /// Draws apparent magnitudes for the galaxies from the LF conditional on their z and on the
 /// band `mags`, in parallel over fixed chunks with one stream per chunk (thread-independent).
-pub fn draw_magnitudes(
+pub(crate) fn draw_magnitudes(
     gals: &mut [SimGalaxy],
     lf: &Lf,
     cosmo: &PhotometricSetup,

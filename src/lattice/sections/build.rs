@@ -135,7 +135,7 @@ impl RegionLattice {
 /// The lattice points within the box [lo, hi] that satisfy `inside`, labelled with their 6
 /// neighbours (only those points are labelled), with the paper's face-pixel flags. Memory:
 /// about 9 bytes per lattice point of the index box (dense maps) and 40 per labelled point.
-pub fn region_lattice(
+pub(crate) fn region_lattice(
     ns: &NearestSeed,
     lattice: &crate::lattice::Lattice,
     lo: V3,

@@ -31,9 +31,7 @@ mod agreement;
 mod build;
 
 pub use agreement::{Agreement, plane_agreement, shell_agreement, slice_agreement};
-pub use build::{
-    PlaneLattice, RegionLattice, plane_lattice, region_lattice, shell_lattice, slice_lattice,
-};
+pub use build::{PlaneLattice, RegionLattice, plane_lattice, shell_lattice, slice_lattice};
 
 const SQRT_3: f64 = 1.732_050_807_568_877_2;
 
@@ -46,7 +44,7 @@ pub const RADII: [f64; 4] = [0.5, FRAC_1_SQRT_2, 1.0, SQRT_3];
 /// Largest absolute component (the sup norm): a plane of unit normal `n` crosses a lattice
 /// segment of length `delta` along axis a from points within `delta |n_a|` of it, so its face
 /// pixels form a band of half-width `delta * sup(n)`.
-pub fn sup_norm(n: &[f64]) -> f64 {
+pub(crate) fn sup_norm(n: &[f64]) -> f64 {
     n.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
