@@ -66,6 +66,20 @@ pub fn lon_lat(v: [f64; 3]) -> (f64, f64) {
 }
 
 /// Equatorial J2000 (RA, Dec) in degrees to galactic (l, b) in degrees, l in [0, 360).
+///
+/// ```
+/// use voronet::catalog::coords::{equatorial_to_galactic, galactic_to_equatorial};
+/// // The galactic centre (IAU J2000: RA 266.40499, Dec -28.93617) is at l = b = 0 to the
+/// // 1e-5 deg of the quoted coordinates; the north galactic pole is at b = 90.
+/// let (l, b) = equatorial_to_galactic(266.40499, -28.93617);
+/// assert!((l.min(360.0 - l)).abs() < 1e-4 && b.abs() < 1e-4);
+/// let (_, b) = equatorial_to_galactic(192.85948, 27.12825);
+/// assert!((b - 90.0).abs() < 1e-4);
+/// // The two directions are inverse rotations: a round trip returns the input to 1e-12 deg.
+/// let (l, b) = equatorial_to_galactic(10.0, -45.0);
+/// let (ra, dec) = galactic_to_equatorial(l, b);
+/// assert!((ra - 10.0).abs() < 1e-12 && (dec + 45.0).abs() < 1e-12);
+/// ```
 pub fn equatorial_to_galactic(ra_deg: f64, dec_deg: f64) -> (f64, f64) {
     lon_lat(apply(unit_vector(ra_deg, dec_deg)))
 }
@@ -88,6 +102,15 @@ pub enum Axes {
 }
 
 /// Cartesian position (Mpc) of a galaxy at `d_mpc` in direction (lon, lat), seen from `observer`.
+///
+/// ```
+/// use voronet::catalog::coords::{cartesian, lon_lat};
+/// // 100 Mpc toward (lon 90, lat 0) from an observer at (1, 2, 3) is the +y axis.
+/// let p = cartesian([1.0, 2.0, 3.0], 90.0, 0.0, 100.0);
+/// assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 102.0).abs() < 1e-12 && (p[2] - 3.0).abs() < 1e-12);
+/// let (lon, lat) = lon_lat([p[0] - 1.0, p[1] - 2.0, p[2] - 3.0]);
+/// assert!((lon - 90.0).abs() < 1e-12 && lat.abs() < 1e-12);
+/// ```
 pub fn cartesian(observer: [f64; 3], lon_deg: f64, lat_deg: f64, d_mpc: f64) -> [f64; 3] {
     let u = unit_vector(lon_deg, lat_deg);
     [0, 1, 2].map(|i| observer[i] + d_mpc * u[i])
@@ -105,6 +128,20 @@ pub fn wrap180(lon_deg: f64) -> f64 {
 /// Hammer-Aitoff (Hammer) equal-area projection of (lon, lat) in degrees, centred on lon = 0:
 /// x = 2 sqrt2 cos(b) sin(l/2) / w, y = sqrt2 sin(b) / w, w = sqrt(1 + cos(b) cos(l/2)),
 /// with l wrapped into (-180, 180]. The whole sphere maps inside the ellipse x^2/8 + y^2/2 = 1.
+///
+/// ```
+/// use voronet::catalog::coords::{hammer_aitoff, hammer_aitoff_inverse};
+/// let s2 = std::f64::consts::SQRT_2;
+/// // The centre, the poles and the edge of the ellipse (l = 180 deg on the equator).
+/// assert_eq!(hammer_aitoff(0.0, 0.0), (0.0, 0.0));
+/// assert!((hammer_aitoff(0.0, 90.0).1 - s2).abs() < 1e-15);
+/// assert!((hammer_aitoff(180.0, 0.0).0 - 2.0 * s2).abs() < 1e-15);
+/// // The inverse returns the direction, and None outside x^2/8 + y^2/2 <= 1.
+/// let (x, y) = hammer_aitoff(-120.0, 35.0);
+/// let (l, b) = hammer_aitoff_inverse(x, y).unwrap();
+/// assert!((l + 120.0).abs() < 1e-12 && (b - 35.0).abs() < 1e-12);
+/// assert!(hammer_aitoff_inverse(3.0, 0.0).is_none());
+/// ```
 pub fn hammer_aitoff(lon_deg: f64, lat_deg: f64) -> (f64, f64) {
     let l = wrap180(lon_deg).to_radians();
     let b = lat_deg.to_radians();

@@ -256,6 +256,26 @@ pub const SLAB: usize = 16;
 /// Runs `labeller` over the whole lattice plane by plane, in bounded memory, handing every
 /// plane (in order k = 0, 1, ...) with its face pixels to `sink`, and counting points and face
 /// pixels per seed. `n_seeds` sizes the per-cell tables; `progress` gets planes done.
+///
+/// ```
+/// use voronet::Domain;
+/// use voronet::lattice::{Lattice, NearestSeed, Rasteriser, stream};
+/// // Two seeds whose bisector is the plane x = 1/2; on a 10^3 lattice of spacing 1/9 no point
+/// // lies on it, so each cell gets the 5 planes x = 0..4/9 (resp. 5/9..1): 500 points, and the
+/// // face pixels are the two planes next to the bisector, 100 per cell. Both labellers agree.
+/// let seeds = [[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]];
+/// let domain = Domain::cube(1.0, false)?;
+/// let lattice = Lattice::over(&domain, 10)?;
+/// let nearest = NearestSeed::new(&seeds, lattice)?;
+/// let raster = Rasteriser::new(&domain, &seeds, lattice, &nearest)?;
+/// for run in [stream(&nearest, 2, None, |_| Ok(()))?, stream(&raster, 2, None, |_| Ok(()))?] {
+///     assert_eq!(run.counts, [500, 500]);
+///     assert_eq!(run.face_counts, [100, 100]);
+///     assert_eq!(run.ties, 0);
+///     assert!((run.volume(0) - 500.0 / 729.0).abs() < 1e-15); // 500 spacing^3
+/// }
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn stream<L: Labeller + ?Sized>(
     labeller: &L,
     n_seeds: usize,
