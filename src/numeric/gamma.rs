@@ -101,6 +101,13 @@ pub fn ln_gamma_q(a: f64, x: f64) -> f64 {
 }
 
 /// P(a, x) (0 where it underflows; use [`ln_gamma_p`] there).
+///
+/// ```
+/// use voronet::numeric::gamma::{gamma_p, gamma_q};
+/// // Shape 1 is the exponential law: P(1, x) = 1 - e^-x; Q(1/2, x) = erfc(sqrt x), here x = 1.
+/// assert!((gamma_p(1.0, 2.0) - (1.0 - (-2.0f64).exp())).abs() < 1e-15);
+/// assert!((gamma_q(0.5, 1.0) - 0.157_299_207_050_285_13).abs() < 1e-15);
+/// ```
 pub fn gamma_p(a: f64, x: f64) -> f64 {
     ln_gamma_p(a, x).exp()
 }
@@ -115,6 +122,12 @@ pub use statrs::function::gamma::digamma;
 
 /// Trigamma psi'(x) for x > 0: recurrence up to x >= 12, then the asymptotic series
 /// 1/x + 1/(2x^2) + sum B_2k / x^(2k+1) (absolute error < 1e-14).
+///
+/// ```
+/// // psi'(1) = pi^2 / 6.
+/// let t = voronet::numeric::gamma::trigamma(1.0);
+/// assert!((t - std::f64::consts::PI.powi(2) / 6.0).abs() < 1e-14);
+/// ```
 pub fn trigamma(mut x: f64) -> f64 {
     let mut acc = 0.0;
     while x < 12.0 {

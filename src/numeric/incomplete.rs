@@ -17,6 +17,15 @@ const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
 
 /// Upper incomplete gamma Gamma(s, x) = int_x^inf t^(s-1) e^(-t) dt for any real `s` and
 /// x > 0 (x = 0 is allowed for s > 0, giving Gamma(s)).
+///
+/// ```
+/// use voronet::numeric::incomplete::upper_gamma;
+/// // Gamma(0, 1) = E1(1) = 0.2193839343955203; a negative order by the recurrence:
+/// // Gamma(-1/2, 1) = 2 (e^-1 - sqrt(pi) erfc(1)) = 0.17814771178156075.
+/// assert!((upper_gamma(0.0, 1.0)? - 0.219_383_934_395_520_3).abs() < 1e-14);
+/// assert!((upper_gamma(-0.5, 1.0)? - 0.178_147_711_781_560_75).abs() < 1e-14);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn upper_gamma(s: f64, x: f64) -> Result<f64> {
     if !s.is_finite() {
         return Err(Error::param("s", s, "the order must be finite"));
@@ -66,6 +75,14 @@ pub fn upper_gamma(s: f64, x: f64) -> Result<f64> {
 }
 
 /// Lower incomplete gamma gamma(s, x) = int_0^x t^(s-1) e^(-t) dt for s > 0, x >= 0.
+///
+/// ```
+/// use voronet::numeric::incomplete::lower_gamma;
+/// // gamma(2, x) = 1 - (1 + x) e^-x.
+/// let x: f64 = 1.5;
+/// assert!((lower_gamma(2.0, x)? - (1.0 - (1.0 + x) * (-x).exp())).abs() < 1e-15);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn lower_gamma(s: f64, x: f64) -> Result<f64> {
     if !(s > 0.0) || !s.is_finite() {
         return Err(Error::param(

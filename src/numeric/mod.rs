@@ -12,6 +12,18 @@ pub mod incomplete;
 pub mod lsq;
 
 /// Real roots of a t^2 + b t + c = 0 (numerically stable form; linear when a = 0).
+///
+/// ```
+/// use voronet::numeric::quadratic_roots;
+/// let mut r = quadratic_roots(1.0, -3.0, 2.0);
+/// r.sort_by(f64::total_cmp);
+/// assert_eq!(r, [1.0, 2.0]);
+/// // t^2 - 1e8 t + 1: the small root 1e-8 keeps full accuracy (the textbook formula loses it
+/// // to cancellation); the root product is 1.
+/// let r = quadratic_roots(1.0, -1e8, 1.0);
+/// let small = r.iter().cloned().fold(f64::INFINITY, f64::min);
+/// assert!((small - 1e-8).abs() < 1e-22);
+/// ```
 pub fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
     if a == 0.0 {
         return if b != 0.0 { vec![-c / b] } else { Vec::new() };
@@ -30,6 +42,13 @@ pub fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
 /// Adaptive Gauss-Kronrod (7-15) quadrature of `f` on [a, b] to absolute error `tol`;
 /// `f` returns (value, roundoff scale of the value): panels stop at 20 eps times the
 /// integral of the scale, below which the error estimate is only noise.
+///
+/// ```
+/// use voronet::numeric::integrate_gk;
+/// // int_0^pi sin = 2; the roundoff scale of sin x is |sin x|.
+/// let v = integrate_gk(&|x: f64| (x.sin(), x.sin().abs()), 0.0, std::f64::consts::PI, 1e-13);
+/// assert!((v - 2.0).abs() < 1e-12);
+/// ```
 pub fn integrate_gk(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64) -> f64 {
     const XK: [f64; 8] = [
         0.991_455_371_120_812_6,
@@ -92,6 +111,12 @@ pub fn integrate_gk(f: &dyn Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64) -> 
 }
 
 /// Golden-section maximiser of a unimodal `g` on [a, b], to an absolute width `tol`.
+///
+/// ```
+/// use voronet::numeric::golden_max;
+/// let x = golden_max(|x| -(x - 0.3) * (x - 0.3), 0.0, 1.0, 1e-9);
+/// assert!((x - 0.3).abs() < 1e-8);
+/// ```
 pub fn golden_max(mut g: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
     let r = (5f64.sqrt() - 1.0) / 2.0;
     let mut c = b - r * (b - a);
@@ -117,6 +142,14 @@ pub fn golden_max(mut g: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f6
 
 /// Solves F(t) = target for an increasing F on [lo, hi] (F(lo) <= target <= F(hi)) by Newton
 /// steps kept inside a shrinking bisection bracket.
+///
+/// ```
+/// use voronet::numeric::invert_increasing;
+/// // F(t) = t^3 = 2 on [0, 2]: the cube root of 2, to the 1e-13 relative step of the stop.
+/// let t = invert_increasing(|t| Ok(t * t * t), |t| Ok(3.0 * t * t), 0.0, 2.0, 2.0)?;
+/// assert!((t / 2f64.cbrt() - 1.0).abs() < 1e-12);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn invert_increasing(
     f: impl Fn(f64) -> Result<f64>,
     df: impl Fn(f64) -> Result<f64>,
@@ -148,6 +181,14 @@ pub fn invert_increasing(
 /// Bisection on a sign change: `f(lo) > 0 > f(hi)` (e.g. a derivative through a maximum);
 /// returns the midpoint once the bracket is narrower than `rel` times `hi` (at most 200 halvings).
 /// Errors of `f` propagate.
+///
+/// ```
+/// use voronet::numeric::bisect_decreasing;
+/// // The derivative 1 - x of x - x^2/2 changes sign at its maximum x = 1.
+/// let x = bisect_decreasing(|x| Ok(1.0 - x), 0.0, 3.0, 1e-12)?;
+/// assert!((x - 1.0).abs() < 1e-11);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn bisect_decreasing(
     mut f: impl FnMut(f64) -> Result<f64>,
     mut lo: f64,
@@ -170,6 +211,18 @@ pub fn bisect_decreasing(
 
 /// Tanh-sinh (double-exponential) quadrature of `f` on [a, b] to `rel` relative accuracy: a
 /// rough pass fixes the scale, the second pass meets `rel` times it (0 when the rough pass is 0).
+/// For integrands analytic inside (a, b), including an infinite slope at an end (sqrt x); an
+/// integrable infinity at an end (x^(-1/2)) gets only about 1e-7, because the nodes next to it
+/// are rounded to the end's neighbourhood. voronet integrates smooth luminosity-function terms.
+///
+/// ```
+/// use voronet::numeric::integrate_de;
+/// // int_-1^2 e^x = e^2 - e^-1 and int_0^1 sqrt(x) = 2/3, to the 1e-13 asked.
+/// let v = integrate_de(f64::exp, -1.0, 2.0, 1e-13);
+/// assert!((v / (2f64.exp() - (-1f64).exp()) - 1.0).abs() < 1e-13);
+/// let v = integrate_de(f64::sqrt, 0.0, 1.0, 1e-13);
+/// assert!((v - 2.0 / 3.0).abs() < 1e-13);
+/// ```
 pub fn integrate_de(f: impl Fn(f64) -> f64, a: f64, b: f64, rel: f64) -> f64 {
     let rough = quadrature::double_exponential::integrate(&f, a, b, 1e-300).integral;
     if rough == 0.0 {

@@ -30,7 +30,7 @@ pub(crate) use crate::vec3::{V3, add, cross, dot, norm, scale, sub};
 /// assert_eq!(s, ([-1.0, 0.5], [1.0, 0.5]));
 /// assert_eq!(segment_in_box([2.0, 0.0], [2.0, 1.0], [-1.0; 2], [1.0; 2]), None);
 /// ```
-pub(crate) fn segment_in_box<const D: usize>(
+pub fn segment_in_box<const D: usize>(
     a: [f64; D],
     b: [f64; D],
     lo: [f64; D],

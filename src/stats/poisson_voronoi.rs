@@ -41,6 +41,13 @@ pub fn mean_cell_area(lambda: f64) -> f64 {
 }
 
 /// Edge length per unit volume L_V = (16 / 15) (3 / 4)^(1/3) pi^(5/3) Gamma(4/3) lambda^(2/3).
+///
+/// ```
+/// use voronet::stats::poisson_voronoi::edge_length_per_volume;
+/// // L_V = 5.8319 lambda^(2/3) (Okabe et al. 2000, Table 5.5.1); it scales as lambda^(2/3).
+/// assert!((edge_length_per_volume(1.0) - 5.8319).abs() < 1e-4);
+/// assert!((edge_length_per_volume(8.0) / edge_length_per_volume(1.0) - 4.0).abs() < 1e-12);
+/// ```
 pub fn edge_length_per_volume(lambda: f64) -> f64 {
     16.0 / 15.0 * 0.75f64.cbrt() * PI.powf(5.0 / 3.0) * GAMMA_4_3 * lambda.powf(2.0 / 3.0)
 }
