@@ -204,6 +204,23 @@ impl Lf {
     }
 
     /// Luminosity density [L_sun Mpc^-3] = density L* int x phi(x) dx (finite for both laws).
+    ///
+    /// ```
+    /// use voronet::photometry::{Lf, PhotometricSetup, Schechter};
+    /// let setup = PhotometricSetup::default(); // H0 = 62.3, M_sun = 5.33
+    /// let s = Schechter::madgwick2002(setup.h)?;
+    /// let lf = Lf::Schechter(s);
+    /// // Schechter: j = Phi* L* Gamma(alpha + 2), Gamma(0.81) = 1.1531805660312517.
+    /// let j = lf.luminosity_density(&setup)?;
+    /// let closed = s.phi_star * lf.l_star(&setup) * 1.153_180_566_031_251_7;
+    /// assert!((j / closed - 1.0).abs() < 1e-12);
+    /// // Phi(M) dM = Phi(L) dL: Phi(M) = 0.4 ln 10 L Phi(L) at the L of M.
+    /// let m = -20.5;
+    /// let lum = 10f64.powf(0.4 * (setup.msun - m));
+    /// let ratio = lf.per_magnitude(m) / (0.4 * std::f64::consts::LN_10 * lum * lf.per_luminosity(lum, &setup));
+    /// assert!((ratio - 1.0).abs() < 1e-12);
+    /// # Ok::<(), voronet::Error>(())
+    /// ```
     pub fn luminosity_density(&self, cosmo: &PhotometricSetup) -> Result<f64> {
         Ok(self.density() * self.l_star(cosmo) * self.shape_moment(1.0)?)
     }

@@ -151,6 +151,28 @@ pub fn slices(p: &TwoDfParams, observer: [f64; 3]) -> Result<Slice> {
 }
 
 /// Runs the simulation on a network with the observer at `observer`.
+///
+/// ```
+/// use voronet::surveys::twodf::{TwoDfParams, simulate};
+/// use voronet::{Domain, Options, Tessellation};
+/// // A small network in km/s around the observer, reaching past z_max = 0.2 (60,000 km/s).
+/// let domain = Domain::new([-61_000.0; 3], [61_000.0; 3], false)?;
+/// let seeds = voronet::seeds::poisson(3_000, &domain, 7);
+/// let t = Tessellation::new(&domain, &seeds, &Options::default())?;
+/// let mut p = TwoDfParams::paper(7)?;
+/// p.galaxies = 2_000;
+/// let r = simulate(&t, [0.0; 3], &p)?;
+/// // Every galaxy lies on a face inside the two 3 x 75 deg slices and the z range.
+/// assert_eq!(r.galaxies.len(), 2_000);
+/// for g in &r.galaxies {
+///     assert!(g.lat.abs() <= 1.5 + 1e-9 && g.z >= p.z_min && g.z <= p.z_max + 1e-12);
+///     let off = g.lon.min(360.0 - g.lon).min((g.lon - 180.0).abs());
+///     assert!(off <= 37.5 + 1e-9); // azimuth within 37.5 deg of 0 or 180
+/// }
+/// // The band sub-sample is a binomial draw: within 5 standard deviations of its expectation.
+/// assert!((r.band_galaxies as f64 - r.band_expected).abs() <= 5.0 * r.band_sd);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result<TwoDfResult> {
     p.validate()?;
     let slice = slices(p, observer)?;
