@@ -110,6 +110,27 @@ pub fn write_csv(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Resu
 
 /// Writes CSV or FITS by the file name (`.fits`/`.fit`/`.fts`, optionally `.gz`, -> FITS,
 /// gzip-compressed with `.gz`; otherwise CSV).
+///
+/// ```
+/// use voronet::{Format, ReadOptions};
+/// use voronet::catalog::{readers, writers};
+/// let text = "ra,dec,z\n10.5,-2.25,0.05\n200.0,45.0,0.1\n";
+/// let c = readers::read_str(text, "inline.csv".as_ref(), Format::Csv, &ReadOptions::default())?;
+/// let dir = std::env::temp_dir().join(format!("voronet-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let path = dir.join("two.fits.gz");
+/// writers::write_by_extension(&c, &path, &[("SEED".into(), "1".into())])?;
+/// // A gzip stream (magic 1f 8b) holding a FITS binary table; reading it back returns the
+/// // same positions bit for bit (64-bit float columns).
+/// assert_eq!(&std::fs::read(&path).unwrap()[..2], &[0x1f, 0x8b]);
+/// let back = readers::read(&path, Format::Fits, &ReadOptions::default())?;
+/// assert_eq!(back.galaxies.len(), 2);
+/// for (a, b) in c.galaxies.iter().zip(&back.galaxies) {
+///     assert_eq!((a.ra, a.dec, a.z), (b.ra, b.dec, b.z));
+/// }
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn write_by_extension(cat: &Catalog, path: &Path, extra: &[(String, String)]) -> Result<()> {
     if super::fits::is_fits_path(path) {
         super::fits::write_fits(cat, path, extra)
