@@ -55,6 +55,15 @@ fn pad(a: f64, l: f64, k: i64) -> f64 {
 impl Grid {
     /// Buckets `seeds` into about `n / SEEDS_PER_BLOCK` blocks shaped like the box.
     pub fn new(domain: &Domain, seeds: &[[f64; 3]]) -> Grid {
+        let mut g = Grid::index(domain, seeds);
+        g.fill_points(seeds);
+        g
+    }
+
+    /// The block index only (`start`, `idx`, no copy of the points): all that the duplicate
+    /// check needs, at 4 bytes per seed plus the blocks, so validating a seed set before the
+    /// engine runs never holds a second copy of the points.
+    pub(crate) fn index(domain: &Domain, seeds: &[[f64; 3]]) -> Grid {
         let side = domain.side();
         let vol = side[0] * side[1] * side[2];
         let target = (seeds.len() as f64 / SEEDS_PER_BLOCK).max(1.0);
@@ -88,30 +97,36 @@ impl Grid {
             lo: domain.lo,
             start: vec![0; nb + 1],
             idx: vec![0; seeds.len()],
-            pts: vec![[0.0; 3]; seeds.len()],
+            pts: Vec::new(),
         };
-        let keys: Vec<usize> = seeds.iter().map(|p| g.flat(g.block_of(p))).collect();
+        // u32 block numbers: at most 4 target + 64 blocks, far below 2^32 for the supported
+        // seed counts (`check_seed_count`)
+        let keys: Vec<u32> = seeds.iter().map(|p| g.flat(g.block_of(p)) as u32).collect();
         for &k in &keys {
-            g.start[k + 1] += 1;
+            g.start[k as usize + 1] += 1;
         }
         for b in 0..nb {
             g.start[b + 1] += g.start[b];
         }
         let mut fill = g.start.clone();
         for (i, &k) in keys.iter().enumerate() {
-            let at = fill[k] as usize;
-            g.idx[at] = i as u32;
-            g.pts[at] = seeds[i];
-            fill[k] += 1;
+            let at = &mut fill[k as usize];
+            g.idx[*at as usize] = i as u32;
+            *at += 1;
         }
         g
+    }
+
+    /// Copies the points into block order (the search reads them there, cache-friendly).
+    pub(crate) fn fill_points(&mut self, seeds: &[[f64; 3]]) {
+        self.pts = self.idx.iter().map(|&i| seeds[i as usize]).collect();
     }
 
     /// The duplicate seeds with the smallest index, as (i, j) with i < j the two smallest
     /// indices of that point, or `None`. Equal points fall in the same block (the block index is
     /// a function of the coordinates), so each block's seeds are sorted by coordinates and
     /// compared with their successor: O(n log k) for blocks of k seeds.
-    pub fn duplicate(&self) -> Option<(u32, u32)> {
+    pub fn duplicate(&self, seeds: &[[f64; 3]]) -> Option<(u32, u32)> {
         let mut best: Option<(u32, u32)> = None;
         let mut at: Vec<usize> = Vec::new();
         for b in 0..self.start.len() - 1 {
@@ -121,10 +136,10 @@ impl Grid {
             }
             at.clear();
             at.extend(lo..hi);
-            let (pts, idx) = (&self.pts, &self.idx);
+            let idx = &self.idx;
             // `+ 0.0` maps -0.0 to +0.0, so the order agrees with `==` (which the check uses):
             // equal points are adjacent whatever the signs of their zeros.
-            let key = |k: usize| pts[k].map(|x| x + 0.0);
+            let key = |k: usize| seeds[idx[k] as usize].map(|x| x + 0.0);
             at.sort_unstable_by(|&a, &b| {
                 let (p, q) = (key(a), key(b));
                 p[0].total_cmp(&q[0])
@@ -133,7 +148,7 @@ impl Grid {
                     .then(idx[a].cmp(&idx[b]))
             });
             for w in at.windows(2) {
-                if pts[w[0]] == pts[w[1]] {
+                if seeds[idx[w[0]] as usize] == seeds[idx[w[1]] as usize] {
                     let pair = (idx[w[0]], idx[w[1]]);
                     if best.is_none_or(|b| pair < b) {
                         best = Some(pair);

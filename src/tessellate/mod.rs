@@ -138,12 +138,20 @@ impl Domain {
     /// finite, inside the box (half-open [lo, hi) when periodic), no duplicates (the error
     /// names both indices: the duplicate with the smallest index).
     pub fn validate(&self, seeds: &[[f64; 3]]) -> Result<()> {
-        self.validated_grid(seeds).map(|_| ())
+        // the block index only: no copy of the points is held while validating
+        self.validated_index(seeds).map(|_| ())
     }
 
     /// As [`Domain::validate`], returning the seed grid it builds for the duplicate check (the
     /// engine's entry points use it for the neighbour search).
     pub fn validated_grid(&self, seeds: &[[f64; 3]]) -> Result<Grid> {
+        let mut grid = self.validated_index(seeds)?;
+        grid.fill_points(seeds);
+        Ok(grid)
+    }
+
+    /// The checks of [`Domain::validate`], returning the grid's block index (no points).
+    fn validated_index(&self, seeds: &[[f64; 3]]) -> Result<Grid> {
         self.check()?;
         if seeds.is_empty() {
             return Err(Error::Input("no seeds: at least one is needed".into()));
@@ -154,8 +162,8 @@ impl Domain {
                 return Err(Error::Input(format!("seed {i} has {why}")));
             }
         }
-        let grid = Grid::new(self, seeds);
-        if let Some((a, b)) = grid.duplicate() {
+        let grid = Grid::index(self, seeds);
+        if let Some((a, b)) = grid.duplicate(seeds) {
             let p = seeds[a as usize];
             return Err(Error::Input(format!(
                 "duplicate seeds {a} and {b} at ({}, {}, {})",
