@@ -391,37 +391,28 @@ impl ConvexCell {
             }
             let entries = &sc.ring[lo..hi];
             let start = sc.seq.len();
-            let (b0, mut c, t0) = entries[0];
-            sc.seq.push(t0);
+            let (b0, mut c, _) = entries[0];
+            sc.seq.push(entries[0]);
             while c != b0 {
-                let e = entries
+                let e = *entries
                     .iter()
                     .find(|e| e.0 == c)
                     .expect("the ring around a plane is closed");
-                sc.seq.push(e.2);
+                sc.seq.push(e);
                 c = e.1;
             }
             let len = sc.seq.len() - start;
             debug_assert_eq!(len, entries.len());
-            // Consecutive triangles t1 = (a, b, c), t2 = (a, c, d) coincide iff t1 lies on d.
-            // The pair is also consecutive around plane c: test it once, from the lower plane.
+            // Consecutive ring entries (b, c, t1), (c, d, t2) are the triangles t1 = (a, b, c),
+            // t2 = (a, c, d): they share the edge (a, c) and coincide iff t1 lies on d. The pair
+            // is also consecutive around plane c: test it once, from the lower plane.
             for k in 0..len {
-                let t1 = sc.seq[start + k];
-                let t2 = sc.seq[start + (k + 1) % len];
-                let (tt1, tt2) = (&self.tris[t1 as usize], &self.tris[t2 as usize]);
-                let shared = *tt1
-                    .p
-                    .iter()
-                    .find(|&&x| x as usize != a && tt2.p.contains(&x))
-                    .expect("adjacent triangles share an edge");
+                let (_, shared, t1) = sc.seq[start + k];
+                let (_, d, t2) = sc.seq[start + (k + 1) % len];
                 if (shared as usize) < a {
                     continue;
                 }
-                let d = *tt2
-                    .p
-                    .iter()
-                    .find(|x| !tt1.p.contains(x))
-                    .expect("adjacent triangles differ in one plane");
+                let tt1 = &self.tris[t1 as usize];
                 let ids = [
                     self.planes[tt1.p[0] as usize].id,
                     self.planes[tt1.p[1] as usize].id,
@@ -452,7 +443,7 @@ impl ConvexCell {
             let (a, start, len) = sc.rings[ri];
             let fstart = out.face_verts.len();
             for k in 0..len as usize {
-                let t = sc.seq[start as usize + k];
+                let t = sc.seq[start as usize + k].2;
                 let r = find(&mut sc.parent, t) as usize;
                 if sc.class[r] == u32::MAX {
                     sc.class[r] = out.vertices.len() as u32;
@@ -521,7 +512,8 @@ struct FinishScratch {
     fill: Vec<u32>,
     ring: Vec<(u32, u32, u32)>,
     parent: Vec<u32>,
-    seq: Vec<u32>,
+    /// Ring entries (b, c, triangle) of each plane, in ring order.
+    seq: Vec<(u32, u32, u32)>,
     rings: Vec<(u32, u32, u32)>,
     class: Vec<u32>,
 }
