@@ -40,6 +40,23 @@ pub enum PlaneId {
     Wall { axis: u8, high: bool },
 }
 
+impl PlaneId {
+    /// An integer with the order of `PlaneId`'s `Ord` (bisectors by `j`, then `shift`
+    /// lexicographically as signed bytes; then walls by axis and side), for sorting a cell's
+    /// faces without comparing enums: kind in bit 63, `j` in bits 24..56, each shift byte with
+    /// its sign bit flipped (so that signed order becomes unsigned order) in bits 0..24.
+    #[inline]
+    pub fn sort_key(&self) -> u64 {
+        match *self {
+            PlaneId::Bisector { j, shift } => {
+                let b = |s: i8| ((s as u8) ^ 0x80) as u64;
+                ((j as u64) << 24) | (b(shift[0]) << 16) | (b(shift[1]) << 8) | b(shift[2])
+            }
+            PlaneId::Wall { axis, high } => (1 << 63) | ((axis as u64) << 1) | high as u64,
+        }
+    }
+}
+
 /// The input data a plane refers to: the seeds and the box.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame<'a> {
@@ -638,6 +655,27 @@ pub fn exact_cmp_dist2(x: [f64; 3], a: [f64; 3], b: [f64; 3]) -> std::cmp::Order
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sort_key_orders_like_plane_id() {
+        // every pair of a set covering both kinds, shift signs and extremes, j boundaries
+        let mut ids = Vec::new();
+        for j in [0u32, 1, 2, 255, 256, 65_535, u32::MAX - 1, u32::MAX] {
+            for s in [[0i8; 3], [-1, 0, 0], [1, 0, 0], [0, -128, 127], [127, 127, 127], [-128, -1, 1]] {
+                ids.push(PlaneId::Bisector { j, shift: s });
+            }
+        }
+        for axis in 0..3u8 {
+            for high in [false, true] {
+                ids.push(PlaneId::Wall { axis, high });
+            }
+        }
+        for a in &ids {
+            for b in &ids {
+                assert_eq!(a.sort_key().cmp(&b.sort_key()), a.cmp(b), "{a:?} vs {b:?}");
+            }
+        }
+    }
 
     #[test]
     fn decompose_is_exact() {

@@ -6,24 +6,7 @@ use crate::tessellate::Domain;
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 
-/// Most seeds a tessellation takes: seed ids are `u32`, with `u32::MAX` reserved.
-pub const MAX_SEEDS: usize = u32::MAX as usize - 1;
-
-/// The one check of a seed count (used by [`try_poisson`] for every command that generates
-/// seeds, and by [`Domain::validate`]): at least one, at most [`MAX_SEEDS`].
-pub fn check_seed_count(n: usize) -> Result<()> {
-    if n == 0 {
-        return Err(Error::param("seeds", n, "at least one seed is needed"));
-    }
-    if n > MAX_SEEDS {
-        return Err(Error::param(
-            "seeds",
-            n,
-            format!("at most {MAX_SEEDS} seeds are supported (seed ids are 32-bit)"),
-        ));
-    }
-    Ok(())
-}
+pub use crate::tessellate::{MAX_SEEDS, check_seed_count};
 
 /// As [`poisson`], for a user-given count: checks it ([`check_seed_count`]) and reports a
 /// failed allocation of the points (24 bytes each) as an error instead of aborting.

@@ -15,6 +15,26 @@ use crate::geometry::{Frame, MAX_COORD, MAX_PERIODIC_ASPECT, MIN_SIDE, PlaneId};
 use grid::{Candidate, Grid};
 use rayon::prelude::*;
 
+/// Most seeds a tessellation takes: seed ids are `u32`, with `u32::MAX` reserved.
+pub const MAX_SEEDS: usize = u32::MAX as usize - 1;
+
+/// The one check of a seed count (used by [`Domain::validate`], and by
+/// [`crate::seeds::try_poisson`] for every command that generates seeds): at least one, at
+/// most [`MAX_SEEDS`]. Here, not in `seeds`, so that `seeds` depends on `tessellate` only.
+pub fn check_seed_count(n: usize) -> Result<()> {
+    if n == 0 {
+        return Err(Error::param("seeds", n, "at least one seed is needed"));
+    }
+    if n > MAX_SEEDS {
+        return Err(Error::param(
+            "seeds",
+            n,
+            format!("at most {MAX_SEEDS} seeds are supported (seed ids are 32-bit)"),
+        ));
+    }
+    Ok(())
+}
+
 /// The box holding the seeds: walled (cells clipped by the walls) or periodic in x, y and z.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Domain {
@@ -134,7 +154,7 @@ impl Domain {
         None
     }
 
-    /// Checks the box ([`Domain::check`]) and the seeds: at most [`crate::seeds::MAX_SEEDS`],
+    /// Checks the box ([`Domain::check`]) and the seeds: at most [`MAX_SEEDS`],
     /// finite, inside the box (half-open [lo, hi) when periodic), no duplicates (the error
     /// names both indices: the duplicate with the smallest index).
     pub fn validate(&self, seeds: &[[f64; 3]]) -> Result<()> {
@@ -156,7 +176,7 @@ impl Domain {
         if seeds.is_empty() {
             return Err(Error::Input("no seeds: at least one is needed".into()));
         }
-        crate::seeds::check_seed_count(seeds.len())?;
+        check_seed_count(seeds.len())?;
         for (i, p) in seeds.iter().enumerate() {
             if let Some(why) = self.point_problem(p) {
                 return Err(Error::Input(format!("seed {i} has {why}")));
@@ -379,7 +399,8 @@ struct Worker {
     cell: ConvexCell,
     cand: Vec<Candidate>,
     poly: Polyhedron,
-    order: Vec<usize>,
+    /// A cell's faces by [`PlaneId::sort_key`]: (key, face index).
+    order: Vec<(u64, u32)>,
 }
 
 impl Worker {
@@ -593,11 +614,14 @@ impl Tessellation {
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
         let chunks = run_chunks(grid.order(), opts, |ids, w| {
+            // Reserved for a Poisson chunk (about 7.8 owned faces of 5 vertices and 15.5
+            // references per cell), so growth rarely copies; shrunk to the length at the end.
+            let n = ids.len();
             let mut ch = Chunk {
-                cells: Vec::with_capacity(ids.len()),
-                faces: Vec::new(),
-                vertices: Vec::new(),
-                refs: Vec::new(),
+                cells: Vec::with_capacity(n),
+                faces: Vec::with_capacity(n * 17 / 2),
+                vertices: Vec::with_capacity(n * 42),
+                refs: Vec::with_capacity(n * 17),
                 ref_start: vec![0],
                 sums: Sums::default(),
             };
@@ -612,9 +636,11 @@ impl Tessellation {
                 ch.cells.push(rec);
                 let order = &mut w.order;
                 order.clear();
-                order.extend(0..p.faces.len());
-                order.sort_by_key(|&k| p.faces[k].id);
-                for &k in order.iter() {
+                order.extend(p.faces.iter().enumerate().map(|(k, f)| (f.id.sort_key(), k as u32)));
+                // keys are distinct (a cell has one face per plane)
+                order.sort_unstable();
+                for &(_, k) in order.iter() {
+                    let k = k as usize;
                     let f = &p.faces[k];
                     let own = owns(i as u32, f.id);
                     ch.refs.push((own, f.id));
