@@ -661,7 +661,14 @@ mod tests {
         // every pair of a set covering both kinds, shift signs and extremes, j boundaries
         let mut ids = Vec::new();
         for j in [0u32, 1, 2, 255, 256, 65_535, u32::MAX - 1, u32::MAX] {
-            for s in [[0i8; 3], [-1, 0, 0], [1, 0, 0], [0, -128, 127], [127, 127, 127], [-128, -1, 1]] {
+            for s in [
+                [0i8; 3],
+                [-1, 0, 0],
+                [1, 0, 0],
+                [0, -128, 127],
+                [127, 127, 127],
+                [-128, -1, 1],
+            ] {
                 ids.push(PlaneId::Bisector { j, shift: s });
             }
         }

@@ -417,3 +417,32 @@ impl Grid {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_validation_index_holds_no_copy_of_the_points() {
+        // The duplicate check runs on the block index alone (4 bytes per seed plus the block
+        // table); the points are copied into block order only for the search, and then equal
+        // the seeds in `order()`.
+        let d = Domain::cube(1.0, true).unwrap();
+        let seeds = crate::seeds::poisson(1000, &d, 3);
+        let index = Grid::index(&d, &seeds);
+        let blocks = index.start.len();
+        assert_eq!(index.bytes(), blocks * 4 + seeds.len() * 4);
+        assert_eq!(index.duplicate(&seeds), None);
+        let full = Grid::new(&d, &seeds);
+        assert_eq!(full.bytes(), index.bytes() + seeds.len() * 24);
+        assert_eq!(full.order(), index.order());
+        for (k, &i) in full.order().iter().enumerate() {
+            assert_eq!(full.pts[k], seeds[i as usize]);
+        }
+        // a duplicate (the smallest pair of indices of a repeated point) is found by the index
+        let mut dup = seeds.clone();
+        dup[700] = dup[12];
+        dup[900] = dup[12];
+        assert_eq!(Grid::index(&d, &dup).duplicate(&dup), Some((12, 700)));
+    }
+}

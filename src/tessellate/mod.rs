@@ -636,7 +636,12 @@ impl Tessellation {
                 ch.cells.push(rec);
                 let order = &mut w.order;
                 order.clear();
-                order.extend(p.faces.iter().enumerate().map(|(k, f)| (f.id.sort_key(), k as u32)));
+                order.extend(
+                    p.faces
+                        .iter()
+                        .enumerate()
+                        .map(|(k, f)| (f.id.sort_key(), k as u32)),
+                );
                 // keys are distinct (a cell has one face per plane)
                 order.sort_unstable();
                 for &(_, k) in order.iter() {
