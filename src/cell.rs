@@ -46,6 +46,20 @@ pub struct ConvexCell {
     stamp: Vec<u32>,
     stamp_np: usize,
     generation: u32,
+    /// The periodic starting cell of the last frame (see `reset_periodic`).
+    pstart: Option<PeriodicStart>,
+}
+
+/// The periodic starting cube in the local frame: its planes and corners depend on the period
+/// and the frame's underflow slack only, not on the seed (the image offsets are +-L exactly,
+/// `p - s = 0` exactly for the seed's own image), so one computation serves every cell of a
+/// frame; only the plane identities carry the seed.
+#[derive(Clone, Debug)]
+struct PeriodicStart {
+    period: [f64; 3],
+    eta: f64,
+    planes: Vec<Plane>,
+    tris: Vec<Tri>,
 }
 
 /// What a clip did.
@@ -152,8 +166,31 @@ impl ConvexCell {
     }
 
     /// The periodic domain around the seed: bounded by the bisectors with its own six images.
+    ///
+    /// The cube's planes and corners are computed once per frame and reused (bit for bit what
+    /// `reset` computes: the unit test `periodic_start_is_reused_bit_for_bit` checks it).
     pub fn reset_periodic(&mut self, frame: &Frame, seed: usize) {
         let j = seed as u32;
+        let eta = frame.underflow_slack();
+        if let Some(c) = &self.pstart
+            && c.period == frame.period
+            && c.eta.to_bits() == eta.to_bits()
+        {
+            self.seed = seed;
+            self.eta = eta;
+            self.planes.clear();
+            self.planes.extend(c.planes.iter().map(|pl| {
+                let mut pl = *pl;
+                if let PlaneId::Bisector { shift, .. } = pl.id {
+                    pl.id = PlaneId::Bisector { j, shift };
+                }
+                pl
+            }));
+            self.tris.clear();
+            self.tris.extend_from_slice(&c.tris);
+            self.r_dirty = true;
+            return;
+        }
         let b = |a: usize, s: i8| {
             let mut shift = [0i8; 3];
             shift[a] = s;
@@ -164,6 +201,12 @@ impl ConvexCell {
             seed,
             [b(0, -1), b(0, 1), b(1, -1), b(1, 1), b(2, -1), b(2, 1)],
         );
+        self.pstart = Some(PeriodicStart {
+            period: frame.period,
+            eta,
+            planes: self.planes.clone(),
+            tris: self.tris.clone(),
+        });
     }
 
     fn vertex(&self, frame: &Frame, p: [u32; 3]) -> Option<(Vertex, f64)> {
@@ -545,6 +588,58 @@ mod tests {
         assert!((p.area - 6.0).abs() < 1e-14);
         // centroid of the cube relative to the seed
         assert!((p.centroid[0] - 0.25).abs() < 1e-15 && (p.centroid[2] + 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn periodic_start_is_reused_bit_for_bit() {
+        // The cached periodic cube must be exactly what `reset` computes for every seed: a
+        // non-dyadic period, an offset origin, seeds on walls, corners and in between.
+        let lo = [-1234.5, 0.1, 7.0e5];
+        let period = [0.3, 0.7, 0.45];
+        let seeds: Vec<[f64; 3]> = (0..9)
+            .map(|k| {
+                let t = [0.0, 0.999, 0.5, 0.123, 1.0 / 3.0, 0.75, 0.01, 0.9, 0.2][k];
+                [0, 1, 2].map(|c| lo[c] + period[c] * ((t + 0.37 * c as f64) % 1.0))
+            })
+            .collect();
+        let f = Frame {
+            seeds: &seeds,
+            lo,
+            hi: [0, 1, 2].map(|c| lo[c] + period[c]),
+            period,
+        };
+        let mut cached = ConvexCell::new();
+        for i in 0..seeds.len() {
+            cached.reset_periodic(&f, i);
+            let mut fresh = ConvexCell::new();
+            let j = i as u32;
+            let b = |a: usize, s: i8| {
+                let mut shift = [0i8; 3];
+                shift[a] = s;
+                PlaneId::Bisector { j, shift }
+            };
+            fresh.reset(
+                &f,
+                i,
+                [b(0, -1), b(0, 1), b(1, -1), b(1, 1), b(2, -1), b(2, 1)],
+            );
+            assert_eq!(cached.seed, i);
+            assert_eq!(cached.eta.to_bits(), fresh.eta.to_bits());
+            for (a, b) in cached.planes.iter().zip(&fresh.planes) {
+                assert_eq!(a.id, b.id, "seed {i}");
+                let bits = |p: &Plane| {
+                    [p.n[0], p.n[1], p.n[2], p.rhs, p.m[0], p.m[1], p.m[2], p.mr].map(f64::to_bits)
+                };
+                assert_eq!(bits(a), bits(b), "seed {i}: plane {:?}", a.id);
+            }
+            assert_eq!(cached.tris.len(), fresh.tris.len());
+            for (a, b) in cached.tris.iter().zip(&fresh.tris) {
+                assert_eq!(a.p, b.p);
+                assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
+                assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");
+                assert_eq!(a.rmax.to_bits(), b.rmax.to_bits(), "seed {i}");
+            }
+        }
     }
 
     #[test]
