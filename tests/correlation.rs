@@ -79,10 +79,12 @@ fn auto_and_cross_equal_brute_force_walled_and_periodic() {
     }
 }
 
-/// Both inner loops (explicit AVX2 where the CPU has it, and portable) against brute force on
-/// inputs aimed at each path of the ranged kernel: the bounding-box range rounding at large
-/// coordinates (1e6 offset: the margin `delta` matters), whole point-cell ranges inside one bin
-/// (counted without distances), ranges spanning many narrow bins (lookup-table fallback),
+/// Every inner loop (explicit AVX-512 and AVX2 where the CPU has them, and portable) against
+/// brute force on inputs aimed at each path of the ranged kernel: the bounding-box range
+/// rounding at large coordinates (1e6 offset: the margin `delta` matters), whole point-cell
+/// ranges inside one bin (counted without distances), 40 linear bins from 0 (ranges of 17-48
+/// edges: compare-and-count with AVX-512, the lookup table otherwise), ranges spanning more
+/// than 48 narrow bins (lookup-table fallback),
 /// weights (vectorised masked sums), jackknife labels (cells in one region and cells across
 /// two), and exact edge hits on a lattice.
 #[test]
@@ -103,8 +105,10 @@ fn both_kernels_equal_brute_force_on_every_path() {
     let lattice: Vec<[f64; 3]> = (0..216)
         .map(|i| [(i % 6) as f64, ((i / 6) % 6) as f64, (i / 36) as f64])
         .collect();
+    let box10 = uniform(1500, 10.0, 23);
     let cases: Vec<(&str, &Vec<[f64; 3]>, Bins)> = vec![
         ("offset 1e6", &far, Bins::linear(0.0, 1.5, 9).unwrap()),
+        ("40 linear bins", &box10, Bins::linear(0.0, 4.0, 40).unwrap()),
         (
             "two clusters",
             &two,
@@ -134,7 +138,7 @@ fn both_kernels_equal_brute_force_on_every_path() {
             };
             let s = Sample::new(pts);
             let brute = brute_auto(&s, bins, &cfg).unwrap();
-            for k in [Kernel::Auto, Kernel::Portable] {
+            for k in [Kernel::Auto, Kernel::Avx2, Kernel::Portable] {
                 let g = count_auto_with(&s, bins, &cfg, k).unwrap();
                 assert_same(&g, &brute, &format!("{what} refine {refine} {k:?}"));
                 let half = &pts[..pts.len() / 2];
@@ -171,6 +175,36 @@ fn both_kernels_equal_brute_force_on_every_path() {
     }
 }
 
+/// The constant-time bin lookup (a table over log2 r^2 plus forward corrections) against a
+/// linear scan of the squared edges, at every squared edge and its neighbouring doubles (the
+/// decisions that matter), at 0, and on a dense sweep: linear bins from 0 (everything below
+/// r_1^2 in the first table cell), log bins over 7 decades, irregular bins with a bin narrower
+/// than a table cell, and one bin.
+#[test]
+fn bin_lookup_equals_linear_scan() {
+    for bins in [
+        Bins::linear(0.0, 200.0, 40).unwrap(),
+        Bins::log(0.1, 200.0, 40).unwrap(),
+        Bins::log(1e-4, 1e3, 70).unwrap(),
+        Bins::new(vec![0.3, 0.31, 0.310001, 1.0, 4.9, 1e5]).unwrap(),
+        Bins::new(vec![0.0, 1e-100, 1.0]).unwrap(),
+        Bins::linear(2.0, 3.0, 1).unwrap(),
+    ] {
+        let e = bins.edges();
+        let e2: Vec<f64> = e.iter().map(|x| x * x).collect();
+        let scan = |r2: f64| (0..bins.len()).find(|&k| e2[k] <= r2 && r2 < e2[k + 1]);
+        let mut probes = vec![0.0, f64::MIN_POSITIVE, 1e300];
+        for &x in &e2 {
+            probes.extend([x, x.next_down(), x.next_up(), 0.5 * x, 1.01 * x]);
+        }
+        let top = e2[e2.len() - 1];
+        probes.extend((0..20_000).map(|i| top * 1.1 * (i as f64 / 20_000.0).powi(3)));
+        for r2 in probes.into_iter().filter(|r| *r >= 0.0) {
+            assert_eq!(bins.bin_of_r2(r2), scan(r2), "r2 = {r2:e}, edges {e:?}");
+        }
+    }
+}
+
 /// Degenerate samples: no points, one point, all points identical (zero extent, every r^2 = 0),
 /// and duplicated points with r_min = 0 (r = 0 belongs to the first bin, 0 <= r < r_1).
 #[test]
@@ -189,7 +223,7 @@ fn degenerate_samples_equal_brute_force() {
         ("duplicates", &dup, 0),
     ] {
         let s = Sample::new(pts);
-        for k in [Kernel::Auto, Kernel::Portable] {
+        for k in [Kernel::Auto, Kernel::Avx2, Kernel::Portable] {
             let g = count_auto_with(&s, &bins, &cfg, k).unwrap();
             assert_same(&g, &brute_auto(&s, &bins, &cfg).unwrap(), what);
             if first_bin > 0 {

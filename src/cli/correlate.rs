@@ -2,13 +2,8 @@
 //! `voronet paircount` (raw counts of unordered pairs).
 
 use std::path::{Path, PathBuf};
-use voronet::catalog::{self, Cosmology, Format, ReadOptions, fits};
-use voronet::correlation::randoms::{Footprint, Radial, sky, to_cartesian_in, uniform_around};
-use voronet::correlation::survey::{
-    Measurement, Measurement2, SkyPoints, measure, measure_theta, measure2, ra_regions,
-    regions_from_randoms, sky_regions,
-};
-use voronet::correlation::thick::{LocalParams, Method, local_analysis};
+use voronet::correlation::input;
+use voronet::correlation::survey::{Measurement, Measurement2, measure, measure_theta, measure2};
 use voronet::correlation::*;
 
 /// Arguments of `voronet correlate`.
@@ -172,67 +167,6 @@ pub struct PaircountArgs {
     pub json: bool,
 }
 
-/// Points `x y z [w]` of a file: optional fourth column as weights.
-/// Points and optional weights.
-type Points = (Vec<[f64; 3]>, Option<Vec<f64>>);
-
-fn read_xyz(path: &Path, periodic: Option<f64>) -> anyhow::Result<Points> {
-    let (pts, w, lines) = if fits::is_fits_path(path) {
-        let (p, w) = fits::read_points(path)?;
-        let rows = (1..=p.len()).collect();
-        (p, w, rows)
-    } else {
-        let text = voronet::input::read_text(path)?;
-        voronet::seeds::parse_points_lines(&text, path, true)?
-    };
-    // With --periodic L every point must lie in [0, L]^3: named by file:line (FITS: row).
-    if let Some(l) = periodic {
-        for (p, &ln) in pts.iter().zip(&lines) {
-            if let Some(d) = (0..3).find(|&d| !(p[d] >= 0.0 && p[d] <= l)) {
-                let at = if fits::is_fits_path(path) {
-                    format!("{} row {ln}", path.display())
-                } else {
-                    format!("{}:{ln}", path.display())
-                };
-                anyhow::bail!(
-                    "{at}: point ({}, {}, {}) has {} = {} outside the periodic box [0, {}]^3 of \
-                     --periodic {}",
-                    p[0],
-                    p[1],
-                    p[2],
-                    ["x", "y", "z"][d],
-                    p[d],
-                    l,
-                    l
-                );
-            }
-        }
-    }
-    Ok((pts, w))
-}
-
-fn read_sky(
-    path: &Path,
-    format: Format,
-    cosmo: &Cosmology,
-    need_z: bool,
-) -> anyhow::Result<SkyPoints> {
-    let opts = ReadOptions {
-        cosmology: *cosmo,
-        ..ReadOptions::default()
-    };
-    Ok(SkyPoints::of(&catalog::read(path, format, &opts)?, need_z))
-}
-
-/// The format of a catalog file: FITS when its name says so, else `given`.
-fn catalog_format(path: &Path, given: Format) -> Format {
-    if fits::is_fits_path(path) {
-        Format::Fits
-    } else {
-        given
-    }
-}
-
 fn bins_of(a: &CorrelateArgs) -> voronet::Result<Bins> {
     if a.linear {
         Bins::linear(a.rmin, a.rmax, a.bins)
@@ -243,44 +177,6 @@ fn bins_of(a: &CorrelateArgs) -> voronet::Result<Bins> {
 
 fn boundary(periodic: Option<f64>) -> Boundary {
     periodic.map_or(Boundary::Walled, Boundary::Periodic)
-}
-
-/// x-slab labels with equal numbers of randoms (xyz data).
-fn x_regions(d: &[[f64; 3]], r: &[[f64; 3]], k: usize) -> voronet::Result<(Vec<u32>, Vec<u32>)> {
-    let xd: Vec<f64> = d.iter().map(|p| p[0]).collect();
-    let xr: Vec<f64> = r.iter().map(|p| p[0]).collect();
-    ra_regions(&xd, &xr, k)
-}
-
-/// The count or file of `--randoms`: a count (`20000`, `1e6`) within the memory limit, else
-/// an existing file.
-enum RandomsSpec {
-    Count(usize),
-    File(PathBuf),
-}
-
-fn randoms_spec(s: &str) -> anyhow::Result<RandomsSpec> {
-    match voronet::limits::parse_count(s) {
-        Ok(n) => Ok(RandomsSpec::Count(voronet::limits::size_mem(
-            "--randoms",
-            n,
-            1,
-            voronet::limits::BYTES_PER_POINT,
-            "random point",
-            None,
-        )?)),
-        Err(why) => {
-            let p = PathBuf::from(s);
-            let base = fits::split_spec(&p).0;
-            if base.exists() {
-                Ok(RandomsSpec::File(p))
-            } else {
-                anyhow::bail!(
-                    "invalid --randoms {s}: neither a count of randoms to generate ({why}) nor an existing file"
-                )
-            }
-        }
-    }
 }
 
 /// `--periodic L`: a positive side in the box range, and `--rmax <= L/2` (minimum image).
@@ -388,7 +284,26 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
         refine: a.refine,
     };
     let t0 = std::time::Instant::now();
-    let input = pool.install(|| load(&a, &mode))?;
+    let input = pool.install(|| -> anyhow::Result<input::Input> {
+        Ok(match &a.simulate {
+            Some(sim) => input::simulated(sim, a.galaxies, a.seed)?,
+            None => input::assemble(&input::InputSpec {
+                data: a.data.as_ref().or(a.data_flag.as_ref()).expect("clap requires data"),
+                format: &a.format,
+                randoms: a.randoms.as_deref(),
+                randoms_format: a.randoms_format.as_deref(),
+                random_z: &a.random_z,
+                periodic: a.periodic,
+                jackknife: a.jackknife,
+                jackknife_column: a.jackknife_column,
+                h0: a.h0,
+                omega_m: a.omega_m,
+                hubble_law: a.hubble_law,
+                theta: matches!(mode, Mode::Theta),
+                seed: a.seed,
+            })?,
+        })
+    })?;
     let (label, nd, nr) = (
         input.label.clone(),
         input.d.len(),
@@ -563,218 +478,6 @@ impl Mode {
             Mode::Bins2(_) => "smu",
         }
     }
-}
-
-/// The points of one measurement: data, randoms, weights and jackknife labels (data, randoms,
-/// number of regions).
-struct Input {
-    label: String,
-    d: Vec<[f64; 3]>,
-    dw: Option<Vec<f64>>,
-    r: Option<Vec<[f64; 3]>>,
-    rw: Option<Vec<f64>>,
-    regions: Option<(Vec<u32>, Vec<u32>, usize)>,
-}
-
-fn load(a: &CorrelateArgs, mode: &Mode) -> anyhow::Result<Input> {
-    if let Some(sim) = &a.simulate {
-        let method = match sim.as_str() {
-            "thick-exact" => Method::Exact,
-            "thick-grid" => Method::Grid {
-                pixels: voronet::presets::THICK_FACE_PIXELS,
-            },
-            "thick-pixels" => Method::Pixels {
-                pixels: voronet::presets::THICK_FACE_PIXELS,
-            },
-            _ => anyhow::bail!(
-                "invalid --simulate {sim:?}: expected thick-exact, thick-grid or thick-pixels"
-            ),
-        };
-        let mut p = LocalParams::paper(method, a.seed);
-        p.galaxies = a.galaxies;
-        let res = local_analysis(&p)?;
-        // Re-measure with the requested bins/estimator on the simulated galaxies (walled box).
-        let r = uniform_around(
-            &res.galaxies,
-            None,
-            res.galaxies.len(),
-            a.seed.wrapping_add(7),
-        )?;
-        return Ok(Input {
-            label: format!("simulation {sim}"),
-            d: res.galaxies,
-            dw: None,
-            r: Some(r),
-            rw: None,
-            regions: None,
-        });
-    }
-    let path = a.data.as_ref().or(a.data_flag.as_ref());
-    let path = path.expect("clap requires data");
-    let label = path.display().to_string();
-    if a.jackknife_column && a.format == "xyz" {
-        anyhow::bail!(
-            "--jackknife-column needs a sky catalog whose randoms file has a region column (e.g. zcat randoms)"
-        );
-    }
-    if a.format == "xyz" {
-        let (mut d, dw) = read_xyz(path, a.periodic)?;
-        let (mut r, rw) = match &a.randoms {
-            None => (None, None),
-            Some(s) => match randoms_spec(s)? {
-                RandomsSpec::Count(n) => (
-                    Some(
-                        uniform_around(&d, a.periodic, n, a.seed)
-                            .map_err(|e| anyhow::anyhow!("invalid --randoms {s}: {e}"))?,
-                    ),
-                    None,
-                ),
-                RandomsSpec::File(f) => {
-                    let (r, w) = read_xyz(&f, a.periodic)?;
-                    (Some(r), w)
-                }
-            },
-        };
-        let regions = match (a.jackknife, &r) {
-            (Some(k), Some(r)) => {
-                let (x, y) = x_regions(&d, r, k)?;
-                Some((x, y, k))
-            }
-            (Some(_), None) => anyhow::bail!("--jackknife needs --randoms"),
-            _ => None,
-        };
-        if matches!(mode, Mode::Theta) {
-            // Directions of the points seen from the origin.
-            let unit = |v: &mut Vec<[f64; 3]>| -> anyhow::Result<()> {
-                for p in v.iter_mut() {
-                    let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-                    if n.is_nan() || n <= 0.0 {
-                        anyhow::bail!("--theta: a point at the origin has no direction");
-                    }
-                    *p = p.map(|c| c / n);
-                }
-                Ok(())
-            };
-            unit(&mut d)?;
-            if let Some(r) = r.as_mut() {
-                unit(r)?;
-            }
-        }
-        return Ok(Input {
-            label,
-            d,
-            dw,
-            r,
-            rw,
-            regions,
-        });
-    }
-    let format = catalog_format(path, a.format.parse()?);
-    let cosmo = if a.hubble_law {
-        Cosmology::with_h0(a.h0)?
-    } else {
-        Cosmology::flat_lcdm(a.h0, a.omega_m)?
-    };
-    let theta = matches!(mode, Mode::Theta);
-    let d = read_sky(path, format, &cosmo, !theta)?;
-    if d.ra.len() < 2 {
-        anyhow::bail!(
-            "{}: {} galaxies{}: the data need at least 2 (a catalog without redshifts can serve \
-             only as --randoms, or with --theta)",
-            path.display(),
-            d.ra.len(),
-            if theta {
-                ""
-            } else {
-                " with a redshift (z > 0)"
-            }
-        );
-    }
-    let dz: Vec<f64> = d.z.iter().copied().filter(|z| z.is_finite()).collect();
-    let radial = || -> anyhow::Result<Radial> {
-        Ok(match a.random_z.as_str() {
-            "nz" => Radial::nz_of(&dz, 100)?,
-            "z2" => Radial::Z2 {
-                z_min: dz.iter().cloned().fold(f64::INFINITY, f64::min),
-                z_max: dz.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-            },
-            o => anyhow::bail!("invalid --random-z {o:?}: expected nz or z2"),
-        })
-    };
-    let rs_spec = a
-        .randoms
-        .clone()
-        .ok_or_else(|| anyhow::anyhow!("catalog data need --randoms FILE or N"))?;
-    let rsky: SkyPoints = match randoms_spec(&rs_spec)? {
-        RandomsSpec::Count(n) => {
-            if a.jackknife_column {
-                anyhow::bail!(
-                    "--jackknife-column needs a randoms file with a region column, not a number of randoms"
-                );
-            }
-            let fp = Footprint {
-                ra_min: d.ra.iter().cloned().fold(f64::INFINITY, f64::min),
-                ra_max: d.ra.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-                dec_min: d.dec.iter().cloned().fold(f64::INFINITY, f64::min),
-                dec_max: d.dec.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-            };
-            let rad = if theta {
-                Radial::Z2 {
-                    z_min: 0.01,
-                    z_max: 0.02,
-                }
-            } else {
-                radial()?
-            };
-            let pts = sky(n, &fp, &rad, a.seed)?;
-            SkyPoints {
-                pos: to_cartesian_in(&pts, &cosmo),
-                w: vec![1.0; pts.len()],
-                ra: pts.iter().map(|p| p.0).collect(),
-                dec: pts.iter().map(|p| p.1).collect(),
-                z: pts.iter().map(|p| p.2).collect(),
-                tag: vec![0; pts.len()],
-            }
-        }
-        RandomsSpec::File(_) => {
-            let rf: Format = match &a.randoms_format {
-                Some(f) => f.parse()?,
-                None if format == Format::Zcat => Format::ZcatRandoms,
-                None => format,
-            };
-            let rf = catalog_format(Path::new(&rs_spec), rf);
-            let mut r = read_sky(Path::new(&rs_spec), rf, &cosmo, false)?;
-            if !theta {
-                // Randoms without redshifts get them from the radial law.
-                r.pos = r.place(&radial()?, &cosmo, a.seed)?;
-            }
-            r
-        }
-    };
-    let regions = if a.jackknife_column {
-        Some(regions_from_randoms(
-            &d.directions(),
-            &rsky.directions(),
-            &rsky.tag,
-        )?)
-    } else {
-        a.jackknife
-            .map(|k| sky_regions((&d.ra, &d.dec), (&rsky.ra, &rsky.dec), k).map(|(x, y)| (x, y, k)))
-            .transpose()?
-    };
-    let (dpos, rpos) = if theta {
-        (d.directions(), rsky.directions())
-    } else {
-        (d.pos.clone(), rsky.pos)
-    };
-    Ok(Input {
-        label,
-        d: dpos,
-        dw: Some(d.w),
-        r: Some(rpos),
-        rw: None,
-        regions,
-    })
 }
 
 /// Outputs of a w_p or multipoles measurement: JSON with every 2D bin's edges and counts, the
@@ -954,23 +657,7 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
     };
     let pool = super::common::pool(a.threads)?;
     let theta = a.mode == "theta";
-    let load = |p: &Path| -> anyhow::Result<Vec<[f64; 3]>> {
-        let mut v = read_xyz(p, a.periodic)?.0;
-        if theta {
-            for (i, q) in v.iter_mut().enumerate() {
-                let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-                if n.is_nan() || n <= 0.0 {
-                    anyhow::bail!(
-                        "{}: point {} is at the origin and has no direction",
-                        p.display(),
-                        i + 1
-                    );
-                }
-                *q = q.map(|c| c / n);
-            }
-        }
-        Ok(v)
-    };
+    let load = |p: &Path| input::read_pair_points(p, a.periodic, theta);
     let d = load(&a.data)?;
     let r = a.randoms.as_deref().map(load).transpose()?;
     let auto = |s: &Sample| -> voronet::Result<PairCounts> {

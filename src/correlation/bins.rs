@@ -10,8 +10,14 @@ pub struct Bins {
     /// edges2 followed by +infinity (the overflow sentinel of the branchless lookup).
     pub(super) ext2: Vec<f64>,
     lut: Vec<u16>,
-    lut_scale: f64,
+    lut_base: u64,
 }
+
+/// Lookup cells per octave of r^2: 2^LUT_SUB (1.1% of r per cell), so that common bins need at
+/// most one correction step; the table is at most LUT_MAX entries (a few kB, in L1 cache).
+const LUT_SUB: u32 = 5;
+const LUT_SHIFT: u32 = 52 - LUT_SUB;
+const LUT_MAX: usize = 4096;
 
 impl Bins {
     /// Bins from explicit edges; rejects fewer than two, negative, non-finite or non-increasing
@@ -57,20 +63,21 @@ impl Bins {
         if nb >= u16::MAX as usize {
             return Err(Error::param("bins", nb, "at most 65534 bins"));
         }
-        let span = edges2[nb] - edges2[0];
-        let min_w = edges2
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .fold(f64::INFINITY, f64::min);
-        // At most ~2 corrections per lookup at the narrowest bin, capped in size.
-        let len = ((2.0 * span / min_w).ceil() as usize).clamp(64, 1 << 15);
-        let lut_scale = len as f64 / span;
-        let mut lut = Vec::with_capacity(len + 2);
+        // Lookup cells uniform in log2(r^2): the cell of r2 is its f64 bit pattern shifted
+        // (exponent and the top LUT_SUB mantissa bits, monotone in r2 >= 0), counted from the
+        // cell of `floor` (r_0^2, or r_1^2 when r_0 = 0), every r2 below it in cell 0. Each
+        // entry is the bin of the smallest r2 of its cell (0 for cell 0; clamped to 0..nb), so
+        // it never exceeds the true bin and the forward correction alone is exact.
+        let floor = if edges2[0] > 0.0 { edges2[0] } else { edges2[1] };
+        let lut_base = floor.to_bits() >> LUT_SHIFT;
+        let top = edges2[nb].to_bits() >> LUT_SHIFT;
+        let len = ((top - lut_base + 2) as usize).min(LUT_MAX);
+        let mut lut = Vec::with_capacity(len);
         let mut b = 0usize;
-        for k in 0..len + 2 {
-            // The bin holding the start of cell k-1: never above the true bin of any r2 that
-            // rounds into cell k, so the forward correction alone is exact.
-            let r2 = edges2[0] + (k.saturating_sub(1)) as f64 / lut_scale;
+        // Cell 0 also takes every r2 below the floor (bin 0 or below the range).
+        lut.push(0);
+        for c in 1..len as u64 {
+            let r2 = f64::from_bits((lut_base + c) << LUT_SHIFT);
             while b + 1 < nb && r2 >= edges2[b + 1] {
                 b += 1;
             }
@@ -83,7 +90,7 @@ impl Bins {
             edges2,
             ext2,
             lut,
-            lut_scale,
+            lut_base,
         })
     }
 
@@ -156,12 +163,16 @@ impl Bins {
         Some(self.bin_in_range(r2))
     }
 
+    /// The lookup cell of r2 >= 0 (0 below the floor, the last cell above the table).
+    #[inline(always)]
+    fn cell(&self, r2: f64) -> usize {
+        (((r2.to_bits() >> LUT_SHIFT).saturating_sub(self.lut_base)) as usize).min(self.lut.len() - 1)
+    }
+
     /// The bin of r2 known to lie in [r_0^2, r_K^2).
     #[inline(always)]
     pub(super) fn bin_in_range(&self, r2: f64) -> usize {
-        let k = (((r2 - self.edges2[0]) * self.lut_scale) as usize).min(self.lut.len() - 1);
-        // SAFETY-free: indices are bounded by construction (lut entries < nbins).
-        let mut b = self.lut[k] as usize;
+        let mut b = self.lut[self.cell(r2)] as usize;
         while r2 >= self.edges2[b + 1] {
             b += 1;
         }
@@ -185,10 +196,8 @@ impl Bins {
     #[inline(always)]
     pub(super) fn bin_or_overflow(&self, r2: f64) -> usize {
         let nb = self.len();
-        // `as usize` saturates: negative (r2 < r_0^2) maps to 0.
-        let k = (((r2 - self.edges2[0]) * self.lut_scale) as usize).min(self.lut.len() - 1);
         let e = &self.ext2;
-        let mut b = self.lut[k] as usize;
+        let mut b = self.lut[self.cell(r2)] as usize;
         b += (r2 >= e[b + 1]) as usize;
         b += (r2 >= e[b + 1]) as usize;
         while r2 >= e[b + 1] {

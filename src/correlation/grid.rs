@@ -4,10 +4,15 @@
 use super::kernel::LANES;
 use super::pairs::{Boundary, Sample};
 
-/// Automatic refine: the largest refine in 1..=4 with at least this many points per cell. The
-/// ranged kernel pays a fixed cost per (point, cell) pair, so fuller cells win: on the bench's
-/// 40-bin workload refine 3 (182 points per cell) beat refine 4 (62) by 1.2-1.4x.
-const MIN_PER_CELL: f64 = 100.0;
+/// Automatic refine of the 1D counter: the largest refine in 1..=4 with at least this many
+/// points per cell. The ranged kernel pays a fixed cost per (point, cell) pair, so fuller
+/// cells win: on the bench's 40-bin workload refine 3 (182 points per cell) beat refine 4 (62)
+/// by 1.2-1.4x.
+pub(super) const MIN_PER_CELL: f64 = 100.0;
+/// The same for the 2D counter, which evaluates every pair of the cells it visits: finer
+/// cells win earlier (DDrppi and DDsmu benches: refine 2 at 7.8 points per cell beat refine 1
+/// and refine 3).
+pub(super) const MIN_PER_CELL_2D: f64 = 5.0;
 
 /// The linked-cell grid: cell geometry and neighbour offsets.
 pub(super) struct Grid {
@@ -29,6 +34,7 @@ impl Grid {
         rmax: f64,
         refine: usize,
         boundary: Boundary,
+        min_per_cell: f64,
     ) -> Grid {
         let n: usize = points.iter().map(|p| p.len()).sum();
         let (lo, hi) = match boundary {
@@ -60,7 +66,7 @@ impl Grid {
                         .iter()
                         .map(|e| (e * r as f64 / rmax).floor().max(1.0))
                         .product();
-                    n as f64 / cells >= MIN_PER_CELL
+                    n as f64 / cells >= min_per_cell
                 })
                 .unwrap_or(1)
         };

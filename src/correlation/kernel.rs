@@ -1,7 +1,7 @@
 //! The inner loops of the 1D pair counter: per (point, cell) the conservative range of r^2
 //! from the cell's bounding box, whole-cell counts inside one bin, vector compare-and-count
-//! against the few edges in range (explicit AVX2 or portable), lookup-table binning for wide
-//! ranges, and the chunk loop over cells.
+//! against the edges in range (explicit AVX-512 or AVX2, runtime-detected, or portable), lookup-
+//! table binning for wide ranges, and the chunk loop over cells.
 
 use super::bins::Bins;
 use super::grid::{Grid, Sorted};
@@ -153,8 +153,14 @@ pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
     }
 }
 
+/// Runs of at most this many points are binned pair by pair without the bounding-box range:
+/// on the 32 log bins to 16 Mpc/h bench (about 2 points per cell) 1.5x faster than 0 or 4
+/// (8 and 16 equal).
+pub(super) const SMALL_RUN: usize = 8;
 /// Edges tested by compare-and-count per (point, cell) pair; wider spans use the lookup table.
 pub(super) const MAX_EDGES: usize = 16;
+/// The same with AVX-512 (a compare into a mask register and a popcount per edge).
+pub(super) const MAX_EDGES_512: usize = 48;
 /// Proof that the CPU has AVX2: [`Avx2::detect`] is the only way to make one, so the AVX2
 /// block runs only where a value of this type reached it (checked by the type system, not by
 /// a convention on a constant).
@@ -176,9 +182,28 @@ impl Avx2 {
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Portable;
 
-/// The vector unit a count runs on: the portable loop, or AVX2 with its proof.
+/// Proof that the CPU has AVX-512 F (8 lanes of f64, compares into mask registers):
+/// [`Avx512::detect`] is the only way to make one.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Avx512(());
+
+impl Avx512 {
+    /// `Some` exactly when the CPU supports AVX-512 F.
+    pub(super) fn detect() -> Option<Avx512> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("popcnt") {
+            return Some(Avx512(()));
+        }
+        None
+    }
+}
+
+/// The vector unit a count runs on: the portable loop, AVX2 or AVX-512, each with its proof.
 pub(super) trait Unit: Copy {
     fn avx2(self) -> Option<Avx2>;
+    fn avx512(self) -> Option<Avx512> {
+        None
+    }
 }
 impl Unit for Portable {
     #[inline(always)]
@@ -189,6 +214,16 @@ impl Unit for Portable {
 impl Unit for Avx2 {
     #[inline(always)]
     fn avx2(self) -> Option<Avx2> {
+        Some(self)
+    }
+}
+impl Unit for Avx512 {
+    #[inline(always)]
+    fn avx2(self) -> Option<Avx2> {
+        None
+    }
+    #[inline(always)]
+    fn avx512(self) -> Option<Avx512> {
         Some(self)
     }
 }
@@ -217,19 +252,31 @@ pub(super) fn box_range<const SH: bool>(
 ) -> (f64, f64) {
     let (mut lo2, mut hi2) = (0.0f64, 0.0f64);
     for d in 0..3 {
-        let (mut a, mut c) = (bb[d] - p[d], bb[d + 3] - p[d]);
-        if SH {
-            a += sh[d];
-            c += sh[d];
-        }
-        let gap = (a.max(-c)).max(0.0) - delta;
-        let far = a.abs().max(c.abs()) + delta;
-        if gap > 0.0 {
-            lo2 += gap * gap;
-        }
+        let (gap, far) = axis_range::<SH>(bb, p, sh, delta, d);
+        lo2 += gap * gap;
         hi2 += far * far;
     }
     (lo2 * (1.0 - 1e-14), hi2 * (1.0 + 1e-14))
+}
+
+/// On axis d: a lower bound (>= 0) and an upper bound of the computed |component| from p to
+/// every point of the box `bb` (shifted by `sh` when SH): the box gap shrunk and the far
+/// distance grown by `delta`.
+#[inline(always)]
+pub(super) fn axis_range<const SH: bool>(
+    bb: &[f64; 6],
+    p: [f64; 3],
+    sh: [f64; 3],
+    delta: f64,
+    d: usize,
+) -> (f64, f64) {
+    let (mut a, mut c) = (bb[d] - p[d], bb[d + 3] - p[d]);
+    if SH {
+        a += sh[d];
+        c += sh[d];
+    }
+    let gap = ((a.max(-c)).max(0.0) - delta).max(0.0);
+    (gap, a.abs().max(c.abs()) + delta)
 }
 
 /// Counts the pairs between point p (region rp) and the points `from..to` of cell `cell` of `b`
@@ -239,9 +286,10 @@ pub(super) fn box_range<const SH: bool>(
 /// (widened by `delta` per axis and 1e-14 relative, far above the rounding of either side), so
 /// only the few bins meeting that range can hold a pair. When a single bin holds the whole
 /// range, the points are counted without any distance; otherwise each block of r^2 is compared
-/// with the <= `MAX_EDGES` edges of those bins (vectorised compare-and-count, no scatter into
-/// the histogram): bin k gets #(r2 >= e_k) - #(r2 >= e_{k+1}). Every comparison is the
-/// convention's `e_k <= r2`, so the counts are those of [`brute_auto`].
+/// with the edges of those bins (<= `MAX_EDGES_512` with AVX-512, <= `MAX_EDGES` otherwise;
+/// vectorised compare-and-count, no scatter into the histogram): bin k gets
+/// #(r2 >= e_k) - #(r2 >= e_{k+1}). Every comparison is the convention's `e_k <= r2`, so the
+/// counts are those of [`brute_auto`].
 #[inline(always)]
 pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Unit>(
     ctx: &Ctx<V>,
@@ -266,6 +314,25 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         let w = if W { wp * w } else { count as f64 };
         h.add::<W, J>(nb, k, count, w, rp, rq);
     };
+    if to - from <= SMALL_RUN {
+        // A few points: each pair binned directly by the lookup table (the bounding-box range
+        // and the vector set-up cost more than the pairs).
+        h.evaluated += (to - from) as u64;
+        let e = &bins.edges2;
+        for q in from..to {
+            let mut d = [b.x[q] - p[0], b.y[q] - p[1], b.z[q] - p[2]];
+            if SH {
+                for (c, s) in d.iter_mut().zip(sh) {
+                    *c += s;
+                }
+            }
+            let r2 = (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2];
+            if r2 >= e[0] && r2 < e[nb] {
+                add(h, bins.bin_in_range(r2), 1, if W { b.w[q] } else { 0.0 });
+            }
+        }
+        return;
+    }
     let (lo2, hi2) = box_range::<SH>(&b.bbox[cell], p, sh, delta);
     let e = &bins.ext2;
     if lo2 >= e[nb] || hi2 < e[0] {
@@ -279,6 +346,24 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         return;
     }
     let ne = kmax + 2 - kmin;
+    #[cfg(target_arch = "x86_64")]
+    if let Some(t) = ctx.unit.avx512()
+        && ne <= MAX_EDGES_512
+    {
+        h.evaluated += (to - from) as u64;
+        let t0 = usize::from(lo2 >= e[kmin]);
+        let t1 = ne - usize::from(hi2 < e[kmax + 1]);
+        let mut cum = [0u64; MAX_EDGES_512];
+        let mut wsum = [0.0f64; MAX_EDGES_512];
+        // SAFETY: `t` proves AVX-512 F; the arrays carry LANES padding entries.
+        unsafe {
+            avx512::count::<W, SH>(t, b, from..to, pr, &e[kmin..kmin + ne], (t0, t1), &mut cum, &mut wsum);
+        }
+        for t in 0..ne - 1 {
+            add(h, kmin + t, cum[t] - cum[t + 1], wsum[t]);
+        }
+        return;
+    }
     if ne > MAX_EDGES {
         if SH {
             kernel::<W, J, SHIFTED>(bins, pr, 0.0, b, from..to, h);
@@ -476,6 +561,157 @@ mod avx2 {
     }
 }
 
+/// The AVX-512 count of [`kernel_ranged`]: r^2 of 8 points at a time with exactly the
+/// convention's operations (subtract, optional shift, (dx dx + dy dy) + dz dz, no fused
+/// multiply-add), each compared with the edges in range into a mask register whose popcount is
+/// added: cum[t] gets the number of points with r2 >= edges[t] for t in t0..t1 (the outer ones
+/// follow from the caller's range), and with weights wsum[t] the weights of those in
+/// [edges[t], edges[t + 1]).
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{Avx512, Probe, Sorted};
+    use std::arch::x86_64::*;
+
+    /// The probe's broadcast coordinates and shift, and the cell's coordinate arrays.
+    struct Probe8 {
+        p: [__m512d; 3],
+        sh: [__m512d; 3],
+        xyz: [*const f64; 3],
+    }
+
+    impl Probe8 {
+        /// The convention's r^2 from the probe to the 8 points from index o.
+        #[inline(always)]
+        unsafe fn r2<const SH: bool>(&self, o: usize) -> __m512d {
+            // SAFETY: the caller guarantees 8 readable entries from o (padding included).
+            unsafe {
+                let d = |k: usize| {
+                    let d = _mm512_sub_pd(_mm512_loadu_pd(self.xyz[k].add(o)), self.p[k]);
+                    if SH { _mm512_add_pd(d, self.sh[k]) } else { d }
+                };
+                let (dx, dy, dz) = (d(0), d(1), d(2));
+                _mm512_add_pd(
+                    _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                    _mm512_mul_pd(dz, dz),
+                )
+            }
+        }
+    }
+
+    /// G groups of 8 points from k (the last group's lanes limited by `last`): their r^2 kept
+    /// in registers, then per edge G compares into masks whose popcounts go to cum[t] (one
+    /// memory update per edge and block, not per group).
+    #[inline(always)]
+    unsafe fn groups<const G: usize, const SH: bool>(
+        p: &Probe8,
+        k: usize,
+        last: __mmask8,
+        edges: &[f64],
+        (t0, t1): (usize, usize),
+        cum: &mut [u64],
+    ) {
+        // SAFETY: the caller guarantees 8 G readable entries from k (padding included) and
+        // t1 <= edges.len(), cum.len().
+        unsafe {
+            let mut r2 = [_mm512_setzero_pd(); G];
+            for (g, r) in r2.iter_mut().enumerate() {
+                *r = p.r2::<SH>(k + 8 * g);
+            }
+            for t in t0..t1 {
+                let e = _mm512_set1_pd(*edges.get_unchecked(t));
+                let mut c = 0u32;
+                for (g, r) in r2.iter().enumerate() {
+                    let lane = if g + 1 == G { last } else { 0xff };
+                    c += _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(lane, *r, e).count_ones();
+                }
+                *cum.get_unchecked_mut(t) += c as u64;
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx512f,popcnt")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn count<const W: bool, const SH: bool>(
+        _proof: Avx512,
+        b: &Sorted,
+        run: std::ops::Range<usize>,
+        pr: &Probe,
+        edges: &[f64],
+        (t0, t1): (usize, usize),
+        cum: &mut [u64],
+        wsum: &mut [f64],
+    ) {
+        let ne = edges.len();
+        debug_assert!(t1 <= ne && ne <= cum.len() && ne <= wsum.len() + 1);
+        if t0 == 1 {
+            cum[0] = run.len() as u64;
+        }
+        // SAFETY: every load reads 8 entries from an index below run.end <= n, and the arrays
+        // carry LANES = 8 padding entries past the last point; AVX-512 F and POPCNT are present
+        // (the proof); t1 <= ne <= cum.len().
+        unsafe {
+            let p8 = Probe8 {
+                p: pr.p.map(|c| _mm512_set1_pd(c)),
+                sh: pr.sh.map(|c| _mm512_set1_pd(c)),
+                xyz: [b.x.as_ptr(), b.y.as_ptr(), b.z.as_ptr()],
+            };
+            let mut k = run.start;
+            if !W {
+                // Blocks of 64 points, then the remaining whole groups as 4 + 2 + 1, then the
+                // partial group: the r^2 of a block stay in registers.
+                while run.end - k >= 64 {
+                    groups::<8, SH>(&p8, k, 0xff, edges, (t0, t1), cum);
+                    k += 64;
+                }
+                let r = run.end - k;
+                let full = r / 8;
+                if full & 4 != 0 {
+                    groups::<4, SH>(&p8, k, 0xff, edges, (t0, t1), cum);
+                    k += 32;
+                }
+                if full & 2 != 0 {
+                    groups::<2, SH>(&p8, k, 0xff, edges, (t0, t1), cum);
+                    k += 16;
+                }
+                if full & 1 != 0 {
+                    groups::<1, SH>(&p8, k, 0xff, edges, (t0, t1), cum);
+                    k += 8;
+                }
+                if r % 8 != 0 {
+                    let last = (0xffu16 >> (8 - r % 8)) as u8;
+                    groups::<1, SH>(&p8, k, last, edges, (t0, t1), cum);
+                }
+                return;
+            }
+            let mut wacc = [_mm512_setzero_pd(); super::MAX_EDGES_512];
+            while k < run.end {
+                let m = (run.end - k).min(8);
+                let lane = (0xffu16 >> (8 - m)) as u8;
+                let r2 = p8.r2::<SH>(k);
+                let wv = _mm512_loadu_pd(b.w.as_ptr().add(k));
+                let ge = |t: usize| {
+                    _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(lane, r2, _mm512_set1_pd(edges[t]))
+                };
+                // prev, cur: the lanes >= edges[t - 1], edges[t]; bin t - 1 holds prev & !cur.
+                let mut prev = if t0 == 1 { lane } else { ge(0) };
+                if t0 == 0 {
+                    cum[0] += prev.count_ones() as u64;
+                }
+                for t in 1..ne {
+                    let cur = if t < t1 { ge(t) } else { 0 };
+                    cum[t] += cur.count_ones() as u64;
+                    wacc[t - 1] = _mm512_mask_add_pd(wacc[t - 1], prev & !cur, wacc[t - 1], wv);
+                    prev = cur;
+                }
+                k += 8;
+            }
+            for t in 0..ne - 1 {
+                wsum[t] += _mm512_reduce_add_pd(wacc[t]);
+            }
+        }
+    }
+}
+
 /// [`kernel_ranged`] over the points `from..` of cell `cell`: in one call, or with jackknife
 /// labels one call per region run of the cell.
 #[inline(always)]
@@ -617,6 +853,13 @@ impl Job<'_> {
     pub(super) fn run<const W: bool, const J: bool>(&self, cells: std::ops::Range<usize>) -> Hist {
         #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Auto
+            && let Some(t) = Avx512::detect()
+        {
+            // SAFETY: run_avx512 is compiled for AVX-512 F, and `t` proves the CPU has it.
+            return unsafe { self.run_avx512::<W, J>(cells, t) };
+        }
+        #[cfg(target_arch = "x86_64")]
+        if matches!(self.kernel, Kernel::Auto | Kernel::Avx2)
             && let Some(t) = Avx2::detect()
         {
             // SAFETY: run_avx2 is compiled for AVX2, and `t` proves the CPU has it.
@@ -640,6 +883,16 @@ impl Job<'_> {
     }
 
     #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,popcnt")]
+    fn run_avx512<const W: bool, const J: bool>(
+        &self,
+        cells: std::ops::Range<usize>,
+        t: Avx512,
+    ) -> Hist {
+        self.run_on::<W, J, Avx512>(cells, t)
+    }
+
+    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn run_avx2<const W: bool, const J: bool>(
         &self,
@@ -653,9 +906,11 @@ impl Job<'_> {
 /// Which inner loop counts the pairs; both give identical counts (a test checks it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Kernel {
-    /// Explicit AVX2 when the CPU has it (x86-64), else portable.
+    /// The widest unit the CPU has: explicit AVX-512 F, else AVX2 (x86-64), else portable.
     #[default]
     Auto,
+    /// Explicit AVX2 when the CPU has it (even with AVX-512), else portable.
+    Avx2,
     /// Portable Rust only (auto-vectorised by the compiler).
     Portable,
 }

@@ -1,12 +1,14 @@
 //! Two-point correlation functions (SPEC section 7): an exact linked-cell pair counter
 //! ([`pairs`]), the natural and Landy-Szalay estimators with Poisson and jackknife errors
 //! ([`estimators`]), random catalogs ([`randoms`]), power-law fits ([`fit`]) and the paper's
-//! local analysis on thick Voronoi faces ([`thick`]).
+//! local analysis on thick Voronoi faces ([`thick`]), and the inputs of a measurement read
+//! and assembled from files and options ([`input`]).
 
 mod bins;
 pub mod estimators;
 pub mod fit;
 mod grid;
+pub mod input;
 mod kernel;
 pub mod modes;
 pub mod pairs;

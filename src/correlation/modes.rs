@@ -20,14 +20,16 @@
 //! the rounding bound of a component: a counted pair has rp2 + par2 (or s2) below the squared
 //! maximum up to rounding, so its exact separation is below R and the grid reaches it. Cells
 //! whose bounding box is farther than R from a point are skipped (the same conservative box
-//! range as the 1D kernel); every other pair is evaluated.
+//! range as the 1D kernel), and for r_p pi along z those outside the cylinder r_p < rp_max,
+//! |pi| < pi_max (per-axis box gaps, see `Job2::reachable`); every other pair is evaluated.
 //!
 //! Angular counts: directions are unit vectors, theta bins become chord bins 2 sin(theta/2),
 //! and the 1D counter counts the chords (its convention: chord^2 against the squared chord
 //! edges), so angular counts share the fast kernel and its brute-force reference.
 
 use super::pairs::{
-    Bins, Boundary, Config, Grid, PairCounts, Sample, Sorted, add_pair, box_range, check_config,
+    Bins, Boundary, Config, Grid, PairCounts, Sample, Sorted, add_pair, axis_range, box_range,
+    check_config,
     chunk_ranges, displacement, empty_flat, n_regions, norm2, rounding_delta, sorted_for,
 };
 use crate::error::{Error, Result};
@@ -281,6 +283,30 @@ impl Job2<'_> {
         }
     }
 
+    /// False when no point of the box `bb` (shifted by `sh`) can make a counted pair with p:
+    /// beyond the search radius, or, for r_p pi along z, outside the cylinder. Along z the
+    /// computed par2 = fl(dz dz) >= gz^2 (1 - u) and rp2 = fl(s2 - par2) >= G (1 - 4u) - u par2
+    /// (G = gx^2 + gy^2, gx, gy, gz the per-axis lower bounds of [`axis_range`]), and a counted
+    /// pair has par2 < pimax^2: so the box is skipped only when every pair has par2 >= pimax^2
+    /// or rp2 >= rp_max^2.
+    #[inline(always)]
+    fn reachable(&self, bb: &[f64; 6], p: [f64; 3], sh: [f64; 3]) -> bool {
+        let (lo2, _) = box_range::<true>(bb, p, sh, self.delta);
+        if lo2 >= self.reach2 {
+            return false;
+        }
+        if self.bins.kind == Kind::RpPi && self.bins.los == Los::Z {
+            let g = |d| axis_range::<true>(bb, p, sh, self.delta, d).0;
+            let (gx, gy, gz) = (g(0), g(1), g(2));
+            let pi2 = self.bins.inner.edges2[self.bins.inner.len()];
+            let rp2 = self.bins.outer.edges2[self.bins.outer.len()];
+            if gz * gz * (1.0 - 1e-14) >= pi2 || (gx * gx + gy * gy) * (1.0 - 1e-14) - 1e-15 * pi2 >= rp2 {
+                return false;
+            }
+        }
+        true
+    }
+
     fn chunk(&self, cells: std::ops::Range<usize>) -> PairCounts {
         let g = self.grid;
         let mut out = empty_flat(Vec::new(), self.bins.len(), self.regions);
@@ -322,8 +348,7 @@ impl Job2<'_> {
                 }
                 for i in s..e {
                     let p = [a.x[i], a.y[i], a.z[i]];
-                    let (lo2, _) = box_range::<true>(&other.bbox[cj], p, sh, self.delta);
-                    if lo2 < self.reach2 {
+                    if self.reachable(&other.bbox[cj], p, sh) {
                         self.pairs(&mut out, i, (s2, e2), sh, false);
                     }
                 }
@@ -350,7 +375,13 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
     let reach = bins.reach() * (1.0 + 1e-9) + 2.0 * delta;
     // (A reach above L/2 by the margins alone makes the grid take its wrapped path, which
     // uses the minimum image per pair: still exact.)
-    let grid = Grid::new(&sets, reach, cfg.refine, cfg.boundary);
+    let grid = Grid::new(
+        &sets,
+        reach,
+        cfg.refine,
+        cfg.boundary,
+        super::grid::MIN_PER_CELL_2D,
+    );
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
     let sa = sorted_for(&grid, a, weighted, regions, false);
     let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, false));

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 pub use super::bins::Bins;
 pub(super) use super::grid::{Grid, Sorted};
 pub use super::kernel::Kernel;
-pub(super) use super::kernel::{CHUNKS, Hist, Job, box_range};
+pub(super) use super::kernel::{CHUNKS, Hist, Job, axis_range, box_range};
 /// Boundary conditions: walls (plain Euclidean separations) or a periodic cube [0, L]^3 with
 /// the minimum-image convention.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -333,7 +333,13 @@ fn run(
         Some(b) => vec![a.pos, b.pos],
         None => vec![a.pos],
     };
-    let grid = Grid::new(&sets, bins.rmax(), cfg.refine, cfg.boundary);
+    let grid = Grid::new(
+        &sets,
+        bins.rmax(),
+        cfg.refine,
+        cfg.boundary,
+        super::grid::MIN_PER_CELL,
+    );
     // Weighted when either side has weights; then both carry explicit weights.
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
     let sa = sorted_for(&grid, a, weighted, regions, true);

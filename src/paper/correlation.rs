@@ -572,6 +572,38 @@ fn fit_wp(rows: &[crate::correlation::estimators::WpBin], lo: f64, hi: f64) -> O
     best.map(|(r0, g, _)| (r0, g))
 }
 
+/// Zehavi et al. 2011 (ApJ 736, 59), Table 7: r_p [Mpc/h], then w_p and its error [Mpc/h] of
+/// the luminosity-bin samples -22 < M_r < -21 and -21 < M_r < -20 (the rows with r_p <= 30;
+/// the table also has 42.3). Retrieved from LSSTDESC/descqa,
+/// `descqa/data/tpcf/Zehavi_2011_ApJ_736_59_Table7.txt` (its header: the journal's
+/// supplementary table apj391584t7_ascii.txt, doi 10.1088/0004-637X/736/1/59).
+const ZEHAVI_2011_WP: [(f64, f64, f64, f64, f64); 12] = [
+    (0.17, 536.1, 25.4, 297.9, 9.9),
+    (0.27, 359.0, 12.4, 231.5, 7.8),
+    (0.42, 238.6, 6.5, 166.4, 6.6),
+    (0.67, 148.7, 4.8, 117.2, 5.4),
+    (1.1, 99.1, 3.2, 79.3, 4.3),
+    (1.7, 65.6, 2.2, 55.8, 3.6),
+    (2.7, 47.2, 2.0, 40.4, 3.3),
+    (4.2, 34.0, 1.8, 29.3, 3.1),
+    (6.7, 23.6, 1.5, 20.9, 2.7),
+    (10.6, 14.9, 1.3, 13.9, 2.0),
+    (16.9, 8.30, 0.92, 7.87, 1.32),
+    (26.8, 4.08, 0.72, 4.59, 1.09),
+];
+
+/// w_p at r_p by linear interpolation of log w_p in log r_p between the bin centres around
+/// it (`None` outside the centres or where a neighbour is not positive).
+fn wp_at(rows: &[crate::correlation::estimators::WpBin], rp: f64) -> Option<f64> {
+    let k = rows.windows(2).position(|w| w[0].rp <= rp && rp <= w[1].rp)?;
+    let (a, b) = (&rows[k], &rows[k + 1]);
+    if !(a.wp > 0.0 && b.wp > 0.0) {
+        return None;
+    }
+    let t = (rp / a.rp).ln() / (b.rp / a.rp).ln();
+    Some((a.wp.ln() + t * (b.wp / a.wp).ln()).exp())
+}
+
 /// w_p(r_p) and the multipoles xi_0, xi_2 of the SDSS zcat, in flat Lambda-CDM comoving
 /// distances (Omega_m = 0.3, Mpc/h), Landy-Szalay, jackknife over the randoms' own regions.
 pub fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
@@ -645,12 +677,37 @@ pub fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         report.para(&format!(
             "Power-law fit of w_p over 0.3-20 Mpc/h (real-space xi = (r/r0)^-gamma, \
              Davis & Peebles 1983): r0 = {r0:.2} Mpc/h, gamma = {g:.3} (diagonal jackknife \
-             errors; no covariance). Zehavi et al. 2011 (ApJ 736, 59) measure w_p of SDSS DR7 \
-             volume-limited samples with the same pi_max = 40 Mpc/h; their values are not \
-             entered in this report (we did not have their tables at hand), so none is \
-             quoted: this flux-limited zcat mixes luminosities and is not one of their samples."
+             errors; no covariance)."
         ));
     }
+    let zrows: Vec<Vec<String>> = ZEHAVI_2011_WP
+        .iter()
+        .map(|&(rp, a, ea, b, eb)| {
+            vec![
+                format!("{rp}"),
+                wp_at(&wp, rp).map_or("-".into(), |x| format!("{x:.1}")),
+                format!("{b} +- {eb}"),
+                format!("{a} +- {ea}"),
+            ]
+        })
+        .collect();
+    report.para(
+        "Published SDSS main-sample values beside ours: Zehavi et al. 2011 (ApJ 736, 59), \
+         Table 7, w_p of the DR7 volume-limited luminosity-bin samples -22 < M_r < -21 and \
+         -21 < M_r < -20 (real-space-projected, Mpc/h), at their r_p; ours is the w_p above \
+         interpolated in log w_p - log r_p between bin centres. Not a like-for-like test: the \
+         zcat is flux-limited (it mixes luminosities), and the table's pi_max is 60 Mpc/h (as used with it by LSSTDESC/descqa) against \
+         our 40.",
+    );
+    report.table(
+        &[
+            "r_p [Mpc/h]",
+            "w_p zcat (ours)",
+            "Z11 -21<M_r<-20",
+            "Z11 -22<M_r<-21",
+        ],
+        &zrows,
+    );
     let mrows: Vec<Vec<String>> = ml
         .iter()
         .map(|b| {
@@ -669,7 +726,7 @@ pub fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         "correlation_sdss_wp".into(),
         serde_json::json!({
             "galaxies": d.pos.len(), "randoms": rpos.len(), "jackknife_regions": k,
-            "wp": wp, "multipoles": ml, "wp_fit_r0": fit.map(|f| f.0), "wp_fit_gamma": fit.map(|f| f.1),
+            "wp": wp, "zehavi_2011_table7": ZEHAVI_2011_WP.iter().map(|&(rp, a, ea, b, eb)| serde_json::json!({"rp": rp, "mr_22_21": [a, ea], "mr_21_20": [b, eb], "ours": wp_at(&wp, rp)})).collect::<Vec<_>>(), "multipoles": ml, "wp_fit_r0": fit.map(|f| f.0), "wp_fit_gamma": fit.map(|f| f.1),
             "count_wp_s": mw.elapsed_s, "count_smu_s": mm.elapsed_s, "quick": ctx.quick,
         }),
     );
