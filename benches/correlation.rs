@@ -1,6 +1,7 @@
 //! Pair-counter throughput on the Corrfunc workloads: 62,563 uniform points in a
-//! 500 Mpc/h cube (periodic and walled), (a) 40 log bins 0.1-200 Mpc/h, (b) 32 log bins
-//! 0.1-16 Mpc/h, one and two threads. Prints wall and process CPU seconds and in-range pairs
+//! 500 Mpc/h cube (periodic and walled), (a) 40 log bins 0.1-200 Mpc/h, (b) 40 linear bins
+//! 0-200 Mpc/h, (c) 32 log bins 0.1-16 Mpc/h, one and two threads, each vector unit
+//! (`Kernel::Auto` is AVX-512 where the CPU has it). Prints wall and process CPU seconds and in-range pairs
 //! per second (CPU time matters on a shared machine), then criterion's timings.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -34,9 +35,14 @@ fn bench(c: &mut Criterion) {
     let pts = points(62_563, l);
     let long = Bins::log(0.1, 200.0, 40).unwrap();
     let short = Bins::log(0.1, 16.0, 32).unwrap();
+    let linear = Bins::linear(0.0, 200.0, 40).unwrap();
     let runs: Vec<(&str, &Bins, usize, usize, Kernel)> = vec![
         ("40 bins to 200", &long, 0, 1, Kernel::Auto),
+        ("40 bins to 200", &long, 0, 1, Kernel::Avx2),
         ("40 bins to 200", &long, 0, 1, Kernel::Portable),
+        ("40 linear bins to 200", &linear, 0, 1, Kernel::Auto),
+        ("40 linear bins to 200", &linear, 0, 1, Kernel::Avx2),
+        ("40 linear bins to 200", &linear, 0, 2, Kernel::Auto),
         ("40 bins to 200", &long, 3, 1, Kernel::Auto),
         ("40 bins to 200", &long, 0, 2, Kernel::Auto),
         ("32 bins to 16", &short, 0, 1, Kernel::Auto),

@@ -5,7 +5,7 @@ use super::kernel::LANES;
 use super::pairs::{Boundary, Sample};
 
 /// Automatic refine of the 1D counter: the largest refine in 1..=4 with at least this many
-/// points per cell. The ranged kernel pays a fixed cost per (point, cell) pair, so fuller
+/// points per occupied cell. The ranged kernel pays a fixed cost per (point, cell) pair, so fuller
 /// cells win: on the bench's 40-bin workload refine 3 (182 points per cell) beat refine 4 (62)
 /// by 1.2-1.4x.
 pub(super) const MIN_PER_CELL: f64 = 100.0;
@@ -58,15 +58,18 @@ impl Grid {
         let r0 = if refine > 0 {
             refine
         } else {
-            let ext: Vec<f64> = (0..3).map(|d| (hi[d] - lo[d]).max(0.0)).collect();
+            // Points per occupied cell: the same as per cell for points filling a volume, far
+            // more for points on a surface (directions on the sphere: angular counts).
             (1..=4usize)
                 .rev()
                 .find(|&r| {
-                    let cells: f64 = ext
-                        .iter()
-                        .map(|e| (e * r as f64 / rmax).floor().max(1.0))
-                        .product();
-                    n as f64 / cells >= min_per_cell
+                    let g = Grid::build(lo, hi, n, rmax, r, boundary);
+                    let mut used = vec![false; g.ncells()];
+                    for p in points.iter().flat_map(|s| s.iter()) {
+                        used[g.index(g.cell3(*p))] = true;
+                    }
+                    let occupied = used.iter().filter(|&&u| u).count().max(1);
+                    n as f64 / occupied as f64 >= min_per_cell
                 })
                 .unwrap_or(1)
         };
