@@ -577,20 +577,26 @@ fn fit_wp(rows: &[crate::correlation::estimators::WpBin], lo: f64, hi: f64) -> O
 /// the table also has 42.3). Retrieved from LSSTDESC/descqa,
 /// `descqa/data/tpcf/Zehavi_2011_ApJ_736_59_Table7.txt` (its header: the journal's
 /// supplementary table apj391584t7_ascii.txt, doi 10.1088/0004-637X/736/1/59).
-const ZEHAVI_2011_WP: [(f64, f64, f64, f64, f64); 12] = [
-    (0.17, 536.1, 25.4, 297.9, 9.9),
-    (0.27, 359.0, 12.4, 231.5, 7.8),
-    (0.42, 238.6, 6.5, 166.4, 6.6),
-    (0.67, 148.7, 4.8, 117.2, 5.4),
-    (1.1, 99.1, 3.2, 79.3, 4.3),
-    (1.7, 65.6, 2.2, 55.8, 3.6),
-    (2.7, 47.2, 2.0, 40.4, 3.3),
-    (4.2, 34.0, 1.8, 29.3, 3.1),
-    (6.7, 23.6, 1.5, 20.9, 2.7),
-    (10.6, 14.9, 1.3, 13.9, 2.0),
-    (16.9, 8.30, 0.92, 7.87, 1.32),
-    (26.8, 4.08, 0.72, 4.59, 1.09),
+/// The numbers are kept as printed there (their precision varies).
+const ZEHAVI_2011_WP: [[&str; 5]; 12] = [
+    ["0.17", "536.1", "25.4", "297.9", "9.9"],
+    ["0.27", "359.0", "12.4", "231.5", "7.8"],
+    ["0.42", "238.6", "6.5", "166.4", "6.6"],
+    ["0.67", "148.7", "4.8", "117.2", "5.4"],
+    ["1.1", "99.1", "3.2", "79.3", "4.3"],
+    ["1.7", "65.6", "2.2", "55.8", "3.6"],
+    ["2.7", "47.2", "2.0", "40.4", "3.3"],
+    ["4.2", "34.0", "1.8", "29.3", "3.1"],
+    ["6.7", "23.6", "1.5", "20.9", "2.7"],
+    ["10.6", "14.9", "1.3", "13.9", "2.0"],
+    ["16.9", "8.30", "0.92", "7.87", "1.32"],
+    ["26.8", "4.08", "0.72", "4.59", "1.09"],
 ];
+
+/// A number of [`ZEHAVI_2011_WP`] (all are valid decimals; NaN would show a typo).
+fn num(s: &str) -> f64 {
+    s.parse().unwrap_or(f64::NAN)
+}
 
 /// w_p at r_p by linear interpolation of log w_p in log r_p between the bin centres around
 /// it (`None` outside the centres or where a neighbour is not positive).
@@ -682,10 +688,10 @@ pub fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     }
     let zrows: Vec<Vec<String>> = ZEHAVI_2011_WP
         .iter()
-        .map(|&(rp, a, ea, b, eb)| {
+        .map(|&[rp, a, ea, b, eb]| {
             vec![
-                format!("{rp}"),
-                wp_at(&wp, rp).map_or("-".into(), |x| format!("{x:.1}")),
+                rp.to_string(),
+                wp_at(&wp, num(rp)).map_or("-".into(), |x| format!("{x:.1}")),
                 format!("{b} +- {eb}"),
                 format!("{a} +- {ea}"),
             ]
@@ -726,7 +732,7 @@ pub fn projected(ctx: &PaperContext, report: &mut Report) -> Result<()> {
         "correlation_sdss_wp".into(),
         serde_json::json!({
             "galaxies": d.pos.len(), "randoms": rpos.len(), "jackknife_regions": k,
-            "wp": wp, "zehavi_2011_table7": ZEHAVI_2011_WP.iter().map(|&(rp, a, ea, b, eb)| serde_json::json!({"rp": rp, "mr_22_21": [a, ea], "mr_21_20": [b, eb], "ours": wp_at(&wp, rp)})).collect::<Vec<_>>(), "multipoles": ml, "wp_fit_r0": fit.map(|f| f.0), "wp_fit_gamma": fit.map(|f| f.1),
+            "wp": wp, "zehavi_2011_table7": ZEHAVI_2011_WP.iter().map(|&[rp, a, ea, b, eb]| serde_json::json!({"rp": num(rp), "mr_22_21": [num(a), num(ea)], "mr_21_20": [num(b), num(eb)], "ours": wp_at(&wp, num(rp))})).collect::<Vec<_>>(), "multipoles": ml, "wp_fit_r0": fit.map(|f| f.0), "wp_fit_gamma": fit.map(|f| f.1),
             "count_wp_s": mw.elapsed_s, "count_smu_s": mm.elapsed_s, "quick": ctx.quick,
         }),
     );
@@ -834,6 +840,36 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::clip_to_cube;
+
+    /// The quoted Zehavi et al. table parses (a typo would give NaN) and its r_p increase; the
+    /// interpolation is exact at bin centres and linear in log w_p - log r_p between them (a
+    /// power law w_p = 100 (r_p / 1)^-0.8 is reproduced to 1e-12), and absent outside.
+    #[test]
+    fn zehavi_table_and_log_interpolation() {
+        use super::{ZEHAVI_2011_WP, num, wp_at};
+        use crate::correlation::estimators::WpBin;
+        let rp: Vec<f64> = ZEHAVI_2011_WP.iter().map(|r| num(r[0])).collect();
+        assert!(ZEHAVI_2011_WP.iter().flatten().all(|x| num(x).is_finite()));
+        assert!(rp.windows(2).all(|w| w[0] < w[1]));
+        let law = |r: f64| 100.0 * r.powf(-0.8);
+        let rows: Vec<WpBin> = [0.5, 1.0, 2.0, 4.0]
+            .iter()
+            .map(|&r| WpBin {
+                rp_min: r / 1.2,
+                rp_max: r * 1.2,
+                rp: r,
+                wp: law(r),
+                wp_err_poisson: 1.0,
+                wp_err_jack: None,
+            })
+            .collect();
+        for r in [0.5, 0.7, 1.0, 1.9, 3.3, 4.0] {
+            let got = wp_at(&rows, r).unwrap();
+            assert!((got / law(r) - 1.0).abs() < 1e-12, "r_p {r}: {got}");
+        }
+        assert_eq!(wp_at(&rows, 0.4), None);
+        assert_eq!(wp_at(&rows, 4.5), None);
+    }
 
     #[test]
     fn segments_are_clipped_to_the_cube() {
