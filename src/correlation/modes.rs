@@ -276,6 +276,11 @@ impl Job2<'_> {
                 [d[0] + sh[0], d[1] + sh[1], d[2] + sh[2]]
             };
             if let Some(k) = self.bins.bin(p, qq, d) {
+                if !self.weighted && self.regions == 0 {
+                    // Plain counts: the weighted sums are the counts (set once at the end).
+                    out.counts[k] += 1;
+                    continue;
+                }
                 let w = if self.weighted { wp * b.w[j] } else { 1.0 };
                 let rq = if self.regions > 0 { b.r[j] } else { 0 };
                 add_pair(out, k, w, rp, rq);
@@ -411,6 +416,9 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
         for (o, c) in out.involving.iter_mut().zip(&h.involving) {
             *o += c;
         }
+    }
+    if !weighted && regions == 0 {
+        out.weighted = out.counts.iter().map(|&c| c as f64).collect();
     }
     Ok(out)
 }
