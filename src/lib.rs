@@ -99,6 +99,8 @@ pub mod catalog;
 pub mod cell;
 pub mod correlation;
 pub mod cosmology;
+#[cfg(feature = "mpi")]
+pub mod distributed;
 pub mod error;
 pub mod geometry;
 pub mod input;

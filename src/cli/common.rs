@@ -65,6 +65,14 @@ impl SeedArgs {
     }
 }
 
+/// The MPI world of a distributed run (feature `mpi`; without it, a type with no value).
+#[cfg(feature = "mpi")]
+pub type Dist = voronet::distributed::Comm;
+/// The MPI world of a distributed run (feature `mpi`; without it, a type with no value).
+#[cfg(not(feature = "mpi"))]
+#[derive(Debug)]
+pub enum Dist {}
+
 /// A rayon pool with `threads` workers (default: rayon's choice, which respects
 /// RAYON_NUM_THREADS).
 pub fn pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {

@@ -890,11 +890,16 @@ fn bins2_json(
 
 /// Runs the command in one output transaction: its outputs are committed together at the
 /// end, or none are (`voronet::output`, docs/limits.md).
-pub fn run_paircount(a: PaircountArgs) -> anyhow::Result<()> {
-    voronet::output::transaction(|| run_paircount_body(a))
+pub fn run_paircount(a: PaircountArgs, dist: Option<&super::common::Dist>) -> anyhow::Result<()> {
+    let r = voronet::output::transaction(|| run_paircount_body(a, dist));
+    #[cfg(feature = "mpi")]
+    if let Some(comm) = dist {
+        return Ok(comm.agree(r)?);
+    }
+    r
 }
 
-fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
+fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> anyhow::Result<()> {
     {
         use voronet::limits as l;
         l::bins("--nbins", a.nbins, 1, None)?;
@@ -971,8 +976,17 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
         }
         Ok(v)
     };
-    let d = load(&a.data)?;
-    let r = a.randoms.as_deref().map(load).transpose()?;
+    let loaded = (|| -> anyhow::Result<_> {
+        let d = load(&a.data)?;
+        let r = a.randoms.as_deref().map(load).transpose()?;
+        Ok((d, r))
+    })();
+    #[cfg(feature = "mpi")]
+    let loaded = match dist {
+        Some(comm) => Ok(comm.agree(loaded)?),
+        None => loaded,
+    };
+    let (d, r) = loaded?;
     let auto = |s: &Sample| -> voronet::Result<PairCounts> {
         match (&b2, theta) {
             (Some(b), _) => count_auto2(s, b, &cfg),
@@ -988,13 +1002,47 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
         }
     };
     let t0 = std::time::Instant::now();
-    let dd = pool.install(|| auto(&Sample::new(&d)))?;
-    let (dr, rr) = match &r {
-        Some(r) => (
-            Some(pool.install(|| cross(&Sample::new(&d), &Sample::new(r)))?),
-            Some(pool.install(|| auto(&Sample::new(r)))?),
-        ),
-        None => (None, None),
+    let mut distributed = serde_json::Value::Null;
+    let (dd, dr, rr) = match dist {
+        #[cfg(feature = "mpi")]
+        Some(comm) => {
+            // the largest separation any bin counts, in the points' coordinates
+            let reach = match (&b2, theta) {
+                (_, true) => 2.0 * (0.5 * bins.rmax().min(180.0)).to_radians().sin(),
+                (Some(b), false) if b.kind == Kind::RpPi => bins.rmax().hypot(a.pimax.unwrap_or(0.0)),
+                _ => bins.rmax(),
+            };
+            let period = if theta { None } else { a.periodic };
+            let got = voronet::distributed::paircount::paircount(
+                comm,
+                &d,
+                r.as_deref(),
+                reach,
+                period,
+                &auto,
+                &cross,
+                &pool,
+            )?;
+            let Some(([dd, dr, rr], infos)) = got else {
+                return Ok(());
+            };
+            distributed = serde_json::json!({"ranks": comm.size, "per_rank": infos});
+            let dd = dd.ok_or_else(|| anyhow::anyhow!("no DD counts gathered"))?;
+            (dd, dr, rr)
+        }
+        #[cfg(not(feature = "mpi"))]
+        Some(d) => match *d {},
+        None => {
+            let dd = pool.install(|| auto(&Sample::new(&d)))?;
+            let (dr, rr) = match &r {
+                Some(r) => (
+                    Some(pool.install(|| cross(&Sample::new(&d), &Sample::new(r)))?),
+                    Some(pool.install(|| auto(&Sample::new(r)))?),
+                ),
+                None => (None, None),
+            };
+            (dd, dr, rr)
+        }
     };
     let elapsed = t0.elapsed().as_secs_f64();
     let total =
@@ -1017,14 +1065,15 @@ fn run_paircount_body(a: PaircountArgs) -> anyhow::Result<()> {
             .collect(),
     };
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string(&serde_json::json!({
+        let mut out = serde_json::json!({
                 "mode": a.mode, "bins": rows, "data_points": d.len(), "random_points": r.as_ref().map(|r| r.len()),
                 "periodic": a.periodic, "pairs_per_s": total as f64 / elapsed.max(1e-12),
                 "elapsed_s": elapsed, "distances_evaluated": dd.evaluated, "threads": pool.current_num_threads(),
-            }))?
-        );
+            });
+        if !distributed.is_null() {
+            out["distributed"] = distributed;
+        }
+        println!("{}", serde_json::to_string(&out)?);
     } else {
         let mut keys: Vec<&str> = match b2.as_ref().map(|b| b.kind) {
             None => vec![lo, hi],

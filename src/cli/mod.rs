@@ -5,6 +5,8 @@ use clap::{Parser, Subcommand};
 mod catalog;
 mod common;
 mod correlate;
+#[cfg(feature = "mpi")]
+mod distributed;
 mod lattice;
 mod paper;
 mod photometry;
@@ -59,9 +61,36 @@ pub enum Command {
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let progress = !cli.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    // Under an MPI launcher a binary built with `--features mpi` runs distributed
+    // (docs/distributed.md); the universe lives until the command has returned.
+    #[cfg(feature = "mpi")]
+    let universe = if voronet::distributed::launched_by_mpi() {
+        Some(mpi::initialize().ok_or_else(|| anyhow::anyhow!("MPI initialisation failed"))?)
+    } else {
+        None
+    };
+    #[cfg(feature = "mpi")]
+    let dist = universe
+        .as_ref()
+        .map(|u| voronet::distributed::Comm::new(u.world()));
+    #[cfg(not(feature = "mpi"))]
+    let dist: Option<common::Dist> = None;
+    let progress = progress && dist.as_ref().is_none_or(rank_zero);
+    if let Some(d) = &dist
+        && world_size(d) > 1
+        && !matches!(
+            cli.command,
+            Command::Tessellate(_) | Command::Paircount(_)
+        )
+    {
+        anyhow::bail!(
+            "only `tessellate` and `paircount` run distributed; run this command without \
+             mpirun (or with -np 1)"
+        );
+    }
     match cli.command {
         Command::Paper(a) => paper::run(a, progress),
-        Command::Tessellate(a) => tessellate::run(a, progress),
+        Command::Tessellate(a) => tessellate::run(a, progress, dist.as_ref()),
         Command::Photometry(a) => photometry::run(a),
         Command::Catalog(a) => catalog::run(a),
         Command::Volumes(a) => volumes::run(a, progress),
@@ -71,6 +100,23 @@ pub fn main() -> anyhow::Result<()> {
         Command::Section(a) => section::run(a, progress),
         Command::Simulate(a) => simulate::run(a, progress),
         Command::Correlate(a) => correlate::run_correlate(a),
-        Command::Paircount(a) => correlate::run_paircount(a),
+        Command::Paircount(a) => correlate::run_paircount(a, dist.as_ref()),
     }
+}
+
+#[cfg(feature = "mpi")]
+fn rank_zero(d: &common::Dist) -> bool {
+    d.rank == 0
+}
+#[cfg(feature = "mpi")]
+fn world_size(d: &common::Dist) -> usize {
+    d.size
+}
+#[cfg(not(feature = "mpi"))]
+fn rank_zero(d: &common::Dist) -> bool {
+    match *d {}
+}
+#[cfg(not(feature = "mpi"))]
+fn world_size(d: &common::Dist) -> usize {
+    match *d {}
 }

@@ -25,11 +25,28 @@ pub struct TessellateArgs {
     /// Worker threads (default: all cores; RAYON_NUM_THREADS is respected).
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
+    /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
+    /// seeds (default 3); widened automatically until every cell is certified.
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
+    pub halo: Option<usize>,
 }
 
 /// Runs the command in one output transaction: its outputs are committed together at the
 /// end, or none are (`voronet::output`, docs/limits.md).
-pub fn run(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
+pub fn run(
+    a: TessellateArgs,
+    progress: bool,
+    dist: Option<&super::common::Dist>,
+) -> anyhow::Result<()> {
+    #[cfg(feature = "mpi")]
+    if let Some(comm) = dist {
+        return super::distributed::tessellate(a, progress, comm);
+    }
+    #[cfg(not(feature = "mpi"))]
+    if let Some(d) = dist {
+        match *d {}
+    }
     voronet::output::transaction(|| run_body(a, progress))
 }
 
@@ -68,88 +85,147 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
     };
     let header = a.seeds.header_lines(&domain, seeds.len());
     if let Some(path) = &a.cells {
-        voronet::output::write_atomic(path, |w| {
-            for h in &header {
-                writeln!(w, "# {h}")?;
-            }
-            writeln!(w, "id,x,y,z,volume,cx,cy,cz,area,faces,vertices,edges")?;
-            for c in cells {
-                let s = seeds[c.id as usize];
-                writeln!(
-                    w,
-                    "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{}",
-                    c.id,
-                    s[0],
-                    s[1],
-                    s[2],
-                    c.volume,
-                    c.centroid[0],
-                    c.centroid[1],
-                    c.centroid[2],
-                    c.area,
-                    c.faces,
-                    c.vertices,
-                    c.edges
-                )?;
-            }
-            Ok(())
-        })?;
+        write_cells(path, &header, cells, &seeds)?;
     }
     if let (Some(path), Some(t)) = (&a.faces, &tess) {
-        voronet::output::write_atomic(path, |w| {
-            for h in &header {
-                writeln!(w, "# {h}")?;
-            }
-            writeln!(
-                w,
-                "# neighbor: cell id, or wall as -1..-6 = -(1 + 2*axis + high); vertices as x;y;z separated by |"
-            )?;
-            writeln!(
-                w,
-                "face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts,vertices"
-            )?;
-            for (k, f) in t.faces.iter().enumerate() {
-                let nb = match f.neighbor {
-                    tessellate::Neighbor::Cell(c) => c as i64,
-                    tessellate::Neighbor::Wall { axis, high } => {
-                        -(1 + 2 * axis as i64 + high as i64)
-                    }
-                };
-                let vs = t.face_vertices(f);
-                write!(
-                    w,
-                    "{k},{},{nb},{},{},{},{:e},{:e},{:e},{:e},{:e},{},",
-                    f.owner,
-                    f.shift[0],
-                    f.shift[1],
-                    f.shift[2],
-                    f.area,
-                    f.normal[0],
-                    f.normal[1],
-                    f.normal[2],
-                    f.offset,
-                    vs.len()
-                )?;
-                for (m, v) in vs.iter().enumerate() {
-                    write!(
-                        w,
-                        "{}{:e};{:e};{:e}",
-                        if m > 0 { "|" } else { "" },
-                        v[0],
-                        v[1],
-                        v[2]
-                    )?;
-                }
-                writeln!(w)?;
-            }
-            Ok(())
-        })?;
+        write_faces(
+            path,
+            &header,
+            t.faces.iter().map(|f| FaceRow {
+                owner: f.owner,
+                neighbor: f.neighbor,
+                shift: f.shift,
+                area: f.area,
+                normal: f.normal,
+                offset: f.offset,
+                vertices: t.face_vertices(f),
+            }),
+        )?;
     }
     let bytes = tess
         .as_ref()
         .map(|t| t.bytes())
         .unwrap_or(std::mem::size_of_val(cells));
-    let out = serde_json::json!({
+    let faces_stored = tess.as_ref().map(|t| t.faces.len());
+    let out = summary_json(&a, &domain, seeds.len(), &summary, faces_stored, bytes, elapsed, threads);
+    report(&a, &out, &summary, elapsed, threads)
+}
+
+/// A face row of the faces CSV.
+pub(super) struct FaceRow<'a> {
+    pub owner: u32,
+    pub neighbor: tessellate::Neighbor,
+    pub shift: [i8; 3],
+    pub area: f64,
+    pub normal: [f64; 3],
+    pub offset: f64,
+    pub vertices: &'a [[f64; 3]],
+}
+
+/// Writes the cells CSV (records in seed order).
+pub(super) fn write_cells(
+    path: &std::path::Path,
+    header: &[String],
+    cells: &[tessellate::CellRecord],
+    seeds: &[[f64; 3]],
+) -> anyhow::Result<()> {
+    voronet::output::write_atomic(path, |w| {
+        for h in header {
+            writeln!(w, "# {h}")?;
+        }
+        writeln!(w, "id,x,y,z,volume,cx,cy,cz,area,faces,vertices,edges")?;
+        for c in cells {
+            let s = seeds[c.id as usize];
+            writeln!(
+                w,
+                "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{}",
+                c.id,
+                s[0],
+                s[1],
+                s[2],
+                c.volume,
+                c.centroid[0],
+                c.centroid[1],
+                c.centroid[2],
+                c.area,
+                c.faces,
+                c.vertices,
+                c.edges
+            )?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// Writes the faces CSV (faces in face-id order).
+pub(super) fn write_faces<'a>(
+    path: &std::path::Path,
+    header: &[String],
+    faces: impl Iterator<Item = FaceRow<'a>>,
+) -> anyhow::Result<()> {
+    voronet::output::write_atomic(path, |w| {
+        for h in header {
+            writeln!(w, "# {h}")?;
+        }
+        writeln!(
+            w,
+            "# neighbor: cell id, or wall as -1..-6 = -(1 + 2*axis + high); vertices as x;y;z separated by |"
+        )?;
+        writeln!(
+            w,
+            "face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts,vertices"
+        )?;
+        for (k, f) in faces.enumerate() {
+            let nb = match f.neighbor {
+                tessellate::Neighbor::Cell(c) => c as i64,
+                tessellate::Neighbor::Wall { axis, high } => -(1 + 2 * axis as i64 + high as i64),
+            };
+            let vs = f.vertices;
+            write!(
+                w,
+                "{k},{},{nb},{},{},{},{:e},{:e},{:e},{:e},{:e},{},",
+                f.owner,
+                f.shift[0],
+                f.shift[1],
+                f.shift[2],
+                f.area,
+                f.normal[0],
+                f.normal[1],
+                f.normal[2],
+                f.offset,
+                vs.len()
+            )?;
+            for (m, v) in vs.iter().enumerate() {
+                write!(
+                    w,
+                    "{}{:e};{:e};{:e}",
+                    if m > 0 { "|" } else { "" },
+                    v[0],
+                    v[1],
+                    v[2]
+                )?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// The `--json` summary object.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn summary_json(
+    a: &TessellateArgs,
+    domain: &tessellate::Domain,
+    n: usize,
+    summary: &tessellate::Summary,
+    faces_stored: Option<usize>,
+    bytes: usize,
+    elapsed: f64,
+    threads: usize,
+) -> serde_json::Value {
+    serde_json::json!({
         "cells": summary.cells,
         "box_volume": summary.box_volume,
         "total_volume": summary.total_volume,
@@ -160,7 +236,7 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         "mean_area": summary.mean_area,
         "mean_vertices": summary.mean_vertices,
         "mean_clips": summary.mean_clips,
-        "faces_stored": tess.as_ref().map(|t| t.faces.len()),
+        "faces_stored": faces_stored,
         "bytes": bytes,
         "bytes_per_cell": bytes as f64 / summary.cells as f64,
         "elapsed_s": elapsed,
@@ -168,10 +244,20 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         "threads": threads,
         "periodic": domain.periodic,
         "stream": a.stream,
-        "parameters": a.seeds.parameters(&domain, seeds.len()),
-    });
+        "parameters": a.seeds.parameters(domain, n),
+    })
+}
+
+/// Prints the summary: the JSON object with `--json`, else one line on stderr.
+pub(super) fn report(
+    a: &TessellateArgs,
+    out: &serde_json::Value,
+    summary: &tessellate::Summary,
+    elapsed: f64,
+    threads: usize,
+) -> anyhow::Result<()> {
     if a.json {
-        println!("{}", serde_json::to_string(&out)?);
+        println!("{}", serde_json::to_string(out)?);
     } else {
         eprintln!(
             "{} cells in {:.3} s ({:.0} cells/s, {} threads); volume {:.15e} of {:.15e}; mean faces {:.4}",

@@ -55,12 +55,16 @@ fn pad(a: f64, l: f64, k: i64) -> f64 {
 impl Grid {
     /// Buckets `seeds` into about `n / SEEDS_PER_BLOCK` blocks shaped like the box.
     pub fn new(domain: &Domain, seeds: &[[f64; 3]]) -> Grid {
+        Grid::with_dims(domain, seeds, Grid::dims_for(domain, seeds.len()))
+    }
+
+    /// The block counts per axis that [`Grid::new`] uses for `n` seeds in `domain`.
+    pub fn dims_for(domain: &Domain, n: usize) -> [usize; 3] {
         let side = domain.side();
         let vol = side[0] * side[1] * side[2];
-        let target = (seeds.len() as f64 / SEEDS_PER_BLOCK).max(1.0);
+        let target = (n as f64 / SEEDS_PER_BLOCK).max(1.0);
         let mut edge = (vol / target).cbrt();
         let mut dims = [1usize; 3];
-        let mut block = [0.0; 3];
         // At most 4 target + 64 blocks, whatever the box's shape (an elongated box could ask
         // for 2^20 blocks on two axes): the edge grows until the count fits.
         let cap = 4.0 * target + 64.0;
@@ -78,6 +82,14 @@ impl Grid {
             }
             edge *= 1.25;
         }
+        dims
+    }
+
+    /// Buckets `seeds` into the given blocks (the geometry depends on `domain` and `dims`
+    /// only; within a block seeds keep their index order).
+    pub fn with_dims(domain: &Domain, seeds: &[[f64; 3]], dims: [usize; 3]) -> Grid {
+        let side = domain.side();
+        let mut block = [0.0; 3];
         for c in 0..3 {
             block[c] = side[c] / dims[c] as f64;
         }
@@ -186,6 +198,21 @@ impl Grid {
         cell: &mut ConvexCell,
         cand: &mut Vec<Candidate>,
     ) -> usize {
+        self.build_cell_traced(domain, frame, i, cell, cand, &mut 0)
+    }
+
+    /// As [`Grid::build_cell`], also setting `last_shell` to the largest Chebyshev shell
+    /// (around the seed's block) whose blocks were searched: the cell depends on the seeds of
+    /// those blocks only (the distributed mode certifies a cell with it).
+    pub fn build_cell_traced(
+        &self,
+        domain: &Domain,
+        frame: &Frame,
+        i: usize,
+        cell: &mut ConvexCell,
+        cand: &mut Vec<Candidate>,
+        last_shell: &mut i64,
+    ) -> usize {
         let s = frame.seeds[i];
         let ext = frame.extent();
         // The exact cell lies in the starting box: the walls, or (periodic) the half-periods
@@ -237,6 +264,7 @@ impl Grid {
                 break;
             }
             let (r_lo, r_hi) = if r == 0 { (0, 1) } else { (r, r) };
+            *last_shell = r_hi;
             cand.clear();
             for shell in r_lo..=r_hi {
                 self.gather_shell(domain, frame, i, home, shell, lim2, cand);

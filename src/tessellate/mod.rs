@@ -7,6 +7,7 @@
 
 pub mod grid;
 mod handles;
+pub mod subset;
 pub use handles::{CellId, CellView, FaceId, FaceView};
 
 use crate::cell::{ConvexCell, Polyhedron};
@@ -434,6 +435,48 @@ fn owns(i: u32, id: PlaneId) -> bool {
     }
 }
 
+/// Appends the face keys of cell `i` (seed `s`, polyhedron `p`) in key order to `refs`
+/// (owned or not), and its owned faces to `faces` with their polygons (global coordinates) to
+/// `vertices` (`vstart` relative to that buffer).
+fn emit_faces(
+    i: usize,
+    s: [f64; 3],
+    p: &Polyhedron,
+    order: &mut Vec<usize>,
+    refs: &mut Vec<(bool, PlaneId)>,
+    faces: &mut Vec<Face>,
+    vertices: &mut Vec<[f64; 3]>,
+) {
+    order.clear();
+    order.extend(0..p.faces.len());
+    order.sort_by_key(|&k| p.faces[k].id);
+    for &k in order.iter() {
+        let f = &p.faces[k];
+        let own = owns(i as u32, f.id);
+        refs.push((own, f.id));
+        if own {
+            let (neighbor, shift) = neighbor_of(f.id);
+            let vstart = vertices.len() as u32;
+            for &v in p.polygon(k) {
+                let q = p.vertices[v as usize];
+                vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
+            }
+            let x0 = vertices[vstart as usize];
+            let offset = f.normal[0] * x0[0] + f.normal[1] * x0[1] + f.normal[2] * x0[2];
+            faces.push(Face {
+                owner: i as u32,
+                neighbor,
+                shift,
+                normal: f.normal,
+                offset,
+                area: f.area,
+                vstart,
+                vlen: f.len,
+            });
+        }
+    }
+}
+
 struct Chunk {
     cells: Vec<CellRecord>,
     faces: Vec<Face>,
@@ -528,6 +571,19 @@ fn total(domain: &Domain, parts: impl Iterator<Item = Sums>) -> Summary {
         .summary(domain)
 }
 
+/// The summary of per-cell records given in grid order ([`Grid::order`]): summed in the same
+/// chunks as every tessellation mode, so it is bit-identical to theirs.
+pub fn summary_of_ordered(domain: &Domain, cells: &[CellRecord]) -> Summary {
+    total(
+        domain,
+        cells.chunks(CHUNK).map(|ch| {
+            let mut sums = Sums::default();
+            ch.iter().for_each(|c| sums.add(c));
+            sums
+        }),
+    )
+}
+
 /// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
 /// is the seeds and the grid (about 60 bytes per seed).
 pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
@@ -602,36 +658,15 @@ impl Tessellation {
                 let rec = record(i, s, p, clips);
                 ch.sums.add(&rec);
                 ch.cells.push(rec);
-                let order = &mut w.order;
-                order.clear();
-                order.extend(0..p.faces.len());
-                order.sort_by_key(|&k| p.faces[k].id);
-                for &k in order.iter() {
-                    let f = &p.faces[k];
-                    let own = owns(i as u32, f.id);
-                    ch.refs.push((own, f.id));
-                    if own {
-                        let (neighbor, shift) = neighbor_of(f.id);
-                        let vstart = ch.vertices.len() as u32;
-                        for &v in p.polygon(k) {
-                            let q = p.vertices[v as usize];
-                            ch.vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
-                        }
-                        let x0 = ch.vertices[vstart as usize];
-                        let offset =
-                            f.normal[0] * x0[0] + f.normal[1] * x0[1] + f.normal[2] * x0[2];
-                        ch.faces.push(Face {
-                            owner: i as u32,
-                            neighbor,
-                            shift,
-                            normal: f.normal,
-                            offset,
-                            area: f.area,
-                            vstart,
-                            vlen: f.len,
-                        });
-                    }
-                }
+                emit_faces(
+                    i,
+                    s,
+                    p,
+                    &mut w.order,
+                    &mut ch.refs,
+                    &mut ch.faces,
+                    &mut ch.vertices,
+                );
                 ch.ref_start.push(ch.refs.len() as u32);
             }
             // The buffers are kept as the final storage: no growth slack.

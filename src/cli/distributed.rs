@@ -1,0 +1,90 @@
+//! The distributed forms of `tessellate` and `paircount` (feature `mpi`, under mpirun;
+//! docs/distributed.md). Every step that can fail is agreed by all ranks before the next
+//! collective step, so a failure on one rank fails every rank (non-zero exit, the failing
+//! rank's message); only rank 0 writes, inside one output transaction, so a failed run leaves
+//! no output.
+
+use super::tessellate::{FaceRow, TessellateArgs, report, summary_json, write_cells, write_faces};
+use voronet::distributed::Comm;
+use voronet::distributed::tessellate as dt;
+
+pub fn tessellate(a: TessellateArgs, progress: bool, comm: &Comm) -> anyhow::Result<()> {
+    let r = voronet::output::transaction(|| tessellate_body(&a, progress, comm));
+    let out = comm.agree(r)?;
+    if let Some((out, summary, elapsed, threads)) = out {
+        report(&a, &out, &summary, elapsed, threads)?;
+    }
+    Ok(())
+}
+
+type Report = (serde_json::Value, voronet::tessellate::Summary, f64, usize);
+
+fn tessellate_body(
+    a: &TessellateArgs,
+    progress: bool,
+    comm: &Comm,
+) -> anyhow::Result<Option<Report>> {
+    let root = comm.rank == 0;
+    comm.agree((|| -> anyhow::Result<()> {
+        if root {
+            for (flag, p) in [("--cells", &a.cells), ("--faces", &a.faces)] {
+                if let Some(p) = p {
+                    voronet::output::claim(flag, p)?;
+                }
+            }
+        }
+        Ok(())
+    })())?;
+    let (domain, seeds) = comm.agree(a.seeds.load())?;
+    let pool = comm.agree(super::common::pool(a.threads))?;
+    let threads = pool.current_num_threads();
+    let log = |m: &str| {
+        if progress && root {
+            eprintln!("{m}");
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let got = dt::tessellate(comm, &domain, &seeds, !a.stream, a.halo, &pool, &log);
+    let got = comm.agree(got)?;
+    let elapsed = t0.elapsed().as_secs_f64();
+    let Some((asm, infos)) = got else {
+        return Ok(None);
+    };
+    let header = a.seeds.header_lines(&domain, seeds.len());
+    if let Some(path) = &a.cells {
+        write_cells(path, &header, &asm.cells, &seeds)?;
+    }
+    if let (Some(path), Some(faces)) = (&a.faces, &asm.faces) {
+        write_faces(
+            path,
+            &header,
+            faces.iter().map(|(owner, f)| FaceRow {
+                owner: *owner,
+                neighbor: f.neighbor,
+                shift: f.shift,
+                area: f.area,
+                normal: f.normal,
+                offset: f.offset,
+                vertices: &f.vertices,
+            }),
+        )?;
+    }
+    let bytes = infos.iter().map(|i| i.bytes).max().unwrap_or(0);
+    let faces_stored = asm.faces.as_ref().map(|f| f.len());
+    let mut out = summary_json(
+        a,
+        &domain,
+        seeds.len(),
+        &asm.summary,
+        faces_stored,
+        bytes,
+        elapsed,
+        threads,
+    );
+    out["distributed"] = serde_json::json!({
+        "ranks": comm.size,
+        "bytes": "the largest rank's seeds, grid and results",
+        "per_rank": infos,
+    });
+    Ok(Some((out, asm.summary, elapsed, threads)))
+}

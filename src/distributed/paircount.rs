@@ -1,0 +1,199 @@
+//! Distributed pair counts: the data points are split by the same bisection as the
+//! tessellation; each rank counts the pairs among its own points and between its own points
+//! and the halo of points of higher ranks within the counting reach of its part (so each
+//! unordered pair is counted on exactly one rank), D x R pairs against every other rank's
+//! randoms within reach (each ordered pair on the rank of its data point). Integer counts are
+//! summed exactly.
+
+use super::codec::{Dec, Enc};
+use super::comm::Comm;
+use super::decompose::Tree;
+use crate::correlation::{PairCounts, Sample};
+use crate::error::{Error, Result};
+
+/// A lower bound of the distance from `q` to the box `[lo, hi)` (periodic: over the images
+/// of `q`, the box clipped to [0, L]), squared.
+fn box_distance2(q: &[f64; 3], lo: &[f64; 3], hi: &[f64; 3], period: Option<f64>) -> f64 {
+    let mut s = 0.0;
+    for c in 0..3 {
+        let gap = |x: f64| (lo[c] - x).max(x - hi[c]).max(0.0);
+        let g = match period {
+            None => gap(q[c]),
+            Some(l) => gap(q[c]).min(gap(q[c] + l)).min(gap(q[c] - l)),
+        };
+        s += g * g;
+    }
+    s
+}
+
+/// Per-rank figures of a pair count.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct PairInfo {
+    pub rank: usize,
+    pub data: usize,
+    pub data_halo: usize,
+    pub randoms: usize,
+    pub randoms_halo: usize,
+}
+
+fn add(acc: &mut Option<PairCounts>, c: PairCounts) -> Result<()> {
+    match acc {
+        None => *acc = Some(c),
+        Some(a) => {
+            if a.counts.len() != c.counts.len() {
+                return Err(Error::Internal("pair counts of different bins".into()));
+            }
+            for b in 0..c.counts.len() {
+                a.counts[b] += c.counts[b];
+                a.weighted[b] += c.weighted[b];
+            }
+            a.evaluated += c.evaluated;
+        }
+    }
+    Ok(())
+}
+
+fn encode(c: &PairCounts, e: &mut Enc) {
+    e.u64(c.counts.len() as u64);
+    c.counts.iter().for_each(|&x| e.u64(x));
+    c.weighted.iter().for_each(|&x| e.f64(x));
+    e.u64(c.evaluated);
+}
+
+fn decode_into(d: &mut Dec, like: &PairCounts) -> Result<PairCounts> {
+    let n = d.u64()? as usize;
+    if n != like.counts.len() {
+        return Err(Error::Internal("pair counts of different bins".into()));
+    }
+    let mut c = like.clone();
+    for b in 0..n {
+        c.counts[b] = d.u64()?;
+    }
+    for b in 0..n {
+        c.weighted[b] = d.f64()?;
+    }
+    c.evaluated = d.u64()?;
+    Ok(c)
+}
+
+/// Counts DD (and DR, RR with randoms) over the ranks of `comm`; every rank passes the same
+/// points. `reach` bounds the separation of any counted pair in the points' coordinates;
+/// `period` is the periodic side, if any. `auto` and `cross` are the single-process counters,
+/// run on `pool` (MPI is called from this thread only).
+/// Rank 0 gets the sums (weighted sums added in rank order) and the per-rank figures.
+#[allow(clippy::type_complexity)]
+pub fn paircount(
+    comm: &Comm,
+    data: &[[f64; 3]],
+    randoms: Option<&[[f64; 3]]>,
+    reach: f64,
+    period: Option<f64>,
+    auto: &(dyn Fn(&Sample) -> Result<PairCounts> + Sync),
+    cross: &(dyn Fn(&Sample, &Sample) -> Result<PairCounts> + Sync),
+    pool: &rayon::ThreadPool,
+) -> Result<Option<([Option<PairCounts>; 3], Vec<PairInfo>)>> {
+    let (me, k) = (comm.rank, comm.size);
+    let tree = Tree::build(data, k);
+    let boxes = tree.boxes(k);
+    let (mut lo, mut hi) = boxes[me];
+    if let Some(l) = period {
+        for c in 0..3 {
+            lo[c] = lo[c].max(0.0);
+            hi[c] = hi[c].min(l);
+        }
+    }
+    // generous: rounding of the counters' separations is far below one part in 10^6
+    let r2 = (reach * (1.0 + 1e-6)).powi(2);
+    let near = |q: &[f64; 3]| box_distance2(q, &lo, &hi, period) <= r2;
+    let split = |pts: &[[f64; 3]], higher_only: bool| -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+        let (mut own, mut halo) = (Vec::new(), Vec::new());
+        for q in pts {
+            let r = tree.rank_of(q);
+            if r == me {
+                own.push(*q);
+            } else if (!higher_only || r > me) && near(q) {
+                halo.push(*q);
+            }
+        }
+        (own, halo)
+    };
+    let (d_own, d_halo) = split(data, true);
+    let mut dd = None;
+    let mut dr = None;
+    let mut rr = None;
+    let mut info = PairInfo {
+        rank: me,
+        data: d_own.len(),
+        data_halo: d_halo.len(),
+        randoms: 0,
+        randoms_halo: 0,
+    };
+    // a point that fails the counters' checks sits in one rank's part: agreed before the
+    // collective steps, so every rank fails with its message
+    let auto = |s: &Sample| pool.install(|| auto(s));
+    let cross = |x: &Sample, y: &Sample| pool.install(|| cross(x, y));
+    let counted = (|| -> Result<()> {
+        add(&mut dd, auto(&Sample::new(&d_own))?)?;
+        add(&mut dd, cross(&Sample::new(&d_own), &Sample::new(&d_halo))?)?;
+        if let Some(r) = randoms {
+            let (r_own, r_halo) = split(r, true);
+            add(&mut rr, auto(&Sample::new(&r_own))?)?;
+            add(&mut rr, cross(&Sample::new(&r_own), &Sample::new(&r_halo))?)?;
+            let (_, r_all) = split(r, false);
+            add(&mut dr, cross(&Sample::new(&d_own), &Sample::new(&r_own))?)?;
+            add(&mut dr, cross(&Sample::new(&d_own), &Sample::new(&r_all))?)?;
+            info.randoms = r_own.len();
+            info.randoms_halo = r_all.len();
+        }
+        Ok(())
+    })();
+    comm.agree(counted)?;
+    let mut e = Enc::default();
+    for c in [&dd, &dr, &rr] {
+        match c {
+            Some(c) => {
+                e.u64(1);
+                encode(c, &mut e);
+            }
+            None => e.u64(0),
+        }
+    }
+    let bytes = serde_json::to_vec(&info).map_err(|x| Error::Internal(x.to_string()))?;
+    let infos = comm.gather(&bytes)?;
+    let parts = comm.gather(&e.0)?;
+    let (Some(parts), Some(infos)) = (parts, infos) else {
+        return Ok(None);
+    };
+    let mine = [dd, dr, rr];
+    let mut sums: [Option<PairCounts>; 3] = [None, None, None];
+    for p in &parts {
+        let mut d = Dec::new(p);
+        for (m, s) in sums.iter_mut().enumerate() {
+            if d.u64()? == 1 {
+                let like = mine[m]
+                    .as_ref()
+                    .ok_or_else(|| Error::Internal("ranks disagree on the counts".into()))?;
+                add(s, decode_into(&mut d, like)?)?;
+            }
+        }
+    }
+    let infos = infos
+        .iter()
+        .map(|b| serde_json::from_slice(b).map_err(|x| Error::Internal(x.to_string())))
+        .collect::<Result<Vec<PairInfo>>>()?;
+    Ok(Some((sums, infos)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_distance_wraps_periodic_images() {
+        let (lo, hi) = ([0.0, 0.0, 0.0], [0.5, 1.0, 1.0]);
+        // 0.9 is 0.1 from the box through the periodic wrap, 0.4 without it
+        assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, Some(1.0)) - 0.01).abs() < 1e-15);
+        assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, None) - 0.16).abs() < 1e-15);
+        assert_eq!(box_distance2(&[0.2, 0.5, 0.5], &lo, &hi, None), 0.0);
+    }
+}

@@ -1,0 +1,489 @@
+//! The distributed tessellation (docs/distributed.md): decomposition by point counts, halos
+//! of whole grid blocks exchanged between ranks, cells certified by the blocks their search
+//! visited, wider halos until every owned cell is certified, results gathered on rank 0 in
+//! the single-process order.
+
+use super::codec::{Dec, Enc};
+use super::comm::Comm;
+use super::decompose::Tree;
+use crate::error::{Error, Result};
+use crate::tessellate::grid::Grid;
+use crate::tessellate::subset::{self, SubsetCell, SubsetFace};
+use crate::tessellate::{CellRecord, Domain, Neighbor, Summary, summary_of_ordered};
+
+/// Default halo width in grid blocks (a block holds about two seeds): measured on Poisson
+/// seeds, a cell's search ends after shell 2 or 3 of blocks around its own
+/// (docs/distributed.md), so nearly every cell is certified in the first round.
+pub const DEFAULT_HALO: i64 = 3;
+
+/// What rank 0 receives: every cell (in seed order), the owned faces in the single-process
+/// face order (owner, face) if asked, and the summary.
+pub struct Assembled {
+    pub cells: Vec<CellRecord>,
+    pub faces: Option<Vec<(u32, SubsetFace)>>,
+    pub summary: Summary,
+}
+
+/// Per-rank figures of a run.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct RankInfo {
+    pub rank: usize,
+    pub owned: usize,
+    /// Seeds received from other ranks in the last round.
+    pub halo: usize,
+    /// Final halo width in blocks.
+    pub halo_blocks: i64,
+    pub rounds: usize,
+    /// Cells recomputed after a first uncertified attempt.
+    pub recomputed: usize,
+    /// Bytes held by the rank's seeds, grid and results at the end of its last round.
+    pub bytes: usize,
+    pub compute_s: f64,
+}
+
+/// Per axis, the inclusive range of block coordinates (unwrapped, periodic ones may leave
+/// [0, dims)) whose blocks a rank holds completely.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Range {
+    lo: [i64; 3],
+    hi: [i64; 3],
+}
+
+impl Range {
+    fn empty() -> Range {
+        Range {
+            lo: [1; 3],
+            hi: [0; 3],
+        }
+    }
+    fn is_empty(&self) -> bool {
+        (0..3).any(|c| self.lo[c] > self.hi[c])
+    }
+    /// Widened by `h` blocks (clamped to the grid when walled).
+    fn widen(&self, h: i64, dims: [usize; 3], periodic: bool) -> Range {
+        if self.is_empty() {
+            return *self;
+        }
+        let mut r = *self;
+        for c in 0..3 {
+            r.lo[c] -= h;
+            r.hi[c] += h;
+            if !periodic {
+                r.lo[c] = r.lo[c].max(0);
+                r.hi[c] = r.hi[c].min(dims[c] as i64 - 1);
+            }
+        }
+        r
+    }
+    fn full(&self, c: usize, dims: [usize; 3], periodic: bool) -> bool {
+        let n = dims[c] as i64;
+        if periodic {
+            self.hi[c] - self.lo[c] + 1 >= n
+        } else {
+            self.lo[c] <= 0 && self.hi[c] >= n - 1
+        }
+    }
+    /// Whether block `t` (in [0, dims)) is held.
+    fn holds(&self, t: [usize; 3], dims: [usize; 3], periodic: bool) -> bool {
+        !self.is_empty()
+            && (0..3).all(|c| {
+                let (t, n) = (t[c] as i64, dims[c] as i64);
+                if self.full(c, dims, periodic) {
+                    true
+                } else if periodic {
+                    (t - self.lo[c]).rem_euclid(n) <= self.hi[c] - self.lo[c]
+                } else {
+                    self.lo[c] <= t && t <= self.hi[c]
+                }
+            })
+    }
+    /// The halo width beyond `own` (the owned blocks' range) that holds every block within
+    /// Chebyshev distance `shell` of `home`, when this range does not; 0 when it does.
+    fn missing(
+        &self,
+        own: &Range,
+        home: [usize; 3],
+        shell: i64,
+        dims: [usize; 3],
+        periodic: bool,
+    ) -> i64 {
+        let mut need = 0;
+        for c in 0..3 {
+            if self.full(c, dims, periodic) {
+                continue;
+            }
+            let (mut a, mut b) = (home[c] as i64 - shell, home[c] as i64 + shell);
+            if !periodic {
+                a = a.max(0);
+                b = b.min(dims[c] as i64 - 1);
+            }
+            if a < self.lo[c] || b > self.hi[c] {
+                need = need.max(own.lo[c] - a).max(b - own.hi[c]);
+            }
+        }
+        need
+    }
+    fn encode(&self, e: &mut Enc) {
+        (0..3).for_each(|c| e.i64(self.lo[c]));
+        (0..3).for_each(|c| e.i64(self.hi[c]));
+    }
+    fn decode(d: &mut Dec) -> Result<Range> {
+        Ok(Range {
+            lo: [d.i64()?, d.i64()?, d.i64()?],
+            hi: [d.i64()?, d.i64()?, d.i64()?],
+        })
+    }
+}
+
+fn wall_code(n: Neighbor) -> i64 {
+    match n {
+        Neighbor::Cell(j) => j as i64,
+        Neighbor::Wall { axis, high } => -(1 + 2 * axis as i64 + high as i64),
+    }
+}
+
+fn neighbor_of_code(k: i64) -> Result<Neighbor> {
+    if k >= 0 {
+        u32::try_from(k)
+            .map(Neighbor::Cell)
+            .map_err(|_| Error::Internal(format!("neighbour id {k} out of range")))
+    } else {
+        let w = -k - 1;
+        if w > 5 {
+            return Err(Error::Internal(format!("wall code {k} out of range")));
+        }
+        Ok(Neighbor::Wall {
+            axis: (w / 2) as u8,
+            high: w % 2 == 1,
+        })
+    }
+}
+
+/// A certified cell, with global ids: its grid block (flat, single-process numbering), the
+/// record and its owned faces.
+struct Done {
+    block: u64,
+    rec: CellRecord,
+    faces: Vec<SubsetFace>,
+}
+
+fn encode_done(d: &Done, e: &mut Enc) {
+    let r = &d.rec;
+    e.u64(d.block);
+    e.u64(r.id as u64);
+    e.f64(r.volume);
+    e.xyz(&r.centroid);
+    e.f64(r.area);
+    e.u64(r.faces as u64);
+    e.u64(r.vertices as u64);
+    e.u64(r.edges as u64);
+    e.u64(r.clips as u64);
+    e.u64(d.faces.len() as u64);
+    for f in &d.faces {
+        e.i64(wall_code(f.neighbor));
+        f.shift.iter().for_each(|&s| e.i64(s as i64));
+        e.xyz(&f.normal);
+        e.f64(f.offset);
+        e.f64(f.area);
+        e.u64(f.vertices.len() as u64);
+        f.vertices.iter().for_each(|v| e.xyz(v));
+    }
+}
+
+fn decode_done(d: &mut Dec) -> Result<Done> {
+    let block = d.u64()?;
+    let small = |x: u64| -> Result<u32> {
+        u32::try_from(x).map_err(|_| Error::Internal(format!("count {x} out of range")))
+    };
+    let rec = CellRecord {
+        id: small(d.u64()?)?,
+        volume: d.f64()?,
+        centroid: d.xyz()?,
+        area: d.f64()?,
+        faces: small(d.u64()?)?,
+        vertices: small(d.u64()?)?,
+        edges: small(d.u64()?)?,
+        clips: small(d.u64()?)?,
+    };
+    let nf = d.u64()?;
+    let mut faces = Vec::new();
+    for _ in 0..nf {
+        let neighbor = neighbor_of_code(d.i64()?)?;
+        let mut shift = [0i8; 3];
+        for s in &mut shift {
+            *s = i8::try_from(d.i64()?)
+                .map_err(|_| Error::Internal("periodic shift out of range".into()))?;
+        }
+        let normal = d.xyz()?;
+        let offset = d.f64()?;
+        let area = d.f64()?;
+        let nv = d.u64()?;
+        let mut vertices = Vec::new();
+        for _ in 0..nv {
+            vertices.push(d.xyz()?);
+        }
+        faces.push(SubsetFace {
+            neighbor,
+            shift,
+            normal,
+            offset,
+            area,
+            vertices,
+        });
+    }
+    Ok(Done { block, rec, faces })
+}
+
+/// Tessellates `seeds` (every rank passes the same validated seeds) over the ranks of
+/// `comm`; `halo` is the first halo width in blocks; `pool` runs the cells. Rank 0 gets the assembled result and
+/// every rank's figures; the other ranks get `None`. Collective: every rank must call it.
+pub fn tessellate(
+    comm: &Comm,
+    domain: &Domain,
+    seeds: &[[f64; 3]],
+    with_faces: bool,
+    halo: Option<usize>,
+    pool: &rayon::ThreadPool,
+    log: &dyn Fn(&str),
+) -> Result<Option<(Assembled, Vec<RankInfo>)>> {
+    let t0 = std::time::Instant::now();
+    let (me, k) = (comm.rank, comm.size);
+    let periodic = domain.periodic;
+    let dims = Grid::dims_for(domain, seeds.len());
+    let geometry = Grid::with_dims(domain, &[], dims);
+    let flat = |b: [usize; 3]| ((b[2] * dims[1] + b[1]) * dims[0] + b[0]) as u64;
+    let tree = Tree::build(seeds, k);
+    // owned seeds in global index order, with their blocks
+    let owned: Vec<u32> = (0..seeds.len() as u32)
+        .filter(|&i| tree.rank_of(&seeds[i as usize]) == me)
+        .collect();
+    let blocks: Vec<[usize; 3]> = owned
+        .iter()
+        .map(|&i| geometry.block_of(&seeds[i as usize]))
+        .collect();
+    let mut own = Range::empty();
+    for (n, b) in blocks.iter().enumerate() {
+        for c in 0..3 {
+            let t = b[c] as i64;
+            if n == 0 {
+                own.lo[c] = t;
+                own.hi[c] = t;
+            } else {
+                own.lo[c] = own.lo[c].min(t);
+                own.hi[c] = own.hi[c].max(t);
+            }
+        }
+    }
+    let max_dim = *dims.iter().max().unwrap_or(&1) as i64;
+    let mut h = halo.map_or(DEFAULT_HALO, |h| (h as i64).min(max_dim));
+    // pending: indices into `owned`
+    let mut pending: Vec<usize> = (0..owned.len()).collect();
+    let mut done: Vec<Done> = Vec::with_capacity(owned.len());
+    let (mut rounds, mut recomputed) = (0usize, 0usize);
+    let (mut halo_n, mut bytes);
+    loop {
+        rounds += 1;
+        let mine = own.widen(h, dims, periodic);
+        let mut e = Enc::default();
+        mine.encode(&mut e);
+        let ranges = comm
+            .all_gather(&e.0)?
+            .iter()
+            .map(|b| Range::decode(&mut Dec::new(b)))
+            .collect::<Result<Vec<Range>>>()?;
+        // send every owned seed in another rank's held blocks to it
+        let mut out: Vec<Enc> = (0..k).map(|_| Enc::default()).collect();
+        for (n, &i) in owned.iter().enumerate() {
+            for (r, range) in ranges.iter().enumerate() {
+                if r != me && range.holds(blocks[n], dims, periodic) {
+                    out[r].u64(i as u64);
+                    out[r].xyz(&seeds[i as usize]);
+                }
+            }
+        }
+        let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
+        let got = comm.all_to_all(&out)?;
+        drop(out);
+        // local seeds: owned and received, in global index order
+        let mut local: Vec<(u32, [f64; 3])> =
+            owned.iter().map(|&i| (i, seeds[i as usize])).collect();
+        for buf in &got {
+            let mut d = Dec::new(buf);
+            while !d.done() {
+                let i = u32::try_from(d.u64()?)
+                    .map_err(|_| Error::Internal("seed id out of range".into()))?;
+                local.push((i, d.xyz()?));
+            }
+        }
+        halo_n = local.len() - owned.len();
+        local.sort_unstable_by_key(|x| x.0);
+        let gid: Vec<u32> = local.iter().map(|x| x.0).collect();
+        let pts: Vec<[f64; 3]> = local.iter().map(|x| x.1).collect();
+        drop(local);
+        let grid = Grid::with_dims(domain, &pts, dims);
+        let ids: Vec<u32> = pending
+            .iter()
+            .map(|&n| gid.binary_search(&owned[n]).map(|p| p as u32))
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| Error::Internal("an owned seed is missing locally".into()))?;
+        // the cells in parallel on this rank's threads; MPI is called from this thread only
+        let cells: Vec<SubsetCell> =
+            pool.install(|| subset::compute(domain, &pts, &grid, &ids, with_faces));
+        let mut still = Vec::new();
+        let mut need = 0i64;
+        for (c, &n) in cells.into_iter().zip(pending.iter()) {
+            let miss = mine.missing(&own, c.home, c.last_shell, dims, periodic);
+            if miss > 0 {
+                still.push(n);
+                need = need.max(miss);
+                continue;
+            }
+            let mut rec = c.record;
+            rec.id = gid[rec.id as usize];
+            let faces = c
+                .faces
+                .into_iter()
+                .map(|mut f| {
+                    if let Neighbor::Cell(j) = f.neighbor {
+                        f.neighbor = Neighbor::Cell(gid[j as usize]);
+                    }
+                    f
+                })
+                .collect();
+            done.push(Done {
+                block: flat(c.home),
+                rec,
+                faces,
+            });
+        }
+        bytes = pts.len() * 28
+            + grid.bytes()
+            + done
+                .iter()
+                .map(|d| {
+                    std::mem::size_of::<Done>()
+                        + d.faces
+                            .iter()
+                            .map(|f| std::mem::size_of::<SubsetFace>() + 24 * f.vertices.len())
+                            .sum::<usize>()
+                })
+                .sum::<usize>();
+        if rounds > 1 {
+            recomputed += pending.len();
+        }
+        pending = still;
+        let mut e = Enc::default();
+        e.u64(pending.len() as u64);
+        let left: u64 = comm
+            .all_gather(&e.0)?
+            .iter()
+            .map(|b| Dec::new(b).u64())
+            .sum::<Result<u64>>()?;
+        log(&format!(
+            "round {rounds}: halo {h} blocks on rank 0, {left} cells left to certify"
+        ));
+        if left == 0 {
+            break;
+        }
+        if !pending.is_empty() {
+            h = need.max(h + 1).min(max_dim);
+        }
+    }
+    let info = RankInfo {
+        rank: me,
+        owned: owned.len(),
+        halo: halo_n,
+        halo_blocks: h,
+        rounds,
+        recomputed,
+        bytes,
+        compute_s: t0.elapsed().as_secs_f64(),
+    };
+    let mut e = Enc::default();
+    e.0.extend_from_slice(&serde_json::to_vec(&info).map_err(|x| Error::Internal(x.to_string()))?);
+    let infos = comm.gather(&e.0)?;
+    let mut e = Enc::default();
+    for d in &done {
+        encode_done(d, &mut e);
+    }
+    drop(done);
+    let parts = comm.gather(&e.0)?;
+    let (Some(parts), Some(infos)) = (parts, infos) else {
+        return Ok(None);
+    };
+    let infos = infos
+        .iter()
+        .map(|b| serde_json::from_slice(b).map_err(|x| Error::Internal(x.to_string())))
+        .collect::<Result<Vec<RankInfo>>>()?;
+    let mut all: Vec<Done> = Vec::with_capacity(seeds.len());
+    for p in &parts {
+        let mut d = Dec::new(p);
+        while !d.done() {
+            all.push(decode_done(&mut d)?);
+        }
+    }
+    drop(parts);
+    if all.len() != seeds.len() {
+        return Err(Error::Internal(format!(
+            "{} cells gathered for {} seeds",
+            all.len(),
+            seeds.len()
+        )));
+    }
+    // the single-process order: grid blocks, then seed index within a block
+    all.sort_unstable_by_key(|d| (d.block, d.rec.id));
+    let ordered: Vec<CellRecord> = all.iter().map(|d| d.rec).collect();
+    let summary = summary_of_ordered(domain, &ordered);
+    drop(ordered);
+    let mut cells = vec![None; seeds.len()];
+    let mut faces = with_faces.then(Vec::new);
+    for d in all {
+        let id = d.rec.id;
+        if let Some(f) = faces.as_mut() {
+            f.extend(d.faces.into_iter().map(|x| (id, x)));
+        }
+        if cells[id as usize].replace(d.rec).is_some() {
+            return Err(Error::Internal(format!("cell {id} computed twice")));
+        }
+    }
+    let cells = cells
+        .into_iter()
+        .enumerate()
+        .map(|(i, c)| c.ok_or_else(|| Error::Internal(format!("cell {i} not computed"))))
+        .collect::<Result<Vec<CellRecord>>>()?;
+    Ok(Some((
+        Assembled {
+            cells,
+            faces,
+            summary,
+        },
+        infos,
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn periodic_ranges_wrap_and_report_the_missing_width() {
+        let dims = [10, 10, 10];
+        let own = Range {
+            lo: [0, 0, 0],
+            hi: [4, 9, 9],
+        };
+        let r = own.widen(2, dims, true);
+        // x: blocks -2..=6, i.e. 8, 9, 0..=6
+        assert!(r.holds([8, 0, 0], dims, true));
+        assert!(r.holds([6, 0, 0], dims, true));
+        assert!(!r.holds([7, 0, 0], dims, true));
+        // a cell in block 0 whose search reached shell 3 needs one more block below
+        assert_eq!(r.missing(&own, [0, 5, 5], 3, dims, true), 3);
+        assert_eq!(r.missing(&own, [2, 5, 5], 2, dims, true), 0);
+        // walled: clamped at the grid, shells beyond the walls need nothing
+        let w = own.widen(2, dims, false);
+        assert_eq!(w.lo[0], 0);
+        assert_eq!(w.missing(&own, [0, 5, 5], 2, dims, false), 0);
+        assert_eq!(w.missing(&own, [4, 5, 5], 3, dims, false), 3);
+    }
+}

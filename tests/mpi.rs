@@ -1,0 +1,318 @@
+//! Distributed runs (feature `mpi`): `mpirun -np 2|3 voronet ...` against one process, byte
+//! for byte (cells, faces, the statistics JSON without its timing and memory fields, pair
+//! counts), walled and periodic, Poisson, lattices with exact ties, a clustered input and a
+//! decomposition where one rank holds most points; and the failure cases (every rank exits
+//! non-zero, no output left). Needs Open MPI's `mpirun` (`.ci/apt-packages`).
+#![cfg(feature = "mpi")]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_voronet");
+
+/// A fresh directory for one test, removed when dropped.
+struct Tmp(PathBuf);
+impl Tmp {
+    fn new(name: &str) -> Tmp {
+        let d = std::env::temp_dir().join(format!("voronet-mpi-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Tmp(d)
+    }
+    fn p(&self, f: &str) -> PathBuf {
+        self.0.join(f)
+    }
+}
+impl Drop for Tmp {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// One process, without any MPI launcher.
+fn single(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().unwrap()
+}
+
+/// `np` ranks under mpirun.
+fn ranks(np: usize, args: &[&str]) -> Output {
+    Command::new("mpirun")
+        .args(["--allow-run-as-root", "--oversubscribe", "-np", &np.to_string(), BIN])
+        .args(args)
+        .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
+        .output()
+        .expect("mpirun (Open MPI) must be installed: .ci/apt-packages")
+}
+
+fn ok(o: &Output, what: &str) -> String {
+    assert!(
+        o.status.success(),
+        "{what} failed: {}\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        String::from_utf8_lossy(&o.stdout)
+    );
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+/// The JSON object without the fields that measure the run rather than the result (wall
+/// times, memory, work counters, the per-rank report), as the raw text of every other field.
+fn results_of(json: &str, drop: &[&str]) -> Vec<(String, String)> {
+    let m: std::collections::BTreeMap<String, Box<serde_json::value::RawValue>> =
+        serde_json::from_str(json.trim()).unwrap();
+    m.into_iter()
+        .filter(|(k, _)| !drop.contains(&k.as_str()))
+        .map(|(k, v)| (k, v.get().to_string()))
+        .collect()
+}
+
+const TIMING: [&str; 6] = [
+    "elapsed_s",
+    "cells_per_s",
+    "bytes",
+    "bytes_per_cell",
+    "distributed",
+    "threads",
+];
+
+fn write_points(path: &Path, pts: &[[f64; 3]]) {
+    let s: String = pts
+        .iter()
+        .map(|p| format!("{:e} {:e} {:e}\n", p[0], p[1], p[2]))
+        .collect();
+    std::fs::write(path, s).unwrap();
+}
+
+/// Runs tessellate on one process and on 2 and 3 ranks, comparing cells, faces and the
+/// summary; returns the 3-rank JSON.
+fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
+    let t = Tmp::new(name);
+    let run = |np: usize| -> (String, String, String) {
+        let (c, f) = (t.p(&format!("c{np}.csv")), t.p(&format!("f{np}.csv")));
+        let mut args: Vec<&str> = vec!["tessellate", "--json", "--threads", "1"];
+        args.extend_from_slice(seed_args);
+        let (cs, fs) = (c.to_str().unwrap().to_string(), f.to_str().unwrap().to_string());
+        args.extend_from_slice(&["--cells", &cs, "--faces", &fs]);
+        let o = if np == 1 { single(&args) } else { ranks(np, &args) };
+        let json = ok(&o, &format!("{name} on {np}"));
+        (
+            json,
+            std::fs::read_to_string(&c).unwrap(),
+            std::fs::read_to_string(&f).unwrap(),
+        )
+    };
+    let one = run(1);
+    let mut last = serde_json::Value::Null;
+    for np in [2, 3] {
+        let many = run(np);
+        assert!(one.1 == many.1, "{name}: cells CSV differs on {np} ranks");
+        assert!(one.2 == many.2, "{name}: faces CSV differs on {np} ranks");
+        assert_eq!(
+            results_of(&one.0, &TIMING),
+            results_of(&many.0, &TIMING),
+            "{name}: summary differs on {np} ranks"
+        );
+        last = serde_json::from_str(&many.0).unwrap();
+    }
+    // the streaming mode (cells without faces) agrees as well
+    let c1 = t.p("s1.csv");
+    let c3 = t.p("s3.csv");
+    let mut a1: Vec<&str> = vec!["tessellate", "--stream", "--json"];
+    a1.extend_from_slice(seed_args);
+    let mut a3 = a1.clone();
+    let (s1, s3) = (c1.to_str().unwrap().to_string(), c3.to_str().unwrap().to_string());
+    a1.extend_from_slice(&["--cells", &s1]);
+    a3.extend_from_slice(&["--cells", &s3]);
+    let j1 = ok(&single(&a1), "stream on 1");
+    let j3 = ok(&ranks(3, &a3), "stream on 3");
+    assert_eq!(results_of(&j1, &TIMING), results_of(&j3, &TIMING));
+    assert!(std::fs::read(&c1).unwrap() == std::fs::read(&c3).unwrap());
+    last
+}
+
+#[test]
+fn poisson_walled_and_periodic() {
+    same_tessellation("poisson-walled", &["--seeds", "400", "--seed", "5"]);
+    same_tessellation("poisson-periodic", &["--seeds", "400", "--seed", "6", "--periodic"]);
+}
+
+/// The simple cubic lattice: every Voronoi vertex is shared by 8 cells and every candidate
+/// distance is tied with 5 others, so the result depends on the exact clip order.
+#[test]
+fn cubic_lattice_with_ties() {
+    let t = Tmp::new("lattice");
+    let n = 6;
+    let mut pts = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                pts.push([i, j, k].map(|x| (x as f64 + 0.5) / n as f64));
+            }
+        }
+    }
+    let f = t.p("lattice.txt");
+    write_points(&f, &pts);
+    let fs = f.to_str().unwrap().to_string();
+    same_tessellation("lattice-walled", &["--points", &fs]);
+    same_tessellation("lattice-periodic", &["--points", &fs, "--periodic"]);
+}
+
+/// 90 % of the seeds in a ball of radius 0.08 (a block there holds tens of seeds) and the
+/// rest uniform: the sparse cells are large and their searches reach past the first halo,
+/// so the run needs wider exchanges.
+#[test]
+fn clustered_needs_wider_halos() {
+    let t = Tmp::new("clustered");
+    let mut pts = Vec::new();
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut u = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    while pts.len() < 360 {
+        let p = [u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0];
+        if p.iter().map(|c| c * c).sum::<f64>() <= 1.0 {
+            pts.push(p.map(|c| 0.3 + 0.08 * c));
+        }
+    }
+    while pts.len() < 400 {
+        pts.push([u(), u(), u()]);
+    }
+    let f = t.p("clustered.txt");
+    write_points(&f, &pts);
+    let fs = f.to_str().unwrap().to_string();
+    for periodic in [false, true] {
+        let mut args = vec!["--points", fs.as_str(), "--halo", "1"];
+        if periodic {
+            args.push("--periodic");
+        }
+        let j = same_tessellation(if periodic { "clustered-p" } else { "clustered-w" }, &args);
+        let per = j["distributed"]["per_rank"].as_array().unwrap();
+        let rounds = per.iter().map(|r| r["rounds"].as_u64().unwrap()).max().unwrap();
+        let recomputed: u64 = per.iter().map(|r| r["recomputed"].as_u64().unwrap()).sum();
+        assert!(rounds >= 2 && recomputed > 0, "a halo of 1 block cannot certify every cell: {per:?}");
+        let owned: u64 = per.iter().map(|r| r["owned"].as_u64().unwrap()).sum();
+        assert_eq!(owned, 400, "every cell owned by exactly one rank");
+    }
+}
+
+/// A lattice whose split value is tied: 10 seeds at x = 0.05 and 190 at x = 0.95 (x is the
+/// longest extent), so the bisection puts 190 of 200 points on one side.
+#[test]
+fn one_rank_holds_most_points() {
+    let t = Tmp::new("skewed");
+    let mut pts = Vec::new();
+    for j in 0..10 {
+        pts.push([0.05, 0.3 + 0.04 * j as f64, 0.5]);
+    }
+    for j in 0..19 {
+        for k in 0..10 {
+            pts.push([0.95, 0.3 + 0.02 * j as f64, 0.3 + 0.04 * k as f64]);
+        }
+    }
+    let f = t.p("skewed.txt");
+    write_points(&f, &pts);
+    let fs = f.to_str().unwrap().to_string();
+    let j = same_tessellation("skewed-w", &["--points", &fs]);
+    let per = j["distributed"]["per_rank"].as_array().unwrap();
+    let most = per.iter().map(|r| r["owned"].as_u64().unwrap()).max().unwrap();
+    assert!(most >= 95, "the tied split leaves one part with most points: {per:?}");
+    same_tessellation("skewed-p", &["--points", &fs, "--periodic"]);
+}
+
+const PAIR_TIMING: [&str; 5] = [
+    "elapsed_s",
+    "pairs_per_s",
+    "distances_evaluated",
+    "threads",
+    "distributed",
+];
+
+fn poisson_file(t: &Tmp, name: &str, n: usize, mut x: u64) -> String {
+    let mut u = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let pts: Vec<[f64; 3]> = (0..n).map(|_| [u(), u(), u()]).collect();
+    let f = t.p(name);
+    write_points(&f, &pts);
+    f.to_str().unwrap().to_string()
+}
+
+#[test]
+fn pair_counts_match_one_process() {
+    let t = Tmp::new("pairs");
+    let d = poisson_file(&t, "d.txt", 700, 11);
+    let r = poisson_file(&t, "r.txt", 900, 12);
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["--rmin", "0.01", "--rmax", "0.25", "--nbins", "9"],
+        vec!["--rmin", "0.01", "--rmax", "0.3", "--nbins", "6", "--log", "--periodic", "1"],
+        vec!["--rmin", "0.01", "--rmax", "0.2", "--nbins", "5", "--mode", "rppi", "--pimax", "0.1", "--npibins", "4"],
+        vec!["--rmin", "0.02", "--rmax", "0.2", "--nbins", "4", "--mode", "smu", "--nmu", "3", "--periodic", "1"],
+    ];
+    for extra in cases {
+        let mut args = vec!["paircount", "--data", d.as_str(), "--randoms", r.as_str()];
+        args.extend_from_slice(&extra);
+        let table1 = ok(&single(&args), "paircount on 1");
+        let mut js = args.clone();
+        js.push("--json");
+        let json1 = ok(&single(&js), "paircount --json on 1");
+        // the counts are not trivially zero
+        let v: serde_json::Value = serde_json::from_str(&json1).unwrap();
+        let dd: u64 = v["bins"].as_array().unwrap().iter().map(|b| b["dd"].as_u64().unwrap()).sum();
+        assert!(dd > 1000, "{extra:?}: {dd} pairs");
+        for np in [2, 3] {
+            assert_eq!(table1, ok(&ranks(np, &args), "paircount"), "{extra:?} on {np} ranks");
+            let json = ok(&ranks(np, &js), "paircount --json");
+            assert_eq!(
+                results_of(&json1, &PAIR_TIMING),
+                results_of(&json, &PAIR_TIMING),
+                "{extra:?} on {np} ranks"
+            );
+        }
+    }
+}
+
+/// Every rank exits non-zero with the error (mpirun's status is non-zero and each rank
+/// printed it), and no output is left.
+fn fails_everywhere(o: &Output, np: usize, needle: &str) {
+    assert!(!o.status.success(), "the run should fail");
+    let err = String::from_utf8_lossy(&o.stderr);
+    let n = err.matches("voronet: error:").count();
+    assert_eq!(n, np, "each of the {np} ranks reports the error:\n{err}");
+    assert!(err.contains(needle), "{err}");
+    assert!(o.stdout.is_empty(), "no JSON on a failed run");
+}
+
+#[test]
+fn failures_fail_every_rank_and_leave_no_output() {
+    let t = Tmp::new("fail");
+    let cells = t.p("cells.csv");
+    let cs = cells.to_str().unwrap().to_string();
+    // unwritable output (a path below a regular file), with a writable one beside it
+    let blocker = t.p("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let bad = blocker.join("faces.csv");
+    let bs = bad.to_str().unwrap().to_string();
+    let o = ranks(3, &["tessellate", "--seeds", "200", "--json", "--cells", &cs, "--faces", &bs]);
+    fails_everywhere(&o, 3, "rank 0 of 3 failed");
+    assert!(!cells.exists(), "no partial output");
+    // bad input: a duplicate seed
+    let pts = t.p("dup.txt");
+    std::fs::write(&pts, "0.1 0.2 0.3\n0.5 0.5 0.5\n0.1 0.2 0.3\n").unwrap();
+    let ps = pts.to_str().unwrap().to_string();
+    let o = ranks(2, &["tessellate", "--points", &ps, "--cells", &cs]);
+    fails_everywhere(&o, 2, "duplicate seeds 0 and 2");
+    assert!(!cells.exists());
+    // a point outside the periodic box, in one rank's part
+    let d = t.p("d.txt");
+    std::fs::write(&d, "0.1 0.1 0.1\n0.2 0.2 0.2\n0.9 0.9 0.9\n0.8 0.8 1.5\n").unwrap();
+    let ds = d.to_str().unwrap().to_string();
+    let args = ["paircount", "--data", &ds, "--rmin", "0.01", "--rmax", "0.2", "--nbins", "2", "--periodic", "1"];
+    let one = single(&args);
+    assert!(!one.status.success());
+    fails_everywhere(&ranks(2, &args), 2, "");
+}
