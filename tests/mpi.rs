@@ -55,14 +55,46 @@ fn ok(o: &Output, what: &str) -> String {
 }
 
 /// The JSON object without the fields that measure the run rather than the result (wall
-/// times, memory, work counters, the per-rank report), as the raw text of every other field.
+/// times, memory, work counters, the per-rank report), as the raw text of every other
+/// top-level field (so numbers compare as printed, digit for digit).
 fn results_of(json: &str, drop: &[&str]) -> Vec<(String, String)> {
-    let m: std::collections::BTreeMap<String, Box<serde_json::value::RawValue>> =
-        serde_json::from_str(json.trim()).unwrap();
-    m.into_iter()
+    let s = json.trim().as_bytes();
+    assert!(s.first() == Some(&b'{') && s.last() == Some(&b'}'), "{json}");
+    // split the top level at commas outside strings, arrays and objects
+    let (mut fields, mut depth, mut in_str, mut esc, mut start) = (Vec::new(), 0, false, false, 1);
+    for (i, &c) in s.iter().enumerate().take(s.len() - 1).skip(1) {
+        if in_str {
+            match (esc, c) {
+                (true, _) => esc = false,
+                (false, b'\\') => esc = true,
+                (false, b'"') => in_str = false,
+                _ => {}
+            }
+            continue;
+        }
+        match c {
+            b'"' => in_str = true,
+            b'{' | b'[' => depth += 1,
+            b'}' | b']' => depth -= 1,
+            b',' if depth == 0 => {
+                fields.push(&json.trim()[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    fields.push(&json.trim()[start..s.len() - 1]);
+    let mut out: Vec<(String, String)> = fields
+        .iter()
+        .map(|f| {
+            let (k, v) = f.split_once(':').expect("key: value");
+            (k.trim_matches('"').to_string(), v.to_string())
+        })
         .filter(|(k, _)| !drop.contains(&k.as_str()))
-        .map(|(k, v)| (k, v.get().to_string()))
-        .collect()
+        .collect();
+    out.sort();
+    assert!(out.len() >= 5, "{json}");
+    out
 }
 
 const TIMING: [&str; 6] = [
@@ -305,7 +337,7 @@ fn failures_fail_every_rank_and_leave_no_output() {
     std::fs::write(&pts, "0.1 0.2 0.3\n0.5 0.5 0.5\n0.1 0.2 0.3\n").unwrap();
     let ps = pts.to_str().unwrap().to_string();
     let o = ranks(2, &["tessellate", "--points", &ps, "--cells", &cs]);
-    fails_everywhere(&o, 2, "duplicate seeds 0 and 2");
+    fails_everywhere(&o, 2, "repeats line 1");
     assert!(!cells.exists());
     // a point outside the periodic box, in one rank's part
     let d = t.p("d.txt");
@@ -315,4 +347,40 @@ fn failures_fail_every_rank_and_leave_no_output() {
     let one = single(&args);
     assert!(!one.status.success());
     fails_everywhere(&ranks(2, &args), 2, "");
+}
+
+/// The bisection: the boxes partition space, each point's rank is the box holding it, and
+/// with distinct coordinates every part holds its share within 3 points.
+#[test]
+fn bisection_boxes_partition_space_and_balance_counts() {
+    use voronet::distributed::decompose::Tree;
+    let d = voronet::tessellate::Domain::cube(1.0, false).unwrap();
+    let pts = voronet::seeds::poisson(1000, &d, 3);
+    for k in 1..=5 {
+        let t = Tree::build(&pts, k);
+        let boxes = t.boxes(k);
+        let mut count = vec![0usize; k];
+        for p in &pts {
+            let r = t.rank_of(p);
+            count[r] += 1;
+            let inside: Vec<usize> = (0..k)
+                .filter(|&q| (0..3).all(|c| boxes[q].0[c] <= p[c] && p[c] < boxes[q].1[c]))
+                .collect();
+            assert_eq!(inside, vec![r], "the boxes partition space");
+        }
+        for &c in &count {
+            assert!((c as f64 - 1000.0 / k as f64).abs() <= 3.0, "{count:?}");
+        }
+    }
+}
+
+/// The pair-count halo test: the distance to a part's box, through the periodic wrap.
+#[test]
+fn box_distance_wraps_periodic_images() {
+    use voronet::distributed::paircount::box_distance2;
+    let (lo, hi) = ([0.0, 0.0, 0.0], [0.5, 1.0, 1.0]);
+    // 0.9 is 0.1 from the box through the wrap, 0.4 without it (rounding: 1e-15)
+    assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, Some(1.0)) - 0.01).abs() < 1e-15);
+    assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, None) - 0.16).abs() < 1e-15);
+    assert_eq!(box_distance2(&[0.2, 0.5, 0.5], &lo, &hi, None), 0.0);
 }

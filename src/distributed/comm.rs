@@ -19,6 +19,9 @@ pub struct Comm {
     world: SimpleCommunicator,
     pub rank: usize,
     pub size: usize,
+    /// The message of the first failed agreement: a later step failing with that error passes
+    /// it on unchanged instead of naming the rank again.
+    failed: std::cell::RefCell<Option<String>>,
 }
 
 /// `data` with one trailing byte: an empty Rust buffer's address is 1 for bytes, which MPI
@@ -54,7 +57,12 @@ impl Comm {
     /// The world of an initialised MPI universe.
     pub fn new(world: SimpleCommunicator) -> Comm {
         let (rank, size) = (world.rank() as usize, world.size() as usize);
-        Comm { world, rank, size }
+        Comm {
+            world,
+            rank,
+            size,
+            failed: std::cell::RefCell::new(None),
+        }
     }
 
     /// Every rank's buffer, on every rank, in rank order.
@@ -120,22 +128,31 @@ impl Comm {
     /// rank failed, every rank returns an error carrying the message of the lowest failing
     /// rank (each rank then exits non-zero), otherwise its own value.
     pub fn agree<T, E: std::fmt::Display>(&self, r: std::result::Result<T, E>) -> Result<T> {
+        // '!': this rank's own failure; '=': the error of an earlier failed agreement
         let msg = match &r {
             Ok(_) => Vec::new(),
             Err(e) => {
                 let mut m = format!("{e:#}").into_bytes();
-                m.insert(0, b'!');
+                m.insert(0, if self.failed.borrow().is_some() { b'=' } else { b'!' });
                 m
             }
         };
         let all = self.all_gather(&msg)?;
         match all.iter().position(|m| !m.is_empty()) {
             None => r.map_err(|_| Error::Internal("agreement lost an error".into())),
-            Some(k) => Err(Error::Input(format!(
-                "rank {k} of {} failed: {}",
-                self.size,
-                String::from_utf8_lossy(&all[k][1..])
-            ))),
+            Some(k) => {
+                let mut first = self.failed.borrow_mut();
+                let text = match (all[k][0], first.as_ref()) {
+                    (b'=', Some(t)) => t.clone(),
+                    _ => format!(
+                        "rank {k} of {} failed: {}",
+                        self.size,
+                        String::from_utf8_lossy(&all[k][1..])
+                    ),
+                };
+                *first = Some(text.clone());
+                Err(Error::Input(text))
+            }
         }
     }
 }

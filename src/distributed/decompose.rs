@@ -111,31 +111,3 @@ impl Tree {
         out
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_point_in_one_box_and_parts_balanced() {
-        let d = crate::tessellate::Domain::cube(1.0, false).unwrap();
-        let pts = crate::seeds::poisson(1000, &d, 3);
-        for k in 1..=5 {
-            let t = Tree::build(&pts, k);
-            let boxes = t.boxes(k);
-            let mut count = vec![0usize; k];
-            for p in &pts {
-                let r = t.rank_of(p);
-                count[r] += 1;
-                let inside: Vec<usize> = (0..k)
-                    .filter(|&q| (0..3).all(|c| boxes[q].0[c] <= p[c] && p[c] < boxes[q].1[c]))
-                    .collect();
-                assert_eq!(inside, vec![r], "the boxes partition space");
-            }
-            // distinct coordinates: each part holds floor or ceil of its share, within 1 per level
-            for &c in &count {
-                assert!((c as f64 - 1000.0 / k as f64).abs() <= 3.0, "{count:?}");
-            }
-        }
-    }
-}

@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 
 /// A lower bound of the distance from `q` to the box `[lo, hi)` (periodic: over the images
 /// of `q`, the box clipped to [0, L]), squared.
-fn box_distance2(q: &[f64; 3], lo: &[f64; 3], hi: &[f64; 3], period: Option<f64>) -> f64 {
+pub fn box_distance2(q: &[f64; 3], lo: &[f64; 3], hi: &[f64; 3], period: Option<f64>) -> f64 {
     let mut s = 0.0;
     for c in 0..3 {
         let gap = |x: f64| (lo[c] - x).max(x - hi[c]).max(0.0);
@@ -182,18 +182,4 @@ pub fn paircount(
         .map(|b| serde_json::from_slice(b).map_err(|x| Error::Internal(x.to_string())))
         .collect::<Result<Vec<PairInfo>>>()?;
     Ok(Some((sums, infos)))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn box_distance_wraps_periodic_images() {
-        let (lo, hi) = ([0.0, 0.0, 0.0], [0.5, 1.0, 1.0]);
-        // 0.9 is 0.1 from the box through the periodic wrap, 0.4 without it
-        assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, Some(1.0)) - 0.01).abs() < 1e-15);
-        assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, None) - 0.16).abs() < 1e-15);
-        assert_eq!(box_distance2(&[0.2, 0.5, 0.5], &lo, &hi, None), 0.0);
-    }
 }

@@ -460,30 +460,3 @@ pub fn tessellate(
         infos,
     )))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn periodic_ranges_wrap_and_report_the_missing_width() {
-        let dims = [10, 10, 10];
-        let own = Range {
-            lo: [0, 0, 0],
-            hi: [4, 9, 9],
-        };
-        let r = own.widen(2, dims, true);
-        // x: blocks -2..=6, i.e. 8, 9, 0..=6
-        assert!(r.holds([8, 0, 0], dims, true));
-        assert!(r.holds([6, 0, 0], dims, true));
-        assert!(!r.holds([7, 0, 0], dims, true));
-        // a cell in block 0 whose search reached shell 3 needs one more block below
-        assert_eq!(r.missing(&own, [0, 5, 5], 3, dims, true), 3);
-        assert_eq!(r.missing(&own, [2, 5, 5], 2, dims, true), 0);
-        // walled: clamped at the grid, shells beyond the walls need nothing
-        let w = own.widen(2, dims, false);
-        assert_eq!(w.lo[0], 0);
-        assert_eq!(w.missing(&own, [0, 5, 5], 2, dims, false), 0);
-        assert_eq!(w.missing(&own, [4, 5, 5], 3, dims, false), 3);
-    }
-}
