@@ -284,6 +284,7 @@ fn pair_counts_match_one_process() {
         vec!["--rmin", "0.01", "--rmax", "0.3", "--nbins", "6", "--log", "--periodic", "1"],
         vec!["--rmin", "0.01", "--rmax", "0.2", "--nbins", "5", "--mode", "rppi", "--pimax", "0.1", "--npibins", "4"],
         vec!["--rmin", "0.02", "--rmax", "0.2", "--nbins", "4", "--mode", "smu", "--nmu", "3", "--periodic", "1"],
+        vec!["--rmin", "1", "--rmax", "12", "--nbins", "4", "--mode", "theta"],
     ];
     for extra in cases {
         let mut args = vec!["paircount", "--data", d.as_str(), "--randoms", r.as_str()];
