@@ -276,8 +276,10 @@ pub fn tessellate(
     }
     let max_dim = *dims.iter().max().unwrap_or(&1) as i64;
     let mut h = halo.map_or(DEFAULT_HALO, |h| (h as i64).min(max_dim));
-    // pending: indices into `owned`
+    // pending: indices into `owned`, in grid order (neighbouring cells computed together keep
+    // their seeds in cache: in seed order the cells run 2x slower)
     let mut pending: Vec<usize> = (0..owned.len()).collect();
+    pending.sort_unstable_by_key(|&n| (flat(blocks[n]), owned[n]));
     let mut done: Vec<Done> = Vec::with_capacity(owned.len());
     let (mut rounds, mut recomputed) = (0usize, 0usize);
     let (mut halo_n, mut bytes);
