@@ -309,13 +309,27 @@ fn pair_counts_match_one_process() {
     }
 }
 
-/// Every rank exits non-zero with the error (mpirun's status is non-zero and each rank
-/// printed it), and no output is left.
-fn fails_everywhere(o: &Output, np: usize, needle: &str) {
+/// `np` ranks under mpirun, each reporting its own exit status on stderr (mpirun stops the
+/// other ranks as soon as one exits non-zero, so its own status says nothing about them).
+fn ranks_with_status(np: usize, args: &[&str]) -> Output {
+    Command::new("mpirun")
+        .args(["--allow-run-as-root", "--oversubscribe", "-np", &np.to_string()])
+        .args(["sh", "-c", "\"$0\" \"$@\"; echo \"rank exit status $?\" >&2", BIN])
+        .args(args)
+        .output()
+        .expect("mpirun (Open MPI) must be installed: .ci/apt-packages")
+}
+
+/// Every rank exits non-zero with the error, mpirun itself fails, and nothing is printed on
+/// stdout (the caller checks that no output file is left).
+fn fails_everywhere(np: usize, args: &[&str], needle: &str) {
+    let o = ranks(np, args);
     assert!(!o.status.success(), "the run should fail");
+    assert!(o.stdout.is_empty(), "no JSON on a failed run");
+    let o = ranks_with_status(np, args);
     let err = String::from_utf8_lossy(&o.stderr);
-    let n = err.matches("voronet: error:").count();
-    assert_eq!(n, np, "each of the {np} ranks reports the error:\n{err}");
+    assert_eq!(err.matches("rank exit status 1").count(), np, "every rank exits 1:\n{err}");
+    assert_eq!(err.matches("voronet: error:").count(), np, "every rank reports it:\n{err}");
     assert!(err.contains(needle), "{err}");
     assert!(o.stdout.is_empty(), "no JSON on a failed run");
 }
@@ -330,24 +344,26 @@ fn failures_fail_every_rank_and_leave_no_output() {
     std::fs::write(&blocker, "x").unwrap();
     let bad = blocker.join("faces.csv");
     let bs = bad.to_str().unwrap().to_string();
-    let o = ranks(3, &["tessellate", "--seeds", "200", "--json", "--cells", &cs, "--faces", &bs]);
-    fails_everywhere(&o, 3, "rank 0 of 3 failed");
+    fails_everywhere(
+        3,
+        &["tessellate", "--seeds", "200", "--json", "--cells", &cs, "--faces", &bs],
+        "rank 0 of 3 failed",
+    );
     assert!(!cells.exists(), "no partial output");
     // bad input: a duplicate seed
     let pts = t.p("dup.txt");
     std::fs::write(&pts, "0.1 0.2 0.3\n0.5 0.5 0.5\n0.1 0.2 0.3\n").unwrap();
     let ps = pts.to_str().unwrap().to_string();
-    let o = ranks(2, &["tessellate", "--points", &ps, "--cells", &cs]);
-    fails_everywhere(&o, 2, "repeats line 1");
+    fails_everywhere(2, &["tessellate", "--points", &ps, "--cells", &cs], "repeats line 1");
     assert!(!cells.exists());
-    // a point outside the periodic box, in one rank's part
+    // a point outside the periodic box (found when the file is read, so on every rank)
     let d = t.p("d.txt");
     std::fs::write(&d, "0.1 0.1 0.1\n0.2 0.2 0.2\n0.9 0.9 0.9\n0.8 0.8 1.5\n").unwrap();
     let ds = d.to_str().unwrap().to_string();
     let args = ["paircount", "--data", &ds, "--rmin", "0.01", "--rmax", "0.2", "--nbins", "2", "--periodic", "1"];
     let one = single(&args);
     assert!(!one.status.success());
-    fails_everywhere(&ranks(2, &args), 2, "");
+    fails_everywhere(2, &args, "periodic box");
 }
 
 /// The bisection: the boxes partition space, each point's rank is the box holding it, and
