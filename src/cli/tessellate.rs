@@ -177,10 +177,7 @@ pub(super) fn write_faces<'a>(
             "face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts,vertices"
         )?;
         for (k, f) in faces.enumerate() {
-            let nb = match f.neighbor {
-                tessellate::Neighbor::Cell(c) => c as i64,
-                tessellate::Neighbor::Wall { axis, high } => -(1 + 2 * axis as i64 + high as i64),
-            };
+            let nb = f.neighbor.code();
             let vs = f.vertices;
             write!(
                 w,

@@ -135,30 +135,6 @@ impl Range {
     }
 }
 
-fn wall_code(n: Neighbor) -> i64 {
-    match n {
-        Neighbor::Cell(j) => j as i64,
-        Neighbor::Wall { axis, high } => -(1 + 2 * axis as i64 + high as i64),
-    }
-}
-
-fn neighbor_of_code(k: i64) -> Result<Neighbor> {
-    if k >= 0 {
-        u32::try_from(k)
-            .map(Neighbor::Cell)
-            .map_err(|_| Error::Internal(format!("neighbour id {k} out of range")))
-    } else {
-        let w = -k - 1;
-        if w > 5 {
-            return Err(Error::Internal(format!("wall code {k} out of range")));
-        }
-        Ok(Neighbor::Wall {
-            axis: (w / 2) as u8,
-            high: w % 2 == 1,
-        })
-    }
-}
-
 /// A certified cell, with global ids: its grid block (flat, single-process numbering), the
 /// record and its owned faces.
 struct Done {
@@ -180,7 +156,7 @@ fn encode_done(d: &Done, e: &mut Enc) {
     e.u64(r.clips as u64);
     e.u64(d.faces.len() as u64);
     for f in &d.faces {
-        e.i64(wall_code(f.neighbor));
+        e.i64(f.neighbor.code());
         f.shift.iter().for_each(|&s| e.i64(s as i64));
         e.xyz(&f.normal);
         e.f64(f.offset);
@@ -208,7 +184,9 @@ fn decode_done(d: &mut Dec) -> Result<Done> {
     let nf = d.u64()?;
     let mut faces = Vec::new();
     for _ in 0..nf {
-        let neighbor = neighbor_of_code(d.i64()?)?;
+        let k = d.i64()?;
+        let neighbor = Neighbor::from_code(k)
+            .ok_or_else(|| Error::Internal(format!("neighbour code {k} out of range")))?;
         let mut shift = [0i8; 3];
         for s in &mut shift {
             *s = i8::try_from(d.i64()?)

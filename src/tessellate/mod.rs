@@ -176,6 +176,29 @@ pub enum Neighbor {
     Wall { axis: u8, high: bool },
 }
 
+impl Neighbor {
+    /// The neighbour as one integer (the faces CSV's `neighbor`): a cell id, or a wall as
+    /// -(1 + 2 axis + high), i.e. -1..-6.
+    pub fn code(self) -> i64 {
+        match self {
+            Neighbor::Cell(j) => j as i64,
+            Neighbor::Wall { axis, high } => -(1 + 2 * axis as i64 + high as i64),
+        }
+    }
+
+    /// The neighbour of a [`Neighbor::code`], or `None` for a value no neighbour has.
+    pub fn from_code(k: i64) -> Option<Neighbor> {
+        match k {
+            0.. => u32::try_from(k).ok().map(Neighbor::Cell),
+            -6..=-1 => Some(Neighbor::Wall {
+                axis: ((-k - 1) / 2) as u8,
+                high: (-k - 1) % 2 == 1,
+            }),
+            _ => None,
+        }
+    }
+}
+
 /// A face stored once: owner cell, neighbour, polygon and plane (in the owner's frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Face {
