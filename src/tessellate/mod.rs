@@ -7,6 +7,7 @@
 
 pub mod grid;
 mod handles;
+pub mod subset;
 pub use handles::{CellId, CellView, FaceId, FaceView};
 
 use crate::cell::{ConvexCell, Polyhedron};
@@ -201,6 +202,29 @@ pub enum Neighbor {
     Cell(u32),
     /// A wall of the box: axis 0..3, `high` for the upper wall.
     Wall { axis: u8, high: bool },
+}
+
+impl Neighbor {
+    /// The neighbour as one integer (the faces CSV's `neighbor`): a cell id, or a wall as
+    /// -(1 + 2 axis + high), i.e. -1..-6.
+    pub fn code(self) -> i64 {
+        match self {
+            Neighbor::Cell(j) => j as i64,
+            Neighbor::Wall { axis, high } => -(1 + 2 * axis as i64 + high as i64),
+        }
+    }
+
+    /// The neighbour of a [`Neighbor::code`], or `None` for a value no neighbour has.
+    pub fn from_code(k: i64) -> Option<Neighbor> {
+        match k {
+            0.. => u32::try_from(k).ok().map(Neighbor::Cell),
+            -6..=-1 => Some(Neighbor::Wall {
+                axis: ((-k - 1) / 2) as u8,
+                high: (-k - 1) % 2 == 1,
+            }),
+            _ => None,
+        }
+    }
 }
 
 /// A face stored once: owner cell, neighbour, polygon and plane (in the owner's frame).
@@ -463,6 +487,55 @@ fn owns(i: u32, id: PlaneId) -> bool {
     }
 }
 
+/// Appends the face keys of cell `i` (seed `s`, polyhedron `p`) in key order to `refs`
+/// (owned or not), and its owned faces to `faces` with their polygons (global coordinates) to
+/// `vertices` (`vstart` relative to that buffer).
+fn emit_faces(
+    i: usize,
+    s: [f64; 3],
+    p: &Polyhedron,
+    order: &mut Vec<(u64, u32)>,
+    refs: &mut Vec<(bool, PlaneId)>,
+    faces: &mut Vec<Face>,
+    vertices: &mut Vec<[f64; 3]>,
+) {
+    order.clear();
+    order.extend(
+        p.faces
+            .iter()
+            .enumerate()
+            .map(|(k, f)| (f.id.sort_key(), k as u32)),
+    );
+    // keys are distinct (a cell has one face per plane)
+    order.sort_unstable();
+    for &(_, k) in order.iter() {
+        let k = k as usize;
+        let f = &p.faces[k];
+        let own = owns(i as u32, f.id);
+        refs.push((own, f.id));
+        if own {
+            let (neighbor, shift) = neighbor_of(f.id);
+            let vstart = vertices.len() as u32;
+            for &v in p.polygon(k) {
+                let q = p.vertices[v as usize];
+                vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
+            }
+            let x0 = vertices[vstart as usize];
+            let offset = f.normal[0] * x0[0] + f.normal[1] * x0[1] + f.normal[2] * x0[2];
+            faces.push(Face {
+                owner: i as u32,
+                neighbor,
+                shift,
+                normal: f.normal,
+                offset,
+                area: f.area,
+                vstart,
+                vlen: f.len,
+            });
+        }
+    }
+}
+
 struct Chunk {
     cells: Vec<CellRecord>,
     faces: Vec<Face>,
@@ -557,6 +630,19 @@ fn total(domain: &Domain, parts: impl Iterator<Item = Sums>) -> Summary {
         .summary(domain)
 }
 
+/// The summary of per-cell records given in grid order ([`Grid::order`]): summed in the same
+/// chunks as every tessellation mode, so it is bit-identical to theirs.
+pub fn summary_of_ordered(domain: &Domain, cells: &[CellRecord]) -> Summary {
+    total(
+        domain,
+        cells.chunks(CHUNK).map(|ch| {
+            let mut sums = Sums::default();
+            ch.iter().for_each(|c| sums.add(c));
+            sums
+        }),
+    )
+}
+
 /// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
 /// is the seeds and the grid (about 60 bytes per seed).
 pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
@@ -634,43 +720,15 @@ impl Tessellation {
                 let rec = record(i, s, p, clips);
                 ch.sums.add(&rec);
                 ch.cells.push(rec);
-                let order = &mut w.order;
-                order.clear();
-                order.extend(
-                    p.faces
-                        .iter()
-                        .enumerate()
-                        .map(|(k, f)| (f.id.sort_key(), k as u32)),
+                emit_faces(
+                    i,
+                    s,
+                    p,
+                    &mut w.order,
+                    &mut ch.refs,
+                    &mut ch.faces,
+                    &mut ch.vertices,
                 );
-                // keys are distinct (a cell has one face per plane)
-                order.sort_unstable();
-                for &(_, k) in order.iter() {
-                    let k = k as usize;
-                    let f = &p.faces[k];
-                    let own = owns(i as u32, f.id);
-                    ch.refs.push((own, f.id));
-                    if own {
-                        let (neighbor, shift) = neighbor_of(f.id);
-                        let vstart = ch.vertices.len() as u32;
-                        for &v in p.polygon(k) {
-                            let q = p.vertices[v as usize];
-                            ch.vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
-                        }
-                        let x0 = ch.vertices[vstart as usize];
-                        let offset =
-                            f.normal[0] * x0[0] + f.normal[1] * x0[1] + f.normal[2] * x0[2];
-                        ch.faces.push(Face {
-                            owner: i as u32,
-                            neighbor,
-                            shift,
-                            normal: f.normal,
-                            offset,
-                            area: f.area,
-                            vstart,
-                            vlen: f.len,
-                        });
-                    }
-                }
                 ch.ref_start.push(ch.refs.len() as u32);
             }
             // The buffers are kept as the final storage: no growth slack.
