@@ -69,6 +69,26 @@ pub enum Lattice {
 }
 
 /// The points of a lattice; offsets are chosen so that all points lie strictly inside the box.
+///
+/// ```
+/// use voronet::seeds::{Lattice, lattice};
+/// use voronet::{Domain, Options, Tessellation};
+/// // 4^3 unit cells of an FCC lattice in a periodic box of side 2: every Voronoi cell is a
+/// // rhombic dodecahedron, 12 faces and a quarter of the unit cell's volume. (The coordinates
+/// // are dyadic, so the lattice is exact; with a side such as 0.3 the rounded coordinates are
+/// // a slightly perturbed lattice, whose exact cells have extra faces of area ~1e-17:
+/// // docs/exactness.md, "Near-degenerate input is not degenerate".)
+/// let pts = lattice(Lattice::Fcc, 4, 2.0);
+/// assert_eq!(pts.len(), 4 * 64);
+/// let t = Tessellation::new(&Domain::cube(2.0, true)?, &pts, &Options::default())?;
+/// let a3 = 0.5f64.powi(3);
+/// for c in &t.cells {
+///     assert_eq!(c.faces, 12);
+///     // the volume is summed in floating point: a few ulps
+///     assert!((c.volume / (a3 / 4.0) - 1.0).abs() < 1e-14, "{}", c.volume);
+/// }
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn lattice(kind: Lattice, n: usize, side: f64) -> Vec<[f64; 3]> {
     let a = side / n as f64;
     let basis: &[[f64; 3]] = match kind {
@@ -100,6 +120,19 @@ pub fn lattice(kind: Lattice, n: usize, side: f64) -> Vec<[f64; 3]> {
 
 /// Parses points as [`parse_points`] and checks each against the box as it is read, so that a
 /// point outside the box is reported with its file and line.
+///
+/// ```
+/// use voronet::Domain;
+/// use voronet::seeds::read_points;
+/// let d = Domain::cube(1.0, false)?;
+/// let text = "# x y z\n0.1 0.2 0.3\n0.5,0.5,0.5\n";
+/// let p = read_points(text, "seeds.txt".as_ref(), &d)?;
+/// assert_eq!(p, vec![[0.1, 0.2, 0.3], [0.5, 0.5, 0.5]]);
+/// // A point outside the box is an error that names the file and line.
+/// let e = read_points("0.1 0.2 0.3\n\n1.5 0.2 0.3\n", "seeds.txt".as_ref(), &d).unwrap_err();
+/// assert!(e.to_string().contains("seeds.txt:3"), "{e}");
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn read_points(text: &str, path: &Path, domain: &Domain) -> Result<Vec<[f64; 3]>> {
     let (pts, _, lines) = parse_points_lines(text, path, false)?;
     check_points_in_box(&pts, &lines, path, domain.lo, domain.hi)?;

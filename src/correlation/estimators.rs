@@ -178,6 +178,13 @@ pub struct XiFlat {
 
 /// Delete-one jackknife error of the resampled values: sqrt((K-1)/K sum (x_k - mean)^2) over
 /// the finite ones.
+///
+/// ```
+/// use voronet::correlation::estimators::jackknife_error;
+/// // K = 4 resamples 1, 2, 3, 4 (mean 2.5): sqrt(3/4 * 5) = sqrt(3.75); non-finite ones dropped.
+/// let e = jackknife_error([1.0, 2.0, f64::NAN, 3.0, 4.0]);
+/// assert!((e - 3.75f64.sqrt()).abs() < 1e-15);
+/// ```
 pub fn jackknife_error(xs: impl IntoIterator<Item = f64>) -> f64 {
     let xs: Vec<f64> = xs.into_iter().filter(|x| x.is_finite()).collect();
     let kk = xs.len() as f64;
@@ -257,6 +264,32 @@ pub fn xi_flat(
 
 /// xi per bin. `dr` is required for Landy-Szalay; `dd_raw` are the unweighted DD counts (for
 /// the Poisson error). Jackknife errors when every count set carries the same K >= 2 resamples.
+///
+/// ```
+/// use voronet::correlation::estimators::{Estimator, Normalised, Totals, xi};
+/// use voronet::correlation::{Bins, Boundary, Config, Sample, count_auto, randoms::uniform_box};
+/// // Uniform points in a periodic box: DD against the analytic RR of the shells.
+/// let pos = uniform_box(3000, [0.0; 3], [100.0; 3], 11)?;
+/// let s = Sample::new(&pos);
+/// let bins = Bins::log(2.0, 20.0, 5)?;
+/// let cfg = Config { boundary: Boundary::Periodic(100.0), refine: 0 };
+/// let pc = count_auto(&s, &bins, &cfg)?;
+/// let dd = Normalised::auto(&pc, &Totals::of(&s, 0));
+/// let rr = Normalised::analytic_rr(&bins, pos.len(), 1e6);
+/// let out = xi(Estimator::Natural, &bins, &dd, None, &rr, &pc.counts)?;
+/// let npairs = 3000.0 * 2999.0 / 2.0;
+/// for (b, x) in out.iter().enumerate() {
+///     // natural estimator: (DD / N_pairs) / (shell volume / V) - 1
+///     let shell = 4.0 / 3.0 * std::f64::consts::PI * (x.rmax.powi(3) - x.rmin.powi(3));
+///     let by_hand = (pc.counts[b] as f64 / npairs) / (shell / 1e6) - 1.0;
+///     assert!((x.xi - by_hand).abs() < 1e-12);
+///     // Poisson points: xi = 0 within 5 Poisson errors (1 + xi) / sqrt(DD)
+///     assert!(x.xi.abs() < 5.0 * x.xi_err_poisson, "bin {b}: {} +- {}", x.xi, x.xi_err_poisson);
+/// }
+/// // Landy-Szalay needs the data-random counts.
+/// assert!(xi(Estimator::LandySzalay, &bins, &dd, None, &rr, &pc.counts).is_err());
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn xi(
     est: Estimator,
     bins: &Bins,

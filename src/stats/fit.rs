@@ -16,6 +16,15 @@ use crate::numeric::golden_max;
 pub const MIN_COUNT: u64 = 5;
 
 /// x = V / <V> of positive finite volumes.
+///
+/// ```
+/// use voronet::stats::fit::normalise;
+/// let x = normalise(&[1.0, 2.0, 3.0, 6.0])?;
+/// assert_eq!(x, vec![1.0 / 3.0, 2.0 / 3.0, 1.0, 2.0]); // divided by the mean, 3
+/// assert!(normalise(&[1.0, 0.0]).is_err()); // a zero (or negative, NaN) volume
+/// assert!(normalise(&[1.0]).is_err()); // one volume has no statistics
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn normalise(volumes: &[f64]) -> Result<Vec<f64>> {
     if volumes.len() < 2 {
         return Err(Error::Input(format!(
@@ -53,6 +62,18 @@ pub struct Moments {
 }
 
 /// Moments of a sample (two passes, sequential sums: deterministic).
+///
+/// ```
+/// use voronet::stats::fit::moments;
+/// // x = 0.5, 1, 1.5 (mean 1): m2 = 1/6, the unbiased variance 1/4, skewness 0; the excess
+/// // kurtosis of three equally spaced points is m4 / m2^2 - 3 = (1/24) / (1/36) - 3 = -1.5.
+/// let m = moments(&[0.5, 1.0, 1.5]);
+/// assert_eq!(m.mean, 1.0);
+/// assert!((m.variance - 0.25).abs() < 1e-15);
+/// assert!(m.skewness.abs() < 1e-15);
+/// assert!((m.excess_kurtosis + 1.5).abs() < 1e-13);
+/// assert!((m.shape_moments - 4.0).abs() < 1e-13); // the gamma shape 1 / variance
+/// ```
 pub fn moments(x: &[f64]) -> Moments {
     let n = x.len() as f64;
     let mean = x.iter().sum::<f64>() / n;
@@ -91,6 +112,17 @@ pub struct Histogram {
 
 impl Histogram {
     /// Histograms `x` (all finite, >= 0) in `nbin` classes of [0, max x].
+    ///
+    /// ```
+    /// use voronet::stats::fit::Histogram;
+    /// // Classes of width max / nbin = 0.5 on [0, 2]; the maximum falls in the last class.
+    /// let h = Histogram::new(&[0.1, 0.6, 0.7, 1.2, 2.0], 4)?;
+    /// assert_eq!(h.width, 0.5);
+    /// assert_eq!(h.counts, vec![1, 2, 1, 1]);
+    /// assert_eq!(h.edges(), vec![0.0, 0.5, 1.0, 1.5, 2.0]);
+    /// assert!(Histogram::new(&[0.1, f64::NAN], 4).is_err());
+    /// # Ok::<(), voronet::Error>(())
+    /// ```
     pub fn new(x: &[f64], nbin: usize) -> Result<Histogram> {
         if nbin < 2 {
             return Err(Error::param("nbin", nbin, "at least 2 classes are needed"));
@@ -275,6 +307,22 @@ pub fn fit_kiang_chi2(h: &Histogram) -> Result<KiangFit> {
 /// Kiang with d free, by maximum likelihood on the raw normalised volumes (the gamma MLE of
 /// shape and scale: ln k - psi(k) = ln mean(x) - mean(ln x)); sigma from the Fisher information,
 /// var(k) = k / (N (k psi'(k) - 1)). The chi^2 is computed on `h`.
+///
+/// ```
+/// use voronet::numeric::gamma::{digamma, trigamma};
+/// use voronet::stats::fit::{Histogram, fit_kiang_mle, normalise};
+/// let x = normalise(&[0.4, 0.7, 0.9, 1.0, 1.1, 1.2, 1.6, 2.1])?;
+/// let k = fit_kiang_mle(&x, &Histogram::new(&x, 4)?)?;
+/// // The gamma MLE solves ln k - psi(k) = ln mean(x) - mean(ln x) (Newton to 1e-14).
+/// let n = x.len() as f64;
+/// let s = (x.iter().sum::<f64>() / n).ln() - x.iter().map(|v| v.ln()).sum::<f64>() / n;
+/// assert!((k.shape.ln() - digamma(k.shape) - s).abs() < 1e-12, "{}", k.shape);
+/// // Its error from the Fisher information: var(k) = k / (N (k psi'(k) - 1)).
+/// let var = k.shape / (n * (k.shape * trigamma(k.shape) - 1.0));
+/// assert!((k.sigma_shape / var.sqrt() - 1.0).abs() < 1e-12);
+/// assert_eq!(k.d, 0.5 * k.shape); // Kiang's d = k / 2
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn fit_kiang_mle(x: &[f64], h: &Histogram) -> Result<KiangFit> {
     let n = x.len() as f64;
     let mean = x.iter().sum::<f64>() / n;
