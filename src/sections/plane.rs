@@ -89,6 +89,27 @@ pub fn cut_polygon(vs: &[V3], z0: f64) -> Option<([f64; 2], [f64; 2])> {
 
 /// The plane section at z = z0 (global coordinates). Periodic boxes: faces are also tried at
 /// their images shifted by one period in z, so the section of the torus is complete.
+///
+/// ```
+/// use voronet::seeds::{Lattice, lattice};
+/// use voronet::{Domain, Options, Tessellation, plane_section};
+/// // The 2^3 cubic lattice in a walled box of side 3 (cells are cubes of side 1.5): any plane
+/// // z = z0 inside meets the four cubes of one layer, and the network segments are the two
+/// // lines x = 1.5 and y = 1.5 across the square, 3 + 3 in length.
+/// let d = Domain::new([0.0; 3], [3.0; 3], false)?;
+/// let t = Tessellation::new(&d, &lattice(Lattice::Cubic, 2, 3.0), &Options::default())?;
+/// let cut = plane_section(&t, 0.7)?;
+/// assert_eq!(cut.cells.len(), 4);
+/// for c in &cut.cells {
+///     assert_eq!(c.sides, 4);
+///     assert!((c.area - 2.25).abs() < 1e-14);
+/// }
+/// assert!((cut.total_length() - 6.0).abs() < 1e-14);
+/// assert!((cut.total_area() - 9.0).abs() < 1e-13); // the box's cross-section
+/// // A plane outside the walled box is an error.
+/// assert!(plane_section(&t, 3.5).is_err());
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn plane_section(t: &Tessellation, z0: f64) -> crate::Result<PlaneSection> {
     let d = t.domain;
     // A walled box's plane must cross it strictly inside: on a wall it would meet the wall

@@ -52,6 +52,18 @@ impl Domain {
 
     /// A box with finite `lo < hi` on every axis, inside the supported range (see
     /// [`Domain::check`]).
+    ///
+    /// ```
+    /// use voronet::Domain;
+    /// // Any finite box with lo < hi, offset and non-dyadic sides included.
+    /// let d = Domain::new([-1.5, 1e6, 0.1], [-1.2, 1e6 + 0.7, 0.55], true)?;
+    /// assert!((d.volume() - 0.3 * 0.7 * 0.45).abs() < 1e-9);
+    /// assert!(Domain::new([0.0; 3], [1.0, 0.0, 1.0], false).is_err()); // an empty axis
+    /// assert!(Domain::new([0.0; 3], [1e70; 3], false).is_err()); // beyond the supported 2^128
+    /// // A periodic box's sides may differ by at most a factor 64.
+    /// assert!(Domain::new([0.0; 3], [1.0, 1.0, 100.0], true).is_err());
+    /// # Ok::<(), voronet::Error>(())
+    /// ```
     pub fn new(lo: [f64; 3], hi: [f64; 3], periodic: bool) -> Result<Domain> {
         let d = Domain { lo, hi, periodic };
         d.check()?;
@@ -696,6 +708,31 @@ pub fn cell_statistics(
 
 impl Tessellation {
     /// Builds the full tessellation with shared faces.
+    ///
+    /// ```
+    /// use voronet::{Domain, Options, Tessellation};
+    /// // Poisson seeds in a walled box with an offset origin and non-dyadic sides.
+    /// let d = Domain::new([10.0, -3.0, 0.5], [10.3, -2.3, 0.95], false)?;
+    /// let seeds = voronet::seeds::try_poisson(500, &d, 3)?;
+    /// let t = Tessellation::new(&d, &seeds, &Options::default())?;
+    /// assert_eq!(t.cells.len(), 500);
+    /// // The cells tile the box (to rounding).
+    /// let s = t.summary();
+    /// assert!((s.total_volume / d.volume() - 1.0).abs() < 1e-12);
+    /// // Each face is stored once and reached from both of its cells through the handles: the
+    /// // faces a cell reaches are exactly as many as its record counts (walls included).
+    /// let seen: usize = t.iter_cells().map(|c| c.faces().count()).sum();
+    /// let per_cell: u32 = t.cells.iter().map(|c| c.faces).sum();
+    /// assert_eq!(seen, per_cell as usize);
+    /// // Euler: V - E + F = 2 for every cell.
+    /// for c in &t.cells {
+    ///     assert_eq!(c.vertices as i64 - c.edges as i64 + c.faces as i64, 2);
+    /// }
+    /// // A seed outside the box, or two equal seeds, are errors.
+    /// assert!(Tessellation::new(&d, &[[0.0; 3]], &Options::default()).is_err());
+    /// assert!(Tessellation::new(&d, &[seeds[0], seeds[0]], &Options::default()).is_err());
+    /// # Ok::<(), voronet::Error>(())
+    /// ```
     pub fn new(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Tessellation> {
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
