@@ -1,11 +1,7 @@
 //! Small readers for the photometric test's inputs: plain CSV with a `z` column (and
-//! optionally `mag`), and the 2dFGRS spectroscopic catalogue text layout.
-//!
-//! 2dFGRS layout assumed (final data release ASCII catalogues, one source per line, fields
-//! separated by blanks; R.A. and Dec. are three blank-separated fields each): serial, spectra,
-//! name, UKST, ra(3), dec(3), ra2000(3), dec2000(3), BJG, BJSEL, BJG_OLD, BJSELOLD, GALEXT,
-//! SB_BJ, SR_R, z, z_helio, obsrun, quality, ... We keep BJSEL (the selection magnitude) and
-//! z_helio, for quality >= 3 (reliable redshifts). Lines starting with `#` are comments.
+//! optionally `mag`), and the 2dFGRS spectroscopic catalogue text layout, read by the catalog
+//! reader (`catalog::readers`: BJSEL as the magnitude, z_helio, quality >= 3 for reliable
+//! redshifts). Lines starting with `#` are comments.
 
 use crate::error::{Error, Result};
 use std::path::Path;
@@ -104,40 +100,20 @@ pub(crate) fn parse_csv(text: &str, path: &Path) -> Result<Catalog> {
     })
 }
 
-const TWODF_BJSEL: usize = 17;
-const TWODF_ZHELIO: usize = 24;
-const TWODF_QUALITY: usize = 26;
-
-/// The 2dFGRS text layout (see the module doc).
+/// The 2dFGRS text layout, read by the catalog reader (`catalog::readers`, the one parser of
+/// the layout): sources of quality >= 3 with z_helio > 0 are kept; the others are counted
+/// as unreliable.
 pub(crate) fn parse_2dfgrs(text: &str, path: &Path) -> Result<Catalog> {
-    let mut rows = Vec::new();
-    let mut unreliable = 0;
-    for (i, l) in text.lines().enumerate() {
-        let ln = i + 1;
-        let l = l.trim();
-        if l.is_empty() || l.starts_with('#') {
-            continue;
+    let opts = crate::catalog::ReadOptions::default(); // min_quality 3
+    debug_assert_eq!(opts.min_quality, 3);
+    let c = crate::catalog::readers::read_str(text, path, crate::catalog::Format::TwoDfGrs, &opts)?;
+    let mut unreliable = c.report.excluded.values().sum::<usize>();
+    let mut rows = Vec::with_capacity(c.galaxies.len());
+    for g in &c.galaxies {
+        match g.z {
+            Some(z) if z > 0.0 => rows.push(Row { z, mag: g.mag }),
+            _ => unreliable += 1,
         }
-        let f: Vec<&str> = l.split_whitespace().collect();
-        if f.len() <= TWODF_QUALITY {
-            return Err(parse_err(
-                path,
-                ln,
-                format!(
-                    "{} fields, the 2dFGRS layout needs at least {}",
-                    f.len(),
-                    TWODF_QUALITY + 1
-                ),
-            ));
-        }
-        let mag = number(path, ln, "BJSEL", f[TWODF_BJSEL])?;
-        let z = number(path, ln, "z_helio", f[TWODF_ZHELIO])?;
-        let q = number(path, ln, "quality", f[TWODF_QUALITY])?;
-        if q < 3.0 || z <= 0.0 {
-            unreliable += 1;
-            continue;
-        }
-        rows.push(Row { z, mag: Some(mag) });
     }
     if rows.is_empty() {
         return Err(Error::Input(format!(
