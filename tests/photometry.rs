@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Gamma};
 use std::path::Path;
 use std::process::Command;
-use voronet::photometry::input::{Format, read_catalog};
+use voronet::catalog::photometric::{Format, read_catalog};
 use voronet::photometry::mle::{band_mle, zcrit_mle, zcrit_mle_paper};
 use voronet::photometry::nz::{band_counts_below, z_crit};
 use voronet::photometry::synthetic::{SyntheticSpec, flux_limited_catalog, single_flux_redshifts};

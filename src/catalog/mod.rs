@@ -9,6 +9,7 @@
 
 pub mod coords;
 pub mod fits;
+pub mod photometric;
 pub mod readers;
 pub mod stats;
 pub mod writers;
@@ -91,12 +92,6 @@ impl ReadReport {
     }
 }
 
-/// Flux (L_sun/Mpc^2) of apparent magnitude m: f = 10^(0.4 (M_sun + 25 - m)) / (4 pi) (spec 5;
-/// reproduces the paper's bJ = 15.65 -> 59253 with M_sun = 5.33).
-pub(crate) fn flux_of_magnitude(m: f64, m_sun: f64) -> f64 {
-    10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)
-}
-
 impl Catalog {
     /// An empty catalog with the paper's defaults (H0 = 62.3, M_sun = 5.33, observer at 0).
     pub fn new(source: &str, format: &str) -> Self {
@@ -132,7 +127,7 @@ impl Catalog {
             b,
             z,
             mag,
-            flux: mag.map(|m| flux_of_magnitude(m, self.m_sun)),
+            flux: mag.map(|m| crate::photometry::flux::flux_of_magnitude(m, self.m_sun)),
             pos: None,
             weight: 1.0,
             tag: 0,

@@ -8,6 +8,25 @@ pub use crate::cosmology::{C_KMS, H0_PAPER};
 /// Absolute magnitude of the Sun in b_J used by the paper (Einasto 2009; Eke 2004).
 pub const MSUN_BJ: f64 = 5.33;
 
+/// Flux [L_sun/Mpc^2] of apparent magnitude `m` for a band where the Sun has absolute
+/// magnitude `m_sun`: 10^(0.4 (M_sun + 25 - m)) / (4 pi), the distance modulus
+/// m - M = 5 log10 D[Mpc] + 25 inverted (SPEC 5). The one place of this formula.
+///
+/// ```
+/// use voronet::photometry::flux::flux_of_magnitude;
+/// // bJ = 15.65 with M_sun = 5.33: 10^5.872 / (4 pi) = 59263.89; the paper prints 59253
+/// // (0.02 % below, docs/photometry.md).
+/// let f = flux_of_magnitude(15.65, 5.33);
+/// assert!((f - 59263.88746286127).abs() < 1e-8, "{f}");
+/// assert!((f / 59253.0 - 1.0).abs() < 2e-4);
+/// // Five magnitudes fainter, a hundred times less flux.
+/// let r = flux_of_magnitude(15.0, 5.33) / flux_of_magnitude(20.0, 5.33);
+/// assert!((r - 100.0).abs() < 1e-10);
+/// ```
+pub fn flux_of_magnitude(m: f64, m_sun: f64) -> f64 {
+    10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * PI)
+}
+
 /// The observer's photometric setup: Hubble constant, the h that scales the LF tables, and
 /// M_sun (not a cosmology: its distance law is [`crate::cosmology::Cosmology`], see `law()`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -84,7 +103,7 @@ impl PhotometricSetup {
         if !m.is_finite() {
             return Err(Error::param("mag", m, "the magnitude must be finite"));
         }
-        Ok(10f64.powf(0.4 * (self.msun + 25.0 - m)) / (4.0 * PI))
+        Ok(flux_of_magnitude(m, self.msun))
     }
 
     /// Apparent magnitude of a flux [L_sun/Mpc^2] (inverse of [`PhotometricSetup::flux`]).

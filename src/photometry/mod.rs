@@ -11,7 +11,6 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod flux;
-pub mod input;
 pub mod lf;
 pub mod malmquist;
 pub mod mle;

@@ -4,13 +4,19 @@
 //! maximum_flux_all).
 
 use super::flux::{FluxBand, PhotometricSetup};
-use super::input::Row;
 use super::lf::Lf;
 use super::malmquist::Completeness;
 use super::mle::{zcrit_mle, zcrit_mle_paper};
 use super::nz::band_counts;
 use super::zmax::zpos_max_band;
 use crate::error::{Error, Result};
+
+/// One catalog entry: redshift and, when known, apparent magnitude.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Row {
+    pub z: f64,
+    pub mag: Option<f64>,
+}
 
 /// A histogram of redshifts on equal bins.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

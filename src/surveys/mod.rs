@@ -227,8 +227,7 @@ pub fn to_catalog(
                 b,
                 z: Some(g.z),
                 mag,
-                flux: mag
-                    .map(|m| 10f64.powf(0.4 * (m_sun + 25.0 - m)) / (4.0 * std::f64::consts::PI)),
+                flux: mag.map(|m| crate::photometry::flux::flux_of_magnitude(m, m_sun)),
                 pos,
                 weight: 1.0,
                 tag: g.face as i64,

@@ -1,17 +1,12 @@
-//! Small readers for the photometric test's inputs: plain CSV with a `z` column (and
+//! Readers for the photometric test's inputs (`voronet photometry`, the N(z) test of
+//! [`crate::photometry::nztest`]): plain CSV with a `z` column (and
 //! optionally `mag`), and the 2dFGRS spectroscopic catalogue text layout, read by the catalog
 //! reader (`catalog::readers`: BJSEL as the magnitude, z_helio, quality >= 3 for reliable
 //! redshifts). Lines starting with `#` are comments.
 
 use crate::error::{Error, Result};
+pub use crate::photometry::nztest::Row;
 use std::path::Path;
-
-/// One catalog entry: redshift and, when known, apparent magnitude.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Row {
-    pub z: f64,
-    pub mag: Option<f64>,
-}
 
 /// Rows read, and how many sources were left out (and why) by a reader's own selection.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -104,9 +99,9 @@ pub(crate) fn parse_csv(text: &str, path: &Path) -> Result<Catalog> {
 /// the layout): sources of quality >= 3 with z_helio > 0 are kept; the others are counted
 /// as unreliable.
 pub(crate) fn parse_2dfgrs(text: &str, path: &Path) -> Result<Catalog> {
-    let opts = crate::catalog::ReadOptions::default(); // min_quality 3
+    let opts = super::ReadOptions::default(); // min_quality 3
     debug_assert_eq!(opts.min_quality, 3);
-    let c = crate::catalog::readers::read_str(text, path, crate::catalog::Format::TwoDfGrs, &opts)?;
+    let c = super::readers::read_str(text, path, super::Format::TwoDfGrs, &opts)?;
     let mut unreliable = c.report.excluded.values().sum::<usize>();
     let mut rows = Vec::with_capacity(c.galaxies.len());
     for g in &c.galaxies {
