@@ -110,6 +110,22 @@ impl Catalog {
 
     /// Builds a galaxy from its equatorial position, filling l, b, flux and position from the
     /// catalog's settings.
+    ///
+    /// ```
+    /// use voronet::catalog::Catalog;
+    /// let c = Catalog::new("hand", "csv"); // H0 = 62.3 Hubble law, M_sun = 5.33, observer at 0
+    /// // The north galactic pole (IAU: RA 192.85948, Dec 27.12825) at z = 0.01.
+    /// let g = c.make_galaxy("ngp".into(), 192.85948, 27.12825, Some(0.01), Some(15.65));
+    /// assert!((g.b - 90.0).abs() < 1e-4, "{}", g.b);
+    /// // Equatorial axes: the position is D (cos dec cos ra, cos dec sin ra, sin dec), D = c z / H0.
+    /// let d = 299_792.458 * 0.01 / 62.3;
+    /// let p = g.pos.unwrap();
+    /// assert!(((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() / d - 1.0).abs() < 1e-14);
+    /// assert!((p[2] / d - 27.12825f64.to_radians().sin()).abs() < 1e-14);
+    /// assert!((g.flux.unwrap() - voronet::photometry::flux::flux_of_magnitude(15.65, 5.33)).abs() < 1e-9);
+    /// // No redshift, no position.
+    /// assert!(c.make_galaxy("x".into(), 10.0, 0.0, None, None).pos.is_none());
+    /// ```
     pub fn make_galaxy(
         &self,
         id: String,

@@ -94,6 +94,14 @@ pub const Z_POS_MAX_BIN: f64 = 0.002;
 
 /// Centre of the fullest bin of width `bin` (bins start at 0; negative z fall in the first;
 /// ties go to the lower bin).
+///
+/// ```
+/// use voronet::catalog::stats::z_pos_max;
+/// // Bins of 0.002 from 0: the fullest is [0.030, 0.032), centre 0.031; ties go to the lower bin.
+/// assert_eq!(z_pos_max(&[0.0305, 0.0311, 0.0319, 0.020, 0.045], 0.002), Some(0.031));
+/// assert_eq!(z_pos_max(&[0.0101, 0.0301], 0.002), Some(0.011));
+/// assert_eq!(z_pos_max(&[], 0.002), None);
+/// ```
 pub fn z_pos_max(zs: &[f64], bin: f64) -> Option<f64> {
     if bin.is_nan() || bin <= 0.0 || zs.is_empty() {
         return None;
