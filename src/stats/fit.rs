@@ -369,6 +369,25 @@ pub struct VolumeStatistics {
 
 /// Normalises raw volumes (any source: exact cells or lattice counts), histograms them in
 /// `nbin` classes and fits the three PDFs of Table 3.
+///
+/// ```
+/// use rand::{Rng, SeedableRng};
+/// // 4000 volumes from a gamma law of shape 5 (sums of five exponentials, in any units): the
+/// // Kiang fit by maximum likelihood recovers k = 5, d = k / 2 = 2.5, within 4 of its errors.
+/// let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+/// let v: Vec<f64> = (0..4000)
+///     .map(|_| (0..5).map(|_| -(1.0 - rng.random::<f64>()).ln()).sum::<f64>() * 7.3)
+///     .collect();
+/// let s = voronet::analyse(&v, 20)?;
+/// assert_eq!(s.cells, 4000);
+/// assert!((s.moments.mean - 1.0).abs() < 1e-12); // normalised by the mean
+/// let k = &s.kiang_mle;
+/// assert!((k.shape - 5.0).abs() < 4.0 * k.sigma_shape, "{} +- {}", k.shape, k.sigma_shape);
+/// assert!((k.d - 2.5).abs() < 4.0 * k.sigma_d);
+/// // The histogram holds every volume.
+/// assert_eq!(s.histogram.counts.iter().sum::<u64>(), 4000);
+/// # Ok::<(), voronet::Error>(())
+/// ```
 pub fn analyse(volumes: &[f64], nbin: usize) -> Result<VolumeStatistics> {
     let x = normalise(volumes)?;
     let h = Histogram::new(&x, nbin)?;
