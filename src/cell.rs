@@ -524,8 +524,7 @@ impl ConvexCell {
                 }
             }
             let pl = &self.planes[a as usize];
-            let nn = (pl.n[0] * pl.n[0] + pl.n[1] * pl.n[1] + pl.n[2] * pl.n[2]).sqrt();
-            let normal = [pl.n[0] / nn, pl.n[1] / nn, pl.n[2] / nn];
+            let normal = geometry::unit_normal(&pl.n);
             let area = 0.5 * dot(av, normal);
             area_total += area;
             edges += poly.len();

@@ -107,6 +107,14 @@ pub struct Plane {
     pub mr: f64,
 }
 
+/// The unit vector of a plane's float normal `n` (the face normals of finished cells and of
+/// stored faces: written once so both are bit for bit the same).
+#[inline]
+pub fn unit_normal(n: &[f64; 3]) -> [f64; 3] {
+    let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    [n[0] / nn, n[1] / nn, n[2] / nn]
+}
+
 impl Plane {
     /// Builds the float plane for `id` around seed `i`.
     pub fn new(frame: &Frame, i: usize, id: PlaneId) -> Plane {

@@ -134,5 +134,6 @@ pub use sections::slice::{FaceInSlice, Slice, slice_section};
 pub use sections::sphere::{Arc, sphere_section};
 pub use stats::{VolumeLaw, VolumeStatistics, analyse};
 pub use tessellate::{
-    CellId, CellView, Domain, Face, FaceId, FaceView, Neighbor, Options, Summary, Tessellation,
+    CellId, CellView, Domain, Face, FaceId, FaceView, Neighbor, Options, Polygon, PolygonIter,
+    Summary, Tessellation,
 };

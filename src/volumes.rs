@@ -108,7 +108,7 @@ pub fn cell_volumes(
                     let p = seeds[i];
                     (0..3).all(|k| p[k] >= analysis.lo[k] && p[k] < analysis.hi[k])
                         && t.cell_faces(i).iter().all(|r| {
-                            !matches!(t.faces[r.face as usize].neighbor, Neighbor::Wall { .. })
+                            !matches!(t.faces[r.face as usize].neighbor(), Neighbor::Wall { .. })
                         })
                 })
                 .map(|c| c.volume)

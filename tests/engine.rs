@@ -102,7 +102,7 @@ fn bcc_lattice_cells_are_truncated_octahedra() {
         let mut sizes: Vec<usize> = t
             .cell_faces(c.id as usize)
             .iter()
-            .map(|r| t.face_vertices(&t.faces[r.face as usize]).len())
+            .map(|r| t.face_vertices(r.face as usize).len())
             .collect();
         sizes.sort();
         assert_eq!(sizes, [4, 4, 4, 4, 4, 4, 6, 6, 6, 6, 6, 6, 6, 6]);
@@ -129,7 +129,7 @@ fn fcc_lattice_cells_are_rhombic_dodecahedra() {
         );
         assert!((c.volume - a * a * a / 4.0).abs() < 1e-12 * c.volume);
         for r in t.cell_faces(c.id as usize) {
-            assert_eq!(t.face_vertices(&t.faces[r.face as usize]).len(), 4);
+            assert_eq!(t.face_vertices(r.face as usize).len(), 4);
         }
     }
 }
@@ -300,9 +300,9 @@ fn face_store_indexes_like_a_vector() {
         }
     }
     for (k, f) in t.faces.iter().enumerate() {
-        let walls = matches!(f.neighbor, voronet::tessellate::Neighbor::Wall { .. });
+        let walls = matches!(f.neighbor(), voronet::tessellate::Neighbor::Wall { .. });
         assert_eq!(seen[k], (1, if walls { 0 } else { 1 }), "face {k}");
-        assert!(t.face_vertices(f).len() >= 3);
+        assert!(t.face_vertices(k).len() >= 3);
     }
 }
 

@@ -73,7 +73,7 @@ fn check_oracle(t: &Tessellation, s: &[[f64; 3]]) {
                 let (nb, shift) = if r.reversed {
                     (Neighbor::Cell(f.owner), f.shift.map(|k| -k))
                 } else {
-                    (f.neighbor, f.shift)
+                    (f.neighbor(), f.shift)
                 };
                 match nb {
                     Neighbor::Cell(j) => PlaneId::Bisector { j, shift },
@@ -105,15 +105,15 @@ fn check_equidistant(t: &Tessellation, s: &[[f64; 3]]) {
     let dist = |a: [f64; 3], b: [f64; 3]| {
         ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
     };
-    for f in &t.faces {
-        let Neighbor::Cell(j) = f.neighbor else {
+    for (fk, f) in t.faces.iter().enumerate() {
+        let Neighbor::Cell(j) = f.neighbor() else {
             // wall faces: every vertex on the wall plane
-            let Neighbor::Wall { axis, high } = f.neighbor else {
+            let Neighbor::Wall { axis, high } = f.neighbor() else {
                 unreachable!()
             };
             let a = axis as usize;
             let w = if high { t.domain.hi[a] } else { t.domain.lo[a] };
-            for v in t.face_vertices(f) {
+            for v in t.face_vertices(fk) {
                 let tol = 1e-10 * side[a] + 16.0 * U * w.abs().max(v[a].abs());
                 assert!(
                     (v[a] - w).abs() <= tol,
@@ -124,7 +124,7 @@ fn check_equidistant(t: &Tessellation, s: &[[f64; 3]]) {
         };
         let si = s[f.owner as usize];
         let sj: [f64; 3] = std::array::from_fn(|c| s[j as usize][c] + f.shift[c] as f64 * side[c]);
-        for v in t.face_vertices(f) {
+        for v in t.face_vertices(fk) {
             let (di, dj) = (dist(*v, si), dist(*v, sj));
             let mag = (0..3)
                 .map(|c| v[c].abs().max(si[c].abs()).max(sj[c].abs()))
@@ -140,9 +140,9 @@ fn check_equidistant(t: &Tessellation, s: &[[f64; 3]]) {
 }
 
 /// Largest distance from the owner's seed to a vertex of face `f`.
-fn face_radius(t: &Tessellation, s: &[[f64; 3]], f: &voronet::tessellate::Face) -> f64 {
-    let so = s[f.owner as usize];
-    t.face_vertices(f)
+fn face_radius(t: &Tessellation, s: &[[f64; 3]], k: usize) -> f64 {
+    let so = s[t.faces[k].owner as usize];
+    t.face_vertices(k)
         .iter()
         .map(|v| ((v[0] - so[0]).powi(2) + (v[1] - so[1]).powi(2) + (v[2] - so[2]).powi(2)).sqrt())
         .fold(0.0, f64::max)
@@ -186,12 +186,12 @@ fn check_invariants_any(t: &Tessellation, s: &[[f64; 3]]) {
             let f = &t.faces[r.face as usize];
             refs[r.face as usize] += 1;
             if r.reversed {
-                assert_eq!(f.neighbor, Neighbor::Cell(i as u32));
+                assert_eq!(f.neighbor(), Neighbor::Cell(i as u32));
             } else {
                 assert_eq!(f.owner as usize, i);
             }
             sum += f.area;
-            tol += area_tol(face_radius(t, s, f));
+            tol += area_tol(face_radius(t, s, r.face as usize));
         }
         assert!(
             (sum - c.area).abs() <= tol,
@@ -202,20 +202,21 @@ fn check_invariants_any(t: &Tessellation, s: &[[f64; 3]]) {
     let side = d.side();
     let scale = side[0].max(side[1]).max(side[2]);
     for (k, f) in t.faces.iter().enumerate() {
-        let want = match f.neighbor {
+        let want = match f.neighbor() {
             Neighbor::Wall { .. } => 1,
             Neighbor::Cell(_) => 2,
         };
         assert_eq!(refs[k], want, "face {k} referenced {} times", refs[k]);
-        let vs = t.face_vertices(f);
+        let vs = t.face_vertices(k);
+        let (normal, offset) = (t.face_normal(k), t.face_offset(k));
         assert!(vs.len() >= 3, "face {k}");
         assert!(
-            f.area > -area_tol(face_radius(t, s, f)),
+            f.area > -area_tol(face_radius(t, s, k)),
             "face {k} area {}",
             f.area
         );
         for v in vs {
-            let r = f.normal[0] * v[0] + f.normal[1] * v[1] + f.normal[2] * v[2] - f.offset;
+            let r = normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2] - offset;
             let mag = v[0].abs().max(v[1].abs()).max(v[2].abs());
             assert!(
                 r.abs() <= 1e-12 * scale + 16.0 * U * mag,
@@ -236,8 +237,8 @@ fn check_faces_both_sides_any(t: &Tessellation, s: &[[f64; 3]]) {
     let polys: Vec<Polyhedron> = (0..s.len())
         .map(|i| voronet::tessellate::compute_cell(&d, s, &grid, i))
         .collect();
-    for f in &t.faces {
-        let Neighbor::Cell(j) = f.neighbor else {
+    for (fk, f) in t.faces.iter().enumerate() {
+        let Neighbor::Cell(j) = f.neighbor() else {
             continue;
         };
         let pj = &polys[j as usize];
@@ -251,14 +252,14 @@ fn check_faces_both_sides_any(t: &Tessellation, s: &[[f64; 3]]) {
             .position(|g| g.id == back)
             .unwrap_or_else(|| panic!("cell {j} lacks its face with {}", f.owner));
         let g = &pj.faces[gk];
-        let r = face_radius(t, s, f);
+        let r = face_radius(t, s, fk);
         assert!(
             (g.area - f.area).abs() <= 2.0 * area_tol(r),
             "areas {} vs {}",
             g.area,
             f.area
         );
-        let mine = t.face_vertices(f);
+        let mine = t.face_vertices(fk);
         assert_eq!(
             pj.polygon(gk).len(),
             mine.len(),
@@ -328,14 +329,18 @@ fn check_probes_exact(t: &Tessellation, s: &[[f64; 3]], probes: usize, seed: u64
         let (j, _, p) = best.unwrap();
         for rf in t.cell_faces(j) {
             let f = &t.faces[rf.face as usize];
+            let (normal, offset) = (
+                t.face_normal(rf.face as usize),
+                t.face_offset(rf.face as usize),
+            );
             let (n, off) = if rf.reversed {
-                let o = f.offset
+                let o = offset
                     - (0..3)
-                        .map(|c| f.normal[c] * f.shift[c] as f64 * side[c])
+                        .map(|c| normal[c] * f.shift[c] as f64 * side[c])
                         .sum::<f64>();
-                (f.normal.map(|v| -v), -o)
+                (normal.map(|v| -v), -o)
             } else {
-                (f.normal, f.offset)
+                (normal, offset)
             };
             let v = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - off;
             let mag = p[0].abs().max(p[1].abs()).max(p[2].abs());
@@ -492,7 +497,7 @@ fn seeds_one_ulp_apart() {
     let f = t
         .faces
         .iter()
-        .find(|f| f.owner == 0 && f.neighbor == Neighbor::Cell(1))
+        .position(|f| f.owner == 0 && f.neighbor() == Neighbor::Cell(1))
         .expect("the twins share a face");
     for v in t.face_vertices(f) {
         assert!((v[0] - mid).abs() <= 4.0 * U * mid, "{v:?}");
@@ -539,11 +544,12 @@ fn periodic_image_plane_near_a_vertex() {
     let tiny = t
         .cell_faces(0)
         .iter()
-        .map(|r| &t.faces[r.face as usize])
-        .find(|f| f.neighbor == Neighbor::Cell(1) && f.shift == [1, 0, 0])
+        .map(|r| r.face as usize)
+        .find(|&k| t.faces[k].neighbor() == Neighbor::Cell(1) && t.faces[k].shift == [1, 0, 0])
         .expect("cell 0 has the face with the image of seed 1");
+    let (tiny_id, tiny) = (tiny, &t.faces[tiny]);
     assert_eq!(
-        t.face_vertices(tiny).len(),
+        t.face_vertices(tiny_id).len(),
         3,
         "the apex is cut by a triangle"
     );

@@ -128,14 +128,15 @@ fn cut_polygon_matches_brute_force() {
     // Segment endpoints lie on the polygon's boundary and on the plane.
     let t = tess(400, 1.0, false, 11);
     let mut n = 0;
-    for f in &t.faces {
-        let vs = t.face_vertices(f);
+    for (fk, _) in t.faces.iter().enumerate() {
+        let vs = &t.face_vertices(fk).to_vec();
+        let (fnormal, foffset) = (t.face_normal(fk), t.face_offset(fk));
         if let Some((a, b)) = cut_polygon(vs, 0.5) {
             n += 1;
             for p in [a, b] {
                 let q = [p[0], p[1], 0.5];
                 // On the plane of the face.
-                assert!((dot(f.normal, q) - f.offset).abs() < 1e-13);
+                assert!((dot(fnormal, q) - foffset).abs() < 1e-13);
             }
         }
     }
@@ -245,11 +246,12 @@ fn slice_limits_zero_width_and_whole_face() {
     let t = tess(300, 1.0, false, 5);
     let obs = [-5.0, 0.5, 0.5];
     let mut checked = 0;
-    for f in &t.faces {
-        if matches!(f.neighbor, Neighbor::Wall { .. }) {
+    for (fk, f) in t.faces.iter().enumerate() {
+        if matches!(f.neighbor(), Neighbor::Wall { .. }) {
             continue;
         }
-        let vs = t.face_vertices(f);
+        let vs = &t.face_vertices(fk).to_vec();
+        let (fnormal, foffset) = (t.face_normal(fk), t.face_offset(fk));
         // Zero width: exactly zero area.
         let mut s = Slice {
             observer: obs,
@@ -258,10 +260,10 @@ fn slice_limits_zero_width_and_whole_face() {
             r_min: 0.0,
             r_max: 10.0,
         };
-        assert_eq!(polygon_in_slice(vs, f.normal, f.offset, &s).0, 0.0);
+        assert_eq!(polygon_in_slice(vs, fnormal, foffset, &s).0, 0.0);
         for alpha in [30.0f64, 170.0] {
             s.alpha = alpha.to_radians();
-            let (a, _) = polygon_in_slice(vs, f.normal, f.offset, &s);
+            let (a, _) = polygon_in_slice(vs, fnormal, foffset, &s);
             // Floor: coordinates relative to the observer carry eps * distance of rounding,
             // i.e. eps * distance / size relative to the face.
             let dist = vs.iter().map(|v| norm(sub(*v, obs))).fold(0.0, f64::max);
@@ -287,18 +289,19 @@ fn slice_areas_agree_with_monte_carlo_and_are_additive() {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
     let mut tested = 0;
     let mut worst = 0.0f64;
-    for f in &t.faces {
-        if matches!(f.neighbor, Neighbor::Wall { .. }) {
+    for (fk, f) in t.faces.iter().enumerate() {
+        if matches!(f.neighbor(), Neighbor::Wall { .. }) {
             continue;
         }
-        let vs = t.face_vertices(f);
-        let (area, pieces) = polygon_in_slice(vs, f.normal, f.offset, &s);
+        let vs = &t.face_vertices(fk).to_vec();
+        let (fnormal, foffset) = (t.face_normal(fk), t.face_offset(fk));
+        let (area, pieces) = polygon_in_slice(vs, fnormal, foffset, &s);
         if pieces.is_empty() {
             continue;
         }
         // Additivity over distance shells and over strips.
         let edges: Vec<f64> = (0..=8).map(|k| 0.05 + 0.05 * k as f64).collect();
-        let shells: f64 = area_per_shell(vs, f.normal, f.offset, &s, &edges)
+        let shells: f64 = area_per_shell(vs, fnormal, foffset, &s, &edges)
             .iter()
             .sum();
         assert!(
@@ -311,14 +314,14 @@ fn slice_areas_agree_with_monte_carlo_and_are_additive() {
                 strips: vec![st],
                 ..s.clone()
             };
-            by_strip += polygon_in_slice(vs, f.normal, f.offset, &one).0;
+            by_strip += polygon_in_slice(vs, fnormal, foffset, &one).0;
         }
         assert!((by_strip - area).abs() <= 1e-13 * f.area);
         // Boundary pieces lie on the face's plane.
         for p in &pieces {
             for q in p.sample(4) {
                 let g = [q[0] + obs[0], q[1] + obs[1], q[2] + obs[2]];
-                assert!((dot(f.normal, g) - f.offset).abs() < 1e-12);
+                assert!((dot(fnormal, g) - foffset).abs() < 1e-12);
             }
         }
         if tested < 25 && area > 0.2 * f.area && area < 0.8 * f.area {
@@ -353,8 +356,8 @@ fn sphere_arcs_are_exact() {
     assert!(arcs.len() > 200);
     let mut ends: Vec<[f64; 3]> = Vec::new();
     for a in &arcs {
-        let f = &t.faces[a.face as usize];
-        let vs = t.face_vertices(f);
+        let fk = a.face as usize;
+        let vs = &t.face_vertices(fk).to_vec();
         for p in [a.a, a.b] {
             assert!((norm(p) - r).abs() < 1e-13 * r);
             let g = [p[0] + 0.5, p[1] + 0.5, p[2] + 0.5];
@@ -465,8 +468,9 @@ fn stereology_of_a_periodic_poisson_network() {
     let perim: f64 = t
         .faces
         .iter()
-        .map(|f| {
-            let vs = t.face_vertices(f);
+        .enumerate()
+        .map(|(fk, _)| {
+            let vs = &t.face_vertices(fk).to_vec();
             (0..vs.len())
                 .map(|k| norm(sub(vs[(k + 1) % vs.len()], vs[k])))
                 .sum::<f64>()
@@ -535,15 +539,16 @@ fn stereology_of_a_periodic_poisson_network() {
             let edges: Vec<f64> = (0..=5).map(|i| 1.0 + (r - 1.0) * i as f64 / 5.0).collect();
             let mut sum = 0.0;
             for f in &faces {
-                let tf = &t.faces[f.face as usize];
+                let tf = f.face as usize;
+                let (tfnormal, tfoffset) = (t.face_normal(tf), t.face_offset(tf));
                 let d = [0, 1, 2].map(|a| f.image[a] as f64 * l);
                 let vs: Vec<[f64; 3]> = t
                     .face_vertices(tf)
                     .iter()
                     .map(|v| [v[0] + d[0], v[1] + d[1], v[2] + d[2]])
                     .collect();
-                let off = tf.offset + dot(tf.normal, d);
-                sum += area_per_shell(&vs, tf.normal, off, &s, &edges)
+                let off = tfoffset + dot(tfnormal, d);
+                sum += area_per_shell(&vs, tfnormal, off, &s, &edges)
                     .iter()
                     .sum::<f64>();
             }

@@ -25,7 +25,7 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 /// Signed distance of p from the polygon's inside, measured in its plane: <= 0 inside.
-fn outside_polygon(vs: &[[f64; 3]], n: [f64; 3], p: [f64; 3]) -> f64 {
+fn outside_polygon(vs: voronet::Polygon<'_>, n: [f64; 3], p: [f64; 3]) -> f64 {
     let mut worst = f64::NEG_INFINITY;
     for k in 0..vs.len() {
         let (a, b) = (vs[k], vs[(k + 1) % vs.len()]);
@@ -83,13 +83,14 @@ fn points_lie_on_their_faces_inside_the_region() {
         let pts = table.sample(&t, &counts, &|_, _| 1.0, None, 5).unwrap();
         assert_eq!(pts.len(), counts.iter().sum::<usize>());
         for q in &pts {
-            let f = &t.faces[q.face as usize];
+            let k = q.face as usize;
+            let (normal, offset) = (t.face_normal(k), t.face_offset(k));
             let shift = [0, 1, 2].map(|c| q.image[c] as f64 * side);
             let local = [0, 1, 2].map(|c| q.pos[c] - shift[c]);
             // On the face's plane to 1e-9 of the box side (rounding of the fan, ~1e-15).
-            assert!((dot(f.normal, local) - f.offset).abs() < 1e-9 * side);
+            assert!((dot(normal, local) - offset).abs() < 1e-9 * side);
             // Inside the polygon (to the same tolerance).
-            assert!(outside_polygon(t.face_vertices(f), f.normal, local) < 1e-9 * side);
+            assert!(outside_polygon(t.face_vertices(k), normal, local) < 1e-9 * side);
             // Inside the region and the shell it was drawn for.
             if let Some(o) = region.observer() {
                 let x = [0, 1, 2].map(|c| q.pos[c] - o[c]);
@@ -190,7 +191,7 @@ fn shell_areas_add_up_to_the_face_areas() {
     let mut checked = 0;
     for (k, f) in t.faces.iter().enumerate() {
         let far = t
-            .face_vertices(f)
+            .face_vertices(k)
             .iter()
             .map(|v| {
                 dot(
@@ -200,7 +201,7 @@ fn shell_areas_add_up_to_the_face_areas() {
                 .sqrt()
             })
             .fold(0.0, f64::max);
-        if far < 0.999 && !matches!(f.neighbor, voronet::tessellate::Neighbor::Wall { .. }) {
+        if far < 0.999 && !matches!(f.neighbor(), voronet::tessellate::Neighbor::Wall { .. }) {
             let a = per_face[&(k as u32)];
             assert!(
                 (a - f.area).abs() < 1e-12 * f.area.max(1e-3),
@@ -326,8 +327,8 @@ fn thick_faces_have_the_gaussian_profile() {
         .galaxies
         .iter()
         .map(|g| {
-            let f = &t.faces[g.face as usize];
-            dot(f.normal, g.pos) - f.offset
+            let k = g.face as usize;
+            dot(t.face_normal(k), g.pos) - t.face_offset(k)
         })
         .collect();
     let n = offs.len() as f64;

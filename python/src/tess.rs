@@ -5,16 +5,7 @@ use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use voronet::sections::{plane, slice, sphere};
-use voronet::tessellate::{CellRecord, Domain, Neighbor, Options, Summary, Tessellation};
-
-/// A wall of the box as a neighbour code: -(1 + 2 axis + high), as in `voronet tessellate
-/// --faces`.
-fn neighbor_code(n: Neighbor) -> i64 {
-    match n {
-        Neighbor::Cell(c) => c as i64,
-        Neighbor::Wall { axis, high } => -(1 + 2 * axis as i64 + high as i64),
-    }
-}
+use voronet::tessellate::{CellRecord, Domain, Options, Summary, Tessellation};
 
 /// A tessellation computed by `voronet.tessellate`: the per-cell records, and unless
 /// `faces=False` the faces shared by their two cells.
@@ -122,7 +113,7 @@ impl PyTessellation {
                 ids.push(if r.reversed {
                     f.owner as i64
                 } else {
-                    neighbor_code(f.neighbor)
+                    f.neighbor().code()
                 });
                 faces.push(r.face as i64);
             }
@@ -143,8 +134,8 @@ impl PyTessellation {
         let mut offsets = Vec::with_capacity(nf + 1);
         let mut verts: Vec<[f64; 3]> = Vec::new();
         offsets.push(0i64);
-        for f in &t.faces {
-            verts.extend_from_slice(t.face_vertices(f));
+        for k in 0..nf {
+            verts.extend(t.face_vertices(k));
             offsets.push(verts.len() as i64);
         }
         let d = PyDict::new(py);
@@ -153,7 +144,7 @@ impl PyTessellation {
             "neighbor",
             arr1(
                 py,
-                t.faces.iter().map(|f| neighbor_code(f.neighbor)).collect(),
+                t.faces.iter().map(|f| f.neighbor().code()).collect(),
             ),
         )?;
         d.set_item(
@@ -163,11 +154,11 @@ impl PyTessellation {
         d.set_item("area", arr1(py, t.faces.iter().map(|f| f.area).collect()))?;
         d.set_item(
             "normal",
-            arr2(py, t.faces.iter().map(|f| f.normal).collect())?,
+            arr2(py, (0..nf).map(|k| t.face_normal(k)).collect())?,
         )?;
         d.set_item(
             "offset",
-            arr1(py, t.faces.iter().map(|f| f.offset).collect()),
+            arr1(py, (0..nf).map(|k| t.face_offset(k)).collect()),
         )?;
         d.set_item("vertex_offsets", arr1(py, offsets))?;
         d.set_item("vertices", arr2(py, verts)?)?;

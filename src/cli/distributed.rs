@@ -65,7 +65,7 @@ fn tessellate_body(
                 area: f.area,
                 normal: f.normal,
                 offset: f.offset,
-                vertices: &f.vertices,
+                vertices: f.vertices.iter(),
             }),
         )?;
     }

@@ -345,7 +345,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
                     writeln!(w, "face,owner,neighbor,wall,x1,y1,x2,y2,length")?;
                     for sg in &s.segments {
                         let f = &t.faces[sg.face as usize];
-                        let nb = match f.neighbor {
+                        let nb = match f.neighbor() {
                             voronet::tessellate::Neighbor::Cell(c) => c as i64,
                             voronet::tessellate::Neighbor::Wall { axis, high } => {
                                 -(1 + 2 * axis as i64 + high as i64)

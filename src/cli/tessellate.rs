@@ -91,14 +91,14 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         write_faces(
             path,
             &header,
-            t.faces.iter().map(|f| FaceRow {
+            t.faces.iter().enumerate().map(|(k, f)| FaceRow {
                 owner: f.owner,
-                neighbor: f.neighbor,
+                neighbor: f.neighbor(),
                 shift: f.shift,
                 area: f.area,
-                normal: f.normal,
-                offset: f.offset,
-                vertices: t.face_vertices(f),
+                normal: t.face_normal(k),
+                offset: t.face_offset(k),
+                vertices: t.face_vertices(k).iter(),
             }),
         )?;
     }
@@ -107,19 +107,28 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         .map(|t| t.bytes())
         .unwrap_or(std::mem::size_of_val(cells));
     let faces_stored = tess.as_ref().map(|t| t.faces.len());
-    let out = summary_json(&a, &domain, seeds.len(), &summary, faces_stored, bytes, elapsed, threads);
+    let out = summary_json(
+        &a,
+        &domain,
+        seeds.len(),
+        &summary,
+        faces_stored,
+        bytes,
+        elapsed,
+        threads,
+    );
     report(&a, &out, &summary, elapsed, threads)
 }
 
-/// A face row of the faces CSV.
-pub(super) struct FaceRow<'a> {
+/// A face row of the faces CSV (`V`: the polygon's vertices in order).
+pub(super) struct FaceRow<V> {
     pub owner: u32,
     pub neighbor: tessellate::Neighbor,
     pub shift: [i8; 3],
     pub area: f64,
     pub normal: [f64; 3],
     pub offset: f64,
-    pub vertices: &'a [[f64; 3]],
+    pub vertices: V,
 }
 
 /// Writes the cells CSV (records in seed order).
@@ -159,10 +168,10 @@ pub(super) fn write_cells(
 }
 
 /// Writes the faces CSV (faces in face-id order).
-pub(super) fn write_faces<'a>(
+pub(super) fn write_faces<'a, V: ExactSizeIterator<Item = &'a [f64; 3]>>(
     path: &std::path::Path,
     header: &[String],
-    faces: impl Iterator<Item = FaceRow<'a>>,
+    faces: impl Iterator<Item = FaceRow<V>>,
 ) -> anyhow::Result<()> {
     voronet::output::write_atomic(path, |w| {
         for h in header {
@@ -193,7 +202,7 @@ pub(super) fn write_faces<'a>(
                 f.offset,
                 vs.len()
             )?;
-            for (m, v) in vs.iter().enumerate() {
+            for (m, v) in vs.enumerate() {
                 write!(
                     w,
                     "{}{:e};{:e};{:e}",

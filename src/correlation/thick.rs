@@ -212,7 +212,7 @@ pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
     let faces = t
         .faces
         .iter()
-        .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
+        .filter(|f| matches!(f.neighbor(), Neighbor::Cell(_)))
         .count();
     let (centre_distance, centre) = net
         .nearest_face([0.0; 3])

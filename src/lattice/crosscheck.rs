@@ -57,7 +57,7 @@ pub struct Level {
 /// counter-clockwise seen from the side `n` points to).
 pub(crate) fn point_polygon_distance(
     x: &[f64; 3],
-    v: &[[f64; 3]],
+    v: crate::tessellate::Polygon<'_>,
     n: &[f64; 3],
     offset: f64,
 ) -> f64 {
@@ -99,15 +99,15 @@ pub(crate) fn point_polygon_distance(
 pub(crate) fn distance_to_cell_faces(t: &Tessellation, c: usize, x: &[f64; 3]) -> f64 {
     let mut best = f64::INFINITY;
     for r in t.cell_faces(c) {
-        let f = &t.faces[r.face as usize];
-        if matches!(f.neighbor, Neighbor::Wall { .. }) {
+        let k = r.face as usize;
+        if matches!(t.faces[k].neighbor(), Neighbor::Wall { .. }) {
             continue;
         }
         best = best.min(point_polygon_distance(
             x,
-            t.face_vertices(f),
-            &f.normal,
-            f.offset,
+            t.face_vertices(k),
+            &t.face_normal(k),
+            t.face_offset(k),
         ));
     }
     best
@@ -119,8 +119,8 @@ pub fn cells_inside(t: &Tessellation, lo: [f64; 3], hi: [f64; 3]) -> Vec<bool> {
         .map(|c| {
             t.cell_faces(c).iter().all(|r| {
                 let f = &t.faces[r.face as usize];
-                !matches!(f.neighbor, Neighbor::Wall { .. })
-                    && t.face_vertices(f)
+                !matches!(f.neighbor(), Neighbor::Wall { .. })
+                    && t.face_vertices(r.face as usize)
                         .iter()
                         .all(|v| (0..3).all(|a| v[a] >= lo[a] && v[a] <= hi[a]))
             })
@@ -142,7 +142,7 @@ pub fn volume_in_box(
         .cell_faces(c)
         .iter()
         .map(|r| {
-            let mut v = t.face_vertices(&t.faces[r.face as usize]).to_vec();
+            let mut v = t.face_vertices(r.face as usize).to_vec();
             if r.reversed {
                 v.reverse();
             }

@@ -423,13 +423,14 @@ fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let half = 0.5 * p.preset.side;
     let mut segments = Vec::new();
     let mut interior_faces = 0;
-    for f in t
+    for (k, _) in t
         .faces
         .iter()
-        .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
+        .enumerate()
+        .filter(|(_, f)| matches!(f.neighbor(), Neighbor::Cell(_)))
     {
         interior_faces += 1;
-        let v = t.face_vertices(f);
+        let v = t.face_vertices(k);
         for k in 0..v.len() {
             if let Some(s) = clip_to_cube(v[k], v[(k + 1) % v.len()], -half, half) {
                 segments.push(s);
@@ -601,7 +602,9 @@ fn num(s: &str) -> f64 {
 /// w_p at r_p by linear interpolation of log w_p in log r_p between the bin centres around
 /// it (`None` outside the centres or where a neighbour is not positive).
 fn wp_at(rows: &[crate::correlation::estimators::WpBin], rp: f64) -> Option<f64> {
-    let k = rows.windows(2).position(|w| w[0].rp <= rp && rp <= w[1].rp)?;
+    let k = rows
+        .windows(2)
+        .position(|w| w[0].rp <= rp && rp <= w[1].rp)?;
     let (a, b) = (&rows[k], &rows[k + 1]);
     if !(a.wp > 0.0 && b.wp > 0.0) {
         return None;

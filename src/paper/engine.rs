@@ -34,7 +34,7 @@ pub fn run(ctx: &PaperContext, report: &mut Report) -> Result<()> {
             p.iter().all(|x| x.abs() < half)
                 && t.cell_faces(c.id as usize)
                     .iter()
-                    .all(|r| !matches!(t.faces[r.face as usize].neighbor, Neighbor::Wall { .. }))
+                    .all(|r| !matches!(t.faces[r.face as usize].neighbor(), Neighbor::Wall { .. }))
         })
         .copied()
         .collect();

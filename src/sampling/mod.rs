@@ -549,14 +549,14 @@ impl AreaTable {
     pub fn new(t: &Tessellation, region: Region, edges: &[f64]) -> Result<AreaTable> {
         region.validate()?;
         let interior =
-            |fi: &FaceImage| !matches!(t.faces[fi.face as usize].neighbor, Neighbor::Wall { .. });
+            |fi: &FaceImage| !matches!(t.faces[fi.face as usize].neighbor(), Neighbor::Wall { .. });
         let (edges, mut pieces): (Vec<f64>, Vec<Piece>) = match &region {
             Region::Network => {
                 let pieces = t
                     .faces
                     .iter()
                     .enumerate()
-                    .filter(|(_, f)| !matches!(f.neighbor, Neighbor::Wall { .. }) && f.area > 0.0)
+                    .filter(|(_, f)| !matches!(f.neighbor(), Neighbor::Wall { .. }) && f.area > 0.0)
                     .map(|(k, f)| Piece {
                         face: k as u32,
                         image: [0; 3],
@@ -791,11 +791,10 @@ impl AreaTable {
             if w < 1.0 && rng.random::<f64>() >= w {
                 continue;
             }
-            let f = &t.faces[piece.face as usize];
             let (pos, offset) = match thickness {
                 Some(th) => {
                     let o = th.offset(&mut rng);
-                    (add(p, scale(f.normal, o)), o)
+                    (add(p, scale(t.face_normal(piece.face as usize), o)), o)
                 }
                 None => (p, 0.0),
             };

@@ -79,9 +79,9 @@ impl FaceNetwork {
             .map(|i| {
                 t.cell_faces(i)
                     .iter()
-                    .map(|r| &t.faces[r.face as usize])
-                    .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
-                    .map(|f| (t.face_vertices(f).to_vec(), f.normal))
+                    .map(|r| r.face as usize)
+                    .filter(|&k| matches!(t.faces[k].neighbor(), Neighbor::Cell(_)))
+                    .map(|k| (t.face_vertices(k).to_vec(), t.face_normal(k)))
                     .collect()
             })
             .collect();

@@ -145,10 +145,10 @@ pub(crate) fn faces_meeting(
         .enumerate()
         .flat_map_iter(|(k, f): (usize, &Face)| {
             let mut out = Vec::new();
-            if !include_walls && matches!(f.neighbor, crate::tessellate::Neighbor::Wall { .. }) {
+            if !include_walls && matches!(f.neighbor(), crate::tessellate::Neighbor::Wall { .. }) {
                 return out;
             }
-            let vs = t.face_vertices(f);
+            let vs = t.face_vertices(k);
             let mut bl = [f64::INFINITY; 3];
             let mut bh = [f64::NEG_INFINITY; 3];
             for v in vs {
@@ -194,15 +194,16 @@ pub(crate) fn with_face<R>(
     fi: FaceImage,
     f: impl FnOnce(&[V3], V3, f64) -> R,
 ) -> R {
-    let face = &t.faces[fi.face as usize];
-    let vs = t.face_vertices(face);
+    let k = fi.face as usize;
+    let vs = t.face_vertices(k);
+    let (normal, offset) = (t.face_normal(k), t.face_offset(k));
     if fi.image == [0; 3] {
-        return f(vs, face.normal, face.offset);
+        return f(&vs.to_vec(), normal, offset);
     }
     let p = t.domain.side();
     let d = [0, 1, 2].map(|c| fi.image[c] as f64 * p[c]);
     let moved: Vec<V3> = vs.iter().map(|&v| add(v, d)).collect();
-    f(&moved, face.normal, face.offset + dot(face.normal, d))
+    f(&moved, normal, offset + dot(normal, d))
 }
 
 /// The largest radius of a ball about `observer` inside the box (distance to the nearest wall).

@@ -130,8 +130,9 @@ pub fn plane_section(t: &Tessellation, z0: f64) -> crate::Result<PlaneSection> {
         .filter_map(|&pf: &FaceImage| {
             let (a, b) = with_face(t, pf, |vs, _, _| cut_polygon(vs, z0))?;
             let f = &t.faces[pf.face as usize];
+            let n = t.face_normal(pf.face as usize);
             // Orientation with the owner's interior on the left: direction (-n_y, n_x).
-            let dir = [-f.normal[1], f.normal[0]];
+            let dir = [-n[1], n[0]];
             let (a, b) = if (b[0] - a[0]) * dir[0] + (b[1] - a[1]) * dir[1] >= 0.0 {
                 (a, b)
             } else {
@@ -148,7 +149,7 @@ pub fn plane_section(t: &Tessellation, z0: f64) -> crate::Result<PlaneSection> {
             };
             let mut contrib = Vec::with_capacity(2);
             contrib.push((f.owner, pf.image, green(seed_xy(f.owner, pf.image))));
-            let wall = match f.neighbor {
+            let wall = match f.neighbor() {
                 Neighbor::Cell(j) => {
                     // The key keeps the z image only (which copy of the cell meets the
                     // plane); x and y images of the same copy are one polygon, so they only

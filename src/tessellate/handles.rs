@@ -2,7 +2,7 @@
 //! views that borrow the tessellation ([`CellView`], [`FaceView`]) so a caller walks cells,
 //! their faces and their neighbours without index arithmetic.
 
-use super::{CellRecord, Face, FaceRef, Neighbor, Tessellation};
+use super::{CellRecord, Face, FaceRef, Neighbor, Polygon, Tessellation};
 
 /// A cell of a tessellation: the index of its seed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
@@ -144,7 +144,7 @@ impl<'t> FaceView<'t> {
         if self.reversed {
             Neighbor::Cell(f.owner)
         } else {
-            f.neighbor
+            f.neighbor()
         }
     }
 
@@ -163,14 +163,14 @@ impl<'t> FaceView<'t> {
 
     /// The unit normal pointing out of the cell it is seen from.
     pub fn normal(&self) -> [f64; 3] {
-        let n = self.face().normal;
+        let n = self.t.face_normal(self.id.0 as usize);
         if self.reversed { n.map(|x| -x) } else { n }
     }
 
     /// The polygon in the owner's frame, counter-clockwise seen from outside the owner (for a
     /// reversed view, iterate it backwards for the neighbour's orientation).
-    pub fn vertices(&self) -> &'t [[f64; 3]] {
-        self.t.face_vertices(self.face())
+    pub fn vertices(&self) -> Polygon<'t> {
+        self.t.face_vertices(self.id.0 as usize)
     }
 
     /// The stored face record.

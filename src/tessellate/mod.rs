@@ -227,21 +227,224 @@ impl Neighbor {
     }
 }
 
-/// A face stored once: owner cell, neighbour, polygon and plane (in the owner's frame).
+/// A face stored once: owner cell, neighbour, area (24 bytes). The polygon
+/// ([`Tessellation::face_vertices`]), the unit normal ([`Tessellation::face_normal`]) and the
+/// plane offset ([`Tessellation::face_offset`]) are read through the tessellation: polygons
+/// are index lists into each owner cell's vertices (every Voronoi vertex of a cell stored once,
+/// shared by its faces), and the normal is recomputed from the seeds, bit for bit as the
+/// engine computed it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Face {
     pub owner: u32,
-    pub neighbor: Neighbor,
     /// Periodic image of the neighbour seen from the owner (zero in walled boxes).
     pub shift: [i8; 3],
-    /// Unit normal pointing out of the owner's cell.
-    pub normal: [f64; 3],
-    /// Plane offset: normal . x = offset for points x of the face.
-    pub offset: f64,
+    /// Neighbour: a wall when `wall != 0` (then `nb` is 2 axis + high), else cell `nb`.
+    wall: u8,
+    nb: u32,
+    /// First polygon index of the face in its part's index list (the polygon ends where the
+    /// next face of the part starts).
+    istart: u32,
     pub area: f64,
-    vstart: u32,
-    vlen: u32,
 }
+
+const _: () = assert!(std::mem::size_of::<Face>() == 24);
+
+impl Face {
+    /// What lies on the other side of the face, seen from its owner.
+    pub fn neighbor(&self) -> Neighbor {
+        if self.wall != 0 {
+            Neighbor::Wall {
+                axis: (self.nb >> 1) as u8,
+                high: self.nb & 1 == 1,
+            }
+        } else {
+            Neighbor::Cell(self.nb)
+        }
+    }
+
+    /// The plane identity of the face, as seen from its owner.
+    fn plane_id(&self) -> PlaneId {
+        match self.neighbor() {
+            Neighbor::Cell(j) => PlaneId::Bisector {
+                j,
+                shift: self.shift,
+            },
+            Neighbor::Wall { axis, high } => PlaneId::Wall { axis, high },
+        }
+    }
+}
+
+/// The polygon indices of one part (a chunk of cells): 16-bit when the part has at most
+/// 65,536 vertices (every Poisson chunk), else 32-bit.
+#[derive(Debug, Clone)]
+enum Indices {
+    Narrow(Vec<u16>),
+    Wide(Vec<u32>),
+}
+
+impl Indices {
+    fn from_wide(v: Vec<u32>, vertices: usize) -> Indices {
+        if vertices <= 1 << 16 {
+            Indices::Narrow(v.into_iter().map(|x| x as u16).collect())
+        } else {
+            let mut v = v;
+            v.shrink_to_fit();
+            Indices::Wide(v)
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Indices::Narrow(v) => v.len(),
+            Indices::Wide(v) => v.len(),
+        }
+    }
+
+    fn bytes(&self) -> usize {
+        match self {
+            Indices::Narrow(v) => v.capacity() * 2,
+            Indices::Wide(v) => v.capacity() * 4,
+        }
+    }
+
+    fn slice(&self, a: usize, b: usize) -> IndexSlice<'_> {
+        match self {
+            Indices::Narrow(v) => IndexSlice::Narrow(&v[a..b]),
+            Indices::Wide(v) => IndexSlice::Wide(&v[a..b]),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum IndexSlice<'t> {
+    Narrow(&'t [u16]),
+    Wide(&'t [u32]),
+}
+
+/// The vertices and polygon index lists of one part.
+#[derive(Debug, Clone)]
+struct PolyPart {
+    vertices: Vec<[f64; 3]>,
+    indices: Indices,
+}
+
+/// A face polygon (counter-clockwise seen from outside the owner), read from the owner cell's
+/// shared vertices: `len`, `get`, indexing (`p[k]`), iteration by reference (double-ended:
+/// `.rev()` gives the neighbour's orientation), `to_vec`.
+///
+/// ```
+/// use voronet::{Domain, Neighbor, Options, Tessellation};
+/// let d = Domain::cube(1.0, false)?;
+/// let seeds = [[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]];
+/// let t = Tessellation::new(&d, &seeds, &Options::default())?;
+/// // the face between the two cells: the square x = 0.5, seen from cell 0 (normal +x)
+/// let r = t.cell_faces(0).iter().find(|r| t.faces[r.face as usize].neighbor() == Neighbor::Cell(1));
+/// let k = r.unwrap().face as usize;
+/// let p = t.face_vertices(k);
+/// assert_eq!(p.len(), 4);
+/// assert!(p.iter().all(|v| v[0] == 0.5));
+/// assert_eq!(t.face_normal(k), [1.0, 0.0, 0.0]);
+/// assert_eq!(t.face_offset(k), 0.5);
+/// assert_eq!(p.iter().next_back(), p.get(3));
+/// assert_eq!(p[0], p.to_vec()[0]);
+/// # Ok::<(), voronet::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Polygon<'t> {
+    vertices: &'t [[f64; 3]],
+    indices: IndexSlice<'t>,
+}
+
+impl<'t> Polygon<'t> {
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        match self.indices {
+            IndexSlice::Narrow(v) => v.len(),
+            IndexSlice::Wide(v) => v.len(),
+        }
+    }
+
+    /// True for an empty polygon (a stored face has at least three vertices).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Vertex `k`, or `None` past the end.
+    pub fn get(&self, k: usize) -> Option<&'t [f64; 3]> {
+        let v = match self.indices {
+            IndexSlice::Narrow(v) => *v.get(k)? as usize,
+            IndexSlice::Wide(v) => *v.get(k)? as usize,
+        };
+        Some(&self.vertices[v])
+    }
+
+    /// The vertices in order.
+    pub fn iter(&self) -> PolygonIter<'t> {
+        PolygonIter {
+            p: *self,
+            front: 0,
+            back: self.len(),
+        }
+    }
+
+    /// The vertices, copied.
+    pub fn to_vec(&self) -> Vec<[f64; 3]> {
+        self.iter().copied().collect()
+    }
+}
+
+impl std::ops::Index<usize> for Polygon<'_> {
+    type Output = [f64; 3];
+    fn index(&self, k: usize) -> &[f64; 3] {
+        match self.get(k) {
+            Some(v) => v,
+            None => panic!("vertex {k} out of range ({} vertices)", self.len()),
+        }
+    }
+}
+
+impl<'t> IntoIterator for Polygon<'t> {
+    type Item = &'t [f64; 3];
+    type IntoIter = PolygonIter<'t>;
+    fn into_iter(self) -> PolygonIter<'t> {
+        self.iter()
+    }
+}
+
+/// The vertices of a [`Polygon`] in order.
+#[derive(Debug, Clone)]
+pub struct PolygonIter<'t> {
+    p: Polygon<'t>,
+    front: usize,
+    back: usize,
+}
+
+impl<'t> Iterator for PolygonIter<'t> {
+    type Item = &'t [f64; 3];
+    fn next(&mut self) -> Option<&'t [f64; 3]> {
+        if self.front == self.back {
+            return None;
+        }
+        self.front += 1;
+        self.p.get(self.front - 1)
+    }
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.back - self.front;
+        (n, Some(n))
+    }
+}
+
+impl<'t> DoubleEndedIterator for PolygonIter<'t> {
+    fn next_back(&mut self) -> Option<&'t [f64; 3]> {
+        if self.front == self.back {
+            return None;
+        }
+        self.back -= 1;
+        self.p.get(self.back)
+    }
+}
+
+impl ExactSizeIterator for PolygonIter<'_> {}
 
 /// A reference from a cell to one of its faces.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -310,10 +513,11 @@ pub struct Tessellation {
     pub domain: Domain,
     pub cells: Vec<CellRecord>,
     pub faces: Faces,
-    /// Face polygons, in the per-chunk buffers the workers filled (no merge copy); `vbase[c]`
-    /// is the global index of the first vertex of part `c` ([`Face`] keeps global indices).
-    vparts: Vec<Vec<[f64; 3]>>,
-    vbase: Vec<u32>,
+    /// Face polygons of each part of `faces` (same chunks), in the buffers the workers filled
+    /// (no merge copy).
+    polys: Vec<PolyPart>,
+    /// The seeds (face normals are recomputed from them).
+    seeds: Vec<[f64; 3]>,
     cell_face_start: Vec<u32>,
     cell_faces: Vec<FaceRef>,
     summary: Summary,
@@ -357,8 +561,14 @@ impl Faces {
             return None;
         }
         // the last part starting at or before k (empty parts share their base with the next)
+        let (c, at) = self.locate(k);
+        self.parts[c].get(at)
+    }
+
+    /// The part holding face `k` (< len) and its position there.
+    fn locate(&self, k: usize) -> (usize, usize) {
         let c = self.base.partition_point(|&b| b as usize <= k) - 1;
-        self.parts[c].get(k - self.base[c] as usize)
+        (c, k - self.base[c] as usize)
     }
 
     /// The faces in id order.
@@ -425,6 +635,8 @@ struct Worker {
     poly: Polyhedron,
     /// A cell's faces by [`PlaneId::sort_key`]: (key, face index).
     order: Vec<(u64, u32)>,
+    /// Scratch of [`emit_faces`]: stored index of each vertex of the cell.
+    vmap: Vec<u32>,
 }
 
 impl Worker {
@@ -434,6 +646,7 @@ impl Worker {
             cand: Vec::with_capacity(256),
             poly: Polyhedron::default(),
             order: Vec::new(),
+            vmap: Vec::new(),
         }
     }
 }
@@ -463,21 +676,6 @@ pub fn compute_cell(domain: &Domain, seeds: &[[f64; 3]], grid: &Grid, i: usize) 
     w.cell.finish(&frame)
 }
 
-fn neighbor_of(id: PlaneId) -> (Neighbor, [i8; 3]) {
-    match id {
-        PlaneId::Bisector { j, shift } => (Neighbor::Cell(j), shift),
-        PlaneId::Wall { axis, high } => (Neighbor::Wall { axis, high }, [0; 3]),
-    }
-}
-
-/// The plane identity of a stored face, as seen from its owner.
-fn face_key(f: &Face) -> PlaneId {
-    match f.neighbor {
-        Neighbor::Cell(j) => PlaneId::Bisector { j, shift: f.shift },
-        Neighbor::Wall { axis, high } => PlaneId::Wall { axis, high },
-    }
-}
-
 fn owns(i: u32, id: PlaneId) -> bool {
     match id {
         PlaneId::Wall { .. } => true,
@@ -487,17 +685,33 @@ fn owns(i: u32, id: PlaneId) -> bool {
     }
 }
 
+/// The unit outward normal of face `id` of cell `i`: the plane's float normal of the engine
+/// ([`crate::geometry::Plane::new`]) normalised as [`ConvexCell::finish_into`] does, so bit
+/// for bit the normal the cell computed.
+fn face_normal_of(frame: &Frame, i: usize, id: PlaneId) -> [f64; 3] {
+    crate::geometry::unit_normal(&crate::geometry::Plane::new(frame, i, id).n)
+}
+
+/// The plane offset of a face: normal . x0 for its first vertex x0 (global coordinates).
+fn plane_offset(normal: [f64; 3], x0: [f64; 3]) -> f64 {
+    normal[0] * x0[0] + normal[1] * x0[1] + normal[2] * x0[2]
+}
+
 /// Appends the face keys of cell `i` (seed `s`, polyhedron `p`) in key order to `refs`
-/// (owned or not), and its owned faces to `faces` with their polygons (global coordinates) to
-/// `vertices` (`vstart` relative to that buffer).
+/// (owned or not), and its owned faces to `faces` with their polygons as indices (relative to
+/// the buffer) to `indices` into `vertices`, where each vertex of the cell used by an owned
+/// face is stored once (global coordinates); `vmap` is scratch.
+#[allow(clippy::too_many_arguments)]
 fn emit_faces(
     i: usize,
     s: [f64; 3],
     p: &Polyhedron,
     order: &mut Vec<(u64, u32)>,
+    vmap: &mut Vec<u32>,
     refs: &mut Vec<(bool, PlaneId)>,
     faces: &mut Vec<Face>,
     vertices: &mut Vec<[f64; 3]>,
+    indices: &mut Vec<u32>,
 ) {
     order.clear();
     order.extend(
@@ -508,30 +722,35 @@ fn emit_faces(
     );
     // keys are distinct (a cell has one face per plane)
     order.sort_unstable();
+    vmap.clear();
+    vmap.resize(p.vertices.len(), u32::MAX);
     for &(_, k) in order.iter() {
         let k = k as usize;
         let f = &p.faces[k];
         let own = owns(i as u32, f.id);
         refs.push((own, f.id));
         if own {
-            let (neighbor, shift) = neighbor_of(f.id);
-            let vstart = vertices.len() as u32;
-            for &v in p.polygon(k) {
-                let q = p.vertices[v as usize];
-                vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
-            }
-            let x0 = vertices[vstart as usize];
-            let offset = f.normal[0] * x0[0] + f.normal[1] * x0[1] + f.normal[2] * x0[2];
+            let (wall, nb, shift) = match f.id {
+                PlaneId::Bisector { j, shift } => (0, j, shift),
+                PlaneId::Wall { axis, high } => (1, 2 * axis as u32 + high as u32, [0; 3]),
+            };
             faces.push(Face {
                 owner: i as u32,
-                neighbor,
                 shift,
-                normal: f.normal,
-                offset,
+                wall,
+                nb,
+                istart: indices.len() as u32,
                 area: f.area,
-                vstart,
-                vlen: f.len,
             });
+            for &v in p.polygon(k) {
+                let m = &mut vmap[v as usize];
+                if *m == u32::MAX {
+                    *m = vertices.len() as u32;
+                    let q = p.vertices[v as usize];
+                    vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
+                }
+                indices.push(*m);
+            }
         }
     }
 }
@@ -540,7 +759,18 @@ struct Chunk {
     cells: Vec<CellRecord>,
     faces: Vec<Face>,
     vertices: Vec<[f64; 3]>,
+    indices: Vec<u32>,
     /// Per cell: its face keys in polyhedron order, owned or not.
+    refs: Vec<(bool, PlaneId)>,
+    ref_start: Vec<u32>,
+    sums: Sums,
+}
+
+/// A finished chunk: its storage (faces and polygons) and what the references need.
+struct Built {
+    cells: Vec<CellRecord>,
+    faces: Vec<Face>,
+    poly: PolyPart,
     refs: Vec<(bool, PlaneId)>,
     ref_start: Vec<u32>,
     sums: Sums,
@@ -700,13 +930,15 @@ impl Tessellation {
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
         let chunks = run_chunks(grid.order(), opts, |ids, w| {
-            // Reserved for a Poisson chunk (about 7.8 owned faces of 5 vertices and 15.5
-            // references per cell), so growth rarely copies; shrunk to the length at the end.
+            // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
+            // polygon indices and 15.5 references per cell), so growth rarely copies; shrunk
+            // to the length at the end.
             let n = ids.len();
             let mut ch = Chunk {
                 cells: Vec::with_capacity(n),
                 faces: Vec::with_capacity(n * 17 / 2),
-                vertices: Vec::with_capacity(n * 42),
+                vertices: Vec::with_capacity(n * 22),
+                indices: Vec::with_capacity(n * 44),
                 refs: Vec::with_capacity(n * 17),
                 ref_start: vec![0],
                 sums: Sums::default(),
@@ -725,16 +957,29 @@ impl Tessellation {
                     s,
                     p,
                     &mut w.order,
+                    &mut w.vmap,
                     &mut ch.refs,
                     &mut ch.faces,
                     &mut ch.vertices,
+                    &mut ch.indices,
                 );
                 ch.ref_start.push(ch.refs.len() as u32);
             }
             // The buffers are kept as the final storage: no growth slack.
             ch.faces.shrink_to_fit();
             ch.vertices.shrink_to_fit();
-            ch
+            let nv = ch.vertices.len();
+            Built {
+                cells: ch.cells,
+                faces: ch.faces,
+                poly: PolyPart {
+                    vertices: ch.vertices,
+                    indices: Indices::from_wide(ch.indices, nv),
+                },
+                refs: ch.refs,
+                ref_start: ch.ref_start,
+                sums: ch.sums,
+            }
         });
         // The chunks' face and vertex buffers become the storage (no copy); per-cell tables are
         // indexed by seed id.
@@ -745,10 +990,9 @@ impl Tessellation {
         let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut refs_at: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut fparts = Vec::with_capacity(chunks.len());
-        let mut vparts = Vec::with_capacity(chunks.len());
-        let mut vbase = Vec::with_capacity(chunks.len() + 1);
+        let mut polys = Vec::with_capacity(chunks.len());
         let mut keys = Vec::with_capacity(chunks.len());
-        let (mut fi, mut vi) = (0u32, 0u32);
+        let mut fi = 0u32;
         for (ci, ch) in chunks.into_iter().enumerate() {
             // owned faces of each cell are contiguous and in key order
             for (c, rec) in ch.cells.iter().enumerate() {
@@ -760,17 +1004,10 @@ impl Tessellation {
                 refs_at[id] = (ci as u32, ch.ref_start[c]);
                 cells[id] = *rec;
             }
-            let mut faces = ch.faces;
-            for f in &mut faces {
-                f.vstart += vi;
-            }
-            vbase.push(vi);
-            vi += ch.vertices.len() as u32;
-            fparts.push(faces);
-            vparts.push(ch.vertices);
+            fparts.push(ch.faces);
+            polys.push(ch.poly);
             keys.push(ch.refs);
         }
-        vbase.push(vi);
         let faces = Faces::new(fparts);
         // Resolve references, in seed-id order: each cell independently (in parallel, fixed
         // blocks of cells, each written into its own range of the final table, so the result
@@ -806,7 +1043,7 @@ impl Tessellation {
                     // the owned faces of a cell are contiguous in one part, in key order
                     let pos = faces
                         .run(start, len)
-                        .binary_search_by(|f| face_key(f).cmp(&back));
+                        .binary_search_by(|f| f.plane_id().cmp(&back));
                     match pos {
                         Ok(p) => {
                             *slot = FaceRef {
@@ -858,8 +1095,8 @@ impl Tessellation {
             domain: *domain,
             cells,
             faces,
-            vparts,
-            vbase,
+            polys,
+            seeds: seeds.to_vec(),
             cell_face_start,
             cell_faces,
             summary,
@@ -871,12 +1108,43 @@ impl Tessellation {
         self.summary
     }
 
-    /// The polygon of a face (owner's orientation: counter-clockwise seen from outside the owner).
-    pub fn face_vertices(&self, f: &Face) -> &[[f64; 3]] {
-        // the part holding global vertex index vstart (every polygon lies in one part)
-        let c = self.vbase.partition_point(|&b| b <= f.vstart) - 1;
-        let at = (f.vstart - self.vbase[c]) as usize;
-        &self.vparts[c][at..at + f.vlen as usize]
+    /// The polygon of face `k` (owner's orientation: counter-clockwise seen from outside the
+    /// owner), read from the owner cell's vertices. Panics if `k` is not a face id.
+    pub fn face_vertices(&self, k: usize) -> Polygon<'_> {
+        let (c, at) = self.faces.locate(k);
+        let part = &self.faces.parts[c];
+        let poly = &self.polys[c];
+        let a = part[at].istart as usize;
+        let b = part
+            .get(at + 1)
+            .map_or(poly.indices.len(), |f| f.istart as usize);
+        Polygon {
+            vertices: &poly.vertices,
+            indices: poly.indices.slice(a, b),
+        }
+    }
+
+    /// The unit normal of face `k` pointing out of its owner (recomputed from the seeds, bit
+    /// for bit as the engine computed it). Panics if `k` is not a face id.
+    pub fn face_normal(&self, k: usize) -> [f64; 3] {
+        let f = &self.faces[k];
+        face_normal_of(
+            &self.domain.frame(&self.seeds),
+            f.owner as usize,
+            f.plane_id(),
+        )
+    }
+
+    /// The plane offset of face `k`: normal . x = offset on the face (x its first vertex,
+    /// normal [`Tessellation::face_normal`]). Panics if `k` is not a face id.
+    pub fn face_offset(&self, k: usize) -> f64 {
+        let x0 = self.face_vertices(k)[0];
+        plane_offset(self.face_normal(k), x0)
+    }
+
+    /// The seeds the tessellation was built from.
+    pub fn seeds(&self) -> &[[f64; 3]] {
+        &self.seeds
     }
 
     /// The faces of cell `i`.
@@ -884,13 +1152,18 @@ impl Tessellation {
         &self.cell_faces[self.cell_face_start[i] as usize..self.cell_face_start[i + 1] as usize]
     }
 
-    /// Bytes held by the tessellation (cells, faces, vertices, references).
+    /// Bytes held by the tessellation (cells, faces, vertices, polygon indices, references,
+    /// seeds).
     pub fn bytes(&self) -> usize {
         self.cells.capacity() * std::mem::size_of::<CellRecord>()
             + self.faces.bytes()
-            + self.vparts.iter().map(|p| p.capacity() * 24).sum::<usize>()
-            + self.vparts.capacity() * std::mem::size_of::<Vec<[f64; 3]>>()
-            + self.vbase.capacity() * 4
+            + self
+                .polys
+                .iter()
+                .map(|p| p.vertices.capacity() * 24 + p.indices.bytes())
+                .sum::<usize>()
+            + self.polys.capacity() * std::mem::size_of::<PolyPart>()
+            + self.seeds.capacity() * 24
             + self.cell_face_start.capacity() * 4
             + self.cell_faces.capacity() * std::mem::size_of::<FaceRef>()
     }

@@ -11,7 +11,9 @@
 //! same. The caller checks that condition.
 
 use super::grid::Grid;
-use super::{CellRecord, Domain, Neighbor, Worker, emit_faces, record};
+use super::{
+    CellRecord, Domain, Neighbor, Worker, emit_faces, face_normal_of, plane_offset, record,
+};
 use rayon::prelude::*;
 
 /// One owned face of a computed cell, with its polygon (global coordinates, owner's frame).
@@ -52,7 +54,8 @@ pub fn compute(
     ids.par_chunks(UNIT)
         .map_init(Worker::new, |w, part| {
             let mut out = Vec::with_capacity(part.len());
-            let (mut refs, mut faces, mut vertices) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut refs, mut faces, mut vertices, mut indices) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for &i in part {
                 let i = i as usize;
                 let mut last_shell = 0;
@@ -71,26 +74,38 @@ pub fn compute(
                     refs.clear();
                     faces.clear();
                     vertices.clear();
+                    indices.clear();
                     emit_faces(
                         i,
                         seeds[i],
                         &w.poly,
                         &mut w.order,
+                        &mut w.vmap,
                         &mut refs,
                         &mut faces,
                         &mut vertices,
+                        &mut indices,
                     );
                     owned = faces
                         .iter()
-                        .map(|f| SubsetFace {
-                            neighbor: f.neighbor,
-                            shift: f.shift,
-                            normal: f.normal,
-                            offset: f.offset,
-                            area: f.area,
-                            vertices: vertices
-                                [f.vstart as usize..(f.vstart + f.vlen) as usize]
-                                .to_vec(),
+                        .enumerate()
+                        .map(|(k, f)| {
+                            let end = faces
+                                .get(k + 1)
+                                .map_or(indices.len(), |g| g.istart as usize);
+                            let vs: Vec<[f64; 3]> = indices[f.istart as usize..end]
+                                .iter()
+                                .map(|&v| vertices[v as usize])
+                                .collect();
+                            let normal = face_normal_of(&frame, i, f.plane_id());
+                            SubsetFace {
+                                neighbor: f.neighbor(),
+                                shift: f.shift,
+                                normal,
+                                offset: plane_offset(normal, vs[0]),
+                                area: f.area,
+                                vertices: vs,
+                            }
                         })
                         .collect();
                 }

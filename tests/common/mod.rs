@@ -94,20 +94,21 @@ pub fn check_invariants(t: &Tessellation, seeds: &[[f64; 3]]) {
             refs[r.face as usize] += 1;
             let f = &t.faces[r.face as usize];
             if r.reversed {
-                assert_eq!(f.neighbor, Neighbor::Cell(i as u32));
+                assert_eq!(f.neighbor(), Neighbor::Cell(i as u32));
             } else {
                 assert_eq!(f.owner as usize, i);
             }
         }
     }
     for (k, f) in t.faces.iter().enumerate() {
-        let want = match f.neighbor {
+        let want = match f.neighbor() {
             Neighbor::Wall { .. } => 1,
             Neighbor::Cell(_) => 2,
         };
         assert_eq!(refs[k], want, "face {k} referenced {} times", refs[k]);
         assert!(f.area > 0.0, "face {k} has area {}", f.area);
-        let vs = t.face_vertices(f);
+        let vs = t.face_vertices(k);
+        let (normal, offset) = (t.face_normal(k), t.face_offset(k));
         assert!(vs.len() >= 3);
         // No duplicate vertices in a polygon.
         for a in 0..vs.len() {
@@ -118,7 +119,7 @@ pub fn check_invariants(t: &Tessellation, seeds: &[[f64; 3]]) {
         // The vertices lie on the face's plane.
         let scale = d.side()[0].max(d.side()[1]).max(d.side()[2]);
         for v in vs {
-            let r = f.normal[0] * v[0] + f.normal[1] * v[1] + f.normal[2] * v[2] - f.offset;
+            let r = normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2] - offset;
             assert!(r.abs() < 1e-12 * scale, "face {k} vertex off plane by {r}");
         }
     }
@@ -134,8 +135,8 @@ pub fn check_faces_both_sides(t: &Tessellation, seeds: &[[f64; 3]]) {
     let polys: Vec<Polyhedron> = (0..seeds.len())
         .map(|i| oracle_or_fast(t, seeds, i))
         .collect();
-    for f in &t.faces {
-        let Neighbor::Cell(j) = f.neighbor else {
+    for (fk, f) in t.faces.iter().enumerate() {
+        let Neighbor::Cell(j) = f.neighbor() else {
             continue;
         };
         let pj = &polys[j as usize];
@@ -155,7 +156,7 @@ pub fn check_faces_both_sides(t: &Tessellation, seeds: &[[f64; 3]]) {
             g.area,
             f.area
         );
-        let mine = t.face_vertices(f);
+        let mine = t.face_vertices(fk);
         assert_eq!(
             pj.polygon(gk).len(),
             mine.len(),
@@ -229,15 +230,19 @@ pub fn check_probes(t: &Tessellation, seeds: &[[f64; 3]], probes: usize, rng_see
         let p: [f64; 3] = std::array::from_fn(|c| x[c] - sh[c] as f64 * side[c]);
         for r in t.cell_faces(j) {
             let f = &t.faces[r.face as usize];
+            let (normal, offset) = (
+                t.face_normal(r.face as usize),
+                t.face_offset(r.face as usize),
+            );
             let (n, off) = if r.reversed {
                 // the owner's frame differs from j's by the shift
-                let o = f.offset
+                let o = offset
                     - (0..3)
-                        .map(|c| f.normal[c] * f.shift[c] as f64 * side[c])
+                        .map(|c| normal[c] * f.shift[c] as f64 * side[c])
                         .sum::<f64>();
-                ([-f.normal[0], -f.normal[1], -f.normal[2]], -o)
+                ([-normal[0], -normal[1], -normal[2]], -o)
             } else {
-                (f.normal, f.offset)
+                (normal, offset)
             };
             let v = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - off;
             assert!(

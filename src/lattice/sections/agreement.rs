@@ -119,7 +119,7 @@ fn dist2d(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 /// The cells on each side of a network face (walls have one).
 fn face_cells(t: &Tessellation, face: u32) -> [Option<u32>; 2] {
     let f = &t.faces[face as usize];
-    match f.neighbor {
+    match f.neighbor() {
         Neighbor::Cell(j) => [Some(f.owner), Some(j)],
         Neighbor::Wall { .. } => [Some(f.owner), None],
     }
@@ -314,7 +314,7 @@ pub fn slice_agreement(
         .collect();
     let weights: Vec<(f64, f64)> = faces
         .iter()
-        .map(|f| (f.area, sup_norm(&t.faces[f.face as usize].normal)))
+        .map(|f| (f.area, sup_norm(&t.face_normal(f.face as usize))))
         .collect();
     let area: f64 = weights.iter().map(|w| w.0).sum();
     let expected: f64 = weights.iter().map(|(a, sn)| 2.0 * a * sn / (d * d)).sum();
@@ -454,7 +454,7 @@ pub fn shell_agreement(
     // face's pixels fill a band of thickness 2 d sup(n).
     let expected: f64 = arcs
         .iter()
-        .map(|a| 2.0 * sup_norm(&t.faces[a.face as usize].normal) * (a.t1 - a.t0) * r / d)
+        .map(|a| 2.0 * sup_norm(&t.face_normal(a.face as usize)) * (a.t1 - a.t0) * r / d)
         .sum();
     let samples: Vec<V3> = arcs
         .iter()

@@ -54,8 +54,8 @@ pub fn outside_cell(t: &Tessellation, c: usize, x: &V3) -> f64 {
     t.cell_faces(c)
         .iter()
         .map(|r| {
-            let f = &t.faces[r.face as usize];
-            let s = dot(f.normal, *x) - f.offset;
+            let k = r.face as usize;
+            let s = dot(t.face_normal(k), *x) - t.face_offset(k);
             if r.reversed { -s } else { s }
         })
         .fold(f64::NEG_INFINITY, f64::max)
