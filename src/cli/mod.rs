@@ -78,7 +78,10 @@ pub fn main() -> anyhow::Result<()> {
     let progress = progress && dist.as_ref().is_none_or(rank_zero);
     if let Some(d) = &dist
         && world_size(d) > 1
-        && !matches!(cli.command, Command::Tessellate(_) | Command::Paircount(_))
+        && !matches!(
+            cli.command,
+            Command::Tessellate(_) | Command::Paircount(_)
+        )
     {
         anyhow::bail!(
             "only `tessellate` and `paircount` run distributed; run this command without \

@@ -133,14 +133,7 @@ impl Comm {
             Ok(_) => Vec::new(),
             Err(e) => {
                 let mut m = format!("{e:#}").into_bytes();
-                m.insert(
-                    0,
-                    if self.failed.borrow().is_some() {
-                        b'='
-                    } else {
-                        b'!'
-                    },
-                );
+                m.insert(0, if self.failed.borrow().is_some() { b'=' } else { b'!' });
                 m
             }
         };
