@@ -199,6 +199,11 @@ impl Grid {
         &self.idx
     }
 
+    /// The seed ids in grid order ([`Grid::order`]), the rest of the grid freed.
+    pub(crate) fn into_order(self) -> Vec<u32> {
+        self.idx
+    }
+
     /// Memory held by the grid, in bytes.
     pub fn bytes(&self) -> usize {
         self.start.len() * 4 + self.idx.len() * 4 + self.pts.len() * 24

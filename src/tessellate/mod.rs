@@ -637,6 +637,8 @@ struct Worker {
     order: Vec<(u64, u32)>,
     /// Scratch of [`emit_faces`]: stored index of each vertex of the cell.
     vmap: Vec<u32>,
+    /// The records of the chunk being computed (full mode).
+    recs: Vec<CellRecord>,
 }
 
 impl Worker {
@@ -647,6 +649,7 @@ impl Worker {
             poly: Polyhedron::default(),
             order: Vec::new(),
             vmap: Vec::new(),
+            recs: Vec::new(),
         }
     }
 }
@@ -697,8 +700,8 @@ fn plane_offset(normal: [f64; 3], x0: [f64; 3]) -> f64 {
     normal[0] * x0[0] + normal[1] * x0[1] + normal[2] * x0[2]
 }
 
-/// Appends the face keys of cell `i` (seed `s`, polyhedron `p`) in key order to `refs`
-/// (owned or not), and its owned faces to `faces` with their polygons as indices (relative to
+/// Appends the keys of the faces of cell `i` (seed `s`, polyhedron `p`) that it does not own
+/// to `others` (in key order; the owned ones are the faces themselves), and its owned faces to `faces` with their polygons as indices (relative to
 /// the buffer) to `indices` into `vertices`, where each vertex of the cell used by an owned
 /// face is stored once (global coordinates); `vmap` is scratch.
 #[allow(clippy::too_many_arguments)]
@@ -708,7 +711,7 @@ fn emit_faces(
     p: &Polyhedron,
     order: &mut Vec<(u64, u32)>,
     vmap: &mut Vec<u32>,
-    refs: &mut Vec<(bool, PlaneId)>,
+    others: &mut Vec<PlaneId>,
     faces: &mut Vec<Face>,
     vertices: &mut Vec<[f64; 3]>,
     indices: &mut Vec<u32>,
@@ -727,9 +730,9 @@ fn emit_faces(
     for &(_, k) in order.iter() {
         let k = k as usize;
         let f = &p.faces[k];
-        let own = owns(i as u32, f.id);
-        refs.push((own, f.id));
-        if own {
+        if !owns(i as u32, f.id) {
+            others.push(f.id);
+        } else {
             let (wall, nb, shift) = match f.id {
                 PlaneId::Bisector { j, shift } => (0, j, shift),
                 PlaneId::Wall { axis, high } => (1, 2 * axis as u32 + high as u32, [0; 3]),
@@ -755,24 +758,13 @@ fn emit_faces(
     }
 }
 
-struct Chunk {
-    cells: Vec<CellRecord>,
-    faces: Vec<Face>,
-    vertices: Vec<[f64; 3]>,
-    indices: Vec<u32>,
-    /// Per cell: its face keys in polyhedron order, owned or not.
-    refs: Vec<(bool, PlaneId)>,
-    ref_start: Vec<u32>,
-    sums: Sums,
-}
-
-/// A finished chunk: its storage (faces and polygons) and what the references need.
+/// A finished chunk of the full mode: its storage (faces and polygons) and, per cell in chunk
+/// order, the keys of the faces it does not own (`other_start`: offsets into `others`).
 struct Built {
-    cells: Vec<CellRecord>,
     faces: Vec<Face>,
     poly: PolyPart,
-    refs: Vec<(bool, PlaneId)>,
-    ref_start: Vec<u32>,
+    others: Vec<PlaneId>,
+    other_start: Vec<u32>,
     sums: Sums,
 }
 
@@ -929,20 +921,24 @@ impl Tessellation {
     pub fn new(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Tessellation> {
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
+        let n = seeds.len();
+        // Records are written by seed id at the end of each chunk (the grid order is a
+        // permutation, so each slot once), from the worker's reused buffer: no per-chunk copy
+        // of them stays allocated.
+        let cells = std::sync::Mutex::new(vec![CellRecord::EMPTY; n]);
         let chunks = run_chunks(grid.order(), opts, |ids, w| {
             // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
-            // polygon indices and 15.5 references per cell), so growth rarely copies; shrunk
-            // to the length at the end.
-            let n = ids.len();
-            let mut ch = Chunk {
-                cells: Vec::with_capacity(n),
-                faces: Vec::with_capacity(n * 17 / 2),
-                vertices: Vec::with_capacity(n * 22),
-                indices: Vec::with_capacity(n * 44),
-                refs: Vec::with_capacity(n * 17),
-                ref_start: vec![0],
-                sums: Sums::default(),
-            };
+            // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
+            // copies; the stored buffers are shrunk to their length at the end.
+            let m = ids.len();
+            let mut faces = Vec::with_capacity(m * 17 / 2);
+            let mut vertices = Vec::with_capacity(m * 22);
+            let mut indices = Vec::with_capacity(m * 44);
+            let mut others = Vec::with_capacity(m * 17 / 2);
+            let mut other_start = Vec::with_capacity(m + 1);
+            other_start.push(0u32);
+            let mut sums = Sums::default();
+            w.recs.clear();
             for &i in ids {
                 let i = i as usize;
                 let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
@@ -950,43 +946,48 @@ impl Tessellation {
                 let p = &w.poly;
                 let s = seeds[i];
                 let rec = record(i, s, p, clips);
-                ch.sums.add(&rec);
-                ch.cells.push(rec);
+                sums.add(&rec);
+                w.recs.push(rec);
                 emit_faces(
                     i,
                     s,
                     p,
                     &mut w.order,
                     &mut w.vmap,
-                    &mut ch.refs,
-                    &mut ch.faces,
-                    &mut ch.vertices,
-                    &mut ch.indices,
+                    &mut others,
+                    &mut faces,
+                    &mut vertices,
+                    &mut indices,
                 );
-                ch.ref_start.push(ch.refs.len() as u32);
+                other_start.push(others.len() as u32);
+            }
+            {
+                let mut all = cells.lock().unwrap_or_else(|e| e.into_inner());
+                for r in &w.recs {
+                    all[r.id as usize] = *r;
+                }
             }
             // The buffers are kept as the final storage: no growth slack.
-            ch.faces.shrink_to_fit();
-            ch.vertices.shrink_to_fit();
-            let nv = ch.vertices.len();
+            faces.shrink_to_fit();
+            vertices.shrink_to_fit();
+            let nv = vertices.len();
             Built {
-                cells: ch.cells,
-                faces: ch.faces,
+                faces,
                 poly: PolyPart {
-                    vertices: ch.vertices,
-                    indices: Indices::from_wide(ch.indices, nv),
+                    vertices,
+                    indices: Indices::from_wide(indices, nv),
                 },
-                refs: ch.refs,
-                ref_start: ch.ref_start,
-                sums: ch.sums,
+                others,
+                other_start,
+                sums,
             }
         });
-        // The chunks' face and vertex buffers become the storage (no copy); per-cell tables are
-        // indexed by seed id.
-        let n = seeds.len();
+        let cells = cells.into_inner().unwrap_or_else(|e| e.into_inner());
+        // The seed ids in chunk order; the grid's copy of the points is freed here.
+        let order = grid.into_order();
+        // The chunks' face and vertex buffers become the storage (no copy).
         let summary = total(domain, chunks.iter().map(|c| c.sums));
-        let mut cells = vec![CellRecord::EMPTY; n];
-        // per cell: (first owned face, owned count) and (chunk, offset of its keys)
+        // per cell: (first owned face, owned count) and (chunk, offset of its other keys)
         let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut refs_at: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut fparts = Vec::with_capacity(chunks.len());
@@ -995,19 +996,23 @@ impl Tessellation {
         let mut fi = 0u32;
         for (ci, ch) in chunks.into_iter().enumerate() {
             // owned faces of each cell are contiguous and in key order
-            for (c, rec) in ch.cells.iter().enumerate() {
-                let id = rec.id as usize;
-                let r = &ch.refs[ch.ref_start[c] as usize..ch.ref_start[c + 1] as usize];
-                let k = r.iter().filter(|x| x.0).count() as u32;
-                owned[id] = (fi, k);
-                fi += k;
-                refs_at[id] = (ci as u32, ch.ref_start[c]);
-                cells[id] = *rec;
+            for f in &ch.faces {
+                let o = &mut owned[f.owner as usize];
+                if o.1 == 0 {
+                    o.0 = fi;
+                }
+                o.1 += 1;
+                fi += 1;
+            }
+            let ids = &order[ci * CHUNK..(ci * CHUNK + ch.other_start.len() - 1)];
+            for (k, &id) in ids.iter().enumerate() {
+                refs_at[id as usize] = (ci as u32, ch.other_start[k]);
             }
             fparts.push(ch.faces);
             polys.push(ch.poly);
-            keys.push(ch.refs);
+            keys.push(ch.others);
         }
+        drop(order);
         let faces = Faces::new(fparts);
         // Resolve references, in seed-id order: each cell independently (in parallel, fixed
         // blocks of cells, each written into its own range of the final table, so the result
@@ -1020,21 +1025,29 @@ impl Tessellation {
             cell_face_start.push(acc);
         }
         let resolve = |i: usize, out: &mut [FaceRef]| -> Result<()> {
-            let mut own_k = owned[i].0;
+            // the cell's faces in key order: its owned faces (stored in key order) merged with
+            // the keys of the others (in key order)
+            let (start, len) = owned[i];
+            let mine = faces.run(start, len);
             let (ci, at) = refs_at[i];
             let at = at as usize;
-            let mine = &keys[ci as usize][at..at + cells[i].faces as usize];
-            for (slot, &(own, id)) in out.iter_mut().zip(mine) {
+            let theirs = &keys[ci as usize][at..at + out.len() - len as usize];
+            let (mut a, mut b) = (0usize, 0usize);
+            for slot in out.iter_mut() {
+                let own = b == theirs.len()
+                    || (a < mine.len()
+                        && mine[a].plane_id().sort_key() < theirs[b].sort_key());
                 if own {
                     *slot = FaceRef {
-                        face: own_k,
+                        face: start + a as u32,
                         reversed: false,
                     };
-                    own_k += 1;
+                    a += 1;
                 } else {
-                    let PlaneId::Bisector { j, shift } = id else {
+                    let PlaneId::Bisector { j, shift } = theirs[b] else {
                         unreachable!("walls are always owned")
                     };
+                    b += 1;
                     let back = PlaneId::Bisector {
                         j: i as u32,
                         shift: [-shift[0], -shift[1], -shift[2]],

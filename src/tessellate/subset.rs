@@ -54,7 +54,7 @@ pub fn compute(
     ids.par_chunks(UNIT)
         .map_init(Worker::new, |w, part| {
             let mut out = Vec::with_capacity(part.len());
-            let (mut refs, mut faces, mut vertices, mut indices) =
+            let (mut others, mut faces, mut vertices, mut indices) =
                 (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for &i in part {
                 let i = i as usize;
@@ -71,7 +71,7 @@ pub fn compute(
                 let rec = record(i, seeds[i], &w.poly, clips);
                 let mut owned = Vec::new();
                 if with_faces {
-                    refs.clear();
+                    others.clear();
                     faces.clear();
                     vertices.clear();
                     indices.clear();
@@ -81,7 +81,7 @@ pub fn compute(
                         &w.poly,
                         &mut w.order,
                         &mut w.vmap,
-                        &mut refs,
+                        &mut others,
                         &mut faces,
                         &mut vertices,
                         &mut indices,
