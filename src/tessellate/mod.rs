@@ -1181,3 +1181,93 @@ impl Tessellation {
             + self.cell_faces.capacity() * std::mem::size_of::<FaceRef>()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn poisson(n: usize, periodic: bool, seed: u64) -> (Domain, Vec<[f64; 3]>, Tessellation) {
+        let d = Domain::cube(1.0, periodic).unwrap();
+        let s = crate::seeds::poisson(n, &d, seed);
+        let t = Tessellation::new(&d, &s, &Options::default()).unwrap();
+        (d, s, t)
+    }
+
+    #[test]
+    fn stored_faces_are_the_cells_own_faces_bit_for_bit() {
+        // Normal, offset, area and polygon of every stored face equal the owner's finished
+        // cell (computed on its own): the shared vertices and the recomputed normals lose
+        // nothing.
+        for periodic in [false, true] {
+            let (d, s, t) = poisson(700, periodic, 9);
+            let grid = d.validated_grid(&s).unwrap();
+            let mut seen = 0;
+            for i in 0..s.len() {
+                let p = compute_cell(&d, &s, &grid, i);
+                for r in t.cell_faces(i).iter().filter(|r| !r.reversed) {
+                    let k = r.face as usize;
+                    let f = &t.faces[k];
+                    let g = p.faces.iter().position(|g| g.id == f.plane_id()).unwrap();
+                    assert_eq!(t.face_normal(k), p.faces[g].normal, "face {k}");
+                    assert_eq!(f.area, p.faces[g].area, "face {k}");
+                    let want: Vec<[f64; 3]> = p
+                        .polygon(g)
+                        .iter()
+                        .map(|&v| std::array::from_fn(|c| s[i][c] + p.vertices[v as usize][c]))
+                        .collect();
+                    assert_eq!(t.face_vertices(k).to_vec(), want, "face {k}");
+                    assert_eq!(t.face_offset(k), plane_offset(p.faces[g].normal, want[0]));
+                    seen += 1;
+                }
+            }
+            assert_eq!(seen, t.faces.len());
+        }
+    }
+
+    #[test]
+    fn wide_indices_read_the_same_polygons() {
+        // Parts with more than 65,536 vertices keep 32-bit indices: the same polygons.
+        let (_, _, t) = poisson(1500, true, 4);
+        assert!(t.polys.len() >= 3);
+        assert!(t.polys.iter().all(|p| matches!(p.indices, Indices::Narrow(_))));
+        let mut w = t.clone();
+        for p in &mut w.polys {
+            let Indices::Narrow(v) = &p.indices else {
+                unreachable!()
+            };
+            p.indices = Indices::Wide(v.iter().map(|&x| x as u32).collect());
+        }
+        for k in 0..t.faces.len() {
+            let (a, b) = (t.face_vertices(k), w.face_vertices(k));
+            assert_eq!(a.len(), b.len());
+            assert!(a.iter().eq(b.iter()));
+            assert!(a.iter().rev().eq(b.iter().rev()));
+        }
+        assert!(matches!(Indices::from_wide(vec![0, 65_535], 1 << 16), Indices::Narrow(_)));
+        assert!(matches!(Indices::from_wide(vec![0, 65_536], (1 << 16) + 1), Indices::Wide(_)));
+    }
+
+    #[test]
+    fn a_cells_vertices_are_stored_once() {
+        // Each vertex of a cell appears once in its part however many owned faces share it:
+        // the stored count is the number of distinct polygon vertices, below the sum of the
+        // polygon lengths (about 20.4 against 40.7 per Poisson cell).
+        let (_, _, t) = poisson(2000, true, 2);
+        let stored: usize = t.polys.iter().map(|p| p.vertices.len()).sum();
+        let refs: usize = t.polys.iter().map(|p| p.indices.len()).sum();
+        let mut distinct = 0;
+        for i in 0..t.cells.len() {
+            let mut v: Vec<[u64; 3]> = t
+                .cell_faces(i)
+                .iter()
+                .filter(|r| !r.reversed)
+                .flat_map(|r| t.face_vertices(r.face as usize).iter().map(|x| x.map(f64::to_bits)))
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            distinct += v.len();
+        }
+        assert_eq!(stored, distinct);
+        assert!(2 * stored < refs + refs / 10, "{stored} stored for {refs} references");
+    }
+}
