@@ -656,9 +656,9 @@ impl AreaTable {
     /// assert_eq!(pts.len(), 1000);
     /// // Every point lies on the plane of its face.
     /// for p in &pts {
-    ///     let f = &t.faces[p.face as usize];
-    ///     let s: f64 = (0..3).map(|c| f.normal[c] * p.pos[c]).sum();
-    ///     assert!((s - f.offset).abs() < 1e-12);
+    ///     let (n, offset) = (t.face_normal(p.face as usize), t.face_offset(p.face as usize));
+    ///     let s: f64 = (0..3).map(|c| n[c] * p.pos[c]).sum();
+    ///     assert!((s - offset).abs() < 1e-12);
     /// }
     /// ```
     pub fn sample(
