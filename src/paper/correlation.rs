@@ -423,13 +423,14 @@ fn network_views(ctx: &PaperContext, report: &mut Report) -> Result<()> {
     let half = 0.5 * p.preset.side;
     let mut segments = Vec::new();
     let mut interior_faces = 0;
-    for f in t
+    for (k, _) in t
         .faces
         .iter()
-        .filter(|f| matches!(f.neighbor, Neighbor::Cell(_)))
+        .enumerate()
+        .filter(|(_, f)| matches!(f.neighbor(), Neighbor::Cell(_)))
     {
         interior_faces += 1;
-        let v = t.face_vertices(f);
+        let v = t.face_vertices(k);
         for k in 0..v.len() {
             if let Some(s) = clip_to_cube(v[k], v[(k + 1) % v.len()], -half, half) {
                 segments.push(s);

@@ -549,14 +549,14 @@ impl AreaTable {
     pub fn new(t: &Tessellation, region: Region, edges: &[f64]) -> Result<AreaTable> {
         region.validate()?;
         let interior =
-            |fi: &FaceImage| !matches!(t.faces[fi.face as usize].neighbor, Neighbor::Wall { .. });
+            |fi: &FaceImage| !matches!(t.faces[fi.face as usize].neighbor(), Neighbor::Wall { .. });
         let (edges, mut pieces): (Vec<f64>, Vec<Piece>) = match &region {
             Region::Network => {
                 let pieces = t
                     .faces
                     .iter()
                     .enumerate()
-                    .filter(|(_, f)| !matches!(f.neighbor, Neighbor::Wall { .. }) && f.area > 0.0)
+                    .filter(|(_, f)| !matches!(f.neighbor(), Neighbor::Wall { .. }) && f.area > 0.0)
                     .map(|(k, f)| Piece {
                         face: k as u32,
                         image: [0; 3],
@@ -656,9 +656,9 @@ impl AreaTable {
     /// assert_eq!(pts.len(), 1000);
     /// // Every point lies on the plane of its face.
     /// for p in &pts {
-    ///     let f = &t.faces[p.face as usize];
-    ///     let s: f64 = (0..3).map(|c| f.normal[c] * p.pos[c]).sum();
-    ///     assert!((s - f.offset).abs() < 1e-12);
+    ///     let (n, offset) = (t.face_normal(p.face as usize), t.face_offset(p.face as usize));
+    ///     let s: f64 = (0..3).map(|c| n[c] * p.pos[c]).sum();
+    ///     assert!((s - offset).abs() < 1e-12);
     /// }
     /// ```
     pub fn sample(
@@ -791,11 +791,10 @@ impl AreaTable {
             if w < 1.0 && rng.random::<f64>() >= w {
                 continue;
             }
-            let f = &t.faces[piece.face as usize];
             let (pos, offset) = match thickness {
                 Some(th) => {
                     let o = th.offset(&mut rng);
-                    (add(p, scale(f.normal, o)), o)
+                    (add(p, scale(t.face_normal(piece.face as usize), o)), o)
                 }
                 None => (p, 0.0),
             };

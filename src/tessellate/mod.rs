@@ -239,21 +239,224 @@ impl Neighbor {
     }
 }
 
-/// A face stored once: owner cell, neighbour, polygon and plane (in the owner's frame).
+/// A face stored once: owner cell, neighbour, area (24 bytes). The polygon
+/// ([`Tessellation::face_vertices`]), the unit normal ([`Tessellation::face_normal`]) and the
+/// plane offset ([`Tessellation::face_offset`]) are read through the tessellation: polygons
+/// are index lists into each owner cell's vertices (every Voronoi vertex of a cell stored once,
+/// shared by its faces), and the normal is recomputed from the seeds, bit for bit as the
+/// engine computed it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Face {
     pub owner: u32,
-    pub neighbor: Neighbor,
     /// Periodic image of the neighbour seen from the owner (zero in walled boxes).
     pub shift: [i8; 3],
-    /// Unit normal pointing out of the owner's cell.
-    pub normal: [f64; 3],
-    /// Plane offset: normal . x = offset for points x of the face.
-    pub offset: f64,
+    /// Neighbour: a wall when `wall != 0` (then `nb` is 2 axis + high), else cell `nb`.
+    wall: u8,
+    nb: u32,
+    /// First polygon index of the face in its part's index list (the polygon ends where the
+    /// next face of the part starts).
+    istart: u32,
     pub area: f64,
-    vstart: u32,
-    vlen: u32,
 }
+
+const _: () = assert!(std::mem::size_of::<Face>() == 24);
+
+impl Face {
+    /// What lies on the other side of the face, seen from its owner.
+    pub fn neighbor(&self) -> Neighbor {
+        if self.wall != 0 {
+            Neighbor::Wall {
+                axis: (self.nb >> 1) as u8,
+                high: self.nb & 1 == 1,
+            }
+        } else {
+            Neighbor::Cell(self.nb)
+        }
+    }
+
+    /// The plane identity of the face, as seen from its owner.
+    fn plane_id(&self) -> PlaneId {
+        match self.neighbor() {
+            Neighbor::Cell(j) => PlaneId::Bisector {
+                j,
+                shift: self.shift,
+            },
+            Neighbor::Wall { axis, high } => PlaneId::Wall { axis, high },
+        }
+    }
+}
+
+/// The polygon indices of one part (a chunk of cells): 16-bit when the part has at most
+/// 65,536 vertices (every Poisson chunk), else 32-bit.
+#[derive(Debug, Clone)]
+enum Indices {
+    Narrow(Vec<u16>),
+    Wide(Vec<u32>),
+}
+
+impl Indices {
+    fn from_wide(v: Vec<u32>, vertices: usize) -> Indices {
+        if vertices <= 1 << 16 {
+            Indices::Narrow(v.into_iter().map(|x| x as u16).collect())
+        } else {
+            let mut v = v;
+            v.shrink_to_fit();
+            Indices::Wide(v)
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Indices::Narrow(v) => v.len(),
+            Indices::Wide(v) => v.len(),
+        }
+    }
+
+    fn bytes(&self) -> usize {
+        match self {
+            Indices::Narrow(v) => v.capacity() * 2,
+            Indices::Wide(v) => v.capacity() * 4,
+        }
+    }
+
+    fn slice(&self, a: usize, b: usize) -> IndexSlice<'_> {
+        match self {
+            Indices::Narrow(v) => IndexSlice::Narrow(&v[a..b]),
+            Indices::Wide(v) => IndexSlice::Wide(&v[a..b]),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum IndexSlice<'t> {
+    Narrow(&'t [u16]),
+    Wide(&'t [u32]),
+}
+
+/// The vertices and polygon index lists of one part.
+#[derive(Debug, Clone)]
+struct PolyPart {
+    vertices: Vec<[f64; 3]>,
+    indices: Indices,
+}
+
+/// A face polygon (counter-clockwise seen from outside the owner), read from the owner cell's
+/// shared vertices: `len`, `get`, indexing (`p[k]`), iteration by reference (double-ended:
+/// `.rev()` gives the neighbour's orientation), `to_vec`.
+///
+/// ```
+/// use voronet::{Domain, Neighbor, Options, Tessellation};
+/// let d = Domain::cube(1.0, false)?;
+/// let seeds = [[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]];
+/// let t = Tessellation::new(&d, &seeds, &Options::default())?;
+/// // the face between the two cells: the square x = 0.5, seen from cell 0 (normal +x)
+/// let r = t.cell_faces(0).iter().find(|r| t.faces[r.face as usize].neighbor() == Neighbor::Cell(1));
+/// let k = r.unwrap().face as usize;
+/// let p = t.face_vertices(k);
+/// assert_eq!(p.len(), 4);
+/// assert!(p.iter().all(|v| v[0] == 0.5));
+/// assert_eq!(t.face_normal(k), [1.0, 0.0, 0.0]);
+/// assert_eq!(t.face_offset(k), 0.5);
+/// assert_eq!(p.iter().next_back(), p.get(3));
+/// assert_eq!(p[0], p.to_vec()[0]);
+/// # Ok::<(), voronet::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct Polygon<'t> {
+    vertices: &'t [[f64; 3]],
+    indices: IndexSlice<'t>,
+}
+
+impl<'t> Polygon<'t> {
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        match self.indices {
+            IndexSlice::Narrow(v) => v.len(),
+            IndexSlice::Wide(v) => v.len(),
+        }
+    }
+
+    /// True for an empty polygon (a stored face has at least three vertices).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Vertex `k`, or `None` past the end.
+    pub fn get(&self, k: usize) -> Option<&'t [f64; 3]> {
+        let v = match self.indices {
+            IndexSlice::Narrow(v) => *v.get(k)? as usize,
+            IndexSlice::Wide(v) => *v.get(k)? as usize,
+        };
+        Some(&self.vertices[v])
+    }
+
+    /// The vertices in order.
+    pub fn iter(&self) -> PolygonIter<'t> {
+        PolygonIter {
+            p: *self,
+            front: 0,
+            back: self.len(),
+        }
+    }
+
+    /// The vertices, copied.
+    pub fn to_vec(&self) -> Vec<[f64; 3]> {
+        self.iter().copied().collect()
+    }
+}
+
+impl std::ops::Index<usize> for Polygon<'_> {
+    type Output = [f64; 3];
+    fn index(&self, k: usize) -> &[f64; 3] {
+        match self.get(k) {
+            Some(v) => v,
+            None => panic!("vertex {k} out of range ({} vertices)", self.len()),
+        }
+    }
+}
+
+impl<'t> IntoIterator for Polygon<'t> {
+    type Item = &'t [f64; 3];
+    type IntoIter = PolygonIter<'t>;
+    fn into_iter(self) -> PolygonIter<'t> {
+        self.iter()
+    }
+}
+
+/// The vertices of a [`Polygon`] in order.
+#[derive(Debug, Clone)]
+pub struct PolygonIter<'t> {
+    p: Polygon<'t>,
+    front: usize,
+    back: usize,
+}
+
+impl<'t> Iterator for PolygonIter<'t> {
+    type Item = &'t [f64; 3];
+    fn next(&mut self) -> Option<&'t [f64; 3]> {
+        if self.front == self.back {
+            return None;
+        }
+        self.front += 1;
+        self.p.get(self.front - 1)
+    }
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.back - self.front;
+        (n, Some(n))
+    }
+}
+
+impl<'t> DoubleEndedIterator for PolygonIter<'t> {
+    fn next_back(&mut self) -> Option<&'t [f64; 3]> {
+        if self.front == self.back {
+            return None;
+        }
+        self.back -= 1;
+        self.p.get(self.back)
+    }
+}
+
+impl ExactSizeIterator for PolygonIter<'_> {}
 
 /// A reference from a cell to one of its faces.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -322,10 +525,11 @@ pub struct Tessellation {
     pub domain: Domain,
     pub cells: Vec<CellRecord>,
     pub faces: Faces,
-    /// Face polygons, in the per-chunk buffers the workers filled (no merge copy); `vbase[c]`
-    /// is the global index of the first vertex of part `c` ([`Face`] keeps global indices).
-    vparts: Vec<Vec<[f64; 3]>>,
-    vbase: Vec<u32>,
+    /// Face polygons of each part of `faces` (same chunks), in the buffers the workers filled
+    /// (no merge copy).
+    polys: Vec<PolyPart>,
+    /// The seeds (face normals are recomputed from them).
+    seeds: Vec<[f64; 3]>,
     cell_face_start: Vec<u32>,
     cell_faces: Vec<FaceRef>,
     summary: Summary,
@@ -369,8 +573,14 @@ impl Faces {
             return None;
         }
         // the last part starting at or before k (empty parts share their base with the next)
+        let (c, at) = self.locate(k);
+        self.parts[c].get(at)
+    }
+
+    /// The part holding face `k` (< len) and its position there.
+    fn locate(&self, k: usize) -> (usize, usize) {
         let c = self.base.partition_point(|&b| b as usize <= k) - 1;
-        self.parts[c].get(k - self.base[c] as usize)
+        (c, k - self.base[c] as usize)
     }
 
     /// The faces in id order.
@@ -437,6 +647,10 @@ struct Worker {
     poly: Polyhedron,
     /// A cell's faces by [`PlaneId::sort_key`]: (key, face index).
     order: Vec<(u64, u32)>,
+    /// Scratch of [`emit_faces`]: stored index of each vertex of the cell.
+    vmap: Vec<u32>,
+    /// The records of the chunk being computed (full mode).
+    recs: Vec<CellRecord>,
 }
 
 impl Worker {
@@ -446,6 +660,8 @@ impl Worker {
             cand: Vec::with_capacity(256),
             poly: Polyhedron::default(),
             order: Vec::new(),
+            vmap: Vec::new(),
+            recs: Vec::new(),
         }
     }
 }
@@ -475,21 +691,6 @@ pub fn compute_cell(domain: &Domain, seeds: &[[f64; 3]], grid: &Grid, i: usize) 
     w.cell.finish(&frame)
 }
 
-fn neighbor_of(id: PlaneId) -> (Neighbor, [i8; 3]) {
-    match id {
-        PlaneId::Bisector { j, shift } => (Neighbor::Cell(j), shift),
-        PlaneId::Wall { axis, high } => (Neighbor::Wall { axis, high }, [0; 3]),
-    }
-}
-
-/// The plane identity of a stored face, as seen from its owner.
-fn face_key(f: &Face) -> PlaneId {
-    match f.neighbor {
-        Neighbor::Cell(j) => PlaneId::Bisector { j, shift: f.shift },
-        Neighbor::Wall { axis, high } => PlaneId::Wall { axis, high },
-    }
-}
-
 fn owns(i: u32, id: PlaneId) -> bool {
     match id {
         PlaneId::Wall { .. } => true,
@@ -499,17 +700,33 @@ fn owns(i: u32, id: PlaneId) -> bool {
     }
 }
 
-/// Appends the face keys of cell `i` (seed `s`, polyhedron `p`) in key order to `refs`
-/// (owned or not), and its owned faces to `faces` with their polygons (global coordinates) to
-/// `vertices` (`vstart` relative to that buffer).
+/// The unit outward normal of face `id` of cell `i`: the plane's float normal of the engine
+/// ([`crate::geometry::Plane::new`]) normalised as [`ConvexCell::finish_into`] does, so bit
+/// for bit the normal the cell computed.
+fn face_normal_of(frame: &Frame, i: usize, id: PlaneId) -> [f64; 3] {
+    crate::geometry::unit_normal(&crate::geometry::Plane::new(frame, i, id).n)
+}
+
+/// The plane offset of a face: normal . x0 for its first vertex x0 (global coordinates).
+fn plane_offset(normal: [f64; 3], x0: [f64; 3]) -> f64 {
+    normal[0] * x0[0] + normal[1] * x0[1] + normal[2] * x0[2]
+}
+
+/// Appends the keys of the faces of cell `i` (seed `s`, polyhedron `p`) that it does not own
+/// to `others` (in key order; the owned ones are the faces themselves), and its owned faces to `faces` with their polygons as indices (relative to
+/// the buffer) to `indices` into `vertices`, where each vertex of the cell used by an owned
+/// face is stored once (global coordinates); `vmap` is scratch.
+#[allow(clippy::too_many_arguments)]
 fn emit_faces(
     i: usize,
     s: [f64; 3],
     p: &Polyhedron,
     order: &mut Vec<(u64, u32)>,
-    refs: &mut Vec<(bool, PlaneId)>,
+    vmap: &mut Vec<u32>,
+    others: &mut Vec<PlaneId>,
     faces: &mut Vec<Face>,
     vertices: &mut Vec<[f64; 3]>,
+    indices: &mut Vec<u32>,
 ) {
     order.clear();
     order.extend(
@@ -520,41 +737,46 @@ fn emit_faces(
     );
     // keys are distinct (a cell has one face per plane)
     order.sort_unstable();
+    vmap.clear();
+    vmap.resize(p.vertices.len(), u32::MAX);
     for &(_, k) in order.iter() {
         let k = k as usize;
         let f = &p.faces[k];
-        let own = owns(i as u32, f.id);
-        refs.push((own, f.id));
-        if own {
-            let (neighbor, shift) = neighbor_of(f.id);
-            let vstart = vertices.len() as u32;
-            for &v in p.polygon(k) {
-                let q = p.vertices[v as usize];
-                vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
-            }
-            let x0 = vertices[vstart as usize];
-            let offset = f.normal[0] * x0[0] + f.normal[1] * x0[1] + f.normal[2] * x0[2];
+        if !owns(i as u32, f.id) {
+            others.push(f.id);
+        } else {
+            let (wall, nb, shift) = match f.id {
+                PlaneId::Bisector { j, shift } => (0, j, shift),
+                PlaneId::Wall { axis, high } => (1, 2 * axis as u32 + high as u32, [0; 3]),
+            };
             faces.push(Face {
                 owner: i as u32,
-                neighbor,
                 shift,
-                normal: f.normal,
-                offset,
+                wall,
+                nb,
+                istart: indices.len() as u32,
                 area: f.area,
-                vstart,
-                vlen: f.len,
             });
+            for &v in p.polygon(k) {
+                let m = &mut vmap[v as usize];
+                if *m == u32::MAX {
+                    *m = vertices.len() as u32;
+                    let q = p.vertices[v as usize];
+                    vertices.push([s[0] + q[0], s[1] + q[1], s[2] + q[2]]);
+                }
+                indices.push(*m);
+            }
         }
     }
 }
 
-struct Chunk {
-    cells: Vec<CellRecord>,
+/// A finished chunk of the full mode: its storage (faces and polygons) and, per cell in chunk
+/// order, the keys of the faces it does not own (`other_start`: offsets into `others`).
+struct Built {
     faces: Vec<Face>,
-    vertices: Vec<[f64; 3]>,
-    /// Per cell: its face keys in polyhedron order, owned or not.
-    refs: Vec<(bool, PlaneId)>,
-    ref_start: Vec<u32>,
+    poly: PolyPart,
+    others: Vec<PlaneId>,
+    other_start: Vec<u32>,
     sums: Sums,
 }
 
@@ -736,18 +958,24 @@ impl Tessellation {
     pub fn new(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Tessellation> {
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
+        let n = seeds.len();
+        // Records are written by seed id at the end of each chunk (the grid order is a
+        // permutation, so each slot once), from the worker's reused buffer: no per-chunk copy
+        // of them stays allocated.
+        let cells = std::sync::Mutex::new(vec![CellRecord::EMPTY; n]);
         let chunks = run_chunks(grid.order(), opts, |ids, w| {
-            // Reserved for a Poisson chunk (about 7.8 owned faces of 5 vertices and 15.5
-            // references per cell), so growth rarely copies; shrunk to the length at the end.
-            let n = ids.len();
-            let mut ch = Chunk {
-                cells: Vec::with_capacity(n),
-                faces: Vec::with_capacity(n * 17 / 2),
-                vertices: Vec::with_capacity(n * 42),
-                refs: Vec::with_capacity(n * 17),
-                ref_start: vec![0],
-                sums: Sums::default(),
-            };
+            // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
+            // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
+            // copies; the stored buffers are shrunk to their length at the end.
+            let m = ids.len();
+            let mut faces = Vec::with_capacity(m * 17 / 2);
+            let mut vertices = Vec::with_capacity(m * 22);
+            let mut indices = Vec::with_capacity(m * 44);
+            let mut others = Vec::with_capacity(m * 17 / 2);
+            let mut other_start = Vec::with_capacity(m + 1);
+            other_start.push(0u32);
+            let mut sums = Sums::default();
+            w.recs.clear();
             for &i in ids {
                 let i = i as usize;
                 let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
@@ -755,59 +983,73 @@ impl Tessellation {
                 let p = &w.poly;
                 let s = seeds[i];
                 let rec = record(i, s, p, clips);
-                ch.sums.add(&rec);
-                ch.cells.push(rec);
+                sums.add(&rec);
+                w.recs.push(rec);
                 emit_faces(
                     i,
                     s,
                     p,
                     &mut w.order,
-                    &mut ch.refs,
-                    &mut ch.faces,
-                    &mut ch.vertices,
+                    &mut w.vmap,
+                    &mut others,
+                    &mut faces,
+                    &mut vertices,
+                    &mut indices,
                 );
-                ch.ref_start.push(ch.refs.len() as u32);
+                other_start.push(others.len() as u32);
+            }
+            {
+                let mut all = cells.lock().unwrap_or_else(|e| e.into_inner());
+                for r in &w.recs {
+                    all[r.id as usize] = *r;
+                }
             }
             // The buffers are kept as the final storage: no growth slack.
-            ch.faces.shrink_to_fit();
-            ch.vertices.shrink_to_fit();
-            ch
+            faces.shrink_to_fit();
+            vertices.shrink_to_fit();
+            let nv = vertices.len();
+            Built {
+                faces,
+                poly: PolyPart {
+                    vertices,
+                    indices: Indices::from_wide(indices, nv),
+                },
+                others,
+                other_start,
+                sums,
+            }
         });
-        // The chunks' face and vertex buffers become the storage (no copy); per-cell tables are
-        // indexed by seed id.
-        let n = seeds.len();
+        let cells = cells.into_inner().unwrap_or_else(|e| e.into_inner());
+        // The seed ids in chunk order; the grid's copy of the points is freed here.
+        let order = grid.into_order();
+        // The chunks' face and vertex buffers become the storage (no copy).
         let summary = total(domain, chunks.iter().map(|c| c.sums));
-        let mut cells = vec![CellRecord::EMPTY; n];
-        // per cell: (first owned face, owned count) and (chunk, offset of its keys)
+        // per cell: (first owned face, owned count) and (chunk, offset of its other keys)
         let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut refs_at: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut fparts = Vec::with_capacity(chunks.len());
-        let mut vparts = Vec::with_capacity(chunks.len());
-        let mut vbase = Vec::with_capacity(chunks.len() + 1);
+        let mut polys = Vec::with_capacity(chunks.len());
         let mut keys = Vec::with_capacity(chunks.len());
-        let (mut fi, mut vi) = (0u32, 0u32);
+        let mut fi = 0u32;
         for (ci, ch) in chunks.into_iter().enumerate() {
             // owned faces of each cell are contiguous and in key order
-            for (c, rec) in ch.cells.iter().enumerate() {
-                let id = rec.id as usize;
-                let r = &ch.refs[ch.ref_start[c] as usize..ch.ref_start[c + 1] as usize];
-                let k = r.iter().filter(|x| x.0).count() as u32;
-                owned[id] = (fi, k);
-                fi += k;
-                refs_at[id] = (ci as u32, ch.ref_start[c]);
-                cells[id] = *rec;
+            for f in &ch.faces {
+                let o = &mut owned[f.owner as usize];
+                if o.1 == 0 {
+                    o.0 = fi;
+                }
+                o.1 += 1;
+                fi += 1;
             }
-            let mut faces = ch.faces;
-            for f in &mut faces {
-                f.vstart += vi;
+            let ids = &order[ci * CHUNK..(ci * CHUNK + ch.other_start.len() - 1)];
+            for (k, &id) in ids.iter().enumerate() {
+                refs_at[id as usize] = (ci as u32, ch.other_start[k]);
             }
-            vbase.push(vi);
-            vi += ch.vertices.len() as u32;
-            fparts.push(faces);
-            vparts.push(ch.vertices);
-            keys.push(ch.refs);
+            fparts.push(ch.faces);
+            polys.push(ch.poly);
+            keys.push(ch.others);
         }
-        vbase.push(vi);
+        drop(order);
         let faces = Faces::new(fparts);
         // Resolve references, in seed-id order: each cell independently (in parallel, fixed
         // blocks of cells, each written into its own range of the final table, so the result
@@ -820,21 +1062,29 @@ impl Tessellation {
             cell_face_start.push(acc);
         }
         let resolve = |i: usize, out: &mut [FaceRef]| -> Result<()> {
-            let mut own_k = owned[i].0;
+            // the cell's faces in key order: its owned faces (stored in key order) merged with
+            // the keys of the others (in key order)
+            let (start, len) = owned[i];
+            let mine = faces.run(start, len);
             let (ci, at) = refs_at[i];
             let at = at as usize;
-            let mine = &keys[ci as usize][at..at + cells[i].faces as usize];
-            for (slot, &(own, id)) in out.iter_mut().zip(mine) {
+            let theirs = &keys[ci as usize][at..at + out.len() - len as usize];
+            let (mut a, mut b) = (0usize, 0usize);
+            for slot in out.iter_mut() {
+                let own = b == theirs.len()
+                    || (a < mine.len()
+                        && mine[a].plane_id().sort_key() < theirs[b].sort_key());
                 if own {
                     *slot = FaceRef {
-                        face: own_k,
+                        face: start + a as u32,
                         reversed: false,
                     };
-                    own_k += 1;
+                    a += 1;
                 } else {
-                    let PlaneId::Bisector { j, shift } = id else {
+                    let PlaneId::Bisector { j, shift } = theirs[b] else {
                         unreachable!("walls are always owned")
                     };
+                    b += 1;
                     let back = PlaneId::Bisector {
                         j: i as u32,
                         shift: [-shift[0], -shift[1], -shift[2]],
@@ -843,7 +1093,7 @@ impl Tessellation {
                     // the owned faces of a cell are contiguous in one part, in key order
                     let pos = faces
                         .run(start, len)
-                        .binary_search_by(|f| face_key(f).cmp(&back));
+                        .binary_search_by(|f| f.plane_id().cmp(&back));
                     match pos {
                         Ok(p) => {
                             *slot = FaceRef {
@@ -895,8 +1145,8 @@ impl Tessellation {
             domain: *domain,
             cells,
             faces,
-            vparts,
-            vbase,
+            polys,
+            seeds: seeds.to_vec(),
             cell_face_start,
             cell_faces,
             summary,
@@ -908,12 +1158,43 @@ impl Tessellation {
         self.summary
     }
 
-    /// The polygon of a face (owner's orientation: counter-clockwise seen from outside the owner).
-    pub fn face_vertices(&self, f: &Face) -> &[[f64; 3]] {
-        // the part holding global vertex index vstart (every polygon lies in one part)
-        let c = self.vbase.partition_point(|&b| b <= f.vstart) - 1;
-        let at = (f.vstart - self.vbase[c]) as usize;
-        &self.vparts[c][at..at + f.vlen as usize]
+    /// The polygon of face `k` (owner's orientation: counter-clockwise seen from outside the
+    /// owner), read from the owner cell's vertices. Panics if `k` is not a face id.
+    pub fn face_vertices(&self, k: usize) -> Polygon<'_> {
+        let (c, at) = self.faces.locate(k);
+        let part = &self.faces.parts[c];
+        let poly = &self.polys[c];
+        let a = part[at].istart as usize;
+        let b = part
+            .get(at + 1)
+            .map_or(poly.indices.len(), |f| f.istart as usize);
+        Polygon {
+            vertices: &poly.vertices,
+            indices: poly.indices.slice(a, b),
+        }
+    }
+
+    /// The unit normal of face `k` pointing out of its owner (recomputed from the seeds, bit
+    /// for bit as the engine computed it). Panics if `k` is not a face id.
+    pub fn face_normal(&self, k: usize) -> [f64; 3] {
+        let f = &self.faces[k];
+        face_normal_of(
+            &self.domain.frame(&self.seeds),
+            f.owner as usize,
+            f.plane_id(),
+        )
+    }
+
+    /// The plane offset of face `k`: normal . x = offset on the face (x its first vertex,
+    /// normal [`Tessellation::face_normal`]). Panics if `k` is not a face id.
+    pub fn face_offset(&self, k: usize) -> f64 {
+        let x0 = self.face_vertices(k)[0];
+        plane_offset(self.face_normal(k), x0)
+    }
+
+    /// The seeds the tessellation was built from.
+    pub fn seeds(&self) -> &[[f64; 3]] {
+        &self.seeds
     }
 
     /// The faces of cell `i`.
@@ -921,14 +1202,109 @@ impl Tessellation {
         &self.cell_faces[self.cell_face_start[i] as usize..self.cell_face_start[i + 1] as usize]
     }
 
-    /// Bytes held by the tessellation (cells, faces, vertices, references).
+    /// Bytes held by the tessellation (cells, faces, vertices, polygon indices, references,
+    /// seeds).
     pub fn bytes(&self) -> usize {
         self.cells.capacity() * std::mem::size_of::<CellRecord>()
             + self.faces.bytes()
-            + self.vparts.iter().map(|p| p.capacity() * 24).sum::<usize>()
-            + self.vparts.capacity() * std::mem::size_of::<Vec<[f64; 3]>>()
-            + self.vbase.capacity() * 4
+            + self
+                .polys
+                .iter()
+                .map(|p| p.vertices.capacity() * 24 + p.indices.bytes())
+                .sum::<usize>()
+            + self.polys.capacity() * std::mem::size_of::<PolyPart>()
+            + self.seeds.capacity() * 24
             + self.cell_face_start.capacity() * 4
             + self.cell_faces.capacity() * std::mem::size_of::<FaceRef>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn poisson(n: usize, periodic: bool, seed: u64) -> (Domain, Vec<[f64; 3]>, Tessellation) {
+        let d = Domain::cube(1.0, periodic).unwrap();
+        let s = crate::seeds::poisson(n, &d, seed);
+        let t = Tessellation::new(&d, &s, &Options::default()).unwrap();
+        (d, s, t)
+    }
+
+    #[test]
+    fn stored_faces_are_the_cells_own_faces_bit_for_bit() {
+        // Normal, offset, area and polygon of every stored face equal the owner's finished
+        // cell (computed on its own): the shared vertices and the recomputed normals lose
+        // nothing.
+        for periodic in [false, true] {
+            let (d, s, t) = poisson(700, periodic, 9);
+            let grid = d.validated_grid(&s).unwrap();
+            let mut seen = 0;
+            for i in 0..s.len() {
+                let p = compute_cell(&d, &s, &grid, i);
+                for r in t.cell_faces(i).iter().filter(|r| !r.reversed) {
+                    let k = r.face as usize;
+                    let f = &t.faces[k];
+                    let g = p.faces.iter().position(|g| g.id == f.plane_id()).unwrap();
+                    assert_eq!(t.face_normal(k), p.faces[g].normal, "face {k}");
+                    assert_eq!(f.area, p.faces[g].area, "face {k}");
+                    let want: Vec<[f64; 3]> = p
+                        .polygon(g)
+                        .iter()
+                        .map(|&v| std::array::from_fn(|c| s[i][c] + p.vertices[v as usize][c]))
+                        .collect();
+                    assert_eq!(t.face_vertices(k).to_vec(), want, "face {k}");
+                    assert_eq!(t.face_offset(k), plane_offset(p.faces[g].normal, want[0]));
+                    seen += 1;
+                }
+            }
+            assert_eq!(seen, t.faces.len());
+        }
+    }
+
+    #[test]
+    fn wide_indices_read_the_same_polygons() {
+        // Parts with more than 65,536 vertices keep 32-bit indices: the same polygons.
+        let (_, _, t) = poisson(1500, true, 4);
+        assert!(t.polys.len() >= 3);
+        assert!(t.polys.iter().all(|p| matches!(p.indices, Indices::Narrow(_))));
+        let mut w = t.clone();
+        for p in &mut w.polys {
+            let Indices::Narrow(v) = &p.indices else {
+                unreachable!()
+            };
+            p.indices = Indices::Wide(v.iter().map(|&x| x as u32).collect());
+        }
+        for k in 0..t.faces.len() {
+            let (a, b) = (t.face_vertices(k), w.face_vertices(k));
+            assert_eq!(a.len(), b.len());
+            assert!(a.iter().eq(b.iter()));
+            assert!(a.iter().rev().eq(b.iter().rev()));
+        }
+        assert!(matches!(Indices::from_wide(vec![0, 65_535], 1 << 16), Indices::Narrow(_)));
+        assert!(matches!(Indices::from_wide(vec![0, 65_536], (1 << 16) + 1), Indices::Wide(_)));
+    }
+
+    #[test]
+    fn a_cells_vertices_are_stored_once() {
+        // Each vertex of a cell appears once in its part however many owned faces share it:
+        // the stored count is the number of distinct polygon vertices, below the sum of the
+        // polygon lengths (about 20.4 against 40.7 per Poisson cell).
+        let (_, _, t) = poisson(2000, true, 2);
+        let stored: usize = t.polys.iter().map(|p| p.vertices.len()).sum();
+        let refs: usize = t.polys.iter().map(|p| p.indices.len()).sum();
+        let mut distinct = 0;
+        for i in 0..t.cells.len() {
+            let mut v: Vec<[u64; 3]> = t
+                .cell_faces(i)
+                .iter()
+                .filter(|r| !r.reversed)
+                .flat_map(|r| t.face_vertices(r.face as usize).iter().map(|x| x.map(f64::to_bits)))
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            distinct += v.len();
+        }
+        assert_eq!(stored, distinct);
+        assert!(2 * stored < refs + refs / 10, "{stored} stored for {refs} references");
     }
 }
