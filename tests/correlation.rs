@@ -108,7 +108,11 @@ fn both_kernels_equal_brute_force_on_every_path() {
     let box10 = uniform(1500, 10.0, 23);
     let cases: Vec<(&str, &Vec<[f64; 3]>, Bins)> = vec![
         ("offset 1e6", &far, Bins::linear(0.0, 1.5, 9).unwrap()),
-        ("40 linear bins", &box10, Bins::linear(0.0, 4.0, 40).unwrap()),
+        (
+            "40 linear bins",
+            &box10,
+            Bins::linear(0.0, 4.0, 40).unwrap(),
+        ),
         (
             "two clusters",
             &two,

@@ -37,7 +37,13 @@ fn single(args: &[&str]) -> Output {
 /// `np` ranks under mpirun.
 fn ranks(np: usize, args: &[&str]) -> Output {
     Command::new("mpirun")
-        .args(["--allow-run-as-root", "--oversubscribe", "-np", &np.to_string(), BIN])
+        .args([
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "-np",
+            &np.to_string(),
+            BIN,
+        ])
         .args(args)
         .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
         .output()
@@ -59,7 +65,10 @@ fn ok(o: &Output, what: &str) -> String {
 /// top-level field (so numbers compare as printed, digit for digit).
 fn results_of(json: &str, drop: &[&str]) -> Vec<(String, String)> {
     let s = json.trim().as_bytes();
-    assert!(s.first() == Some(&b'{') && s.last() == Some(&b'}'), "{json}");
+    assert!(
+        s.first() == Some(&b'{') && s.last() == Some(&b'}'),
+        "{json}"
+    );
     // split the top level at commas outside strings, arrays and objects
     let (mut fields, mut depth, mut in_str, mut esc, mut start) = (Vec::new(), 0, false, false, 1);
     for (i, &c) in s.iter().enumerate().take(s.len() - 1).skip(1) {
@@ -122,9 +131,16 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
         let (c, f) = (t.p(&format!("c{np}.csv")), t.p(&format!("f{np}.csv")));
         let mut args: Vec<&str> = vec!["tessellate", "--json", "--threads", "1"];
         args.extend_from_slice(seed_args);
-        let (cs, fs) = (c.to_str().unwrap().to_string(), f.to_str().unwrap().to_string());
+        let (cs, fs) = (
+            c.to_str().unwrap().to_string(),
+            f.to_str().unwrap().to_string(),
+        );
         args.extend_from_slice(&["--cells", &cs, "--faces", &fs]);
-        let o = if np == 1 { single(&args) } else { ranks(np, &args) };
+        let o = if np == 1 {
+            single(&args)
+        } else {
+            ranks(np, &args)
+        };
         let json = ok(&o, &format!("{name} on {np}"));
         (
             json,
@@ -151,7 +167,10 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
     let mut a1: Vec<&str> = vec!["tessellate", "--stream", "--json"];
     a1.extend_from_slice(seed_args);
     let mut a3 = a1.clone();
-    let (s1, s3) = (c1.to_str().unwrap().to_string(), c3.to_str().unwrap().to_string());
+    let (s1, s3) = (
+        c1.to_str().unwrap().to_string(),
+        c3.to_str().unwrap().to_string(),
+    );
     a1.extend_from_slice(&["--cells", &s1]);
     a3.extend_from_slice(&["--cells", &s3]);
     let j1 = ok(&single(&a1), "stream on 1");
@@ -164,7 +183,10 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
 #[test]
 fn poisson_walled_and_periodic() {
     same_tessellation("poisson-walled", &["--seeds", "400", "--seed", "5"]);
-    same_tessellation("poisson-periodic", &["--seeds", "400", "--seed", "6", "--periodic"]);
+    same_tessellation(
+        "poisson-periodic",
+        &["--seeds", "400", "--seed", "6", "--periodic"],
+    );
 }
 
 /// The simple cubic lattice: every Voronoi vertex is shared by 8 cells and every candidate
@@ -219,11 +241,25 @@ fn clustered_needs_wider_halos() {
         if periodic {
             args.push("--periodic");
         }
-        let j = same_tessellation(if periodic { "clustered-p" } else { "clustered-w" }, &args);
+        let j = same_tessellation(
+            if periodic {
+                "clustered-p"
+            } else {
+                "clustered-w"
+            },
+            &args,
+        );
         let per = j["distributed"]["per_rank"].as_array().unwrap();
-        let rounds = per.iter().map(|r| r["rounds"].as_u64().unwrap()).max().unwrap();
+        let rounds = per
+            .iter()
+            .map(|r| r["rounds"].as_u64().unwrap())
+            .max()
+            .unwrap();
         let recomputed: u64 = per.iter().map(|r| r["recomputed"].as_u64().unwrap()).sum();
-        assert!(rounds >= 2 && recomputed > 0, "a halo of 1 block cannot certify every cell: {per:?}");
+        assert!(
+            rounds >= 2 && recomputed > 0,
+            "a halo of 1 block cannot certify every cell: {per:?}"
+        );
         let owned: u64 = per.iter().map(|r| r["owned"].as_u64().unwrap()).sum();
         assert_eq!(owned, 400, "every cell owned by exactly one rank");
     }
@@ -248,8 +284,15 @@ fn one_rank_holds_most_points() {
     let fs = f.to_str().unwrap().to_string();
     let j = same_tessellation("skewed-w", &["--points", &fs]);
     let per = j["distributed"]["per_rank"].as_array().unwrap();
-    let most = per.iter().map(|r| r["owned"].as_u64().unwrap()).max().unwrap();
-    assert!(most >= 95, "the tied split leaves one part with most points: {per:?}");
+    let most = per
+        .iter()
+        .map(|r| r["owned"].as_u64().unwrap())
+        .max()
+        .unwrap();
+    assert!(
+        most >= 95,
+        "the tied split leaves one part with most points: {per:?}"
+    );
     same_tessellation("skewed-p", &["--points", &fs, "--periodic"]);
 }
 
@@ -281,10 +324,48 @@ fn pair_counts_match_one_process() {
     let r = poisson_file(&t, "r.txt", 900, 12);
     let cases: Vec<Vec<&str>> = vec![
         vec!["--rmin", "0.01", "--rmax", "0.25", "--nbins", "9"],
-        vec!["--rmin", "0.01", "--rmax", "0.3", "--nbins", "6", "--log", "--periodic", "1"],
-        vec!["--rmin", "0.01", "--rmax", "0.2", "--nbins", "5", "--mode", "rppi", "--pimax", "0.1", "--npibins", "4"],
-        vec!["--rmin", "0.02", "--rmax", "0.2", "--nbins", "4", "--mode", "smu", "--nmu", "3", "--periodic", "1"],
-        vec!["--rmin", "1", "--rmax", "12", "--nbins", "4", "--mode", "theta"],
+        vec![
+            "--rmin",
+            "0.01",
+            "--rmax",
+            "0.3",
+            "--nbins",
+            "6",
+            "--log",
+            "--periodic",
+            "1",
+        ],
+        vec![
+            "--rmin",
+            "0.01",
+            "--rmax",
+            "0.2",
+            "--nbins",
+            "5",
+            "--mode",
+            "rppi",
+            "--pimax",
+            "0.1",
+            "--npibins",
+            "4",
+        ],
+        vec![
+            "--rmin",
+            "0.02",
+            "--rmax",
+            "0.2",
+            "--nbins",
+            "4",
+            "--mode",
+            "smu",
+            "--nmu",
+            "3",
+            "--periodic",
+            "1",
+        ],
+        vec![
+            "--rmin", "1", "--rmax", "12", "--nbins", "4", "--mode", "theta",
+        ],
     ];
     for extra in cases {
         let mut args = vec!["paircount", "--data", d.as_str(), "--randoms", r.as_str()];
@@ -295,10 +376,19 @@ fn pair_counts_match_one_process() {
         let json1 = ok(&single(&js), "paircount --json on 1");
         // the counts are not trivially zero
         let v: serde_json::Value = serde_json::from_str(&json1).unwrap();
-        let dd: u64 = v["bins"].as_array().unwrap().iter().map(|b| b["dd"].as_u64().unwrap()).sum();
+        let dd: u64 = v["bins"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["dd"].as_u64().unwrap())
+            .sum();
         assert!(dd > 1000, "{extra:?}: {dd} pairs");
         for np in [2, 3] {
-            assert_eq!(table1, ok(&ranks(np, &args), "paircount"), "{extra:?} on {np} ranks");
+            assert_eq!(
+                table1,
+                ok(&ranks(np, &args), "paircount"),
+                "{extra:?} on {np} ranks"
+            );
             let json = ok(&ranks(np, &js), "paircount --json");
             assert_eq!(
                 results_of(&json1, &PAIR_TIMING),
@@ -313,8 +403,18 @@ fn pair_counts_match_one_process() {
 /// other ranks as soon as one exits non-zero, so its own status says nothing about them).
 fn ranks_with_status(np: usize, args: &[&str]) -> Output {
     Command::new("mpirun")
-        .args(["--allow-run-as-root", "--oversubscribe", "-np", &np.to_string()])
-        .args(["sh", "-c", "\"$0\" \"$@\"; echo \"rank exit status $?\" >&2", BIN])
+        .args([
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "-np",
+            &np.to_string(),
+        ])
+        .args([
+            "sh",
+            "-c",
+            "\"$0\" \"$@\"; echo \"rank exit status $?\" >&2",
+            BIN,
+        ])
         .args(args)
         .output()
         .expect("mpirun (Open MPI) must be installed: .ci/apt-packages")
@@ -328,8 +428,16 @@ fn fails_everywhere(np: usize, args: &[&str], needle: &str) {
     assert!(o.stdout.is_empty(), "no JSON on a failed run");
     let o = ranks_with_status(np, args);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(err.matches("rank exit status 1").count(), np, "every rank exits 1:\n{err}");
-    assert_eq!(err.matches("voronet: error:").count(), np, "every rank reports it:\n{err}");
+    assert_eq!(
+        err.matches("rank exit status 1").count(),
+        np,
+        "every rank exits 1:\n{err}"
+    );
+    assert_eq!(
+        err.matches("voronet: error:").count(),
+        np,
+        "every rank reports it:\n{err}"
+    );
     assert!(err.contains(needle), "{err}");
     assert!(o.stdout.is_empty(), "no JSON on a failed run");
 }
@@ -346,7 +454,16 @@ fn failures_fail_every_rank_and_leave_no_output() {
     let bs = bad.to_str().unwrap().to_string();
     fails_everywhere(
         3,
-        &["tessellate", "--seeds", "200", "--json", "--cells", &cs, "--faces", &bs],
+        &[
+            "tessellate",
+            "--seeds",
+            "200",
+            "--json",
+            "--cells",
+            &cs,
+            "--faces",
+            &bs,
+        ],
         "rank 0 of 3 failed",
     );
     assert!(!cells.exists(), "no partial output");
@@ -354,13 +471,29 @@ fn failures_fail_every_rank_and_leave_no_output() {
     let pts = t.p("dup.txt");
     std::fs::write(&pts, "0.1 0.2 0.3\n0.5 0.5 0.5\n0.1 0.2 0.3\n").unwrap();
     let ps = pts.to_str().unwrap().to_string();
-    fails_everywhere(2, &["tessellate", "--points", &ps, "--cells", &cs], "repeats line 1");
+    fails_everywhere(
+        2,
+        &["tessellate", "--points", &ps, "--cells", &cs],
+        "repeats line 1",
+    );
     assert!(!cells.exists());
     // a point outside the periodic box (found when the file is read, so on every rank)
     let d = t.p("d.txt");
     std::fs::write(&d, "0.1 0.1 0.1\n0.2 0.2 0.2\n0.9 0.9 0.9\n0.8 0.8 1.5\n").unwrap();
     let ds = d.to_str().unwrap().to_string();
-    let args = ["paircount", "--data", &ds, "--rmin", "0.01", "--rmax", "0.2", "--nbins", "2", "--periodic", "1"];
+    let args = [
+        "paircount",
+        "--data",
+        &ds,
+        "--rmin",
+        "0.01",
+        "--rmax",
+        "0.2",
+        "--nbins",
+        "2",
+        "--periodic",
+        "1",
+    ];
     let one = single(&args);
     assert!(!one.status.success());
     fails_everywhere(2, &args, "periodic box");

@@ -288,7 +288,11 @@ fn run_correlate_body(a: CorrelateArgs) -> anyhow::Result<()> {
         Ok(match &a.simulate {
             Some(sim) => input::simulated(sim, a.galaxies, a.seed)?,
             None => input::assemble(&input::InputSpec {
-                data: a.data.as_ref().or(a.data_flag.as_ref()).expect("clap requires data"),
+                data: a
+                    .data
+                    .as_ref()
+                    .or(a.data_flag.as_ref())
+                    .expect("clap requires data"),
                 format: &a.format,
                 randoms: a.randoms.as_deref(),
                 randoms_format: a.randoms_format.as_deref(),
@@ -697,7 +701,9 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
             // the largest separation any bin counts, in the points' coordinates
             let reach = match (&b2, theta) {
                 (_, true) => 2.0 * (0.5 * bins.rmax().min(180.0)).to_radians().sin(),
-                (Some(b), false) if b.kind == Kind::RpPi => bins.rmax().hypot(a.pimax.unwrap_or(0.0)),
+                (Some(b), false) if b.kind == Kind::RpPi => {
+                    bins.rmax().hypot(a.pimax.unwrap_or(0.0))
+                }
                 _ => bins.rmax(),
             };
             let period = if theta { None } else { a.periodic };
@@ -754,10 +760,10 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
     };
     if a.json {
         let mut out = serde_json::json!({
-                "mode": a.mode, "bins": rows, "data_points": d.len(), "random_points": r.as_ref().map(|r| r.len()),
-                "periodic": a.periodic, "pairs_per_s": total as f64 / elapsed.max(1e-12),
-                "elapsed_s": elapsed, "distances_evaluated": dd.evaluated, "threads": pool.current_num_threads(),
-            });
+            "mode": a.mode, "bins": rows, "data_points": d.len(), "random_points": r.as_ref().map(|r| r.len()),
+            "periodic": a.periodic, "pairs_per_s": total as f64 / elapsed.max(1e-12),
+            "elapsed_s": elapsed, "distances_evaluated": dd.evaluated, "threads": pool.current_num_threads(),
+        });
         if !distributed.is_null() {
             out["distributed"] = distributed;
         }

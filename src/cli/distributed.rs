@@ -88,3 +88,82 @@ fn tessellate_body(
     });
     Ok(Some((out, asm.summary, elapsed, threads)))
 }
+
+/// `simulate 2dfgrs` over the ranks: the network distributed (each rank keeps its cells'
+/// faces), the face sampler distributed (the catalog is that of one process, for any rank
+/// count), rank 0 gathers the galaxies, draws the magnitudes and writes every file.
+pub fn simulate_twodf(
+    a: super::simulate::TwoDfArgs,
+    progress: bool,
+    comm: &Comm,
+) -> anyhow::Result<()> {
+    // The files are staged in the output directory and renamed at the end (`StagedDir`, as
+    // in one process); a failure on any rank drops the staging directory.
+    let out = comm.agree(simulate_twodf_body(&a, progress, comm))?;
+    if let Some((r, summary, files)) = out {
+        super::simulate::twodf_report(&a, &r, &summary, files)?;
+    }
+    Ok(())
+}
+
+type TwoDfDone = (
+    voronet::surveys::twodf::TwoDfResult,
+    serde_json::Value,
+    usize,
+);
+
+fn simulate_twodf_body(
+    a: &super::simulate::TwoDfArgs,
+    progress: bool,
+    comm: &Comm,
+) -> anyhow::Result<Option<TwoDfDone>> {
+    use voronet::distributed::simulate as ds;
+    let t_start = std::time::Instant::now();
+    let root = comm.rank == 0;
+    let p = comm.agree(super::simulate::twodf_params(a))?;
+    let staged = comm.agree(if root {
+        super::common::StagedDir::new(&a.out).map(Some)
+    } else {
+        Ok(None)
+    })?;
+    let pool = comm.agree(super::common::pool(a.network.threads))?;
+    // The sampler runs on the global pool (MPI is called from this thread only).
+    let threads = pool.current_num_threads();
+    let global = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+    comm.agree(global.or_else(|e| {
+        if rayon::current_num_threads() == threads {
+            Ok(())
+        } else {
+            Err(anyhow::anyhow!("building the thread pool: {e}"))
+        }
+    }))?;
+    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
+    let log = |m: &str| {
+        if progress && root {
+            eprintln!("{m}");
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let net = comm.agree(ds::network(comm, &domain, &seeds, a.halo, &pool, &log))?;
+    let net_s = t0.elapsed().as_secs_f64();
+    let r = comm.agree(ds::twodf(comm, &net, [0.0; 3], &p))?;
+    let info = serde_json::to_vec(&net.info)?;
+    let infos = comm.agree(comm.gather(&info))?;
+    let (Some(r), Some(infos), Some(staged)) = (r, infos, staged) else {
+        return Ok(None);
+    };
+    let infos = infos
+        .iter()
+        .map(|b| serde_json::from_slice(b))
+        .collect::<Result<Vec<serde_json::Value>, _>>()?;
+    let (outputs, mut summary) =
+        super::simulate::twodf_outputs(a, &r, &seeds, net_s, staged.path(), &pool)?;
+    summary["distributed"] = serde_json::json!({
+        "ranks": comm.size,
+        "per_rank": infos,
+    });
+    super::simulate::finish(staged, "simulate 2dfgrs", &mut summary, &outputs, t_start)?;
+    Ok(Some((r, summary, outputs.len() + 1)))
+}

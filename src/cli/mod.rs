@@ -80,12 +80,16 @@ pub fn main() -> anyhow::Result<()> {
         && world_size(d) > 1
         && !matches!(
             cli.command,
-            Command::Tessellate(_) | Command::Paircount(_)
+            Command::Tessellate(_)
+                | Command::Paircount(_)
+                | Command::Simulate(simulate::SimulateArgs {
+                    kind: simulate::Kind::TwoDf(_)
+                })
         )
     {
         anyhow::bail!(
-            "only `tessellate` and `paircount` run distributed; run this command without \
-             mpirun (or with -np 1)"
+            "only `tessellate`, `paircount` and `simulate 2dfgrs` run distributed; run this \
+             command without mpirun (or with -np 1)"
         );
     }
     match cli.command {
@@ -98,7 +102,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Lattice(a) => lattice::run_lattice(a, progress),
         Command::Crosscheck(a) => lattice::run_crosscheck(a),
         Command::Section(a) => section::run(a, progress),
-        Command::Simulate(a) => simulate::run(a, progress),
+        Command::Simulate(a) => simulate::run(a, progress, dist.as_ref()),
         Command::Correlate(a) => correlate::run_correlate(a),
         Command::Paircount(a) => correlate::run_paircount(a, dist.as_ref()),
     }

@@ -67,14 +67,22 @@ impl NetworkArgs {
         Ok(p)
     }
 
+    /// The preset, its walled seeded box and the Poisson seeds of the network.
+    pub fn seeds(
+        &self,
+    ) -> anyhow::Result<(NetworkPreset, voronet::tessellate::Domain, Vec<[f64; 3]>)> {
+        let p = self.preset()?;
+        let domain = p.seeded_box()?;
+        let seeds = voronet::seeds::try_poisson(p.seeds, &domain, self.seed)?;
+        Ok((p, domain, seeds))
+    }
+
     /// Builds the walled network about the observer at the origin.
     pub fn build(
         &self,
         progress: bool,
     ) -> anyhow::Result<(NetworkPreset, Vec<[f64; 3]>, Tessellation, f64)> {
-        let p = self.preset()?;
-        let domain = p.seeded_box()?;
-        let seeds = voronet::seeds::try_poisson(p.seeds, &domain, self.seed)?;
+        let (p, domain, seeds) = self.seeds()?;
         let bar = progress_bar(progress, seeds.len() as u64, "cells");
         let cb = |n: usize| bar.set_position(n as u64);
         let t0 = std::time::Instant::now();
@@ -141,11 +149,30 @@ pub struct TwoDfArgs {
     /// Print one JSON summary object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
+    /// seeds (default 3); widened automatically until every cell is certified.
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
+    pub halo: Option<usize>,
 }
 
-pub fn run(a: SimulateArgs, progress: bool) -> anyhow::Result<()> {
+pub fn run(
+    a: SimulateArgs,
+    progress: bool,
+    dist: Option<&super::common::Dist>,
+) -> anyhow::Result<()> {
     match a.kind {
-        Kind::TwoDf(a) => run_twodf(a, progress),
+        Kind::TwoDf(a) => {
+            #[cfg(feature = "mpi")]
+            if let Some(comm) = dist {
+                return super::distributed::simulate_twodf(a, progress, comm);
+            }
+            #[cfg(not(feature = "mpi"))]
+            if let Some(d) = dist {
+                match *d {}
+            }
+            run_twodf(a, progress)
+        }
         Kind::Allsky(a) => super::simulate_allsky::run(a, progress),
         Kind::Survey(a) => super::simulate_survey::run(a, progress),
     }
@@ -168,10 +195,10 @@ pub fn finish(
     staged.commit()
 }
 
-fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
+/// The parameters of `simulate 2dfgrs`, checked against the network before it is built.
+pub fn twodf_params(a: &TwoDfArgs) -> anyhow::Result<voronet::surveys::twodf::TwoDfParams> {
     use voronet::sampling::Thickness;
-    use voronet::surveys::twodf::{TwoDfParams, simulate};
-    let t_start = std::time::Instant::now();
+    use voronet::surveys::twodf::TwoDfParams;
     check_sizes(a.galaxies, a.shells)?;
     let mut p = TwoDfParams::paper(a.network.seed)?;
     p.galaxies = a.galaxies;
@@ -194,27 +221,46 @@ fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
         );
     }
     voronet::surveys::twodf::slices(&p, [0.0; 3])?;
-    let staged = super::common::StagedDir::new(&a.out)?;
-    let dir = staged.path().to_path_buf();
-    let pool = super::common::pool(a.network.threads)?;
-    let (preset, seeds, t, net_s) = pool.install(|| a.network.build(progress))?;
-    let r = pool.install(|| simulate(&t, [0.0; 3], &p))?;
+    Ok(p)
+}
+
+/// Writes the files of `simulate 2dfgrs` (and runs the lattice version if asked) into `dir`;
+/// returns their names and the JSON summary.
+pub fn twodf_outputs(
+    a: &TwoDfArgs,
+    r: &voronet::surveys::twodf::TwoDfResult,
+    seeds: &[[f64; 3]],
+    net_s: f64,
+    dir: &std::path::Path,
+    pool: &rayon::ThreadPool,
+) -> anyhow::Result<(Vec<String>, serde_json::Value)> {
+    let preset = a.network.preset()?;
     let network = a.network.describe(&preset);
-    let mut outputs = voronet::paper::surveys::write_twodf(&r, &dir, "", &network)?;
-    let mut summary = voronet::paper::surveys::twodf_json(&r);
+    let mut outputs = voronet::paper::surveys::write_twodf(r, dir, "", &network)?;
+    let mut summary = voronet::paper::surveys::twodf_json(r);
     summary["network_s"] = net_s.into();
     if let Some(pixels) = a.lattice {
         let analysis = preset.analysis_box()?;
         let lat = pool
-            .install(|| voronet::surveys::twodf::simulate_lattice(&seeds, &analysis, &r, pixels))?;
+            .install(|| voronet::surveys::twodf::simulate_lattice(seeds, &analysis, r, pixels))?;
         outputs.extend(voronet::paper::surveys::write_twodf_lattice(
-            &lat, &r, &dir, "",
+            &lat, r, dir, "",
         )?);
         summary["lattice"] = serde_json::to_value(&lat.summary)?;
     }
-    finish(staged, "simulate 2dfgrs", &mut summary, &outputs, t_start)?;
+    Ok((outputs, summary))
+}
+
+/// The closing line (or JSON) of `simulate 2dfgrs`.
+pub fn twodf_report(
+    a: &TwoDfArgs,
+    r: &voronet::surveys::twodf::TwoDfResult,
+    summary: &serde_json::Value,
+    files: usize,
+) -> anyhow::Result<()> {
+    let p = &r.params;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        println!("{}", serde_json::to_string_pretty(summary)?);
     } else {
         eprintln!(
             "{} galaxies (band {}: {}, expected {:.0} +- {:.0}); z_pos-max {:.3}, z_ave {:.4}; wrote {} files to {}",
@@ -225,9 +271,23 @@ fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
             r.band_sd,
             r.stats.z_pos_max,
             r.stats.z_ave,
-            outputs.len() + 1,
+            files,
             a.out.display()
         );
     }
     Ok(())
+}
+
+fn run_twodf(a: TwoDfArgs, progress: bool) -> anyhow::Result<()> {
+    use voronet::surveys::twodf::simulate;
+    let t_start = std::time::Instant::now();
+    let p = twodf_params(&a)?;
+    let staged = super::common::StagedDir::new(&a.out)?;
+    let dir = staged.path().to_path_buf();
+    let pool = super::common::pool(a.network.threads)?;
+    let (_, seeds, t, net_s) = pool.install(|| a.network.build(progress))?;
+    let r = pool.install(|| simulate(&t, [0.0; 3], &p))?;
+    let (outputs, mut summary) = twodf_outputs(&a, &r, &seeds, net_s, &dir, &pool)?;
+    finish(staged, "simulate 2dfgrs", &mut summary, &outputs, t_start)?;
+    twodf_report(&a, &r, &summary, outputs.len() + 1)
 }

@@ -107,7 +107,16 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         .map(|t| t.bytes())
         .unwrap_or(std::mem::size_of_val(cells));
     let faces_stored = tess.as_ref().map(|t| t.faces.len());
-    let out = summary_json(&a, &domain, seeds.len(), &summary, faces_stored, bytes, elapsed, threads);
+    let out = summary_json(
+        &a,
+        &domain,
+        seeds.len(),
+        &summary,
+        faces_stored,
+        bytes,
+        elapsed,
+        threads,
+    );
     report(&a, &out, &summary, elapsed, threads)
 }
 

@@ -68,7 +68,11 @@ impl Bins {
         // cell of `floor` (r_0^2, or r_1^2 when r_0 = 0), every r2 below it in cell 0. Each
         // entry is the bin of the smallest r2 of its cell (0 for cell 0; clamped to 0..nb), so
         // it never exceeds the true bin and the forward correction alone is exact.
-        let floor = if edges2[0] > 0.0 { edges2[0] } else { edges2[1] };
+        let floor = if edges2[0] > 0.0 {
+            edges2[0]
+        } else {
+            edges2[1]
+        };
         let lut_base = floor.to_bits() >> LUT_SHIFT;
         let top = edges2[nb].to_bits() >> LUT_SHIFT;
         let len = ((top - lut_base + 2) as usize).min(LUT_MAX);
@@ -166,7 +170,8 @@ impl Bins {
     /// The lookup cell of r2 >= 0 (0 below the floor, the last cell above the table).
     #[inline(always)]
     fn cell(&self, r2: f64) -> usize {
-        (((r2.to_bits() >> LUT_SHIFT).saturating_sub(self.lut_base)) as usize).min(self.lut.len() - 1)
+        (((r2.to_bits() >> LUT_SHIFT).saturating_sub(self.lut_base)) as usize)
+            .min(self.lut.len() - 1)
     }
 
     /// The bin of r2 known to lie in [r_0^2, r_K^2).

@@ -71,7 +71,11 @@ pub fn to_directions(v: &mut [[f64; 3]]) -> std::result::Result<(), usize> {
 
 /// The points of a `paircount` file: [`read_points`] without weights, as directions when
 /// `directions` (angular counts).
-pub fn read_pair_points(path: &Path, periodic: Option<f64>, directions: bool) -> Result<Vec<[f64; 3]>> {
+pub fn read_pair_points(
+    path: &Path,
+    periodic: Option<f64>,
+    directions: bool,
+) -> Result<Vec<[f64; 3]>> {
     let mut v = read_points(path, periodic)?.0;
     if directions {
         to_directions(&mut v).map_err(|i| {

@@ -357,7 +357,16 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         let mut wsum = [0.0f64; MAX_EDGES_512];
         // SAFETY: `t` proves AVX-512 F; the arrays carry LANES padding entries.
         unsafe {
-            avx512::count::<W, SH>(t, b, from..to, pr, &e[kmin..kmin + ne], (t0, t1), &mut cum, &mut wsum);
+            avx512::count::<W, SH>(
+                t,
+                b,
+                from..to,
+                pr,
+                &e[kmin..kmin + ne],
+                (t0, t1),
+                &mut cum,
+                &mut wsum,
+            );
         }
         for t in 0..ne - 1 {
             add(h, kmin + t, cum[t] - cum[t + 1], wsum[t]);

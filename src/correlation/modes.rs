@@ -29,8 +29,8 @@
 
 use super::pairs::{
     Bins, Boundary, Config, Grid, PairCounts, Sample, Sorted, add_pair, axis_range, box_range,
-    check_config,
-    chunk_ranges, displacement, empty_flat, n_regions, norm2, rounding_delta, sorted_for,
+    check_config, chunk_ranges, displacement, empty_flat, n_regions, norm2, rounding_delta,
+    sorted_for,
 };
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -305,7 +305,9 @@ impl Job2<'_> {
             let (gx, gy, gz) = (g(0), g(1), g(2));
             let pi2 = self.bins.inner.edges2[self.bins.inner.len()];
             let rp2 = self.bins.outer.edges2[self.bins.outer.len()];
-            if gz * gz * (1.0 - 1e-14) >= pi2 || (gx * gx + gy * gy) * (1.0 - 1e-14) - 1e-15 * pi2 >= rp2 {
+            if gz * gz * (1.0 - 1e-14) >= pi2
+                || (gx * gx + gy * gy) * (1.0 - 1e-14) - 1e-15 * pi2 >= rp2
+            {
                 return false;
             }
         }

@@ -124,6 +124,19 @@ impl Comm {
         Ok(split(&buf, &recv_counts))
     }
 
+    /// Element-wise sum of `v` over every rank, on every rank (every rank passes the same
+    /// length; integers, so exact in any order).
+    pub fn sum_u64(&self, v: &mut [u64]) -> Result<()> {
+        if v.is_empty() {
+            return Ok(());
+        }
+        count(v.len())?;
+        let send = v.to_vec();
+        self.world
+            .all_reduce_into(&send[..], v, mpi::collective::SystemOperation::sum());
+        Ok(())
+    }
+
     /// Collective agreement on a step's outcome: every rank passes its own result; if any
     /// rank failed, every rank returns an error carrying the message of the lowest failing
     /// rank (each rank then exits non-zero), otherwise its own value.
@@ -133,7 +146,14 @@ impl Comm {
             Ok(_) => Vec::new(),
             Err(e) => {
                 let mut m = format!("{e:#}").into_bytes();
-                m.insert(0, if self.failed.borrow().is_some() { b'=' } else { b'!' });
+                m.insert(
+                    0,
+                    if self.failed.borrow().is_some() {
+                        b'='
+                    } else {
+                        b'!'
+                    },
+                );
                 m
             }
         };

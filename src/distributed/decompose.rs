@@ -57,8 +57,16 @@ impl Tree {
         });
         let value = pts[ids[m] as usize][axis];
         // points strictly below the split value go low (ties all go high)
-        let mut below: Vec<u32> = ids.iter().copied().filter(|&i| pts[i as usize][axis] < value).collect();
-        let mut above: Vec<u32> = ids.iter().copied().filter(|&i| pts[i as usize][axis] >= value).collect();
+        let mut below: Vec<u32> = ids
+            .iter()
+            .copied()
+            .filter(|&i| pts[i as usize][axis] < value)
+            .collect();
+        let mut above: Vec<u32> = ids
+            .iter()
+            .copied()
+            .filter(|&i| pts[i as usize][axis] >= value)
+            .collect();
         let low = self.node(pts, &mut below, r0, kl);
         let high = self.node(pts, &mut above, r0 + kl, k - kl);
         self.nodes[me] = Node::Split {

@@ -6,6 +6,7 @@ pub mod codec;
 pub mod comm;
 pub mod decompose;
 pub mod paircount;
+pub mod simulate;
 pub mod tessellate;
 
 pub use comm::{Comm, launched_by_mpi};

@@ -137,10 +137,10 @@ impl Range {
 
 /// A certified cell, with global ids: its grid block (flat, single-process numbering), the
 /// record and its owned faces.
-struct Done {
-    block: u64,
-    rec: CellRecord,
-    faces: Vec<SubsetFace>,
+pub(crate) struct Done {
+    pub(crate) block: u64,
+    pub(crate) rec: CellRecord,
+    pub(crate) faces: Vec<SubsetFace>,
 }
 
 fn encode_done(d: &Done, e: &mut Enc) {
@@ -224,6 +224,21 @@ pub fn tessellate(
     pool: &rayon::ThreadPool,
     log: &dyn Fn(&str),
 ) -> Result<Option<(Assembled, Vec<RankInfo>)>> {
+    let (done, info) = certify(comm, domain, seeds, with_faces, halo, pool, log)?;
+    assemble(comm, domain, seeds, with_faces, done, &info)
+}
+
+/// Every owned cell of this rank, certified (global ids), and the rank's figures.
+/// Collective.
+pub(crate) fn certify(
+    comm: &Comm,
+    domain: &Domain,
+    seeds: &[[f64; 3]],
+    with_faces: bool,
+    halo: Option<usize>,
+    pool: &rayon::ThreadPool,
+    log: &dyn Fn(&str),
+) -> Result<(Vec<Done>, RankInfo)> {
     let t0 = std::time::Instant::now();
     let (me, k) = (comm.rank, comm.size);
     let periodic = domain.periodic;
@@ -379,8 +394,20 @@ pub fn tessellate(
         bytes,
         compute_s: t0.elapsed().as_secs_f64(),
     };
+    Ok((done, info))
+}
+
+/// Gathers the certified cells on rank 0 in the single-process order. Collective.
+fn assemble(
+    comm: &Comm,
+    domain: &Domain,
+    seeds: &[[f64; 3]],
+    with_faces: bool,
+    done: Vec<Done>,
+    info: &RankInfo,
+) -> Result<Option<(Assembled, Vec<RankInfo>)>> {
     let mut e = Enc::default();
-    e.0.extend_from_slice(&serde_json::to_vec(&info).map_err(|x| Error::Internal(x.to_string()))?);
+    e.0.extend_from_slice(&serde_json::to_vec(info).map_err(|x| Error::Internal(x.to_string()))?);
     let infos = comm.gather(&e.0)?;
     let mut e = Enc::default();
     for d in &done {

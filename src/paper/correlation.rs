@@ -601,7 +601,9 @@ fn num(s: &str) -> f64 {
 /// w_p at r_p by linear interpolation of log w_p in log r_p between the bin centres around
 /// it (`None` outside the centres or where a neighbour is not positive).
 fn wp_at(rows: &[crate::correlation::estimators::WpBin], rp: f64) -> Option<f64> {
-    let k = rows.windows(2).position(|w| w[0].rp <= rp && rp <= w[1].rp)?;
+    let k = rows
+        .windows(2)
+        .position(|w| w[0].rp <= rp && rp <= w[1].rp)?;
     let (a, b) = (&rows[k], &rows[k + 1]);
     if !(a.wp > 0.0 && b.wp > 0.0) {
         return None;

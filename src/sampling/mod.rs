@@ -26,6 +26,7 @@
 //! `gaussian`); [`Thickness::weight`] is the same profile, used by the thick-face correlation
 //! analysis ([`crate::correlation::thick`]).
 
+pub(crate) mod draw;
 pub mod thick_faces;
 
 use crate::error::{Error, Result};
@@ -348,12 +349,20 @@ pub struct AreaTable {
     pub region: Region,
     /// Shell edges in distance (for [`Region::Network`]: one shell, edges [0, 0]).
     pub edges: Vec<f64>,
-    /// Pieces grouped by shell (shell order, then face order).
+    /// Pieces grouped by shell (shell order, then key order: owner seed, face among the
+    /// owner's faces, image).
     pub pieces: Vec<Piece>,
     /// Index range of each shell's pieces in `pieces`.
     pub shell_ranges: Vec<(usize, usize)>,
-    /// Total face area in each shell.
+    /// Total face area in each shell (the exact sum of the pieces' masses, rounded once).
     pub shell_area: Vec<f64>,
+    /// Per piece: its key and mass (module [`draw`]).
+    pub(crate) keys: Vec<u64>,
+    pub(crate) mass: Vec<u128>,
+    /// Per shell: the total mass over every process.
+    pub(crate) shell_mass: Vec<u128>,
+    /// Bits of the key space.
+    pub(crate) key_bits: u32,
 }
 
 /// Relative tolerance (of a face's size squared) of the slice areas' conic quadrature: the areas
@@ -527,6 +536,10 @@ impl Fan {
     }
 }
 
+/// Where a sampled point comes from, in the order of the catalog: shell, round of the draw,
+/// piece key, index among the piece's accepted points of that round (rank-independent).
+pub(crate) type Tag = (u32, u32, u64, u32);
+
 impl AreaTable {
     /// The exact area of every face image in every shell of the region; `edges` are the
     /// shells' distance edges (increasing, inside the region's distance range; ignored for
@@ -547,10 +560,40 @@ impl AreaTable {
     /// assert!((sv / theory - 1.0).abs() < 0.15, "{sv} vs {theory}");
     /// ```
     pub fn new(t: &Tessellation, region: Region, edges: &[f64]) -> Result<AreaTable> {
+        Self::build(t, region, edges, t.cells.len(), &draw::Alone)
+    }
+
+    /// [`AreaTable::new`] over the faces one process holds of a network of `seeds` seeds (the
+    /// whole network with [`draw::Alone`]); the shell areas are summed over every process.
+    /// Collective under a distributed [`draw::Parts`].
+    pub(crate) fn build(
+        t: &Tessellation,
+        region: Region,
+        edges: &[f64],
+        seeds: usize,
+        parts: &dyn draw::Parts,
+    ) -> Result<AreaTable> {
+        let r = Self::local(t, region, edges, seeds);
+        let (mut table, mut shell_mass) = draw::agreed(parts, r)?;
+        draw::sum_u128(parts, &mut shell_mass)?;
+        let q = draw::mass_quantum(t.domain.side().into_iter().fold(0.0, f64::max));
+        table.shell_area = shell_mass.iter().map(|&m| m as f64 * q).collect();
+        table.shell_mass = shell_mass;
+        Ok(table)
+    }
+
+    /// The table of this process's faces, with the shell masses of its pieces.
+    fn local(
+        t: &Tessellation,
+        region: Region,
+        edges: &[f64],
+        seeds: usize,
+    ) -> Result<(AreaTable, Vec<u128>)> {
         region.validate()?;
+        let face_keys = face_keys(t)?;
         let interior =
             |fi: &FaceImage| !matches!(t.faces[fi.face as usize].neighbor, Neighbor::Wall { .. });
-        let (edges, mut pieces): (Vec<f64>, Vec<Piece>) = match &region {
+        let (edges, pieces): (Vec<f64>, Vec<Piece>) = match &region {
             Region::Network => {
                 let pieces = t
                     .faces
@@ -608,26 +651,43 @@ impl AreaTable {
             }
         };
         let shells = edges.len() - 1;
-        // Stable sort by shell keeps face order inside each shell.
-        pieces.sort_by_key(|p| p.shell);
+        let q = draw::mass_quantum(t.domain.side().into_iter().fold(0.0, f64::max));
+        // Pieces of zero mass (below one unit, 2^-88 of the box's face) are never drawn.
+        let mut keyed: Vec<(u64, u128, Piece)> = pieces
+            .into_iter()
+            .map(|p| {
+                let key = draw::piece_key(face_keys[p.face as usize], p.image);
+                (key, draw::mass_of(p.area, q), p)
+            })
+            .filter(|x| x.1 > 0)
+            .collect();
+        keyed.par_sort_unstable_by_key(|x| (x.2.shell, x.0));
         let mut shell_ranges = vec![(0usize, 0usize); shells];
-        let mut shell_area = vec![0.0; shells];
+        let mut shell_mass = vec![0u128; shells];
         let mut i = 0;
         for (k, range) in shell_ranges.iter_mut().enumerate() {
             let start = i;
-            while i < pieces.len() && pieces[i].shell as usize == k {
-                shell_area[k] += pieces[i].area;
+            while i < keyed.len() && keyed[i].2.shell as usize == k {
+                shell_mass[k] += keyed[i].1;
                 i += 1;
             }
             *range = (start, i);
         }
-        Ok(AreaTable {
+        let keys = keyed.iter().map(|x| x.0).collect();
+        let mass = keyed.iter().map(|x| x.1).collect();
+        let pieces = keyed.into_iter().map(|x| x.2).collect();
+        let table = AreaTable {
             region,
             edges,
             pieces,
             shell_ranges,
-            shell_area,
-        })
+            shell_area: vec![0.0; shells],
+            keys,
+            mass,
+            shell_mass: Vec::new(),
+            key_bits: draw::key_bits(seeds),
+        };
+        Ok((table, shell_mass))
     }
 
     /// Number of shells.
@@ -643,7 +703,9 @@ impl AreaTable {
     /// Draws `counts[k]` points in shell k (see the module doc), each kept with probability
     /// `weight(p, k)` (in [0, 1]; p relative to the observer, or absolute for
     /// [`Region::Network`]), then offset by the thickness if given. Deterministic for a seed
-    /// and independent of the thread count.
+    /// and independent of the thread count, and of how the network's faces are split between
+    /// processes in the distributed mode (the streams are keyed by seed ids: see
+    /// docs/catalogs.md, "How the points are drawn"). Points come in shell order.
     ///
     /// ```
     /// use voronet::sampling::{AreaTable, Region};
@@ -669,30 +731,8 @@ impl AreaTable {
         thickness: Option<Thickness>,
         seed: u64,
     ) -> Result<Vec<FacePoint>> {
-        if counts.len() != self.shells() {
-            return Err(Error::param(
-                "counts",
-                counts.len(),
-                format!("one count per shell: {} shells", self.shells()),
-            ));
-        }
-        for (k, &n) in counts.iter().enumerate() {
-            if n > 0 && self.shell_area[k] <= 0.0 {
-                return Err(Error::Input(format!(
-                    "shell {k} ({}) holds no face area but {n} points were asked for it",
-                    self.shell_label(k)
-                )));
-            }
-        }
-        let per_shell: Vec<Result<Vec<FacePoint>>> = (0..self.shells())
-            .into_par_iter()
-            .map(|k| self.sample_shell(t, k, counts[k], weight, thickness, seed))
-            .collect();
-        let mut out = Vec::with_capacity(counts.iter().sum());
-        for r in per_shell {
-            out.extend(r?);
-        }
-        Ok(out)
+        let pts = self.sample_parts(t, counts, weight, thickness, seed, &draw::Alone)?;
+        Ok(pts.into_iter().map(|x| x.1).collect())
     }
 
     fn shell_label(&self, k: usize) -> String {
@@ -702,72 +742,247 @@ impl AreaTable {
         }
     }
 
-    /// The random stream of shell k.
-    fn rng(seed: u64, k: usize) -> rand_pcg::Pcg64 {
-        rand_pcg::Pcg64::new(
-            (seed as u128) << 64 | 0x5851_f42d_4c95_7f2d,
-            ((k as u128) << 1) | 1,
-        )
+    /// This process's weight of the keys [lo, hi) of shell k (`pre`: per shell, the prefix
+    /// sums of the weights of the shell's pieces in key order).
+    fn weight_in(&self, pre: &[Vec<u128>], k: u32, lo: u64, hi: u64) -> u128 {
+        let (i0, i1) = self.shell_ranges[k as usize];
+        let keys = &self.keys[i0..i1];
+        let a = keys.partition_point(|&x| x < lo);
+        let b = keys.partition_point(|&x| x < hi);
+        pre[k as usize][b] - pre[k as usize][a]
     }
 
-    fn sample_shell(
+    /// [`AreaTable::sample`] over the pieces of this process, with each point's [`Tag`]; the
+    /// points of every process together, in tag order, are the one-process sample.
+    /// Collective under a distributed [`draw::Parts`].
+    pub(crate) fn sample_parts(
         &self,
         t: &Tessellation,
-        k: usize,
-        n: usize,
+        counts: &[usize],
+        weight: &(dyn Fn(V3, usize) -> f64 + Sync),
+        thickness: Option<Thickness>,
+        seed: u64,
+        parts: &dyn draw::Parts,
+    ) -> Result<Vec<(Tag, FacePoint)>> {
+        if counts.len() != self.shells() {
+            return Err(Error::param(
+                "counts",
+                counts.len(),
+                format!("one count per shell: {} shells", self.shells()),
+            ));
+        }
+        for (k, &n) in counts.iter().enumerate() {
+            if n > 0 && self.shell_mass[k] == 0 {
+                return Err(Error::Input(format!(
+                    "shell {k} ({}) holds no face area but {n} points were asked for it",
+                    self.shell_label(k)
+                )));
+            }
+        }
+        let shells = self.shells();
+        let prefix = |w: &dyn Fn(usize) -> u128| -> Vec<Vec<u128>> {
+            self.shell_ranges
+                .iter()
+                .map(|&(i0, i1)| {
+                    let mut acc = 0u128;
+                    std::iter::once(0)
+                        .chain((i0..i1).map(|i| {
+                            acc += w(i);
+                            acc
+                        }))
+                        .collect()
+                })
+                .collect()
+        };
+        let area_pre = prefix(&|i| self.mass[i]);
+        let cap = |k: usize| TRIES_BASE + TRIES_PER_POINT * counts[k] as u64;
+        // global figures per shell: points kept, proposals made
+        let mut placed = vec![0u64; shells];
+        let mut proposed = vec![0u64; shells];
+        let mut out: Vec<(Tag, FacePoint)> = Vec::new();
+        let mut round = 0u32;
+        loop {
+            let mut roots = Vec::new();
+            for k in 0..shells {
+                let n = counts[k] as u64;
+                if placed[k] >= n {
+                    continue;
+                }
+                let need = n - placed[k];
+                let left = cap(k).saturating_sub(proposed[k]);
+                if left == 0 {
+                    return Err(Error::Input(format!(
+                        "shell {k} ({}): only {} of {n} points placed after {} tries; the region's face area there is too small for its weight",
+                        self.shell_label(k),
+                        placed[k],
+                        proposed[k]
+                    )));
+                }
+                // the first round proposes what is needed; later ones scale by the observed
+                // acceptance (global figures, so every process proposes the same)
+                let m = if round == 0 {
+                    need
+                } else if placed[k] == 0 {
+                    4 * proposed[k]
+                } else {
+                    (need as f64 * proposed[k] as f64 / placed[k] as f64 * 1.1).ceil() as u64 + 16
+                };
+                roots.push(draw::Root {
+                    shell: k as u32,
+                    count: m.min(left),
+                    total: self.shell_mass[k],
+                });
+            }
+            if roots.is_empty() {
+                break;
+            }
+            let local = |k: u32, lo: u64, hi: u64| self.weight_in(&area_pre, k, lo, hi);
+            let leaves = draw::descend(
+                parts,
+                seed,
+                round,
+                self.key_bits,
+                draw::Split::Binomial,
+                &roots,
+                &local,
+            )?;
+            // the leaves this process holds: (piece index, count)
+            let mine: Vec<(usize, u64)> = leaves
+                .iter()
+                .filter_map(|l| {
+                    let (i0, i1) = self.shell_ranges[l.shell as usize];
+                    let p = self.keys[i0..i1].binary_search(&l.key).ok()?;
+                    Some((i0 + p, l.count))
+                })
+                .collect();
+            let drawn: Result<Vec<Vec<FacePoint>>> = mine
+                .par_iter()
+                .map(|&(i, m)| self.draw_piece(t, i, m, round, weight, thickness, seed))
+                .collect();
+            let drawn = draw::agreed(parts, drawn)?;
+            let mut accepted = vec![0u64; shells];
+            for (&(i, _), d) in mine.iter().zip(&drawn) {
+                accepted[self.pieces[i].shell as usize] += d.len() as u64;
+            }
+            parts.sum(&mut accepted)?;
+            // shells whose accepted points exceed what they still need choose among them
+            let mut choose = Vec::new();
+            for r in &roots {
+                let k = r.shell as usize;
+                proposed[k] += r.count;
+                let need = counts[k] as u64 - placed[k];
+                if accepted[k] > need {
+                    choose.push(draw::Root {
+                        shell: r.shell,
+                        count: need,
+                        total: accepted[k] as u128,
+                    });
+                }
+            }
+            let mut keep: Vec<Option<u64>> = vec![None; mine.len()];
+            if !choose.is_empty() {
+                let mut acc_pre: Vec<Vec<u128>> = vec![vec![0]; shells];
+                let mut acc_keys: Vec<Vec<u64>> = vec![Vec::new(); shells];
+                for (&(i, _), d) in mine.iter().zip(&drawn) {
+                    let k = self.pieces[i].shell as usize;
+                    let last = *acc_pre[k].last().expect("starts with 0");
+                    acc_pre[k].push(last + d.len() as u128);
+                    acc_keys[k].push(self.keys[i]);
+                }
+                let local = |k: u32, lo: u64, hi: u64| -> u128 {
+                    let keys = &acc_keys[k as usize];
+                    let a = keys.partition_point(|&x| x < lo);
+                    let b = keys.partition_point(|&x| x < hi);
+                    acc_pre[k as usize][b] - acc_pre[k as usize][a]
+                };
+                let picks = draw::descend(
+                    parts,
+                    seed,
+                    round,
+                    self.key_bits,
+                    draw::Split::Hypergeometric,
+                    &choose,
+                    &local,
+                )?;
+                let chosen: std::collections::HashSet<u32> =
+                    choose.iter().map(|r| r.shell).collect();
+                let picked: std::collections::HashMap<(u32, u64), u64> =
+                    picks.iter().map(|l| ((l.shell, l.key), l.count)).collect();
+                for (slot, &(i, _)) in keep.iter_mut().zip(&mine) {
+                    let p = &self.pieces[i];
+                    if chosen.contains(&p.shell) {
+                        *slot = Some(picked.get(&(p.shell, self.keys[i])).copied().unwrap_or(0));
+                    }
+                }
+            }
+            for ((&(i, _), d), keep) in mine.iter().zip(drawn).zip(keep) {
+                let p = &self.pieces[i];
+                let key = self.keys[i];
+                let idx: Vec<usize> = match keep {
+                    None => (0..d.len()).collect(),
+                    Some(q) => {
+                        let mut rng = draw::stream(seed, draw::TAG_PICK, p.shell, round, key);
+                        draw::choose(&mut rng, d.len(), q as usize)
+                    }
+                };
+                for j in idx {
+                    out.push(((p.shell, round, key, j as u32), d[j]));
+                }
+            }
+            for r in &roots {
+                let k = r.shell as usize;
+                placed[k] = (placed[k] + accepted[k]).min(counts[k] as u64);
+            }
+            round += 1;
+        }
+        out.par_sort_unstable_by_key(|x| x.0);
+        Ok(out)
+    }
+
+    /// The accepted points of `m` proposals on piece `i` in a round, from the piece's stream.
+    #[allow(clippy::too_many_arguments)]
+    fn draw_piece(
+        &self,
+        t: &Tessellation,
+        i: usize,
+        m: u64,
+        round: u32,
         weight: &(dyn Fn(V3, usize) -> f64 + Sync),
         thickness: Option<Thickness>,
         seed: u64,
     ) -> Result<Vec<FacePoint>> {
-        let mut out = Vec::with_capacity(n);
-        if n == 0 {
-            return Ok(out);
-        }
-        let mut rng = Self::rng(seed, k);
-        let (i0, i1) = self.shell_ranges[k];
-        let pieces = &self.pieces[i0..i1];
-        let mut cum = Vec::with_capacity(pieces.len());
-        let mut acc = 0.0;
-        for p in pieces {
-            acc += p.area;
-            cum.push(acc);
-        }
+        let piece = self.pieces[i];
+        let k = piece.shell as usize;
+        let mut rng = draw::stream(seed, draw::TAG_DRAW, piece.shell, round, self.keys[i]);
         let (a, b) = (self.edges[k], self.edges[k + 1]);
         let obs = self.region.observer().unwrap_or([0.0; 3]);
-        // Fans are built lazily per piece and cached (a piece is usually hit several times);
-        // the cache holds only the pieces hit, so its memory is bounded by the points drawn.
-        let mut fans: std::collections::HashMap<usize, Option<Fan>> = Default::default();
-        let cap = TRIES_BASE + TRIES_PER_POINT * n as u64;
+        let fi = FaceImage {
+            face: piece.face,
+            image: piece.image,
+        };
+        let poly = with_face(t, fi, |vs, _, _| vs.to_vec());
+        let Some(fan) = Fan::new(self.region.clip_to_bounds(poly, a, b)) else {
+            return Err(Error::Input(format!(
+                "shell {k} ({}): face {} has area {} in the shell but its bounding polygon is empty",
+                self.shell_label(k),
+                piece.face,
+                piece.area
+            )));
+        };
+        let cap = TRIES_BASE + TRIES_PER_POINT * m;
         let mut tries = 0u64;
-        while out.len() < n {
-            let u = rng.random::<f64>() * acc;
-            let j = cum.partition_point(|&c| c <= u).min(pieces.len() - 1);
-            let piece = pieces[j];
-            let fan = fans.entry(j).or_insert_with(|| {
-                let fi = FaceImage {
-                    face: piece.face,
-                    image: piece.image,
-                };
-                let poly = with_face(t, fi, |vs, _, _| vs.to_vec());
-                Fan::new(self.region.clip_to_bounds(poly, a, b))
-            });
-            let Some(fan) = fan else {
-                return Err(Error::Input(format!(
-                    "shell {k} ({}): face {} has area {} in the shell but its bounding polygon is empty",
-                    self.shell_label(k),
-                    piece.face,
-                    piece.area
-                )));
-            };
+        let mut out = Vec::new();
+        for _ in 0..m {
             // Uniform on the piece: retry inside the same piece until the point lies in the
             // region and the shell (re-picking the piece would weight it by its acceptance).
             let p = loop {
                 tries += 1;
                 if tries > cap {
                     return Err(Error::Input(format!(
-                        "shell {k} ({}): only {} of {n} points placed after {cap} tries; the region's face area there is too small for its weight",
+                        "shell {k} ({}): face {} holds area {} in the shell, but no point of its bounding polygon fell in it after {cap} tries",
                         self.shell_label(k),
-                        out.len()
+                        piece.face,
+                        piece.area
                     )));
                 }
                 let p = fan.point(&mut rng);
@@ -809,6 +1024,28 @@ impl AreaTable {
         }
         Ok(out)
     }
+}
+
+/// Per face of `t`, the rank-independent part of its piece keys: owner seed << 16 | index of
+/// the face among its owner's faces (a cell's owned faces are contiguous, in key order, in
+/// the full tessellation and in a distributed part).
+pub(crate) fn face_keys(t: &Tessellation) -> Result<Vec<u64>> {
+    let mut keys = Vec::with_capacity(t.faces.len());
+    let (mut owner, mut start) = (u32::MAX, 0usize);
+    for (k, f) in t.faces.iter().enumerate() {
+        if f.owner != owner {
+            owner = f.owner;
+            start = k;
+        }
+        if k - start >= draw::MAX_OWNED_FACES {
+            return Err(Error::Input(format!(
+                "cell {owner} owns more than {} faces: the face sampler's keys hold 16 bits per cell",
+                draw::MAX_OWNED_FACES
+            )));
+        }
+        keys.push((f.owner as u64) << 16 | (k - start) as u64);
+    }
+    Ok(keys)
 }
 
 /// Area of the polygon inside each shell [edges[k], edges[k+1]] about `centre` (differences of

@@ -174,12 +174,25 @@ pub fn slices(p: &TwoDfParams, observer: [f64; 3]) -> Result<Slice> {
 /// # Ok::<(), voronet::Error>(())
 /// ```
 pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result<TwoDfResult> {
+    simulate_parts(t, t.cells.len(), observer, p, &crate::sampling::draw::Alone)?
+        .ok_or_else(|| Error::Internal("one process gathers its own points".into()))
+}
+
+/// [`simulate`] on the faces `t` this process holds of a network of `seeds` seeds: the
+/// first process gets the result, the others `None` (collective under distributed parts).
+pub(crate) fn simulate_parts(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    p: &TwoDfParams,
+    parts: &dyn crate::sampling::draw::Parts,
+) -> Result<Option<TwoDfResult>> {
     p.validate()?;
     let slice = slices(p, observer)?;
     let zs = z_edges(p.z_min, p.z_max, p.shells)?;
     let edges: Vec<f64> = zs.iter().map(|z| z * p.scale.per_z).collect();
     let t0 = std::time::Instant::now();
-    let table = AreaTable::new(t, Region::Slice(slice.clone()), &edges)?;
+    let table = AreaTable::build(t, Region::Slice(slice.clone()), &edges, seeds, parts)?;
     let area_s = t0.elapsed().as_secs_f64();
     let cat_mass = lf_shell_mass(&p.lf, &p.cosmo, p.catalog_mags, &zs)?;
     let band_mass = lf_shell_mass(&p.lf, &p.cosmo, p.band_mags, &zs)?;
@@ -192,7 +205,12 @@ pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result
     }
     let counts = multinomial_counts(p.galaxies, &mass, p.seed)?;
     let t1 = std::time::Instant::now();
-    let pts = table.sample(t, &counts, &|_, _| 1.0, p.thickness, p.seed)?;
+    let pts = table.sample_parts(t, &counts, &|_, _| 1.0, p.thickness, p.seed, parts)?;
+    let mut pieces = [table.pieces.len() as u64];
+    parts.sum(&mut pieces)?;
+    let Some(pts) = parts.gather(pts)? else {
+        return Ok(None);
+    };
     let sample_s = t1.elapsed().as_secs_f64();
     let mut gals: Vec<SimGalaxy> = pts
         .iter()
@@ -219,7 +237,7 @@ pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result
         / band_counts(&p.lf, &p.cosmo, &cat_band, p.z_min, p.z_max)?;
     let zs_all: Vec<f64> = gals.iter().map(|g| g.z).collect();
     let zs_band: Vec<f64> = band.iter().map(|&i| gals[i].z).collect();
-    Ok(TwoDfResult {
+    Ok(Some(TwoDfResult {
         params: p.clone(),
         stats: ZStats::of(&zs_all).ok_or_else(|| Error::Input("no galaxies".into()))?,
         band_stats: ZStats::of(&zs_band),
@@ -235,13 +253,13 @@ pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result
             .filter(|&k| table.shell_area[k] <= 0.0)
             .collect(),
         face_area: table.total_area(),
-        pieces: table.pieces.len(),
+        pieces: pieces[0] as usize,
         slice,
         galaxies: gals,
         area_s,
         sample_s,
         magnitudes_s,
-    })
+    }))
 }
 
 /// The lattice ("pixel") version of the simulation: the paper's face pixels of the slices

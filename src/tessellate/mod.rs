@@ -866,6 +866,41 @@ impl Tessellation {
         })
     }
 
+    /// A part of a tessellation: the given owned faces only (owner ids global, each cell's
+    /// owned faces contiguous and in key order, as in the full tessellation), no cells and no
+    /// references; the summary is that of no cell. The distributed face sampler's view of
+    /// the faces one rank holds.
+    pub(crate) fn from_owned_faces(
+        domain: &Domain,
+        owned: impl IntoIterator<Item = (u32, subset::SubsetFace)>,
+    ) -> Tessellation {
+        let (mut faces, mut vertices) = (Vec::new(), Vec::new());
+        for (owner, f) in owned {
+            faces.push(Face {
+                owner,
+                neighbor: f.neighbor,
+                shift: f.shift,
+                normal: f.normal,
+                offset: f.offset,
+                area: f.area,
+                vstart: vertices.len() as u32,
+                vlen: f.vertices.len() as u32,
+            });
+            vertices.extend_from_slice(&f.vertices);
+        }
+        let nv = vertices.len() as u32;
+        Tessellation {
+            domain: *domain,
+            cells: Vec::new(),
+            faces: Faces::new(vec![faces]),
+            vparts: vec![vertices],
+            vbase: vec![0, nv],
+            cell_face_start: vec![0],
+            cell_faces: Vec::new(),
+            summary: total(domain, std::iter::empty()),
+        }
+    }
+
     /// Summary statistics.
     pub fn summary(&self) -> Summary {
         self.summary

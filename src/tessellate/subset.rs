@@ -88,8 +88,7 @@ pub fn compute(
                             normal: f.normal,
                             offset: f.offset,
                             area: f.area,
-                            vertices: vertices
-                                [f.vstart as usize..(f.vstart + f.vlen) as usize]
+                            vertices: vertices[f.vstart as usize..(f.vstart + f.vlen) as usize]
                                 .to_vec(),
                         })
                         .collect();
