@@ -534,3 +534,130 @@ fn box_distance_wraps_periodic_images() {
     assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, None) - 0.16).abs() < 1e-15);
     assert_eq!(box_distance2(&[0.2, 0.5, 0.5], &lo, &hi, None), 0.0);
 }
+
+/// Every file of a `simulate 2dfgrs` output directory but the run manifest (which holds the
+/// timings), by name.
+fn outputs_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_name() != "manifest.json")
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn simulate_2dfgrs_catalog_does_not_depend_on_the_rank_count() {
+    let t = Tmp::new("simulate");
+    // thin faces, and thick faces (the Gaussian offsets come from the same per-piece streams)
+    for extra in [vec![], vec!["--sigma", "150"]] {
+        let run = |np: usize, name: &str| -> PathBuf {
+            let out = t.p(name);
+            let mut args = vec![
+                "simulate",
+                "2dfgrs",
+                "--seeds",
+                "12000",
+                "--galaxies",
+                "2500",
+                "--shells",
+                "30",
+                "--threads",
+                "1",
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend_from_slice(&extra);
+            let o = if np == 0 {
+                single(&args)
+            } else {
+                ranks(np, &args)
+            };
+            ok(&o, &format!("simulate 2dfgrs on {np} ranks"));
+            out
+        };
+        let one = outputs_of(&run(0, "one"));
+        let names: Vec<&str> = one.iter().map(|x| x.0.as_str()).collect();
+        assert!(
+            names.contains(&"catalog.csv") && names.contains(&"table4.csv"),
+            "{names:?}"
+        );
+        // the catalog holds the 2500 galaxies (one line each beside its header)
+        let csv = String::from_utf8(one.iter().find(|x| x.0 == "catalog.csv").unwrap().1.clone())
+            .unwrap();
+        let rows = csv.lines().filter(|l| !l.starts_with('#')).count();
+        assert!((2500..=2501).contains(&rows), "{rows} rows");
+        for np in [1, 2, 3] {
+            let got = outputs_of(&run(np, &format!("np{np}")));
+            assert_eq!(got.len(), one.len(), "{extra:?}: files on {np} ranks");
+            for (a, b) in one.iter().zip(&got) {
+                assert_eq!(a.0, b.0);
+                assert!(a.1 == b.1, "{extra:?}: {} differs on {np} ranks", a.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn simulate_fails_on_every_rank_and_leaves_no_output() {
+    let t = Tmp::new("simfail");
+    let out = t.p("out");
+    let os = out.to_str().unwrap().to_string();
+    // the slices reach beyond the network: refused before the network is built
+    fails_everywhere(
+        3,
+        &[
+            "simulate", "2dfgrs", "--seeds", "3000", "--z-max", "0.9", "--out", &os,
+        ],
+        "invalid --z-max",
+    );
+    assert!(!out.exists(), "no output directory left");
+    // more galaxies than the memory budget allows
+    fails_everywhere(
+        2,
+        &[
+            "simulate",
+            "2dfgrs",
+            "--seeds",
+            "3000",
+            "--galaxies",
+            "1000000000000",
+            "--out",
+            &os,
+        ],
+        "galaxies",
+    );
+    assert!(!out.exists());
+    // an output directory that cannot be created (below a regular file): rank 0 fails
+    let blocker = t.p("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let bad = blocker.join("out");
+    fails_everywhere(
+        3,
+        &[
+            "simulate",
+            "2dfgrs",
+            "--seeds",
+            "3000",
+            "--out",
+            bad.to_str().unwrap(),
+        ],
+        "rank 0 of 3 failed",
+    );
+    // a command that does not run distributed
+    fails_everywhere(
+        2,
+        &[
+            "simulate", "allsky", "--like", "x.csv", "--format", "csv", "--out", &os,
+        ],
+        "run distributed",
+    );
+    assert!(!out.exists());
+}

@@ -1220,3 +1220,225 @@ mod tests {
         assert!((f.sky_fraction() - 1.0 / 16.0).abs() < 1e-15);
     }
 }
+
+/// The draw's independence of how the faces are split between processes, checked without
+/// MPI: K threads each hold the faces of the cells `owner % K == part` (far more interleaved
+/// than a real decomposition) and sum, agree and gather through shared memory.
+#[cfg(test)]
+mod parts_tests {
+    use super::draw::{Alone, Parts};
+    use super::*;
+    use crate::tessellate::subset::SubsetFace;
+    use crate::tessellate::{Domain, Options};
+    use std::sync::{Barrier, Mutex};
+
+    struct Shared {
+        sums: Mutex<Vec<Vec<u64>>>,
+        errs: Mutex<Vec<Option<String>>>,
+        pts: Mutex<Vec<Vec<(Tag, FacePoint)>>>,
+        barrier: Barrier,
+    }
+
+    struct ThreadParts<'a> {
+        me: usize,
+        sh: &'a Shared,
+        /// The whole network's first face id of each owner.
+        starts: &'a [u32],
+    }
+
+    impl Parts for ThreadParts<'_> {
+        fn sum(&self, v: &mut [u64]) -> Result<()> {
+            self.sh.sums.lock().unwrap()[self.me] = v.to_vec();
+            self.sh.barrier.wait();
+            {
+                let all = self.sh.sums.lock().unwrap();
+                for (i, x) in v.iter_mut().enumerate() {
+                    *x = all.iter().map(|s| s[i]).sum();
+                }
+            }
+            self.sh.barrier.wait();
+            Ok(())
+        }
+        fn agree(&self, r: Result<()>) -> Result<()> {
+            self.sh.errs.lock().unwrap()[self.me] = r.err().map(|e| e.to_string());
+            self.sh.barrier.wait();
+            let first = self
+                .sh
+                .errs
+                .lock()
+                .unwrap()
+                .iter()
+                .enumerate()
+                .find_map(|(k, e)| e.clone().map(|e| (k, e)));
+            self.sh.barrier.wait();
+            match first {
+                None => Ok(()),
+                Some((k, e)) => Err(Error::Input(format!("part {k} failed: {e}"))),
+            }
+        }
+        fn gather(&self, pts: Vec<(Tag, FacePoint)>) -> Result<Option<Vec<FacePoint>>> {
+            self.sh.pts.lock().unwrap()[self.me] = pts;
+            self.sh.barrier.wait();
+            let out = (self.me == 0).then(|| {
+                let mut all: Vec<(Tag, FacePoint)> =
+                    self.sh.pts.lock().unwrap().drain(..).flatten().collect();
+                all.sort_unstable_by_key(|x| x.0);
+                all.into_iter()
+                    .map(|(tag, mut p)| {
+                        let owner = (tag.2 >> draw::KEY_LOW_BITS) as usize;
+                        p.face = self.starts[owner] + ((tag.2 >> 5) & 0xffff) as u32;
+                        p
+                    })
+                    .collect()
+            });
+            self.sh.barrier.wait();
+            Ok(out)
+        }
+    }
+
+    /// The sample of `region` drawn by K threads, each holding a share of the faces.
+    fn split_sample(
+        t: &Tessellation,
+        k: usize,
+        region: &Region,
+        edges: &[f64],
+        counts: &[usize],
+        weight: &(dyn Fn(V3, usize) -> f64 + Sync),
+        thickness: Option<Thickness>,
+    ) -> Result<Vec<FacePoint>> {
+        let mut starts = vec![u32::MAX; t.cells.len()];
+        for (i, f) in t.faces.iter().enumerate() {
+            let s = &mut starts[f.owner as usize];
+            *s = (*s).min(i as u32);
+        }
+        let sh = Shared {
+            sums: Mutex::new(vec![Vec::new(); k]),
+            errs: Mutex::new(vec![None; k]),
+            pts: Mutex::new(vec![Vec::new(); k]),
+            barrier: Barrier::new(k),
+        };
+        let results: Vec<Result<Option<Vec<FacePoint>>>> = std::thread::scope(|s| {
+            let hs: Vec<_> = (0..k)
+                .map(|me| {
+                    let (sh, starts) = (&sh, &starts);
+                    s.spawn(move || {
+                        // this part's faces, owners in seed order (not the network's order)
+                        let mut mine: Vec<(u32, SubsetFace)> = t
+                            .faces
+                            .iter()
+                            .filter(|f| f.owner as usize % k == me)
+                            .map(|f| {
+                                (
+                                    f.owner,
+                                    SubsetFace {
+                                        neighbor: f.neighbor,
+                                        shift: f.shift,
+                                        normal: f.normal,
+                                        offset: f.offset,
+                                        area: f.area,
+                                        vertices: t.face_vertices(f).to_vec(),
+                                    },
+                                )
+                            })
+                            .collect();
+                        mine.sort_by_key(|x| x.0);
+                        let part = Tessellation::from_owned_faces(&t.domain, mine);
+                        let parts = ThreadParts { me, sh, starts };
+                        let n = t.cells.len();
+                        let table = AreaTable::build(&part, region.clone(), edges, n, &parts)?;
+                        let pts =
+                            table.sample_parts(&part, counts, weight, thickness, 5, &parts)?;
+                        parts.gather(pts)
+                    })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        let mut first = None;
+        for (me, r) in results.into_iter().enumerate() {
+            match (me, r?) {
+                (0, Some(p)) => first = Some(p),
+                (0, None) | (_, Some(_)) => panic!("only part 0 gathers"),
+                _ => {}
+            }
+        }
+        Ok(first.expect("part 0 gathers"))
+    }
+
+    fn check(
+        t: &Tessellation,
+        region: Region,
+        edges: &[f64],
+        counts: &[usize],
+        w: &(dyn Fn(V3, usize) -> f64 + Sync),
+        th: Option<Thickness>,
+    ) {
+        let table = AreaTable::new(t, region.clone(), edges).unwrap();
+        let one = table.sample(t, counts, w, th, 5).unwrap();
+        assert_eq!(one.len(), counts.iter().sum::<usize>());
+        // thread count: a pool of 1 and of 3 threads give the same points
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let serial = pool.install(|| table.sample(t, counts, w, th, 5).unwrap());
+        assert_eq!(one, serial, "{region:?}: one thread");
+        for k in [2, 3] {
+            let split = split_sample(t, k, &region, edges, counts, w, th).unwrap();
+            // bit for bit: positions, faces, images, shells, offsets
+            assert_eq!(one, split, "{region:?} on {k} parts");
+        }
+        // the single-process draw through the same entry point with Alone
+        let alone = table.sample_parts(t, counts, w, th, 5, &Alone).unwrap();
+        assert_eq!(alone.len(), one.len());
+    }
+
+    #[test]
+    fn the_sample_does_not_depend_on_the_split_of_the_faces() {
+        // periodic: the whole network with a weight (rejection, rounds, choice among the
+        // accepted), and a sky shell about a corner (periodic images) inside a sky mask
+        let d = Domain::cube(1.0, true).unwrap();
+        let seeds = crate::seeds::poisson(400, &d, 3);
+        let t = Tessellation::new(&d, &seeds, &Options::default()).unwrap();
+        check(
+            &t,
+            Region::Network,
+            &[],
+            &[2000],
+            &|p, _| p[0].clamp(0.0, 1.0),
+            None,
+        );
+        let mut mask = SkyMask::new(4, 8, true).unwrap();
+        mask.pixels[3] = false;
+        mask.pixels[20] = false;
+        let sky = Region::Sky {
+            shell: Shell {
+                observer: [0.45, 0.5, 0.5],
+                r_min: 0.05,
+                r_max: 0.45,
+            },
+            mask: Some(mask),
+        };
+        check(
+            &t,
+            sky,
+            &[0.05, 0.2, 0.3, 0.45],
+            &[300, 0, 700],
+            &|p, _| 0.5 + 0.5 * (p[2] / 0.45).clamp(-1.0, 1.0),
+            Some(Thickness::new(0.003).unwrap()),
+        );
+        // walled: a survey slice
+        let d = Domain::cube(2.0, false).unwrap();
+        let seeds = crate::seeds::poisson(500, &d, 4);
+        let t = Tessellation::new(&d, &seeds, &Options::default()).unwrap();
+        let s = Slice::two_strips([1.0; 3], 20.0, 70.0, 0.1, 0.9).unwrap();
+        check(
+            &t,
+            Region::Slice(s),
+            &[0.1, 0.5, 0.9],
+            &[400, 600],
+            &|_, _| 1.0,
+            None,
+        );
+    }
+}

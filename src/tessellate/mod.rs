@@ -870,6 +870,7 @@ impl Tessellation {
     /// owned faces contiguous and in key order, as in the full tessellation), no cells and no
     /// references; the summary is that of no cell. The distributed face sampler's view of
     /// the faces one rank holds.
+    #[cfg(any(feature = "mpi", test))]
     pub(crate) fn from_owned_faces(
         domain: &Domain,
         owned: impl IntoIterator<Item = (u32, subset::SubsetFace)>,
