@@ -277,8 +277,12 @@ fn twodf_nz_follows_the_law_and_the_band_count_the_formula() {
     assert!((r.band_expected / r.band_expected_formula - 1.0).abs() < 0.03);
     // Table 4's paper simulation: z_ave 0.058 and z_pos-max 0.042 (their N(z) is the same law).
     assert!((r.stats.z_ave - 0.058).abs() < 0.002, "{}", r.stats.z_ave);
+    // The fullest 0.002 bin moves with the faces of this one small network: over the
+    // sampling seeds 1-10 on this network (same law, seed 2's network) it was 0.041 (4
+    // times), 0.045 (2), 0.047 and 0.051 (3), about the law's 0.043 (measured 2026-12-15,
+    // after the sampler's draw order changed, docs/surveys.md); 0.010 covers that spread.
     assert!(
-        (r.stats.z_pos_max - 0.042).abs() < 0.005,
+        (r.stats.z_pos_max - 0.042).abs() < 0.010,
         "{}",
         r.stats.z_pos_max
     );
