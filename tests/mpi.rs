@@ -661,3 +661,95 @@ fn simulate_fails_on_every_rank_and_leaves_no_output() {
     );
     assert!(!out.exists());
 }
+
+/// The data rows of CSV files (comment lines dropped), header of the first checked equal in
+/// every file, rows pooled and sorted by their first column (the cell or face id).
+fn union_of(files: &[PathBuf]) -> (String, Vec<String>) {
+    let mut header = None;
+    let mut rows = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+        let h = lines.next().unwrap().to_string();
+        assert_eq!(header.get_or_insert_with(|| h.clone()), &h, "{f:?}");
+        rows.extend(lines.map(str::to_string));
+    }
+    let id = |l: &String| l.split(',').next().unwrap().parse::<u64>().unwrap();
+    rows.sort_by_key(id);
+    (header.unwrap(), rows)
+}
+
+#[test]
+fn per_rank_files_union_to_the_single_process_output() {
+    let t = Tmp::new("perrank");
+    for (name, extra) in [("walled", vec![]), ("periodic", vec!["--periodic"])] {
+        let c1 = t.p(&format!("{name}-c.csv"));
+        let f1 = t.p(&format!("{name}-f.csv"));
+        let mut args = vec!["tessellate", "--seeds", "4000", "--json", "--threads", "1"];
+        args.extend_from_slice(&extra);
+        let mut one = args.clone();
+        let (c1s, f1s) = (c1.to_str().unwrap(), f1.to_str().unwrap());
+        one.extend_from_slice(&["--cells", c1s, "--faces", f1s]);
+        let json1 = ok(&single(&one), "tessellate on one process");
+        let (hc, cells) = union_of(&[c1.clone()]);
+        let (hf, faces) = union_of(&[f1.clone()]);
+        assert_eq!(cells.len(), 4000);
+        assert!(faces.len() > 4000 * 7, "{} faces", faces.len());
+        for np in [2, 3] {
+            let c = t.p(&format!("{name}-{np}-c.csv"));
+            let f = t.p(&format!("{name}-{np}-f.csv"));
+            let m = t.p(&format!("{name}-{np}.json"));
+            let mut many = args.clone();
+            let (cs, fs, ms) = (
+                c.to_str().unwrap(),
+                f.to_str().unwrap(),
+                m.to_str().unwrap(),
+            );
+            many.extend_from_slice(&["--cells", cs, "--faces", fs, "--per-rank", ms]);
+            let json = ok(&ranks(np, &many), "tessellate --per-rank");
+            assert!(!c.exists() && !f.exists(), "no assembled file");
+            let part = |p: &Path, r: usize| {
+                let stem = p.file_stem().unwrap().to_str().unwrap();
+                p.with_file_name(format!("{stem}.rank{r}.csv"))
+            };
+            let (hc2, cells2) = union_of(&(0..np).map(|r| part(&c, r)).collect::<Vec<_>>());
+            let (hf2, faces2) = union_of(&(0..np).map(|r| part(&f, r)).collect::<Vec<_>>());
+            assert_eq!((&hc, &hf), (&hc2, &hf2), "{name} on {np}: headers");
+            assert!(cells == cells2, "{name} on {np}: cells differ");
+            assert!(faces == faces2, "{name} on {np}: faces differ");
+            assert_eq!(
+                results_of(&json1, &TIMING),
+                results_of(&json, &TIMING),
+                "{name} on {np}: summary"
+            );
+            // the manifest lists every part with its row counts
+            let man: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+            let parts = man["parts"].as_array().unwrap();
+            assert_eq!(parts.len(), np);
+            let rows: u64 = parts.iter().map(|p| p["cell_rows"].as_u64().unwrap()).sum();
+            let frows: u64 = parts.iter().map(|p| p["face_rows"].as_u64().unwrap()).sum();
+            assert_eq!((rows as usize, frows as usize), (cells.len(), faces.len()));
+        }
+    }
+    // one rank's part cannot be written (a directory stands at its name): every rank fails
+    // and no part and no manifest is left
+    let c = t.p("bad-c.csv");
+    let m = t.p("bad.json");
+    std::fs::create_dir_all(t.p("bad-c.rank1.csv")).unwrap();
+    let (cs, ms) = (c.to_str().unwrap(), m.to_str().unwrap());
+    fails_everywhere(
+        3,
+        &[
+            "tessellate",
+            "--seeds",
+            "500",
+            "--cells",
+            cs,
+            "--per-rank",
+            ms,
+        ],
+        "rank 1 of 3 failed",
+    );
+    assert!(!m.exists() && !t.p("bad-c.rank0.csv").exists() && !t.p("bad-c.rank2.csv").exists());
+}

@@ -24,6 +24,9 @@ fn tessellate_body(
     progress: bool,
     comm: &Comm,
 ) -> anyhow::Result<Option<Report>> {
+    if let Some(manifest) = &a.per_rank {
+        return tessellate_per_rank(a, progress, comm, manifest);
+    }
     let root = comm.rank == 0;
     comm.agree((|| -> anyhow::Result<()> {
         if root {
@@ -58,7 +61,8 @@ fn tessellate_body(
         write_faces(
             path,
             &header,
-            faces.iter().map(|(owner, f)| FaceRow {
+            faces.iter().enumerate().map(|(id, (owner, f))| FaceRow {
+                id,
                 owner: *owner,
                 neighbor: f.neighbor,
                 shift: f.shift,
@@ -87,6 +91,129 @@ fn tessellate_body(
         "per_rank": infos,
     });
     Ok(Some((out, asm.summary, elapsed, threads)))
+}
+
+/// The part of output `p` that rank `r` writes: `cells.csv` becomes `cells.rank<r>.csv`.
+pub fn part_path(p: &std::path::Path, r: usize) -> std::path::PathBuf {
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match p.extension() {
+        Some(e) => format!("{stem}.rank{r}.{}", e.to_string_lossy()),
+        None => format!("{stem}.rank{r}"),
+    };
+    p.with_file_name(name)
+}
+
+/// `tessellate --per-rank MANIFEST`: each rank writes its own cells (seed order) and faces
+/// (their single-process ids, in that order), rank 0 the manifest; every rank's files are
+/// staged and committed only after every rank has written its own.
+fn tessellate_per_rank(
+    a: &TessellateArgs,
+    progress: bool,
+    comm: &Comm,
+    manifest: &std::path::Path,
+) -> anyhow::Result<Option<Report>> {
+    let root = comm.rank == 0;
+    let cells_path = a.cells.as_ref().map(|p| part_path(p, comm.rank));
+    let faces_path = a.faces.as_ref().map(|p| part_path(p, comm.rank));
+    comm.agree((|| -> anyhow::Result<()> {
+        for (flag, p) in [("--cells", &cells_path), ("--faces", &faces_path)] {
+            if let Some(p) = p {
+                voronet::output::claim(flag, p)?;
+            }
+        }
+        if root {
+            voronet::output::claim("--per-rank", manifest)?;
+        }
+        Ok(())
+    })())?;
+    let (domain, seeds) = comm.agree(a.seeds.load())?;
+    let pool = comm.agree(super::common::pool(a.threads))?;
+    let threads = pool.current_num_threads();
+    let log = |m: &str| {
+        if progress && root {
+            eprintln!("{m}");
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let got = dt::tessellate_share(comm, &domain, &seeds, !a.stream, a.halo, &pool, &log);
+    let share = comm.agree(got)?;
+    let elapsed = t0.elapsed().as_secs_f64();
+    let name = |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.display().to_string());
+    let mine = serde_json::json!({
+        "rank": comm.rank,
+        "cells": name(&cells_path),
+        "cell_rows": share.cells.len(),
+        "faces": name(&faces_path),
+        "face_rows": a.faces.as_ref().map(|_| share.faces.len()),
+    });
+    let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
+    let header = a.seeds.header_lines(&domain, seeds.len());
+    let wrote = (|| -> anyhow::Result<Option<Report>> {
+        if let Some(p) = &cells_path {
+            write_cells(p, &header, &share.cells, &seeds)?;
+        }
+        if let Some(p) = &faces_path {
+            write_faces(
+                p,
+                &header,
+                share.faces.iter().map(|(id, owner, f)| FaceRow {
+                    id: *id as usize,
+                    owner: *owner,
+                    neighbor: f.neighbor,
+                    shift: f.shift,
+                    area: f.area,
+                    normal: f.normal,
+                    offset: f.offset,
+                    vertices: &f.vertices,
+                }),
+            )?;
+        }
+        let (Some(parts), Some(summary), Some(infos)) = (parts, share.summary, share.infos) else {
+            return Ok(None);
+        };
+        let parts = parts
+            .iter()
+            .map(|b| serde_json::from_slice(b))
+            .collect::<Result<Vec<serde_json::Value>, _>>()?;
+        let bytes = infos.iter().map(|i| i.bytes).max().unwrap_or(0);
+        let faces_stored = (!a.stream).then(|| {
+            parts
+                .iter()
+                .map(|p| p["face_rows"].as_u64().unwrap_or(0) as usize)
+                .sum()
+        });
+        let mut out = summary_json(
+            a,
+            &domain,
+            seeds.len(),
+            &summary,
+            faces_stored,
+            bytes,
+            elapsed,
+            threads,
+        );
+        out["distributed"] = serde_json::json!({
+            "ranks": comm.size,
+            "bytes": "the largest rank's seeds, grid and results",
+            "per_rank": infos,
+        });
+        let m = serde_json::json!({
+            "voronet": env!("CARGO_PKG_VERSION"),
+            "command": "tessellate",
+            "ranks": comm.size,
+            "parts": parts,
+            "union": "the rows of the parts' cells files sorted by id are the single-process cells file's rows; the rows of the parts' faces files sorted by face id are the single-process faces file's rows (every part repeats the header)",
+            "summary": out,
+        });
+        let text = serde_json::to_string_pretty(&m)?;
+        voronet::output::write_atomic(manifest, |w| writeln!(w, "{text}"))?;
+        Ok(Some((out, summary, elapsed, threads)))
+    })();
+    // nothing is committed unless every rank has written its part
+    Ok(comm.agree(wrote)?)
 }
 
 /// `simulate 2dfgrs` over the ranks: the network distributed (each rank keeps its cells'

@@ -30,6 +30,12 @@ pub struct TessellateArgs {
     #[cfg(feature = "mpi")]
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub halo: Option<usize>,
+    /// Distributed runs: every rank writes its own cells and faces (`--cells a.csv` becomes
+    /// `a.rank<R>.csv` per rank R) and rank 0 writes this JSON manifest of the parts, instead
+    /// of rank 0 assembling one file.
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_name = "MANIFEST")]
+    pub per_rank: Option<std::path::PathBuf>,
 }
 
 /// Runs the command in one output transaction: its outputs are committed together at the
@@ -91,7 +97,8 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         write_faces(
             path,
             &header,
-            t.faces.iter().map(|f| FaceRow {
+            t.faces.iter().enumerate().map(|(id, f)| FaceRow {
+                id,
                 owner: f.owner,
                 neighbor: f.neighbor,
                 shift: f.shift,
@@ -122,6 +129,8 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
 
 /// A face row of the faces CSV.
 pub(super) struct FaceRow<'a> {
+    /// The face id (single-process face order).
+    pub id: usize,
     pub owner: u32,
     pub neighbor: tessellate::Neighbor,
     pub shift: [i8; 3],
@@ -185,12 +194,13 @@ pub(super) fn write_faces<'a>(
             w,
             "face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts,vertices"
         )?;
-        for (k, f) in faces.enumerate() {
+        for f in faces {
             let nb = f.neighbor.code();
             let vs = f.vertices;
             write!(
                 w,
-                "{k},{},{nb},{},{},{},{:e},{:e},{:e},{:e},{:e},{},",
+                "{},{},{nb},{},{},{},{:e},{:e},{:e},{:e},{:e},{},",
+                f.id,
                 f.owner,
                 f.shift[0],
                 f.shift[1],

@@ -6,7 +6,7 @@
 
 use super::codec::{Dec, Enc};
 use super::comm::Comm;
-use super::tessellate::{RankInfo, certify};
+use super::tessellate::{RankInfo, certify, face_starts};
 use crate::error::{Error, Result};
 use crate::sampling::draw::{KEY_LOW_BITS, Parts};
 use crate::sampling::{FacePoint, Tag};
@@ -24,8 +24,8 @@ pub struct Network {
     pub info: RankInfo,
 }
 
-/// Tessellates `seeds` over the ranks keeping each rank's faces (nothing is assembled; rank 0
-/// receives three integers per cell to number the faces as one process does). Collective.
+/// Tessellates `seeds` over the ranks keeping each rank's faces (nothing is assembled; the
+/// ranks share three integers per cell to number the faces as one process does). Collective.
 pub fn network(
     comm: &Comm,
     domain: &Domain,
@@ -35,41 +35,8 @@ pub fn network(
     log: &dyn Fn(&str),
 ) -> Result<Network> {
     let (mut done, info) = certify(comm, domain, seeds, true, halo, pool, log)?;
-    let mut e = Enc::default();
-    for d in &done {
-        e.u64(d.block);
-        e.u64(d.rec.id as u64);
-        e.u64(d.faces.len() as u64);
-    }
-    let starts = match comm.gather(&e.0)? {
-        None => None,
-        Some(parts) => {
-            let mut all = Vec::with_capacity(seeds.len());
-            for p in &parts {
-                let mut d = Dec::new(p);
-                while !d.done() {
-                    all.push((d.u64()?, d.u64()?, d.u64()?));
-                }
-            }
-            if all.len() != seeds.len() {
-                return Err(Error::Internal(format!(
-                    "{} cells numbered for {} seeds",
-                    all.len(),
-                    seeds.len()
-                )));
-            }
-            // the single-process face order: cells by block, then seed index
-            all.sort_unstable();
-            let mut starts = vec![u32::MAX; seeds.len()];
-            let mut at = 0u64;
-            for (_, id, n) in all {
-                starts[id as usize] =
-                    u32::try_from(at).map_err(|_| Error::Input("more than 2^32 faces".into()))?;
-                at += n;
-            }
-            Some(starts)
-        }
-    };
+    let starts = face_starts(comm, &done, seeds.len())?;
+    let starts = (comm.rank == 0).then_some(starts);
     // each cell's owned faces contiguous, cells in seed order
     done.sort_unstable_by_key(|d| d.rec.id);
     let part = Tessellation::from_owned_faces(

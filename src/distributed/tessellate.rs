@@ -467,3 +467,134 @@ fn assemble(
         infos,
     )))
 }
+
+/// Per seed, the global id (single-process face order: cells by block, then seed index) of its
+/// first owned face, on every rank: every rank shares (block, seed, owned faces) of its cells
+/// (24 B per cell). Collective.
+pub(crate) fn face_starts(comm: &Comm, done: &[Done], seeds: usize) -> Result<Vec<u32>> {
+    let mut e = Enc::default();
+    for d in done {
+        e.u64(d.block);
+        e.u64(d.rec.id as u64);
+        e.u64(d.faces.len() as u64);
+    }
+    let parts = comm.all_gather(&e.0)?;
+    let mut all = Vec::with_capacity(seeds);
+    for p in &parts {
+        let mut d = Dec::new(p);
+        while !d.done() {
+            all.push((d.u64()?, d.u64()?, d.u64()?));
+        }
+    }
+    if all.len() != seeds {
+        return Err(Error::Internal(format!(
+            "{} cells numbered for {seeds} seeds",
+            all.len()
+        )));
+    }
+    all.sort_unstable();
+    let mut starts = vec![u32::MAX; seeds];
+    let mut at = 0u64;
+    for (_, id, n) in all {
+        let s = starts
+            .get_mut(id as usize)
+            .ok_or_else(|| Error::Internal(format!("seed {id} out of range")))?;
+        *s = u32::try_from(at).map_err(|_| Error::Input("more than 2^32 faces".into()))?;
+        at += n;
+    }
+    Ok(starts)
+}
+
+/// One rank's share of a tessellation written as per-rank files: its cells (seed order), its
+/// cells' owned faces with their global ids (increasing: the single-process face order), and
+/// on rank 0 the summary and every rank's figures.
+pub struct Share {
+    pub cells: Vec<CellRecord>,
+    pub faces: Vec<(u32, u32, SubsetFace)>,
+    pub summary: Option<Summary>,
+    pub infos: Option<Vec<RankInfo>>,
+}
+
+/// Tessellates `seeds` over the ranks (as [`tessellate`]) without assembling the cells and
+/// faces: each rank keeps its own, numbered as one process numbers them; rank 0 receives the
+/// per-cell records (64 B each, for the summary in grid order). Collective.
+pub fn tessellate_share(
+    comm: &Comm,
+    domain: &Domain,
+    seeds: &[[f64; 3]],
+    with_faces: bool,
+    halo: Option<usize>,
+    pool: &rayon::ThreadPool,
+    log: &dyn Fn(&str),
+) -> Result<Share> {
+    let (mut done, info) = certify(comm, domain, seeds, with_faces, halo, pool, log)?;
+    let starts = if with_faces {
+        Some(face_starts(comm, &done, seeds.len())?)
+    } else {
+        None
+    };
+    let mut e = Enc::default();
+    for d in &done {
+        encode_done(
+            &Done {
+                block: d.block,
+                rec: d.rec,
+                faces: Vec::new(),
+            },
+            &mut e,
+        );
+    }
+    let records = comm.gather(&e.0)?;
+    let mut e = Enc::default();
+    e.0.extend_from_slice(&serde_json::to_vec(&info).map_err(|x| Error::Internal(x.to_string()))?);
+    let infos = comm.gather(&e.0)?;
+    let summary = match records {
+        None => None,
+        Some(parts) => {
+            let mut all = Vec::with_capacity(seeds.len());
+            for p in &parts {
+                let mut d = Dec::new(p);
+                while !d.done() {
+                    let x = decode_done(&mut d)?;
+                    all.push((x.block, x.rec));
+                }
+            }
+            if all.len() != seeds.len() {
+                return Err(Error::Internal(format!(
+                    "{} cells gathered for {} seeds",
+                    all.len(),
+                    seeds.len()
+                )));
+            }
+            all.sort_unstable_by_key(|x| (x.0, x.1.id));
+            let ordered: Vec<CellRecord> = all.into_iter().map(|x| x.1).collect();
+            Some(summary_of_ordered(domain, &ordered))
+        }
+    };
+    let infos = infos
+        .map(|v| {
+            v.iter()
+                .map(|b| serde_json::from_slice(b).map_err(|x| Error::Internal(x.to_string())))
+                .collect::<Result<Vec<RankInfo>>>()
+        })
+        .transpose()?;
+    // faces in the single-process order restricted to this rank: cells by (block, seed)
+    done.sort_unstable_by_key(|d| (d.block, d.rec.id));
+    let mut faces = Vec::new();
+    if let Some(starts) = &starts {
+        for d in &mut done {
+            let id = d.rec.id;
+            for (j, f) in std::mem::take(&mut d.faces).into_iter().enumerate() {
+                faces.push((starts[id as usize] + j as u32, id, f));
+            }
+        }
+    }
+    let mut cells: Vec<CellRecord> = done.into_iter().map(|d| d.rec).collect();
+    cells.sort_unstable_by_key(|c| c.id);
+    Ok(Share {
+        cells,
+        faces,
+        summary,
+        infos,
+    })
+}
