@@ -7,19 +7,23 @@
 //! [`crate::sections`]: Green's integral for slices, polygon ∩ disk in closed form for spheres).
 //!
 //! [`AreaTable::sample`] then places a requested number of points in each shell:
-//! 1. a face piece is picked with probability proportional to its exact area in the shell;
-//! 2. a point is drawn uniformly on the face polygon, clipped first by planes that bound the
-//!    region (exactly: every clip is a half-space containing face ∩ region ∩ shell), by a
-//!    triangle fan weighted by triangle area, until it lies in the region and the shell (the
-//!    region's exact boundary): a uniform point of the piece;
-//! 3. the point is kept if it lies in the sky mask (if any) and then with the caller's weight
-//!    w(p) in [0, 1] (a latitude selection); otherwise steps 1-3 are repeated.
+//! 1. the points are split between the face pieces in proportion to their exact areas (a
+//!    multinomial split down a fixed binary tree over the pieces' keys, in exact integer
+//!    masses: module `draw`);
+//! 2. each piece draws its points uniformly on its face polygon, clipped first by planes that
+//!    bound the region (exactly: every clip is a half-space containing face ∩ region ∩
+//!    shell), by a triangle fan weighted by triangle area, until each lies in the region and
+//!    the shell (the region's exact boundary): uniform points of the piece;
+//! 3. a point is kept if it lies in the sky mask (if any) and then with the caller's weight
+//!    w(p) in [0, 1] (a latitude selection); with rejections the shell draws in rounds, and
+//!    when a round accepts more points than the shell still needs, the needed number is
+//!    chosen uniformly among them.
 //!
-//! Steps 1-2 give uniform points on the face area in the region and the shell (a piece chosen
-//! by its area, then a uniform point of it by rejection from a superset), and step 3 turns
-//! them into points of density proportional to w: exact in distribution. Each shell draws from its own random
-//! stream (seed, shell), and shells run in parallel and are concatenated in shell order, so the
-//! output does not depend on the thread count.
+//! Steps 1-2 give uniform points on the face area in the region and the shell, and step 3
+//! turns them into points of density proportional to w: exact in distribution. Every random
+//! number comes from a stream keyed by (seed, shell, round, tree node or piece key), the keys
+//! built from seed ids, so the output does not depend on the thread count, nor on how the
+//! faces are split between processes (the distributed `simulate`, docs/distributed.md).
 //!
 //! Thick faces ([`Thickness`]): each point is then moved along the face normal by a Gaussian
 //! offset of standard deviation sigma, the paper's p(x) ∝ exp(-x^2 / 2 sigma^2) (eq.
