@@ -732,6 +732,10 @@ fn per_rank_files_union_to_the_single_process_output() {
             assert_eq!((rows as usize, frows as usize), (cells.len(), faces.len()));
         }
     }
+    // without mpirun the flag is refused, not ignored
+    let o = single(&["tessellate", "--seeds", "50", "--per-rank", "x.json"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("invalid --per-rank"));
     // one rank's part cannot be written (a directory stands at its name): every rank fails
     // and no part and no manifest is left
     let c = t.p("bad-c.csv");

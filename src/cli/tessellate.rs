@@ -49,6 +49,13 @@ pub fn run(
     if let Some(comm) = dist {
         return super::distributed::tessellate(a, progress, comm);
     }
+    #[cfg(feature = "mpi")]
+    if let Some(m) = &a.per_rank {
+        anyhow::bail!(
+            "invalid --per-rank {}: per-rank files are written by a distributed run (under mpirun); one process writes --cells and --faces whole",
+            m.display()
+        );
+    }
     #[cfg(not(feature = "mpi"))]
     if let Some(d) = dist {
         match *d {}
