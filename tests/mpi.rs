@@ -37,7 +37,13 @@ fn single(args: &[&str]) -> Output {
 /// `np` ranks under mpirun.
 fn ranks(np: usize, args: &[&str]) -> Output {
     Command::new("mpirun")
-        .args(["--allow-run-as-root", "--oversubscribe", "-np", &np.to_string(), BIN])
+        .args([
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "-np",
+            &np.to_string(),
+            BIN,
+        ])
         .args(args)
         .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
         .output()
@@ -59,7 +65,10 @@ fn ok(o: &Output, what: &str) -> String {
 /// top-level field (so numbers compare as printed, digit for digit).
 fn results_of(json: &str, drop: &[&str]) -> Vec<(String, String)> {
     let s = json.trim().as_bytes();
-    assert!(s.first() == Some(&b'{') && s.last() == Some(&b'}'), "{json}");
+    assert!(
+        s.first() == Some(&b'{') && s.last() == Some(&b'}'),
+        "{json}"
+    );
     // split the top level at commas outside strings, arrays and objects
     let (mut fields, mut depth, mut in_str, mut esc, mut start) = (Vec::new(), 0, false, false, 1);
     for (i, &c) in s.iter().enumerate().take(s.len() - 1).skip(1) {
@@ -122,9 +131,16 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
         let (c, f) = (t.p(&format!("c{np}.csv")), t.p(&format!("f{np}.csv")));
         let mut args: Vec<&str> = vec!["tessellate", "--json", "--threads", "1"];
         args.extend_from_slice(seed_args);
-        let (cs, fs) = (c.to_str().unwrap().to_string(), f.to_str().unwrap().to_string());
+        let (cs, fs) = (
+            c.to_str().unwrap().to_string(),
+            f.to_str().unwrap().to_string(),
+        );
         args.extend_from_slice(&["--cells", &cs, "--faces", &fs]);
-        let o = if np == 1 { single(&args) } else { ranks(np, &args) };
+        let o = if np == 1 {
+            single(&args)
+        } else {
+            ranks(np, &args)
+        };
         let json = ok(&o, &format!("{name} on {np}"));
         (
             json,
@@ -151,7 +167,10 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
     let mut a1: Vec<&str> = vec!["tessellate", "--stream", "--json"];
     a1.extend_from_slice(seed_args);
     let mut a3 = a1.clone();
-    let (s1, s3) = (c1.to_str().unwrap().to_string(), c3.to_str().unwrap().to_string());
+    let (s1, s3) = (
+        c1.to_str().unwrap().to_string(),
+        c3.to_str().unwrap().to_string(),
+    );
     a1.extend_from_slice(&["--cells", &s1]);
     a3.extend_from_slice(&["--cells", &s3]);
     let j1 = ok(&single(&a1), "stream on 1");
@@ -164,7 +183,10 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
 #[test]
 fn poisson_walled_and_periodic() {
     same_tessellation("poisson-walled", &["--seeds", "400", "--seed", "5"]);
-    same_tessellation("poisson-periodic", &["--seeds", "400", "--seed", "6", "--periodic"]);
+    same_tessellation(
+        "poisson-periodic",
+        &["--seeds", "400", "--seed", "6", "--periodic"],
+    );
 }
 
 /// The simple cubic lattice: every Voronoi vertex is shared by 8 cells and every candidate
@@ -219,11 +241,25 @@ fn clustered_needs_wider_halos() {
         if periodic {
             args.push("--periodic");
         }
-        let j = same_tessellation(if periodic { "clustered-p" } else { "clustered-w" }, &args);
+        let j = same_tessellation(
+            if periodic {
+                "clustered-p"
+            } else {
+                "clustered-w"
+            },
+            &args,
+        );
         let per = j["distributed"]["per_rank"].as_array().unwrap();
-        let rounds = per.iter().map(|r| r["rounds"].as_u64().unwrap()).max().unwrap();
+        let rounds = per
+            .iter()
+            .map(|r| r["rounds"].as_u64().unwrap())
+            .max()
+            .unwrap();
         let recomputed: u64 = per.iter().map(|r| r["recomputed"].as_u64().unwrap()).sum();
-        assert!(rounds >= 2 && recomputed > 0, "a halo of 1 block cannot certify every cell: {per:?}");
+        assert!(
+            rounds >= 2 && recomputed > 0,
+            "a halo of 1 block cannot certify every cell: {per:?}"
+        );
         let owned: u64 = per.iter().map(|r| r["owned"].as_u64().unwrap()).sum();
         assert_eq!(owned, 400, "every cell owned by exactly one rank");
     }
@@ -248,8 +284,15 @@ fn one_rank_holds_most_points() {
     let fs = f.to_str().unwrap().to_string();
     let j = same_tessellation("skewed-w", &["--points", &fs]);
     let per = j["distributed"]["per_rank"].as_array().unwrap();
-    let most = per.iter().map(|r| r["owned"].as_u64().unwrap()).max().unwrap();
-    assert!(most >= 95, "the tied split leaves one part with most points: {per:?}");
+    let most = per
+        .iter()
+        .map(|r| r["owned"].as_u64().unwrap())
+        .max()
+        .unwrap();
+    assert!(
+        most >= 95,
+        "the tied split leaves one part with most points: {per:?}"
+    );
     same_tessellation("skewed-p", &["--points", &fs, "--periodic"]);
 }
 
@@ -281,10 +324,48 @@ fn pair_counts_match_one_process() {
     let r = poisson_file(&t, "r.txt", 900, 12);
     let cases: Vec<Vec<&str>> = vec![
         vec!["--rmin", "0.01", "--rmax", "0.25", "--nbins", "9"],
-        vec!["--rmin", "0.01", "--rmax", "0.3", "--nbins", "6", "--log", "--periodic", "1"],
-        vec!["--rmin", "0.01", "--rmax", "0.2", "--nbins", "5", "--mode", "rppi", "--pimax", "0.1", "--npibins", "4"],
-        vec!["--rmin", "0.02", "--rmax", "0.2", "--nbins", "4", "--mode", "smu", "--nmu", "3", "--periodic", "1"],
-        vec!["--rmin", "1", "--rmax", "12", "--nbins", "4", "--mode", "theta"],
+        vec![
+            "--rmin",
+            "0.01",
+            "--rmax",
+            "0.3",
+            "--nbins",
+            "6",
+            "--log",
+            "--periodic",
+            "1",
+        ],
+        vec![
+            "--rmin",
+            "0.01",
+            "--rmax",
+            "0.2",
+            "--nbins",
+            "5",
+            "--mode",
+            "rppi",
+            "--pimax",
+            "0.1",
+            "--npibins",
+            "4",
+        ],
+        vec![
+            "--rmin",
+            "0.02",
+            "--rmax",
+            "0.2",
+            "--nbins",
+            "4",
+            "--mode",
+            "smu",
+            "--nmu",
+            "3",
+            "--periodic",
+            "1",
+        ],
+        vec![
+            "--rmin", "1", "--rmax", "12", "--nbins", "4", "--mode", "theta",
+        ],
     ];
     for extra in cases {
         let mut args = vec!["paircount", "--data", d.as_str(), "--randoms", r.as_str()];
@@ -295,10 +376,19 @@ fn pair_counts_match_one_process() {
         let json1 = ok(&single(&js), "paircount --json on 1");
         // the counts are not trivially zero
         let v: serde_json::Value = serde_json::from_str(&json1).unwrap();
-        let dd: u64 = v["bins"].as_array().unwrap().iter().map(|b| b["dd"].as_u64().unwrap()).sum();
+        let dd: u64 = v["bins"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["dd"].as_u64().unwrap())
+            .sum();
         assert!(dd > 1000, "{extra:?}: {dd} pairs");
         for np in [2, 3] {
-            assert_eq!(table1, ok(&ranks(np, &args), "paircount"), "{extra:?} on {np} ranks");
+            assert_eq!(
+                table1,
+                ok(&ranks(np, &args), "paircount"),
+                "{extra:?} on {np} ranks"
+            );
             let json = ok(&ranks(np, &js), "paircount --json");
             assert_eq!(
                 results_of(&json1, &PAIR_TIMING),
@@ -313,8 +403,18 @@ fn pair_counts_match_one_process() {
 /// other ranks as soon as one exits non-zero, so its own status says nothing about them).
 fn ranks_with_status(np: usize, args: &[&str]) -> Output {
     Command::new("mpirun")
-        .args(["--allow-run-as-root", "--oversubscribe", "-np", &np.to_string()])
-        .args(["sh", "-c", "\"$0\" \"$@\"; echo \"rank exit status $?\" >&2", BIN])
+        .args([
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "-np",
+            &np.to_string(),
+        ])
+        .args([
+            "sh",
+            "-c",
+            "\"$0\" \"$@\"; echo \"rank exit status $?\" >&2",
+            BIN,
+        ])
         .args(args)
         .output()
         .expect("mpirun (Open MPI) must be installed: .ci/apt-packages")
@@ -328,8 +428,16 @@ fn fails_everywhere(np: usize, args: &[&str], needle: &str) {
     assert!(o.stdout.is_empty(), "no JSON on a failed run");
     let o = ranks_with_status(np, args);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(err.matches("rank exit status 1").count(), np, "every rank exits 1:\n{err}");
-    assert_eq!(err.matches("voronet: error:").count(), np, "every rank reports it:\n{err}");
+    assert_eq!(
+        err.matches("rank exit status 1").count(),
+        np,
+        "every rank exits 1:\n{err}"
+    );
+    assert_eq!(
+        err.matches("voronet: error:").count(),
+        np,
+        "every rank reports it:\n{err}"
+    );
     assert!(err.contains(needle), "{err}");
     assert!(o.stdout.is_empty(), "no JSON on a failed run");
 }
@@ -346,7 +454,16 @@ fn failures_fail_every_rank_and_leave_no_output() {
     let bs = bad.to_str().unwrap().to_string();
     fails_everywhere(
         3,
-        &["tessellate", "--seeds", "200", "--json", "--cells", &cs, "--faces", &bs],
+        &[
+            "tessellate",
+            "--seeds",
+            "200",
+            "--json",
+            "--cells",
+            &cs,
+            "--faces",
+            &bs,
+        ],
         "rank 0 of 3 failed",
     );
     assert!(!cells.exists(), "no partial output");
@@ -354,13 +471,29 @@ fn failures_fail_every_rank_and_leave_no_output() {
     let pts = t.p("dup.txt");
     std::fs::write(&pts, "0.1 0.2 0.3\n0.5 0.5 0.5\n0.1 0.2 0.3\n").unwrap();
     let ps = pts.to_str().unwrap().to_string();
-    fails_everywhere(2, &["tessellate", "--points", &ps, "--cells", &cs], "repeats line 1");
+    fails_everywhere(
+        2,
+        &["tessellate", "--points", &ps, "--cells", &cs],
+        "repeats line 1",
+    );
     assert!(!cells.exists());
     // a point outside the periodic box (found when the file is read, so on every rank)
     let d = t.p("d.txt");
     std::fs::write(&d, "0.1 0.1 0.1\n0.2 0.2 0.2\n0.9 0.9 0.9\n0.8 0.8 1.5\n").unwrap();
     let ds = d.to_str().unwrap().to_string();
-    let args = ["paircount", "--data", &ds, "--rmin", "0.01", "--rmax", "0.2", "--nbins", "2", "--periodic", "1"];
+    let args = [
+        "paircount",
+        "--data",
+        &ds,
+        "--rmin",
+        "0.01",
+        "--rmax",
+        "0.2",
+        "--nbins",
+        "2",
+        "--periodic",
+        "1",
+    ];
     let one = single(&args);
     assert!(!one.status.success());
     fails_everywhere(2, &args, "periodic box");
@@ -400,4 +533,227 @@ fn box_distance_wraps_periodic_images() {
     assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, Some(1.0)) - 0.01).abs() < 1e-15);
     assert!((box_distance2(&[0.9, 0.5, 0.5], &lo, &hi, None) - 0.16).abs() < 1e-15);
     assert_eq!(box_distance2(&[0.2, 0.5, 0.5], &lo, &hi, None), 0.0);
+}
+
+/// Every file of a `simulate 2dfgrs` output directory but the run manifest (which holds the
+/// timings), by name.
+fn outputs_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_name() != "manifest.json")
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn simulate_2dfgrs_catalog_does_not_depend_on_the_rank_count() {
+    let t = Tmp::new("simulate");
+    // thin faces, and thick faces (the Gaussian offsets come from the same per-piece streams)
+    for extra in [vec![], vec!["--sigma", "150"]] {
+        let run = |np: usize, name: &str| -> PathBuf {
+            let out = t.p(name);
+            let mut args = vec![
+                "simulate",
+                "2dfgrs",
+                "--seeds",
+                "12000",
+                "--galaxies",
+                "2500",
+                "--shells",
+                "30",
+                "--threads",
+                "1",
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend_from_slice(&extra);
+            let o = if np == 0 {
+                single(&args)
+            } else {
+                ranks(np, &args)
+            };
+            ok(&o, &format!("simulate 2dfgrs on {np} ranks"));
+            out
+        };
+        let one = outputs_of(&run(0, "one"));
+        let names: Vec<&str> = one.iter().map(|x| x.0.as_str()).collect();
+        assert!(
+            names.contains(&"catalog.csv") && names.contains(&"table4.csv"),
+            "{names:?}"
+        );
+        // the catalog holds the 2500 galaxies (one line each beside its header)
+        let csv = String::from_utf8(one.iter().find(|x| x.0 == "catalog.csv").unwrap().1.clone())
+            .unwrap();
+        let rows = csv.lines().filter(|l| !l.starts_with('#')).count();
+        assert!((2500..=2501).contains(&rows), "{rows} rows");
+        for np in [1, 2, 3] {
+            let got = outputs_of(&run(np, &format!("np{np}")));
+            assert_eq!(got.len(), one.len(), "{extra:?}: files on {np} ranks");
+            for (a, b) in one.iter().zip(&got) {
+                assert_eq!(a.0, b.0);
+                assert!(a.1 == b.1, "{extra:?}: {} differs on {np} ranks", a.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn simulate_fails_on_every_rank_and_leaves_no_output() {
+    let t = Tmp::new("simfail");
+    let out = t.p("out");
+    let os = out.to_str().unwrap().to_string();
+    // the slices reach beyond the network: refused before the network is built
+    fails_everywhere(
+        3,
+        &[
+            "simulate", "2dfgrs", "--seeds", "3000", "--z-max", "0.9", "--out", &os,
+        ],
+        "invalid --z-max",
+    );
+    assert!(!out.exists(), "no output directory left");
+    // more galaxies than the memory budget allows
+    fails_everywhere(
+        2,
+        &[
+            "simulate",
+            "2dfgrs",
+            "--seeds",
+            "3000",
+            "--galaxies",
+            "1000000000000",
+            "--out",
+            &os,
+        ],
+        "galaxies",
+    );
+    assert!(!out.exists());
+    // an output directory that cannot be created (below a regular file): rank 0 fails
+    let blocker = t.p("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let bad = blocker.join("out");
+    fails_everywhere(
+        3,
+        &[
+            "simulate",
+            "2dfgrs",
+            "--seeds",
+            "3000",
+            "--out",
+            bad.to_str().unwrap(),
+        ],
+        "rank 0 of 3 failed",
+    );
+    // a command that does not run distributed
+    fails_everywhere(
+        2,
+        &[
+            "simulate", "allsky", "--like", "x.csv", "--format", "csv", "--out", &os,
+        ],
+        "run distributed",
+    );
+    assert!(!out.exists());
+}
+
+/// The data rows of CSV files (comment lines dropped), header of the first checked equal in
+/// every file, rows pooled and sorted by their first column (the cell or face id).
+fn union_of(files: &[PathBuf]) -> (String, Vec<String>) {
+    let mut header = None;
+    let mut rows = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+        let h = lines.next().unwrap().to_string();
+        assert_eq!(header.get_or_insert_with(|| h.clone()), &h, "{f:?}");
+        rows.extend(lines.map(str::to_string));
+    }
+    let id = |l: &String| l.split(',').next().unwrap().parse::<u64>().unwrap();
+    rows.sort_by_key(id);
+    (header.unwrap(), rows)
+}
+
+#[test]
+fn per_rank_files_union_to_the_single_process_output() {
+    let t = Tmp::new("perrank");
+    for (name, extra) in [("walled", vec![]), ("periodic", vec!["--periodic"])] {
+        let c1 = t.p(&format!("{name}-c.csv"));
+        let f1 = t.p(&format!("{name}-f.csv"));
+        let mut args = vec!["tessellate", "--seeds", "4000", "--json", "--threads", "1"];
+        args.extend_from_slice(&extra);
+        let mut one = args.clone();
+        let (c1s, f1s) = (c1.to_str().unwrap(), f1.to_str().unwrap());
+        one.extend_from_slice(&["--cells", c1s, "--faces", f1s]);
+        let json1 = ok(&single(&one), "tessellate on one process");
+        let (hc, cells) = union_of(&[c1.clone()]);
+        let (hf, faces) = union_of(&[f1.clone()]);
+        assert_eq!(cells.len(), 4000);
+        assert!(faces.len() > 4000 * 7, "{} faces", faces.len());
+        for np in [2, 3] {
+            let c = t.p(&format!("{name}-{np}-c.csv"));
+            let f = t.p(&format!("{name}-{np}-f.csv"));
+            let m = t.p(&format!("{name}-{np}.json"));
+            let mut many = args.clone();
+            let (cs, fs, ms) = (
+                c.to_str().unwrap(),
+                f.to_str().unwrap(),
+                m.to_str().unwrap(),
+            );
+            many.extend_from_slice(&["--cells", cs, "--faces", fs, "--per-rank", ms]);
+            let json = ok(&ranks(np, &many), "tessellate --per-rank");
+            assert!(!c.exists() && !f.exists(), "no assembled file");
+            let part = |p: &Path, r: usize| {
+                let stem = p.file_stem().unwrap().to_str().unwrap();
+                p.with_file_name(format!("{stem}.rank{r}.csv"))
+            };
+            let (hc2, cells2) = union_of(&(0..np).map(|r| part(&c, r)).collect::<Vec<_>>());
+            let (hf2, faces2) = union_of(&(0..np).map(|r| part(&f, r)).collect::<Vec<_>>());
+            assert_eq!((&hc, &hf), (&hc2, &hf2), "{name} on {np}: headers");
+            assert!(cells == cells2, "{name} on {np}: cells differ");
+            assert!(faces == faces2, "{name} on {np}: faces differ");
+            assert_eq!(
+                results_of(&json1, &TIMING),
+                results_of(&json, &TIMING),
+                "{name} on {np}: summary"
+            );
+            // the manifest lists every part with its row counts
+            let man: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+            let parts = man["parts"].as_array().unwrap();
+            assert_eq!(parts.len(), np);
+            let rows: u64 = parts.iter().map(|p| p["cell_rows"].as_u64().unwrap()).sum();
+            let frows: u64 = parts.iter().map(|p| p["face_rows"].as_u64().unwrap()).sum();
+            assert_eq!((rows as usize, frows as usize), (cells.len(), faces.len()));
+        }
+    }
+    // without mpirun the flag is refused, not ignored
+    let o = single(&["tessellate", "--seeds", "50", "--per-rank", "x.json"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("invalid --per-rank"));
+    // one rank's part cannot be written (a directory stands at its name): every rank fails
+    // and no part and no manifest is left
+    let c = t.p("bad-c.csv");
+    let m = t.p("bad.json");
+    std::fs::create_dir_all(t.p("bad-c.rank1.csv")).unwrap();
+    let (cs, ms) = (c.to_str().unwrap(), m.to_str().unwrap());
+    fails_everywhere(
+        3,
+        &[
+            "tessellate",
+            "--seeds",
+            "500",
+            "--cells",
+            cs,
+            "--per-rank",
+            ms,
+        ],
+        "rank 1 of 3 failed",
+    );
+    assert!(!m.exists() && !t.p("bad-c.rank0.csv").exists() && !t.p("bad-c.rank2.csv").exists());
 }

@@ -30,6 +30,12 @@ pub struct TessellateArgs {
     #[cfg(feature = "mpi")]
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub halo: Option<usize>,
+    /// Distributed runs: every rank writes its own cells and faces (`--cells a.csv` becomes
+    /// `a.rank<R>.csv` per rank R) and rank 0 writes this JSON manifest of the parts, instead
+    /// of rank 0 assembling one file.
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_name = "MANIFEST")]
+    pub per_rank: Option<std::path::PathBuf>,
 }
 
 /// Runs the command in one output transaction: its outputs are committed together at the
@@ -42,6 +48,13 @@ pub fn run(
     #[cfg(feature = "mpi")]
     if let Some(comm) = dist {
         return super::distributed::tessellate(a, progress, comm);
+    }
+    #[cfg(feature = "mpi")]
+    if let Some(m) = &a.per_rank {
+        anyhow::bail!(
+            "invalid --per-rank {}: per-rank files are written by a distributed run (under mpirun); one process writes --cells and --faces whole",
+            m.display()
+        );
     }
     #[cfg(not(feature = "mpi"))]
     if let Some(d) = dist {
@@ -92,6 +105,7 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
             path,
             &header,
             t.faces.iter().enumerate().map(|(k, f)| FaceRow {
+                id: k,
                 owner: f.owner,
                 neighbor: f.neighbor(),
                 shift: f.shift,
@@ -107,12 +121,23 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
         .map(|t| t.bytes())
         .unwrap_or(std::mem::size_of_val(cells));
     let faces_stored = tess.as_ref().map(|t| t.faces.len());
-    let out = summary_json(&a, &domain, seeds.len(), &summary, faces_stored, bytes, elapsed, threads);
+    let out = summary_json(
+        &a,
+        &domain,
+        seeds.len(),
+        &summary,
+        faces_stored,
+        bytes,
+        elapsed,
+        threads,
+    );
     report(&a, &out, &summary, elapsed, threads)
 }
 
 /// A face row of the faces CSV (`V`: the polygon's vertices in order).
 pub(super) struct FaceRow<V> {
+    /// The face id (single-process face order).
+    pub id: usize,
     pub owner: u32,
     pub neighbor: tessellate::Neighbor,
     pub shift: [i8; 3],
@@ -176,12 +201,13 @@ pub(super) fn write_faces<'a, V: ExactSizeIterator<Item = &'a [f64; 3]>>(
             w,
             "face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts,vertices"
         )?;
-        for (k, f) in faces.enumerate() {
+        for f in faces {
             let nb = f.neighbor.code();
             let vs = f.vertices;
             write!(
                 w,
-                "{k},{},{nb},{},{},{},{:e},{:e},{:e},{:e},{:e},{},",
+                "{},{},{nb},{},{},{},{:e},{:e},{:e},{:e},{:e},{},",
+                f.id,
                 f.owner,
                 f.shift[0],
                 f.shift[1],

@@ -1153,6 +1153,50 @@ impl Tessellation {
         })
     }
 
+    /// A part of a tessellation: the given owned faces only (owner ids global, each cell's
+    /// owned faces contiguous and in key order, as in the full tessellation), no cells and no
+    /// references; the summary is that of no cell. The distributed face sampler's view of
+    /// the faces one rank holds.
+    #[cfg(any(feature = "mpi", test))]
+    pub(crate) fn from_owned_faces(
+        domain: &Domain,
+        seeds: &[[f64; 3]],
+        owned: impl IntoIterator<Item = (u32, subset::SubsetFace)>,
+    ) -> Tessellation {
+        let (mut faces, mut vertices, mut indices) = (Vec::new(), Vec::new(), Vec::new());
+        for (owner, f) in owned {
+            let (wall, nb) = match f.neighbor {
+                Neighbor::Cell(j) => (0, j),
+                Neighbor::Wall { axis, high } => (1, 2 * axis as u32 + high as u32),
+            };
+            faces.push(Face {
+                owner,
+                shift: f.shift,
+                wall,
+                nb,
+                istart: indices.len() as u32,
+                area: f.area,
+            });
+            // the part's faces keep their own vertices (a part is a sampler's view, not
+            // storage): the polygon reads back the same vertices in the same order
+            for v in f.vertices {
+                indices.push(vertices.len() as u32);
+                vertices.push(v);
+            }
+        }
+        let indices = Indices::from_wide(indices, vertices.len());
+        Tessellation {
+            domain: *domain,
+            cells: Vec::new(),
+            faces: Faces::new(vec![faces]),
+            polys: vec![PolyPart { vertices, indices }],
+            seeds: seeds.to_vec(),
+            cell_face_start: vec![0],
+            cell_faces: Vec::new(),
+            summary: total(domain, std::iter::empty()),
+        }
+    }
+
     /// Summary statistics.
     pub fn summary(&self) -> Summary {
         self.summary
