@@ -207,7 +207,18 @@ impl Grid {
                 }
                 Some(l) => {
                     // v may be several boxes away when nc < 2 reach + 1: each image once.
-                    let k = v.div_euclid(n);
+                    // The common cases by comparison, the same k (an integer division per
+                    // axis and offset cost 5% of the instructions of the short-range periodic
+                    // count: 234e6 -> 222e6, callgrind).
+                    let k = if v >= 0 && v < n {
+                        0
+                    } else if v < 0 && v >= -n {
+                        -1
+                    } else if v >= n && v < 2 * n {
+                        1
+                    } else {
+                        v.div_euclid(n)
+                    };
                     v -= k * n;
                     s[d] = k as f64 * l;
                 }

@@ -740,6 +740,45 @@ pub(super) fn ranged<const W: bool, const J: bool, V: Unit>(
     }
 }
 
+/// Every pair between the points `ar` of `a` and `br` of `b` (cell `br` shifted by `sh` when
+/// SH; with `tri`, the pairs i < q of one cell) binned directly by the lookup table, in the
+/// order the per-point kernel visits them (the same sums): for cells of at most `SMALL_RUN`
+/// points, where a call per point and its range cost more than the pairs (without jackknife
+/// labels, whose region runs take the per-point kernel).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn small<const W: bool, const SH: bool>(
+    bins: &Bins,
+    a: &Sorted,
+    ar: std::ops::Range<usize>,
+    b: &Sorted,
+    br: std::ops::Range<usize>,
+    sh: [f64; 3],
+    tri: bool,
+    h: &mut Hist,
+) {
+    let nb = bins.len();
+    let e = &bins.edges2;
+    for i in ar {
+        let p = [a.x[i], a.y[i], a.z[i]];
+        let from = if tri { i + 1 } else { br.start };
+        h.evaluated += (br.end - from.min(br.end)) as u64;
+        for q in from..br.end {
+            let mut d = [b.x[q] - p[0], b.y[q] - p[1], b.z[q] - p[2]];
+            if SH {
+                for (c, s) in d.iter_mut().zip(sh) {
+                    *c += s;
+                }
+            }
+            let r2 = (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2];
+            if r2 >= e[0] && r2 < e[nb] {
+                let w = if W { a.w[i] * b.w[q] } else { 1.0 };
+                h.add::<W, false>(nb, bins.bin_in_range(r2), 1, w, 0, 0);
+            }
+        }
+    }
+}
+
 /// Counts of one chunk of cells of `a` against `b` (auto when `b` is `None`). `delta` bounds the
 /// rounding of one separation component (see [`kernel_ranged`]).
 #[inline(always)]
@@ -802,7 +841,9 @@ pub(super) fn chunk<const W: bool, const J: bool, V: Unit>(
             }
             continue;
         }
-        if auto {
+        if auto && !J && e - s <= SMALL_RUN {
+            small::<W, false>(bins, a, s..e, a, s..e, z, true, &mut h);
+        } else if auto {
             for i in s..e {
                 let (p, wp, rp) = pt(i);
                 let pr = Probe {
@@ -818,7 +859,16 @@ pub(super) fn chunk<const W: bool, const J: bool, V: Unit>(
             let Some((cj, sh)) = grid.neighbour(c3, o) else {
                 continue;
             };
-            if other.start[cj] == other.start[cj + 1] {
+            let (s2, e2) = (other.start[cj], other.start[cj + 1]);
+            if s2 == e2 {
+                continue;
+            }
+            if !J && e2 - s2 <= SMALL_RUN {
+                if sh == z {
+                    small::<W, false>(bins, a, s..e, other, s2..e2, sh, false, &mut h);
+                } else {
+                    small::<W, true>(bins, a, s..e, other, s2..e2, sh, false, &mut h);
+                }
                 continue;
             }
             for i in s..e {
