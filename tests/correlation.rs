@@ -237,6 +237,56 @@ fn degenerate_samples_equal_brute_force() {
     assert_eq!(g.counts[0], 50);
 }
 
+/// Sparse grids (uniform points, about 2 per cell, a few cells above 8): cells of at most
+/// 8 points take the cell-pair loop without a per-point kernel call, fuller ones the ranged
+/// kernel; walled and periodic (shifted images at every face), auto and cross, plain and
+/// weighted, against brute force; the 1- and 3-thread results bit for bit equal.
+#[test]
+fn sparse_cells_equal_brute_force() {
+    let l = 10.0;
+    let a = uniform(2000, l, 31);
+    let b = uniform(1500, l, 32);
+    let mut r = Pcg64::seed_from_u64(33);
+    let wa: Vec<f64> = (0..a.len()).map(|_| 0.5 + r.random::<f64>()).collect();
+    let wb: Vec<f64> = (0..b.len()).map(|_| 0.5 + r.random::<f64>()).collect();
+    // r_max 1 with refine 1: 10^3 cells of width 1, 2 points per cell on average.
+    let bins = Bins::log(0.05, 1.0, 10).unwrap();
+    for boundary in [Boundary::Walled, Boundary::Periodic(l)] {
+        let cfg = Config {
+            boundary,
+            refine: 1,
+        };
+        for (w1, w2) in [(None, None), (Some(&wa[..]), Some(&wb[..]))] {
+            let sa = Sample {
+                pos: &a,
+                weights: w1,
+                regions: None,
+            };
+            let sb = Sample {
+                pos: &b,
+                weights: w2,
+                regions: None,
+            };
+            let what = format!("{boundary:?} weighted {}", w1.is_some());
+            let g = count_auto(&sa, &bins, &cfg).unwrap();
+            let brute = brute_auto(&sa, &bins, &cfg).unwrap();
+            assert!(brute.total() > 1000, "{what}: {} pairs", brute.total());
+            assert_same(&g, &brute, &format!("auto {what}"));
+            assert_same(
+                &count_cross(&sa, &sb, &bins, &cfg).unwrap(),
+                &brute_cross(&sa, &sb, &bins, &cfg).unwrap(),
+                &format!("cross {what}"),
+            );
+            let three = rayon::ThreadPoolBuilder::new()
+                .num_threads(3)
+                .build()
+                .unwrap()
+                .install(|| count_auto(&sa, &bins, &cfg).unwrap());
+            assert_eq!(g, three, "{what}: 3 threads");
+        }
+    }
+}
+
 #[test]
 fn weights_and_regions_equal_brute_force() {
     let l = 8.0;
