@@ -38,14 +38,9 @@ fn tessellate_body(
         }
         Ok(())
     })())?;
-    let (domain, seeds) = comm.agree(a.seeds.load())?;
-    let pool = comm.agree(super::common::pool(a.threads))?;
+    let (domain, seeds, pool) = load_agreed(comm, &a)?;
     let threads = pool.current_num_threads();
-    let log = |m: &str| {
-        if progress && root {
-            eprintln!("{m}");
-        }
-    };
+    let log = rank0_log(progress && root);
     let t0 = std::time::Instant::now();
     let got = dt::tessellate(comm, &domain, &seeds, !a.stream, a.halo, &pool, &log);
     let got = comm.agree(got)?;
@@ -93,6 +88,26 @@ fn tessellate_body(
     Ok(Some((out, asm.summary, elapsed, threads)))
 }
 
+/// The seeds and the thread pool, agreed by every rank (a failure on one fails all).
+fn load_agreed(
+    comm: &Comm,
+    a: &TessellateArgs,
+) -> anyhow::Result<(voronet::Domain, Vec<[f64; 3]>, rayon::ThreadPool)> {
+    let (domain, seeds) = comm.agree(a.seeds.load())?;
+    let pool = comm.agree(super::common::pool(a.threads))?;
+    Ok((domain, seeds, pool))
+}
+
+/// Progress lines, printed by rank 0 only (`show`: progress asked and this is rank 0).
+fn rank0_log(show: bool) -> impl Fn(&str) {
+    move |m: &str| {
+        if show {
+            eprintln!("{m}");
+        }
+    }
+}
+
+
 /// The part of output `p` that rank `r` writes: `cells.csv` becomes `cells.rank<r>.csv`.
 pub fn part_path(p: &std::path::Path, r: usize) -> std::path::PathBuf {
     let stem = p
@@ -129,14 +144,9 @@ fn tessellate_per_rank(
         }
         Ok(())
     })())?;
-    let (domain, seeds) = comm.agree(a.seeds.load())?;
-    let pool = comm.agree(super::common::pool(a.threads))?;
+    let (domain, seeds, pool) = load_agreed(comm, &a)?;
     let threads = pool.current_num_threads();
-    let log = |m: &str| {
-        if progress && root {
-            eprintln!("{m}");
-        }
-    };
+    let log = rank0_log(progress && root);
     let t0 = std::time::Instant::now();
     let got = dt::tessellate_share(comm, &domain, &seeds, !a.stream, a.halo, &pool, &log);
     let share = comm.agree(got)?;
