@@ -229,10 +229,7 @@ pub(crate) fn descend(
                             rng.sample(b)
                         }
                         Split::Hypergeometric => {
-                            let h =
-                                rand_distr::Hypergeometric::new(n.total as u64, wl as u64, n.count)
-                                    .map_err(|e| Error::Internal(e.to_string()))?;
-                            rng.sample(h)
+                            hypergeometric(&mut rng, n.total as u64, wl as u64, n.count)?
                         }
                     }
                 };
@@ -276,6 +273,59 @@ pub(crate) fn choose(rng: &mut impl Rng, a: usize, q: usize) -> Vec<usize> {
     idx.truncate(q.min(a));
     idx.sort_unstable();
     idx
+}
+
+/// A hypergeometric variate: how many of `draws` points chosen without replacement among
+/// `total` fall among `marked` of them. For a small mode (below 10) an inversion from
+/// ln P(X = lowest), computed with ln-gamma; otherwise rand_distr's H2PE sampler. (rand_distr
+/// also inverts for small modes, but forms P(X = lowest) as a running product of factorial
+/// ratios, O(draws) per set-up, which overflows once ~50 marked points meet a large
+/// population: 100 marked of 10^7, 10^5 draws gives "total_population_size is too large",
+/// as the paper's full 2dFGRS run met.)
+pub(crate) fn hypergeometric<R: Rng>(rng: &mut R, total: u64, marked: u64, draws: u64) -> Result<u64> {
+    if marked > total || draws > total {
+        return Err(Error::Internal(format!(
+            "hypergeometric({total}, {marked}, {draws}): more marked or drawn than in all"
+        )));
+    }
+    let mode = (draws as f64 + 1.0) * (marked as f64 + 1.0) / (total as f64 + 2.0);
+    if mode < 10.0 {
+        return Ok(hypergeometric_inversion(rng, total, marked, draws));
+    }
+    match rand_distr::Hypergeometric::new(total, marked, draws) {
+        Ok(h) => Ok(rng.sample(h)),
+        Err(rand_distr::HyperGeoError::PopulationTooLarge) => {
+            Ok(hypergeometric_inversion(rng, total, marked, draws))
+        }
+        Err(e) => Err(Error::Internal(format!(
+            "hypergeometric({total}, {marked}, {draws}): {e}"
+        ))),
+    }
+}
+
+/// Inversion of the hypergeometric law from its lowest value x0 = max(0, draws - (total -
+/// marked)) upward, p(x + 1) = p(x) (marked - x)(draws - x) / ((x + 1)(total - marked - draws
+/// + x + 1)); ln p(x0) from ln-gamma (relative error ~1e-8 at total ~ 1e7). Used where the
+/// mode is small, so the walk is short; it never passes min(marked, draws).
+fn hypergeometric_inversion<R: Rng>(rng: &mut R, total: u64, marked: u64, draws: u64) -> u64 {
+    use statrs::function::gamma::ln_gamma;
+    let lnc = |a: u64, b: u64| -> f64 {
+        // ln C(a, b)
+        ln_gamma(a as f64 + 1.0) - ln_gamma(b as f64 + 1.0) - ln_gamma((a - b) as f64 + 1.0)
+    };
+    let unmarked = total - marked;
+    let x0 = draws.saturating_sub(unmarked);
+    let x1 = marked.min(draws);
+    let mut p = (lnc(marked, x0) + lnc(unmarked, draws - x0) - lnc(total, draws)).exp();
+    let u: f64 = rng.random();
+    let (mut x, mut cdf) = (x0, p);
+    while u > cdf && x < x1 {
+        p *= (marked - x) as f64 * (draws - x) as f64
+            / ((x + 1) as f64 * (unmarked + x + 1 - draws) as f64);
+        x += 1;
+        cdf += p;
+    }
+    x
 }
 
 #[cfg(test)]
@@ -357,5 +407,53 @@ mod tests {
             got.iter().map(|l| (l.key, l.count)).collect::<Vec<_>>(),
             vec![(0, 1), (2, 3), (7, 6)]
         );
+    }
+
+    #[test]
+    fn hypergeometric_where_rand_distr_overflows() {
+        use rand::SeedableRng;
+        // rand_distr's set-up overflows here (the paper's full 2dFGRS run met such a node):
+        // mode n K / N = 1 takes its inversion, whose product grows by ~N per marked point
+        let (n_tot, k, n) = (10_000_000u64, 100u64, 100_000u64);
+        assert!(rand_distr::Hypergeometric::new(n_tot, k, n).is_err());
+        // exact pmf: C(K,x) prod_{i<x} (n-i)/(N-i) prod_{j<K-x} (N-n-j)/(N-x-j)
+        let binom = |a: u64, b: u64| (0..b).fold(1.0, |c, i| c * (a - i) as f64 / (i + 1) as f64);
+        let pmf: Vec<f64> = (0..=k)
+            .map(|x| {
+                let a: f64 = (0..x).map(|i| (n - i) as f64 / (n_tot - i) as f64).product();
+                let b: f64 = (0..k - x)
+                    .map(|j| (n_tot - n - j) as f64 / (n_tot - x - j) as f64)
+                    .product();
+                binom(k, x) * a * b
+            })
+            .collect();
+        assert!((pmf.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let draws = 40_000;
+        let mut seen = [0u64; 5]; // x = 0, 1, 2, 3, >= 4
+        for _ in 0..draws {
+            let x = hypergeometric(&mut rng, n_tot, k, n).unwrap();
+            assert!(x <= k);
+            seen[(x as usize).min(4)] += 1;
+        }
+        let expect = [pmf[0], pmf[1], pmf[2], pmf[3], pmf[4..].iter().sum()];
+        let chi2: f64 = (0..5)
+            .map(|c| {
+                let e = expect[c] * draws as f64;
+                (seen[c] as f64 - e).powi(2) / e
+            })
+            .sum();
+        // 4 degrees of freedom: P(chi2 > 18.47) = 0.001
+        assert!(chi2 < 18.47, "chi2 {chi2}: {seen:?} vs {expect:?}");
+        // both sides large, mode near 0: mean n K / N = 0.04 (sd of the mean 0.0014)
+        assert!(rand_distr::Hypergeometric::new(1_000_000, 200, 200).is_err());
+        let m: f64 = (0..20_000)
+            .map(|_| hypergeometric(&mut rng, 1_000_000, 200, 200).unwrap() as f64)
+            .sum::<f64>()
+            / 20_000.0;
+        assert!((m - 0.04).abs() < 5.0 * (0.04f64 / 20_000.0).sqrt(), "{m}");
+        // all points drawn, or none marked: certain outcomes
+        assert_eq!(hypergeometric(&mut rng, 1_000_000, 7, 1_000_000).unwrap(), 7);
+        assert_eq!(hypergeometric(&mut rng, 1_000_000, 0, 500_000).unwrap(), 0);
     }
 }
