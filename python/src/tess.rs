@@ -142,10 +142,7 @@ impl PyTessellation {
         d.set_item("owner", arr1(py, t.faces.iter().map(|f| f.owner).collect()))?;
         d.set_item(
             "neighbor",
-            arr1(
-                py,
-                t.faces.iter().map(|f| f.neighbor().code()).collect(),
-            ),
+            arr1(py, t.faces.iter().map(|f| f.neighbor().code()).collect()),
         )?;
         d.set_item(
             "shift",

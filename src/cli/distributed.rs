@@ -107,7 +107,6 @@ fn rank0_log(show: bool) -> impl Fn(&str) {
     }
 }
 
-
 /// The part of output `p` that rank `r` writes: `cells.csv` becomes `cells.rank<r>.csv`.
 pub fn part_path(p: &std::path::Path, r: usize) -> std::path::PathBuf {
     let stem = p

@@ -2,8 +2,8 @@
 
 use serde_json::{Value, json};
 use std::path::PathBuf;
-use voronet::paper::photometry::photometric_figures;
 use voronet::catalog::photometric::{Format, read_catalog};
+use voronet::paper::photometry::photometric_figures;
 use voronet::photometry::malmquist::{ABS_MAX_H_PAPER, ABS_MIN_H_PAPER, M_LIMIT_2DFGRS};
 use voronet::photometry::synthetic::{SyntheticSpec, flux_limited_catalog};
 use voronet::photometry::{

@@ -6,8 +6,8 @@
 
 use super::{PaperContext, Report};
 use crate::error::{Error, Result};
-use crate::photometry::nztest::Row;
 use crate::photometry::mle::{mle_ratio, zcrit_mle, zcrit_mle_paper};
+use crate::photometry::nztest::Row;
 use crate::photometry::nztest::{BandSpec, BandTest, band_test};
 use crate::photometry::synthetic::{SyntheticSpec, flux_limited_catalog, single_flux_redshifts};
 use crate::photometry::zmax::{zpos_max_band, zpos_max_single};

@@ -282,7 +282,12 @@ pub(crate) fn choose(rng: &mut impl Rng, a: usize, q: usize) -> Vec<usize> {
 /// ratios, O(draws) per set-up, which overflows once ~50 marked points meet a large
 /// population: 100 marked of 10^7, 10^5 draws gives "total_population_size is too large",
 /// as the paper's full 2dFGRS run met.)
-pub(crate) fn hypergeometric<R: Rng>(rng: &mut R, total: u64, marked: u64, draws: u64) -> Result<u64> {
+pub(crate) fn hypergeometric<R: Rng>(
+    rng: &mut R,
+    total: u64,
+    marked: u64,
+    draws: u64,
+) -> Result<u64> {
     if marked > total || draws > total {
         return Err(Error::Internal(format!(
             "hypergeometric({total}, {marked}, {draws}): more marked or drawn than in all"
@@ -420,7 +425,9 @@ mod tests {
         let binom = |a: u64, b: u64| (0..b).fold(1.0, |c, i| c * (a - i) as f64 / (i + 1) as f64);
         let pmf: Vec<f64> = (0..=k)
             .map(|x| {
-                let a: f64 = (0..x).map(|i| (n - i) as f64 / (n_tot - i) as f64).product();
+                let a: f64 = (0..x)
+                    .map(|i| (n - i) as f64 / (n_tot - i) as f64)
+                    .product();
                 let b: f64 = (0..k - x)
                     .map(|j| (n_tot - n - j) as f64 / (n_tot - x - j) as f64)
                     .product();
@@ -453,7 +460,10 @@ mod tests {
             / 20_000.0;
         assert!((m - 0.04).abs() < 5.0 * (0.04f64 / 20_000.0).sqrt(), "{m}");
         // all points drawn, or none marked: certain outcomes
-        assert_eq!(hypergeometric(&mut rng, 1_000_000, 7, 1_000_000).unwrap(), 7);
+        assert_eq!(
+            hypergeometric(&mut rng, 1_000_000, 7, 1_000_000).unwrap(),
+            7
+        );
         assert_eq!(hypergeometric(&mut rng, 1_000_000, 0, 500_000).unwrap(), 0);
     }
 }

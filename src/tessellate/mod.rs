@@ -1072,8 +1072,7 @@ impl Tessellation {
             let (mut a, mut b) = (0usize, 0usize);
             for slot in out.iter_mut() {
                 let own = b == theirs.len()
-                    || (a < mine.len()
-                        && mine[a].plane_id().sort_key() < theirs[b].sort_key());
+                    || (a < mine.len() && mine[a].plane_id().sort_key() < theirs[b].sort_key());
                 if own {
                     *slot = FaceRef {
                         face: start + a as u32,
@@ -1310,7 +1309,11 @@ mod tests {
         // Parts with more than 65,536 vertices keep 32-bit indices: the same polygons.
         let (_, _, t) = poisson(1500, true, 4);
         assert!(t.polys.len() >= 3);
-        assert!(t.polys.iter().all(|p| matches!(p.indices, Indices::Narrow(_))));
+        assert!(
+            t.polys
+                .iter()
+                .all(|p| matches!(p.indices, Indices::Narrow(_)))
+        );
         let mut w = t.clone();
         for p in &mut w.polys {
             let Indices::Narrow(v) = &p.indices else {
@@ -1324,8 +1327,14 @@ mod tests {
             assert!(a.iter().eq(b.iter()));
             assert!(a.iter().rev().eq(b.iter().rev()));
         }
-        assert!(matches!(Indices::from_wide(vec![0, 65_535], 1 << 16), Indices::Narrow(_)));
-        assert!(matches!(Indices::from_wide(vec![0, 65_536], (1 << 16) + 1), Indices::Wide(_)));
+        assert!(matches!(
+            Indices::from_wide(vec![0, 65_535], 1 << 16),
+            Indices::Narrow(_)
+        ));
+        assert!(matches!(
+            Indices::from_wide(vec![0, 65_536], (1 << 16) + 1),
+            Indices::Wide(_)
+        ));
     }
 
     #[test]
@@ -1342,13 +1351,20 @@ mod tests {
                 .cell_faces(i)
                 .iter()
                 .filter(|r| !r.reversed)
-                .flat_map(|r| t.face_vertices(r.face as usize).iter().map(|x| x.map(f64::to_bits)))
+                .flat_map(|r| {
+                    t.face_vertices(r.face as usize)
+                        .iter()
+                        .map(|x| x.map(f64::to_bits))
+                })
                 .collect();
             v.sort_unstable();
             v.dedup();
             distinct += v.len();
         }
         assert_eq!(stored, distinct);
-        assert!(2 * stored < refs + refs / 10, "{stored} stored for {refs} references");
+        assert!(
+            2 * stored < refs + refs / 10,
+            "{stored} stored for {refs} references"
+        );
     }
 }
