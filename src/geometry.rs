@@ -117,6 +117,7 @@ pub fn unit_normal(n: &[f64; 3]) -> [f64; 3] {
 
 impl Plane {
     /// Builds the float plane for `id` around seed `i`.
+    #[inline]
     pub fn new(frame: &Frame, i: usize, id: PlaneId) -> Plane {
         let s = frame.seeds[i];
         match id {
@@ -130,44 +131,62 @@ impl Plane {
                     m[c] = n[c].abs() * (1.0 + 2.0 * U);
                 }
                 if shift != [0; 3] {
-                    for c in 0..3 {
-                        if shift[c] == 0 {
-                            continue;
-                        }
-                        // d = (p - s) + kL, summed without losing the small difference: p - s
-                        // and kL are split exactly into rounded parts and errors (TwoSum, fma),
-                        // the large parts added exactly, the errors folded in last. Error
-                        // <= u |n~| (1 + 2u) + 4u^2 (1 + 2u) (|p - s| + |kL|) <= u m
-                        // (docs/exactness.md).
-                        let (hi, lo) = two_sum(p[c], -s[c]);
-                        let k = shift[c] as f64;
-                        let kh = k * frame.period[c];
-                        let kl = k.mul_add(frame.period[c], -kh);
-                        let (t, te) = two_sum(hi, kh);
-                        n[c] = t + ((te + lo) + kl);
-                        m[c] = n[c].abs() * (1.0 + 2.0 * U) + 5.0 * U * (hi.abs() + kh.abs());
-                    }
+                    Self::shifted(frame, p, s, shift, &mut n, &mut m);
                 }
                 let rhs = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
                 let mr = 0.5 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) * (1.0 + 4.0 * U);
                 Plane { id, n, rhs, m, mr }
             }
-            PlaneId::Wall { axis, high } => {
-                let a = axis as usize;
-                let mut n = [0.0; 3];
-                let mut m = [0.0; 3];
-                // one rounding: |rhs~ - rhs| <= u |rhs|
-                let (sign, rhs) = if high {
-                    (1.0, frame.hi[a] - s[a])
-                } else {
-                    (-1.0, s[a] - frame.lo[a])
-                };
-                let mr = rhs.abs() * (1.0 + 2.0 * U);
-                n[a] = sign;
-                m[a] = 1.0;
-                Plane { id, n, rhs, m, mr }
-            }
+            PlaneId::Wall { axis, high } => Self::wall(frame, s, id, axis, high),
         }
+    }
+
+    /// The normal components of a bisector with a periodic image (out of line: most planes
+    /// are unshifted).
+    #[inline(never)]
+    fn shifted(
+        frame: &Frame,
+        p: [f64; 3],
+        s: [f64; 3],
+        shift: [i8; 3],
+        n: &mut [f64; 3],
+        m: &mut [f64; 3],
+    ) {
+        for c in 0..3 {
+            if shift[c] == 0 {
+                continue;
+            }
+            // d = (p - s) + kL, summed without losing the small difference: p - s
+            // and kL are split exactly into rounded parts and errors (TwoSum, fma),
+            // the large parts added exactly, the errors folded in last. Error
+            // <= u |n~| (1 + 2u) + 4u^2 (1 + 2u) (|p - s| + |kL|) <= u m
+            // (docs/exactness.md).
+            let (hi, lo) = two_sum(p[c], -s[c]);
+            let k = shift[c] as f64;
+            let kh = k * frame.period[c];
+            let kl = k.mul_add(frame.period[c], -kh);
+            let (t, te) = two_sum(hi, kh);
+            n[c] = t + ((te + lo) + kl);
+            m[c] = n[c].abs() * (1.0 + 2.0 * U) + 5.0 * U * (hi.abs() + kh.abs());
+        }
+    }
+
+    /// A wall plane (out of line: six per cell at most).
+    #[inline(never)]
+    fn wall(frame: &Frame, s: [f64; 3], id: PlaneId, axis: u8, high: bool) -> Plane {
+        let a = axis as usize;
+        let mut n = [0.0; 3];
+        let mut m = [0.0; 3];
+        // one rounding: |rhs~ - rhs| <= u |rhs|
+        let (sign, rhs) = if high {
+            (1.0, frame.hi[a] - s[a])
+        } else {
+            (-1.0, s[a] - frame.lo[a])
+        };
+        let mr = rhs.abs() * (1.0 + 2.0 * U);
+        n[a] = sign;
+        m[a] = 1.0;
+        Plane { id, n, rhs, m, mr }
     }
 
     /// Euclidean distance from the seed (local origin) to the plane (float estimate).

@@ -398,7 +398,20 @@ impl Grid {
         let (x0, x1) = range(0);
         let (y0, y1) = range(1);
         let (z0, z1) = range(2);
-        let xs: Vec<(usize, i8, f64, f64)> = (x0..=x1).map(|o| axis(0, o)).collect();
+        // the x axis once per shell (on the stack for the usual few offsets: no allocation)
+        const ON_STACK: usize = 16;
+        let nx = (x1 - x0 + 1) as usize;
+        let mut stack = [(0usize, 0i8, 0.0f64, 0.0f64); ON_STACK];
+        let heap: Vec<(usize, i8, f64, f64)>;
+        let xs: &[(usize, i8, f64, f64)] = if nx <= ON_STACK {
+            for (k, o) in (x0..=x1).enumerate() {
+                stack[k] = axis(0, o);
+            }
+            &stack[..nx]
+        } else {
+            heap = (x0..=x1).map(|o| axis(0, o)).collect();
+            &heap
+        };
         for oz in z0..=z1 {
             let (bz, kz, gz, ez) = axis(2, oz);
             if gz > lim2 {
