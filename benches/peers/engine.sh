@@ -6,6 +6,8 @@
 #   --quick   10^5 points only (default: 10^5 and 10^6)
 #   --reps N  interleaved repetitions per configuration (default 3); the table shows the median
 # Installs what is missing (apt-get needs root; freud goes into a venv under target/peers/).
+# Ends with the voro++ face-by-face agreement check (benches/peers/voro_agree.sh) on 10^4 and
+# 10^5 points, walled and periodic; the script fails if a cell disagrees.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 OUT="$ROOT/target/peers"
@@ -116,3 +118,8 @@ for k in keys:
 print("\nCGAL computes the unbounded diagram of the same points (no walls, no periodic images; "
       "hull cells skipped); freud is periodic only; voro++ and CGAL run on one thread.")
 PY
+
+# --- voro++ face-by-face agreement (neighbour lists, face areas, volumes) ---------------------
+echo >&2 "face-by-face agreement with voro++"
+echo
+"$ROOT/benches/peers/voro_agree.sh" 10000 100000
