@@ -10,6 +10,8 @@ use crate::geometry::{Frame, PlaneId};
 pub const SEEDS_PER_BLOCK: f64 = 2.0;
 /// Size of the first sorted batch when a shell yields many candidates.
 const FIRST: usize = 16;
+/// Per-axis tables of a shell up to this many offsets live on the stack.
+const AXIS_STACK: usize = 8;
 /// Unit roundoff.
 const U: f64 = crate::geometry::U;
 /// Floor of the squared search limit: below 2^-1000 the rounding of squared distances is
@@ -50,6 +52,28 @@ fn search_limit(rb: f64) -> f64 {
 #[inline]
 fn pad(a: f64, l: f64, k: i64) -> f64 {
     4.0 * U * (a + (k.unsigned_abs() as f64 + 2.0) * l)
+}
+
+/// The per-axis values of the offsets `lo..=hi` of a shell: in `stack` when they fit, else in
+/// `heap`.
+#[inline]
+fn axis_table<'b, T: Copy>(
+    lo: i64,
+    hi: i64,
+    f: impl Fn(i64) -> T,
+    stack: &'b mut [T; AXIS_STACK],
+    heap: &'b mut Vec<T>,
+) -> &'b [T] {
+    let n = (hi - lo + 1) as usize;
+    if n <= AXIS_STACK {
+        for (k, o) in (lo..=hi).enumerate() {
+            stack[k] = f(o);
+        }
+        &stack[..n]
+    } else {
+        heap.extend((lo..=hi).map(f));
+        heap
+    }
 }
 
 impl Grid {
@@ -369,12 +393,13 @@ impl Grid {
             }
         };
         // Per axis and offset: wrapped block index, periodic shift, squared gap from the seed to
-        // the (shifted) block, a lower bound of the exact one (block edges and the seed are
+        // the (shifted) block (a lower bound of the exact one), the image coordinate's error
+        // and the shift kL; the gap is a lower bound of the exact one (block edges and the seed are
         // rounded: `pad`). Computed once per axis, so whole planes and rows of blocks beyond
         // the search radius are skipped without visiting them. A shift outside the i8 range
         // cannot be within reach (docs/exactness.md) and is skipped as infinitely far.
         let ext = frame.extent();
-        let axis = |c: usize, o: i64| -> (usize, i8, f64, f64) {
+        let axis = |c: usize, o: i64| -> (usize, i8, f64, f64, f64) {
             let t = home[c] as i64 + o;
             let (k, b) = (t.div_euclid(dims[c]), t.rem_euclid(dims[c]));
             let lo = self.lo[c] + t as f64 * self.block[c];
@@ -391,54 +416,59 @@ impl Grid {
             // the absolute error of a shifted image coordinate on this axis (0 unshifted)
             let es = if k == 0 { 0.0 } else { e };
             match i8::try_from(k) {
-                Ok(k) => (b as usize, k, g * g * (1.0 - 2.0 * U), es),
-                Err(_) => (b as usize, 0, f64::INFINITY, 0.0),
+                Ok(k) => (
+                    b as usize,
+                    k,
+                    g * g * (1.0 - 2.0 * U),
+                    es,
+                    k as f64 * frame.period[c],
+                ),
+                Err(_) => (b as usize, 0, f64::INFINITY, 0.0, 0.0),
             }
         };
         let (x0, x1) = range(0);
         let (y0, y1) = range(1);
         let (z0, z1) = range(2);
-        // the x axis once per shell (on the stack for the usual few offsets: no allocation)
-        const ON_STACK: usize = 16;
-        let nx = (x1 - x0 + 1) as usize;
-        let mut stack = [(0usize, 0i8, 0.0f64, 0.0f64); ON_STACK];
-        let heap: Vec<(usize, i8, f64, f64)>;
-        let xs: &[(usize, i8, f64, f64)] = if nx <= ON_STACK {
-            for (k, o) in (x0..=x1).enumerate() {
-                stack[k] = axis(0, o);
-            }
-            &stack[..nx]
-        } else {
-            heap = (x0..=x1).map(|o| axis(0, o)).collect();
-            &heap
-        };
-        for oz in z0..=z1 {
-            let (bz, kz, gz, ez) = axis(2, oz);
+        // The three axes once per shell (on the stack for the usual few offsets: no
+        // allocation), so a block costs table look-ups only.
+        let mut stack = [[(0usize, 0i8, 0.0f64, 0.0f64, 0.0f64); AXIS_STACK]; 3];
+        let mut heap: [Vec<(usize, i8, f64, f64, f64)>; 3] = Default::default();
+        let [sx, sy, sz] = &mut stack;
+        let [hx, hy, hz] = &mut heap;
+        let xs = axis_table(x0, x1, |o| axis(0, o), sx, hx);
+        let ys = axis_table(y0, y1, |o| axis(1, o), sy, hy);
+        let zs = axis_table(z0, z1, |o| axis(2, o), sz, hz);
+        let nx = xs.len();
+        for (iz, oz) in (z0..=z1).enumerate() {
+            let (bz, kz, gz, ez, lz) = zs[iz];
             if gz > lim2 {
                 continue;
             }
-            for oy in y0..=y1 {
-                let (by, ky, gy, ey) = axis(1, oy);
+            for (iy, oy) in (y0..=y1).enumerate() {
+                let (by, ky, gy, ey, ly) = ys[iy];
                 if gy + gz > lim2 {
                     continue;
                 }
-                let on_shell_yz = oy.abs().max(oz.abs()) == r;
-                for (ix, ox) in (x0..=x1).enumerate() {
-                    // only the blocks of Chebyshev shell r
-                    if !on_shell_yz && ox.abs() != r {
-                        continue;
+                // only the blocks of Chebyshev shell r, in ascending x: all of the row when
+                // it lies on the shell's y or z face, else its two ends x = -r and x = r
+                let (first, step, count) = if oy.abs().max(oz.abs()) == r {
+                    (0, 1, nx)
+                } else {
+                    match (x0 == -r, x1 == r && r != 0) {
+                        (true, true) => (0, nx - 1, 2),
+                        (true, false) => (0, 1, 1),
+                        (false, true) => (nx - 1, 1, 1),
+                        (false, false) => (0, 1, 0),
                     }
-                    let (bx, kx, gx, ex) = xs[ix];
+                };
+                for k in 0..count {
+                    let (bx, kx, gx, ex, lx) = xs[first + k * step];
                     if (gx + gy + gz) * (1.0 - 4.0 * U) > lim2 {
                         continue;
                     }
                     let shift = [kx, ky, kz];
                     let f = (bz * self.dims[1] + by) * self.dims[0] + bx;
-                    let off = [
-                        kx as f64 * frame.period[0],
-                        ky as f64 * frame.period[1],
-                        kz as f64 * frame.period[2],
-                    ];
+                    let off = [lx, ly, lz];
                     // Unshifted: each difference is rounded once, so D^2 >= dd (1 - 5u).
                     // Shifted: the image coordinate carries an absolute error (pad), so the
                     // key is the square of a lower bound of D.
