@@ -262,19 +262,7 @@ fn simulate_twodf_body(
     } else {
         Ok(None)
     })?;
-    let pool = comm.agree(super::common::pool(a.network.threads))?;
-    // The sampler runs on the global pool (MPI is called from this thread only).
-    let threads = pool.current_num_threads();
-    let global = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build_global();
-    comm.agree(global.or_else(|e| {
-        if rayon::current_num_threads() == threads {
-            Ok(())
-        } else {
-            Err(anyhow::anyhow!("building the thread pool: {e}"))
-        }
-    }))?;
+    let pool = sampler_pool(comm, a.network.threads)?;
     let (_, domain, seeds) = comm.agree(a.network.seeds())?;
     let log = |m: &str| {
         if progress && root {
@@ -282,7 +270,14 @@ fn simulate_twodf_body(
         }
     };
     let t0 = std::time::Instant::now();
-    let net = comm.agree(ds::network(comm, &domain, &seeds, a.halo, &pool, &log))?;
+    let net = comm.agree(ds::network(
+        comm,
+        &domain,
+        &seeds,
+        a.network.halo,
+        &pool,
+        &log,
+    ))?;
     let net_s = t0.elapsed().as_secs_f64();
     let r = comm.agree(ds::twodf(comm, &net, [0.0; 3], &p))?;
     let info = serde_json::to_vec(&net.info)?;
@@ -302,4 +297,174 @@ fn simulate_twodf_body(
     });
     super::simulate::finish(staged, "simulate 2dfgrs", &mut summary, &outputs, t_start)?;
     Ok(Some((r, summary, outputs.len() + 1)))
+}
+
+/// The thread pool of a distributed simulation, agreed by every rank; the global pool is
+/// built with the same thread count, since the sampler runs on it (its collectives are
+/// called from the main thread only, never from inside `pool.install`).
+fn sampler_pool(comm: &Comm, threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
+    let pool = comm.agree(super::common::pool(threads))?;
+    let threads = pool.current_num_threads();
+    let global = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+    comm.agree(global.or_else(|e| {
+        if rayon::current_num_threads() == threads {
+            Ok(())
+        } else {
+            Err(anyhow::anyhow!("building the thread pool: {e}"))
+        }
+    }))?;
+    Ok(pool)
+}
+
+/// The output directory of a distributed simulation, staged on rank 0 (`None` elsewhere),
+/// agreed by every rank.
+fn staged_on_root(
+    comm: &Comm,
+    out: &std::path::Path,
+) -> anyhow::Result<Option<super::common::StagedDir>> {
+    Ok(comm.agree(if comm.rank == 0 {
+        super::common::StagedDir::new(out).map(Some)
+    } else {
+        Ok(None)
+    })?)
+}
+
+/// Every rank's network figures on rank 0, as JSON (`None` elsewhere).
+fn gather_infos(
+    comm: &Comm,
+    info: &voronet::distributed::tessellate::RankInfo,
+) -> anyhow::Result<Option<Vec<serde_json::Value>>> {
+    let infos = comm.agree(comm.gather(&serde_json::to_vec(info)?))?;
+    Ok(match infos {
+        Some(v) => Some(
+            v.iter()
+                .map(|b| serde_json::from_slice(b))
+                .collect::<Result<Vec<serde_json::Value>, _>>()?,
+        ),
+        None => None,
+    })
+}
+
+/// `simulate allsky` over the ranks: the network distributed, the face sampler distributed
+/// (the catalogs are those of one process, for any rank count); every rank reads the
+/// `--like` catalog, rank 0 gathers the galaxies and writes every file.
+pub fn simulate_allsky(
+    a: super::simulate_allsky::AllskyArgs,
+    progress: bool,
+    comm: &Comm,
+) -> anyhow::Result<()> {
+    let out = comm.agree(simulate_allsky_body(&a, progress, comm))?;
+    if let Some((r, summary, files)) = out {
+        super::simulate_allsky::report(&a, &r, &summary, files)?;
+    }
+    Ok(())
+}
+
+type AllskyDone = (
+    voronet::surveys::allsky::AllskyResult,
+    serde_json::Value,
+    usize,
+);
+
+fn simulate_allsky_body(
+    a: &super::simulate_allsky::AllskyArgs,
+    progress: bool,
+    comm: &Comm,
+) -> anyhow::Result<Option<AllskyDone>> {
+    use voronet::distributed::simulate as ds;
+    let t_start = std::time::Instant::now();
+    let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
+    let staged = staged_on_root(comm, &a.out)?;
+    let pool = sampler_pool(comm, a.network.threads)?;
+    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
+    let log = rank0_log(progress && comm.rank == 0);
+    let t0 = std::time::Instant::now();
+    let net = comm.agree(ds::network(
+        comm,
+        &domain,
+        &seeds,
+        a.network.halo,
+        &pool,
+        &log,
+    ))?;
+    let net_s = t0.elapsed().as_secs_f64();
+    let r = comm.agree(ds::allsky(comm, &net, [0.0; 3], &zs, &bs, &p))?;
+    let infos = gather_infos(comm, &net.info)?;
+    let (Some(r), Some(infos), Some(staged)) = (r, infos, staged) else {
+        return Ok(None);
+    };
+    let (outputs, mut summary) = super::simulate_allsky::outputs(a, &r, net_s, staged.path())?;
+    summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+    super::simulate::finish(staged, "simulate allsky", &mut summary, &outputs, t_start)?;
+    Ok(Some((r, summary, outputs.len() + 1)))
+}
+
+/// `simulate survey` over the ranks (without `--compare`): the mock's network and its face
+/// sampler distributed (the catalog is that of one process, for any rank count); every rank
+/// reads `--like` and `--footprint`, rank 0 gathers the galaxies and writes the files (in one
+/// output transaction, committed only when every rank has succeeded).
+pub fn simulate_survey(
+    a: super::simulate_survey::SurveyArgs,
+    progress: bool,
+    comm: &Comm,
+) -> anyhow::Result<()> {
+    let r = voronet::output::transaction(|| simulate_survey_body(&a, progress, comm));
+    comm.agree(r)?;
+    Ok(())
+}
+
+fn simulate_survey_body(
+    a: &super::simulate_survey::SurveyArgs,
+    progress: bool,
+    comm: &Comm,
+) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let t0 = std::time::Instant::now();
+    if a.compare && comm.size > 1 {
+        anyhow::bail!(
+            "simulate survey --compare does not run distributed (its mocks of several cell \
+             sizes and pair counts run in one process): run it without mpirun, or without \
+             --compare"
+        );
+    }
+    let root = comm.rank == 0;
+    let inp = comm.agree(if root {
+        super::simulate_survey::prepare(a)
+    } else {
+        // only rank 0 writes: the other ranks read the inputs without claiming the outputs
+        super::simulate_survey::prepare_inputs(a)
+    })?;
+    let pool = sampler_pool(comm, a.threads)?;
+    let log = rank0_log(progress && root);
+    let got = voronet::distributed::simulate::survey(
+        comm,
+        &inp.zs,
+        &inp.dirs,
+        &inp.params,
+        a.halo,
+        &pool,
+        &log,
+    )
+    .with_context(|| format!("--footprint {}", a.footprint.display()));
+    let (m, info) = comm.agree(got)?;
+    let infos = gather_infos(comm, &info)?;
+    let done = match (m, infos) {
+        (Some(m), Some(infos)) => {
+            let d = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+            super::simulate_survey::finish(
+                a,
+                &inp,
+                &m,
+                None,
+                pool.current_num_threads(),
+                t0,
+                Some(d),
+            )
+        }
+        _ => Ok(()),
+    };
+    // nothing is committed unless rank 0 has written every file
+    Ok(comm.agree(done)?)
 }

@@ -80,16 +80,12 @@ pub fn main() -> anyhow::Result<()> {
         && world_size(d) > 1
         && !matches!(
             cli.command,
-            Command::Tessellate(_)
-                | Command::Paircount(_)
-                | Command::Simulate(simulate::SimulateArgs {
-                    kind: simulate::Kind::TwoDf(_)
-                })
+            Command::Tessellate(_) | Command::Paircount(_) | Command::Simulate(_)
         )
     {
         anyhow::bail!(
-            "only `tessellate`, `paircount` and `simulate 2dfgrs` run distributed; run this \
-             command without mpirun (or with -np 1)"
+            "only `tessellate`, `paircount` and `simulate` run distributed; run this command \
+             without mpirun (or with -np 1)"
         );
     }
     match cli.command {

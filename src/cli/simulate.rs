@@ -50,6 +50,11 @@ pub struct NetworkArgs {
     /// Worker threads (default: all cores); the output does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
+    /// seeds (default 3); widened automatically until every cell is certified.
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
+    pub halo: Option<usize>,
 }
 
 impl NetworkArgs {
@@ -149,11 +154,6 @@ pub struct TwoDfArgs {
     /// Print one JSON summary object on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
-    /// seeds (default 3); widened automatically until every cell is certified.
-    #[cfg(feature = "mpi")]
-    #[arg(long, value_parser = voronet::limits::parse_count)]
-    pub halo: Option<usize>,
 }
 
 pub fn run(
@@ -173,8 +173,20 @@ pub fn run(
             }
             run_twodf(a, progress)
         }
-        Kind::Allsky(a) => super::simulate_allsky::run(a, progress),
-        Kind::Survey(a) => super::simulate_survey::run(a, progress),
+        Kind::Allsky(a) => {
+            #[cfg(feature = "mpi")]
+            if let Some(comm) = dist {
+                return super::distributed::simulate_allsky(a, progress, comm);
+            }
+            super::simulate_allsky::run(a, progress)
+        }
+        Kind::Survey(a) => {
+            #[cfg(feature = "mpi")]
+            if let Some(comm) = dist {
+                return super::distributed::simulate_survey(a, progress, comm);
+            }
+            super::simulate_survey::run(a, progress)
+        }
     }
 }
 

@@ -3,6 +3,7 @@
 use super::simulate::NetworkArgs;
 use std::path::PathBuf;
 use voronet::catalog::{self, Cosmology, Format, ReadOptions};
+use voronet::surveys::allsky::{AllskyParams, AllskyResult, simulate};
 
 /// Arguments of `voronet simulate allsky`.
 #[derive(Debug, clap::Args)]
@@ -38,9 +39,9 @@ pub struct AllskyArgs {
     pub json: bool,
 }
 
-pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
-    use voronet::surveys::allsky::{AllskyParams, simulate};
-    let t_start = std::time::Instant::now();
+/// The checked inputs of `simulate allsky` before the network is built: the catalog's
+/// redshifts and latitudes (galaxies with z > 0) and the simulation's parameters.
+pub fn prepare(a: &AllskyArgs) -> anyhow::Result<(Vec<f64>, Vec<f64>, AllskyParams)> {
     super::simulate::check_sizes(1, a.shells)?;
     if !(a.p_radio.is_finite() && (0.0..=1.0).contains(&a.p_radio)) {
         anyhow::bail!("invalid --p-radio {}: a probability in [0, 1]", a.p_radio);
@@ -83,35 +84,66 @@ pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
     p.shells = a.shells;
     p.strip_deg = a.strip;
     p.p_radio = a.p_radio;
-    let staged = super::common::StagedDir::new(&a.out)?;
-    let dir = staged.path().to_path_buf();
-    let pool = super::common::pool(a.network.threads)?;
-    let (preset, _seeds, t, net_s) = pool.install(|| a.network.build(progress))?;
-    let r = pool.install(|| simulate(&t, [0.0; 3], &zs, &bs, &p))?;
-    let like = a
-        .like
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "catalog".into());
+    Ok((zs, bs, p))
+}
+
+/// Writes the files of `simulate allsky` into `dir`; returns their names and the JSON summary.
+pub fn outputs(
+    a: &AllskyArgs,
+    r: &AllskyResult,
+    net_s: f64,
+    dir: &std::path::Path,
+) -> anyhow::Result<(Vec<String>, serde_json::Value)> {
+    let preset = a.network.preset()?;
     let network = a.network.describe(&preset);
-    let outputs = voronet::paper::surveys::write_allsky(&r, &like, &dir, "", &network)?;
-    let mut summary = voronet::paper::surveys::allsky_json(&r);
+    let outputs = voronet::paper::surveys::write_allsky(r, &like_name(a), dir, "", &network)?;
+    let mut summary = voronet::paper::surveys::allsky_json(r);
     summary["network_s"] = net_s.into();
     summary["like"] = a.like.display().to_string().into();
-    super::simulate::finish(staged, "simulate allsky", &mut summary, &outputs, t_start)?;
+    Ok((outputs, summary))
+}
+
+fn like_name(a: &AllskyArgs) -> String {
+    a.like
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "catalog".into())
+}
+
+/// The closing line (or JSON) of `simulate allsky`.
+pub fn report(
+    a: &AllskyArgs,
+    r: &AllskyResult,
+    summary: &serde_json::Value,
+    files: usize,
+) -> anyhow::Result<()> {
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        println!("{}", serde_json::to_string_pretty(summary)?);
     } else {
         eprintln!(
-            "{} galaxies like {like} ({} without avoidance, {} radio); z_pos-max {:.4} (data {:.4}); wrote {} files to {}",
+            "{} galaxies like {} ({} without avoidance, {} radio); z_pos-max {:.4} (data {:.4}); wrote {} files to {}",
             r.mix_stats.n,
+            like_name(a),
             r.noavoid_stats.n,
             r.radio.len(),
             r.mix_stats.z_pos_max,
             r.like.z_pos_max,
-            outputs.len() + 1,
+            files,
             a.out.display()
         );
     }
     Ok(())
+}
+
+pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
+    let t_start = std::time::Instant::now();
+    let (zs, bs, p) = prepare(&a)?;
+    let staged = super::common::StagedDir::new(&a.out)?;
+    let dir = staged.path().to_path_buf();
+    let pool = super::common::pool(a.network.threads)?;
+    let (_, _seeds, t, net_s) = pool.install(|| a.network.build(progress))?;
+    let r = pool.install(|| simulate(&t, [0.0; 3], &zs, &bs, &p))?;
+    let (outputs, mut summary) = outputs(&a, &r, net_s, &dir)?;
+    super::simulate::finish(staged, "simulate allsky", &mut summary, &outputs, t_start)?;
+    report(&a, &r, &summary, outputs.len() + 1)
 }

@@ -64,6 +64,11 @@ pub struct SurveyArgs {
     pub jackknife: usize,
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
+    /// seeds (default 3); widened automatically until every cell is certified.
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_parser = voronet::limits::parse_count)]
+    pub halo: Option<usize>,
 }
 
 /// `D:S` pairs: `27:thin,15:2`.
@@ -97,27 +102,42 @@ fn format_of(path: &Path, given: Format) -> Format {
     }
 }
 
-pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
-    let t0 = std::time::Instant::now();
+/// The checked inputs of `simulate survey` before the network is built.
+pub struct Inputs {
+    /// The formats of `--like` and `--footprint`.
+    pub format: Format,
+    pub footprint_format: Format,
+    /// The `--like` catalog and its redshifts.
+    pub data: catalog::Catalog,
+    pub zs: Vec<f64>,
+    /// The footprint's directions (RA, Dec in degrees).
+    pub dirs: Vec<(f64, f64)>,
+    pub params: MockParams,
+    /// The models of `--compare` (empty without it).
+    pub models: Vec<(f64, Option<f64>)>,
+}
+
+/// Claims the output names, parses the flags and reads `--like` and `--footprint`.
+pub fn prepare(a: &SurveyArgs) -> anyhow::Result<Inputs> {
     let names = ["survey_mock.csv", "survey_mock.fits", "manifest.json"];
     for n in names {
         voronet::output::check_writable(&a.out.join(n))?;
     }
+    prepare_inputs(a)
+}
+
+/// [`prepare`] without claiming the outputs (the ranks that write nothing).
+pub fn prepare_inputs(a: &SurveyArgs) -> anyhow::Result<Inputs> {
     let thickness = a.sigma.map(Thickness::new).transpose()?;
     let models = if a.compare {
         parse_models(&a.models)?
     } else {
         Vec::new()
     };
-    let pool = super::common::pool(a.threads)?;
-    let opts = ReadOptions {
-        cosmology: Cosmology::with_h0(100.0)?,
-        ..ReadOptions::default()
-    };
+    let opts = read_options()?;
     let format = format_of(&a.like, a.format.parse()?);
     let data = catalog::read(&a.like, format, &opts)
         .with_context(|| format!("reading --like {}", a.like.display()))?;
-    let d = voronet::correlation::survey::SkyPoints::of(&data, true);
     let zs: Vec<f64> = data.galaxies.iter().filter_map(|g| g.z).collect();
     mock::valid_redshifts(&zs).with_context(|| {
         format!(
@@ -144,10 +164,38 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
         edge_completeness: !a.no_edge_completeness,
         ..MockParams::new(a.seed)
     };
+    Ok(Inputs {
+        format,
+        footprint_format: ff,
+        data,
+        zs,
+        dirs,
+        params,
+        models,
+    })
+}
+
+fn read_options() -> anyhow::Result<ReadOptions> {
+    Ok(ReadOptions {
+        cosmology: Cosmology::with_h0(100.0)?,
+        ..ReadOptions::default()
+    })
+}
+
+/// `simulate survey` in one process; every file is written in one output transaction
+/// (none is left when a later step fails).
+pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
+    voronet::output::transaction(|| run_body(a, progress))
+}
+
+fn run_body(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
+    let t0 = std::time::Instant::now();
+    let inp = prepare(&a)?;
+    let pool = super::common::pool(a.threads)?;
     let bar = super::common::progress_bar(progress, 0, "");
     bar.set_message("mock");
     let m = pool
-        .install(|| mock::simulate(&zs, &dirs, &params))
+        .install(|| mock::simulate(&inp.zs, &inp.dirs, &inp.params))
         .with_context(|| format!("--footprint {}", a.footprint.display()))?;
     let cfg = XiConfig {
         jackknife: a.jackknife,
@@ -158,11 +206,12 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
             voronet::output::check_writable(&a.out.join(n))?;
         }
         let mut all = vec![(a.cell_diameter, a.sigma)];
-        for x in models {
+        for x in inp.models.iter().copied() {
             if !all.contains(&x) {
                 all.push(x);
             }
         }
+        let d = voronet::correlation::survey::SkyPoints::of(&inp.data, true);
         let dp = DataPoints {
             pos: &d.pos,
             ra: &d.ra,
@@ -170,7 +219,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
             weights: Some(&d.w),
         };
         let c = pool.install(|| {
-            mock::compare(&dp, &dirs, &all, &params, &cfg, &[&m], true, |s| {
+            mock::compare(&dp, &inp.dirs, &all, &inp.params, &cfg, &[&m], true, |s| {
                 if progress {
                     eprintln!("{s}");
                 }
@@ -180,6 +229,35 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
     } else {
         None
     };
+    finish(
+        &a,
+        &inp,
+        &m,
+        comparison.as_ref(),
+        pool.current_num_threads(),
+        t0,
+        None,
+    )
+}
+
+/// Writes the mock's files (and the comparison's) into `--out` and prints the summary
+/// (`distributed`: the ranks' figures, added to the JSON).
+pub fn finish(
+    a: &SurveyArgs,
+    inp: &Inputs,
+    m: &mock::MockResult,
+    comparison: Option<&mock::Comparison>,
+    threads: usize,
+    t0: std::time::Instant,
+    distributed: Option<serde_json::Value>,
+) -> anyhow::Result<()> {
+    let (format, ff, params, dirs, data) = (
+        inp.format,
+        inp.footprint_format,
+        &inp.params,
+        &inp.dirs,
+        &inp.data,
+    );
     let parameters = serde_json::json!({
         "like": a.like.display().to_string(), "format": format.name(),
         "footprint": a.footprint.display().to_string(), "footprint_format": ff.name(),
@@ -222,7 +300,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
         catalog::writers::write_by_extension(&cat, &a.out.join(n), &extra)?;
         outputs.push(n.to_string());
     }
-    if let Some(c) = &comparison {
+    if let Some(c) = comparison {
         voronet::plots::mock::write_comparison_csv(
             c,
             &a.out.join("survey_xi.csv"),
@@ -252,7 +330,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
     manifest.elapsed_s = elapsed;
     manifest.write(&a.out.join("manifest.json"))?;
     outputs.push("manifest.json".into());
-    let rows = comparison.as_ref().map(|c| {
+    let rows = comparison.map(|c| {
         c.rows
             .iter()
             .map(|r| {
@@ -280,8 +358,12 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
             "redraw_rounds": m.redraw_rounds, "redrawn": m.redrawn,
             "tessellate_s": m.tessellate_s, "area_s": m.area_s, "sample_s": m.sample_s,
             "comparison": rows, "outputs": outputs, "elapsed_s": elapsed,
-            "threads": pool.current_num_threads(), "parameters": parameters,
+            "threads": threads, "parameters": parameters,
         });
+        let mut out = out;
+        if let Some(d) = distributed {
+            out["distributed"] = d;
+        }
         println!("{}", serde_json::to_string(&out)?);
     } else {
         eprintln!(
@@ -294,7 +376,7 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
             m.seeds,
             elapsed
         );
-        if let Some(c) = &comparison {
+        if let Some(c) = comparison {
             for r in &c.rows {
                 eprintln!(
                     "{:45} s0 = {:>7} gamma = {:>6} chi2 = {}",

@@ -79,16 +79,24 @@ impl Parts for RankParts<'_> {
             e.f64(p.offset);
         }
         drop(pts);
-        let Some(parts) = self.comm.gather(&e.0)? else {
-            return Ok(None);
-        };
+        let parts = self.comm.gather(&e.0)?;
+        // rank 0 decodes alone: its outcome is agreed, so no rank is left in a later
+        // collective when the decoding fails
+        let r = parts.map(|p| self.decode(&p)).transpose();
+        self.comm.agree(r)
+    }
+}
+
+impl RankParts<'_> {
+    /// Rank 0: the gathered points in tag order, their faces numbered as in one process.
+    fn decode(&self, parts: &[Vec<u8>]) -> Result<Vec<FacePoint>> {
         let starts = self
             .net
             .starts
             .as_ref()
             .ok_or_else(|| Error::Internal("rank 0 has no face numbering".into()))?;
         let mut all: Vec<(Tag, FacePoint)> = Vec::new();
-        for b in &parts {
+        for b in parts {
             let mut d = Dec::new(b);
             while !d.done() {
                 let sr = d.u64()?;
@@ -120,7 +128,7 @@ impl Parts for RankParts<'_> {
             }
         }
         all.sort_unstable_by_key(|x| x.0);
-        Ok(Some(all.into_iter().map(|x| x.1).collect()))
+        Ok(all.into_iter().map(|x| x.1).collect())
     }
 }
 
@@ -135,4 +143,55 @@ pub fn twodf(
 ) -> Result<Option<crate::surveys::twodf::TwoDfResult>> {
     let parts = RankParts { comm, net };
     crate::surveys::twodf::simulate_parts(&net.part, net.seeds, observer, p, &parts)
+}
+
+/// The all-sky simulation ([`crate::surveys::allsky::simulate`]) on a distributed network:
+/// rank 0 gets the one-process result, the other ranks `None`. Collective.
+pub fn allsky(
+    comm: &Comm,
+    net: &Network,
+    observer: [f64; 3],
+    like_z: &[f64],
+    like_b: &[f64],
+    p: &crate::surveys::allsky::AllskyParams,
+) -> Result<Option<crate::surveys::allsky::AllskyResult>> {
+    let parts = RankParts { comm, net };
+    crate::surveys::allsky::simulate_parts(
+        &net.part, net.seeds, observer, like_z, like_b, p, &parts,
+    )
+}
+
+/// The survey mock ([`crate::surveys::mock::simulate`]), its network tessellated over the
+/// ranks: rank 0 gets the one-process result (with this rank's network figures), the other
+/// ranks `None` and their figures. Collective.
+pub fn survey(
+    comm: &Comm,
+    data_z: &[f64],
+    footprint: &[(f64, f64)],
+    params: &crate::surveys::mock::MockParams,
+    halo: Option<usize>,
+    pool: &rayon::ThreadPool,
+    log: &dyn Fn(&str),
+) -> Result<(Option<crate::surveys::mock::MockResult>, RankInfo)> {
+    use crate::surveys::mock;
+    let (zs, mask, domain, seeds) = comm.agree(mock::plan(data_z, footprint, params))?;
+    let t0 = std::time::Instant::now();
+    let net = network(comm, &domain, &seeds, halo, pool, log)?;
+    let tessellate_s = t0.elapsed().as_secs_f64();
+    let parts = RankParts { comm, net: &net };
+    let r = mock::simulate_on_parts(
+        &net.part,
+        seeds.len(),
+        [0.0; 3],
+        &zs,
+        footprint,
+        mask,
+        params,
+        &parts,
+    )?;
+    let r = r.map(|mut r| {
+        r.tessellate_s = tessellate_s;
+        r
+    });
+    Ok((r, net.info.clone()))
 }

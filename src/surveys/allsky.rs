@@ -109,6 +109,22 @@ pub fn simulate(
     like_b: &[f64],
     p: &AllskyParams,
 ) -> Result<AllskyResult> {
+    let alone = crate::sampling::draw::Alone;
+    simulate_parts(t, t.cells.len(), observer, like_z, like_b, p, &alone)?
+        .ok_or_else(|| Error::Internal("one process gathers its own points".into()))
+}
+
+/// [`simulate`] on the faces `t` this process holds of a network of `seeds` seeds: the
+/// first process gets the result, the others `None` (collective under distributed parts).
+pub(crate) fn simulate_parts(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    like_z: &[f64],
+    like_b: &[f64],
+    p: &AllskyParams,
+    parts: &dyn crate::sampling::draw::Parts,
+) -> Result<Option<AllskyResult>> {
     if like_z.len() != like_b.len() {
         return Err(Error::param(
             "like",
@@ -157,7 +173,7 @@ pub fn simulate(
         },
         mask: None,
     };
-    let table = AreaTable::new(t, region, &edges)?;
+    let table = AreaTable::build(t, region, &edges, seeds, parts)?;
     let area_s = t0.elapsed().as_secs_f64();
     let (mass, lost) = mass_on_faces(&histogram_mass(&zs, &ze), &table.shell_area);
     // Latitude strips: the catalog's histogram and the paper's N_i = M dOmega_i.
@@ -184,8 +200,8 @@ pub fn simulate(
     // With avoidance: the catalog's number, z shells and latitude selection.
     let counts = multinomial_counts(zs.len(), &mass, p.seed)?;
     let w = |x: [f64; 3], _k: usize| weight[strip_of(lat_of(x), &be)];
-    let pts = table.sample(t, &counts, &w, None, p.seed)?;
-    let mix: Vec<SimGalaxy> = pts.iter().map(|q| SimGalaxy::at(q, obs, p.scale)).collect();
+    let pts = table.sample_parts(t, &counts, &w, None, p.seed, parts)?;
+    let mix = parts.gather(pts)?;
     // Without avoidance: sum N_i galaxies, z shells as the catalog's, no latitude selection.
     // The network is isotropic, so the count of strip i has expectation
     // sum_j N_j dOmega_i / 4 pi = N_i exactly (N_i ∝ dOmega_i); the realised counts are
@@ -193,9 +209,17 @@ pub fn simulate(
     let n_total: usize = n_i.iter().sum();
     let seed_n = p.seed ^ 0x6e6f_6176_6f69_6400;
     let counts = multinomial_counts(n_total, &mass, seed_n)?;
-    let pts = table.sample(t, &counts, &|_, _| 1.0, None, seed_n)?;
-    let noavoid: Vec<SimGalaxy> = pts.iter().map(|q| SimGalaxy::at(q, obs, p.scale)).collect();
+    let pts = table.sample_parts(t, &counts, &|_, _| 1.0, None, seed_n, parts)?;
+    let noavoid = parts.gather(pts)?;
     let sample_s = t1.elapsed().as_secs_f64();
+    let (Some(mix), Some(noavoid)) = (mix, noavoid) else {
+        return Ok(None);
+    };
+    let mix: Vec<SimGalaxy> = mix.iter().map(|q| SimGalaxy::at(q, obs, p.scale)).collect();
+    let noavoid: Vec<SimGalaxy> = noavoid
+        .iter()
+        .map(|q| SimGalaxy::at(q, obs, p.scale))
+        .collect();
     let mut rng = super::stream(p.seed, 0x7261_6469, 0);
     let radio: Vec<usize> = (0..noavoid.len())
         .filter(|_| rng.random::<f64>() < p.p_radio)
@@ -210,7 +234,7 @@ pub fn simulate(
     }
     let zs_of = |g: &[SimGalaxy]| g.iter().map(|x| x.z).collect::<Vec<f64>>();
     let radio_z: Vec<f64> = radio.iter().map(|&i| noavoid[i].z).collect();
-    Ok(AllskyResult {
+    Ok(Some(AllskyResult {
         params: p.clone(),
         like,
         mix_stats: ZStats::of(&zs_of(&mix)).ok_or_else(|| Error::Input("no galaxies".into()))?,
@@ -234,5 +258,5 @@ pub fn simulate(
         face_area: table.total_area(),
         area_s,
         sample_s,
-    })
+    }))
 }

@@ -297,6 +297,23 @@ pub fn simulate(
     footprint: &[(f64, f64)],
     params: &MockParams,
 ) -> Result<MockResult> {
+    let (zs, mask, domain, seeds) = plan(data_z, footprint, params)?;
+    let t0 = std::time::Instant::now();
+    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
+    let tessellate_s = t0.elapsed().as_secs_f64();
+    let mut r = simulate_on(&t, [0.0; 3], &zs, footprint, mask, params)?;
+    r.seeds = seeds.len();
+    r.tessellate_s = tessellate_s;
+    Ok(r)
+}
+
+/// The checked inputs of [`simulate`] before the network is built: the valid redshifts, the
+/// footprint mask, the walled cube about the observer and its Poisson seeds.
+pub(crate) fn plan(
+    data_z: &[f64],
+    footprint: &[(f64, f64)],
+    params: &MockParams,
+) -> Result<(Vec<f64>, SkyMask, Domain, Vec<[f64; 3]>)> {
     params.validate()?;
     let zs = valid_redshifts(data_z)?;
     let mask = footprint_mask(footprint, params)?;
@@ -304,13 +321,7 @@ pub fn simulate(
     let r_max = edges_z[edges_z.len() - 1] * params.scale.per_z;
     let (domain, n) = network_box(r_max, params)?;
     let seeds = crate::seeds::try_poisson(n, &domain, params.seed)?;
-    let t0 = std::time::Instant::now();
-    let t = Tessellation::new(&domain, &seeds, &Options::default())?;
-    let tessellate_s = t0.elapsed().as_secs_f64();
-    let mut r = simulate_on(&t, [0.0; 3], &zs, footprint, mask, params)?;
-    r.seeds = n;
-    r.tessellate_s = tessellate_s;
-    Ok(r)
+    Ok((zs, mask, domain, seeds))
 }
 
 /// The mock on a given network with the observer at `observer` (box axes equatorial), for
@@ -323,6 +334,35 @@ pub(crate) fn simulate_on(
     mask: SkyMask,
     params: &MockParams,
 ) -> Result<MockResult> {
+    let alone = crate::sampling::draw::Alone;
+    simulate_on_parts(
+        t,
+        t.cells.len(),
+        observer,
+        data_z,
+        footprint,
+        mask,
+        params,
+        &alone,
+    )?
+    .ok_or_else(|| Error::Internal("one process gathers its own points".into()))
+}
+
+/// [`simulate_on`] on the faces `t` this process holds of a network of `seeds` seeds: the
+/// first process gets the result, the others `None` (collective under distributed parts:
+/// the pilot's hits and the redraw rounds' kept counts are summed over the processes, and
+/// each round's kept points gathered in the one-process order).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_on_parts(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    data_z: &[f64],
+    footprint: &[(f64, f64)],
+    mask: SkyMask,
+    params: &MockParams,
+    parts: &dyn crate::sampling::draw::Parts,
+) -> Result<Option<MockResult>> {
     params.validate()?;
     let zs = valid_redshifts(data_z)?;
     let per_z = params.scale.per_z;
@@ -336,7 +376,7 @@ pub(crate) fn simulate_on(
         r_max: edges[edges.len() - 1],
     };
     let t0 = std::time::Instant::now();
-    let table = AreaTable::new(t, Region::Sky { shell, mask: None }, &edges)?;
+    let table = AreaTable::build(t, Region::Sky { shell, mask: None }, &edges, seeds, parts)?;
     let area_s = t0.elapsed().as_secs_f64();
     if table.total_area() <= 0.0 {
         return Err(Error::Input(format!(
@@ -351,19 +391,23 @@ pub(crate) fn simulate_on(
         .iter()
         .map(|&m| if m > 0.0 { params.pilot_tries } else { 0 })
         .collect();
-    let pilot = table.sample(
+    let pilot = table.sample_parts(
         t,
         &pilot_counts,
         &|_, _| 1.0,
         None,
         params.seed ^ 0x7069_6c6f_7400_0000,
+        parts,
     )?;
-    let mut pilot_hits = vec![0usize; edges.len() - 1];
-    for p in &pilot {
+    let mut hits = vec![0u64; edges.len() - 1];
+    for (_, p) in &pilot {
         if mask.contains(sub(p.pos, observer)) {
-            pilot_hits[p.shell as usize] += 1;
+            hits[p.shell as usize] += 1;
         }
     }
+    drop(pilot);
+    parts.sum(&mut hits)?;
+    let pilot_hits: Vec<usize> = hits.iter().map(|&h| h as usize).collect();
     let mut dropped_shells = Vec::new();
     let kept: Vec<f64> = (0..mass.len())
         .map(|k| {
@@ -413,7 +457,11 @@ pub(crate) fn simulate_on(
     };
     // Redraw rounds: galaxies moved out of the selection by the thickness are redrawn from
     // their shell with the round's own streams.
+    // `kept[k]`: the points of shell k kept so far by every process; `per_shell` holds them
+    // on the first process (each round's gathered in the one-process order).
     let mut per_shell: Vec<Vec<FacePoint>> = vec![Vec::new(); counts.len()];
+    let mut kept = vec![0u64; counts.len()];
+    let mut first = false;
     let mut want = counts.clone();
     let (mut rounds, mut redrawn) = (0u64, 0usize);
     let in_selection = |p: &FacePoint| -> bool {
@@ -427,15 +475,23 @@ pub(crate) fn simulate_on(
         } else {
             params.seed ^ (0x7265_6472_6177_0000 + rounds)
         };
-        let pts = table.sample(t, &want, &weight, params.thickness, seed)?;
-        for p in pts {
-            if params.thickness.is_none() || in_selection(&p) {
+        let mut pts = table.sample_parts(t, &want, &weight, params.thickness, seed, parts)?;
+        pts.retain(|(_, p)| params.thickness.is_none() || in_selection(p));
+        let mut now = vec![0u64; counts.len()];
+        for (_, p) in &pts {
+            now[p.shell as usize] += 1;
+        }
+        parts.sum(&mut now)?;
+        if let Some(pts) = parts.gather(pts)? {
+            first = true;
+            for p in pts {
                 per_shell[p.shell as usize].push(p);
             }
         }
         let mut short = 0usize;
         for k in 0..want.len() {
-            want[k] = counts[k] - per_shell[k].len();
+            kept[k] += now[k];
+            want[k] = counts[k] - kept[k] as usize;
             short += want[k];
         }
         if short == 0 {
@@ -450,6 +506,12 @@ pub(crate) fn simulate_on(
         }
     }
     let sample_s = t1.elapsed().as_secs_f64();
+    let mut pieces = [table.pieces.len() as u64];
+    parts.sum(&mut pieces)?;
+    // the first process gathered every point; the others are done
+    if !first {
+        return Ok(None);
+    }
     let galaxies: Vec<SimGalaxy> = per_shell
         .iter()
         .flatten()
@@ -461,8 +523,8 @@ pub(crate) fn simulate_on(
     let mask_edge_fraction = comp.edge_fraction;
     let footprint_inside = comp.inside;
     let face_area = table.total_area();
-    let pieces = table.pieces.len();
-    Ok(MockResult {
+    let pieces = pieces[0] as usize;
+    Ok(Some(MockResult {
         params: params.clone(),
         stats: MockStats {
             galaxies: galaxies.len(),
@@ -482,7 +544,7 @@ pub(crate) fn simulate_on(
         mask_edge_fraction,
         footprint_directions: footprint_inside,
         mask,
-        seeds: t.cells.len(),
+        seeds,
         half_side: (0..3)
             .map(|c| (observer[c] - t.domain.lo[c]).min(t.domain.hi[c] - observer[c]))
             .fold(f64::INFINITY, f64::min),
@@ -495,7 +557,7 @@ pub(crate) fn simulate_on(
         tessellate_s: 0.0,
         area_s,
         sample_s,
-    })
+    }))
 }
 
 /// The randoms' coverage of the mask's pixels.
