@@ -652,14 +652,235 @@ fn simulate_fails_on_every_rank_and_leaves_no_output() {
         "rank 0 of 3 failed",
     );
     // a command that does not run distributed
+    fails_everywhere(2, &["volumes", "--seeds", "100"], "run distributed");
+    // an all-sky --like catalog without redshifts: every rank reads it and fails alike
+    let noz = t.p("noz.csv");
+    std::fs::write(&noz, "ra,dec\n10,20\n30,-40\n").unwrap();
     fails_everywhere(
-        2,
+        3,
         &[
-            "simulate", "allsky", "--like", "x.csv", "--format", "csv", "--out", &os,
+            "simulate",
+            "allsky",
+            "--seeds",
+            "3000",
+            "--like",
+            noz.to_str().unwrap(),
+            "--format",
+            "csv",
+            "--out",
+            &os,
         ],
-        "run distributed",
+        "redshift",
     );
     assert!(!out.exists());
+    // the survey mock's comparison does not run distributed, and says so
+    let (zcat, randoms) = survey_files(&t);
+    let survey = |out: &str, cell: &str, extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "simulate",
+            "survey",
+            "--like",
+            &zcat,
+            "--format",
+            "zcat",
+            "--footprint",
+            &randoms,
+            "--cell-diameter",
+            cell,
+            "--mask-rows",
+            "30",
+            "--out",
+            out,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let args = survey(&os, "20", &["--compare"]);
+    let refs: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    fails_everywhere(2, &refs, "--compare does not run distributed");
+    assert!(!out.exists());
+    // a mock whose network is too large (cells of 0.5 Mpc/h): refused on every rank
+    let args = survey(&os, "0.5", &[]);
+    let refs: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    fails_everywhere(3, &refs, "seeds");
+    assert!(!out.exists());
+    // an output directory rank 0 cannot create: every rank fails, nothing written
+    let args = survey(bad.to_str().unwrap(), "20", &[]);
+    let refs: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    fails_everywhere(3, &refs, "rank 0 of 3 failed");
+    assert!(!blocker.join("out").exists());
+}
+
+/// A deterministic uniform stream on [0, 1) (xorshift64).
+fn uniform(mut x: u64) -> impl FnMut() -> f64 {
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A zcat catalog of 3000 galaxies (0.01 <= z <= 0.03, uniform in volume) on the cap
+/// Dec >= 25 deg, and 12,000 randoms on the same cap (the footprint): the synthetic survey
+/// of tests/surveys_mock.rs.
+fn survey_files(t: &Tmp) -> (String, String) {
+    let mut u = uniform(0x5eed_0f5a_11e7);
+    let s0 = 25f64.to_radians().sin();
+    let mut cap = || {
+        let s = s0 + (1.0 - s0) * u();
+        (360.0 * u(), s.asin().to_degrees(), u())
+    };
+    let (a, b) = (0.01f64.powi(3), 0.03f64.powi(3));
+    let mut data = String::new();
+    for _ in 0..3000 {
+        let (ra, dec, v) = cap();
+        let z = (a + (b - a) * v).cbrt();
+        data.push_str(&format!("{ra:.6} {dec:.6} {z:.6} 1 1\n"));
+    }
+    let mut rand = String::new();
+    for k in 0..12_000 {
+        let (ra, dec, _) = cap();
+        rand.push_str(&format!("{ra:.5} {dec:.5} {}\n", k % 10));
+    }
+    let (d, r) = (t.p("zcat.dat"), t.p("randoms.ijack"));
+    std::fs::write(&d, data).unwrap();
+    std::fs::write(&r, rand).unwrap();
+    (d.display().to_string(), r.display().to_string())
+}
+
+/// Runs `args` (with `--out DIR` appended) in one process and on 1, 2, 3 ranks and checks
+/// every output file but the manifest byte for byte; returns the one-process files.
+fn same_outputs(t: &Tmp, name: &str, args: &[&str]) -> Vec<(String, Vec<u8>)> {
+    let run = |np: usize| -> Vec<(String, Vec<u8>)> {
+        let out = t.p(&format!("{name}-{np}"));
+        let mut a = args.to_vec();
+        a.extend(["--out", out.to_str().unwrap()]);
+        let o = if np == 0 { single(&a) } else { ranks(np, &a) };
+        ok(&o, &format!("{name} on {np} ranks"));
+        outputs_of(&out)
+    };
+    let one = run(0);
+    for np in [1, 2, 3] {
+        let got = run(np);
+        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&got), names(&one), "{name}: files on {np} ranks");
+        for (a, b) in one.iter().zip(&got) {
+            assert!(a.1 == b.1, "{name}: {} differs on {np} ranks", a.0);
+        }
+    }
+    one
+}
+
+/// The data rows of a CSV file (comment lines and the column row dropped).
+fn data_rows(file: &[u8]) -> usize {
+    String::from_utf8_lossy(file)
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .count()
+        .saturating_sub(1)
+}
+
+#[test]
+fn simulate_allsky_catalogs_do_not_depend_on_the_rank_count() {
+    let t = Tmp::new("allsky");
+    // an all-sky catalog of 1500 galaxies, isotropic, 0.005 <= z <= 0.035
+    let mut u = uniform(0xa11_5c1e);
+    let mut like = String::from("ra,dec,z\n");
+    for _ in 0..1500 {
+        let (ra, s, z) = (360.0 * u(), 2.0 * u() - 1.0, 0.005 + 0.03 * u().cbrt());
+        like.push_str(&format!("{ra:.5},{:.5},{z:.6}\n", s.asin().to_degrees()));
+    }
+    let f = t.p("like.csv");
+    std::fs::write(&f, like).unwrap();
+    let one = same_outputs(
+        &t,
+        "allsky",
+        &[
+            "simulate",
+            "allsky",
+            "--seeds",
+            "6000",
+            "--like",
+            f.to_str().unwrap(),
+            "--format",
+            "csv",
+            "--shells",
+            "20",
+            "--threads",
+            "1",
+        ],
+    );
+    // both catalogs (with and without avoidance) and the radio sub-sample are compared, and
+    // the catalog follows the like catalog's count
+    let file = |n: &str| {
+        &one.iter()
+            .find(|x| x.0 == n)
+            .unwrap_or_else(|| panic!("{n}"))
+            .1
+    };
+    assert_eq!(data_rows(file("allsky_catalog.csv")), 1500);
+    assert!(data_rows(file("allsky_noavoid.csv")) > 0);
+    assert!(data_rows(file("allsky_radio.csv")) > 0);
+}
+
+#[test]
+fn simulate_survey_mock_does_not_depend_on_the_rank_count() {
+    let t = Tmp::new("survey");
+    let (zcat, randoms) = survey_files(&t);
+    // thin faces, and thick faces whose galaxies leaving the footprint are redrawn in rounds
+    // (sigma 1.5 Mpc/h: three redraw rounds here)
+    for (name, extra) in [("thin", vec![]), ("thick", vec!["--sigma", "1.5"])] {
+        let mut args = vec![
+            "simulate",
+            "survey",
+            "--like",
+            &zcat,
+            "--format",
+            "zcat",
+            "--footprint",
+            &randoms,
+            "--cell-diameter",
+            "20",
+            "--mask-rows",
+            "30",
+            "--threads",
+            "1",
+        ];
+        args.extend_from_slice(&extra);
+        let one = same_outputs(&t, name, &args);
+        let csv = &one.iter().find(|x| x.0 == "survey_mock.csv").unwrap().1;
+        assert_eq!(data_rows(csv), 3000, "{name}: the data's total");
+        assert!(one.iter().any(|x| x.0 == "survey_mock.fits"));
+    }
+    // the redraw rounds are exercised (the JSON reports them; identical on 3 ranks)
+    let out = t.p("thick-json");
+    let mut args = vec![
+        "simulate",
+        "survey",
+        "--like",
+        &zcat,
+        "--format",
+        "zcat",
+        "--footprint",
+        &randoms,
+        "--cell-diameter",
+        "20",
+        "--mask-rows",
+        "30",
+        "--sigma",
+        "1.5",
+        "--json",
+        "--out",
+    ];
+    args.push(out.to_str().unwrap());
+    let j: serde_json::Value = serde_json::from_str(&ok(&ranks(3, &args), "thick json")).unwrap();
+    assert!(j["redraw_rounds"].as_u64().unwrap() >= 1, "{j}");
+    assert_eq!(j["galaxies"], 3000);
+    assert_eq!(j["distributed"]["ranks"], 3);
 }
 
 /// The data rows of CSV files (comment lines dropped), header of the first checked equal in
