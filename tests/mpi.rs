@@ -442,6 +442,97 @@ fn fails_everywhere(np: usize, args: &[&str], needle: &str) {
     assert!(o.stdout.is_empty(), "no JSON on a failed run");
 }
 
+/// A fault injected on one rank (`VORONET_FAULT=STEP:RANK`, src/distributed/fault.rs) in a
+/// local step between collectives: every rank exits 1 with the failing rank's message, within
+/// a time limit (a rank left waiting in a collective would hang the run: `timeout` kills it
+/// and the test fails), and no output is left.
+fn fault_fails_everywhere(np: usize, fault: &str, args: &[&str], needle: &str) {
+    let o = Command::new("timeout")
+        .args([
+            "120",
+            "mpirun",
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "-np",
+        ])
+        .arg(np.to_string())
+        .args([
+            "sh",
+            "-c",
+            "\"$0\" \"$@\"; echo \"rank exit status $?\" >&2",
+            BIN,
+        ])
+        .args(args)
+        .env("VORONET_FAULT", fault)
+        .output()
+        .expect("timeout and mpirun");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_ne!(o.status.code(), Some(124), "{fault}: the run hung:\n{err}");
+    assert_eq!(
+        err.matches("rank exit status 1").count(),
+        np,
+        "{fault}: every rank exits 1:\n{err}"
+    );
+    assert_eq!(
+        err.matches(needle).count(),
+        np,
+        "{fault}: every rank says it:\n{err}"
+    );
+    assert!(o.stdout.is_empty(), "no JSON on a failed run");
+}
+
+#[test]
+fn a_fault_between_collectives_fails_every_rank() {
+    let t = Tmp::new("fault");
+    let cells = t.p("cells.csv");
+    // rank 1's cells of the first round fail: the others are about to count the cells left
+    fault_fails_everywhere(
+        3,
+        "certify:1",
+        &[
+            "tessellate",
+            "--seeds",
+            "3000",
+            "--cells",
+            cells.to_str().unwrap(),
+            "--json",
+        ],
+        "rank 1 of 3 failed: internal error (please report): fault injected at step certify",
+    );
+    assert!(!cells.exists(), "no cells file left");
+    // rank 0 fails to decode the gathered sample of the first all-sky catalog: the others are
+    // about to draw the second one
+    let like = t.p("like.csv");
+    let mut u = uniform(7);
+    let mut text = String::from("ra,dec,z\n");
+    for _ in 0..300 {
+        let (ra, s, z) = (360.0 * u(), 2.0 * u() - 1.0, 0.005 + 0.03 * u());
+        text.push_str(&format!("{ra:.5},{:.5},{z:.6}\n", s.asin().to_degrees()));
+    }
+    std::fs::write(&like, text).unwrap();
+    let out = t.p("out");
+    fault_fails_everywhere(
+        3,
+        "gather:0",
+        &[
+            "simulate",
+            "allsky",
+            "--seeds",
+            "3000",
+            "--like",
+            like.to_str().unwrap(),
+            "--format",
+            "csv",
+            "--shells",
+            "10",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "rank 0 of 3 failed: internal error (please report): fault injected at step gather",
+    );
+    assert!(!out.exists(), "no output directory left");
+}
+
 #[test]
 fn failures_fail_every_rank_and_leave_no_output() {
     let t = Tmp::new("fail");

@@ -65,13 +65,26 @@ impl Comm {
         }
     }
 
+    /// Every rank's message length, on every rank, checked against MPI's 32-bit counts: the
+    /// same outcome on every rank (an oversized message on one rank fails them all, before
+    /// any rank enters the data's collective).
+    fn lengths(&self, n: usize) -> Result<(Vec<i32>, Vec<i32>)> {
+        let mine = n as u64;
+        let mut all = vec![0u64; self.size];
+        self.world.all_gather_into(&mine, &mut all[..]);
+        let counts = all
+            .iter()
+            .enumerate()
+            .map(|(r, &c)| count(c as usize).map_err(|e| Error::Input(format!("rank {r}: {e}"))))
+            .collect::<Result<Vec<i32>>>()?;
+        let displs = displacements(&counts)?;
+        Ok((counts, displs))
+    }
+
     /// Every rank's buffer, on every rank, in rank order.
     pub fn all_gather(&self, data: &[u8]) -> Result<Vec<Vec<u8>>> {
         let data = &padded(data)[..];
-        let mine = count(data.len())?;
-        let mut counts = vec![0i32; self.size];
-        self.world.all_gather_into(&mine, &mut counts[..]);
-        let displs = displacements(&counts)?;
+        let (counts, displs) = self.lengths(data.len())?;
         let total: usize = counts.iter().map(|&c| c as usize).sum();
         let mut buf = vec![0u8; total];
         {
@@ -85,11 +98,8 @@ impl Comm {
     pub fn gather(&self, data: &[u8]) -> Result<Option<Vec<Vec<u8>>>> {
         let data = &padded(data)[..];
         let root = self.world.process_at_rank(0);
-        let mine = count(data.len())?;
+        let (counts, displs) = self.lengths(data.len())?;
         if self.rank == 0 {
-            let mut counts = vec![0i32; self.size];
-            root.gather_into_root(&mine, &mut counts[..]);
-            let displs = displacements(&counts)?;
             let total: usize = counts.iter().map(|&c| c as usize).sum();
             let mut buf = vec![0u8; total];
             {
@@ -98,7 +108,6 @@ impl Comm {
             }
             Ok(Some(split(&buf, &counts)))
         } else {
-            root.gather_into(&mine);
             root.gather_varcount_into(data);
             Ok(None)
         }
@@ -106,14 +115,33 @@ impl Comm {
 
     /// Personalised exchange: `out[r]` goes to rank r; returns what every rank sent here.
     pub fn all_to_all(&self, out: &[Vec<u8>]) -> Result<Vec<Vec<u8>>> {
+        if out.len() != self.size {
+            return Err(Error::Internal(format!(
+                "all-to-all with {} buffers for {} ranks",
+                out.len(),
+                self.size
+            )));
+        }
         let out: Vec<Vec<u8>> = out.iter().map(|b| padded(b)).collect();
-        let send_counts: Vec<i32> = out.iter().map(|b| count(b.len())).collect::<Result<_>>()?;
-        let mut recv_counts = vec![0i32; self.size];
-        self.world
-            .all_to_all_into(&send_counts[..], &mut recv_counts[..]);
+        let send64: Vec<u64> = out.iter().map(|b| b.len() as u64).collect();
+        let mut recv64 = vec![0u64; self.size];
+        self.world.all_to_all_into(&send64[..], &mut recv64[..]);
+        // what this rank sends and receives must fit MPI's counts: agreed, so that an
+        // oversized exchange on one rank fails every rank before the data moves
+        let checked = (|| -> Result<_> {
+            let sc: Vec<i32> = send64
+                .iter()
+                .map(|&c| count(c as usize))
+                .collect::<Result<_>>()?;
+            let rc: Vec<i32> = recv64
+                .iter()
+                .map(|&c| count(c as usize))
+                .collect::<Result<_>>()?;
+            let (sd, rd) = (displacements(&sc)?, displacements(&rc)?);
+            Ok((sc, rc, sd, rd))
+        })();
+        let (send_counts, recv_counts, sd, rd) = self.agree(checked)?;
         let send: Vec<u8> = out.concat();
-        let sd = displacements(&send_counts)?;
-        let rd = displacements(&recv_counts)?;
         let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
         let mut buf = vec![0u8; total];
         {
@@ -127,6 +155,21 @@ impl Comm {
     /// Element-wise sum of `v` over every rank, on every rank (every rank passes the same
     /// length; integers, so exact in any order).
     pub fn sum_u64(&self, v: &mut [u64]) -> Result<()> {
+        // every rank must pass the same length: checked collectively first (the largest and
+        // the smallest length), so a mismatch fails every rank instead of the reduction
+        let mut range = [v.len() as u64, u64::MAX - v.len() as u64];
+        let send = range;
+        self.world.all_reduce_into(
+            &send[..],
+            &mut range[..],
+            mpi::collective::SystemOperation::max(),
+        );
+        let (longest, shortest) = (range[0], u64::MAX - range[1]);
+        if longest != shortest {
+            return Err(Error::Internal(format!(
+                "an element-wise sum over vectors of {shortest} to {longest} elements"
+            )));
+        }
         if v.is_empty() {
             return Ok(());
         }

@@ -5,6 +5,7 @@
 pub mod codec;
 pub mod comm;
 pub mod decompose;
+mod fault;
 pub mod paircount;
 pub mod simulate;
 pub mod tessellate;

@@ -90,6 +90,7 @@ impl Parts for RankParts<'_> {
 impl RankParts<'_> {
     /// Rank 0: the gathered points in tag order, their faces numbered as in one process.
     fn decode(&self, parts: &[Vec<u8>]) -> Result<Vec<FacePoint>> {
+        super::fault::inject("gather", self.comm.rank)?;
         let starts = self
             .net
             .starts

@@ -6,6 +6,7 @@
 use super::codec::{Dec, Enc};
 use super::comm::Comm;
 use super::decompose::Tree;
+use super::fault;
 use crate::error::{Error, Result};
 use crate::tessellate::grid::Grid;
 use crate::tessellate::subset::{self, SubsetCell, SubsetFace};
@@ -299,60 +300,68 @@ pub(crate) fn certify(
         let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
         let got = comm.all_to_all(&out)?;
         drop(out);
-        // local seeds: owned and received, in global index order
-        let mut local: Vec<(u32, [f64; 3])> =
-            owned.iter().map(|&i| (i, seeds[i as usize])).collect();
-        for buf in &got {
-            let mut d = Dec::new(buf);
-            while !d.done() {
-                let i = u32::try_from(d.u64()?)
-                    .map_err(|_| Error::Internal("seed id out of range".into()))?;
-                local.push((i, d.xyz()?));
+        // this rank's own step (decoding what it received, its cells, their certificates):
+        // agreed, so a failure here fails every rank before the next collective
+        let step = (|| -> Result<(usize, usize, Vec<usize>, i64)> {
+            fault::inject("certify", me)?;
+            // local seeds: owned and received, in global index order
+            let mut local: Vec<(u32, [f64; 3])> =
+                owned.iter().map(|&i| (i, seeds[i as usize])).collect();
+            for buf in &got {
+                let mut d = Dec::new(buf);
+                while !d.done() {
+                    let i = u32::try_from(d.u64()?)
+                        .map_err(|_| Error::Internal("seed id out of range".into()))?;
+                    local.push((i, d.xyz()?));
+                }
             }
-        }
-        halo_n = local.len() - owned.len();
-        local.sort_unstable_by_key(|x| x.0);
-        let gid: Vec<u32> = local.iter().map(|x| x.0).collect();
-        let pts: Vec<[f64; 3]> = local.iter().map(|x| x.1).collect();
-        drop(local);
-        let grid = Grid::with_dims(domain, &pts, dims);
-        let ids: Vec<u32> = pending
-            .iter()
-            .map(|&n| gid.binary_search(&owned[n]).map(|p| p as u32))
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| Error::Internal("an owned seed is missing locally".into()))?;
-        // the cells in parallel on this rank's threads; MPI is called from this thread only
-        let cells: Vec<SubsetCell> =
-            pool.install(|| subset::compute(domain, &pts, &grid, &ids, with_faces));
-        let mut still = Vec::new();
-        let mut need = 0i64;
-        for (c, &n) in cells.into_iter().zip(pending.iter()) {
-            let miss = mine.missing(&own, c.home, c.last_shell, dims, periodic);
-            if miss > 0 {
-                still.push(n);
-                need = need.max(miss);
-                continue;
+            let halo_n = local.len() - owned.len();
+            local.sort_unstable_by_key(|x| x.0);
+            let gid: Vec<u32> = local.iter().map(|x| x.0).collect();
+            let pts: Vec<[f64; 3]> = local.iter().map(|x| x.1).collect();
+            drop(local);
+            let grid = Grid::with_dims(domain, &pts, dims);
+            let ids: Vec<u32> = pending
+                .iter()
+                .map(|&n| gid.binary_search(&owned[n]).map(|p| p as u32))
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| Error::Internal("an owned seed is missing locally".into()))?;
+            // the cells in parallel on this rank's threads; MPI is called from this thread only
+            let cells: Vec<SubsetCell> =
+                pool.install(|| subset::compute(domain, &pts, &grid, &ids, with_faces));
+            let mut still = Vec::new();
+            let mut need = 0i64;
+            for (c, &n) in cells.into_iter().zip(pending.iter()) {
+                let miss = mine.missing(&own, c.home, c.last_shell, dims, periodic);
+                if miss > 0 {
+                    still.push(n);
+                    need = need.max(miss);
+                    continue;
+                }
+                let mut rec = c.record;
+                rec.id = gid[rec.id as usize];
+                let faces = c
+                    .faces
+                    .into_iter()
+                    .map(|mut f| {
+                        if let Neighbor::Cell(j) = f.neighbor {
+                            f.neighbor = Neighbor::Cell(gid[j as usize]);
+                        }
+                        f
+                    })
+                    .collect();
+                done.push(Done {
+                    block: flat(c.home),
+                    rec,
+                    faces,
+                });
             }
-            let mut rec = c.record;
-            rec.id = gid[rec.id as usize];
-            let faces = c
-                .faces
-                .into_iter()
-                .map(|mut f| {
-                    if let Neighbor::Cell(j) = f.neighbor {
-                        f.neighbor = Neighbor::Cell(gid[j as usize]);
-                    }
-                    f
-                })
-                .collect();
-            done.push(Done {
-                block: flat(c.home),
-                rec,
-                faces,
-            });
-        }
-        bytes = pts.len() * 28
-            + grid.bytes()
+            Ok((halo_n, pts.len() * 28 + grid.bytes(), still, need))
+        })();
+        drop(got);
+        let (halo_now, held_bytes, still, need) = comm.agree(step)?;
+        halo_n = halo_now;
+        bytes = held_bytes
             + done
                 .iter()
                 .map(|d| {
