@@ -457,10 +457,10 @@ pub(crate) fn simulate_on_parts(
     };
     // Redraw rounds: galaxies moved out of the selection by the thickness are redrawn from
     // their shell with the round's own streams.
-    // `kept[k]`: the points of shell k kept so far by every process; `per_shell` holds them
+    // `have[k]`: the points of shell k kept so far by every process; `per_shell` holds them
     // on the first process (each round's gathered in the one-process order).
     let mut per_shell: Vec<Vec<FacePoint>> = vec![Vec::new(); counts.len()];
-    let mut kept = vec![0u64; counts.len()];
+    let mut have = vec![0u64; counts.len()];
     let mut first = false;
     let mut want = counts.clone();
     let (mut rounds, mut redrawn) = (0u64, 0usize);
@@ -490,8 +490,8 @@ pub(crate) fn simulate_on_parts(
         }
         let mut short = 0usize;
         for k in 0..want.len() {
-            kept[k] += now[k];
-            want[k] = counts[k] - kept[k] as usize;
+            have[k] += now[k];
+            want[k] = counts[k] - have[k] as usize;
             short += want[k];
         }
         if short == 0 {

@@ -119,5 +119,7 @@ pub fn compute(
             out
         })
         .collect::<Vec<Vec<SubsetCell>>>()
-        .concat()
+        .into_iter()
+        .flatten() // moves the cells (`concat` would clone every face polygon)
+        .collect()
 }
