@@ -3,6 +3,7 @@
 
 use super::kernel::LANES;
 use super::pairs::{Boundary, Sample};
+use rayon::prelude::*;
 
 /// Automatic refine of the 1D counter: the largest refine in 1..=4 with at least this many
 /// points per occupied cell. The ranged kernel pays a fixed cost per (point, cell) pair, so fuller
@@ -55,37 +56,59 @@ impl Grid {
                 }
             }
         };
-        let r0 = if refine > 0 {
-            refine
+        if refine > 0 {
+            Grid::build(lo, hi, n, rmax, refine, boundary)
         } else {
             // Points per occupied cell: the same as per cell for points filling a volume, far
-            // more for points on a surface (directions on the sphere: angular counts).
-            (1..=4usize)
-                .rev()
-                .find(|&r| {
-                    let g = Grid::build(lo, hi, n, rmax, r, boundary);
-                    let mut used = vec![false; g.ncells()];
-                    for p in points.iter().flat_map(|s| s.iter()) {
-                        used[g.index(g.cell3(*p))] = true;
+            // more for points on a surface (directions on the sphere: angular counts). A grid
+            // passes when occupied <= n / min_per_cell: at once when it has no more cells than
+            // that, and otherwise the scan stops at the first occupied cell too many (the
+            // sequential set-up of the short-range count was 5 ms of its 23 ms, most of it
+            // here: the full scan of three failing grids).
+            let limit = (n as f64 / min_per_cell).floor() as usize;
+            let passes = |g: &Grid| {
+                if n == 0 {
+                    return false;
+                }
+                if g.ncells() <= limit {
+                    return true;
+                }
+                let mut used = vec![false; g.ncells()];
+                let mut occupied = 0usize;
+                for p in points.iter().flat_map(|s| s.iter()) {
+                    let c = g.index(g.cell3(*p));
+                    occupied += usize::from(!used[c]);
+                    used[c] = true;
+                    if occupied > limit {
+                        return false;
                     }
-                    let occupied = used.iter().filter(|&&u| u).count().max(1);
-                    n as f64 / occupied as f64 >= min_per_cell
-                })
-                .unwrap_or(1)
-        };
-        let g = Grid::build(lo, hi, n, rmax, r0, boundary);
-        if refine == 0 && g.wrapped {
-            // A periodic grid too coarse for distinct images (e.g. 4 cells of 125 for r_max
-            // 200 in a box of 500) takes the slow minimum-image path: a finer automatic grid
-            // avoids it when one exists (7 cells of 71.4 reach 200 in 3).
-            for r in r0 + 1..=8 {
-                let h = Grid::build(lo, hi, n, rmax, r, boundary);
-                if !h.wrapped {
-                    return h;
+                }
+                true
+            };
+            let mut chosen = None;
+            for r in (1..=4usize).rev() {
+                let g = Grid::build(lo, hi, n, rmax, r, boundary);
+                if r == 1 || passes(&g) {
+                    chosen = Some((r, g));
+                    break;
                 }
             }
+            let Some((r0, g)) = chosen else {
+                unreachable!("refine 1 is always chosen when no finer grid passes")
+            };
+            if g.wrapped {
+                // A periodic grid too coarse for distinct images (e.g. 4 cells of 125 for
+                // r_max 200 in a box of 500) takes the slow minimum-image path: a finer
+                // automatic grid avoids it when one exists (7 cells of 71.4 reach 200 in 3).
+                for r in r0 + 1..=8 {
+                    let h = Grid::build(lo, hi, n, rmax, r, boundary);
+                    if !h.wrapped {
+                        return h;
+                    }
+                }
+            }
+            g
         }
-        g
     }
 
     pub(super) fn build(
@@ -248,7 +271,12 @@ pub(super) struct Sorted {
 impl Sorted {
     pub(super) fn new(grid: &Grid, s: &Sample) -> Sorted {
         let nc = grid.ncells();
-        let cells: Vec<usize> = s.pos.iter().map(|p| grid.index(grid.cell3(*p))).collect();
+        let cells: Vec<usize> = s
+            .pos
+            .par_iter()
+            .with_min_len(4096)
+            .map(|p| grid.index(grid.cell3(*p)))
+            .collect();
         let mut start = vec![0usize; nc + 1];
         for &c in &cells {
             start[c + 1] += 1;
@@ -270,35 +298,61 @@ impl Sorted {
                 order[w[0]..w[1]].sort_by_key(|&i| s.region(i));
             }
         }
-        let mut bbox = vec![
-            [
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY
-            ];
-            nc
-        ];
-        for (p, &c) in s.pos.iter().zip(&cells) {
-            let b = &mut bbox[c];
-            for d in 0..3 {
-                b[d] = b[d].min(p[d]);
-                b[d + 3] = b[d + 3].max(p[d]);
+        // Per cell: gather its points' coordinates and take its bounding box, in parallel over
+        // runs of cells (each owns a contiguous stretch of the arrays). This and the cell
+        // indices are the parallel part of the set-up; done sequentially (three gathers and a
+        // per-point scatter into the boxes) it took 3-4 ms of the short-range count's 18 ms,
+        // which two threads cannot share.
+        let (mut x, mut y, mut z) = (
+            vec![0.0; n + LANES],
+            vec![0.0; n + LANES],
+            vec![0.0; n + LANES],
+        );
+        let mut bbox = vec![[0.0f64; 6]; nc];
+        {
+            let per = nc.div_ceil(64).max(1);
+            let mut parts = Vec::new();
+            let (mut xr, mut yr, mut zr, mut br) =
+                (&mut x[..n], &mut y[..n], &mut z[..n], &mut bbox[..]);
+            for c0 in (0..nc).step_by(per) {
+                let c1 = (c0 + per).min(nc);
+                let len = start[c1] - start[c0];
+                let (xa, xb) = std::mem::take(&mut xr).split_at_mut(len);
+                let (ya, yb) = std::mem::take(&mut yr).split_at_mut(len);
+                let (za, zb) = std::mem::take(&mut zr).split_at_mut(len);
+                let (ba, bb) = std::mem::take(&mut br).split_at_mut(c1 - c0);
+                (xr, yr, zr, br) = (xb, yb, zb, bb);
+                parts.push((c0..c1, xa, ya, za, ba));
             }
+            parts.into_par_iter().for_each(|(cs, xa, ya, za, ba)| {
+                let off = start[cs.start];
+                for (c, b) in cs.zip(ba.iter_mut()) {
+                    let mut bx = [
+                        f64::INFINITY,
+                        f64::INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::NEG_INFINITY,
+                    ];
+                    for k in start[c]..start[c + 1] {
+                        let p = s.pos[order[k]];
+                        (xa[k - off], ya[k - off], za[k - off]) = (p[0], p[1], p[2]);
+                        for d in 0..3 {
+                            bx[d] = bx[d].min(p[d]);
+                            bx[d + 3] = bx[d + 3].max(p[d]);
+                        }
+                    }
+                    *b = bx;
+                }
+            });
         }
-        // LANES padding entries past the last point: the ranged kernel reads whole groups.
-        let coord = |d: usize| -> Vec<f64> {
-            let mut v: Vec<f64> = order.iter().map(|&i| s.pos[i][d]).collect();
-            v.resize(n + LANES, 0.0);
-            v
-        };
+        // (LANES padding entries past the last point: the ranged kernel reads whole groups.)
         Sorted {
             bbox,
-            x: coord(0),
-            y: coord(1),
-            z: coord(2),
+            x,
+            y,
+            z,
             w: if s.weights.is_some() {
                 let mut w: Vec<f64> = order.iter().map(|&i| s.weight(i)).collect();
                 w.resize(n + LANES, 0.0);

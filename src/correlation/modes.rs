@@ -110,6 +110,21 @@ impl Bins2 {
     /// The flattened bin of the pair (p, q) with displacement d = q - p, or `None`.
     #[inline(always)]
     pub fn bin(&self, p: [f64; 3], q: [f64; 3], d: [f64; 3]) -> Option<usize> {
+        let (o, i) = self.coords(p, q, d);
+        Bins2::in_range(&self.limits(), o, i).then(|| self.bin_in_range(o, i))
+    }
+
+    /// The pair's two binned values (outer, inner): (rp2, par2) for r_p pi, (s2, mu2) for
+    /// s mu, in the convention of the module docs. [`Bins2::bin`] and the grid counter's block
+    /// loop both go through this one function ([`Bins2::raw`] then [`Bins2::finish`]).
+    #[inline(always)]
+    pub(super) fn coords(&self, p: [f64; 3], q: [f64; 3], d: [f64; 3]) -> (f64, f64) {
+        self.finish(self.raw(p, q, d))
+    }
+
+    /// The pair's s2 and par2.
+    #[inline(always)]
+    pub(super) fn raw(&self, p: [f64; 3], q: [f64; 3], d: [f64; 3]) -> (f64, f64) {
         let s2 = norm2(d);
         let par2 = match self.los {
             Los::Z => d[2] * d[2],
@@ -120,18 +135,48 @@ impl Bins2 {
                 if ll > 0.0 { dl * dl / ll } else { 0.0 }
             }
         };
-        let (o, i) = match self.kind {
-            Kind::RpPi => (
-                self.outer.bin_of_r2((s2 - par2).max(0.0))?,
-                self.inner.bin_of_r2(par2)?,
-            ),
-            Kind::SMu => {
-                let o = self.outer.bin_of_r2(s2)?;
-                let mu2 = if s2 > 0.0 { par2 / s2 } else { 0.0 };
-                (o, self.inner.bin_of_r2(mu2)?)
+        (s2, par2)
+    }
+
+    /// The binned values from s2 and par2.
+    #[inline(always)]
+    pub(super) fn finish(&self, (s2, par2): (f64, f64)) -> (f64, f64) {
+        match self.kind {
+            Kind::RpPi => ((s2 - par2).max(0.0), par2),
+            Kind::SMu => (s2, if s2 > 0.0 { par2 / s2 } else { 0.0 }),
+        }
+    }
+
+    /// A necessary condition of [`Bins2::in_range`] on s2 and par2 without a division: both
+    /// ranges for r_p pi, the s range for s mu.
+    #[inline(always)]
+    pub(super) fn may_count(&self, lim: &[f64; 4], (s2, par2): (f64, f64)) -> bool {
+        match self.kind {
+            Kind::RpPi => {
+                let (o, i) = self.finish((s2, par2));
+                Bins2::in_range(lim, o, i)
             }
-        };
-        Some(o * self.inner.len() + i)
+            Kind::SMu => (s2 >= lim[0]) & (s2 < lim[1]),
+        }
+    }
+
+    /// The ranges [lo, hi) of the outer and inner values: the tests of [`Bins::bin_of_r2`].
+    #[inline(always)]
+    pub(super) fn limits(&self) -> [f64; 4] {
+        let (eo, ei) = (&self.outer.edges2, &self.inner.edges2);
+        [eo[0], eo[self.outer.len()], ei[0], ei[self.inner.len()]]
+    }
+
+    /// Whether both values lie in their ranges (`lim` from [`Bins2::limits`]).
+    #[inline(always)]
+    pub(super) fn in_range(lim: &[f64; 4], o: f64, i: f64) -> bool {
+        (o >= lim[0]) & (o < lim[1]) & (i >= lim[2]) & (i < lim[3])
+    }
+
+    /// The flattened bin of two values that pass [`Bins2::in_range`].
+    #[inline(always)]
+    pub(super) fn bin_in_range(&self, o: f64, i: f64) -> usize {
+        self.outer.bin_in_range(o) * self.inner.len() + self.inner.bin_in_range(i)
     }
 
     /// Expected counts of N uniform points in a periodic box of volume V (z line of sight):
@@ -240,6 +285,9 @@ fn brute2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<
     Ok(out)
 }
 
+/// Points per block of the 2D pair loop (indices kept in a u8).
+const BLOCK2: usize = 16;
+
 /// Everything one chunk of the 2D count reads.
 struct Job2<'a> {
     grid: &'a Grid,
@@ -256,31 +304,79 @@ struct Job2<'a> {
 impl Job2<'_> {
     /// Counts the pairs of point i of `a` with the points `from..to` of `b` (cell `cell`),
     /// displaced by `sh`, or with the minimum image when `minimage`.
+    ///
+    /// In blocks of `BLOCK2` points: the two values of every pair ([`Bins2::coords`]) into
+    /// arrays, a branch-free compaction of those in range, then their bins by the lookup
+    /// tables (the per-pair version, with a branch on each range test and bounds-checked
+    /// loads, took about 100 instructions per pair evaluated on the DDsmu bench).
     #[inline(always)]
     fn pairs(&self, out: &mut PairCounts, i: usize, q: (usize, usize), sh: [f64; 3], mi: bool) {
-        let (a, b) = (self.a, self.b.unwrap_or(self.a));
+        let a = self.a;
         let p = [a.x[i], a.y[i], a.z[i]];
         let wp = if self.weighted { a.w[i] } else { 1.0 };
         let rp = if self.regions > 0 { a.r[i] } else { 0 };
+        if q.0 >= q.1 {
+            return;
+        }
         out.evaluated += (q.1 - q.0) as u64;
-        let boundary = match (mi, self.grid.periodic) {
-            (true, Some(l)) => Boundary::Periodic(l),
-            _ => Boundary::Walled,
-        };
-        for j in q.0..q.1 {
-            let qq = [b.x[j], b.y[j], b.z[j]];
-            let d = if mi {
-                displacement(p, qq, boundary)
-            } else {
-                let d = displacement(p, qq, Boundary::Walled);
-                [d[0] + sh[0], d[1] + sh[1], d[2] + sh[2]]
-            };
-            if let Some(k) = self.bins.bin(p, qq, d) {
-                if !self.weighted && self.regions == 0 {
+        match self.grid.periodic.filter(|_| mi) {
+            Some(l) => self.block::<true>(out, p, (wp, rp), q, sh, l),
+            None => self.block::<false>(out, p, (wp, rp), q, sh, 0.0),
+        }
+    }
+
+    /// The block loop of [`Job2::pairs`]; MI: minimum image in a cube of side `l`, else the
+    /// shift `sh`.
+    #[inline(always)]
+    fn block<const MI: bool>(
+        &self,
+        out: &mut PairCounts,
+        p: [f64; 3],
+        (wp, rp): (f64, u32),
+        q: (usize, usize),
+        sh: [f64; 3],
+        l: f64,
+    ) {
+        let b = self.b.unwrap_or(self.a);
+        let (bx, by, bz) = (&b.x[q.0..q.1], &b.y[q.0..q.1], &b.z[q.0..q.1]);
+        let plain = !self.weighted && self.regions == 0;
+        let lim = self.bins.limits();
+        let mut vo = [0.0f64; BLOCK2];
+        let mut vi = [0.0f64; BLOCK2];
+        let mut idx = [0u8; BLOCK2];
+        for base in (0..bx.len()).step_by(BLOCK2) {
+            let m = (bx.len() - base).min(BLOCK2);
+            let (xs, ys, zs) = (
+                &bx[base..base + m],
+                &by[base..base + m],
+                &bz[base..base + m],
+            );
+            let mut kept = 0;
+            for k in 0..m {
+                let qq = [xs[k], ys[k], zs[k]];
+                let d = if MI {
+                    displacement(p, qq, Boundary::Periodic(l))
+                } else {
+                    let d = displacement(p, qq, Boundary::Walled);
+                    [d[0] + sh[0], d[1] + sh[1], d[2] + sh[2]]
+                };
+                let r = self.bins.raw(p, qq, d);
+                (vo[kept], vi[kept]) = r;
+                idx[kept] = k as u8;
+                kept += usize::from(self.bins.may_count(&lim, r));
+            }
+            for t in 0..kept {
+                let (o, iv) = self.bins.finish((vo[t], vi[t]));
+                if !Bins2::in_range(&lim, o, iv) {
+                    continue;
+                }
+                let k = self.bins.bin_in_range(o, iv);
+                if plain {
                     // Plain counts: the weighted sums are the counts (set once at the end).
                     out.counts[k] += 1;
                     continue;
                 }
+                let j = q.0 + base + idx[t] as usize;
                 let w = if self.weighted { wp * b.w[j] } else { 1.0 };
                 let rq = if self.regions > 0 { b.r[j] } else { 0 };
                 add_pair(out, k, w, rp, rq);
@@ -404,6 +500,8 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
     };
     let parts: Vec<PairCounts> = chunk_ranges(grid.ncells())
         .into_par_iter()
+        // One task per chunk (see `pairs::run`: equal halves of the walled grid are unequal work).
+        .with_max_len(1)
         .map(|r| job.chunk(r))
         .collect();
     let mut out = empty_flat(bins.outer.edges().to_vec(), bins.len(), regions);

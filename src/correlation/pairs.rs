@@ -358,6 +358,11 @@ fn run(
     };
     let hists: Vec<Hist> = ranges
         .into_par_iter()
+        // One task per chunk: rayon would otherwise cut the list into one contiguous half per
+        // thread, and the walled grid's first cells (all their half-offsets on the grid) carry
+        // more work than its last ones (measured: 0.364 s against 0.261 s busy on the 40 log
+        // bins, 1.7x at best).
+        .with_max_len(1)
         .map(|r| match (weighted, jk) {
             (false, false) => job.run::<false, false>(r),
             (true, false) => job.run::<true, false>(r),
@@ -426,7 +431,8 @@ pub(super) fn rounding_delta(sets: &[&[[f64; 3]]], periodic: Option<f64>) -> f64
         .iter()
         .flat_map(|s| s.iter())
         .flat_map(|p| p.iter())
-        .fold(0.0f64, |m, c| m.max(c.abs()))
+        // (a comparison, not f64::max: it vectorises; the coordinates are checked finite)
+        .fold(0.0f64, |m, c| if c.abs() > m { c.abs() } else { m })
         + periodic.unwrap_or(0.0);
     16.0 * f64::EPSILON * scale
 }
