@@ -732,20 +732,26 @@ pub(super) fn ranged<const W: bool, const J: bool, V: Unit>(
     from: usize,
     h: &mut Hist,
 ) {
+    // No closure here: the closure this had was a function of its own (called 4.1e6 times on
+    // the 40 log bins, walled), compiled without the caller's target features, so the
+    // AVX-512 count was a call too. Direct calls: 0.346 -> 0.322 s walled, 0.657 -> 0.610 s
+    // periodic (one thread, min of 3, 3 interleaved pairs, load 3.6).
     let shifted = pr.sh != [0.0; 3];
-    let mut go = |r: (usize, usize, u32)| {
+    if J {
+        for r in b.runs_of(cell, from) {
+            if shifted {
+                kernel_ranged::<W, J, true, V>(ctx, pr, b, cell, r, h);
+            } else {
+                kernel_ranged::<W, J, false, V>(ctx, pr, b, cell, r, h);
+            }
+        }
+    } else {
+        let r = (from, b.start[cell + 1], 0);
         if shifted {
             kernel_ranged::<W, J, true, V>(ctx, pr, b, cell, r, h);
         } else {
             kernel_ranged::<W, J, false, V>(ctx, pr, b, cell, r, h);
         }
-    };
-    if J {
-        for r in b.runs_of(cell, from) {
-            go(r);
-        }
-    } else {
-        go((from, b.start[cell + 1], 0));
     }
 }
 
