@@ -299,6 +299,9 @@ struct Job2<'a> {
     /// Squared search radius with its margins.
     reach2: f64,
     weighted: bool,
+    /// [`Bins2::limits`] of `bins`, read once (per (point, cell) call it was 4 bounds-checked
+    /// loads).
+    lim: [f64; 4],
 }
 
 impl Job2<'_> {
@@ -340,7 +343,7 @@ impl Job2<'_> {
         let b = self.b.unwrap_or(self.a);
         let (bx, by, bz) = (&b.x[q.0..q.1], &b.y[q.0..q.1], &b.z[q.0..q.1]);
         let plain = !self.weighted && self.regions == 0;
-        let lim = self.bins.limits();
+        let lim = self.lim;
         let mut vo = [0.0f64; BLOCK2];
         let mut vi = [0.0f64; BLOCK2];
         let mut idx = [0u8; BLOCK2];
@@ -497,6 +500,7 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
         delta,
         reach2: reach * reach * (1.0 + 1e-12),
         weighted,
+        lim: bins.limits(),
     };
     let parts: Vec<PairCounts> = chunk_ranges(grid.ncells())
         .into_par_iter()
