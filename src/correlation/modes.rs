@@ -305,84 +305,90 @@ struct Job2<'a> {
 }
 
 impl Job2<'_> {
-    /// Counts the pairs of point i of `a` with the points `from..to` of `b` (cell `cell`),
-    /// displaced by `sh`, or with the minimum image when `minimage`.
+    /// Counts the pairs of the points `ar` of `a` with the points `q.0..q.1` of `b` (one cell),
+    /// displaced by `sh` (MI: the minimum image in a cube of side `l` instead), pair by pair
+    /// in the order point of `a`, then point of `b`. `tri`: `ar` lies in `q` (the same cell)
+    /// and each point takes only the later ones. BOX: a point of `a` whose
+    /// [`Job2::reachable`] test against the box `bb` fails is skipped.
     ///
-    /// In blocks of `BLOCK2` points: the two values of every pair ([`Bins2::coords`]) into
-    /// arrays, a branch-free compaction of those in range, then their bins by the lookup
-    /// tables (the per-pair version, with a branch on each range test and bounds-checked
-    /// loads, took about 100 instructions per pair evaluated on the DDsmu bench).
+    /// One call per cell pair (the cells hold about 5 points: a call per point of `a` cost
+    /// more than its pairs). Per point, in blocks of `BLOCK2` points of `b`: the two values of
+    /// every pair ([`Bins2::raw`]) into arrays, a branch-free compaction of those that may
+    /// count, then their bins by the lookup tables.
     #[inline(always)]
-    fn pairs(&self, out: &mut PairCounts, i: usize, q: (usize, usize), sh: [f64; 3], mi: bool) {
-        let a = self.a;
-        let p = [a.x[i], a.y[i], a.z[i]];
-        let wp = if self.weighted { a.w[i] } else { 1.0 };
-        let rp = if self.regions > 0 { a.r[i] } else { 0 };
-        if q.0 >= q.1 {
-            return;
-        }
-        out.evaluated += (q.1 - q.0) as u64;
-        match self.grid.periodic.filter(|_| mi) {
-            Some(l) => self.block::<true>(out, p, (wp, rp), q, sh, l),
-            None => self.block::<false>(out, p, (wp, rp), q, sh, 0.0),
-        }
-    }
-
-    /// The block loop of [`Job2::pairs`]; MI: minimum image in a cube of side `l`, else the
-    /// shift `sh`.
-    #[inline(always)]
-    fn block<const MI: bool>(
+    #[allow(clippy::too_many_arguments)]
+    fn cells<const MI: bool, const BOX: bool>(
         &self,
         out: &mut PairCounts,
-        p: [f64; 3],
-        (wp, rp): (f64, u32),
+        ar: std::ops::Range<usize>,
         q: (usize, usize),
         sh: [f64; 3],
         l: f64,
+        tri: bool,
+        bb: &[f64; 6],
     ) {
+        let a = self.a;
         let b = self.b.unwrap_or(self.a);
         let (bx, by, bz) = (&b.x[q.0..q.1], &b.y[q.0..q.1], &b.z[q.0..q.1]);
+        let n = bx.len();
+        let (by, bz) = (&by[..n], &bz[..n]);
         let plain = !self.weighted && self.regions == 0;
         let lim = self.lim;
         let mut vo = [0.0f64; BLOCK2];
         let mut vi = [0.0f64; BLOCK2];
         let mut idx = [0u8; BLOCK2];
-        for base in (0..bx.len()).step_by(BLOCK2) {
-            let m = (bx.len() - base).min(BLOCK2);
-            let (xs, ys, zs) = (
-                &bx[base..base + m],
-                &by[base..base + m],
-                &bz[base..base + m],
-            );
-            let mut kept = 0;
-            for k in 0..m {
-                let qq = [xs[k], ys[k], zs[k]];
-                let d = if MI {
-                    displacement(p, qq, Boundary::Periodic(l))
-                } else {
-                    let d = displacement(p, qq, Boundary::Walled);
-                    [d[0] + sh[0], d[1] + sh[1], d[2] + sh[2]]
-                };
-                let r = self.bins.raw(p, qq, d);
-                (vo[kept], vi[kept]) = r;
-                idx[kept] = k as u8;
-                kept += usize::from(self.bins.may_count(&lim, r));
+        for i in ar {
+            let p = [a.x[i], a.y[i], a.z[i]];
+            if BOX && !self.reachable(bb, p, sh) {
+                continue;
             }
-            for t in 0..kept {
-                let (o, iv) = self.bins.finish((vo[t], vi[t]));
-                if !Bins2::in_range(&lim, o, iv) {
-                    continue;
+            let from = if tri { i + 1 - q.0 } else { 0 };
+            if from >= n {
+                continue;
+            }
+            out.evaluated += (n - from) as u64;
+            let wp = if self.weighted { a.w[i] } else { 1.0 };
+            let rp = if self.regions > 0 { a.r[i] } else { 0 };
+            let mut base = from;
+            while base < n {
+                let m = (n - base).min(BLOCK2);
+                let (xs, ys, zs) = (
+                    &bx[base..base + m],
+                    &by[base..base + m],
+                    &bz[base..base + m],
+                );
+                let mut kept = 0;
+                for k in 0..m {
+                    let qq = [xs[k], ys[k], zs[k]];
+                    let d = if MI {
+                        displacement(p, qq, Boundary::Periodic(l))
+                    } else {
+                        let d = displacement(p, qq, Boundary::Walled);
+                        [d[0] + sh[0], d[1] + sh[1], d[2] + sh[2]]
+                    };
+                    let r = self.bins.raw(p, qq, d);
+                    // kept <= k < BLOCK2 (a power of two): the mask only drops the bounds check.
+                    (vo[kept & (BLOCK2 - 1)], vi[kept & (BLOCK2 - 1)]) = r;
+                    idx[kept & (BLOCK2 - 1)] = k as u8;
+                    kept += usize::from(self.bins.may_count(&lim, r));
                 }
-                let k = self.bins.bin_in_range(o, iv);
-                if plain {
-                    // Plain counts: the weighted sums are the counts (set once at the end).
-                    out.counts[k] += 1;
-                    continue;
+                for t in 0..kept {
+                    let (o, iv) = self.bins.finish((vo[t], vi[t]));
+                    if !Bins2::in_range(&lim, o, iv) {
+                        continue;
+                    }
+                    let k = self.bins.bin_in_range(o, iv);
+                    if plain {
+                        // Plain counts: the weighted sums are the counts (set once at the end).
+                        out.counts[k] += 1;
+                        continue;
+                    }
+                    let j = q.0 + base + idx[t] as usize;
+                    let w = if self.weighted { wp * b.w[j] } else { 1.0 };
+                    let rq = if self.regions > 0 { b.r[j] } else { 0 };
+                    add_pair(out, k, w, rp, rq);
                 }
-                let j = q.0 + base + idx[t] as usize;
-                let w = if self.weighted { wp * b.w[j] } else { 1.0 };
-                let rq = if self.regions > 0 { b.r[j] } else { 0 };
-                add_pair(out, k, w, rp, rq);
+                base += m;
             }
         }
     }
@@ -420,6 +426,7 @@ impl Job2<'_> {
         let (a, other) = (self.a, self.b.unwrap_or(self.a));
         let offsets = if auto { &g.half } else { &g.full };
         let (n1, n2) = (g.nc[1], g.nc[2]);
+        let (z, bb0, l) = ([0.0; 3], [0.0; 6], g.periodic.unwrap_or(0.0));
         for ci in cells {
             let (s, e) = (a.start[ci], a.start[ci + 1]);
             if s == e {
@@ -432,17 +439,13 @@ impl Job2<'_> {
                         continue;
                     }
                     let (s2, e2) = (other.start[cj], other.start[cj + 1]);
-                    for i in s..e {
-                        let from = if auto && cj == ci { i + 1 } else { s2 };
-                        self.pairs(&mut out, i, (from, e2), [0.0; 3], true);
-                    }
+                    let tri = auto && cj == ci;
+                    self.cells::<true, false>(&mut out, s..e, (s2, e2), z, l, tri, &bb0);
                 }
                 continue;
             }
             if auto {
-                for i in s..e {
-                    self.pairs(&mut out, i, (i + 1, e), [0.0; 3], false);
-                }
+                self.cells::<false, false>(&mut out, s..e, (s, e), z, 0.0, true, &bb0);
             }
             for &o in offsets {
                 let Some((cj, sh)) = g.neighbour(c3, o) else {
@@ -452,12 +455,8 @@ impl Job2<'_> {
                 if s2 == e2 {
                     continue;
                 }
-                for i in s..e {
-                    let p = [a.x[i], a.y[i], a.z[i]];
-                    if self.reachable(&other.bbox[cj], p, sh) {
-                        self.pairs(&mut out, i, (s2, e2), sh, false);
-                    }
-                }
+                let bb = &other.bbox[cj];
+                self.cells::<false, true>(&mut out, s..e, (s2, e2), sh, 0.0, false, bb);
             }
         }
         out
