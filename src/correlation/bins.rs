@@ -11,6 +11,9 @@ pub struct Bins {
     pub(super) ext2: Vec<f64>,
     lut: Vec<u16>,
     lut_base: u64,
+    /// Every lookup cell holds at most one edge above its entry's bin (so that one branch-free
+    /// correction step is exact for any r2 in range).
+    one_step: bool,
 }
 
 /// Lookup cells per octave of r^2: 2^LUT_SUB (1.1% of r per cell), so that common bins need at
@@ -87,6 +90,17 @@ impl Bins {
             }
             lut.push(b as u16);
         }
+        // One step suffices when, for every cell c with entry b, every in-range r2 of the cell
+        // (below the next cell's start, or r_K^2 for the last cell) is below edge b + 2.
+        let one_step = lut.iter().enumerate().all(|(c, &b)| {
+            let b = b as usize;
+            let hi = if c + 1 < lut.len() {
+                f64::from_bits((lut_base + c as u64 + 1) << LUT_SHIFT)
+            } else {
+                f64::INFINITY
+            };
+            b + 2 > nb || edges2[b + 2] >= hi
+        });
         let mut ext2 = edges2.clone();
         ext2.push(f64::INFINITY);
         Ok(Bins {
@@ -95,6 +109,7 @@ impl Bins {
             ext2,
             lut,
             lut_base,
+            one_step,
         })
     }
 
@@ -178,6 +193,10 @@ impl Bins {
     #[inline(always)]
     pub(super) fn bin_in_range(&self, r2: f64) -> usize {
         let mut b = self.lut[self.cell(r2)] as usize;
+        if self.one_step {
+            // Branch-free: the step's compare is the mispredicted loop exit otherwise.
+            return b + usize::from(r2 >= self.edges2[b + 1]);
+        }
         while r2 >= self.edges2[b + 1] {
             b += 1;
         }
