@@ -252,3 +252,41 @@ fn check_range(rmin: f64, rmax: f64, n: usize, log: bool) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bin by a linear scan of the squared edges (the definition).
+    fn scan(b: &Bins, r2: f64) -> usize {
+        (0..b.len()).rfind(|&k| r2 >= b.edges2[k]).unwrap()
+    }
+
+    /// Both lookup paths (one branch-free step, and the loop) against the definition, at every
+    /// squared edge, its neighbouring floats and a dense sweep of the range.
+    #[test]
+    fn bin_in_range_matches_scan_on_both_paths() {
+        let cases = [
+            (Bins::log(0.1, 50.0, 20).unwrap(), true),
+            (Bins::linear(0.0, 1.0, 20).unwrap(), true),
+            // Edges 0.3, 0.31, 0.310001: two edges in one lookup cell, the loop is needed.
+            (Bins::new(vec![0.3, 0.31, 0.310001, 1.0, 4.9]).unwrap(), false),
+            (Bins::linear(0.0, 200.0, 2000).unwrap(), false),
+        ];
+        for (b, one) in &cases {
+            assert_eq!(b.one_step, *one, "edges {:?}", &b.edges[..4]);
+            let (lo, hi) = (b.edges2[0], b.edges2[b.len()]);
+            let mut probes: Vec<f64> = Vec::new();
+            for &e in &b.edges2 {
+                probes.extend([e, f64::from_bits(e.to_bits() + 1)]);
+                if e > 0.0 {
+                    probes.push(f64::from_bits(e.to_bits() - 1));
+                }
+            }
+            probes.extend((0..20_000).map(|k| lo + (hi - lo) * k as f64 / 20_000.0));
+            for r2 in probes.into_iter().filter(|&r2| r2 >= lo && r2 < hi) {
+                assert_eq!(b.bin_in_range(r2), scan(b, r2), "r2 {r2:e}");
+            }
+        }
+    }
+}
