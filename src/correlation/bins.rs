@@ -270,7 +270,10 @@ mod tests {
             (Bins::log(0.1, 50.0, 20).unwrap(), true),
             (Bins::linear(0.0, 1.0, 20).unwrap(), true),
             // Edges 0.3, 0.31, 0.310001: two edges in one lookup cell, the loop is needed.
-            (Bins::new(vec![0.3, 0.31, 0.310001, 1.0, 4.9]).unwrap(), false),
+            (
+                Bins::new(vec![0.3, 0.31, 0.310001, 1.0, 4.9]).unwrap(),
+                false,
+            ),
             (Bins::linear(0.0, 200.0, 2000).unwrap(), false),
         ];
         for (b, one) in &cases {
