@@ -391,6 +391,25 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
     if t0 == 1 {
         cum[0] = n;
     }
+    #[cfg(target_arch = "x86_64")]
+    if !W && let Some(t) = ctx.unit.avx2() {
+        // SAFETY: `t` proves the CPU has AVX2; the coordinate arrays carry LANES padding
+        // entries, so whole groups of 4 from any index below `to` stay in bounds.
+        unsafe {
+            avx2::count::<SH>(
+                t,
+                b,
+                from..to,
+                pr,
+                &e[kmin + t0..kmin + t1],
+                &mut cum[t0..t1],
+            )
+        };
+        for t in 0..ne - 1 {
+            add(h, kmin + t, cum[t] - cum[t + 1], 0.0);
+        }
+        return;
+    }
     let mut wsum = [0.0f64; MAX_EDGES];
     let mut buf = [0.0f64; BLOCK];
     let mut base = from;
@@ -459,6 +478,127 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
 mod avx2 {
     use super::{Avx2, BLOCK, LANES, Probe, Sorted};
     use std::arch::x86_64::*;
+
+    /// The probe's broadcast coordinates and shift, and the cell's coordinate arrays.
+    struct Probe4 {
+        p: [__m256d; 3],
+        sh: [__m256d; 3],
+        xyz: [*const f64; 3],
+    }
+
+    impl Probe4 {
+        /// The convention's r^2 from the probe to the 4 points from index o.
+        #[inline(always)]
+        unsafe fn r2<const SH: bool>(&self, o: usize) -> __m256d {
+            // SAFETY: the caller guarantees 4 readable entries from o (padding included).
+            unsafe {
+                let d = |k: usize| {
+                    let d = _mm256_sub_pd(_mm256_loadu_pd(self.xyz[k].add(o)), self.p[k]);
+                    if SH { _mm256_add_pd(d, self.sh[k]) } else { d }
+                };
+                let (dx, dy, dz) = (d(0), d(1), d(2));
+                _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                    _mm256_mul_pd(dz, dz),
+                )
+            }
+        }
+    }
+
+    /// G groups of 4 points from k, their r^2 kept in registers (the lanes of the last group
+    /// at or past `valid` lanes set to NaN, which no comparison counts), then per edge G
+    /// compares whose all-ones lanes are subtracted from the edge's vector counter acc[t].
+    #[inline(always)]
+    unsafe fn groups<const G: usize, const SH: bool>(
+        p: &Probe4,
+        k: usize,
+        valid: usize,
+        edges: &[f64],
+        acc: &mut [__m256i],
+    ) {
+        // SAFETY: the caller guarantees 4 G readable entries from k (padding included) and
+        // acc.len() == edges.len().
+        unsafe {
+            let mut r2 = [_mm256_setzero_pd(); G];
+            for (g, r) in r2.iter_mut().enumerate() {
+                *r = p.r2::<SH>(k + 4 * g);
+            }
+            if valid < 4 {
+                // Lanes 0..valid kept: lane i of the mask is i < valid.
+                let keep = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
+                    _mm256_set1_epi64x(valid as i64),
+                    _mm256_setr_epi64x(0, 1, 2, 3),
+                ));
+                r2[G - 1] = _mm256_blendv_pd(_mm256_set1_pd(f64::NAN), r2[G - 1], keep);
+            }
+            for (t, a) in acc.iter_mut().enumerate() {
+                let e = _mm256_set1_pd(*edges.get_unchecked(t));
+                let mut c = *a;
+                for r in &r2 {
+                    // A true lane is all ones (-1 as i64): subtracting counts it.
+                    c = _mm256_sub_epi64(
+                        c,
+                        _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_GE_OQ>(*r, e)),
+                    );
+                }
+                *a = c;
+            }
+        }
+    }
+
+    /// Adds to `cum[t]` the number of points of `run` with r2 >= `edges[t]` (at most
+    /// `MAX_EDGES` edges): blocks of 32 points whose r^2 stay in 8 registers, then 16, 8, 4
+    /// and a partial group; one vector counter per edge, summed once at the end.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn count<const SH: bool>(
+        _proof: Avx2,
+        b: &Sorted,
+        run: std::ops::Range<usize>,
+        pr: &Probe,
+        edges: &[f64],
+        cum: &mut [u64],
+    ) {
+        let ne = edges.len();
+        debug_assert!(ne <= super::MAX_EDGES && ne <= cum.len());
+        // SAFETY: every load reads 4 entries from an index below run.end <= n, and the arrays
+        // carry LANES = 8 padding entries past the last point; AVX2 is present (the proof).
+        unsafe {
+            let p4 = Probe4 {
+                p: pr.p.map(|c| _mm256_set1_pd(c)),
+                sh: pr.sh.map(|c| _mm256_set1_pd(c)),
+                xyz: [b.x.as_ptr(), b.y.as_ptr(), b.z.as_ptr()],
+            };
+            let mut acc = [_mm256_setzero_si256(); super::MAX_EDGES];
+            let acc = &mut acc[..ne];
+            let mut k = run.start;
+            while run.end - k >= 32 {
+                groups::<8, SH>(&p4, k, 4, edges, acc);
+                k += 32;
+            }
+            let r = run.end - k;
+            let full = r / 4;
+            if full & 4 != 0 {
+                groups::<4, SH>(&p4, k, 4, edges, acc);
+                k += 16;
+            }
+            if full & 2 != 0 {
+                groups::<2, SH>(&p4, k, 4, edges, acc);
+                k += 8;
+            }
+            if full & 1 != 0 {
+                groups::<1, SH>(&p4, k, 4, edges, acc);
+                k += 4;
+            }
+            if r % 4 != 0 {
+                groups::<1, SH>(&p4, k, r % 4, edges, acc);
+            }
+            for (c, a) in cum.iter_mut().zip(acc.iter()) {
+                let mut lanes = [0u64; 4];
+                _mm256_storeu_si256(lanes.as_mut_ptr().cast(), *a);
+                *c += (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+            }
+        }
+    }
 
     /// Adds to `cum[t]` the number of the `m` points from `base` with r2 >= `edges[t]`.
     #[target_feature(enable = "avx2")]
