@@ -373,6 +373,36 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         }
         return;
     }
+    #[cfg(target_arch = "x86_64")]
+    if !W
+        && !J
+        && ne > MAX_EDGES
+        && let Some(t) = ctx.unit.avx2()
+    {
+        // Too many edges for compare-and-count: the top MAX_EDGES edges of the range,
+        // e[ks..=kmax + 1], by compare-and-count over all the points, and the few points
+        // below e[ks] (the volume grows as r^3) binned one by one by the lookup table.
+        h.evaluated += (to - from) as u64;
+        let ks = kmax + 2 - MAX_EDGES;
+        let t1 = MAX_EDGES - usize::from(hi2 < e[kmax + 1]);
+        let mut cum = [0u64; MAX_EDGES];
+        // SAFETY: as for the call below.
+        unsafe {
+            avx2::count::<SH, true>(
+                t,
+                b,
+                from..to,
+                pr,
+                &e[ks..ks + t1],
+                &mut cum[..t1],
+                (bins, &mut h.counts),
+            )
+        };
+        for t in 0..MAX_EDGES - 1 {
+            h.add::<false, false>(nb, ks + t, cum[t] - cum[t + 1], 0.0, 0, 0);
+        }
+        return;
+    }
     if ne > MAX_EDGES {
         if SH {
             kernel::<W, J, SHIFTED>(bins, pr, 0.0, b, from..to, h);
@@ -396,13 +426,14 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         // SAFETY: `t` proves the CPU has AVX2; the coordinate arrays carry LANES padding
         // entries, so whole groups of 4 from any index below `to` stay in bounds.
         unsafe {
-            avx2::count::<SH>(
+            avx2::count::<SH, false>(
                 t,
                 b,
                 from..to,
                 pr,
                 &e[kmin + t0..kmin + t1],
                 &mut cum[t0..t1],
+                (bins, &mut h.counts),
             )
         };
         for t in 0..ne - 1 {
@@ -476,7 +507,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
 /// multiply-add), then for each edge a vector compare `r2 >= e` counted in 64-bit lanes.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Avx2, BLOCK, LANES, Probe, Sorted};
+    use super::{Avx2, BLOCK, Bins, LANES, Probe, Sorted};
     use std::arch::x86_64::*;
 
     /// The probe's broadcast coordinates and shift, and the cell's coordinate arrays.
@@ -508,13 +539,17 @@ mod avx2 {
     /// G groups of 4 points from k, their r^2 kept in registers (the lanes of the last group
     /// at or past `valid` lanes set to NaN, which no comparison counts), then per edge G
     /// compares whose all-ones lanes are subtracted from the edge's vector counter acc[t].
+    ///
+    /// With SPLIT, the lanes below edges[0] are binned one by one by the lookup table into
+    /// `low.1` (those at or above the first edge of `low.0`).
     #[inline(always)]
-    unsafe fn groups<const G: usize, const SH: bool>(
+    unsafe fn groups<const G: usize, const SH: bool, const SPLIT: bool>(
         p: &Probe4,
         k: usize,
         valid: usize,
         edges: &[f64],
         acc: &mut [__m256i],
+        low: &mut (&Bins, &mut Vec<u64>),
     ) {
         // SAFETY: the caller guarantees 4 G readable entries from k (padding included) and
         // acc.len() == edges.len().
@@ -531,6 +566,15 @@ mod avx2 {
                 ));
                 r2[G - 1] = _mm256_blendv_pd(_mm256_set1_pd(f64::NAN), r2[G - 1], keep);
             }
+            if SPLIT {
+                let split = _mm256_set1_pd(*edges.get_unchecked(0));
+                for r in &r2 {
+                    let below = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(*r, split));
+                    if below != 0 {
+                        binned(*r, below as u32, low);
+                    }
+                }
+            }
             for (t, a) in acc.iter_mut().enumerate() {
                 let e = _mm256_set1_pd(*edges.get_unchecked(t));
                 let mut c = *a;
@@ -546,17 +590,36 @@ mod avx2 {
         }
     }
 
+    /// The lanes of `r2` set in `below` binned one by one into `low.1` (r2 < the split edge,
+    /// so below the last edge; those below the first edge of `low.0` are not counted).
+    #[inline(never)]
+    fn binned(r2: __m256d, below: u32, low: &mut (&Bins, &mut Vec<u64>)) {
+        let mut v = [0.0f64; 4];
+        // SAFETY: an unaligned store of 4 f64 into a 4-entry array.
+        unsafe { _mm256_storeu_pd(v.as_mut_ptr(), r2) };
+        let (bins, counts) = low;
+        let lo = bins.edges2[0];
+        for (i, &r) in v.iter().enumerate() {
+            if below & (1 << i) != 0 && r >= lo {
+                counts[bins.bin_in_range(r)] += 1;
+            }
+        }
+    }
+
     /// Adds to `cum[t]` the number of points of `run` with r2 >= `edges[t]` (at most
     /// `MAX_EDGES` edges): blocks of 32 points whose r^2 stay in 8 registers, then 16, 8, 4
-    /// and a partial group; one vector counter per edge, summed once at the end.
+    /// and a partial group; one vector counter per edge, summed once at the end. With SPLIT
+    /// the points below edges[0] are binned by the lookup table into `low.1` (see [`groups`]).
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn count<const SH: bool>(
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn count<const SH: bool, const SPLIT: bool>(
         _proof: Avx2,
         b: &Sorted,
         run: std::ops::Range<usize>,
         pr: &Probe,
         edges: &[f64],
         cum: &mut [u64],
+        mut low: (&Bins, &mut Vec<u64>),
     ) {
         let ne = edges.len();
         debug_assert!(ne <= super::MAX_EDGES && ne <= cum.len());
@@ -572,25 +635,25 @@ mod avx2 {
             let acc = &mut acc[..ne];
             let mut k = run.start;
             while run.end - k >= 32 {
-                groups::<8, SH>(&p4, k, 4, edges, acc);
+                groups::<8, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
                 k += 32;
             }
             let r = run.end - k;
             let full = r / 4;
             if full & 4 != 0 {
-                groups::<4, SH>(&p4, k, 4, edges, acc);
+                groups::<4, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
                 k += 16;
             }
             if full & 2 != 0 {
-                groups::<2, SH>(&p4, k, 4, edges, acc);
+                groups::<2, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
                 k += 8;
             }
             if full & 1 != 0 {
-                groups::<1, SH>(&p4, k, 4, edges, acc);
+                groups::<1, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
                 k += 4;
             }
             if r % 4 != 0 {
-                groups::<1, SH>(&p4, k, r % 4, edges, acc);
+                groups::<1, SH, SPLIT>(&p4, k, r % 4, edges, acc, &mut low);
             }
             for (c, a) in cum.iter_mut().zip(acc.iter()) {
                 let mut lanes = [0u64; 4];
