@@ -159,6 +159,11 @@ pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
 pub(super) const SMALL_RUN: usize = 8;
 /// Edges tested by compare-and-count per (point, cell) pair; wider spans use the lookup table.
 pub(super) const MAX_EDGES: usize = 16;
+/// Edges tested by the AVX2 compare-and-count of a range over more than `MAX_EDGES` edges
+/// (unweighted, no jackknife): its top ones, the points below them binned by the lookup table.
+/// Callgrind on the bench (walled): 16 -> 24 gives 40 linear bins 10.41e9 -> 9.58e9
+/// instructions (-8%), 40 log bins 4.44e9 -> 4.50e9 (+1.3%); 12 is worse for both.
+pub(super) const SPLIT_EDGES: usize = 24;
 /// The same with AVX-512 (a compare into a mask register and a popcount per edge).
 pub(super) const MAX_EDGES_512: usize = 48;
 /// Proof that the CPU has AVX2: [`Avx2::detect`] is the only way to make one, so the AVX2
@@ -379,16 +384,17 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         && ne > MAX_EDGES
         && let Some(t) = ctx.unit.avx2()
     {
-        // Too many edges for compare-and-count: the top MAX_EDGES edges of the range,
-        // e[ks..=kmax + 1], by compare-and-count over all the points, and the few points
-        // below e[ks] (the volume grows as r^3) binned one by one by the lookup table.
+        // Many edges: the top SPLIT_EDGES edges of the range, e[ks..=kmax + 1], by
+        // compare-and-count over all the points, and the few points below e[ks] (the volume
+        // grows as r^3) binned one by one by the lookup table.
         h.evaluated += (to - from) as u64;
-        let ks = kmax + 2 - MAX_EDGES;
-        let t1 = MAX_EDGES - usize::from(hi2 < e[kmax + 1]);
-        let mut cum = [0u64; MAX_EDGES];
+        let w = ne.min(SPLIT_EDGES);
+        let ks = kmax + 2 - w;
+        let t1 = w - usize::from(hi2 < e[kmax + 1]);
+        let mut cum = [0u64; SPLIT_EDGES];
         // SAFETY: as for the call below.
         unsafe {
-            avx2::count::<SH, true>(
+            avx2::count::<SH, true, SPLIT_EDGES>(
                 t,
                 b,
                 from..to,
@@ -398,7 +404,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
                 (bins, &mut h.counts),
             )
         };
-        for t in 0..MAX_EDGES - 1 {
+        for t in 0..w - 1 {
             h.add::<false, false>(nb, ks + t, cum[t] - cum[t + 1], 0.0, 0, 0);
         }
         return;
@@ -426,7 +432,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         // SAFETY: `t` proves the CPU has AVX2; the coordinate arrays carry LANES padding
         // entries, so whole groups of 4 from any index below `to` stay in bounds.
         unsafe {
-            avx2::count::<SH, false>(
+            avx2::count::<SH, false, MAX_EDGES>(
                 t,
                 b,
                 from..to,
@@ -606,13 +612,13 @@ mod avx2 {
         }
     }
 
-    /// Adds to `cum[t]` the number of points of `run` with r2 >= `edges[t]` (at most
-    /// `MAX_EDGES` edges): blocks of 32 points whose r^2 stay in 8 registers, then 16, 8, 4
+    /// Adds to `cum[t]` the number of points of `run` with r2 >= `edges[t]` (at most N
+    /// edges): blocks of 32 points whose r^2 stay in 8 registers, then 16, 8, 4
     /// and a partial group; one vector counter per edge, summed once at the end. With SPLIT
     /// the points below edges[0] are binned by the lookup table into `low.1` (see [`groups`]).
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
-    pub(super) unsafe fn count<const SH: bool, const SPLIT: bool>(
+    pub(super) unsafe fn count<const SH: bool, const SPLIT: bool, const N: usize>(
         _proof: Avx2,
         b: &Sorted,
         run: std::ops::Range<usize>,
@@ -622,7 +628,7 @@ mod avx2 {
         mut low: (&Bins, &mut Vec<u64>),
     ) {
         let ne = edges.len();
-        debug_assert!(ne <= super::MAX_EDGES && ne <= cum.len());
+        debug_assert!(ne <= N && ne <= cum.len());
         // SAFETY: every load reads 4 entries from an index below run.end <= n, and the arrays
         // carry LANES = 8 padding entries past the last point; AVX2 is present (the proof).
         unsafe {
@@ -631,7 +637,7 @@ mod avx2 {
                 sh: pr.sh.map(|c| _mm256_set1_pd(c)),
                 xyz: [b.x.as_ptr(), b.y.as_ptr(), b.z.as_ptr()],
             };
-            let mut acc = [_mm256_setzero_si256(); super::MAX_EDGES];
+            let mut acc = [_mm256_setzero_si256(); N];
             let acc = &mut acc[..ne];
             let mut k = run.start;
             while run.end - k >= 32 {
