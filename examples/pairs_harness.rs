@@ -2,13 +2,14 @@
 //! a 500 Mpc/h cube, seed 1), for callgrind before/after comparisons (docs/correlation.md,
 //! session 8): `pairs_harness log|lin|short walled|periodic THREADS REPS`, `REFINE=k` to force
 //! the refine. Prints the best wall time of REPS counts and a checksum of every bin's count.
+//! Without arguments it runs the short-range count once (`short walled 1 1`, what CI runs).
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use std::time::Instant;
 use voronet::correlation::{Bins, Boundary, Config, Sample, count_auto};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    let which = a.get(1).map(|s| s.as_str()).unwrap_or("log");
+    let which = a.get(1).map(|s| s.as_str()).unwrap_or("short");
     let bnd = a.get(2).map(|s| s.as_str()).unwrap_or("walled");
     let threads: usize = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
     let reps: usize = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
