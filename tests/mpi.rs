@@ -1069,3 +1069,193 @@ fn per_rank_files_union_to_the_single_process_output() {
     );
     assert!(!m.exists() && !t.p("bad-c.rank0.csv").exists() && !t.p("bad-c.rank2.csv").exists());
 }
+
+/// The comment lines and the data lines (column header first) of a CSV file.
+fn csv_parts(text: &str) -> (Vec<&str>, Vec<&str>) {
+    text.lines().partition(|l| l.starts_with('#'))
+}
+
+#[test]
+fn simulate_2dfgrs_per_rank_parts_concatenate_to_the_one_process_catalog() {
+    let t = Tmp::new("simperrank");
+    // the fields that measure the run (times, the per-rank report) or say what per-rank
+    // runs do not write
+    const RUN: [&str; 7] = [
+        "area_s",
+        "sample_s",
+        "magnitudes_s",
+        "network_s",
+        "total_s",
+        "distributed",
+        "not_written",
+    ];
+    // thin faces, and thick faces (points leave their shell's radial range)
+    for (name, extra) in [("thin", vec![]), ("thick", vec!["--sigma", "150"])] {
+        let args = |out: &Path| -> Vec<String> {
+            let mut v: Vec<String> = [
+                "simulate",
+                "2dfgrs",
+                "--seeds",
+                "12000",
+                "--galaxies",
+                "2500",
+                "--shells",
+                "30",
+                "--threads",
+                "1",
+                "--json",
+                "--out",
+            ]
+            .map(String::from)
+            .to_vec();
+            v.push(out.to_str().unwrap().into());
+            v.extend(extra.iter().map(|s| s.to_string()));
+            v
+        };
+        let one_dir = t.p(&format!("{name}-one"));
+        let a1 = args(&one_dir);
+        let json1 = ok(
+            &single(&a1.iter().map(String::as_str).collect::<Vec<_>>()),
+            "simulate 2dfgrs on one process",
+        );
+        let cat1 = std::fs::read_to_string(one_dir.join("catalog.csv")).unwrap();
+        let (head1, rows1) = csv_parts(&cat1);
+        assert_eq!(
+            rows1.len(),
+            2501,
+            "{name}: the header row and 2500 galaxies"
+        );
+        let table1 = std::fs::read(one_dir.join("table4.csv")).unwrap();
+        for np in [2, 3] {
+            let dir = t.p(&format!("{name}-{np}"));
+            let man = t.p(&format!("{name}-{np}.json"));
+            let mut a = args(&dir);
+            a.extend(["--per-rank".to_string(), man.to_str().unwrap().to_string()]);
+            let json = ok(
+                &ranks(np, &a.iter().map(String::as_str).collect::<Vec<_>>()),
+                "simulate 2dfgrs --per-rank",
+            );
+            // every statistic of the summary as one process prints it (floats printed in
+            // shortest round-trip form: equal values are equal digits)
+            let fields = |j: &str| -> serde_json::Map<String, serde_json::Value> {
+                let mut v: serde_json::Map<String, serde_json::Value> =
+                    serde_json::from_str(j).unwrap();
+                v.retain(|k, _| !RUN.contains(&k.as_str()));
+                v
+            };
+            assert_eq!(fields(&json1), fields(&json), "{name} on {np}: summary");
+            assert!(fields(&json).len() >= 15);
+            let m: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&man).unwrap()).unwrap();
+            let parts = m["parts"].as_array().unwrap();
+            assert_eq!(parts.len(), np);
+            // the parts, concatenated in the manifest's order (each without its repeated
+            // header), are the one-process catalog row for row; each part's header lines
+            // are the one-process file's
+            let mut rows: Vec<String> = vec![rows1[0].to_string()];
+            let mut at = 0u64;
+            for (r, p) in parts.iter().enumerate() {
+                assert_eq!(p["rank"].as_u64(), Some(r as u64));
+                assert_eq!(
+                    p["first_row"].as_u64(),
+                    Some(at),
+                    "{name} on {np}: rank {r}"
+                );
+                let text =
+                    std::fs::read_to_string(dir.join(p["catalog"].as_str().unwrap())).unwrap();
+                let (head, data) = csv_parts(&text);
+                // each part's header lines are the one-process file's, its own row count
+                // and a line naming the part
+                let rows_p = p["rows"].as_u64().unwrap();
+                let mut want = head1.clone();
+                let k = want.iter().position(|l| l.starts_with("# rows: ")).unwrap();
+                let own = format!("# rows: {rows_p}");
+                want[k] = &own;
+                let units = want.len() - 1;
+                let tag = format!(
+                    "# part: rank {r} of {np}: rows {} to {} of the 2500 of the catalog (id = row)",
+                    at + 1,
+                    at + rows_p
+                );
+                want.insert(units, &tag);
+                assert_eq!(head, want, "{name} on {np}: rank {r}'s header lines");
+                assert_eq!(
+                    data[0], rows1[0],
+                    "{name} on {np}: rank {r}'s column header"
+                );
+                assert_eq!(data.len() as u64 - 1, p["rows"].as_u64().unwrap());
+                at += p["rows"].as_u64().unwrap();
+                rows.extend(data[1..].iter().map(|s| s.to_string()));
+            }
+            assert_eq!(at, 2500);
+            assert_eq!(m["rows"].as_u64(), Some(2500));
+            assert!(
+                rows == rows1,
+                "{name} on {np}: the parts differ from catalog.csv"
+            );
+            // the parts split the catalog: no rank holds it all
+            assert!(parts.iter().all(|p| p["rows"].as_u64().unwrap() < 2500));
+            assert!(
+                std::fs::read(dir.join("table4.csv")).unwrap() == table1,
+                "{name} on {np}: table4.csv differs"
+            );
+            // what needs every galaxy is not written, and says so
+            let mut names: Vec<String> = std::fs::read_dir(&dir)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            let mut want: Vec<String> = (0..np).map(|r| format!("catalog.rank{r}.csv")).collect();
+            want.extend(["manifest.json".into(), "table4.csv".into()]);
+            assert_eq!(names, want, "{name} on {np}: files");
+            assert!(m["not_written"].as_str().unwrap().contains("catalog.fits"));
+        }
+    }
+    // without mpirun the flag is refused, not ignored
+    let o = single(&[
+        "simulate",
+        "2dfgrs",
+        "--seeds",
+        "500",
+        "--per-rank",
+        "x.json",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("invalid --per-rank"));
+    // one rank's part cannot be written (a directory stands at its name): every rank fails,
+    // no part, no table and no manifest is left
+    let dir = t.p("bad");
+    let man = t.p("bad.json");
+    std::fs::create_dir_all(dir.join("catalog.rank1.csv")).unwrap();
+    let (ds, ms) = (dir.to_str().unwrap(), man.to_str().unwrap());
+    fails_everywhere(
+        3,
+        &[
+            "simulate",
+            "2dfgrs",
+            "--seeds",
+            "6000",
+            "--galaxies",
+            "500",
+            "--shells",
+            "20",
+            "--threads",
+            "1",
+            "--out",
+            ds,
+            "--per-rank",
+            ms,
+        ],
+        "rank 1 of 3 failed",
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from("catalog.rank1.csv")],
+        "{left:?}"
+    );
+    assert!(!man.exists());
+}

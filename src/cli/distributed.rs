@@ -233,6 +233,14 @@ pub fn simulate_twodf(
     progress: bool,
     comm: &Comm,
 ) -> anyhow::Result<()> {
+    if let Some(m) = &a.per_rank {
+        let m = m.clone();
+        let r = voronet::output::transaction(|| simulate_twodf_per_rank(&a, progress, comm, &m));
+        if let Some((r, summary, files)) = comm.agree(r)? {
+            super::simulate::twodf_report(&a, &r, &summary, files)?;
+        }
+        return Ok(());
+    }
     // The files are staged in the output directory and renamed at the end (`StagedDir`, as
     // in one process); a failure on any rank drops the staging directory.
     let out = comm.agree(simulate_twodf_body(&a, progress, comm))?;
@@ -297,6 +305,121 @@ fn simulate_twodf_body(
     });
     super::simulate::finish(staged, "simulate 2dfgrs", &mut summary, &outputs, t_start)?;
     Ok(Some((r, summary, outputs.len() + 1)))
+}
+
+/// The outputs of `simulate 2dfgrs` that need every galaxy on one rank, not written with
+/// `--per-rank`.
+const TWODF_NOT_PER_RANK: &str = "catalog.fits (one FITS table of every row), voro_2df_cones and voro_2df_cones_sel (figures drawing every galaxy): they need every galaxy on one rank";
+
+/// `simulate 2dfgrs --per-rank MANIFEST`: the network and the sampler distributed as
+/// without it, but no rank gathers the galaxies: the catalog's rows are dealt to the ranks
+/// by whole shells (`voronet::distributed::simulate::twodf_share`), each rank draws its rows'
+/// magnitudes and writes `OUT/catalog.rank<R>.csv`; the statistics (Table 4, the band, the
+/// summary) are reduced exactly over the ranks; rank 0 writes `OUT/table4.csv`,
+/// `OUT/manifest.json` and the parts manifest. Every file is staged in the command's output
+/// transaction and committed only after every rank has written its own (so a rank that
+/// cannot write fails every rank and leaves no part and no manifest).
+fn simulate_twodf_per_rank(
+    a: &super::simulate::TwoDfArgs,
+    progress: bool,
+    comm: &Comm,
+    manifest: &std::path::Path,
+) -> anyhow::Result<Option<TwoDfDone>> {
+    use voronet::distributed::simulate as ds;
+    let t_start = std::time::Instant::now();
+    let root = comm.rank == 0;
+    let p = comm.agree(super::simulate::twodf_params(a).and_then(|p| {
+        if let Some(px) = a.lattice {
+            anyhow::bail!(
+                "--lattice {px} does not run with --per-rank: the lattice version compares \
+                 with every galaxy of the exact catalog on one rank"
+            );
+        }
+        Ok(p)
+    }))?;
+    let part_name = format!("catalog.rank{}.csv", comm.rank);
+    let part = a.out.join(&part_name);
+    comm.agree((|| -> anyhow::Result<()> {
+        voronet::output::claim("--per-rank", &part)?;
+        if root {
+            voronet::output::claim("--per-rank", &a.out.join("table4.csv"))?;
+            voronet::output::claim("--per-rank", &a.out.join("manifest.json"))?;
+            voronet::output::claim("--per-rank", manifest)?;
+        }
+        Ok(())
+    })())?;
+    let pool = sampler_pool(comm, a.network.threads)?;
+    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
+    let log = rank0_log(progress && root);
+    let t0 = std::time::Instant::now();
+    let net = comm.agree(ds::network(
+        comm,
+        &domain,
+        &seeds,
+        a.network.halo,
+        &pool,
+        &log,
+    ))?;
+    let net_s = t0.elapsed().as_secs_f64();
+    drop(seeds);
+    let (r, first) = comm.agree(ds::twodf_share(comm, &net, [0.0; 3], &p))?;
+    let infos = gather_infos(comm, &net.info)?;
+    let mine = serde_json::json!({
+        "rank": comm.rank,
+        "catalog": part_name,
+        "first_row": first,
+        "rows": r.galaxies.len(),
+    });
+    let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
+    let preset = a.network.preset()?;
+    let network = a.network.describe(&preset);
+    let wrote = (|| -> anyhow::Result<Option<TwoDfDone>> {
+        voronet::paper::surveys::write_twodf_part(
+            &r,
+            first,
+            (comm.rank, comm.size),
+            &part,
+            &network,
+        )?;
+        let (Some(parts), Some(infos)) = (parts, infos) else {
+            return Ok(None);
+        };
+        let parts = parts
+            .iter()
+            .map(|b| serde_json::from_slice(b))
+            .collect::<Result<Vec<serde_json::Value>, _>>()?;
+        let mut outputs = voronet::paper::surveys::write_twodf_table4(&r, &a.out, "", &network)?;
+        outputs.extend(
+            parts
+                .iter()
+                .filter_map(|p| p["catalog"].as_str().map(String::from)),
+        );
+        let mut summary = voronet::paper::surveys::twodf_json(&r);
+        summary["network_s"] = net_s.into();
+        summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+        summary["not_written"] = TWODF_NOT_PER_RANK.into();
+        summary["total_s"] = t_start.elapsed().as_secs_f64().into();
+        let mut run = voronet::output::Manifest::new("simulate 2dfgrs", summary.clone());
+        run.outputs = outputs.clone();
+        run.elapsed_s = t_start.elapsed().as_secs_f64();
+        run.write(&a.out.join("manifest.json"))?;
+        let m = serde_json::json!({
+            "voronet": env!("CARGO_PKG_VERSION"),
+            "command": "simulate 2dfgrs",
+            "ranks": comm.size,
+            "directory": a.out.display().to_string(),
+            "parts": parts,
+            "rows": r.stats.n,
+            "union": "the data rows of the parts' catalog files (every part repeats the header lines), in the order of the parts, are the rows of the single-process catalog.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
+            "not_written": TWODF_NOT_PER_RANK,
+            "summary": summary,
+        });
+        let text = serde_json::to_string_pretty(&m)?;
+        voronet::output::write_atomic(manifest, |w| writeln!(w, "{text}"))?;
+        Ok(Some((r, summary, outputs.len() + 2)))
+    })();
+    // nothing is committed unless every rank has written its part
+    Ok(comm.agree(wrote)?)
 }
 
 /// The thread pool of a distributed simulation, agreed by every rank; the global pool is

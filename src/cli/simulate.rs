@@ -154,6 +154,13 @@ pub struct TwoDfArgs {
     /// Print one JSON summary object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Distributed runs (under mpirun): no rank gathers the galaxies; every rank R writes
+    /// its run of catalog rows to `OUT/catalog.rank<R>.csv`, rank 0 Table 4, the run
+    /// manifest and this JSON manifest of the parts (the FITS catalog and the cone figures,
+    /// which need every galaxy, are not written).
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_name = "MANIFEST")]
+    pub per_rank: Option<PathBuf>,
 }
 
 pub fn run(
@@ -166,6 +173,13 @@ pub fn run(
             #[cfg(feature = "mpi")]
             if let Some(comm) = dist {
                 return super::distributed::simulate_twodf(a, progress, comm);
+            }
+            #[cfg(feature = "mpi")]
+            if let Some(m) = &a.per_rank {
+                anyhow::bail!(
+                    "invalid --per-rank {}: per-rank catalogs are written by a distributed run (under mpirun); one process writes the catalog whole",
+                    m.display()
+                );
             }
             #[cfg(not(feature = "mpi"))]
             if let Some(d) = dist {

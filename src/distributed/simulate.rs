@@ -16,8 +16,10 @@ use crate::tessellate::{Domain, Tessellation};
 pub struct Network {
     /// This rank's certified cells' owned faces (no cells, no references).
     pub(crate) part: Tessellation,
-    /// Rank 0: the global id (single-process face order) of each seed's first owned face.
-    starts: Option<Vec<u32>>,
+    /// The global id (single-process face order) of each seed's first owned face (every
+    /// rank: 4 B per seed; rank 0 numbers the gathered points with it, every rank its own
+    /// points in a per-rank catalog).
+    starts: Vec<u32>,
     /// The global seed count.
     pub(crate) seeds: usize,
     /// This rank's figures.
@@ -36,7 +38,6 @@ pub fn network(
 ) -> Result<Network> {
     let (mut done, info) = certify(comm, domain, seeds, true, halo, pool, log)?;
     let starts = face_starts(comm, &done, seeds.len())?;
-    let starts = (comm.rank == 0).then_some(starts);
     // each cell's owned faces contiguous, cells in seed order
     done.sort_unstable_by_key(|d| d.rec.id);
     let part = Tessellation::from_owned_faces(
@@ -91,11 +92,7 @@ impl RankParts<'_> {
     /// Rank 0: the gathered points in tag order, their faces numbered as in one process.
     fn decode(&self, parts: &[Vec<u8>]) -> Result<Vec<FacePoint>> {
         super::fault::inject("gather", self.comm.rank)?;
-        let starts = self
-            .net
-            .starts
-            .as_ref()
-            .ok_or_else(|| Error::Internal("rank 0 has no face numbering".into()))?;
+        let starts = &self.net.starts;
         let mut all: Vec<(Tag, FacePoint)> = Vec::new();
         for b in parts {
             let mut d = Dec::new(b);
@@ -131,6 +128,144 @@ impl RankParts<'_> {
         all.sort_unstable_by_key(|x| x.0);
         Ok(all.into_iter().map(|x| x.1).collect())
     }
+}
+
+impl RankParts<'_> {
+    /// The global face id of a point of this rank's part (piece key `key`).
+    fn face_id(&self, key: u64) -> Result<u32> {
+        let owner = (key >> KEY_LOW_BITS) as usize;
+        let index = ((key >> 5) & 0xffff) as u32;
+        let start = *self
+            .net
+            .starts
+            .get(owner)
+            .ok_or_else(|| Error::Internal(format!("owner {owner} out of range")))?;
+        Ok(start + index)
+    }
+
+    /// The per-rank catalog: rank r receives the points of the shells [s_r, s_r+1) (the
+    /// catalog is shell-major: these are the rows cum(s_r)..cum(s_r+1) of the one-process
+    /// catalog), s_r the first shell whose cumulative count reaches r N / K; every rank sends
+    /// each of its points to its shell's rank (one all-to-all), the receiver sorts them by
+    /// tag. Returns this rank's first row and its points, faces numbered as in one process.
+    /// Collective.
+    fn share(
+        &self,
+        pts: Vec<(Tag, FacePoint)>,
+        counts: &[usize],
+    ) -> Result<(usize, Vec<FacePoint>)> {
+        let (k, me) = (self.comm.size, self.comm.rank);
+        let rank_of = shell_ranks(counts, k);
+        let mut first = vec![0usize; k + 1];
+        for (s, &n) in counts.iter().enumerate() {
+            first[rank_of[s] + 1] += n;
+        }
+        for r in 0..k {
+            first[r + 1] += first[r];
+        }
+        let encoded = (|| -> Result<Vec<Vec<u8>>> {
+            let mut out: Vec<Enc> = (0..k).map(|_| Enc::default()).collect();
+            for ((shell, round, key, j), p) in &pts {
+                let to = *rank_of
+                    .get(*shell as usize)
+                    .ok_or_else(|| Error::Internal(format!("shell {shell} out of range")))?;
+                let e = &mut out[to];
+                e.u64((*shell as u64) << 32 | *round as u64);
+                e.u64(*key);
+                e.u64(*j as u64);
+                e.xyz(&p.pos);
+                e.u64(p.image.iter().fold(0u64, |a, &x| a << 8 | x as u8 as u64));
+                e.f64(p.offset);
+                e.u64(self.face_id(*key)? as u64);
+            }
+            Ok(out.into_iter().map(|e| e.0).collect())
+        })();
+        let encoded = self.comm.agree(encoded)?;
+        drop(pts);
+        let got = self.comm.all_to_all(&encoded)?;
+        drop(encoded);
+        let mine = (|| -> Result<Vec<FacePoint>> {
+            super::fault::inject("share", me)?;
+            let mut all: Vec<(Tag, FacePoint)> = Vec::new();
+            for b in &got {
+                let mut d = Dec::new(b);
+                while !d.done() {
+                    let sr = d.u64()?;
+                    let key = d.u64()?;
+                    let j = d.u64()? as u32;
+                    let pos = d.xyz()?;
+                    let im = d.u64()?;
+                    let offset = d.f64()?;
+                    let face = u32::try_from(d.u64()?)
+                        .map_err(|_| Error::Internal("a face id above 2^32".into()))?;
+                    let (shell, round) = ((sr >> 32) as u32, sr as u32);
+                    all.push((
+                        (shell, round, key, j),
+                        FacePoint {
+                            pos,
+                            face,
+                            image: [
+                                (im >> 16) as u8 as i8,
+                                (im >> 8) as u8 as i8,
+                                im as u8 as i8,
+                            ],
+                            shell,
+                            offset,
+                        },
+                    ));
+                }
+            }
+            if all.len() != first[me + 1] - first[me] {
+                return Err(Error::Internal(format!(
+                    "rank {me} received {} catalog rows for rows {}..{}",
+                    all.len(),
+                    first[me],
+                    first[me + 1]
+                )));
+            }
+            all.sort_unstable_by_key(|x| x.0);
+            Ok(all.into_iter().map(|x| x.1).collect())
+        })();
+        let mine = self.comm.agree(mine)?;
+        Ok((first[me], mine))
+    }
+}
+
+/// The rank of each shell in a per-rank catalog of `k` ranks: rank r takes the shells from
+/// the first one whose cumulative count (the rows before it) reaches r N / k, so the ranks
+/// hold contiguous runs of shells of about N / k rows each (a shell is never split).
+pub fn shell_ranks(counts: &[usize], k: usize) -> Vec<usize> {
+    let total: u128 = counts.iter().map(|&n| n as u128).sum();
+    let mut before = 0u128;
+    counts
+        .iter()
+        .map(|&n| {
+            // the number of boundaries r >= 1 with r N / k <= rows before this shell
+            let r = if total == 0 {
+                0
+            } else {
+                ((before * k as u128) / total) as usize
+            };
+            before += n as u128;
+            r.min(k.saturating_sub(1))
+        })
+        .collect()
+}
+
+/// The paper's simulated 2dFGRS on a distributed network, its catalog left in parts
+/// (`simulate 2dfgrs --per-rank`): every rank gets the result for its run of catalog rows
+/// (see [`crate::surveys::twodf`]'s `simulate_share`: the galaxies are this rank's rows, the
+/// statistics those of the whole catalog) and its first row. No rank holds every galaxy.
+/// Collective.
+pub fn twodf_share(
+    comm: &Comm,
+    net: &Network,
+    observer: [f64; 3],
+    p: &crate::surveys::twodf::TwoDfParams,
+) -> Result<(crate::surveys::twodf::TwoDfResult, usize)> {
+    let parts = RankParts { comm, net };
+    let share = |pts, counts: &[usize]| parts.share(pts, counts);
+    crate::surveys::twodf::simulate_share(&net.part, net.seeds, observer, p, &parts, &share)
 }
 
 /// The paper's simulated 2dFGRS on a distributed network: rank 0 gets the result of

@@ -7,6 +7,7 @@
 
 use crate::error::Result;
 
+pub mod exact_sum;
 pub mod gamma;
 pub mod incomplete;
 pub mod lsq;

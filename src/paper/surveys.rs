@@ -242,6 +242,55 @@ pub fn write_twodf(
             p.z_max,
         ),
     )?;
+    out.extend(write_twodf_table4(r, dir, prefix, network)?);
+    Ok(out)
+}
+
+/// This process's part of the 2dFGRS simulation's catalog (CSV, the one-process catalog's
+/// header and row format): `r.galaxies` are the catalog's rows `first..` (ids from
+/// `first + 1`); `part` is (rank, ranks), written in a `# part:` header line beside the
+/// one-process header lines (whose `# rows:` counts this file's rows).
+pub fn write_twodf_part(
+    r: &TwoDfResult,
+    first: usize,
+    part: (usize, usize),
+    path: &Path,
+    network: &str,
+) -> Result<()> {
+    let p = &r.params;
+    let cat = crate::surveys::to_catalog_from(
+        &r.galaxies,
+        first,
+        "voronet simulate 2dfgrs",
+        Axes::Equatorial,
+        p.cosmo.h0,
+        Some("bJ"),
+        p.cosmo.msun,
+    )?;
+    let mut header = twodf_header(r, network);
+    header.push((
+        "part".into(),
+        format!(
+            "rank {} of {}: rows {} to {} of the {} of the catalog (id = row)",
+            part.0,
+            part.1,
+            first + 1,
+            first + r.galaxies.len(),
+            r.stats.n
+        ),
+    ));
+    writers::write_csv(&cat, path, &header)
+}
+
+/// Table 4 of the 2dFGRS simulation (`{prefix}table4.csv` in `dir`); returns its name.
+pub fn write_twodf_table4(
+    r: &TwoDfResult,
+    dir: &Path,
+    prefix: &str,
+    network: &str,
+) -> Result<Vec<String>> {
+    let header = twodf_header(r, network);
+    let mut out = Vec::new();
     save_table(
         &mut out,
         dir,

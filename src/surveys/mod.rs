@@ -74,10 +74,94 @@ impl ZStats {
             n,
             z_min: v[0],
             z_pos_max: catalog::stats::z_pos_max(&v, catalog::stats::Z_POS_MAX_BIN)?,
-            z_ave: v.iter().sum::<f64>() / n as f64,
+            // the exact sum rounded once (order-independent, so it reduces over processes:
+            // [`ZStats::of_parts`])
+            z_ave: crate::numeric::exact_sum::exact_sum(&v).ok()? / n as f64,
             z_median: catalog::stats::quantile_sorted(&v, 0.5).unwrap_or(f64::NAN),
             z_max: v[n - 1],
         })
+    }
+
+    /// [`ZStats::of`] of the union of every process's `zs` (collective under distributed
+    /// parts; one process: `ZStats::of`, bit for bit): counts and the z_pos_max histogram are
+    /// integer sums, z_ave the exact sum of the limbs of [`crate::numeric::exact_sum`], and
+    /// z_min, z_max and the two order statistics of the median are found by bisection on the
+    /// values' total order (64 steps, each an integer sum of counts). Every process gets the
+    /// same value; `None` when no process holds a finite value.
+    pub(crate) fn of_parts(
+        zs: &[f64],
+        parts: &dyn crate::sampling::draw::Parts,
+    ) -> Result<Option<ZStats>> {
+        use crate::numeric::exact_sum::ExactSum;
+        let mut v: Vec<f64> = zs.iter().copied().filter(|z| z.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        // the total order of f64 as an unsigned key (increasing with f64::total_cmp)
+        let key = |x: f64| {
+            let b = x.to_bits();
+            if b >> 63 == 1 { !b } else { b | 1 << 63 }
+        };
+        let unkey = |k: u64| f64::from_bits(if k >> 63 == 1 { k & !(1 << 63) } else { !k });
+        let keys: Vec<u64> = v.iter().map(|&x| key(x)).collect();
+        let mut acc = ExactSum::default();
+        for &x in &v {
+            acc.add(x)?;
+        }
+        let mut head = acc.limbs();
+        head.push(v.len() as u64);
+        parts.sum(&mut head)?;
+        let n = head.pop().unwrap_or(0) as usize;
+        if n == 0 {
+            return Ok(None);
+        }
+        let sum = ExactSum::from_limbs(&head)?.value();
+        // order statistics 0, n - 1 and the median's floor and ceiling of h = (n - 1) / 2
+        let h = (n - 1) as f64 * 0.5;
+        let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+        let want = [0, n - 1, lo, hi];
+        // the smallest key k with #(keys <= k) > rank, by bisection over [a, b]
+        let mut a = [0u64; 4];
+        let mut b = [u64::MAX; 4];
+        for _ in 0..64 {
+            let mid: Vec<u64> = (0..4).map(|i| a[i] + (b[i] - a[i]) / 2).collect();
+            let mut c: Vec<u64> = mid
+                .iter()
+                .map(|&m| keys.partition_point(|&k| k <= m) as u64)
+                .collect();
+            parts.sum(&mut c)?;
+            for i in 0..4 {
+                if c[i] > want[i] as u64 {
+                    b[i] = mid[i];
+                } else {
+                    a[i] = mid[i] + 1;
+                }
+            }
+        }
+        let at: Vec<f64> = b.iter().map(|&k| unkey(k)).collect();
+        let (z_min, z_max) = (at[0], at[1]);
+        let median = at[2] + (h - lo as f64) * (at[3] - at[2]);
+        // catalog::stats::z_pos_max over the union: the same bins (sized by the largest
+        // value, at least 0), counts summed
+        let bin = catalog::stats::Z_POS_MAX_BIN;
+        let top = 0f64.max(z_max);
+        let nb = ((top / bin) as usize + 1).min(1 << 24);
+        let mut hist = vec![0u64; nb];
+        for &z in &v {
+            hist[((z.max(0.0) / bin) as usize).min(nb - 1)] += 1;
+        }
+        parts.sum(&mut hist)?;
+        let (i, _) = hist
+            .iter()
+            .enumerate()
+            .max_by_key(|&(i, c)| (*c, usize::MAX - i))
+            .ok_or_else(|| Error::Internal("an empty z histogram".into()))?;
+        Ok(Some(ZStats {
+            n,
+            z_min,
+            z_pos_max: (i as f64 + 0.5) * bin,
+            z_ave: sum / n as f64,
+            z_median: median,
+            z_max,
+        }))
     }
 }
 
@@ -196,6 +280,20 @@ pub fn to_catalog(
     band: Option<&str>,
     m_sun: f64,
 ) -> Result<Catalog> {
+    to_catalog_from(gals, 0, source, axes, h0, band, m_sun)
+}
+
+/// [`to_catalog`] of rows `first..first + gals.len()` of a catalog (a per-rank part): the ids
+/// are the rows' serial numbers in the whole catalog (`first + 1` onwards).
+pub fn to_catalog_from(
+    gals: &[SimGalaxy],
+    first: usize,
+    source: &str,
+    axes: Axes,
+    h0: f64,
+    band: Option<&str>,
+    m_sun: f64,
+) -> Result<Catalog> {
     let cosmology = catalog::Cosmology::with_h0(h0)?;
     let galaxies = gals
         .iter()
@@ -220,7 +318,7 @@ pub fn to_catalog(
             };
             let mag = g.mag.is_finite().then_some(g.mag);
             Galaxy {
-                id: (i + 1).to_string(),
+                id: (first + i + 1).to_string(),
                 ra,
                 dec,
                 l,
@@ -256,6 +354,9 @@ pub(crate) fn stream(seed: u64, purpose: u64, k: u64) -> rand_pcg::Pcg64 {
     )
 }
 
+/// Rows per magnitude stream of [`draw_magnitudes`].
+const MAG_CHUNK: usize = 4096;
+
 /// Draws apparent magnitudes for the galaxies from the LF conditional on their z and on the
 /// band `mags`, in parallel over fixed chunks with one stream per chunk (thread-independent).
 pub(crate) fn draw_magnitudes(
@@ -265,13 +366,37 @@ pub(crate) fn draw_magnitudes(
     mags: (f64, f64),
     seed: u64,
 ) -> Result<()> {
+    draw_magnitudes_from(gals, 0, lf, cosmo, mags, seed)
+}
+
+/// [`draw_magnitudes`] for rows `first..first + gals.len()` of a catalog: row g takes draw
+/// g mod 4,096 of chunk g / 4,096's stream (the stream advanced to it, one `Pcg64` step per
+/// row), so a process holding any run of rows draws exactly the magnitudes one process
+/// draws for them.
+pub(crate) fn draw_magnitudes_from(
+    gals: &mut [SimGalaxy],
+    first: usize,
+    lf: &Lf,
+    cosmo: &PhotometricSetup,
+    mags: (f64, f64),
+    seed: u64,
+) -> Result<()> {
     use rand::Rng;
     use rayon::prelude::*;
-    const CHUNK: usize = 4096;
-    gals.par_chunks_mut(CHUNK)
-        .enumerate()
-        .try_for_each(|(k, chunk)| -> Result<()> {
+    // runs of rows inside one global chunk: (chunk, draws to skip, rows)
+    let mut runs: Vec<(usize, usize, &mut [SimGalaxy])> = Vec::new();
+    let (mut g, mut rest) = (first, gals);
+    while !rest.is_empty() {
+        let take = (MAG_CHUNK - g % MAG_CHUNK).min(rest.len());
+        let (run, tail) = rest.split_at_mut(take);
+        runs.push((g / MAG_CHUNK, g % MAG_CHUNK, run));
+        g += take;
+        rest = tail;
+    }
+    runs.into_par_iter()
+        .try_for_each(|(k, skip, chunk)| -> Result<()> {
             let mut rng = stream(seed, 0x6d61_6773, k as u64);
+            rng.advance(skip as u128);
             for g in chunk {
                 let (m, _) = crate::photometry::synthetic::draw_magnitude_given_z(
                     lf,
@@ -284,4 +409,130 @@ pub(crate) fn draw_magnitudes(
             }
             Ok(())
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::draw::{Alone, Parts};
+    use crate::sampling::{FacePoint, Tag};
+    use std::sync::{Barrier, Mutex};
+
+    /// `k` in-process parts on threads: sums through shared memory behind barriers.
+    struct Shared {
+        sums: Mutex<Vec<Vec<u64>>>,
+        barrier: Barrier,
+    }
+    struct ThreadPart<'a> {
+        me: usize,
+        sh: &'a Shared,
+    }
+    impl Parts for ThreadPart<'_> {
+        fn sum(&self, v: &mut [u64]) -> Result<()> {
+            self.sh.sums.lock().unwrap()[self.me] = v.to_vec();
+            self.sh.barrier.wait();
+            {
+                let all = self.sh.sums.lock().unwrap();
+                for (i, x) in v.iter_mut().enumerate() {
+                    *x = all.iter().map(|s| s[i]).sum();
+                }
+            }
+            self.sh.barrier.wait();
+            Ok(())
+        }
+        fn agree(&self, r: Result<()>) -> Result<()> {
+            r
+        }
+        fn gather(&self, _: Vec<(Tag, FacePoint)>) -> Result<Option<Vec<FacePoint>>> {
+            Ok(None)
+        }
+    }
+
+    /// ZStats of `zs` dealt to `k` parts (value i to part i * 7 mod k), on every part.
+    fn of_k_parts(zs: &[f64], k: usize) -> Vec<Option<ZStats>> {
+        let sh = Shared {
+            sums: Mutex::new(vec![Vec::new(); k]),
+            barrier: Barrier::new(k),
+        };
+        std::thread::scope(|s| {
+            let hs: Vec<_> = (0..k)
+                .map(|me| {
+                    let sh = &sh;
+                    let mine: Vec<f64> = (0..zs.len())
+                        .filter(|i| i * 7 % k == me)
+                        .map(|i| zs[i])
+                        .collect();
+                    s.spawn(move || ZStats::of_parts(&mine, &ThreadPart { me, sh }).unwrap())
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        })
+    }
+
+    #[test]
+    fn zstats_over_parts_equal_one_process_bit_for_bit() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [1usize, 2, 3, 10, 101, 2000] {
+            // z in [0, 0.2) with repeated values (ties in the order statistics), a zero and
+            // a NaN (ignored)
+            let mut zs: Vec<f64> = (0..n).map(|_| 0.2 * next()).collect();
+            if n > 3 {
+                zs[1] = zs[2];
+                zs[3] = 0.0;
+                zs.push(f64::NAN);
+            }
+            let one = ZStats::of(&zs).unwrap();
+            assert_eq!(ZStats::of_parts(&zs, &Alone).unwrap(), Some(one));
+            for k in [2, 3, 5] {
+                for got in of_k_parts(&zs, k) {
+                    let got = got.unwrap();
+                    assert_eq!(
+                        [got.z_min, got.z_pos_max, got.z_ave, got.z_median, got.z_max]
+                            .map(f64::to_bits),
+                        [one.z_min, one.z_pos_max, one.z_ave, one.z_median, one.z_max]
+                            .map(f64::to_bits),
+                        "n {n}, {k} parts"
+                    );
+                    assert_eq!(got.n, one.n);
+                }
+            }
+        }
+        // the mean is the exact mean rounded: 0.1 + 0.2 + 0.3 sums to 0.6 exactly rounded
+        // (a running float sum gives 0.6000000000000001)
+        assert_eq!(ZStats::of(&[0.1, 0.2, 0.3]).unwrap().z_ave, 0.6 / 3.0);
+        assert_eq!(of_k_parts(&[], 3), vec![None, None, None]);
+    }
+
+    #[test]
+    fn magnitudes_of_a_run_of_rows_are_those_of_the_whole_catalog() {
+        let cosmo = PhotometricSetup::default();
+        let (lf, _) = Lf::paper_presets(&cosmo).unwrap();
+        let gal = |i: usize| SimGalaxy {
+            pos: [0.0; 3],
+            z: 0.01 + 0.15 * (i as f64 * 0.618_034).fract(),
+            lon: 0.0,
+            lat: 0.0,
+            mag: f64::NAN,
+            face: 0,
+        };
+        let n = 3 * 4096 + 77;
+        let mut whole: Vec<SimGalaxy> = (0..n).map(gal).collect();
+        draw_magnitudes(&mut whole, &lf, &cosmo, (13.34, 16.94), 5).unwrap();
+        // runs that start and end inside chunks and span chunk edges
+        for (a, b) in [(0, 1), (5, 4100), (4095, 4097), (4096, 8192), (9000, n)] {
+            let mut part: Vec<SimGalaxy> = (a..b).map(gal).collect();
+            draw_magnitudes_from(&mut part, a, &lf, &cosmo, (13.34, 16.94), 5).unwrap();
+            for (i, g) in part.iter().enumerate() {
+                assert_eq!(g.mag.to_bits(), whole[a + i].mag.to_bits(), "row {}", a + i);
+            }
+        }
+        // the magnitudes differ from row to row (a stream not advanced would repeat them)
+        assert_ne!(whole[4096].mag, whole[4097].mag);
+    }
 }

@@ -178,15 +178,30 @@ pub fn simulate(t: &Tessellation, observer: [f64; 3], p: &TwoDfParams) -> Result
         .ok_or_else(|| Error::Internal("one process gathers its own points".into()))
 }
 
-/// [`simulate`] on the faces `t` this process holds of a network of `seeds` seeds: the
-/// first process gets the result, the others `None` (collective under distributed parts).
-pub(crate) fn simulate_parts(
+/// The sample of [`simulate`] before its galaxies are assembled: every process's own points
+/// (tagged) and the figures every process shares.
+struct Drawn {
+    slice: Slice,
+    counts: Vec<usize>,
+    cat_mass: Vec<f64>,
+    band_mass: Vec<f64>,
+    lost: f64,
+    shells_without_faces: Vec<usize>,
+    face_area: f64,
+    pieces: usize,
+    area_s: f64,
+    t_sample: std::time::Instant,
+    pts: Vec<(crate::sampling::Tag, crate::sampling::FacePoint)>,
+}
+
+/// The shell areas, the shell counts and this process's points. Collective.
+fn draw(
     t: &Tessellation,
     seeds: usize,
     observer: [f64; 3],
     p: &TwoDfParams,
     parts: &dyn crate::sampling::draw::Parts,
-) -> Result<Option<TwoDfResult>> {
+) -> Result<Drawn> {
     p.validate()?;
     let slice = slices(p, observer)?;
     let zs = z_edges(p.z_min, p.z_max, p.shells)?;
@@ -204,62 +219,146 @@ pub(crate) fn simulate_parts(
         )));
     }
     let counts = multinomial_counts(p.galaxies, &mass, p.seed)?;
-    let t1 = std::time::Instant::now();
+    let t_sample = std::time::Instant::now();
     let pts = table.sample_parts(t, &counts, &|_, _| 1.0, p.thickness, p.seed, parts)?;
     let mut pieces = [table.pieces.len() as u64];
     parts.sum(&mut pieces)?;
-    let Some(pts) = parts.gather(pts)? else {
-        return Ok(None);
-    };
-    let sample_s = t1.elapsed().as_secs_f64();
+    Ok(Drawn {
+        slice,
+        counts,
+        cat_mass,
+        band_mass,
+        lost,
+        shells_without_faces: (0..table.shells())
+            .filter(|&k| table.shell_area[k] <= 0.0)
+            .collect(),
+        face_area: table.total_area(),
+        pieces: pieces[0] as usize,
+        area_s,
+        t_sample,
+        pts,
+    })
+}
+
+/// The result for catalog rows `first..first + pts.len()` held by this process (all rows on
+/// one process): their magnitudes and band membership, and the statistics of the union of
+/// every process's rows ([`ZStats::of_parts`]). Collective.
+fn assemble(
+    p: &TwoDfParams,
+    d: Drawn,
+    pts: &[crate::sampling::FacePoint],
+    first: usize,
+    observer: [f64; 3],
+    parts: &dyn crate::sampling::draw::Parts,
+) -> Result<TwoDfResult> {
+    use crate::sampling::draw::agreed;
+    let sample_s = d.t_sample.elapsed().as_secs_f64();
     let mut gals: Vec<SimGalaxy> = pts
         .iter()
         .map(|q| SimGalaxy::at(q, observer, p.scale))
         .collect();
     let t2 = std::time::Instant::now();
-    draw_magnitudes(&mut gals, &p.lf, &p.cosmo, p.catalog_mags, p.seed)?;
+    let drew =
+        super::draw_magnitudes_from(&mut gals, first, &p.lf, &p.cosmo, p.catalog_mags, p.seed);
+    agreed(parts, drew)?;
     let magnitudes_s = t2.elapsed().as_secs_f64();
     let band: Vec<usize> = (0..gals.len())
         .filter(|&i| gals[i].mag >= p.band_mags.0 && gals[i].mag <= p.band_mags.1)
         .collect();
     // Band count: binomial in each shell with probability N_band,k / N_cat,k.
     let (mut e, mut var) = (0.0, 0.0);
-    for k in 0..counts.len() {
-        if cat_mass[k] > 0.0 {
-            let q = (band_mass[k] / cat_mass[k]).clamp(0.0, 1.0);
-            e += counts[k] as f64 * q;
-            var += counts[k] as f64 * q * (1.0 - q);
+    for k in 0..d.counts.len() {
+        if d.cat_mass[k] > 0.0 {
+            let q = (d.band_mass[k] / d.cat_mass[k]).clamp(0.0, 1.0);
+            e += d.counts[k] as f64 * q;
+            var += d.counts[k] as f64 * q * (1.0 - q);
         }
     }
-    let cat_band = p.cosmo.band(p.catalog_mags.0, p.catalog_mags.1)?;
-    let sub_band = p.cosmo.band(p.band_mags.0, p.band_mags.1)?;
-    let formula = p.galaxies as f64 * band_counts(&p.lf, &p.cosmo, &sub_band, p.z_min, p.z_max)?
-        / band_counts(&p.lf, &p.cosmo, &cat_band, p.z_min, p.z_max)?;
+    let theory = (|| -> Result<_> {
+        let cat_band = p.cosmo.band(p.catalog_mags.0, p.catalog_mags.1)?;
+        let sub_band = p.cosmo.band(p.band_mags.0, p.band_mags.1)?;
+        let formula = p.galaxies as f64
+            * band_counts(&p.lf, &p.cosmo, &sub_band, p.z_min, p.z_max)?
+            / band_counts(&p.lf, &p.cosmo, &cat_band, p.z_min, p.z_max)?;
+        Ok((
+            formula,
+            zpos_max_band(&p.lf, &p.cosmo, &cat_band)?,
+            zpos_max_band(&p.lf, &p.cosmo, &sub_band)?,
+        ))
+    })();
+    let (formula, zpm, band_zpm) = agreed(parts, theory)?;
     let zs_all: Vec<f64> = gals.iter().map(|g| g.z).collect();
     let zs_band: Vec<f64> = band.iter().map(|&i| gals[i].z).collect();
-    Ok(Some(TwoDfResult {
+    let stats =
+        ZStats::of_parts(&zs_all, parts)?.ok_or_else(|| Error::Input("no galaxies".into()))?;
+    let band_stats = ZStats::of_parts(&zs_band, parts)?;
+    let mut band_galaxies = [band.len() as u64];
+    parts.sum(&mut band_galaxies)?;
+    Ok(TwoDfResult {
         params: p.clone(),
-        stats: ZStats::of(&zs_all).ok_or_else(|| Error::Input("no galaxies".into()))?,
-        band_stats: ZStats::of(&zs_band),
-        band_galaxies: band.len(),
+        stats,
+        band_stats,
+        band_galaxies: band_galaxies[0] as usize,
         band,
         band_expected: e,
         band_sd: var.sqrt(),
         band_expected_formula: formula,
-        theory_z_pos_max: zpos_max_band(&p.lf, &p.cosmo, &cat_band)?,
-        theory_band_z_pos_max: zpos_max_band(&p.lf, &p.cosmo, &sub_band)?,
-        law_mass_without_faces: lost,
-        shells_without_faces: (0..table.shells())
-            .filter(|&k| table.shell_area[k] <= 0.0)
-            .collect(),
-        face_area: table.total_area(),
-        pieces: pieces[0] as usize,
-        slice,
+        theory_z_pos_max: zpm,
+        theory_band_z_pos_max: band_zpm,
+        law_mass_without_faces: d.lost,
+        shells_without_faces: d.shells_without_faces,
+        face_area: d.face_area,
+        pieces: d.pieces,
+        slice: d.slice,
         galaxies: gals,
-        area_s,
+        area_s: d.area_s,
         sample_s,
         magnitudes_s,
-    }))
+    })
+}
+
+/// [`simulate`] on the faces `t` this process holds of a network of `seeds` seeds: the
+/// first process gets the result, the others `None` (collective under distributed parts).
+pub(crate) fn simulate_parts(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    p: &TwoDfParams,
+    parts: &dyn crate::sampling::draw::Parts,
+) -> Result<Option<TwoDfResult>> {
+    let mut d = draw(t, seeds, observer, p, parts)?;
+    let Some(pts) = parts.gather(std::mem::take(&mut d.pts))? else {
+        return Ok(None);
+    };
+    // the gathering process holds every row: its statistics are its own
+    assemble(p, d, &pts, 0, observer, &crate::sampling::draw::Alone).map(Some)
+}
+
+/// The catalog rows of one process in a per-rank run: the rows `first..first + len` of the
+/// one-process catalog, with their faces numbered as in the whole network.
+#[cfg(feature = "mpi")]
+pub(crate) type Share = (usize, Vec<crate::sampling::FacePoint>);
+
+/// [`simulate`] with the catalog left in parts: `share` gives each process its run of catalog
+/// rows from its own points and the shell counts (collective); every process gets the result
+/// of its rows (`galaxies` and `band` hold its rows only; the statistics, counts and figures
+/// are those of the whole catalog, identical to one process) and its first row. Collective.
+#[cfg(feature = "mpi")]
+pub(crate) fn simulate_share(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    p: &TwoDfParams,
+    parts: &dyn crate::sampling::draw::Parts,
+    share: &dyn Fn(
+        Vec<(crate::sampling::Tag, crate::sampling::FacePoint)>,
+        &[usize],
+    ) -> Result<Share>,
+) -> Result<(TwoDfResult, usize)> {
+    let mut d = draw(t, seeds, observer, p, parts)?;
+    let (first, pts) = share(std::mem::take(&mut d.pts), &d.counts)?;
+    let r = assemble(p, d, &pts, first, observer, parts)?;
+    Ok((r, first))
 }
 
 /// The lattice ("pixel") version of the simulation: the paper's face pixels of the slices
