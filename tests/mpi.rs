@@ -1259,3 +1259,180 @@ fn simulate_2dfgrs_per_rank_parts_concatenate_to_the_one_process_catalog() {
     );
     assert!(!man.exists());
 }
+
+/// The parts `files` (with their first rows and row counts, in the manifest's order) of a
+/// per-rank catalog concatenate to the one-process catalog `one` row for row; each part's
+/// header lines are the one-process lines, with its own row count and a `# part:` line.
+fn parts_concatenate(one: &Path, files: &[(PathBuf, u64, u64)], what: &str) {
+    let np = files.len();
+    let text1 = std::fs::read_to_string(one).unwrap();
+    let (head1, rows1) = csv_parts(&text1);
+    let total = rows1.len() as u64 - 1;
+    let mut rows: Vec<String> = vec![rows1[0].to_string()];
+    let mut at = 0u64;
+    for (r, (f, first, n)) in files.iter().enumerate() {
+        assert_eq!(*first, at, "{what}: rank {r}'s first row");
+        let text = std::fs::read_to_string(f).unwrap();
+        let (head, data) = csv_parts(&text);
+        let mut want = head1.clone();
+        let k = want.iter().position(|l| l.starts_with("# rows: ")).unwrap();
+        let own = format!("# rows: {n}");
+        want[k] = &own;
+        let units = want.len() - 1;
+        let tag = format!(
+            "# part: rank {r} of {np}: rows {} to {} of the {total} of the catalog (id = row)",
+            at + 1,
+            at + n
+        );
+        want.insert(units, &tag);
+        assert_eq!(head, want, "{what}: rank {r}'s header lines");
+        assert_eq!(data[0], rows1[0], "{what}: rank {r}'s column header");
+        assert_eq!(data.len() as u64 - 1, *n, "{what}: rank {r}'s rows");
+        at += n;
+        rows.extend(data[1..].iter().map(|s| s.to_string()));
+    }
+    assert_eq!(at, total, "{what}: rows");
+    assert!(
+        rows == rows1,
+        "{what}: the parts differ from the one-process catalog"
+    );
+}
+
+#[test]
+fn simulate_allsky_per_rank_parts_concatenate_to_the_one_process_catalogs() {
+    let t = Tmp::new("allskyperrank");
+    let mut u = uniform(0xa11_5c1e);
+    let mut like = String::from("ra,dec,z\n");
+    for _ in 0..1500 {
+        let (ra, s, z) = (360.0 * u(), 2.0 * u() - 1.0, 0.005 + 0.03 * u().cbrt());
+        like.push_str(&format!("{ra:.5},{:.5},{z:.6}\n", s.asin().to_degrees()));
+    }
+    let f = t.p("like.csv");
+    std::fs::write(&f, like).unwrap();
+    let args = |out: &Path| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "simulate",
+            "allsky",
+            "--seeds",
+            "6000",
+            "--format",
+            "csv",
+            "--shells",
+            "20",
+            "--threads",
+            "1",
+            "--json",
+            "--like",
+        ]
+        .map(String::from)
+        .to_vec();
+        v.push(f.to_str().unwrap().into());
+        v.push("--out".into());
+        v.push(out.to_str().unwrap().into());
+        v
+    };
+    const RUN: [&str; 6] = [
+        "area_s",
+        "sample_s",
+        "network_s",
+        "total_s",
+        "distributed",
+        "not_written",
+    ];
+    let fields = |j: &str| -> serde_json::Map<String, serde_json::Value> {
+        let mut v: serde_json::Map<String, serde_json::Value> = serde_json::from_str(j).unwrap();
+        v.retain(|k, _| !RUN.contains(&k.as_str()));
+        v
+    };
+    let one = t.p("one");
+    let a1 = args(&one);
+    let json1 = ok(
+        &single(&a1.iter().map(String::as_str).collect::<Vec<_>>()),
+        "simulate allsky on one process",
+    );
+    let stems = ["allsky_catalog", "allsky_noavoid", "allsky_radio"];
+    for np in [2, 3] {
+        let dir = t.p(&format!("np{np}"));
+        let man = t.p(&format!("np{np}.json"));
+        let mut a = args(&dir);
+        a.extend(["--per-rank".to_string(), man.to_str().unwrap().to_string()]);
+        let json = ok(
+            &ranks(np, &a.iter().map(String::as_str).collect::<Vec<_>>()),
+            "simulate allsky --per-rank",
+        );
+        assert_eq!(fields(&json1), fields(&json), "on {np}: summary");
+        assert!(fields(&json).len() >= 15);
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&man).unwrap()).unwrap();
+        let parts = m["parts"].as_array().unwrap();
+        assert_eq!(parts.len(), np);
+        for (c, stem) in stems.iter().enumerate() {
+            let files: Vec<(PathBuf, u64, u64)> = parts
+                .iter()
+                .map(|p| {
+                    let e = &p["catalogs"][c];
+                    (
+                        dir.join(e["catalog"].as_str().unwrap()),
+                        e["first_row"].as_u64().unwrap(),
+                        e["rows"].as_u64().unwrap(),
+                    )
+                })
+                .collect();
+            assert!(files[0].0.ends_with(format!("{stem}.rank0.csv")));
+            // the parts split each catalog: no rank holds it all
+            let total: u64 = files.iter().map(|f| f.2).sum();
+            assert!(
+                total > 0 && files.iter().all(|f| f.2 < total),
+                "{stem} on {np}"
+            );
+            parts_concatenate(
+                &one.join(format!("{stem}.csv")),
+                &files,
+                &format!("{stem} on {np}"),
+            );
+        }
+        // the tables that need only counts and statistics are the one-process files
+        for f in [
+            "allsky_latitude.csv",
+            "table5.csv",
+            "allsky_latitude.png",
+            "allsky_latitude.svg",
+        ] {
+            assert!(
+                std::fs::read(one.join(f)).unwrap() == std::fs::read(dir.join(f)).unwrap(),
+                "{f} on {np}"
+            );
+        }
+        // the FITS catalogs and the sky maps are not written
+        for f in [
+            "allsky_catalog.fits",
+            "mix_rc3.png",
+            "noavoid_rc3.png",
+            "rc3_radio.png",
+        ] {
+            assert!(one.join(f).exists() && !dir.join(f).exists(), "{f} on {np}");
+        }
+        assert!(m["not_written"].as_str().unwrap().contains("mix_rc3"));
+    }
+    // one rank's part cannot be written: every rank fails, nothing is left
+    let dir = t.p("bad");
+    let man = t.p("bad.json");
+    std::fs::create_dir_all(dir.join("allsky_radio.rank2.csv")).unwrap();
+    let mut a = args(&dir);
+    a.extend(["--per-rank".to_string(), man.to_str().unwrap().to_string()]);
+    fails_everywhere(
+        3,
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        "rank 2 of 3 failed",
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from("allsky_radio.rank2.csv")],
+        "{left:?}"
+    );
+    assert!(!man.exists());
+}

@@ -478,6 +478,14 @@ pub fn simulate_allsky(
     progress: bool,
     comm: &Comm,
 ) -> anyhow::Result<()> {
+    if let Some(m) = &a.per_rank {
+        let m = m.clone();
+        let r = voronet::output::transaction(|| simulate_allsky_per_rank(&a, progress, comm, &m));
+        if let Some((r, summary, files)) = comm.agree(r)? {
+            super::simulate_allsky::report(&a, &r, &summary, files)?;
+        }
+        return Ok(());
+    }
     let out = comm.agree(simulate_allsky_body(&a, progress, comm))?;
     if let Some((r, summary, files)) = out {
         super::simulate_allsky::report(&a, &r, &summary, files)?;
@@ -522,6 +530,123 @@ fn simulate_allsky_body(
     summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
     super::simulate::finish(staged, "simulate allsky", &mut summary, &outputs, t_start)?;
     Ok(Some((r, summary, outputs.len() + 1)))
+}
+
+/// The outputs of `simulate allsky` that need every galaxy on one rank, not written with
+/// `--per-rank`.
+const ALLSKY_NOT_PER_RANK: &str = "allsky_catalog.fits and allsky_noavoid.fits (one FITS table of every row), the sky maps mix_rc3, noavoid_rc3 and rc3_radio (they draw every galaxy): they need every galaxy on one rank";
+
+/// `simulate allsky --per-rank MANIFEST`: as `simulate 2dfgrs --per-rank` (see
+/// [`simulate_twodf_per_rank`]), for the three catalogs (with and without avoidance, the
+/// radio sub-sample); rank 0 writes the latitude figure and table, Table 5, the run manifest
+/// and the parts manifest.
+fn simulate_allsky_per_rank(
+    a: &super::simulate_allsky::AllskyArgs,
+    progress: bool,
+    comm: &Comm,
+    manifest: &std::path::Path,
+) -> anyhow::Result<Option<AllskyDone>> {
+    use voronet::distributed::simulate as ds;
+    let t_start = std::time::Instant::now();
+    let root = comm.rank == 0;
+    let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
+    let stems = ["allsky_catalog", "allsky_noavoid", "allsky_radio"];
+    comm.agree((|| -> anyhow::Result<()> {
+        for stem in stems {
+            let part = a.out.join(format!("{stem}.rank{}.csv", comm.rank));
+            voronet::output::claim("--per-rank", &part)?;
+        }
+        if root {
+            for f in ["allsky_latitude.csv", "table5.csv", "manifest.json"] {
+                voronet::output::claim("--per-rank", &a.out.join(f))?;
+            }
+            voronet::output::claim("--per-rank", manifest)?;
+        }
+        Ok(())
+    })())?;
+    let pool = sampler_pool(comm, a.network.threads)?;
+    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
+    let log = rank0_log(progress && root);
+    let t0 = std::time::Instant::now();
+    let net = comm.agree(ds::network(
+        comm,
+        &domain,
+        &seeds,
+        a.network.halo,
+        &pool,
+        &log,
+    ))?;
+    let net_s = t0.elapsed().as_secs_f64();
+    drop(seeds);
+    let (r, first) = comm.agree(ds::allsky_share(comm, &net, [0.0; 3], &zs, &bs, &p))?;
+    let infos = gather_infos(comm, &net.info)?;
+    let rows = [r.mix.len(), r.noavoid.len(), r.radio.len()];
+    let mine = serde_json::json!({
+        "rank": comm.rank,
+        "catalogs": stems.iter().enumerate().map(|(c, stem)| serde_json::json!({
+            "catalog": format!("{stem}.rank{}.csv", comm.rank),
+            "first_row": first[c],
+            "rows": rows[c],
+        })).collect::<Vec<_>>(),
+    });
+    let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
+    let preset = a.network.preset()?;
+    let network = a.network.describe(&preset);
+    let like = super::simulate_allsky::like_name(a);
+    let wrote = (|| -> anyhow::Result<Option<AllskyDone>> {
+        voronet::paper::surveys::write_allsky_parts(
+            &r,
+            first,
+            (comm.rank, comm.size),
+            &like,
+            &a.out,
+            &network,
+        )?;
+        let (Some(parts), Some(infos)) = (parts, infos) else {
+            return Ok(None);
+        };
+        let parts = parts
+            .iter()
+            .map(|b| serde_json::from_slice(b))
+            .collect::<Result<Vec<serde_json::Value>, _>>()?;
+        let mut outputs =
+            voronet::paper::surveys::write_allsky_tables(&r, &like, &a.out, "", &network)?;
+        for p in &parts {
+            for c in p["catalogs"].as_array().into_iter().flatten() {
+                outputs.extend(c["catalog"].as_str().map(String::from));
+            }
+        }
+        let mut summary = voronet::paper::surveys::allsky_json(&r);
+        summary["network_s"] = net_s.into();
+        summary["like"] = a.like.display().to_string().into();
+        summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+        summary["not_written"] = ALLSKY_NOT_PER_RANK.into();
+        summary["total_s"] = t_start.elapsed().as_secs_f64().into();
+        let mut run = voronet::output::Manifest::new("simulate allsky", summary.clone());
+        run.outputs = outputs.clone();
+        run.elapsed_s = t_start.elapsed().as_secs_f64();
+        run.write(&a.out.join("manifest.json"))?;
+        let m = serde_json::json!({
+            "voronet": env!("CARGO_PKG_VERSION"),
+            "command": "simulate allsky",
+            "ranks": comm.size,
+            "directory": a.out.display().to_string(),
+            "parts": parts,
+            "rows": {
+                "allsky_catalog": r.mix_stats.n,
+                "allsky_noavoid": r.noavoid_stats.n,
+                "allsky_radio": r.radio_stats.map_or(0, |s| s.n),
+            },
+            "union": "for each catalog, the data rows of its parts (every part repeats the header lines), in the order of the parts, are the rows of the single-process <catalog>.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
+            "not_written": ALLSKY_NOT_PER_RANK,
+            "summary": summary,
+        });
+        let text = serde_json::to_string_pretty(&m)?;
+        voronet::output::write_atomic(manifest, |w| writeln!(w, "{text}"))?;
+        Ok(Some((r, summary, outputs.len() + 2)))
+    })();
+    // nothing is committed unless every rank has written its parts
+    Ok(comm.agree(wrote)?)
 }
 
 /// `simulate survey` over the ranks (without `--compare`): the mock's network and its face

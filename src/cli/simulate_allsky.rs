@@ -37,6 +37,13 @@ pub struct AllskyArgs {
     /// Print one JSON summary object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Distributed runs (under mpirun): no rank gathers the galaxies; every rank R writes
+    /// its runs of rows of the three catalogs to `OUT/<catalog>.rank<R>.csv`, rank 0 the
+    /// latitude table and figure, Table 5, the run manifest and this JSON manifest of the parts
+    /// (the FITS catalogs and the sky maps, which need every galaxy, are not written).
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_name = "MANIFEST")]
+    pub per_rank: Option<PathBuf>,
 }
 
 /// The checked inputs of `simulate allsky` before the network is built: the catalog's
@@ -103,7 +110,7 @@ pub fn outputs(
     Ok((outputs, summary))
 }
 
-fn like_name(a: &AllskyArgs) -> String {
+pub fn like_name(a: &AllskyArgs) -> String {
     a.like
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
@@ -125,7 +132,7 @@ pub fn report(
             r.mix_stats.n,
             like_name(a),
             r.noavoid_stats.n,
-            r.radio.len(),
+            r.radio_stats.map_or(0, |s| s.n),
             r.mix_stats.z_pos_max,
             r.like.z_pos_max,
             files,
@@ -136,6 +143,13 @@ pub fn report(
 }
 
 pub fn run(a: AllskyArgs, progress: bool) -> anyhow::Result<()> {
+    #[cfg(feature = "mpi")]
+    if let Some(m) = &a.per_rank {
+        anyhow::bail!(
+            "invalid --per-rank {}: per-rank catalogs are written by a distributed run (under mpirun); one process writes the catalogs whole",
+            m.display()
+        );
+    }
     let t_start = std::time::Instant::now();
     let (zs, bs, p) = prepare(&a)?;
     let staged = super::common::StagedDir::new(&a.out)?;

@@ -268,6 +268,34 @@ pub fn twodf_share(
     crate::surveys::twodf::simulate_share(&net.part, net.seeds, observer, p, &parts, &share)
 }
 
+/// The all-sky simulation on a distributed network, its catalogs left in parts
+/// (`simulate allsky --per-rank`): every rank gets the result for its runs of rows of the
+/// three catalogs and their first rows (with and without avoidance, radio sub-sample). No rank
+/// holds every galaxy. Collective.
+pub fn allsky_share(
+    comm: &Comm,
+    net: &Network,
+    observer: [f64; 3],
+    like_z: &[f64],
+    like_b: &[f64],
+    p: &crate::surveys::allsky::AllskyParams,
+) -> Result<(crate::surveys::allsky::AllskyResult, [usize; 3])> {
+    let parts = RankParts { comm, net };
+    let share = |pts, counts: &[usize]| parts.share(pts, counts);
+    let (r, [mix, noavoid]) = crate::surveys::allsky::simulate_share(
+        &net.part, net.seeds, observer, like_z, like_b, p, &parts, &share,
+    )?;
+    // the radio sources' serial numbers: those of the ranks before this one come first
+    let mut e = Enc::default();
+    e.u64(r.radio.len() as u64);
+    let all = comm.all_gather(&e.0)?;
+    let mut radio = 0usize;
+    for b in &all[..comm.rank] {
+        radio += Dec::new(b).u64()? as usize;
+    }
+    Ok((r, [mix, noavoid, radio]))
+}
+
 /// The paper's simulated 2dFGRS on a distributed network: rank 0 gets the result of
 /// [`crate::surveys::twodf::simulate`] on the whole network, identical to it; the other ranks
 /// get `None`. Collective.

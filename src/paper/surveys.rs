@@ -828,7 +828,7 @@ pub fn allsky_json(r: &allsky::AllskyResult) -> serde_json::Value {
         "z_max": r.mix_stats.z_max,
         "noavoid_galaxies": r.noavoid_stats.n,
         "noavoid_stats": r.noavoid_stats,
-        "radio": r.radio.len(),
+        "radio": r.radio_stats.map_or(0, |s| s.n),
         "radio_stats": r.radio_stats,
         "like_galaxies": r.like.n,
         "like_z_median": r.like.z_median,
@@ -893,19 +893,10 @@ fn sky_map(
     m
 }
 
-/// Writes the all-sky simulation's files: catalogs (with and without avoidance, CSV and FITS;
-/// the radio sub-sample as CSV), the maps `mix_rc3`, `noavoid_rc3`, `rc3_radio`, the latitude
-/// histogram (figure and CSV) and Table 5 (CSV).
-pub fn write_allsky(
-    r: &allsky::AllskyResult,
-    like: &str,
-    dir: &Path,
-    prefix: &str,
-    network: &str,
-) -> Result<Vec<String>> {
+/// The header lines of the all-sky simulation's files.
+fn allsky_header(r: &allsky::AllskyResult, like: &str, network: &str) -> Vec<(String, String)> {
     let p = &r.params;
-    let mut out = Vec::new();
-    let header: Vec<(String, String)> = vec![
+    vec![
         (
             "simulation".into(),
             format!("all-sky catalog like {like} on the faces of the network"),
@@ -921,7 +912,22 @@ pub fn write_allsky(
             "box axes read as galactic (l from +X to +Y, b to +Z)".into(),
         ),
         ("distance_unit".into(), p.scale.unit.into()),
-    ];
+    ]
+}
+
+/// Writes the all-sky simulation's files: catalogs (with and without avoidance, CSV and FITS;
+/// the radio sub-sample as CSV), the maps `mix_rc3`, `noavoid_rc3`, `rc3_radio`, the latitude
+/// histogram (figure and CSV) and Table 5 (CSV).
+pub fn write_allsky(
+    r: &allsky::AllskyResult,
+    like: &str,
+    dir: &Path,
+    prefix: &str,
+    network: &str,
+) -> Result<Vec<String>> {
+    let p = &r.params;
+    let mut out = Vec::new();
+    let header = allsky_header(r, like, network);
     let h0 = crate::photometry::flux::H0_PAPER;
     let radio: Vec<SimGalaxy> = r.radio.iter().map(|&i| r.noavoid[i]).collect();
     for (gals, stem, what) in [
@@ -1010,6 +1016,22 @@ pub fn write_allsky(
             640,
         )?;
     }
+    out.extend(write_allsky_tables(r, like, dir, prefix, network)?);
+    Ok(out)
+}
+
+/// The all-sky simulation's files that need only its counts and statistics: the latitude
+/// figure and table, Table 5 (written by rank 0 of a per-rank run too).
+pub fn write_allsky_tables(
+    r: &allsky::AllskyResult,
+    like: &str,
+    dir: &Path,
+    prefix: &str,
+    network: &str,
+) -> Result<Vec<String>> {
+    let p = &r.params;
+    let header = allsky_header(r, like, network);
+    let mut out = Vec::new();
     let l = &r.latitudes;
     let mix: Vec<f64> = l.mix.iter().map(|&c| c as f64).collect();
     let ni: Vec<f64> = l.n_i.iter().map(|&c| c as f64).collect();
@@ -1081,5 +1103,69 @@ pub fn write_allsky(
             .collect::<Vec<_>>(),
     )?;
     out.push(name);
+    Ok(out)
+}
+
+/// This process's parts of the all-sky simulation's three catalogs (CSV, the one-process
+/// header and row format) in `dir`: `{stem}.rank{R}.csv` for `allsky_catalog`, `allsky_noavoid`
+/// and `allsky_radio`; `first` are the first rows of its runs of the three catalogs (ids from
+/// `first + 1`), `part` (rank, ranks). Returns the file names and each file's row count.
+pub fn write_allsky_parts(
+    r: &allsky::AllskyResult,
+    first: [usize; 3],
+    part: (usize, usize),
+    like: &str,
+    dir: &Path,
+    network: &str,
+) -> Result<Vec<(String, usize)>> {
+    let h0 = crate::photometry::flux::H0_PAPER;
+    let radio: Vec<SimGalaxy> = r.radio.iter().map(|&i| r.noavoid[i]).collect();
+    let totals = [
+        r.mix_stats.n,
+        r.noavoid_stats.n,
+        r.radio_stats.map_or(0, |s| s.n),
+    ];
+    let mut out = Vec::new();
+    for (c, (gals, stem, what)) in [
+        (&r.mix, "allsky_catalog", "with the Zone of Avoidance"),
+        (
+            &r.noavoid,
+            "allsky_noavoid",
+            "without the Zone of Avoidance",
+        ),
+        (
+            &radio,
+            "allsky_radio",
+            "radio sub-sample of the version without avoidance",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let cat = crate::surveys::to_catalog_from(
+            gals,
+            first[c],
+            &format!("voronet simulate allsky ({what})"),
+            Axes::Galactic,
+            h0,
+            None,
+            5.33,
+        )?;
+        let mut header = allsky_header(r, like, network);
+        header.push((
+            "part".into(),
+            format!(
+                "rank {} of {}: rows {} to {} of the {} of the catalog (id = row)",
+                part.0,
+                part.1,
+                first[c] + 1,
+                first[c] + gals.len(),
+                totals[c]
+            ),
+        ));
+        let name = format!("{stem}.rank{}.csv", part.0);
+        writers::write_csv(&cat, &dir.join(&name), &header)?;
+        out.push((name, gals.len()));
+    }
     Ok(out)
 }

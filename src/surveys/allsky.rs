@@ -125,6 +125,41 @@ pub(crate) fn simulate_parts(
     p: &AllskyParams,
     parts: &dyn crate::sampling::draw::Parts,
 ) -> Result<Option<AllskyResult>> {
+    Ok(simulate_core(t, seeds, observer, like_z, like_b, p, parts, None)?.map(|x| x.0))
+}
+
+/// [`simulate`] with its catalogs left in parts (`simulate allsky --per-rank`): `share` gives
+/// each process its run of rows of a catalog from its own points and the shell counts
+/// (collective). Every process gets the result of its rows (`mix`, `noavoid`, `radio` hold its
+/// rows only, `radio` indexing its `noavoid` rows; statistics and latitude counts are those of
+/// the whole catalogs, identical to one process) and the first rows of its `mix` and
+/// `noavoid` runs. Collective.
+#[cfg(feature = "mpi")]
+pub(crate) fn simulate_share(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    like_z: &[f64],
+    like_b: &[f64],
+    p: &AllskyParams,
+    parts: &dyn crate::sampling::draw::Parts,
+    share: &super::twodf::ShareFn<'_>,
+) -> Result<(AllskyResult, [usize; 2])> {
+    simulate_core(t, seeds, observer, like_z, like_b, p, parts, Some(share))?
+        .ok_or_else(|| Error::Internal("a per-rank run returns on every process".into()))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn simulate_core(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    like_z: &[f64],
+    like_b: &[f64],
+    p: &AllskyParams,
+    parts: &dyn crate::sampling::draw::Parts,
+    share: Option<&super::twodf::ShareFn<'_>>,
+) -> Result<Option<(AllskyResult, [usize; 2])>> {
     if like_z.len() != like_b.len() {
         return Err(Error::param(
             "like",
@@ -201,7 +236,14 @@ pub(crate) fn simulate_parts(
     let counts = multinomial_counts(zs.len(), &mass, p.seed)?;
     let w = |x: [f64; 3], _k: usize| weight[strip_of(lat_of(x), &be)];
     let pts = table.sample_parts(t, &counts, &w, None, p.seed, parts)?;
-    let mix = parts.gather(pts)?;
+    // gathered on the first process, or dealt in runs of rows to every process
+    let collect = |pts, counts: &[usize]| -> Result<(usize, Option<Vec<_>>)> {
+        match share {
+            None => Ok((0, parts.gather(pts)?)),
+            Some(f) => f(pts, counts).map(|(first, v)| (first, Some(v))),
+        }
+    };
+    let (mix_first, mix) = collect(pts, &counts)?;
     // Without avoidance: sum N_i galaxies, z shells as the catalog's, no latitude selection.
     // The network is isotropic, so the count of strip i has expectation
     // sum_j N_j dOmega_i / 4 pi = N_i exactly (N_i ∝ dOmega_i); the realised counts are
@@ -210,17 +252,23 @@ pub(crate) fn simulate_parts(
     let seed_n = p.seed ^ 0x6e6f_6176_6f69_6400;
     let counts = multinomial_counts(n_total, &mass, seed_n)?;
     let pts = table.sample_parts(t, &counts, &|_, _| 1.0, None, seed_n, parts)?;
-    let noavoid = parts.gather(pts)?;
+    let (noavoid_first, noavoid) = collect(pts, &counts)?;
     let sample_s = t1.elapsed().as_secs_f64();
     let (Some(mix), Some(noavoid)) = (mix, noavoid) else {
         return Ok(None);
     };
+    // the statistics: of the rows gathered here, or reduced over every process's rows
+    let alone = crate::sampling::draw::Alone;
+    let red: &dyn crate::sampling::draw::Parts = if share.is_some() { parts } else { &alone };
     let mix: Vec<SimGalaxy> = mix.iter().map(|q| SimGalaxy::at(q, obs, p.scale)).collect();
     let noavoid: Vec<SimGalaxy> = noavoid
         .iter()
         .map(|q| SimGalaxy::at(q, obs, p.scale))
         .collect();
+    // one draw per row of the catalog without avoidance: a run of rows starting at row g
+    // takes the stream advanced by g
     let mut rng = super::stream(p.seed, 0x7261_6469, 0);
+    rng.advance(noavoid_first as u128);
     let radio: Vec<usize> = (0..noavoid.len())
         .filter(|_| rng.random::<f64>() < p.p_radio)
         .collect();
@@ -232,31 +280,43 @@ pub(crate) fn simulate_parts(
     for g in &noavoid {
         noavoid_counts[strip_of(g.lat, &be)] += 1;
     }
+    let sum_counts = |c: Vec<usize>| -> Result<Vec<usize>> {
+        let mut v: Vec<u64> = c.iter().map(|&x| x as u64).collect();
+        red.sum(&mut v)?;
+        Ok(v.into_iter().map(|x| x as usize).collect())
+    };
+    let mix_counts = sum_counts(mix_counts)?;
+    let noavoid_counts = sum_counts(noavoid_counts)?;
     let zs_of = |g: &[SimGalaxy]| g.iter().map(|x| x.z).collect::<Vec<f64>>();
     let radio_z: Vec<f64> = radio.iter().map(|&i| noavoid[i].z).collect();
-    Ok(Some(AllskyResult {
-        params: p.clone(),
-        like,
-        mix_stats: ZStats::of(&zs_of(&mix)).ok_or_else(|| Error::Input("no galaxies".into()))?,
-        noavoid_stats: ZStats::of(&zs_of(&noavoid))
-            .ok_or_else(|| Error::Input("no galaxies".into()))?,
-        radio_stats: ZStats::of(&radio_z),
-        mix,
-        noavoid,
-        radio,
-        latitudes: Latitudes {
-            edges: be,
-            solid_angle: omega,
-            like: f,
-            mix: mix_counts,
-            noavoid: noavoid_counts,
-            n_i,
-            m,
-            weight,
+    let mix_stats = ZStats::of_parts(&zs_of(&mix), red)?;
+    let noavoid_stats = ZStats::of_parts(&zs_of(&noavoid), red)?;
+    let radio_stats = ZStats::of_parts(&radio_z, red)?;
+    Ok(Some((
+        AllskyResult {
+            params: p.clone(),
+            like,
+            mix_stats: mix_stats.ok_or_else(|| Error::Input("no galaxies".into()))?,
+            noavoid_stats: noavoid_stats.ok_or_else(|| Error::Input("no galaxies".into()))?,
+            radio_stats,
+            mix,
+            noavoid,
+            radio,
+            latitudes: Latitudes {
+                edges: be,
+                solid_angle: omega,
+                like: f,
+                mix: mix_counts,
+                noavoid: noavoid_counts,
+                n_i,
+                m,
+                weight,
+            },
+            law_mass_without_faces: lost,
+            face_area: table.total_area(),
+            area_s,
+            sample_s,
         },
-        law_mass_without_faces: lost,
-        face_area: table.total_area(),
-        area_s,
-        sample_s,
-    }))
+        [mix_first, noavoid_first],
+    )))
 }

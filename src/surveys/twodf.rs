@@ -339,6 +339,11 @@ pub(crate) fn simulate_parts(
 #[cfg(feature = "mpi")]
 pub(crate) type Share = (usize, Vec<crate::sampling::FacePoint>);
 
+/// The function that deals a catalog's rows to the processes (see [`simulate_share`]).
+#[cfg(feature = "mpi")]
+pub(crate) type ShareFn<'a> =
+    dyn Fn(Vec<(crate::sampling::Tag, crate::sampling::FacePoint)>, &[usize]) -> Result<Share> + 'a;
+
 /// [`simulate`] with the catalog left in parts: `share` gives each process its run of catalog
 /// rows from its own points and the shell counts (collective); every process gets the result
 /// of its rows (`galaxies` and `band` hold its rows only; the statistics, counts and figures
