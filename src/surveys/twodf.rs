@@ -336,11 +336,9 @@ pub(crate) fn simulate_parts(
 
 /// The catalog rows of one process in a per-rank run: the rows `first..first + len` of the
 /// one-process catalog, with their faces numbered as in the whole network.
-#[cfg(feature = "mpi")]
 pub(crate) type Share = (usize, Vec<crate::sampling::FacePoint>);
 
 /// The function that deals a catalog's rows to the processes (see [`simulate_share`]).
-#[cfg(feature = "mpi")]
 pub(crate) type ShareFn<'a> =
     dyn Fn(Vec<(crate::sampling::Tag, crate::sampling::FacePoint)>, &[usize]) -> Result<Share> + 'a;
 
