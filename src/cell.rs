@@ -456,13 +456,18 @@ impl ConvexCell {
                     continue;
                 }
                 let tt1 = &self.tris[t1 as usize];
-                let ids = [
-                    self.planes[tt1.p[0] as usize].id,
-                    self.planes[tt1.p[1] as usize].id,
-                    self.planes[tt1.p[2] as usize].id,
-                ];
                 let q = &self.planes[d as usize];
-                if geometry::side_eta(frame, self.seed, &tt1.v, ids, q, self.eta) == 0 {
+                // the float filter first; the plane identities only when it cannot decide
+                let (v, b) = tt1.v.side_filter(q, self.eta);
+                let on = !(v > b || v < -b) && {
+                    let ids = [
+                        self.planes[tt1.p[0] as usize].id,
+                        self.planes[tt1.p[1] as usize].id,
+                        self.planes[tt1.p[2] as usize].id,
+                    ];
+                    geometry::exact_side(frame, self.seed, ids, q.id) == 0
+                };
+                if on {
                     let (r1, r2) = (find(&mut sc.parent, t1), find(&mut sc.parent, t2));
                     if r1 != r2 {
                         let (lo, hi) = if r1 < r2 { (r1, r2) } else { (r2, r1) };
