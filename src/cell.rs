@@ -427,20 +427,23 @@ impl ConvexCell {
         // Ordered rings (triangle sequences) per plane, flat: (plane, start, len).
         sc.seq.clear();
         sc.rings.clear();
+        sc.at.resize(sc.at.len().max(np), 0);
         for a in 0..np {
             let (lo, hi) = (sc.count[a] as usize, sc.count[a + 1] as usize);
             if lo == hi {
                 continue;
             }
             let entries = &sc.ring[lo..hi];
+            // the entry starting at each plane b of this ring (the ring is closed: every c
+            // is the b of exactly one entry, so a stale slot is never read)
+            for (k, e) in entries.iter().enumerate() {
+                sc.at[e.0 as usize] = k as u32;
+            }
             let start = sc.seq.len();
             let (b0, mut c, _) = entries[0];
             sc.seq.push(entries[0]);
             while c != b0 {
-                let e = *entries
-                    .iter()
-                    .find(|e| e.0 == c)
-                    .expect("the ring around a plane is closed");
+                let e = entries[sc.at[c as usize] as usize];
                 sc.seq.push(e);
                 c = e.1;
             }
@@ -562,6 +565,8 @@ struct FinishScratch {
     /// Ring entries (b, c, triangle) of each plane, in ring order.
     seq: Vec<(u32, u32, u32)>,
     rings: Vec<(u32, u32, u32)>,
+    /// Per plane: index (within the current ring) of the entry starting at it.
+    at: Vec<u32>,
     class: Vec<u32>,
 }
 
