@@ -306,19 +306,12 @@ impl ConvexCell {
         }
         // Boundary of the removed region: directed edges of removed triangles whose reverse
         // belongs to a kept triangle. They form one simple cycle (see module docs).
-        self.edges.clear();
-        for &k in &self.outs {
-            let t = &self.tris[k as usize];
-            for e in 0..3 {
-                self.edges.push((t.p[e], t.p[(e + 1) % 3]));
-            }
-        }
         self.bnd.clear();
         let np = self.planes.len() + 1;
         if np <= STAMP_MAX {
             // Directed edges of removed triangles are stamped in a plane x plane table
             // (generation counter, so it is never cleared); an edge is on the boundary when its
-            // reverse is not.
+            // reverse is not. The edges are read from the triangles (no list of them).
             if self.stamp_np < np {
                 self.stamp_np = (2 * np).clamp(64, STAMP_MAX);
                 self.stamp = vec![0; self.stamp_np * self.stamp_np];
@@ -330,15 +323,30 @@ impl ConvexCell {
                 self.generation = 1;
             }
             let (g, w) = (self.generation, self.stamp_np);
-            for &(a, b) in &self.edges {
-                self.stamp[a as usize * w + b as usize] = g;
+            for &k in &self.outs {
+                let [a, b, c] = self.tris[k as usize].p;
+                let (a, b, c) = (a as usize, b as usize, c as usize);
+                self.stamp[a * w + b] = g;
+                self.stamp[b * w + c] = g;
+                self.stamp[c * w + a] = g;
             }
-            for &(a, b) in &self.edges {
-                if self.stamp[b as usize * w + a as usize] != g {
-                    self.bnd.push((a, b));
+            for &k in &self.outs {
+                let p = self.tris[k as usize].p;
+                for e in 0..3 {
+                    let (a, b) = (p[e], p[(e + 1) % 3]);
+                    if self.stamp[b as usize * w + a as usize] != g {
+                        self.bnd.push((a, b));
+                    }
                 }
             }
         } else {
+            self.edges.clear();
+            for &k in &self.outs {
+                let t = &self.tris[k as usize];
+                for e in 0..3 {
+                    self.edges.push((t.p[e], t.p[(e + 1) % 3]));
+                }
+            }
             self.sorted.clear();
             self.sorted.extend_from_slice(&self.edges);
             self.sorted.sort_unstable();
