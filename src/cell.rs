@@ -306,19 +306,12 @@ impl ConvexCell {
         }
         // Boundary of the removed region: directed edges of removed triangles whose reverse
         // belongs to a kept triangle. They form one simple cycle (see module docs).
-        self.edges.clear();
-        for &k in &self.outs {
-            let t = &self.tris[k as usize];
-            for e in 0..3 {
-                self.edges.push((t.p[e], t.p[(e + 1) % 3]));
-            }
-        }
         self.bnd.clear();
         let np = self.planes.len() + 1;
         if np <= STAMP_MAX {
             // Directed edges of removed triangles are stamped in a plane x plane table
             // (generation counter, so it is never cleared); an edge is on the boundary when its
-            // reverse is not.
+            // reverse is not. The edges are read from the triangles (no list of them).
             if self.stamp_np < np {
                 self.stamp_np = (2 * np).clamp(64, STAMP_MAX);
                 self.stamp = vec![0; self.stamp_np * self.stamp_np];
@@ -330,15 +323,30 @@ impl ConvexCell {
                 self.generation = 1;
             }
             let (g, w) = (self.generation, self.stamp_np);
-            for &(a, b) in &self.edges {
-                self.stamp[a as usize * w + b as usize] = g;
+            for &k in &self.outs {
+                let [a, b, c] = self.tris[k as usize].p;
+                let (a, b, c) = (a as usize, b as usize, c as usize);
+                self.stamp[a * w + b] = g;
+                self.stamp[b * w + c] = g;
+                self.stamp[c * w + a] = g;
             }
-            for &(a, b) in &self.edges {
-                if self.stamp[b as usize * w + a as usize] != g {
-                    self.bnd.push((a, b));
+            for &k in &self.outs {
+                let p = self.tris[k as usize].p;
+                for e in 0..3 {
+                    let (a, b) = (p[e], p[(e + 1) % 3]);
+                    if self.stamp[b as usize * w + a as usize] != g {
+                        self.bnd.push((a, b));
+                    }
                 }
             }
         } else {
+            self.edges.clear();
+            for &k in &self.outs {
+                let t = &self.tris[k as usize];
+                for e in 0..3 {
+                    self.edges.push((t.p[e], t.p[(e + 1) % 3]));
+                }
+            }
             self.sorted.clear();
             self.sorted.extend_from_slice(&self.edges);
             self.sorted.sort_unstable();
@@ -427,20 +435,23 @@ impl ConvexCell {
         // Ordered rings (triangle sequences) per plane, flat: (plane, start, len).
         sc.seq.clear();
         sc.rings.clear();
+        sc.at.resize(sc.at.len().max(np), 0);
         for a in 0..np {
             let (lo, hi) = (sc.count[a] as usize, sc.count[a + 1] as usize);
             if lo == hi {
                 continue;
             }
             let entries = &sc.ring[lo..hi];
+            // the entry starting at each plane b of this ring (the ring is closed: every c
+            // is the b of exactly one entry, so a stale slot is never read)
+            for (k, e) in entries.iter().enumerate() {
+                sc.at[e.0 as usize] = k as u32;
+            }
             let start = sc.seq.len();
             let (b0, mut c, _) = entries[0];
             sc.seq.push(entries[0]);
             while c != b0 {
-                let e = *entries
-                    .iter()
-                    .find(|e| e.0 == c)
-                    .expect("the ring around a plane is closed");
+                let e = entries[sc.at[c as usize] as usize];
                 sc.seq.push(e);
                 c = e.1;
             }
@@ -456,13 +467,18 @@ impl ConvexCell {
                     continue;
                 }
                 let tt1 = &self.tris[t1 as usize];
-                let ids = [
-                    self.planes[tt1.p[0] as usize].id,
-                    self.planes[tt1.p[1] as usize].id,
-                    self.planes[tt1.p[2] as usize].id,
-                ];
                 let q = &self.planes[d as usize];
-                if geometry::side_eta(frame, self.seed, &tt1.v, ids, q, self.eta) == 0 {
+                // the float filter first; the plane identities only when it cannot decide
+                let (v, b) = tt1.v.side_filter(q, self.eta);
+                let on = !(v > b || v < -b) && {
+                    let ids = [
+                        self.planes[tt1.p[0] as usize].id,
+                        self.planes[tt1.p[1] as usize].id,
+                        self.planes[tt1.p[2] as usize].id,
+                    ];
+                    geometry::exact_side(frame, self.seed, ids, q.id) == 0
+                };
+                if on {
                     let (r1, r2) = (find(&mut sc.parent, t1), find(&mut sc.parent, t2));
                     if r1 != r2 {
                         let (lo, hi) = if r1 < r2 { (r1, r2) } else { (r2, r1) };
@@ -557,6 +573,8 @@ struct FinishScratch {
     /// Ring entries (b, c, triangle) of each plane, in ring order.
     seq: Vec<(u32, u32, u32)>,
     rings: Vec<(u32, u32, u32)>,
+    /// Per plane: index (within the current ring) of the entry starting at it.
+    at: Vec<u32>,
     class: Vec<u32>,
 }
 
