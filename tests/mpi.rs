@@ -1436,3 +1436,155 @@ fn simulate_allsky_per_rank_parts_concatenate_to_the_one_process_catalogs() {
     );
     assert!(!man.exists());
 }
+
+#[test]
+fn simulate_survey_per_rank_parts_concatenate_to_the_one_process_catalog() {
+    let t = Tmp::new("surveyperrank");
+    let (zcat, randoms) = survey_files(&t);
+    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "simulate",
+            "survey",
+            "--like",
+            &zcat,
+            "--format",
+            "zcat",
+            "--footprint",
+            &randoms,
+            "--cell-diameter",
+            "20",
+            "--mask-rows",
+            "30",
+            "--threads",
+            "1",
+            "--json",
+            "--out",
+        ]
+        .map(String::from)
+        .to_vec();
+        v.push(out.to_str().unwrap().into());
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    // the timings, the file list and the ranks' figures are the run's own
+    const RUN: [&str; 8] = [
+        "tessellate_s",
+        "area_s",
+        "sample_s",
+        "elapsed_s",
+        "outputs",
+        "distributed",
+        "not_written",
+        "threads",
+    ];
+    let fields = |j: &str| -> serde_json::Map<String, serde_json::Value> {
+        let mut v: serde_json::Map<String, serde_json::Value> = serde_json::from_str(j).unwrap();
+        v.retain(|k, _| !RUN.contains(&k.as_str()));
+        v
+    };
+    // thin faces, and thick faces (sigma 1.5 Mpc/h) whose galaxies leaving the footprint are
+    // redrawn in rounds: a shell's rows are its rounds in order, so the parts must keep them
+    for (name, extra) in [("thin", vec![]), ("thick", vec!["--sigma", "1.5"])] {
+        let one = t.p(&format!("{name}-one"));
+        let json1 = ok(
+            &single(
+                &args(&one, &extra)
+                    .iter()
+                    .map(String::as_str)
+                    .collect::<Vec<_>>(),
+            ),
+            "simulate survey on one process",
+        );
+        let j1: serde_json::Value = serde_json::from_str(&json1).unwrap();
+        assert_eq!(j1["galaxies"], 3000, "{name}: the data's total");
+        if name == "thick" {
+            assert!(j1["redraw_rounds"].as_u64().unwrap() >= 1, "{j1}");
+        }
+        for np in [2, 3] {
+            let dir = t.p(&format!("{name}-np{np}"));
+            let man = t.p(&format!("{name}-np{np}.json"));
+            let mut a = args(&dir, &extra);
+            a.extend(["--per-rank".to_string(), man.to_str().unwrap().to_string()]);
+            let json = ok(
+                &ranks(np, &a.iter().map(String::as_str).collect::<Vec<_>>()),
+                "simulate survey --per-rank",
+            );
+            assert_eq!(fields(&json1), fields(&json), "{name} on {np}: summary");
+            assert!(fields(&json).len() >= 20);
+            let m: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&man).unwrap()).unwrap();
+            let parts = m["parts"].as_array().unwrap();
+            assert_eq!(parts.len(), np);
+            assert_eq!(m["rows"], 3000);
+            let files: Vec<(PathBuf, u64, u64)> = parts
+                .iter()
+                .map(|p| {
+                    (
+                        dir.join(p["catalog"].as_str().unwrap()),
+                        p["first_row"].as_u64().unwrap(),
+                        p["rows"].as_u64().unwrap(),
+                    )
+                })
+                .collect();
+            assert!(files[0].0.ends_with("survey_mock.rank0.csv"));
+            // the parts split the catalog: no rank holds it all
+            assert!(
+                files.iter().all(|f| f.2 < 3000),
+                "{name} on {np}: {files:?}"
+            );
+            parts_concatenate(
+                &one.join("survey_mock.csv"),
+                &files,
+                &format!("{name} on {np}"),
+            );
+            // the FITS catalog is not written; the directory holds the parts and the manifest
+            assert!(one.join("survey_mock.fits").exists());
+            let mut left: Vec<String> = std::fs::read_dir(&dir)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            left.sort();
+            let mut want: Vec<String> = (0..np)
+                .map(|r| format!("survey_mock.rank{r}.csv"))
+                .collect();
+            want.push("manifest.json".into());
+            want.sort();
+            assert_eq!(left, want, "{name} on {np}");
+            assert!(
+                m["not_written"]
+                    .as_str()
+                    .unwrap()
+                    .contains("survey_mock.fits")
+            );
+        }
+    }
+    // one rank's part cannot be written: every rank fails, nothing is left
+    let dir = t.p("bad");
+    let man = t.p("bad.json");
+    std::fs::create_dir_all(dir.join("survey_mock.rank1.csv")).unwrap();
+    let mut a = args(&dir, &[]);
+    a.extend(["--per-rank".to_string(), man.to_str().unwrap().to_string()]);
+    fails_everywhere(
+        3,
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        "rank 1 of 3 failed",
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from("survey_mock.rank1.csv")],
+        "{left:?}"
+    );
+    assert!(!man.exists());
+    // without mpirun --per-rank is refused
+    let one = t.p("alone");
+    let mut a = args(&one, &[]);
+    a.extend(["--per-rank".to_string(), man.to_str().unwrap().to_string()]);
+    let o = single(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--per-rank"));
+    assert!(!man.exists());
+}

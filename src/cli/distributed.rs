@@ -658,9 +658,143 @@ pub fn simulate_survey(
     progress: bool,
     comm: &Comm,
 ) -> anyhow::Result<()> {
+    if let Some(m) = &a.per_rank {
+        let m = m.clone();
+        let r = voronet::output::transaction(|| simulate_survey_per_rank(&a, progress, comm, &m));
+        if let Some((mock, out)) = comm.agree(r)? {
+            super::simulate_survey::print_summary(&a, &mock, None, &out)?;
+        }
+        return Ok(());
+    }
     let r = voronet::output::transaction(|| simulate_survey_body(&a, progress, comm));
     comm.agree(r)?;
     Ok(())
+}
+
+/// The output of `simulate survey` that needs every galaxy on one rank, not written with
+/// `--per-rank`.
+const SURVEY_NOT_PER_RANK: &str =
+    "survey_mock.fits (one FITS table of every row): it needs every galaxy on one rank";
+
+/// `simulate survey --per-rank MANIFEST`: as `simulate 2dfgrs --per-rank` (see
+/// [`simulate_twodf_per_rank`]): the catalog's rows (every redraw round's kept points) are
+/// dealt to the ranks by whole shells, rank R writes `OUT/survey_mock.rank<R>.csv`, the
+/// statistics are reduced exactly, rank 0 writes the run manifest and the parts manifest;
+/// everything committed only when every rank has written its part. Rank 0 gets its result
+/// and the summary.
+fn simulate_survey_per_rank(
+    a: &super::simulate_survey::SurveyArgs,
+    progress: bool,
+    comm: &Comm,
+    manifest: &std::path::Path,
+) -> anyhow::Result<Option<(voronet::surveys::mock::MockResult, serde_json::Value)>> {
+    use anyhow::Context;
+    let t0 = std::time::Instant::now();
+    if a.compare {
+        anyhow::bail!(
+            "simulate survey --compare does not run distributed (its mocks of several cell \
+             sizes and pair counts run in one process): run it without mpirun, or without \
+             --compare"
+        );
+    }
+    let root = comm.rank == 0;
+    let inp = comm.agree(super::simulate_survey::prepare_inputs(a))?;
+    let part_name = format!("survey_mock.rank{}.csv", comm.rank);
+    comm.agree((|| -> anyhow::Result<()> {
+        voronet::output::claim("--per-rank", &a.out.join(&part_name))?;
+        if root {
+            voronet::output::claim("--per-rank", &a.out.join("manifest.json"))?;
+            voronet::output::claim("--per-rank", manifest)?;
+        }
+        Ok(())
+    })())?;
+    let pool = sampler_pool(comm, a.threads)?;
+    let log = rank0_log(progress && root);
+    let got = voronet::distributed::simulate::survey_share(
+        comm,
+        &inp.zs,
+        &inp.dirs,
+        &inp.params,
+        a.halo,
+        &pool,
+        &log,
+    )
+    .with_context(|| format!("--footprint {}", a.footprint.display()));
+    let (m, first, info) = comm.agree(got)?;
+    let infos = gather_infos(comm, &info)?;
+    let mine = serde_json::json!({
+        "rank": comm.rank,
+        "catalog": part_name,
+        "first_row": first,
+        "rows": m.galaxies.len(),
+    });
+    let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
+    let wrote =
+        (|| -> anyhow::Result<Option<(voronet::surveys::mock::MockResult, serde_json::Value)>> {
+            let parameters = super::simulate_survey::parameters(a, &inp);
+            let cat = voronet::surveys::to_catalog_from(
+                &m.galaxies,
+                first,
+                &format!("voronet simulate survey (like {})", a.like.display()),
+                voronet::catalog::Axes::Equatorial,
+                100.0,
+                None,
+                inp.data.m_sun,
+            )?;
+            let mut header = super::simulate_survey::header(&m, &parameters);
+            header.push((
+                "part".into(),
+                format!(
+                    "rank {} of {}: rows {} to {} of the {} of the catalog (id = row)",
+                    comm.rank,
+                    comm.size,
+                    first + 1,
+                    first + m.galaxies.len(),
+                    m.stats.galaxies
+                ),
+            ));
+            voronet::catalog::writers::write_csv(&cat, &a.out.join(&part_name), &header)?;
+            let (Some(parts), Some(infos)) = (parts, infos) else {
+                return Ok(None);
+            };
+            let parts = parts
+                .iter()
+                .map(|b| serde_json::from_slice(b))
+                .collect::<Result<Vec<serde_json::Value>, _>>()?;
+            let outputs: Vec<String> = parts
+                .iter()
+                .filter_map(|p| p["catalog"].as_str().map(String::from))
+                .collect();
+            let d = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+            let mut out = super::simulate_survey::finish_with(
+                a,
+                &inp,
+                &m,
+                None,
+                pool.current_num_threads(),
+                t0,
+                Some(d),
+                &parameters,
+                outputs,
+            )?;
+            out["not_written"] = SURVEY_NOT_PER_RANK.into();
+            let pm = serde_json::json!({
+                "voronet": env!("CARGO_PKG_VERSION"),
+                "command": "simulate survey",
+                "ranks": comm.size,
+                "directory": a.out.display().to_string(),
+                "parts": parts,
+                "rows": m.stats.galaxies,
+                "union": "the data rows of the parts' catalog files (every part repeats the header lines), in the order of the parts, are the rows of the single-process survey_mock.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
+                "not_written": SURVEY_NOT_PER_RANK,
+                "summary": out,
+            });
+            let text = serde_json::to_string_pretty(&pm)?;
+            voronet::output::write_atomic(manifest, |w| writeln!(w, "{text}"))?;
+            Ok(Some((m, out)))
+        })();
+    // nothing is committed unless every rank has written its part
+    Ok(comm.agree(wrote)?)
 }
 
 fn simulate_survey_body(

@@ -69,6 +69,13 @@ pub struct SurveyArgs {
     #[cfg(feature = "mpi")]
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub halo: Option<usize>,
+    /// Distributed runs (under mpirun): no rank gathers the galaxies; every rank R writes its
+    /// run of catalog rows (whole shells) to `OUT/survey_mock.rank<R>.csv`, rank 0 the run
+    /// manifest and this JSON manifest of the parts (survey_mock.fits, one table of every row,
+    /// is not written).
+    #[cfg(feature = "mpi")]
+    #[arg(long, value_name = "MANIFEST")]
+    pub per_rank: Option<PathBuf>,
 }
 
 /// `D:S` pairs: `27:thin,15:2`.
@@ -189,6 +196,13 @@ pub fn run(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
 }
 
 fn run_body(a: SurveyArgs, progress: bool) -> anyhow::Result<()> {
+    #[cfg(feature = "mpi")]
+    if let Some(m) = &a.per_rank {
+        anyhow::bail!(
+            "invalid --per-rank {}: per-rank catalogs are written by a distributed run (under mpirun); one process writes the catalog whole",
+            m.display()
+        );
+    }
     let t0 = std::time::Instant::now();
     let inp = prepare(&a)?;
     let pool = super::common::pool(a.threads)?;
@@ -251,14 +265,39 @@ pub fn finish(
     t0: std::time::Instant,
     distributed: Option<serde_json::Value>,
 ) -> anyhow::Result<()> {
-    let (format, ff, params, dirs, data) = (
-        inp.format,
-        inp.footprint_format,
-        &inp.params,
-        &inp.dirs,
-        &inp.data,
-    );
-    let parameters = serde_json::json!({
+    let parameters = parameters(a, inp);
+    let cat = voronet::surveys::to_catalog(
+        &m.galaxies,
+        &format!("voronet simulate survey (like {})", a.like.display()),
+        Axes::Equatorial,
+        100.0,
+        None,
+        inp.data.m_sun,
+    )?;
+    let extra = header(m, &parameters);
+    let mut outputs = Vec::new();
+    for n in ["survey_mock.csv", "survey_mock.fits"] {
+        catalog::writers::write_by_extension(&cat, &a.out.join(n), &extra)?;
+        outputs.push(n.to_string());
+    }
+    let out = finish_with(
+        a,
+        inp,
+        m,
+        comparison,
+        threads,
+        t0,
+        distributed,
+        &parameters,
+        outputs,
+    )?;
+    print_summary(a, m, comparison, &out)
+}
+
+/// The `parameters` object of the manifest, the catalog's header and the JSON summary.
+pub fn parameters(a: &SurveyArgs, inp: &Inputs) -> serde_json::Value {
+    let (format, ff, params) = (inp.format, inp.footprint_format, &inp.params);
+    serde_json::json!({
         "like": a.like.display().to_string(), "format": format.name(),
         "footprint": a.footprint.display().to_string(), "footprint_format": ff.name(),
         "seed": a.seed, "cell_diameter_mpc_h": a.cell_diameter, "sigma_mpc_h": a.sigma,
@@ -267,16 +306,12 @@ pub fn finish(
         "pilot_tries": params.pilot_tries, "distances": "D = c z / (100 km/s/Mpc), Mpc/h",
         "compare": a.compare, "models": if a.compare { Some(&a.models) } else { None },
         "jackknife": a.jackknife,
-    });
-    let cat = voronet::surveys::to_catalog(
-        &m.galaxies,
-        &format!("voronet simulate survey (like {})", a.like.display()),
-        Axes::Equatorial,
-        100.0,
-        None,
-        data.m_sun,
-    )?;
-    let extra = vec![
+    })
+}
+
+/// The header lines of the catalog (`survey_mock.csv`, `.fits` and the per-rank parts).
+pub fn header(m: &mock::MockResult, parameters: &serde_json::Value) -> Vec<(String, String)> {
+    vec![
         (
             "command".to_string(),
             format!("voronet {} simulate survey", env!("CARGO_PKG_VERSION")),
@@ -294,12 +329,24 @@ pub fn finish(
                 h = m.half_side
             ),
         ),
-    ];
-    let mut outputs = Vec::new();
-    for n in ["survey_mock.csv", "survey_mock.fits"] {
-        catalog::writers::write_by_extension(&cat, &a.out.join(n), &extra)?;
-        outputs.push(n.to_string());
-    }
+    ]
+}
+
+/// [`finish`] after the catalog files (`outputs`): the comparison's files, the run manifest
+/// and the summary.
+#[allow(clippy::too_many_arguments)]
+pub fn finish_with(
+    a: &SurveyArgs,
+    inp: &Inputs,
+    m: &mock::MockResult,
+    comparison: Option<&mock::Comparison>,
+    threads: usize,
+    t0: std::time::Instant,
+    distributed: Option<serde_json::Value>,
+    parameters: &serde_json::Value,
+    mut outputs: Vec<String>,
+) -> anyhow::Result<serde_json::Value> {
+    let dirs = &inp.dirs;
     if let Some(c) = comparison {
         voronet::plots::mock::write_comparison_csv(
             c,
@@ -345,8 +392,7 @@ pub fn finish(
             })
             .collect::<Vec<_>>()
     });
-    if a.json {
-        let out = serde_json::json!({
+    let mut out = serde_json::json!({
             "galaxies": m.stats.galaxies, "z_median": m.stats.z_median,
             "like_galaxies": m.stats.like_galaxies, "like_z_median": m.stats.like_z_median,
             "sky_fraction": m.stats.sky_fraction,
@@ -359,13 +405,31 @@ pub fn finish(
             "tessellate_s": m.tessellate_s, "area_s": m.area_s, "sample_s": m.sample_s,
             "comparison": rows, "outputs": outputs, "elapsed_s": elapsed,
             "threads": threads, "parameters": parameters,
-        });
-        let mut out = out;
-        if let Some(d) = distributed {
-            out["distributed"] = d;
-        }
-        println!("{}", serde_json::to_string(&out)?);
+    });
+    if let Some(d) = distributed {
+        out["distributed"] = d;
+    }
+    Ok(out)
+}
+
+/// Prints the summary `out` of [`finish_with`]: the JSON object with `--json`, else lines on
+/// stderr.
+pub fn print_summary(
+    a: &SurveyArgs,
+    m: &mock::MockResult,
+    comparison: Option<&mock::Comparison>,
+    out: &serde_json::Value,
+) -> anyhow::Result<()> {
+    if a.json {
+        println!("{}", serde_json::to_string(out)?);
     } else {
+        let elapsed = out["elapsed_s"].as_f64().unwrap_or(0.0);
+        let outputs: Vec<&str> = out["outputs"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|x| x.as_str())
+            .collect();
         eprintln!(
             "{} mock galaxies (data: {}), z median {:.4} (data {:.4}), sky fraction {:.4}, {} seeds, {:.1} s",
             m.stats.galaxies,

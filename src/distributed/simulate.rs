@@ -359,3 +359,39 @@ pub fn survey(
     });
     Ok((r, net.info.clone()))
 }
+
+/// The survey mock on a distributed network, its catalog left in parts
+/// (`simulate survey --per-rank`): every rank gets the result for its run of catalog rows
+/// (the rows of whole shells, each shell's redraw rounds in the one-process order; the
+/// statistics are those of the whole catalog), its first row and its network figures. No rank
+/// holds every galaxy. Collective.
+pub fn survey_share(
+    comm: &Comm,
+    data_z: &[f64],
+    footprint: &[(f64, f64)],
+    params: &crate::surveys::mock::MockParams,
+    halo: Option<usize>,
+    pool: &rayon::ThreadPool,
+    log: &dyn Fn(&str),
+) -> Result<(crate::surveys::mock::MockResult, usize, RankInfo)> {
+    use crate::surveys::mock;
+    let (zs, mask, domain, seeds) = comm.agree(mock::plan(data_z, footprint, params))?;
+    let t0 = std::time::Instant::now();
+    let net = network(comm, &domain, &seeds, halo, pool, log)?;
+    let tessellate_s = t0.elapsed().as_secs_f64();
+    let parts = RankParts { comm, net: &net };
+    let share = |pts, counts: &[usize]| parts.share(pts, counts);
+    let (mut r, first) = mock::simulate_share(
+        &net.part,
+        seeds.len(),
+        [0.0; 3],
+        &zs,
+        footprint,
+        mask,
+        params,
+        &parts,
+        &share,
+    )?;
+    r.tessellate_s = tessellate_s;
+    Ok((r, first, net.info.clone()))
+}

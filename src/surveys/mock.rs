@@ -363,6 +363,61 @@ pub(crate) fn simulate_on_parts(
     params: &MockParams,
     parts: &dyn crate::sampling::draw::Parts,
 ) -> Result<Option<MockResult>> {
+    Ok(simulate_core(
+        t, seeds, observer, data_z, footprint, mask, params, parts, None,
+    )?
+    .map(|x| x.0))
+}
+
+/// [`simulate_on_parts`] with the catalog left in parts (`simulate survey --per-rank`):
+/// `share` gives each process its run of catalog rows from its own kept points (of every
+/// redraw round) and the shell counts (collective). Every process gets the result of its rows
+/// (`galaxies` holds its rows only; the statistics are those of the whole catalog, identical
+/// to one process) and its first row. Collective.
+#[cfg(feature = "mpi")]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_share(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    data_z: &[f64],
+    footprint: &[(f64, f64)],
+    mask: SkyMask,
+    params: &MockParams,
+    parts: &dyn crate::sampling::draw::Parts,
+    share: &super::twodf::ShareFn<'_>,
+) -> Result<(MockResult, usize)> {
+    simulate_core(
+        t,
+        seeds,
+        observer,
+        data_z,
+        footprint,
+        mask,
+        params,
+        parts,
+        Some(share),
+    )?
+    .ok_or_else(|| Error::Internal("a per-rank run returns on every process".into()))
+}
+
+/// The bits of a sample tag's round field that hold the sampler's own round; the redraw
+/// round sits above them, so that one sort by tag orders a shell's rows by redraw round,
+/// then as within one round (the one-process catalog order).
+const SAMPLER_ROUND_BITS: u32 = 26;
+
+#[allow(clippy::too_many_arguments)]
+fn simulate_core(
+    t: &Tessellation,
+    seeds: usize,
+    observer: [f64; 3],
+    data_z: &[f64],
+    footprint: &[(f64, f64)],
+    mask: SkyMask,
+    params: &MockParams,
+    parts: &dyn crate::sampling::draw::Parts,
+    share: Option<&super::twodf::ShareFn<'_>>,
+) -> Result<Option<(MockResult, usize)>> {
     params.validate()?;
     let zs = valid_redshifts(data_z)?;
     let per_z = params.scale.per_z;
@@ -462,6 +517,8 @@ pub(crate) fn simulate_on_parts(
     let mut per_shell: Vec<Vec<FacePoint>> = vec![Vec::new(); counts.len()];
     let mut have = vec![0u64; counts.len()];
     let mut first = false;
+    // with `share`: this process's kept points of every round, tagged by round
+    let mut mine: Vec<(crate::sampling::Tag, FacePoint)> = Vec::new();
     let mut want = counts.clone();
     let (mut rounds, mut redrawn) = (0u64, 0usize);
     let in_selection = |p: &FacePoint| -> bool {
@@ -482,7 +539,18 @@ pub(crate) fn simulate_on_parts(
             now[p.shell as usize] += 1;
         }
         parts.sum(&mut now)?;
-        if let Some(pts) = parts.gather(pts)? {
+        if share.is_some() {
+            // kept here, tagged with the redraw round, until the rows are dealt at the end
+            for ((shell, round, key, j), p) in pts {
+                if round >> SAMPLER_ROUND_BITS != 0 {
+                    return Err(Error::Internal(format!(
+                        "sampler round {round} above 2^{SAMPLER_ROUND_BITS}"
+                    )));
+                }
+                let tagged = (rounds as u32) << SAMPLER_ROUND_BITS | round;
+                mine.push(((shell, tagged, key, j), p));
+            }
+        } else if let Some(pts) = parts.gather(pts)? {
             first = true;
             for p in pts {
                 per_shell[p.shell as usize].push(p);
@@ -508,56 +576,70 @@ pub(crate) fn simulate_on_parts(
     let sample_s = t1.elapsed().as_secs_f64();
     let mut pieces = [table.pieces.len() as u64];
     parts.sum(&mut pieces)?;
-    // the first process gathered every point; the others are done
-    if !first {
-        return Ok(None);
-    }
-    let galaxies: Vec<SimGalaxy> = per_shell
+    // the rows: gathered on the first process (the others are done), or dealt in runs of
+    // rows to every process
+    let (first_row, rows, red): (usize, Vec<FacePoint>, &dyn crate::sampling::draw::Parts) =
+        match share {
+            Some(f) => {
+                let (first_row, rows) = f(mine, &counts)?;
+                (first_row, rows, parts)
+            }
+            None if first => (
+                0,
+                per_shell.into_iter().flatten().collect(),
+                &crate::sampling::draw::Alone,
+            ),
+            None => return Ok(None),
+        };
+    let galaxies: Vec<SimGalaxy> = rows
         .iter()
-        .flatten()
         .map(|q| SimGalaxy::at(q, observer, params.scale))
         .collect();
+    drop(rows);
     let mz: Vec<f64> = galaxies.iter().map(|g| g.z).collect();
-    let z_stats = ZStats::of(&mz).ok_or_else(|| Error::Input("no galaxies".into()))?;
+    let z_stats = ZStats::of_parts(&mz, red)?.ok_or_else(|| Error::Input("no galaxies".into()))?;
     let like = ZStats::of(&zs).ok_or_else(|| Error::Input("no redshifts".into()))?;
     let mask_edge_fraction = comp.edge_fraction;
     let footprint_inside = comp.inside;
     let face_area = table.total_area();
     let pieces = pieces[0] as usize;
-    Ok(Some(MockResult {
-        params: params.clone(),
-        stats: MockStats {
-            galaxies: galaxies.len(),
-            z_median: z_stats.z_median,
-            like_galaxies: zs.len(),
-            like_z_median: like.z_median,
-            sky_fraction: mask.sky_fraction(),
+    Ok(Some((
+        MockResult {
+            params: params.clone(),
+            stats: MockStats {
+                galaxies: counts.iter().sum(),
+                z_median: z_stats.z_median,
+                like_galaxies: zs.len(),
+                like_z_median: like.z_median,
+                sky_fraction: mask.sky_fraction(),
+            },
+            galaxies,
+            z_stats,
+            z_edges: edges_z,
+            data_counts,
+            counts,
+            dropped_shells,
+            law_mass_dropped,
+            pilot_hits,
+            mask_edge_fraction,
+            footprint_directions: footprint_inside,
+            mask,
+            seeds,
+            half_side: (0..3)
+                .map(|c| (observer[c] - t.domain.lo[c]).min(t.domain.hi[c] - observer[c]))
+                .fold(f64::INFINITY, f64::min),
+            r_min: edges[0],
+            r_max: edges[edges.len() - 1],
+            face_area,
+            pieces,
+            redraw_rounds: rounds,
+            redrawn,
+            tessellate_s: 0.0,
+            area_s,
+            sample_s,
         },
-        galaxies,
-        z_stats,
-        z_edges: edges_z,
-        data_counts,
-        counts,
-        dropped_shells,
-        law_mass_dropped,
-        pilot_hits,
-        mask_edge_fraction,
-        footprint_directions: footprint_inside,
-        mask,
-        seeds,
-        half_side: (0..3)
-            .map(|c| (observer[c] - t.domain.lo[c]).min(t.domain.hi[c] - observer[c]))
-            .fold(f64::INFINITY, f64::min),
-        r_min: edges[0],
-        r_max: edges[edges.len() - 1],
-        face_area,
-        pieces,
-        redraw_rounds: rounds,
-        redrawn,
-        tessellate_s: 0.0,
-        area_s,
-        sample_s,
-    }))
+        first_row,
+    )))
 }
 
 /// The randoms' coverage of the mask's pixels.
