@@ -36,7 +36,7 @@ if [ -n "$need" ]; then
 fi
 if [ ! -x "$OUT/venv/bin/python" ] || ! "$OUT/venv/bin/python" -c "import freud" 2>/dev/null; then
     python3 -m venv "$OUT/venv"
-    "$OUT/venv/bin/pip" install -q freud-analysis numpy >&2
+    "$OUT/venv/bin/python" -m pip install -q freud-analysis numpy >&2
 fi
 CXX="g++ -O3 -march=native -DNDEBUG"
 [ "$OUT/genpoints" -nt "$SRC/genpoints.cc" ] || g++ -O2 -o "$OUT/genpoints" "$SRC/genpoints.cc"

@@ -10,6 +10,6 @@ fi
 if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c 'import Corrfunc' 2>/dev/null; then
   mkdir -p "$root/target/peers"
   python3 -m venv "$venv"
-  "$venv/bin/pip" install --quiet numpy 'Corrfunc==2.5.3' >&2
+  "$venv/bin/python" -m pip install --quiet numpy 'Corrfunc==2.5.3' >&2
 fi
 echo "$venv/bin/python"
