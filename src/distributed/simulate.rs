@@ -88,41 +88,42 @@ impl Parts for RankParts<'_> {
     }
 }
 
+/// One point record as `gather` and `share` encode it (tag, position, image, offset), its
+/// face left 0 for the caller (numbered by the piece key or sent after the record).
+fn read_point(d: &mut Dec) -> Result<(Tag, FacePoint)> {
+    let sr = d.u64()?;
+    let key = d.u64()?;
+    let j = d.u64()? as u32;
+    let pos = d.xyz()?;
+    let im = d.u64()?;
+    let offset = d.f64()?;
+    let (shell, round) = ((sr >> 32) as u32, sr as u32);
+    let image = [
+        (im >> 16) as u8 as i8,
+        (im >> 8) as u8 as i8,
+        im as u8 as i8,
+    ];
+    let p = FacePoint {
+        pos,
+        face: 0,
+        image,
+        shell,
+        offset,
+    };
+    Ok(((shell, round, key, j), p))
+}
+
 impl RankParts<'_> {
     /// Rank 0: the gathered points in tag order, their faces numbered as in one process.
     fn decode(&self, parts: &[Vec<u8>]) -> Result<Vec<FacePoint>> {
         super::fault::inject("gather", self.comm.rank)?;
-        let starts = &self.net.starts;
         let mut all: Vec<(Tag, FacePoint)> = Vec::new();
         for b in parts {
             let mut d = Dec::new(b);
             while !d.done() {
-                let sr = d.u64()?;
-                let key = d.u64()?;
-                let j = d.u64()? as u32;
-                let pos = d.xyz()?;
-                let im = d.u64()?;
-                let offset = d.f64()?;
-                let owner = (key >> KEY_LOW_BITS) as usize;
-                let index = ((key >> 5) & 0xffff) as u32;
-                let start = *starts
-                    .get(owner)
-                    .ok_or_else(|| Error::Internal(format!("owner {owner} out of range")))?;
-                let (shell, round) = ((sr >> 32) as u32, sr as u32);
-                all.push((
-                    (shell, round, key, j),
-                    FacePoint {
-                        pos,
-                        face: start + index,
-                        image: [
-                            (im >> 16) as u8 as i8,
-                            (im >> 8) as u8 as i8,
-                            im as u8 as i8,
-                        ],
-                        shell,
-                        offset,
-                    },
-                ));
+                let (tag, mut p) = read_point(&mut d)?;
+                p.face = self.face_id(tag.2)?;
+                all.push((tag, p));
             }
         }
         all.sort_unstable_by_key(|x| x.0);
@@ -190,29 +191,10 @@ impl RankParts<'_> {
             for b in &got {
                 let mut d = Dec::new(b);
                 while !d.done() {
-                    let sr = d.u64()?;
-                    let key = d.u64()?;
-                    let j = d.u64()? as u32;
-                    let pos = d.xyz()?;
-                    let im = d.u64()?;
-                    let offset = d.f64()?;
-                    let face = u32::try_from(d.u64()?)
+                    let (tag, mut p) = read_point(&mut d)?;
+                    p.face = u32::try_from(d.u64()?)
                         .map_err(|_| Error::Internal("a face id above 2^32".into()))?;
-                    let (shell, round) = ((sr >> 32) as u32, sr as u32);
-                    all.push((
-                        (shell, round, key, j),
-                        FacePoint {
-                            pos,
-                            face,
-                            image: [
-                                (im >> 16) as u8 as i8,
-                                (im >> 8) as u8 as i8,
-                                im as u8 as i8,
-                            ],
-                            shell,
-                            offset,
-                        },
-                    ));
+                    all.push((tag, p));
                 }
             }
             if all.len() != first[me + 1] - first[me] {
