@@ -467,3 +467,89 @@ mod tests {
         assert_eq!(hypergeometric(&mut rng, 1_000_000, 0, 500_000).unwrap(), 0);
     }
 }
+
+/// `k` in-process parts on threads (tests): sums, agreements and the gather through shared
+/// memory behind barriers, as the MPI parts do over messages.
+#[cfg(test)]
+pub(crate) mod threads {
+    use super::{KEY_LOW_BITS, Parts};
+    use crate::error::{Error, Result};
+    use crate::sampling::{FacePoint, Tag};
+    use std::sync::{Barrier, Mutex};
+
+    pub(crate) struct Shared {
+        sums: Mutex<Vec<Vec<u64>>>,
+        errs: Mutex<Vec<Option<String>>>,
+        pts: Mutex<Vec<Vec<(Tag, FacePoint)>>>,
+        barrier: Barrier,
+    }
+
+    pub(crate) struct ThreadParts<'a> {
+        pub(crate) me: usize,
+        pub(crate) sh: &'a Shared,
+        /// The whole network's first face id of each owner.
+        pub(crate) starts: &'a [u32],
+    }
+
+    impl Shared {
+        /// The shared state of `k` parts.
+        pub(crate) fn new(k: usize) -> Shared {
+            Shared {
+                sums: Mutex::new(vec![Vec::new(); k]),
+                errs: Mutex::new(vec![None; k]),
+                pts: Mutex::new(vec![Vec::new(); k]),
+                barrier: Barrier::new(k),
+            }
+        }
+    }
+
+    impl Parts for ThreadParts<'_> {
+        fn sum(&self, v: &mut [u64]) -> Result<()> {
+            self.sh.sums.lock().unwrap()[self.me] = v.to_vec();
+            self.sh.barrier.wait();
+            {
+                let all = self.sh.sums.lock().unwrap();
+                for (i, x) in v.iter_mut().enumerate() {
+                    *x = all.iter().map(|s| s[i]).sum();
+                }
+            }
+            self.sh.barrier.wait();
+            Ok(())
+        }
+        fn agree(&self, r: Result<()>) -> Result<()> {
+            self.sh.errs.lock().unwrap()[self.me] = r.err().map(|e| e.to_string());
+            self.sh.barrier.wait();
+            let first = self
+                .sh
+                .errs
+                .lock()
+                .unwrap()
+                .iter()
+                .enumerate()
+                .find_map(|(k, e)| e.clone().map(|e| (k, e)));
+            self.sh.barrier.wait();
+            match first {
+                None => Ok(()),
+                Some((k, e)) => Err(Error::Input(format!("part {k} failed: {e}"))),
+            }
+        }
+        fn gather(&self, pts: Vec<(Tag, FacePoint)>) -> Result<Option<Vec<FacePoint>>> {
+            self.sh.pts.lock().unwrap()[self.me] = pts;
+            self.sh.barrier.wait();
+            let out = (self.me == 0).then(|| {
+                let mut all: Vec<(Tag, FacePoint)> =
+                    self.sh.pts.lock().unwrap().drain(..).flatten().collect();
+                all.sort_unstable_by_key(|x| x.0);
+                all.into_iter()
+                    .map(|(tag, mut p)| {
+                        let owner = (tag.2 >> KEY_LOW_BITS) as usize;
+                        p.face = self.starts[owner] + ((tag.2 >> 5) & 0xffff) as u32;
+                        p
+                    })
+                    .collect()
+            });
+            self.sh.barrier.wait();
+            Ok(out)
+        }
+    }
+}

@@ -1229,75 +1229,11 @@ mod tests {
 /// than a real decomposition) and sum, agree and gather through shared memory.
 #[cfg(test)]
 mod parts_tests {
+    use super::draw::threads::{Shared, ThreadParts};
     use super::draw::{Alone, Parts};
     use super::*;
     use crate::tessellate::subset::SubsetFace;
     use crate::tessellate::{Domain, Options};
-    use std::sync::{Barrier, Mutex};
-
-    struct Shared {
-        sums: Mutex<Vec<Vec<u64>>>,
-        errs: Mutex<Vec<Option<String>>>,
-        pts: Mutex<Vec<Vec<(Tag, FacePoint)>>>,
-        barrier: Barrier,
-    }
-
-    struct ThreadParts<'a> {
-        me: usize,
-        sh: &'a Shared,
-        /// The whole network's first face id of each owner.
-        starts: &'a [u32],
-    }
-
-    impl Parts for ThreadParts<'_> {
-        fn sum(&self, v: &mut [u64]) -> Result<()> {
-            self.sh.sums.lock().unwrap()[self.me] = v.to_vec();
-            self.sh.barrier.wait();
-            {
-                let all = self.sh.sums.lock().unwrap();
-                for (i, x) in v.iter_mut().enumerate() {
-                    *x = all.iter().map(|s| s[i]).sum();
-                }
-            }
-            self.sh.barrier.wait();
-            Ok(())
-        }
-        fn agree(&self, r: Result<()>) -> Result<()> {
-            self.sh.errs.lock().unwrap()[self.me] = r.err().map(|e| e.to_string());
-            self.sh.barrier.wait();
-            let first = self
-                .sh
-                .errs
-                .lock()
-                .unwrap()
-                .iter()
-                .enumerate()
-                .find_map(|(k, e)| e.clone().map(|e| (k, e)));
-            self.sh.barrier.wait();
-            match first {
-                None => Ok(()),
-                Some((k, e)) => Err(Error::Input(format!("part {k} failed: {e}"))),
-            }
-        }
-        fn gather(&self, pts: Vec<(Tag, FacePoint)>) -> Result<Option<Vec<FacePoint>>> {
-            self.sh.pts.lock().unwrap()[self.me] = pts;
-            self.sh.barrier.wait();
-            let out = (self.me == 0).then(|| {
-                let mut all: Vec<(Tag, FacePoint)> =
-                    self.sh.pts.lock().unwrap().drain(..).flatten().collect();
-                all.sort_unstable_by_key(|x| x.0);
-                all.into_iter()
-                    .map(|(tag, mut p)| {
-                        let owner = (tag.2 >> draw::KEY_LOW_BITS) as usize;
-                        p.face = self.starts[owner] + ((tag.2 >> 5) & 0xffff) as u32;
-                        p
-                    })
-                    .collect()
-            });
-            self.sh.barrier.wait();
-            Ok(out)
-        }
-    }
 
     /// The sample of `region` drawn by K threads, each holding a share of the faces.
     fn split_sample(
@@ -1314,12 +1250,7 @@ mod parts_tests {
             let s = &mut starts[f.owner as usize];
             *s = (*s).min(i as u32);
         }
-        let sh = Shared {
-            sums: Mutex::new(vec![Vec::new(); k]),
-            errs: Mutex::new(vec![None; k]),
-            pts: Mutex::new(vec![Vec::new(); k]),
-            barrier: Barrier::new(k),
-        };
+        let sh = Shared::new(k);
         let results: Vec<Result<Option<Vec<FacePoint>>>> = std::thread::scope(|s| {
             let hs: Vec<_> = (0..k)
                 .map(|me| {

@@ -414,46 +414,12 @@ pub(crate) fn draw_magnitudes_from(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::draw::{Alone, Parts};
-    use crate::sampling::{FacePoint, Tag};
-    use std::sync::{Barrier, Mutex};
-
-    /// `k` in-process parts on threads: sums through shared memory behind barriers.
-    struct Shared {
-        sums: Mutex<Vec<Vec<u64>>>,
-        barrier: Barrier,
-    }
-    struct ThreadPart<'a> {
-        me: usize,
-        sh: &'a Shared,
-    }
-    impl Parts for ThreadPart<'_> {
-        fn sum(&self, v: &mut [u64]) -> Result<()> {
-            self.sh.sums.lock().unwrap()[self.me] = v.to_vec();
-            self.sh.barrier.wait();
-            {
-                let all = self.sh.sums.lock().unwrap();
-                for (i, x) in v.iter_mut().enumerate() {
-                    *x = all.iter().map(|s| s[i]).sum();
-                }
-            }
-            self.sh.barrier.wait();
-            Ok(())
-        }
-        fn agree(&self, r: Result<()>) -> Result<()> {
-            r
-        }
-        fn gather(&self, _: Vec<(Tag, FacePoint)>) -> Result<Option<Vec<FacePoint>>> {
-            Ok(None)
-        }
-    }
+    use crate::sampling::draw::Alone;
+    use crate::sampling::draw::threads::{Shared, ThreadParts};
 
     /// ZStats of `zs` dealt to `k` parts (value i to part i * 7 mod k), on every part.
     fn of_k_parts(zs: &[f64], k: usize) -> Vec<Option<ZStats>> {
-        let sh = Shared {
-            sums: Mutex::new(vec![Vec::new(); k]),
-            barrier: Barrier::new(k),
-        };
+        let sh = Shared::new(k);
         std::thread::scope(|s| {
             let hs: Vec<_> = (0..k)
                 .map(|me| {
@@ -462,7 +428,17 @@ mod tests {
                         .filter(|i| i * 7 % k == me)
                         .map(|i| zs[i])
                         .collect();
-                    s.spawn(move || ZStats::of_parts(&mine, &ThreadPart { me, sh }).unwrap())
+                    s.spawn(move || {
+                        ZStats::of_parts(
+                            &mine,
+                            &ThreadParts {
+                                me,
+                                sh,
+                                starts: &[],
+                            },
+                        )
+                        .unwrap()
+                    })
                 })
                 .collect();
             hs.into_iter().map(|h| h.join().unwrap()).collect()
