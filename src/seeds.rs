@@ -136,16 +136,29 @@ pub fn lattice(kind: Lattice, n: usize, side: f64) -> Vec<[f64; 3]> {
 pub fn read_points(text: &str, path: &Path, domain: &Domain) -> Result<Vec<[f64; 3]>> {
     let (pts, _, lines) = parse_points_lines(text, path, false)?;
     check_points_in_box(&pts, &lines, path, domain.lo, domain.hi)?;
-    for (i, (p, &ln)) in pts.iter().zip(&lines).enumerate() {
+    check_seed_points(domain, &pts, &lines, path, 0)?;
+    Ok(pts)
+}
+
+/// The last check of [`read_points`]: every point a valid seed of `domain` (periodic boxes
+/// are half-open); `first` is the seed index of `pts[0]` in the file.
+pub(crate) fn check_seed_points(
+    domain: &Domain,
+    pts: &[[f64; 3]],
+    lines: &[usize],
+    path: &Path,
+    first: usize,
+) -> Result<()> {
+    for (i, (p, &ln)) in pts.iter().zip(lines).enumerate() {
         if let Some(why) = domain.point_problem(p) {
             return Err(Error::Parse {
                 path: path.to_path_buf(),
                 line: ln,
-                message: format!("seed {i} has {why}"),
+                message: format!("seed {} has {why}", first + i),
             });
         }
     }
-    Ok(pts)
+    Ok(())
 }
 
 /// Parses points `x y z` (whitespace- or comma-separated, one per line). Blank lines and lines
@@ -176,13 +189,38 @@ pub fn parse_points_lines(
     weights: bool,
 ) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
     let text = crate::input::strip_bom(text);
+    let (pts, w, lines) = parse_points_part(text, path, weights, 0, true)?;
+    if pts.is_empty() {
+        return Err(Error::Input(format!(
+            "{}: no points in the file",
+            path.display()
+        )));
+    }
+    Ok((pts, w, lines))
+}
+
+/// The parser of [`parse_points_lines`] on a part of a file that starts at a line start:
+/// `line0` lines precede `text` in the file (its lines are numbered from `line0 + 1`), and
+/// `header` says whether no non-blank, non-comment line precedes it (so that its first such
+/// line may be a header). An empty part is no error here (the caller counts the points of
+/// every part). Without weights only (with weights, the agreement of every line with the
+/// file's first point would need that point).
+#[allow(clippy::type_complexity)]
+pub(crate) fn parse_points_part(
+    text: &str,
+    path: &Path,
+    weights: bool,
+    line0: usize,
+    header: bool,
+) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
     let mut lines = Vec::new();
     let mut pts = Vec::new();
     let mut ws: Vec<f64> = Vec::new();
     // Line of the first point and whether it had a weight (all lines must agree).
     let mut weighted: Option<(usize, bool)> = None;
-    let mut first = true;
+    let mut first = header;
     for (ln, line) in text.lines().enumerate() {
+        let ln = ln + line0;
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
@@ -264,12 +302,6 @@ pub fn parse_points_lines(
         pts.push(p);
         lines.push(ln + 1);
     }
-    if pts.is_empty() {
-        return Err(Error::Input(format!(
-            "{}: no points in the file",
-            path.display()
-        )));
-    }
     let w = matches!(weighted, Some((_, true))).then_some(ws);
     Ok((pts, w, lines))
 }
@@ -278,6 +310,19 @@ pub fn parse_points_lines(
 /// or two identical points are errors naming `file:line` (the engine's own checks name 0-based
 /// seed indices).
 pub fn check_points_in_box(
+    pts: &[[f64; 3]],
+    lines: &[usize],
+    path: &Path,
+    lo: [f64; 3],
+    hi: [f64; 3],
+) -> Result<()> {
+    check_points_box(pts, lines, path, lo, hi)?;
+    check_points_distinct(pts, lines, path)
+}
+
+/// The first check of [`check_points_in_box`]: every point inside `[lo, hi]^3` (the first
+/// outside one is the error).
+pub(crate) fn check_points_box(
     pts: &[[f64; 3]],
     lines: &[usize],
     path: &Path,
@@ -304,6 +349,12 @@ pub fn check_points_in_box(
             }
         }
     }
+    Ok(())
+}
+
+/// The first duplicate of [`check_points_in_box`]'s second check, as (earlier, later) index:
+/// the points sorted (stably) by coordinates in total order, the first adjacent equal pair.
+pub(crate) fn first_duplicate(pts: &[[f64; 3]]) -> Option<(usize, usize)> {
     let mut order: Vec<usize> = (0..pts.len()).collect();
     let key = |i: &usize| pts[*i];
     order.sort_by(|a, b| {
@@ -312,18 +363,28 @@ pub fn check_points_in_box(
             .then(p[1].total_cmp(&q[1]))
             .then(p[2].total_cmp(&q[2]))
     });
-    for w in order.windows(2) {
+    order.windows(2).find_map(|w| {
         let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
-        if pts[a] == pts[b] {
-            return Err(Error::Parse {
-                path: path.to_path_buf(),
-                line: lines[b],
-                message: format!(
-                    "point ({}, {}, {}) repeats line {}: seeds must be distinct",
-                    pts[b][0], pts[b][1], pts[b][2], lines[a]
-                ),
-            });
-        }
+        (pts[a] == pts[b]).then_some((a, b))
+    })
+}
+
+/// The second check of [`check_points_in_box`]: no two identical points.
+pub(crate) fn check_points_distinct(pts: &[[f64; 3]], lines: &[usize], path: &Path) -> Result<()> {
+    match first_duplicate(pts) {
+        Some((a, b)) => Err(duplicate_error(path, &pts[b], lines[b], lines[a])),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// The error of a point at line `line` repeating the one at line `first`.
+pub(crate) fn duplicate_error(path: &Path, p: &[f64; 3], line: usize, first: usize) -> Error {
+    Error::Parse {
+        path: path.to_path_buf(),
+        line,
+        message: format!(
+            "point ({}, {}, {}) repeats line {first}: seeds must be distinct",
+            p[0], p[1], p[2]
+        ),
+    }
 }

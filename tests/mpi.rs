@@ -590,6 +590,194 @@ fn failures_fail_every_rank_and_leave_no_output() {
     fails_everywhere(2, &args, "periodic box");
 }
 
+/// A points file in the reader's full syntax, for the partitioned reader: comment and blank
+/// lines, a header, CRLF and comma-separated lines, coordinates of varying length (so the
+/// ranks' byte ranges fall inside lines).
+fn mixed_points_file(t: &Tmp, name: &str, n: usize, mut x: u64) -> (PathBuf, Vec<String>) {
+    let mut u = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut lines = vec!["# a comment".to_string(), "x y z".to_string()];
+    for i in 0..n {
+        let p = [u(), u(), u()];
+        lines.push(match i % 7 {
+            0 => format!("{},{},{}\r", p[0], p[1], p[2]),
+            3 => format!("  {:.6} {:.9}   {}", p[0], p[1], p[2]),
+            _ => format!("{:e} {:e} {:e}", p[0], p[1], p[2]),
+        });
+        if i % 97 == 0 {
+            lines.push(String::new());
+            lines.push("# another comment".into());
+        }
+    }
+    let f = t.p(name);
+    std::fs::write(&f, lines.join("\n") + "\n").unwrap();
+    (f, lines)
+}
+
+/// The partitioned reader: each rank reads its byte range, the bisection is built from the
+/// distributed points, the seeds go to their owners. The cells, faces and statistics are
+/// those of one process (walled and periodic, 2 and 3 ranks; the lattice, clustered and tied
+/// inputs above go through the same reader), each rank owns what `Tree::build` of the whole
+/// file gives it, and holds its part only (28 B per owned seed: id and coordinates).
+#[test]
+fn partitioned_input_matches_one_process_and_the_replicated_bisection() {
+    use voronet::distributed::decompose::Tree;
+    let t = Tmp::new("partitioned");
+    let n = 1500;
+    let (f, _) = mixed_points_file(&t, "mixed.txt", n, 77);
+    let fs = f.to_str().unwrap().to_string();
+    let text = std::fs::read_to_string(&f).unwrap();
+    let pts = voronet::seeds::parse_points(&text, &f).unwrap();
+    assert_eq!(pts.len(), n);
+    for periodic in [false, true] {
+        let mut args = vec!["--points", fs.as_str()];
+        if periodic {
+            args.push("--periodic");
+        }
+        same_tessellation(if periodic { "mixed-p" } else { "mixed-w" }, &args);
+        for np in [2, 3] {
+            let mut a = vec!["tessellate", "--stream", "--json"];
+            a.extend_from_slice(&args);
+            let j: serde_json::Value = serde_json::from_str(&ok(&ranks(np, &a), "owners")).unwrap();
+            let tree = Tree::build(&pts, np);
+            let mut want = vec![0u64; np];
+            pts.iter().for_each(|p| want[tree.rank_of(p)] += 1);
+            let per = j["distributed"]["per_rank"].as_array().unwrap();
+            let got: Vec<u64> = per.iter().map(|r| r["owned"].as_u64().unwrap()).collect();
+            assert_eq!(got, want, "the distributed bisection is Tree::build's");
+            for r in per {
+                assert_eq!(
+                    r["input_bytes"].as_u64().unwrap(),
+                    28 * r["owned"].as_u64().unwrap(),
+                    "a rank holds its own part of the input only: {r}"
+                );
+            }
+        }
+    }
+}
+
+/// The last line of the single process's error (`voronet: error: ...`), without the prefix.
+fn single_error(args: &[&str]) -> String {
+    let o = single(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&o.stderr);
+    let line = err
+        .lines()
+        .find_map(|l| l.strip_prefix("voronet: error: "))
+        .unwrap_or_else(|| panic!("no error line: {err}"));
+    line.to_string()
+}
+
+/// A bad line in one rank's part of a `--points` file: every rank fails with the message of
+/// one process (the same `file:line`, the line numbers coming from the other ranks' line
+/// counts), in the single-process order of checks (an unparsable line before a point outside
+/// the box, before a duplicate, before a point on a periodic box's upper face), and no output
+/// is left.
+#[test]
+fn a_bad_line_in_one_ranks_part_names_its_file_line_on_every_rank() {
+    let t = Tmp::new("badline");
+    let n = 3000;
+    let (_, lines) = mixed_points_file(&t, "base.txt", n, 5);
+    let cells = t.p("cells.csv");
+    let cs = cells.to_str().unwrap().to_string();
+    let at = |frac: f64| ((lines.len() as f64 * frac) as usize).max(3);
+    let variant = |name: &str, edits: &[(usize, String)]| -> String {
+        let mut l = lines.clone();
+        for (i, s) in edits {
+            l[*i] = s.clone();
+        }
+        let f = t.p(name);
+        std::fs::write(&f, l.join("\n") + "\n").unwrap();
+        f.to_str().unwrap().to_string()
+    };
+    let a_point = |i: usize| lines[i].trim().trim_end_matches('\r').to_string();
+    // the data lines are from index 2 on; find one that holds a point
+    let pt = |i: usize| {
+        (i..)
+            .find(|&j| lines[j].contains(|c: char| c.is_ascii_digit()))
+            .unwrap()
+    };
+    let cases: Vec<(String, Vec<&str>, &str)> = vec![
+        // an unparsable line late in the file (the last rank's part), with a point outside
+        // the box earlier: the parse error comes first, as in one process
+        (
+            variant(
+                "parse.txt",
+                &[
+                    (at(0.85), "0.5 abc 0.25".into()),
+                    (at(0.2), "0.5 1.5 0.25".into()),
+                ],
+            ),
+            vec![],
+            "is not a number",
+        ),
+        // a point outside the box in the middle rank's part (3 ranks), a duplicate earlier
+        (
+            variant(
+                "box.txt",
+                &[
+                    (at(0.5), "0.5 1.5 0.25".into()),
+                    (at(0.9), a_point(pt(at(0.1)))),
+                ],
+            ),
+            vec![],
+            "outside the box",
+        ),
+        // two duplicated points: one process names the smaller point's second line
+        (
+            variant(
+                "dup.txt",
+                &[
+                    (at(0.3), "0.75 0.5 0.5".into()),
+                    (at(0.95), "0.75 0.5 0.5".into()),
+                    (at(0.6), "0.25 0.5 0.5".into()),
+                    (at(0.7), "0.25 0.5 0.5".into()),
+                ],
+            ),
+            vec![],
+            "repeats line",
+        ),
+        // a point on the upper face of the periodic box, late in the file
+        (
+            variant("face.txt", &[(at(0.8), "0.5 1 0.25".into())]),
+            vec!["--periodic"],
+            "periodic boxes are half-open",
+        ),
+        // a second header-like line is not a header
+        (
+            variant("header.txt", &[(at(0.7), "x y z".into())]),
+            vec![],
+            "is not a number",
+        ),
+    ];
+    let mut utf = std::fs::read(t.p("base.txt")).unwrap();
+    let k = utf.len() * 4 / 5;
+    utf.insert(k, 0xff);
+    let uf = t.p("utf.txt");
+    std::fs::write(&uf, &utf).unwrap();
+    let us = uf.to_str().unwrap().to_string();
+    let mut cases = cases;
+    cases.push((us, vec![], "not valid UTF-8"));
+    for (file, extra, what) in &cases {
+        let mut args = vec!["tessellate", "--points", file.as_str(), "--cells", &cs];
+        args.extend_from_slice(extra);
+        let one = single_error(&args);
+        assert!(one.contains(what), "{file}: {one}");
+        assert!(one.contains(&format!("{}:", file)), "names the file: {one}");
+        assert!(!cells.exists());
+        for np in [2, 3] {
+            fails_everywhere(np, &args, &one);
+            let err = String::from_utf8_lossy(&ranks_with_status(np, &args).stderr).into_owned();
+            assert_eq!(err.matches(one.as_str()).count(), np, "every rank: {err}");
+            assert!(!cells.exists(), "no output left");
+        }
+    }
+}
+
 /// The bisection: the boxes partition space, each point's rank is the box holding it, and
 /// with distinct coordinates every part holds its share within 3 points.
 #[test]

@@ -27,8 +27,7 @@ pub struct SeedArgs {
 impl SeedArgs {
     /// The box and the seeds (validated later by the library).
     pub fn load(&self) -> anyhow::Result<(Domain, Vec<[f64; 3]>)> {
-        voronet::limits::side("--side", self.side)?;
-        let domain = Domain::cube(self.side, self.periodic)?;
+        let domain = self.domain()?;
         let seeds = match &self.points {
             Some(p) => {
                 let text = voronet::input::read_text(p).context("reading the --points file")?;
@@ -43,6 +42,12 @@ impl SeedArgs {
         };
         domain.validate(&seeds)?;
         Ok((domain, seeds))
+    }
+
+    /// The box (`--side`, `--periodic`), checked.
+    pub fn domain(&self) -> anyhow::Result<Domain> {
+        voronet::limits::side("--side", self.side)?;
+        Ok(Domain::cube(self.side, self.periodic)?)
     }
 
     /// The parameters as JSON (for manifests and summaries).

@@ -4,7 +4,9 @@
 //! rank's message); only rank 0 writes, inside one output transaction, so a failed run leaves
 //! no output.
 
-use super::tessellate::{FaceRow, TessellateArgs, report, summary_json, write_cells, write_faces};
+use super::tessellate::{
+    FaceRow, TessellateArgs, report, summary_json, write_cell_rows, write_faces,
+};
 use voronet::distributed::Comm;
 use voronet::distributed::tessellate as dt;
 
@@ -38,19 +40,31 @@ fn tessellate_body(
         }
         Ok(())
     })())?;
-    let (domain, seeds, pool) = load_agreed(comm, &a)?;
+    let (domain, part, input_bytes, pool) = load_agreed(comm, a)?;
+    let n = part.n;
     let threads = pool.current_num_threads();
     let log = rank0_log(progress && root);
     let t0 = std::time::Instant::now();
-    let got = dt::tessellate(comm, &domain, &seeds, !a.stream, a.halo, &pool, &log);
+    let got = dt::tessellate(
+        comm,
+        &domain,
+        &part,
+        input_bytes,
+        !a.stream,
+        a.cells.is_some(),
+        a.halo,
+        &pool,
+        &log,
+    );
+    drop(part);
     let got = comm.agree(got)?;
     let elapsed = t0.elapsed().as_secs_f64();
     let Some((asm, infos)) = got else {
         return Ok(None);
     };
-    let header = a.seeds.header_lines(&domain, seeds.len());
-    if let Some(path) = &a.cells {
-        write_cells(path, &header, &asm.cells, &seeds)?;
+    let header = a.seeds.header_lines(&domain, n);
+    if let (Some(path), Some(seeds)) = (&a.cells, &asm.seeds) {
+        write_cell_rows(path, &header, asm.cells.iter().zip(seeds.iter().copied()))?;
     }
     if let (Some(path), Some(faces)) = (&a.faces, &asm.faces) {
         write_faces(
@@ -73,7 +87,7 @@ fn tessellate_body(
     let mut out = summary_json(
         a,
         &domain,
-        seeds.len(),
+        n,
         &asm.summary,
         faces_stored,
         bytes,
@@ -88,14 +102,35 @@ fn tessellate_body(
     Ok(Some((out, asm.summary, elapsed, threads)))
 }
 
-/// The seeds and the thread pool, agreed by every rank (a failure on one fails all).
+/// This rank's part of the seeds, the bytes of input it holds, and the thread pool, agreed by
+/// every rank (a failure on one fails all). A `--points` file is read partitioned (each rank
+/// its byte range: `voronet::distributed::input`); Poisson seeds are generated whole on every
+/// rank, which keeps its part only.
 fn load_agreed(
     comm: &Comm,
     a: &TessellateArgs,
-) -> anyhow::Result<(voronet::Domain, Vec<[f64; 3]>, rayon::ThreadPool)> {
-    let (domain, seeds) = comm.agree(a.seeds.load())?;
+) -> anyhow::Result<(
+    voronet::Domain,
+    voronet::distributed::input::Part,
+    usize,
+    rayon::ThreadPool,
+)> {
+    use voronet::distributed::input;
+    let part = match &a.seeds.points {
+        Some(p) => {
+            let domain = comm.agree(a.seeds.domain())?;
+            let part = input::read_points(comm, p, &domain, "reading the --points file")?;
+            (domain, part)
+        }
+        None => {
+            let (domain, seeds) = comm.agree(a.seeds.load())?;
+            (domain, input::Part::replicated(comm, &seeds))
+        }
+    };
+    let (domain, part) = part;
+    let input_bytes = part.bytes();
     let pool = comm.agree(super::common::pool(a.threads))?;
-    Ok((domain, seeds, pool))
+    Ok((domain, part, input_bytes, pool))
 }
 
 /// Progress lines, printed by rank 0 only (`show`: progress asked and this is rank 0).
@@ -143,11 +178,21 @@ fn tessellate_per_rank(
         }
         Ok(())
     })())?;
-    let (domain, seeds, pool) = load_agreed(comm, &a)?;
+    let (domain, part, input_bytes, pool) = load_agreed(comm, a)?;
+    let n = part.n;
     let threads = pool.current_num_threads();
     let log = rank0_log(progress && root);
     let t0 = std::time::Instant::now();
-    let got = dt::tessellate_share(comm, &domain, &seeds, !a.stream, a.halo, &pool, &log);
+    let got = dt::tessellate_share(
+        comm,
+        &domain,
+        &part,
+        input_bytes,
+        !a.stream,
+        a.halo,
+        &pool,
+        &log,
+    );
     let share = comm.agree(got)?;
     let elapsed = t0.elapsed().as_secs_f64();
     let name = |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.display().to_string());
@@ -159,10 +204,16 @@ fn tessellate_per_rank(
         "face_rows": a.faces.as_ref().map(|_| share.faces.len()),
     });
     let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
-    let header = a.seeds.header_lines(&domain, seeds.len());
+    let header = a.seeds.header_lines(&domain, n);
     let wrote = (|| -> anyhow::Result<Option<Report>> {
         if let Some(p) = &cells_path {
-            write_cells(p, &header, &share.cells, &seeds)?;
+            // the rank's cells and its part's seeds, both in seed order
+            if share.cells.len() != part.ids.len()
+                || share.cells.iter().zip(&part.ids).any(|(c, &i)| c.id != i)
+            {
+                anyhow::bail!("internal error: a rank's cells are not its seeds' cells");
+            }
+            write_cell_rows(p, &header, share.cells.iter().zip(part.pts.iter().copied()))?;
         }
         if let Some(p) = &faces_path {
             write_faces(
@@ -197,7 +248,7 @@ fn tessellate_per_rank(
         let mut out = summary_json(
             a,
             &domain,
-            seeds.len(),
+            n,
             &summary,
             faces_stored,
             bytes,

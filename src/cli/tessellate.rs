@@ -154,13 +154,25 @@ pub(super) fn write_cells(
     cells: &[tessellate::CellRecord],
     seeds: &[[f64; 3]],
 ) -> anyhow::Result<()> {
+    write_cell_rows(
+        path,
+        header,
+        cells.iter().map(|c| (c, seeds[c.id as usize])),
+    )
+}
+
+/// Writes the cells CSV from (cell, its seed) rows, in the rows' order.
+pub(super) fn write_cell_rows<'a>(
+    path: &std::path::Path,
+    header: &[String],
+    rows: impl Iterator<Item = (&'a tessellate::CellRecord, [f64; 3])>,
+) -> anyhow::Result<()> {
     voronet::output::write_atomic(path, |w| {
         for h in header {
             writeln!(w, "# {h}")?;
         }
         writeln!(w, "id,x,y,z,volume,cx,cy,cz,area,faces,vertices,edges")?;
-        for c in cells {
-            let s = seeds[c.id as usize];
+        for (c, s) in rows {
             writeln!(
                 w,
                 "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{}",

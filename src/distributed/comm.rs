@@ -155,6 +155,15 @@ impl Comm {
     /// Element-wise sum of `v` over every rank, on every rank (every rank passes the same
     /// length; integers, so exact in any order).
     pub fn sum_u64(&self, v: &mut [u64]) -> Result<()> {
+        self.reduce_u64(v, mpi::collective::SystemOperation::sum())
+    }
+
+    /// Element-wise maximum of `v` over every rank, on every rank (as [`Comm::sum_u64`]).
+    pub fn max_u64(&self, v: &mut [u64]) -> Result<()> {
+        self.reduce_u64(v, mpi::collective::SystemOperation::max())
+    }
+
+    fn reduce_u64(&self, v: &mut [u64], op: mpi::collective::SystemOperation) -> Result<()> {
         // every rank must pass the same length: checked collectively first (the largest and
         // the smallest length), so a mismatch fails every rank instead of the reduction
         let mut range = [v.len() as u64, u64::MAX - v.len() as u64];
@@ -175,8 +184,7 @@ impl Comm {
         }
         count(v.len())?;
         let send = v.to_vec();
-        self.world
-            .all_reduce_into(&send[..], v, mpi::collective::SystemOperation::sum());
+        self.world.all_reduce_into(&send[..], v, op);
         Ok(())
     }
 

@@ -6,6 +6,7 @@ pub mod codec;
 pub mod comm;
 pub mod decompose;
 mod fault;
+pub mod input;
 pub mod paircount;
 pub mod simulate;
 pub mod tessellate;

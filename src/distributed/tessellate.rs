@@ -5,8 +5,8 @@
 
 use super::codec::{Dec, Enc};
 use super::comm::Comm;
-use super::decompose::Tree;
 use super::fault;
+use super::input::Part;
 use crate::error::{Error, Result};
 use crate::tessellate::grid::Grid;
 use crate::tessellate::subset::{self, SubsetCell, SubsetFace};
@@ -18,10 +18,11 @@ use crate::tessellate::{CellRecord, Domain, Neighbor, Summary, summary_of_ordere
 pub const DEFAULT_HALO: i64 = 3;
 
 /// What rank 0 receives: every cell (in seed order), the owned faces in the single-process
-/// face order (owner, face) if asked, and the summary.
+/// face order (owner, face) if asked, every seed (in seed order) if asked, and the summary.
 pub struct Assembled {
     pub cells: Vec<CellRecord>,
     pub faces: Option<Vec<(u32, SubsetFace)>>,
+    pub seeds: Option<Vec<[f64; 3]>>,
     pub summary: Summary,
 }
 
@@ -37,7 +38,11 @@ pub struct RankInfo {
     pub rounds: usize,
     /// Cells recomputed after a first uncertified attempt.
     pub recomputed: usize,
-    /// Bytes held by the rank's seeds, grid and results at the end of its last round.
+    /// Bytes held by the rank's seed input (its part of the seeds with a partitioned input,
+    /// every seed with a replicated one) while its cells are computed.
+    pub input_bytes: usize,
+    /// Bytes held by the rank's seed input, its local seeds, grid and results at the end of
+    /// its last round.
     pub bytes: usize,
     pub compute_s: f64,
 }
@@ -213,24 +218,29 @@ fn decode_done(d: &mut Dec) -> Result<Done> {
     Ok(Done { block, rec, faces })
 }
 
-/// Tessellates `seeds` (every rank passes the same validated seeds) over the ranks of
-/// `comm`; `halo` is the first halo width in blocks; `pool` runs the cells. Rank 0 gets the assembled result and
-/// every rank's figures; the other ranks get `None`. Collective: every rank must call it.
+/// Tessellates the seeds whose parts the ranks of `comm` pass (`part`: this rank's owned
+/// seeds, validated; `input_bytes`: what the rank holds of the input meanwhile); `halo` is
+/// the first halo width in blocks; `pool` runs the cells; with `with_seeds`, rank 0 also
+/// receives every seed (for the cells file). Rank 0 gets the assembled result and every
+/// rank's figures; the other ranks get `None`. Collective: every rank must call it.
+#[allow(clippy::too_many_arguments)]
 pub fn tessellate(
     comm: &Comm,
     domain: &Domain,
-    seeds: &[[f64; 3]],
+    part: &Part,
+    input_bytes: usize,
     with_faces: bool,
+    with_seeds: bool,
     halo: Option<usize>,
     pool: &rayon::ThreadPool,
     log: &dyn Fn(&str),
 ) -> Result<Option<(Assembled, Vec<RankInfo>)>> {
-    let (done, info) = certify(comm, domain, seeds, with_faces, halo, pool, log)?;
-    assemble(comm, domain, seeds, with_faces, done, &info)
+    let (done, info) = certify_part(comm, domain, part, input_bytes, with_faces, halo, pool, log)?;
+    assemble(comm, domain, part, with_faces, with_seeds, done, &info)
 }
 
-/// Every owned cell of this rank, certified (global ids), and the rank's figures.
-/// Collective.
+/// Every owned cell of this rank, certified (global ids), and the rank's figures, for seeds
+/// every rank holds whole. Collective.
 pub(crate) fn certify(
     comm: &Comm,
     domain: &Domain,
@@ -240,21 +250,33 @@ pub(crate) fn certify(
     pool: &rayon::ThreadPool,
     log: &dyn Fn(&str),
 ) -> Result<(Vec<Done>, RankInfo)> {
+    let part = Part::replicated(comm, seeds);
+    let input = std::mem::size_of_val(seeds) + part.bytes();
+    certify_part(comm, domain, &part, input, with_faces, halo, pool, log)
+}
+
+/// Every owned cell of this rank's part, certified (global ids), and the rank's figures.
+/// Collective.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn certify_part(
+    comm: &Comm,
+    domain: &Domain,
+    part: &Part,
+    input_bytes: usize,
+    with_faces: bool,
+    halo: Option<usize>,
+    pool: &rayon::ThreadPool,
+    log: &dyn Fn(&str),
+) -> Result<(Vec<Done>, RankInfo)> {
     let t0 = std::time::Instant::now();
     let (me, k) = (comm.rank, comm.size);
     let periodic = domain.periodic;
-    let dims = Grid::dims_for(domain, seeds.len());
+    let dims = Grid::dims_for(domain, part.n);
     let geometry = Grid::with_dims(domain, &[], dims);
     let flat = |b: [usize; 3]| ((b[2] * dims[1] + b[1]) * dims[0] + b[0]) as u64;
-    let tree = Tree::build(seeds, k);
     // owned seeds in global index order, with their blocks
-    let owned: Vec<u32> = (0..seeds.len() as u32)
-        .filter(|&i| tree.rank_of(&seeds[i as usize]) == me)
-        .collect();
-    let blocks: Vec<[usize; 3]> = owned
-        .iter()
-        .map(|&i| geometry.block_of(&seeds[i as usize]))
-        .collect();
+    let owned: &[u32] = &part.ids;
+    let blocks: Vec<[usize; 3]> = part.pts.iter().map(|p| geometry.block_of(p)).collect();
     let mut own = Range::empty();
     for (n, b) in blocks.iter().enumerate() {
         for c in 0..3 {
@@ -293,7 +315,7 @@ pub(crate) fn certify(
             for (r, range) in ranges.iter().enumerate() {
                 if r != me && range.holds(blocks[n], dims, periodic) {
                     out[r].u64(i as u64);
-                    out[r].xyz(&seeds[i as usize]);
+                    out[r].xyz(&part.pts[n]);
                 }
             }
         }
@@ -305,8 +327,11 @@ pub(crate) fn certify(
         let step = (|| -> Result<(usize, usize, Vec<usize>, i64)> {
             fault::inject("certify", me)?;
             // local seeds: owned and received, in global index order
-            let mut local: Vec<(u32, [f64; 3])> =
-                owned.iter().map(|&i| (i, seeds[i as usize])).collect();
+            let mut local: Vec<(u32, [f64; 3])> = owned
+                .iter()
+                .copied()
+                .zip(part.pts.iter().copied())
+                .collect();
             for buf in &got {
                 let mut d = Dec::new(buf);
                 while !d.done() {
@@ -361,7 +386,8 @@ pub(crate) fn certify(
         drop(got);
         let (halo_now, held_bytes, still, need) = comm.agree(step)?;
         halo_n = halo_now;
-        bytes = held_bytes
+        bytes = input_bytes
+            + held_bytes
             + done
                 .iter()
                 .map(|d| {
@@ -400,21 +426,60 @@ pub(crate) fn certify(
         halo_blocks: h,
         rounds,
         recomputed,
+        input_bytes,
         bytes,
         compute_s: t0.elapsed().as_secs_f64(),
     };
     Ok((done, info))
 }
 
-/// Gathers the certified cells on rank 0 in the single-process order. Collective.
+/// Gathers the certified cells (and with `with_seeds` the seeds) on rank 0 in the
+/// single-process order. Collective.
 fn assemble(
     comm: &Comm,
     domain: &Domain,
-    seeds: &[[f64; 3]],
+    part: &Part,
     with_faces: bool,
+    with_seeds: bool,
     done: Vec<Done>,
     info: &RankInfo,
 ) -> Result<Option<(Assembled, Vec<RankInfo>)>> {
+    let n = part.n;
+    let seeds = if with_seeds {
+        let mut e = Enc::default();
+        for (&i, p) in part.ids.iter().zip(&part.pts) {
+            e.u64(i as u64);
+            e.xyz(p);
+        }
+        match comm.gather(&e.0)? {
+            None => None,
+            Some(parts) => {
+                let mut all = vec![None; n];
+                for b in &parts {
+                    let mut d = Dec::new(b);
+                    while !d.done() {
+                        let (i, p) = (d.u64()? as usize, d.xyz()?);
+                        let s = all
+                            .get_mut(i)
+                            .ok_or_else(|| Error::Internal(format!("seed {i} out of range")))?;
+                        if s.replace(p).is_some() {
+                            return Err(Error::Internal(format!("seed {i} gathered twice")));
+                        }
+                    }
+                }
+                Some(
+                    all.into_iter()
+                        .enumerate()
+                        .map(|(i, s)| {
+                            s.ok_or_else(|| Error::Internal(format!("seed {i} not gathered")))
+                        })
+                        .collect::<Result<Vec<[f64; 3]>>>()?,
+                )
+            }
+        }
+    } else {
+        None
+    };
     let mut e = Enc::default();
     e.0.extend_from_slice(&serde_json::to_vec(info).map_err(|x| Error::Internal(x.to_string()))?);
     let infos = comm.gather(&e.0)?;
@@ -431,7 +496,7 @@ fn assemble(
         .iter()
         .map(|b| serde_json::from_slice(b).map_err(|x| Error::Internal(x.to_string())))
         .collect::<Result<Vec<RankInfo>>>()?;
-    let mut all: Vec<Done> = Vec::with_capacity(seeds.len());
+    let mut all: Vec<Done> = Vec::with_capacity(n);
     for p in &parts {
         let mut d = Dec::new(p);
         while !d.done() {
@@ -439,11 +504,10 @@ fn assemble(
         }
     }
     drop(parts);
-    if all.len() != seeds.len() {
+    if all.len() != n {
         return Err(Error::Internal(format!(
-            "{} cells gathered for {} seeds",
-            all.len(),
-            seeds.len()
+            "{} cells gathered for {n} seeds",
+            all.len()
         )));
     }
     // the single-process order: grid blocks, then seed index within a block
@@ -451,7 +515,7 @@ fn assemble(
     let ordered: Vec<CellRecord> = all.iter().map(|d| d.rec).collect();
     let summary = summary_of_ordered(domain, &ordered);
     drop(ordered);
-    let mut cells = vec![None; seeds.len()];
+    let mut cells = vec![None; n];
     let mut faces = with_faces.then(Vec::new);
     for d in all {
         let id = d.rec.id;
@@ -471,6 +535,7 @@ fn assemble(
         Assembled {
             cells,
             faces,
+            seeds,
             summary,
         },
         infos,
@@ -524,21 +589,26 @@ pub struct Share {
     pub infos: Option<Vec<RankInfo>>,
 }
 
-/// Tessellates `seeds` over the ranks (as [`tessellate`]) without assembling the cells and
-/// faces: each rank keeps its own, numbered as one process numbers them; rank 0 receives the
-/// per-cell records (64 B each, for the summary in grid order). Collective.
+/// Tessellates the ranks' parts over the ranks (as [`tessellate`]) without assembling the
+/// cells and faces: each rank keeps its own (its part's seeds, in the same order as its
+/// cells), numbered as one process numbers them; rank 0 receives the per-cell records (64 B
+/// each, for the summary in grid order). Collective.
+#[allow(clippy::too_many_arguments)]
 pub fn tessellate_share(
     comm: &Comm,
     domain: &Domain,
-    seeds: &[[f64; 3]],
+    part: &Part,
+    input_bytes: usize,
     with_faces: bool,
     halo: Option<usize>,
     pool: &rayon::ThreadPool,
     log: &dyn Fn(&str),
 ) -> Result<Share> {
-    let (mut done, info) = certify(comm, domain, seeds, with_faces, halo, pool, log)?;
+    let n = part.n;
+    let (mut done, info) =
+        certify_part(comm, domain, part, input_bytes, with_faces, halo, pool, log)?;
     let starts = if with_faces {
-        Some(face_starts(comm, &done, seeds.len())?)
+        Some(face_starts(comm, &done, n)?)
     } else {
         None
     };
@@ -560,7 +630,7 @@ pub fn tessellate_share(
     let summary = match records {
         None => None,
         Some(parts) => {
-            let mut all = Vec::with_capacity(seeds.len());
+            let mut all = Vec::with_capacity(n);
             for p in &parts {
                 let mut d = Dec::new(p);
                 while !d.done() {
@@ -568,11 +638,10 @@ pub fn tessellate_share(
                     all.push((x.block, x.rec));
                 }
             }
-            if all.len() != seeds.len() {
+            if all.len() != n {
                 return Err(Error::Internal(format!(
-                    "{} cells gathered for {} seeds",
-                    all.len(),
-                    seeds.len()
+                    "{} cells gathered for {n} seeds",
+                    all.len()
                 )));
             }
             all.sort_unstable_by_key(|x| (x.0, x.1.id));
