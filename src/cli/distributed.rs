@@ -369,7 +369,7 @@ const TWODF_NOT_PER_RANK: &str = "catalog.fits (one FITS table of every row), vo
 /// summary) are reduced exactly over the ranks; rank 0 writes `OUT/table4.csv`,
 /// `OUT/manifest.json` and the parts manifest. Every file is staged in the command's output
 /// transaction and committed only after every rank has written its own (so a rank that
-/// cannot write fails every rank and leaves no part and no manifest).
+/// cannot write fails every rank and leaves no part and no manifest: [`per_rank_run`]).
 fn simulate_twodf_per_rank(
     a: &super::simulate::TwoDfArgs,
     progress: bool,
@@ -378,7 +378,6 @@ fn simulate_twodf_per_rank(
 ) -> anyhow::Result<Option<TwoDfDone>> {
     use voronet::distributed::simulate as ds;
     let t_start = std::time::Instant::now();
-    let root = comm.rank == 0;
     let p = comm.agree(super::simulate::twodf_params(a).and_then(|p| {
         if let Some(px) = a.lattice {
             anyhow::bail!(
@@ -390,87 +389,151 @@ fn simulate_twodf_per_rank(
     }))?;
     let part_name = format!("catalog.rank{}.csv", comm.rank);
     let part = a.out.join(&part_name);
+    let frame = PerRank {
+        command: "simulate 2dfgrs",
+        dir: &a.out,
+        manifest,
+        rank_files: vec![part.clone()],
+        root_files: vec![a.out.join("table4.csv"), a.out.join("manifest.json")],
+        union: "the data rows of the parts' catalog files (every part repeats the header lines), in the order of the parts, are the rows of the single-process catalog.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
+        not_written: TWODF_NOT_PER_RANK,
+    };
+    per_rank_run(
+        comm,
+        &frame,
+        || {
+            let (net, net_s) = network_of(comm, &a.network, progress)?;
+            let (r, first) = comm.agree(ds::twodf_share(comm, &net, [0.0; 3], &p))?;
+            let infos = gather_infos(comm, &net.info)?;
+            let mine = serde_json::json!({
+                "rank": comm.rank,
+                "catalog": part_name,
+                "first_row": first,
+                "rows": r.galaxies.len(),
+            });
+            let network = a.network.describe(&a.network.preset()?);
+            Ok(((r, first, infos, net_s, network), mine))
+        },
+        |(r, first, _, _, network)| {
+            voronet::paper::surveys::write_twodf_part(
+                r,
+                *first,
+                (comm.rank, comm.size),
+                &part,
+                network,
+            )?;
+            Ok(())
+        },
+        |(r, _, infos, net_s, network), parts| {
+            let mut outputs =
+                voronet::paper::surveys::write_twodf_table4(&r, &a.out, "", &network)?;
+            outputs.extend(
+                parts
+                    .iter()
+                    .filter_map(|p| p["catalog"].as_str().map(String::from)),
+            );
+            let mut summary = voronet::paper::surveys::twodf_json(&r);
+            summary["network_s"] = net_s.into();
+            summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+            summary["not_written"] = TWODF_NOT_PER_RANK.into();
+            summary["total_s"] = t_start.elapsed().as_secs_f64().into();
+            let mut run = voronet::output::Manifest::new("simulate 2dfgrs", summary.clone());
+            run.outputs = outputs.clone();
+            run.elapsed_s = t_start.elapsed().as_secs_f64();
+            run.write(&a.out.join("manifest.json"))?;
+            let rows = r.stats.n.into();
+            let files = outputs.len() + 2;
+            Ok(((r, summary.clone(), files), rows, summary))
+        },
+    )
+}
+
+/// The files and texts of a `--per-rank` simulation's frame ([`per_rank_run`]).
+struct PerRank<'a> {
+    command: &'a str,
+    dir: &'a std::path::Path,
+    manifest: &'a std::path::Path,
+    /// This rank's part files.
+    rank_files: Vec<std::path::PathBuf>,
+    /// The files rank 0 writes besides the parts manifest.
+    root_files: Vec<std::path::PathBuf>,
+    union: &'a str,
+    not_written: &'a str,
+}
+
+/// The frame every `simulate ... --per-rank` shares: the output paths claimed (agreed), the
+/// distributed computation `run` (its result and this rank's entry of the parts manifest),
+/// the entries gathered on rank 0; then every rank writes its part (`write_part`) and rank 0
+/// its own files (`root`: the report, the manifest's `rows` and `summary`) and the parts
+/// manifest; nothing is committed unless every rank has written (the final agreement).
+fn per_rank_run<R, T>(
+    comm: &Comm,
+    frame: &PerRank,
+    run: impl FnOnce() -> anyhow::Result<(R, serde_json::Value)>,
+    write_part: impl FnOnce(&R) -> anyhow::Result<()>,
+    root: impl FnOnce(
+        R,
+        &[serde_json::Value],
+    ) -> anyhow::Result<(T, serde_json::Value, serde_json::Value)>,
+) -> anyhow::Result<Option<T>> {
     comm.agree((|| -> anyhow::Result<()> {
-        voronet::output::claim("--per-rank", &part)?;
-        if root {
-            voronet::output::claim("--per-rank", &a.out.join("table4.csv"))?;
-            voronet::output::claim("--per-rank", &a.out.join("manifest.json"))?;
-            voronet::output::claim("--per-rank", manifest)?;
+        for f in &frame.rank_files {
+            voronet::output::claim("--per-rank", f)?;
+        }
+        if comm.rank == 0 {
+            for f in &frame.root_files {
+                voronet::output::claim("--per-rank", f)?;
+            }
+            voronet::output::claim("--per-rank", frame.manifest)?;
         }
         Ok(())
     })())?;
-    let pool = sampler_pool(comm, a.network.threads)?;
-    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
-    let log = rank0_log(progress && root);
-    let t0 = std::time::Instant::now();
-    let net = comm.agree(ds::network(
-        comm,
-        &domain,
-        &seeds,
-        a.network.halo,
-        &pool,
-        &log,
-    ))?;
-    let net_s = t0.elapsed().as_secs_f64();
-    drop(seeds);
-    let (r, first) = comm.agree(ds::twodf_share(comm, &net, [0.0; 3], &p))?;
-    let infos = gather_infos(comm, &net.info)?;
-    let mine = serde_json::json!({
-        "rank": comm.rank,
-        "catalog": part_name,
-        "first_row": first,
-        "rows": r.galaxies.len(),
-    });
+    let (r, mine) = run()?;
     let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
-    let preset = a.network.preset()?;
-    let network = a.network.describe(&preset);
-    let wrote = (|| -> anyhow::Result<Option<TwoDfDone>> {
-        voronet::paper::surveys::write_twodf_part(
-            &r,
-            first,
-            (comm.rank, comm.size),
-            &part,
-            &network,
-        )?;
-        let (Some(parts), Some(infos)) = (parts, infos) else {
+    let wrote = (|| -> anyhow::Result<Option<T>> {
+        write_part(&r)?;
+        let Some(parts) = parts else {
             return Ok(None);
         };
         let parts = parts
             .iter()
             .map(|b| serde_json::from_slice(b))
             .collect::<Result<Vec<serde_json::Value>, _>>()?;
-        let mut outputs = voronet::paper::surveys::write_twodf_table4(&r, &a.out, "", &network)?;
-        outputs.extend(
-            parts
-                .iter()
-                .filter_map(|p| p["catalog"].as_str().map(String::from)),
-        );
-        let mut summary = voronet::paper::surveys::twodf_json(&r);
-        summary["network_s"] = net_s.into();
-        summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
-        summary["not_written"] = TWODF_NOT_PER_RANK.into();
-        summary["total_s"] = t_start.elapsed().as_secs_f64().into();
-        let mut run = voronet::output::Manifest::new("simulate 2dfgrs", summary.clone());
-        run.outputs = outputs.clone();
-        run.elapsed_s = t_start.elapsed().as_secs_f64();
-        run.write(&a.out.join("manifest.json"))?;
+        let (done, rows, summary) = root(r, &parts)?;
         let m = serde_json::json!({
             "voronet": env!("CARGO_PKG_VERSION"),
-            "command": "simulate 2dfgrs",
+            "command": frame.command,
             "ranks": comm.size,
-            "directory": a.out.display().to_string(),
+            "directory": frame.dir.display().to_string(),
             "parts": parts,
-            "rows": r.stats.n,
-            "union": "the data rows of the parts' catalog files (every part repeats the header lines), in the order of the parts, are the rows of the single-process catalog.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
-            "not_written": TWODF_NOT_PER_RANK,
+            "rows": rows,
+            "union": frame.union,
+            "not_written": frame.not_written,
             "summary": summary,
         });
         let text = serde_json::to_string_pretty(&m)?;
-        voronet::output::write_atomic(manifest, |w| writeln!(w, "{text}"))?;
-        Ok(Some((r, summary, outputs.len() + 2)))
+        voronet::output::write_atomic(frame.manifest, |w| writeln!(w, "{text}"))?;
+        Ok(Some(done))
     })();
     // nothing is committed unless every rank has written its part
     Ok(comm.agree(wrote)?)
+}
+
+/// The network of a distributed simulation and its time: the seeds (every rank generates
+/// them) tessellated over the ranks, each keeping its cells' faces. The seeds are dropped.
+fn network_of(
+    comm: &Comm,
+    a: &super::simulate::NetworkArgs,
+    progress: bool,
+) -> anyhow::Result<(voronet::distributed::simulate::Network, f64)> {
+    let pool = sampler_pool(comm, a.threads)?;
+    let (_, domain, seeds) = comm.agree(a.seeds())?;
+    let log = rank0_log(progress && comm.rank == 0);
+    let t0 = std::time::Instant::now();
+    let net = comm.agree(voronet::distributed::simulate::network(
+        comm, &domain, &seeds, a.halo, &pool, &log,
+    ))?;
+    Ok((net, t0.elapsed().as_secs_f64()))
 }
 
 /// The thread pool of a distributed simulation, agreed by every rank; the global pool is
@@ -559,19 +622,7 @@ fn simulate_allsky_body(
     let t_start = std::time::Instant::now();
     let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
     let staged = staged_on_root(comm, &a.out)?;
-    let pool = sampler_pool(comm, a.network.threads)?;
-    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
-    let log = rank0_log(progress && comm.rank == 0);
-    let t0 = std::time::Instant::now();
-    let net = comm.agree(ds::network(
-        comm,
-        &domain,
-        &seeds,
-        a.network.halo,
-        &pool,
-        &log,
-    ))?;
-    let net_s = t0.elapsed().as_secs_f64();
+    let (net, net_s) = network_of(comm, &a.network, progress)?;
     let r = comm.agree(ds::allsky(comm, &net, [0.0; 3], &zs, &bs, &p))?;
     let infos = gather_infos(comm, &net.info)?;
     let (Some(r), Some(infos), Some(staged)) = (r, infos, staged) else {
@@ -599,105 +650,81 @@ fn simulate_allsky_per_rank(
 ) -> anyhow::Result<Option<AllskyDone>> {
     use voronet::distributed::simulate as ds;
     let t_start = std::time::Instant::now();
-    let root = comm.rank == 0;
     let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
     let stems = ["allsky_catalog", "allsky_noavoid", "allsky_radio"];
-    comm.agree((|| -> anyhow::Result<()> {
-        for stem in stems {
-            let part = a.out.join(format!("{stem}.rank{}.csv", comm.rank));
-            voronet::output::claim("--per-rank", &part)?;
-        }
-        if root {
-            for f in ["allsky_latitude.csv", "table5.csv", "manifest.json"] {
-                voronet::output::claim("--per-rank", &a.out.join(f))?;
-            }
-            voronet::output::claim("--per-rank", manifest)?;
-        }
-        Ok(())
-    })())?;
-    let pool = sampler_pool(comm, a.network.threads)?;
-    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
-    let log = rank0_log(progress && root);
-    let t0 = std::time::Instant::now();
-    let net = comm.agree(ds::network(
-        comm,
-        &domain,
-        &seeds,
-        a.network.halo,
-        &pool,
-        &log,
-    ))?;
-    let net_s = t0.elapsed().as_secs_f64();
-    drop(seeds);
-    let (r, first) = comm.agree(ds::allsky_share(comm, &net, [0.0; 3], &zs, &bs, &p))?;
-    let infos = gather_infos(comm, &net.info)?;
-    let rows = [r.mix.len(), r.noavoid.len(), r.radio.len()];
-    let mine = serde_json::json!({
-        "rank": comm.rank,
-        "catalogs": stems.iter().enumerate().map(|(c, stem)| serde_json::json!({
-            "catalog": format!("{stem}.rank{}.csv", comm.rank),
-            "first_row": first[c],
-            "rows": rows[c],
-        })).collect::<Vec<_>>(),
-    });
-    let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
-    let preset = a.network.preset()?;
-    let network = a.network.describe(&preset);
-    let like = super::simulate_allsky::like_name(a);
-    let wrote = (|| -> anyhow::Result<Option<AllskyDone>> {
-        voronet::paper::surveys::write_allsky_parts(
-            &r,
-            first,
-            (comm.rank, comm.size),
-            &like,
-            &a.out,
-            &network,
-        )?;
-        let (Some(parts), Some(infos)) = (parts, infos) else {
-            return Ok(None);
-        };
-        let parts = parts
+    let frame = PerRank {
+        command: "simulate allsky",
+        dir: &a.out,
+        manifest,
+        rank_files: stems
             .iter()
-            .map(|b| serde_json::from_slice(b))
-            .collect::<Result<Vec<serde_json::Value>, _>>()?;
-        let mut outputs =
-            voronet::paper::surveys::write_allsky_tables(&r, &like, &a.out, "", &network)?;
-        for p in &parts {
-            for c in p["catalogs"].as_array().into_iter().flatten() {
-                outputs.extend(c["catalog"].as_str().map(String::from));
+            .map(|stem| a.out.join(format!("{stem}.rank{}.csv", comm.rank)))
+            .collect(),
+        root_files: ["allsky_latitude.csv", "table5.csv", "manifest.json"]
+            .iter()
+            .map(|f| a.out.join(f))
+            .collect(),
+        union: "for each catalog, the data rows of its parts (every part repeats the header lines), in the order of the parts, are the rows of the single-process <catalog>.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
+        not_written: ALLSKY_NOT_PER_RANK,
+    };
+    per_rank_run(
+        comm,
+        &frame,
+        || {
+            let (net, net_s) = network_of(comm, &a.network, progress)?;
+            let (r, first) = comm.agree(ds::allsky_share(comm, &net, [0.0; 3], &zs, &bs, &p))?;
+            let infos = gather_infos(comm, &net.info)?;
+            let rows = [r.mix.len(), r.noavoid.len(), r.radio.len()];
+            let mine = serde_json::json!({
+                "rank": comm.rank,
+                "catalogs": stems.iter().enumerate().map(|(c, stem)| serde_json::json!({
+                    "catalog": format!("{stem}.rank{}.csv", comm.rank),
+                    "first_row": first[c],
+                    "rows": rows[c],
+                })).collect::<Vec<_>>(),
+            });
+            let network = a.network.describe(&a.network.preset()?);
+            let like = super::simulate_allsky::like_name(a);
+            Ok(((r, first, infos, net_s, network, like), mine))
+        },
+        |(r, first, _, _, network, like)| {
+            voronet::paper::surveys::write_allsky_parts(
+                r,
+                *first,
+                (comm.rank, comm.size),
+                like,
+                &a.out,
+                network,
+            )?;
+            Ok(())
+        },
+        |(r, _, infos, net_s, network, like), parts| {
+            let mut outputs =
+                voronet::paper::surveys::write_allsky_tables(&r, &like, &a.out, "", &network)?;
+            for p in parts {
+                for c in p["catalogs"].as_array().into_iter().flatten() {
+                    outputs.extend(c["catalog"].as_str().map(String::from));
+                }
             }
-        }
-        let mut summary = voronet::paper::surveys::allsky_json(&r);
-        summary["network_s"] = net_s.into();
-        summary["like"] = a.like.display().to_string().into();
-        summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
-        summary["not_written"] = ALLSKY_NOT_PER_RANK.into();
-        summary["total_s"] = t_start.elapsed().as_secs_f64().into();
-        let mut run = voronet::output::Manifest::new("simulate allsky", summary.clone());
-        run.outputs = outputs.clone();
-        run.elapsed_s = t_start.elapsed().as_secs_f64();
-        run.write(&a.out.join("manifest.json"))?;
-        let m = serde_json::json!({
-            "voronet": env!("CARGO_PKG_VERSION"),
-            "command": "simulate allsky",
-            "ranks": comm.size,
-            "directory": a.out.display().to_string(),
-            "parts": parts,
-            "rows": {
+            let mut summary = voronet::paper::surveys::allsky_json(&r);
+            summary["network_s"] = net_s.into();
+            summary["like"] = a.like.display().to_string().into();
+            summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+            summary["not_written"] = ALLSKY_NOT_PER_RANK.into();
+            summary["total_s"] = t_start.elapsed().as_secs_f64().into();
+            let mut run = voronet::output::Manifest::new("simulate allsky", summary.clone());
+            run.outputs = outputs.clone();
+            run.elapsed_s = t_start.elapsed().as_secs_f64();
+            run.write(&a.out.join("manifest.json"))?;
+            let rows = serde_json::json!({
                 "allsky_catalog": r.mix_stats.n,
                 "allsky_noavoid": r.noavoid_stats.n,
                 "allsky_radio": r.radio_stats.map_or(0, |s| s.n),
-            },
-            "union": "for each catalog, the data rows of its parts (every part repeats the header lines), in the order of the parts, are the rows of the single-process <catalog>.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
-            "not_written": ALLSKY_NOT_PER_RANK,
-            "summary": summary,
-        });
-        let text = serde_json::to_string_pretty(&m)?;
-        voronet::output::write_atomic(manifest, |w| writeln!(w, "{text}"))?;
-        Ok(Some((r, summary, outputs.len() + 2)))
-    })();
-    // nothing is committed unless every rank has written its parts
-    Ok(comm.agree(wrote)?)
+            });
+            let files = outputs.len() + 2;
+            Ok(((r, summary.clone(), files), rows, summary))
+        },
+    )
 }
 
 /// `simulate survey` over the ranks (without `--compare`): the mock's network and its face
@@ -748,51 +775,55 @@ fn simulate_survey_per_rank(
              --compare"
         );
     }
-    let root = comm.rank == 0;
     let inp = comm.agree(super::simulate_survey::prepare_inputs(a))?;
     let part_name = format!("survey_mock.rank{}.csv", comm.rank);
-    comm.agree((|| -> anyhow::Result<()> {
-        voronet::output::claim("--per-rank", &a.out.join(&part_name))?;
-        if root {
-            voronet::output::claim("--per-rank", &a.out.join("manifest.json"))?;
-            voronet::output::claim("--per-rank", manifest)?;
-        }
-        Ok(())
-    })())?;
-    let pool = sampler_pool(comm, a.threads)?;
-    let log = rank0_log(progress && root);
-    let got = voronet::distributed::simulate::survey_share(
+    let frame = PerRank {
+        command: "simulate survey",
+        dir: &a.out,
+        manifest,
+        rank_files: vec![a.out.join(&part_name)],
+        root_files: vec![a.out.join("manifest.json")],
+        union: "the data rows of the parts' catalog files (every part repeats the header lines), in the order of the parts, are the rows of the single-process survey_mock.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
+        not_written: SURVEY_NOT_PER_RANK,
+    };
+    let parameters = super::simulate_survey::parameters(a, &inp);
+    per_rank_run(
         comm,
-        &inp.zs,
-        &inp.dirs,
-        &inp.params,
-        a.halo,
-        &pool,
-        &log,
-    )
-    .with_context(|| format!("--footprint {}", a.footprint.display()));
-    let (m, first, info) = comm.agree(got)?;
-    let infos = gather_infos(comm, &info)?;
-    let mine = serde_json::json!({
-        "rank": comm.rank,
-        "catalog": part_name,
-        "first_row": first,
-        "rows": m.galaxies.len(),
-    });
-    let parts = comm.agree(comm.gather(&serde_json::to_vec(&mine)?))?;
-    let wrote =
-        (|| -> anyhow::Result<Option<(voronet::surveys::mock::MockResult, serde_json::Value)>> {
-            let parameters = super::simulate_survey::parameters(a, &inp);
+        &frame,
+        || {
+            let pool = sampler_pool(comm, a.threads)?;
+            let log = rank0_log(progress && comm.rank == 0);
+            let got = voronet::distributed::simulate::survey_share(
+                comm,
+                &inp.zs,
+                &inp.dirs,
+                &inp.params,
+                a.halo,
+                &pool,
+                &log,
+            )
+            .with_context(|| format!("--footprint {}", a.footprint.display()));
+            let (m, first, info) = comm.agree(got)?;
+            let infos = gather_infos(comm, &info)?;
+            let mine = serde_json::json!({
+                "rank": comm.rank,
+                "catalog": part_name,
+                "first_row": first,
+                "rows": m.galaxies.len(),
+            });
+            Ok(((m, first, infos, pool.current_num_threads()), mine))
+        },
+        |(m, first, _, _)| {
             let cat = voronet::surveys::to_catalog_from(
                 &m.galaxies,
-                first,
+                *first,
                 &format!("voronet simulate survey (like {})", a.like.display()),
                 voronet::catalog::Axes::Equatorial,
                 100.0,
                 None,
                 inp.data.m_sun,
             )?;
-            let mut header = super::simulate_survey::header(&m, &parameters);
+            let mut header = super::simulate_survey::header(m, &parameters);
             header.push((
                 "part".into(),
                 format!(
@@ -805,13 +836,9 @@ fn simulate_survey_per_rank(
                 ),
             ));
             voronet::catalog::writers::write_csv(&cat, &a.out.join(&part_name), &header)?;
-            let (Some(parts), Some(infos)) = (parts, infos) else {
-                return Ok(None);
-            };
-            let parts = parts
-                .iter()
-                .map(|b| serde_json::from_slice(b))
-                .collect::<Result<Vec<serde_json::Value>, _>>()?;
+            Ok(())
+        },
+        |(m, _, infos, threads), parts| {
             let outputs: Vec<String> = parts
                 .iter()
                 .filter_map(|p| p["catalog"].as_str().map(String::from))
@@ -822,30 +849,17 @@ fn simulate_survey_per_rank(
                 &inp,
                 &m,
                 None,
-                pool.current_num_threads(),
+                threads,
                 t0,
                 Some(d),
                 &parameters,
                 outputs,
             )?;
             out["not_written"] = SURVEY_NOT_PER_RANK.into();
-            let pm = serde_json::json!({
-                "voronet": env!("CARGO_PKG_VERSION"),
-                "command": "simulate survey",
-                "ranks": comm.size,
-                "directory": a.out.display().to_string(),
-                "parts": parts,
-                "rows": m.stats.galaxies,
-                "union": "the data rows of the parts' catalog files (every part repeats the header lines), in the order of the parts, are the rows of the single-process survey_mock.csv; the first column (id, the row's serial number in the whole catalog) is the sort key",
-                "not_written": SURVEY_NOT_PER_RANK,
-                "summary": out,
-            });
-            let text = serde_json::to_string_pretty(&pm)?;
-            voronet::output::write_atomic(manifest, |w| writeln!(w, "{text}"))?;
-            Ok(Some((m, out)))
-        })();
-    // nothing is committed unless every rank has written its part
-    Ok(comm.agree(wrote)?)
+            let rows = m.stats.galaxies.into();
+            Ok(((m, out.clone()), rows, out))
+        },
+    )
 }
 
 fn simulate_survey_body(
