@@ -753,6 +753,33 @@ fn a_bad_line_in_one_ranks_part_names_its_file_line_on_every_rank() {
             vec![],
             "is not a number",
         ),
+        // a duplicate differing in the sign of a zero, adjacent in the sorted order: found
+        // by the reader's check (by line)
+        (
+            variant(
+                "zeros.txt",
+                &[
+                    (at(0.3), "-0 0.5 0.5".into()),
+                    (at(0.9), "0 0.5 0.5".into()),
+                ],
+            ),
+            vec![],
+            "repeats line",
+        ),
+        // the same pair with a point between them in that order (+0 < 0.5 in y): missed by
+        // the reader's check, found by the engine's (by seed index), as in one process
+        (
+            variant(
+                "zeros2.txt",
+                &[
+                    (at(0.3), "-0 0.5 0.5".into()),
+                    (at(0.6), "0 0.1 0.1".into()),
+                    (at(0.9), "0 0.5 0.5".into()),
+                ],
+            ),
+            vec![],
+            "duplicate seeds",
+        ),
     ];
     let mut utf = std::fs::read(t.p("base.txt")).unwrap();
     let k = utf.len() * 4 / 5;
@@ -767,7 +794,9 @@ fn a_bad_line_in_one_ranks_part_names_its_file_line_on_every_rank() {
         args.extend_from_slice(extra);
         let one = single_error(&args);
         assert!(one.contains(what), "{file}: {one}");
-        assert!(one.contains(&format!("{}:", file)), "names the file: {one}");
+        if *what != "duplicate seeds" {
+            assert!(one.contains(&format!("{}:", file)), "names the file: {one}");
+        }
         assert!(!cells.exists());
         for np in [2, 3] {
             fails_everywhere(np, &args, &one);

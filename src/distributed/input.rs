@@ -228,31 +228,61 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
         Ok(v)
     })())?;
     drop(got);
-    // duplicates: equal points have one owner; one process reports the first adjacent equal
-    // pair of the points sorted by coordinates, so the smallest such point of every rank's
+    // duplicates: points equal by `==` have one owner. One process reports the first
+    // adjacent pair equal by `==` of every point sorted stably in total order; a rank sees
+    // the candidates among its own points, in that order: a bitwise-equal pair is adjacent
+    // in the whole order too (every copy is here), a pair differing in the signs of zeros is
+    // adjacent only if no point of any rank lies between them (counted collectively)
     let pts: Vec<[f64; 3]> = mine.iter().map(|x| x.2).collect();
+    let cands = duplicate_candidates(&pts);
     let mut e = Enc::default();
-    if let Some((a, b)) = crate::seeds::first_duplicate(&pts) {
+    for &(a, b, lower) in cands.iter().filter(|c| bits(&pts[c.0]) != bits(&pts[c.1])) {
+        let upper = if lower == a { b } else { a };
+        e.xyz(&pts[lower]);
+        e.xyz(&pts[upper]);
+    }
+    let mut intervals = Vec::new();
+    for buf in comm.all_gather(&e.0)? {
+        let mut d = Dec::new(&buf);
+        while !d.done() {
+            intervals.push((d.xyz()?, d.xyz()?));
+        }
+    }
+    let mut between: Vec<u64> = intervals
+        .iter()
+        .map(|(lo, hi)| {
+            pts.iter()
+                .filter(|z| lex(z, lo).is_gt() && lex(z, hi).is_lt())
+                .count() as u64
+        })
+        .collect();
+    comm.sum_u64(&mut between)?;
+    let adjacent = |p: &[f64; 3], q: &[f64; 3]| -> bool {
+        bits(p) == bits(q)
+            || intervals
+                .iter()
+                .zip(&between)
+                .any(|((lo, hi), &n)| n == 0 && bits(lo) == bits(p) && bits(hi) == bits(q))
+    };
+    let mut e = Enc::default();
+    if let Some(&(a, b, lower)) = cands.iter().find(|&&(a, b, lower)| {
+        let upper = if lower == a { b } else { a };
+        adjacent(&pts[lower], &pts[upper])
+    }) {
+        e.xyz(&pts[lower]);
         e.xyz(&pts[b]);
         e.u64(mine[b].1);
         e.u64(mine[a].1);
     }
-    let dups = comm.all_gather(&e.0)?;
-    let mut worst: Option<([f64; 3], u64, u64)> = None;
-    for b in dups.iter().filter(|b| !b.is_empty()) {
+    let mut worst: Option<([f64; 3], [f64; 3], u64, u64)> = None;
+    for b in comm.all_gather(&e.0)?.iter().filter(|b| !b.is_empty()) {
         let mut d = Dec::new(b);
-        let x = (d.xyz()?, d.u64()?, d.u64()?);
-        let before = |p: &[f64; 3], q: &[f64; 3]| {
-            p[0].total_cmp(&q[0])
-                .then(p[1].total_cmp(&q[1]))
-                .then(p[2].total_cmp(&q[2]))
-                .is_lt()
-        };
-        if worst.as_ref().is_none_or(|w| before(&x.0, &w.0)) {
+        let x = (d.xyz()?, d.xyz()?, d.u64()?, d.u64()?);
+        if worst.as_ref().is_none_or(|w| lex(&x.0, &w.0).is_lt()) {
             worst = Some(x);
         }
     }
-    if let Some((p, line, first_line)) = worst {
+    if let Some((_, p, line, first_line)) = worst {
         return Err(crate::seeds::duplicate_error(
             path,
             &p,
@@ -262,9 +292,80 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
     }
     comm.agree(seed_problem)?;
     let ids = mine.iter().map(|x| x.0 as u32).collect::<Vec<u32>>();
+    // the engine's own check, which one process runs next (`Domain::validate`): duplicates by
+    // `==` whatever the signs of their zeros (the sort above can separate -0 and +0), the pair
+    // of smallest indices over every rank
+    let mut e = Enc::default();
+    if let Some((a, b)) = numeric_duplicate(&ids, &pts) {
+        e.u64(ids[a] as u64);
+        e.u64(ids[b] as u64);
+        e.xyz(&pts[a]);
+    }
+    let mut least: Option<(u64, u64, [f64; 3])> = None;
+    for b in comm.all_gather(&e.0)?.iter().filter(|b| !b.is_empty()) {
+        let mut d = Dec::new(b);
+        let x = (d.u64()?, d.u64()?, d.xyz()?);
+        if least.as_ref().is_none_or(|l| (x.0, x.1) < (l.0, l.1)) {
+            least = Some(x);
+        }
+    }
+    if let Some((a, b, p)) = least {
+        return Err(Error::Input(format!(
+            "duplicate seeds {a} and {b} at ({}, {}, {})",
+            p[0], p[1], p[2]
+        )));
+    }
     Ok(Part {
         n: n as usize,
         ids,
         pts,
     })
+}
+
+/// As `Grid::duplicate` on a rank's seeds (global ids `ids`, increasing): the positions of the
+/// duplicate pair (by `==`) of smallest ids, the two smallest ids of that point.
+fn numeric_duplicate(ids: &[u32], pts: &[[f64; 3]]) -> Option<(usize, usize)> {
+    let mut at: Vec<usize> = (0..pts.len()).collect();
+    // `+ 0.0` maps -0.0 to +0.0, so that equal points are adjacent
+    let key = |k: usize| pts[k].map(|x| x + 0.0);
+    at.sort_unstable_by(|&a, &b| {
+        let (p, q) = (key(a), key(b));
+        p[0].total_cmp(&q[0])
+            .then(p[1].total_cmp(&q[1]))
+            .then(p[2].total_cmp(&q[2]))
+            .then(ids[a].cmp(&ids[b]))
+    });
+    at.windows(2)
+        .filter(|w| pts[w[0]] == pts[w[1]])
+        .map(|w| (w[0], w[1]))
+        .min_by_key(|&(a, b)| (ids[a], ids[b]))
+}
+
+/// The order of `seeds::check_points_in_box`'s sort: coordinates in total order.
+fn lex(p: &[f64; 3], q: &[f64; 3]) -> std::cmp::Ordering {
+    p[0].total_cmp(&q[0])
+        .then(p[1].total_cmp(&q[1]))
+        .then(p[2].total_cmp(&q[2]))
+}
+
+fn bits(p: &[f64; 3]) -> [u64; 3] {
+    p.map(f64::to_bits)
+}
+
+/// The adjacent pairs equal by `==` of `pts` (global index order) sorted stably by [`lex`],
+/// in that order, as (earlier index, later index, the pair's lower one in the sort), up to
+/// and including the first bitwise-equal pair (no later pair can be the first one).
+fn duplicate_candidates(pts: &[[f64; 3]]) -> Vec<(usize, usize, usize)> {
+    let mut order: Vec<usize> = (0..pts.len()).collect();
+    order.sort_by(|&a, &b| lex(&pts[a], &pts[b]));
+    let mut out = Vec::new();
+    for w in order.windows(2) {
+        if pts[w[0]] == pts[w[1]] {
+            out.push((w[0].min(w[1]), w[0].max(w[1]), w[0]));
+            if bits(&pts[w[0]]) == bits(&pts[w[1]]) {
+                break;
+            }
+        }
+    }
+    out
 }
