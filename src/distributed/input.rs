@@ -1,0 +1,371 @@
+//! Partitioned input (docs/distributed.md, "Partitioned input"): each rank reads its byte
+//! range of a points file, cut at line boundaries, parses and checks it with the
+//! single-process reader's functions (errors name `file:line`, line numbers from a prefix sum
+//! of the ranks' line counts, in the single-process reader's order of checks), the bisection
+//! is built from the distributed points (`Tree::build_distributed`), and each seed is sent to
+//! the rank owning it. No rank reads or holds the whole seed set.
+
+use super::codec::{Dec, Enc};
+use super::comm::Comm;
+use super::decompose::Tree;
+use crate::error::{Error, Result};
+use crate::tessellate::Domain;
+use std::io::{Read, Seek, SeekFrom};
+use std::path::Path;
+
+/// One rank's part of a seed set: the global seed count and the seeds this rank owns (the
+/// bisection's part), by global index (the file's order), increasing.
+pub struct Part {
+    pub n: usize,
+    pub ids: Vec<u32>,
+    pub pts: Vec<[f64; 3]>,
+}
+
+impl Part {
+    /// The part of rank `comm.rank` of a seed set every rank holds whole (the replicated
+    /// input: generated seeds, the simulations).
+    pub fn replicated(comm: &Comm, seeds: &[[f64; 3]]) -> Part {
+        let tree = Tree::build(seeds, comm.size);
+        let ids: Vec<u32> = (0..seeds.len() as u32)
+            .filter(|&i| tree.rank_of(&seeds[i as usize]) == comm.rank)
+            .collect();
+        let pts = ids.iter().map(|&i| seeds[i as usize]).collect();
+        Part {
+            n: seeds.len(),
+            ids,
+            pts,
+        }
+    }
+
+    /// Bytes held by the part's seeds (ids and coordinates).
+    pub fn bytes(&self) -> usize {
+        self.ids.len() * 4 + self.pts.len() * 24
+    }
+}
+
+/// The first byte of rank `r`'s part of a file of `len` bytes over `k` ranks: rank 0 starts
+/// at 0; rank r at the first line start at or after `len r / k` (the byte after a `\n`).
+fn line_start(f: &mut std::fs::File, len: u64, r: usize, k: usize) -> std::io::Result<u64> {
+    if r == 0 {
+        return Ok(0);
+    }
+    let nominal = (len as u128 * r as u128 / k as u128) as u64;
+    if nominal == 0 {
+        return Ok(0);
+    }
+    if nominal >= len {
+        return Ok(len);
+    }
+    // the line holding byte `nominal - 1` ends at its `\n`
+    f.seek(SeekFrom::Start(nominal - 1))?;
+    let mut at = nominal - 1;
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let got = f.read(&mut buf)?;
+        if got == 0 {
+            return Ok(len);
+        }
+        if let Some(p) = buf[..got].iter().position(|&b| b == b'\n') {
+            return Ok(at + p as u64 + 1);
+        }
+        at += got as u64;
+    }
+}
+
+/// This rank's byte range of the file, read.
+fn read_range(path: &Path, comm: &Comm) -> Result<Vec<u8>> {
+    let io = |e| Error::io(path, e);
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let len = f.metadata().map_err(io)?.len();
+    let start = line_start(&mut f, len, comm.rank, comm.size).map_err(io)?;
+    let end = if comm.rank + 1 == comm.size {
+        len
+    } else {
+        line_start(&mut f, len, comm.rank + 1, comm.size).map_err(io)?
+    };
+    let n = end.saturating_sub(start);
+    let limit = crate::limits::memory_budget() / 4;
+    if n > limit {
+        return Err(Error::Input(format!(
+            "{}: bytes {start} to {end} ({n} bytes, rank {} of {}'s part), more than a quarter \
+             of the memory budget of {} that reading it needs (docs/limits.md): use more ranks",
+            path.display(),
+            comm.rank,
+            comm.size,
+            crate::limits::budget_text()
+        )));
+    }
+    f.seek(SeekFrom::Start(start)).map_err(io)?;
+    let mut bytes = Vec::new();
+    bytes.try_reserve_exact(n as usize).map_err(|_| {
+        Error::Input(format!(
+            "cannot allocate {n} bytes to read {}",
+            path.display()
+        ))
+    })?;
+    f.take(n).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 != n {
+        return Err(Error::Input(format!(
+            "{}: changed while it was read ({} of the {n} bytes of bytes {start} to {end})",
+            path.display(),
+            bytes.len()
+        )));
+    }
+    Ok(bytes)
+}
+
+/// Every rank's value of `x`, in rank order.
+fn all_u64(comm: &Comm, x: u64) -> Result<Vec<u64>> {
+    let mut e = Enc::default();
+    e.u64(x);
+    comm.all_gather(&e.0)?
+        .iter()
+        .map(|b| Dec::new(b).u64())
+        .collect()
+}
+
+/// Shifts the line of a `file:line` error by `by` lines.
+fn shifted(e: Error, by: usize) -> Error {
+    match e {
+        Error::Parse {
+            path,
+            line,
+            message,
+        } => Error::Parse {
+            path,
+            line: line + by,
+            message,
+        },
+        e => e,
+    }
+}
+
+/// Reads the seeds of the points file `path` over the ranks (the partitioned form of
+/// `voronet::seeds::read_points` followed by `Domain::validate`): the same checks in the same
+/// order, each agreed by every rank, so that every rank fails with the error one process
+/// reports (the lowest rank's, which is the first in the file). Errors of the reading itself
+/// (the file, its encoding) are prefixed by `context`, as the single-process command does.
+/// Collective.
+pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> Result<Part> {
+    let ctx = |e: Error| Error::Flag(format!("{context}: {e}"));
+    let bytes = comm.agree(read_range(path, comm).map_err(ctx))?;
+    // line numbers: the `\n` of the parts before this one
+    let newlines = bytes.iter().filter(|&&b| b == b'\n').count() as u64;
+    let counts = all_u64(comm, newlines)?;
+    let line0 = counts[..comm.rank].iter().sum::<u64>() as usize;
+    // rank 0's part starts the file (a byte-order mark is dropped as one process drops it);
+    // the others start at a line start, where a `\n` never cuts a UTF-8 sequence
+    let whole = comm.agree(if comm.rank == 0 {
+        crate::input::text_of(bytes, path).map_err(ctx)
+    } else {
+        String::from_utf8(bytes).map_err(|e| match crate::input::text_of(e.into_bytes(), path) {
+            Err(e) => ctx(shifted(e, line0)),
+            Ok(_) => Error::Internal("a UTF-8 error vanished".into()),
+        })
+    })?;
+    let text = if comm.rank == 0 {
+        crate::input::strip_bom(&whole)
+    } else {
+        &whole[..]
+    };
+    // the first non-blank, non-comment line of the file may be a header
+    let data = text.lines().any(|l| {
+        let t = l.trim();
+        !t.is_empty() && !t.starts_with('#')
+    });
+    let data_before = all_u64(comm, data as u64)?[..comm.rank]
+        .iter()
+        .any(|&d| d != 0);
+    let (pts, _, lines) = comm.agree(crate::seeds::parse_points_part(
+        text,
+        path,
+        false,
+        line0,
+        !data_before,
+    ))?;
+    drop(whole);
+    let sizes = all_u64(comm, pts.len() as u64)?;
+    let first = sizes[..comm.rank].iter().sum::<u64>();
+    let n = sizes.iter().sum::<u64>();
+    if n == 0 {
+        return Err(Error::Input(format!(
+            "{}: no points in the file",
+            path.display()
+        )));
+    }
+    if n > crate::seeds::MAX_SEEDS as u64 {
+        crate::seeds::check_seed_count(n as usize)?;
+        return Err(Error::Input(format!("{n} seeds: too many")));
+    }
+    comm.agree(crate::seeds::check_points_box(
+        &pts, &lines, path, domain.lo, domain.hi,
+    ))?;
+    // checked after the duplicates, as one process does
+    let seed_problem = crate::seeds::check_seed_points(domain, &pts, &lines, path, first as usize);
+    let ids: Vec<u64> = (first..first + pts.len() as u64).collect();
+    let tree = Tree::build_distributed(comm, &pts, &ids, comm.size)?;
+    // every seed to its owner: (global index, line, point)
+    let mut out: Vec<Enc> = (0..comm.size).map(|_| Enc::default()).collect();
+    for ((p, &i), &ln) in pts.iter().zip(&ids).zip(&lines) {
+        let e = &mut out[tree.rank_of(p)];
+        e.u64(i);
+        e.u64(ln as u64);
+        e.xyz(p);
+    }
+    drop((pts, ids, lines));
+    let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
+    let got = comm.all_to_all(&out)?;
+    drop(out);
+    let mine = comm.agree((|| -> Result<Vec<(u64, u64, [f64; 3])>> {
+        let mut v = Vec::new();
+        for b in &got {
+            let mut d = Dec::new(b);
+            while !d.done() {
+                v.push((d.u64()?, d.u64()?, d.xyz()?));
+            }
+        }
+        v.sort_unstable_by_key(|x| x.0);
+        Ok(v)
+    })())?;
+    drop(got);
+    // duplicates: points equal by `==` have one owner. One process reports the first
+    // adjacent pair equal by `==` of every point sorted stably in total order; a rank sees
+    // the candidates among its own points, in that order: a bitwise-equal pair is adjacent
+    // in the whole order too (every copy is here), a pair differing in the signs of zeros is
+    // adjacent only if no point of any rank lies between them (counted collectively)
+    let pts: Vec<[f64; 3]> = mine.iter().map(|x| x.2).collect();
+    let cands = duplicate_candidates(&pts);
+    let mut e = Enc::default();
+    for &(a, b, lower) in cands.iter().filter(|c| bits(&pts[c.0]) != bits(&pts[c.1])) {
+        let upper = if lower == a { b } else { a };
+        e.xyz(&pts[lower]);
+        e.xyz(&pts[upper]);
+    }
+    let mut intervals = Vec::new();
+    for buf in comm.all_gather(&e.0)? {
+        let mut d = Dec::new(&buf);
+        while !d.done() {
+            intervals.push((d.xyz()?, d.xyz()?));
+        }
+    }
+    let mut between: Vec<u64> = intervals
+        .iter()
+        .map(|(lo, hi)| {
+            pts.iter()
+                .filter(|z| lex(z, lo).is_gt() && lex(z, hi).is_lt())
+                .count() as u64
+        })
+        .collect();
+    comm.sum_u64(&mut between)?;
+    let adjacent = |p: &[f64; 3], q: &[f64; 3]| -> bool {
+        bits(p) == bits(q)
+            || intervals
+                .iter()
+                .zip(&between)
+                .any(|((lo, hi), &n)| n == 0 && bits(lo) == bits(p) && bits(hi) == bits(q))
+    };
+    let mut e = Enc::default();
+    if let Some(&(a, b, lower)) = cands.iter().find(|&&(a, b, lower)| {
+        let upper = if lower == a { b } else { a };
+        adjacent(&pts[lower], &pts[upper])
+    }) {
+        e.xyz(&pts[lower]);
+        e.xyz(&pts[b]);
+        e.u64(mine[b].1);
+        e.u64(mine[a].1);
+    }
+    let mut worst: Option<([f64; 3], [f64; 3], u64, u64)> = None;
+    for b in comm.all_gather(&e.0)?.iter().filter(|b| !b.is_empty()) {
+        let mut d = Dec::new(b);
+        let x = (d.xyz()?, d.xyz()?, d.u64()?, d.u64()?);
+        if worst.as_ref().is_none_or(|w| lex(&x.0, &w.0).is_lt()) {
+            worst = Some(x);
+        }
+    }
+    if let Some((_, p, line, first_line)) = worst {
+        return Err(crate::seeds::duplicate_error(
+            path,
+            &p,
+            line as usize,
+            first_line as usize,
+        ));
+    }
+    comm.agree(seed_problem)?;
+    let ids = mine.iter().map(|x| x.0 as u32).collect::<Vec<u32>>();
+    // the engine's own check, which one process runs next (`Domain::validate`): duplicates by
+    // `==` whatever the signs of their zeros (the sort above can separate -0 and +0), the pair
+    // of smallest indices over every rank
+    let mut e = Enc::default();
+    if let Some((a, b)) = numeric_duplicate(&ids, &pts) {
+        e.u64(ids[a] as u64);
+        e.u64(ids[b] as u64);
+        e.xyz(&pts[a]);
+    }
+    let mut least: Option<(u64, u64, [f64; 3])> = None;
+    for b in comm.all_gather(&e.0)?.iter().filter(|b| !b.is_empty()) {
+        let mut d = Dec::new(b);
+        let x = (d.u64()?, d.u64()?, d.xyz()?);
+        if least.as_ref().is_none_or(|l| (x.0, x.1) < (l.0, l.1)) {
+            least = Some(x);
+        }
+    }
+    if let Some((a, b, p)) = least {
+        return Err(Error::Input(format!(
+            "duplicate seeds {a} and {b} at ({}, {}, {})",
+            p[0], p[1], p[2]
+        )));
+    }
+    Ok(Part {
+        n: n as usize,
+        ids,
+        pts,
+    })
+}
+
+/// As `Grid::duplicate` on a rank's seeds (global ids `ids`, increasing): the positions of the
+/// duplicate pair (by `==`) of smallest ids, the two smallest ids of that point.
+fn numeric_duplicate(ids: &[u32], pts: &[[f64; 3]]) -> Option<(usize, usize)> {
+    let mut at: Vec<usize> = (0..pts.len()).collect();
+    // `+ 0.0` maps -0.0 to +0.0, so that equal points are adjacent
+    let key = |k: usize| pts[k].map(|x| x + 0.0);
+    at.sort_unstable_by(|&a, &b| {
+        let (p, q) = (key(a), key(b));
+        p[0].total_cmp(&q[0])
+            .then(p[1].total_cmp(&q[1]))
+            .then(p[2].total_cmp(&q[2]))
+            .then(ids[a].cmp(&ids[b]))
+    });
+    at.windows(2)
+        .filter(|w| pts[w[0]] == pts[w[1]])
+        .map(|w| (w[0], w[1]))
+        .min_by_key(|&(a, b)| (ids[a], ids[b]))
+}
+
+/// The order of `seeds::check_points_in_box`'s sort: coordinates in total order.
+fn lex(p: &[f64; 3], q: &[f64; 3]) -> std::cmp::Ordering {
+    p[0].total_cmp(&q[0])
+        .then(p[1].total_cmp(&q[1]))
+        .then(p[2].total_cmp(&q[2]))
+}
+
+fn bits(p: &[f64; 3]) -> [u64; 3] {
+    p.map(f64::to_bits)
+}
+
+/// The adjacent pairs equal by `==` of `pts` (global index order) sorted stably by [`lex`],
+/// in that order, as (earlier index, later index, the pair's lower one in the sort), up to
+/// and including the first bitwise-equal pair (no later pair can be the first one).
+fn duplicate_candidates(pts: &[[f64; 3]]) -> Vec<(usize, usize, usize)> {
+    let mut order: Vec<usize> = (0..pts.len()).collect();
+    order.sort_by(|&a, &b| lex(&pts[a], &pts[b]));
+    let mut out = Vec::new();
+    for w in order.windows(2) {
+        if pts[w[0]] == pts[w[1]] {
+            out.push((w[0].min(w[1]), w[0].max(w[1]), w[0]));
+            if bits(&pts[w[0]]) == bits(&pts[w[1]]) {
+                break;
+            }
+        }
+    }
+    out
+}
