@@ -394,6 +394,34 @@ impl ConvexCell {
         p
     }
 
+    /// As [`ConvexCell::finish`], with rigorous error bounds of every vertex position and
+    /// every face area (not computed by the fast path: for tests and checks).
+    pub fn finish_bounded(&mut self, frame: &Frame) -> (Polyhedron, ErrorBounds) {
+        let p = self.finish(frame);
+        // right after finish_into: the vertex class of each root triangle (the triangle whose
+        // position the vertex took)
+        let mut vertex = vec![f64::INFINITY; p.vertices.len()];
+        for (t, &c) in self.fin.class.iter().enumerate() {
+            if c != u32::MAX {
+                vertex[c as usize] = self.tris[t].v.position_error(self.eta);
+            }
+        }
+        let area = p
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(k, f)| {
+                let pl = self
+                    .planes
+                    .iter()
+                    .find(|pl| pl.id == f.id)
+                    .expect("a face's plane is a plane of the cell");
+                face_area_bound(&p.vertices, p.polygon(k), &vertex, &pl.n, &pl.m, f.normal)
+            })
+            .collect();
+        (p, ErrorBounds { vertex, area })
+    }
+
     /// As [`ConvexCell::finish`], reusing the buffers of `out` (no allocation in steady state).
     pub fn finish_into(&mut self, frame: &Frame, out: &mut Polyhedron) {
         let nt = self.tris.len();
@@ -561,6 +589,90 @@ impl ConvexCell {
         out.area = area_total;
         out.edges = edges / 2;
     }
+}
+
+/// Rigorous error bounds of a finished cell ([`ConvexCell::finish_bounded`]), derived in
+/// docs/exactness.md ("Error bounds of the output").
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ErrorBounds {
+    /// Per vertex of the [`Polyhedron`]: a bound of the L1 distance between its computed
+    /// position (local frame) and the exact Voronoi vertex ([`Vertex::position_error`]).
+    pub vertex: Vec<f64>,
+    /// Per face: a bound of |area - exact area|, from the vertex bounds, the rounding of the
+    /// area computation of [`ConvexCell::finish_into`] and the error of the float normal.
+    pub area: Vec<f64>,
+}
+
+/// 2^-1074, the smallest subnormal: the absolute error of a product that underflows is at
+/// most half of it.
+const SUBNORMAL: f64 = 4.940656458412465e-324;
+
+/// A rigorous bound of |area~ - exact area| for a face computed as in
+/// [`ConvexCell::finish_into`]: polygon `poly` over `verts` (local frame, each within
+/// `err[k]` in L1 of its exact vertex), float plane normal `n` with |n~_c - d_c| <= u m_c
+/// for the exact normal d, and `unit` = [`geometry::unit_normal`] of `n`. Derivation in
+/// docs/exactness.md ("Error bounds of the output"); `+inf` when no finite bound is certain.
+fn face_area_bound(
+    verts: &[[f64; 3]],
+    poly: &[u32],
+    err: &[f64],
+    n: &[f64; 3],
+    m: &[f64; 3],
+    unit: [f64; 3],
+) -> f64 {
+    const U: f64 = geometry::U;
+    let len = poly.len();
+    let v = |k: usize| verts[poly[k % len] as usize];
+    let e = |k: usize| err[poly[k % len] as usize];
+    let v0 = v(0);
+    // the fan exactly as finish_into evaluates it, and the magnitudes of its products
+    let (mut av, mut mag) = ([0.0f64; 3], [0.0f64; 3]);
+    for k in 1..len - 1 {
+        let (v1, v2) = (v(k), v(k + 1));
+        let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
+        let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
+        let cr = cross(e1, e2);
+        av = [av[0] + cr[0], av[1] + cr[1], av[2] + cr[2]];
+        for c in 0..3 {
+            let (a, b) = ((c + 1) % 3, (c + 2) % 3);
+            mag[c] += (e1[a] * e2[b]).abs() + (e1[b] * e2[a]).abs();
+        }
+    }
+    let g = (len as f64 + 8.0) * U;
+    let dot_abs = |x: [f64; 3]| {
+        x[0].abs() * unit[0].abs() + x[1].abs() * unit[1].abs() + x[2].abs() * unit[2].abs()
+    };
+    // (a) the fan's roundings (differences, products, sums), seen through the normal
+    let e_fan = 0.5 * g * dot_abs(mag);
+    // (b) the dot product with the normal (3 products, 2 sums; halving is exact)
+    let e_dot = 0.5 * 4.0 * U * dot_abs(av);
+    // (c) the vertex errors: |A(v) - A(x)| <= 1/2 sum e_k |v_{k+1} - v_{k-1}| + 3/2 sum e_k e_{k+1}
+    let mut ve = 0.0;
+    for k in 0..len {
+        let (a, b) = (v(k + 1), v(k + len - 1));
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        ve += 0.5 * e(k) * d * (1.0 + 4.0 * U) + 1.5 * e(k) * e(k + 1);
+    }
+    let nn2 = unit[0] * unit[0] + unit[1] * unit[1] + unit[2] * unit[2];
+    let e_vert = ve * nn2.sqrt() * (1.0 + 4.0 * U);
+    // (d) the normal: area = A . n* exactly, and A . n~ - area = area (n* . n~ - 1) with
+    // |n* . n~ - 1| <= | |n~|^2 - 1 | / 2 + |n~ - n*|^2 / 2
+    let dlen = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let dn = U * (1.0 + 4.0 * U) * (m[0] + m[1] + m[2]);
+    // below 2^-500 the squares of the normal may underflow: no bound is claimed
+    if !(dlen > 3.0 * dn && dlen > 3.054936363499605e-151) {
+        return f64::INFINITY;
+    }
+    let eps = 2.0 * dn * (1.0 + 4.0 * U) / (dlen * (1.0 - 4.0 * U) - dn) + 8.0 * U;
+    let area_up =
+        (0.5 * (av[0].abs() + av[1].abs() + av[2].abs() + g * (mag[0] + mag[1] + mag[2])) + ve)
+            * (1.0 + 4.0 * U);
+    let e_norm = area_up * (0.5 * ((nn2 - 1.0).abs() + 4.0 * U * nn2) + 0.5 * eps * eps);
+    // products that underflow: at most 6 per fan triangle and 3 in the dot product, each off
+    // by at most 2^-1075 absolute
+    let e_tiny = (6 * len + 8) as f64 * SUBNORMAL;
+    let b = (e_fan + e_dot + e_vert + e_norm + e_tiny) * (1.0 + 16.0 * U);
+    if b.is_nan() { f64::INFINITY } else { b }
 }
 
 /// Reusable buffers of [`ConvexCell::finish_into`].

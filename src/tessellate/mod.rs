@@ -691,6 +691,20 @@ pub fn compute_cell(domain: &Domain, seeds: &[[f64; 3]], grid: &Grid, i: usize) 
     w.cell.finish(&frame)
 }
 
+/// As [`compute_cell`], with rigorous error bounds of its vertices and face areas
+/// ([`ConvexCell::finish_bounded`]).
+pub fn compute_cell_bounded(
+    domain: &Domain,
+    seeds: &[[f64; 3]],
+    grid: &Grid,
+    i: usize,
+) -> (Polyhedron, crate::cell::ErrorBounds) {
+    let frame = domain.frame(seeds);
+    let mut w = Worker::new();
+    grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
+    w.cell.finish_bounded(&frame)
+}
+
 fn owns(i: u32, id: PlaneId) -> bool {
     match id {
         PlaneId::Wall { .. } => true,

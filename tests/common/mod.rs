@@ -127,76 +127,97 @@ pub fn check_invariants(t: &Tessellation, seeds: &[[f64; 3]]) {
 }
 
 /// Checks that every shared face is identical from both sides: the neighbour's own polygon,
-/// translated by the shift and reversed, equals the stored one (vertices and area to 1e-12).
+/// translated by the shift and reversed, equals the stored one, and the two areas agree. The
+/// tolerances are derived, not chosen (docs/exactness.md, "Error bounds of the output"): each
+/// cell's face area is within its rigorous bound `ErrorBounds::area` of the exact area, so the
+/// two areas differ by at most the sum of the two bounds; each vertex is within its bound
+/// `ErrorBounds::vertex` (L1, local frame) of the exact vertex, plus the roundings of the
+/// conversion to global coordinates (s + x, and for the neighbour + shift x side).
 pub fn check_faces_both_sides(t: &Tessellation, seeds: &[[f64; 3]]) {
+    const U: f64 = voronet::geometry::U;
     let d = t.domain;
     let side = d.side();
-    let scale = side[0].max(side[1]).max(side[2]);
-    let polys: Vec<Polyhedron> = (0..seeds.len())
-        .map(|i| oracle_or_fast(t, seeds, i))
+    let grid = voronet::tessellate::grid::Grid::new(&d, seeds);
+    let cells: Vec<_> = (0..seeds.len())
+        .map(|i| voronet::tessellate::compute_cell_bounded(&d, seeds, &grid, i))
         .collect();
+    let face_of = |p: &Polyhedron, id: PlaneId, who: u32| {
+        p.faces
+            .iter()
+            .position(|g| g.id == id)
+            .unwrap_or_else(|| panic!("cell {who} lacks its face {id:?}"))
+    };
     for (fk, f) in t.faces.iter().enumerate() {
         let Neighbor::Cell(j) = f.neighbor() else {
             continue;
         };
-        let pj = &polys[j as usize];
-        let back = PlaneId::Bisector {
-            j: f.owner,
-            shift: [-f.shift[0], -f.shift[1], -f.shift[2]],
-        };
-        let gk = pj
-            .faces
-            .iter()
-            .position(|g| g.id == back)
-            .unwrap_or_else(|| panic!("cell {j} lacks face with {}", f.owner));
-        let g = &pj.faces[gk];
+        let (pi, bi) = &cells[f.owner as usize];
+        let (pj, bj) = &cells[j as usize];
+        let ki = face_of(pi, PlaneId::Bisector { j, shift: f.shift }, f.owner);
+        let kj = face_of(
+            pj,
+            PlaneId::Bisector {
+                j: f.owner,
+                shift: [-f.shift[0], -f.shift[1], -f.shift[2]],
+            },
+            j,
+        );
+        // the stored face is the owner's own face, bit for bit
+        assert_eq!(f.area, pi.faces[ki].area, "face {fk}: stored area");
+        let (ai, aj) = (bi.area[ki], bj.area[kj]);
         assert!(
-            (g.area - f.area).abs() <= 1e-12 * f.area.max(scale * scale * 1e-6),
-            "areas {} vs {}",
+            ai.is_finite() && aj.is_finite(),
+            "face {}-{j}: no finite area bound ({ai}, {aj})",
+            f.owner
+        );
+        let g = &pj.faces[kj];
+        assert!(
+            (g.area - f.area).abs() <= ai + aj,
+            "face {}-{j}: areas {} vs {} differ by {:e}, above the derived bound {:e}",
+            f.owner,
             g.area,
-            f.area
+            f.area,
+            (g.area - f.area).abs(),
+            ai + aj
         );
         let mine = t.face_vertices(fk);
+        let (poly_i, poly_j) = (pi.polygon(ki), pj.polygon(kj));
         assert_eq!(
-            pj.polygon(gk).len(),
+            poly_j.len(),
             mine.len(),
-            "vertex counts of face {}-{}",
-            f.owner,
-            j
+            "vertex counts of face {}-{j}",
+            f.owner
         );
-        let sj = seeds[j as usize];
-        let theirs: Vec<[f64; 3]> = pj
-            .polygon(gk)
-            .iter()
-            .map(|&v| {
-                let q = pj.vertices[v as usize];
-                let mut x = [0.0; 3];
-                for c in 0..3 {
-                    x[c] = sj[c] + q[c] + f.shift[c] as f64 * side[c];
-                }
-                x
-            })
-            .collect();
-        // Same cyclic sequence, reversed orientation.
-        let n = mine.len();
-        let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|c| (a[c] - b[c]).abs() < 1e-12 * scale);
-        let start = (0..n)
-            .find(|&k| close(theirs[k], mine[0]))
-            .expect("shared vertex");
-        for m in 0..n {
-            assert!(
-                close(mine[m], theirs[(start + n - m) % n]),
-                "face {}-{} vertex {m} differs",
-                f.owner,
-                j
-            );
+        assert_eq!(poly_i.len(), mine.len(), "stored polygon of face {fk}");
+        let (si, sj) = (seeds[f.owner as usize], seeds[j as usize]);
+        for (m, &v) in poly_i.iter().enumerate() {
+            let q = pi.vertices[v as usize];
+            let x: [f64; 3] = std::array::from_fn(|c| si[c] + q[c]);
+            assert_eq!(mine[m], x, "face {fk}: stored vertex {m}");
         }
+        // vertex m of the owner against vertex k of the neighbour, in global coordinates
+        let close = |m: usize, k: usize| {
+            let (vi, vj) = (poly_i[m] as usize, poly_j[k] as usize);
+            let (qi, qj) = (pi.vertices[vi], pj.vertices[vj]);
+            let e = bi.vertex[vi] + bj.vertex[vj];
+            (0..3).all(|c| {
+                let a = si[c] + qi[c];
+                let hj = sj[c] + qj[c];
+                let kl = f.shift[c] as f64 * side[c];
+                let b = hj + kl;
+                let round = U * (a.abs() + hj.abs() + kl.abs() + b.abs()) * (1.0 + 4.0 * U);
+                (a - b).abs() <= (e + round) * (1.0 + 4.0 * U)
+            })
+        };
+        let n = mine.len();
+        // Same cyclic sequence, reversed orientation (try every start).
+        let ok = (0..n).any(|st| (0..n).all(|m| close(m, (st + n - m) % n)));
+        assert!(
+            ok,
+            "face {}-{j}: polygons differ beyond the derived vertex bounds",
+            f.owner
+        );
     }
-}
-
-fn oracle_or_fast(t: &Tessellation, seeds: &[[f64; 3]], i: usize) -> Polyhedron {
-    let grid = voronet::tessellate::grid::Grid::new(&t.domain, seeds);
-    voronet::tessellate::compute_cell(&t.domain, seeds, &grid, i)
 }
 
 /// Random probe points: each lies inside (or on) the cell of its nearest seed.
