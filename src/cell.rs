@@ -148,21 +148,34 @@ impl ConvexCell {
         self.r_dirty = true;
     }
 
-    /// The box cell for a walled box.
+    /// The box cell for a walled box: bit for bit what [`ConvexCell::reset`] builds from the
+    /// six walls (the unit test `walled_start_matches_the_general_reset` checks it), with the
+    /// corners from [`Vertex::box_corner`] instead of the general vertex construction.
     pub fn reset_walled(&mut self, frame: &Frame, seed: usize) {
-        let w = |axis: u8, high: bool| PlaneId::Wall { axis, high };
-        self.reset(
-            frame,
-            seed,
-            [
-                w(0, false),
-                w(0, true),
-                w(1, false),
-                w(1, true),
-                w(2, false),
-                w(2, true),
-            ],
-        );
+        self.seed = seed;
+        self.eta = frame.underflow_slack();
+        self.planes.clear();
+        self.tris.clear();
+        for id in 0..BOX_PLANES as u8 {
+            let wall = PlaneId::Wall {
+                axis: id / 2,
+                high: id % 2 == 1,
+            };
+            self.planes.push(Plane::new(frame, seed, wall));
+        }
+        for corner in 0..8u32 {
+            let px = corner & 1;
+            let py = 2 + ((corner >> 1) & 1);
+            let pz = 4 + ((corner >> 2) & 1);
+            // the same orientation as `reset`
+            let positive = ((px & 1) ^ (py & 1) ^ (pz & 1)) == 1;
+            let p = if positive { [px, py, pz] } else { [px, pz, py] };
+            let pl = |k: u32| &self.planes[k as usize];
+            let (v, rmax) = Vertex::box_corner(frame, seed, p.map(pl), self.eta)
+                .expect("box corners are proper vertices");
+            self.tris.push(Tri { p, v, rmax });
+        }
+        self.r_dirty = true;
     }
 
     /// The periodic domain around the seed: bounded by the bisectors with its own six images.
@@ -763,6 +776,70 @@ mod tests {
             }
             assert_eq!(cached.tris.len(), fresh.tris.len());
             for (a, b) in cached.tris.iter().zip(&fresh.tris) {
+                assert_eq!(a.p, b.p);
+                assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
+                assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");
+                assert_eq!(a.rmax.to_bits(), b.rmax.to_bits(), "seed {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn walled_start_matches_the_general_reset() {
+        // The walled start (corners without determinants) is bit for bit the general
+        // construction from the six walls: non-dyadic sides, an offset origin, seeds inside,
+        // on walls (rhs 0: the general path), on edges and corners, one ulp from a wall.
+        let lo = [-1234.5, 0.1, 7.0e5];
+        let hi = [-1234.2, 0.8, 7.0e5 + 0.45];
+        let mut seeds: Vec<[f64; 3]> = (0..40)
+            .map(|k| {
+                let t = (k as f64 * 0.6180339887498949) % 1.0;
+                [0, 1, 2].map(|c| lo[c] + (hi[c] - lo[c]) * ((t + 0.37 * c as f64) % 1.0))
+            })
+            .collect();
+        seeds.extend([
+            lo,
+            hi,
+            [lo[0], 0.5, hi[2]],
+            [lo[0], hi[1], 7.0e5 + 0.2],
+            [f64::from_bits(lo[0].to_bits() - 1), 0.3, 7.0e5 + 0.1],
+            [-1234.3, f64::from_bits(hi[1].to_bits() - 1), 7.0e5 + 0.3],
+        ]);
+        let f = Frame {
+            seeds: &seeds,
+            lo,
+            hi,
+            period: [0, 1, 2].map(|c| hi[c] - lo[c]),
+        };
+        let w = |axis: u8, high: bool| PlaneId::Wall { axis, high };
+        let mut fast = ConvexCell::new();
+        for i in 0..seeds.len() {
+            fast.reset_walled(&f, i);
+            let mut general = ConvexCell::new();
+            general.reset(
+                &f,
+                i,
+                [
+                    w(0, false),
+                    w(0, true),
+                    w(1, false),
+                    w(1, true),
+                    w(2, false),
+                    w(2, true),
+                ],
+            );
+            assert_eq!(fast.seed, i);
+            assert_eq!(fast.eta.to_bits(), general.eta.to_bits());
+            assert_eq!(fast.planes.len(), general.planes.len());
+            for (a, b) in fast.planes.iter().zip(&general.planes) {
+                assert_eq!(a.id, b.id);
+                let bits = |p: &Plane| {
+                    [p.n[0], p.n[1], p.n[2], p.rhs, p.m[0], p.m[1], p.m[2], p.mr].map(f64::to_bits)
+                };
+                assert_eq!(bits(a), bits(b), "seed {i}: plane {:?}", a.id);
+            }
+            assert_eq!(fast.tris.len(), general.tris.len());
+            for (a, b) in fast.tris.iter().zip(&general.tris) {
                 assert_eq!(a.p, b.p);
                 assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
                 assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");

@@ -304,15 +304,26 @@ impl Vertex {
             ma[0] * p13 + ma[1] * p03 + ma[3] * p01,
             pw,
         ];
-        let slack = FILTER_DET * pw + eta;
-        if w.abs() > 2.0 * slack {
-            if w < 0.0 {
-                for v in &mut h {
-                    *v = -*v;
-                }
+        if w < 0.0 {
+            for v in &mut h {
+                *v = -*v;
             }
+        }
+        match Self::accept(h, p, w.abs(), eta) {
+            Some(v) => Some(v),
+            None => Self::exact_bounded(frame, seed, [a.id, b.id, c.id], eta),
+        }
+    }
+
+    /// The accuracy test of [`Vertex::from_planes_bounded`] for `h` with `h[3] = |W~| = aw`
+    /// (sign already folded in): the vertex and its distance bound when W is certainly away
+    /// from zero and the position error is at most [`VERTEX_ACCURACY`] times the distance,
+    /// else `None` (then the exact computation decides).
+    #[inline]
+    fn accept(h: [f64; 4], p: [f64; 4], aw: f64, eta: f64) -> Option<(Vertex, f64)> {
+        let slack = FILTER_DET * p[3] + eta;
+        if aw > 2.0 * slack {
             // As `position_error`, sharing the one division by W.
-            let aw = w.abs();
             let inv = 1.0 / aw;
             let (x, y, z) = (h[0] * inv, h[1] * inv, h[2] * inv);
             let r = (x * x + y * y + z * z).sqrt();
@@ -326,7 +337,47 @@ impl Vertex {
                 return Some((Vertex { h, p }, Self::bound(r, err)));
             }
         }
-        Self::exact_bounded(frame, seed, [a.id, b.id, c.id], eta)
+        None
+    }
+
+    /// The vertex of three walls of distinct axes (a corner of a walled box cell), bit for bit
+    /// what [`Vertex::from_planes_bounded`] computes for the planes in the given order, without
+    /// the determinants. Every entry of those rows is 0, +-1 or a wall's rhs, so W = +-1 and
+    /// each minor, cofactor and permanent is exact: after the sign of W is folded in,
+    /// h = (corner, 1) with the coordinate n_a rhs_a on axis a, and P = (mr_x, mr_y, mr_z, 1).
+    /// A wall through the seed (rhs 0) could give a zero of the other sign, so it takes the
+    /// general path, as does anything else (other planes, a corner failing the accuracy
+    /// test). The unit test `walled_start_matches_the_general_reset` checks the identity.
+    #[inline]
+    pub fn box_corner(
+        frame: &Frame,
+        seed: usize,
+        planes: [&Plane; 3],
+        eta: f64,
+    ) -> Option<(Vertex, f64)> {
+        let mut h = [0.0, 0.0, 0.0, 1.0];
+        let mut p = [0.0, 0.0, 0.0, 1.0];
+        let mut axes = 0u8;
+        let mut fast = true;
+        for q in planes {
+            match q.id {
+                PlaneId::Wall { axis, .. } if axis < 3 => {
+                    let a = axis as usize;
+                    h[a] = q.n[a] * q.rhs;
+                    p[a] = q.mr;
+                    axes |= 1 << a;
+                    fast &= q.rhs > 0.0;
+                }
+                _ => fast = false,
+            }
+        }
+        if fast
+            && axes == 0b111
+            && let Some(v) = Self::accept(h, p, 1.0, eta)
+        {
+            return Some(v);
+        }
+        Self::from_planes_bounded(frame, seed, planes[0], planes[1], planes[2], eta)
     }
 
     /// The exact fallback of [`Vertex::from_planes_bounded`] (rare: kept out of line).
