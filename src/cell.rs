@@ -148,21 +148,34 @@ impl ConvexCell {
         self.r_dirty = true;
     }
 
-    /// The box cell for a walled box.
+    /// The box cell for a walled box: bit for bit what [`ConvexCell::reset`] builds from the
+    /// six walls (the unit test `walled_start_matches_the_general_reset` checks it), with the
+    /// corners from [`Vertex::box_corner`] instead of the general vertex construction.
     pub fn reset_walled(&mut self, frame: &Frame, seed: usize) {
-        let w = |axis: u8, high: bool| PlaneId::Wall { axis, high };
-        self.reset(
-            frame,
-            seed,
-            [
-                w(0, false),
-                w(0, true),
-                w(1, false),
-                w(1, true),
-                w(2, false),
-                w(2, true),
-            ],
-        );
+        self.seed = seed;
+        self.eta = frame.underflow_slack();
+        self.planes.clear();
+        self.tris.clear();
+        for id in 0..BOX_PLANES as u8 {
+            let wall = PlaneId::Wall {
+                axis: id / 2,
+                high: id % 2 == 1,
+            };
+            self.planes.push(Plane::new(frame, seed, wall));
+        }
+        for corner in 0..8u32 {
+            let px = corner & 1;
+            let py = 2 + ((corner >> 1) & 1);
+            let pz = 4 + ((corner >> 2) & 1);
+            // the same orientation as `reset`
+            let positive = ((px & 1) ^ (py & 1) ^ (pz & 1)) == 1;
+            let p = if positive { [px, py, pz] } else { [px, pz, py] };
+            let pl = |k: u32| &self.planes[k as usize];
+            let (v, rmax) = Vertex::box_corner(frame, seed, p.map(pl), self.eta)
+                .expect("box corners are proper vertices");
+            self.tris.push(Tri { p, v, rmax });
+        }
+        self.r_dirty = true;
     }
 
     /// The periodic domain around the seed: bounded by the bisectors with its own six images.
@@ -394,6 +407,34 @@ impl ConvexCell {
         p
     }
 
+    /// As [`ConvexCell::finish`], with rigorous error bounds of every vertex position and
+    /// every face area (not computed by the fast path: for tests and checks).
+    pub fn finish_bounded(&mut self, frame: &Frame) -> (Polyhedron, ErrorBounds) {
+        let p = self.finish(frame);
+        // right after finish_into: the vertex class of each root triangle (the triangle whose
+        // position the vertex took)
+        let mut vertex = vec![f64::INFINITY; p.vertices.len()];
+        for (t, &c) in self.fin.class.iter().enumerate() {
+            if c != u32::MAX {
+                vertex[c as usize] = self.tris[t].v.position_error(self.eta);
+            }
+        }
+        let area = p
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(k, f)| {
+                let pl = self
+                    .planes
+                    .iter()
+                    .find(|pl| pl.id == f.id)
+                    .expect("a face's plane is a plane of the cell");
+                face_area_bound(&p.vertices, p.polygon(k), &vertex, &pl.n, &pl.m, f.normal)
+            })
+            .collect();
+        (p, ErrorBounds { vertex, area })
+    }
+
     /// As [`ConvexCell::finish`], reusing the buffers of `out` (no allocation in steady state).
     pub fn finish_into(&mut self, frame: &Frame, out: &mut Polyhedron) {
         let nt = self.tris.len();
@@ -563,6 +604,90 @@ impl ConvexCell {
     }
 }
 
+/// Rigorous error bounds of a finished cell ([`ConvexCell::finish_bounded`]), derived in
+/// docs/exactness.md ("Error bounds of the output").
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ErrorBounds {
+    /// Per vertex of the [`Polyhedron`]: a bound of the L1 distance between its computed
+    /// position (local frame) and the exact Voronoi vertex ([`Vertex::position_error`]).
+    pub vertex: Vec<f64>,
+    /// Per face: a bound of |area - exact area|, from the vertex bounds, the rounding of the
+    /// area computation of [`ConvexCell::finish_into`] and the error of the float normal.
+    pub area: Vec<f64>,
+}
+
+/// 2^-1074, the smallest subnormal: the absolute error of a product that underflows is at
+/// most half of it.
+const SUBNORMAL: f64 = 4.940656458412465e-324;
+
+/// A rigorous bound of |area~ - exact area| for a face computed as in
+/// [`ConvexCell::finish_into`]: polygon `poly` over `verts` (local frame, each within
+/// `err[k]` in L1 of its exact vertex), float plane normal `n` with |n~_c - d_c| <= u m_c
+/// for the exact normal d, and `unit` = [`geometry::unit_normal`] of `n`. Derivation in
+/// docs/exactness.md ("Error bounds of the output"); `+inf` when no finite bound is certain.
+fn face_area_bound(
+    verts: &[[f64; 3]],
+    poly: &[u32],
+    err: &[f64],
+    n: &[f64; 3],
+    m: &[f64; 3],
+    unit: [f64; 3],
+) -> f64 {
+    const U: f64 = geometry::U;
+    let len = poly.len();
+    let v = |k: usize| verts[poly[k % len] as usize];
+    let e = |k: usize| err[poly[k % len] as usize];
+    let v0 = v(0);
+    // the fan exactly as finish_into evaluates it, and the magnitudes of its products
+    let (mut av, mut mag) = ([0.0f64; 3], [0.0f64; 3]);
+    for k in 1..len - 1 {
+        let (v1, v2) = (v(k), v(k + 1));
+        let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
+        let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
+        let cr = cross(e1, e2);
+        av = [av[0] + cr[0], av[1] + cr[1], av[2] + cr[2]];
+        for c in 0..3 {
+            let (a, b) = ((c + 1) % 3, (c + 2) % 3);
+            mag[c] += (e1[a] * e2[b]).abs() + (e1[b] * e2[a]).abs();
+        }
+    }
+    let g = (len as f64 + 8.0) * U;
+    let dot_abs = |x: [f64; 3]| {
+        x[0].abs() * unit[0].abs() + x[1].abs() * unit[1].abs() + x[2].abs() * unit[2].abs()
+    };
+    // (a) the fan's roundings (differences, products, sums), seen through the normal
+    let e_fan = 0.5 * g * dot_abs(mag);
+    // (b) the dot product with the normal (3 products, 2 sums; halving is exact)
+    let e_dot = 0.5 * 4.0 * U * dot_abs(av);
+    // (c) the vertex errors: |A(v) - A(x)| <= 1/2 sum e_k |v_{k+1} - v_{k-1}| + 3/2 sum e_k e_{k+1}
+    let mut ve = 0.0;
+    for k in 0..len {
+        let (a, b) = (v(k + 1), v(k + len - 1));
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        ve += 0.5 * e(k) * d * (1.0 + 4.0 * U) + 1.5 * e(k) * e(k + 1);
+    }
+    let nn2 = unit[0] * unit[0] + unit[1] * unit[1] + unit[2] * unit[2];
+    let e_vert = ve * nn2.sqrt() * (1.0 + 4.0 * U);
+    // (d) the normal: area = A . n* exactly, and A . n~ - area = area (n* . n~ - 1) with
+    // |n* . n~ - 1| <= | |n~|^2 - 1 | / 2 + |n~ - n*|^2 / 2
+    let dlen = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let dn = U * (1.0 + 4.0 * U) * (m[0] + m[1] + m[2]);
+    // below 2^-500 the squares of the normal may underflow: no bound is claimed
+    if !(dlen > 3.0 * dn && dlen > 3.054936363499605e-151) {
+        return f64::INFINITY;
+    }
+    let eps = 2.0 * dn * (1.0 + 4.0 * U) / (dlen * (1.0 - 4.0 * U) - dn) + 8.0 * U;
+    let area_up =
+        (0.5 * (av[0].abs() + av[1].abs() + av[2].abs() + g * (mag[0] + mag[1] + mag[2])) + ve)
+            * (1.0 + 4.0 * U);
+    let e_norm = area_up * (0.5 * ((nn2 - 1.0).abs() + 4.0 * U * nn2) + 0.5 * eps * eps);
+    // products that underflow: at most 6 per fan triangle and 3 in the dot product, each off
+    // by at most 2^-1075 absolute
+    let e_tiny = (6 * len + 8) as f64 * SUBNORMAL;
+    let b = (e_fan + e_dot + e_vert + e_norm + e_tiny) * (1.0 + 16.0 * U);
+    if b.is_nan() { f64::INFINITY } else { b }
+}
+
 /// Reusable buffers of [`ConvexCell::finish_into`].
 #[derive(Clone, Debug, Default)]
 struct FinishScratch {
@@ -651,6 +776,70 @@ mod tests {
             }
             assert_eq!(cached.tris.len(), fresh.tris.len());
             for (a, b) in cached.tris.iter().zip(&fresh.tris) {
+                assert_eq!(a.p, b.p);
+                assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
+                assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");
+                assert_eq!(a.rmax.to_bits(), b.rmax.to_bits(), "seed {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn walled_start_matches_the_general_reset() {
+        // The walled start (corners without determinants) is bit for bit the general
+        // construction from the six walls: non-dyadic sides, an offset origin, seeds inside,
+        // on walls (rhs 0: the general path), on edges and corners, one ulp from a wall.
+        let lo = [-1234.5, 0.1, 7.0e5];
+        let hi = [-1234.2, 0.8, 7.0e5 + 0.45];
+        let mut seeds: Vec<[f64; 3]> = (0..40)
+            .map(|k| {
+                let t = (k as f64 * 0.6180339887498949) % 1.0;
+                [0, 1, 2].map(|c| lo[c] + (hi[c] - lo[c]) * ((t + 0.37 * c as f64) % 1.0))
+            })
+            .collect();
+        seeds.extend([
+            lo,
+            hi,
+            [lo[0], 0.5, hi[2]],
+            [lo[0], hi[1], 7.0e5 + 0.2],
+            [f64::from_bits(lo[0].to_bits() - 1), 0.3, 7.0e5 + 0.1],
+            [-1234.3, f64::from_bits(hi[1].to_bits() - 1), 7.0e5 + 0.3],
+        ]);
+        let f = Frame {
+            seeds: &seeds,
+            lo,
+            hi,
+            period: [0, 1, 2].map(|c| hi[c] - lo[c]),
+        };
+        let w = |axis: u8, high: bool| PlaneId::Wall { axis, high };
+        let mut fast = ConvexCell::new();
+        for i in 0..seeds.len() {
+            fast.reset_walled(&f, i);
+            let mut general = ConvexCell::new();
+            general.reset(
+                &f,
+                i,
+                [
+                    w(0, false),
+                    w(0, true),
+                    w(1, false),
+                    w(1, true),
+                    w(2, false),
+                    w(2, true),
+                ],
+            );
+            assert_eq!(fast.seed, i);
+            assert_eq!(fast.eta.to_bits(), general.eta.to_bits());
+            assert_eq!(fast.planes.len(), general.planes.len());
+            for (a, b) in fast.planes.iter().zip(&general.planes) {
+                assert_eq!(a.id, b.id);
+                let bits = |p: &Plane| {
+                    [p.n[0], p.n[1], p.n[2], p.rhs, p.m[0], p.m[1], p.m[2], p.mr].map(f64::to_bits)
+                };
+                assert_eq!(bits(a), bits(b), "seed {i}: plane {:?}", a.id);
+            }
+            assert_eq!(fast.tris.len(), general.tris.len());
+            for (a, b) in fast.tris.iter().zip(&general.tris) {
                 assert_eq!(a.p, b.p);
                 assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
                 assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");
