@@ -280,8 +280,65 @@ pub(super) fn axis_range<const SH: bool>(
         a += sh[d];
         c += sh[d];
     }
-    let gap = ((a.max(-c)).max(0.0) - delta).max(0.0);
-    (gap, a.abs().max(c.abs()) + delta)
+    // (comparisons, not f64::max: the operands are finite, and f64::max's NaN handling cost
+    // a compare and a blend per call, about 30 of the ~230 instructions of a (point, cell)
+    // range on the periodic 40 log bins)
+    let gap = fmax(fmax(fmax(a, -c), 0.0) - delta, 0.0);
+    (gap, fmax(a.abs(), c.abs()) + delta)
+}
+
+/// max(a, b) for operands that are not NaN (one `maxsd`).
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// The axes on which a periodic shift is not zero: bit d set when `sh[d] != 0` (the AVX2
+/// count adds the shift only on those; adding +0 to a component changes nothing but a -0
+/// into +0, whose square is the same).
+#[inline(always)]
+fn shifted_axes(sh: [f64; 3]) -> u8 {
+    u8::from(sh[0] != 0.0) | (u8::from(sh[1] != 0.0) << 1) | (u8::from(sh[2] != 0.0) << 2)
+}
+
+/// Calls `$f::<S>` with the const axis mask S equal to the runtime mask `$s` (0..=7).
+macro_rules! by_axes {
+    ($s:expr, $S:ident => $body:expr) => {
+        match $s {
+            0 => {
+                const $S: u8 = 0;
+                $body
+            }
+            1 => {
+                const $S: u8 = 1;
+                $body
+            }
+            2 => {
+                const $S: u8 = 2;
+                $body
+            }
+            3 => {
+                const $S: u8 = 3;
+                $body
+            }
+            4 => {
+                const $S: u8 = 4;
+                $body
+            }
+            5 => {
+                const $S: u8 = 5;
+                $body
+            }
+            6 => {
+                const $S: u8 = 6;
+                $body
+            }
+            _ => {
+                const $S: u8 = 7;
+                $body
+            }
+        }
+    };
 }
 
 /// Counts the pairs between point p (region rp) and the points `from..to` of cell `cell` of `b`
@@ -393,8 +450,9 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         let t1 = w - usize::from(hi2 < e[kmax + 1]);
         let mut cum = [0u64; SPLIT_EDGES];
         // SAFETY: as for the call below.
+        let axes = if SH { shifted_axes(sh) } else { 0 };
         unsafe {
-            avx2::count::<SH, true, SPLIT_EDGES>(
+            by_axes!(axes, S => avx2::count::<S, true, SPLIT_EDGES>(
                 t,
                 b,
                 from..to,
@@ -402,7 +460,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
                 &e[ks..ks + t1],
                 &mut cum[..t1],
                 (bins, &mut h.counts),
-            )
+            ))
         };
         for t in 0..w - 1 {
             h.add::<false, false>(nb, ks + t, cum[t] - cum[t + 1], 0.0, 0, 0);
@@ -431,8 +489,9 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
     if !W && let Some(t) = ctx.unit.avx2() {
         // SAFETY: `t` proves the CPU has AVX2; the coordinate arrays carry LANES padding
         // entries, so whole groups of 4 from any index below `to` stay in bounds.
+        let axes = if SH { shifted_axes(sh) } else { 0 };
         unsafe {
-            avx2::count::<SH, false, MAX_EDGES>(
+            by_axes!(axes, S => avx2::count::<S, false, MAX_EDGES>(
                 t,
                 b,
                 from..to,
@@ -440,7 +499,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
                 &e[kmin + t0..kmin + t1],
                 &mut cum[t0..t1],
                 (bins, &mut h.counts),
-            )
+            ))
         };
         for t in 0..ne - 1 {
             add(h, kmin + t, cum[t] - cum[t + 1], 0.0);
@@ -526,12 +585,17 @@ mod avx2 {
     impl Probe4 {
         /// The convention's r^2 from the probe to the 4 points from index o.
         #[inline(always)]
-        unsafe fn r2<const SH: bool>(&self, o: usize) -> __m256d {
+        /// S: the axes whose shift is added (bit d for axis d; the others' shift is 0).
+        unsafe fn r2<const S: u8>(&self, o: usize) -> __m256d {
             // SAFETY: the caller guarantees 4 readable entries from o (padding included).
             unsafe {
                 let d = |k: usize| {
                     let d = _mm256_sub_pd(_mm256_loadu_pd(self.xyz[k].add(o)), self.p[k]);
-                    if SH { _mm256_add_pd(d, self.sh[k]) } else { d }
+                    if S & (1 << k) != 0 {
+                        _mm256_add_pd(d, self.sh[k])
+                    } else {
+                        d
+                    }
                 };
                 let (dx, dy, dz) = (d(0), d(1), d(2));
                 _mm256_add_pd(
@@ -549,7 +613,7 @@ mod avx2 {
     /// With SPLIT, the lanes below edges[0] are binned one by one by the lookup table into
     /// `low.1` (those at or above the first edge of `low.0`).
     #[inline(always)]
-    unsafe fn groups<const G: usize, const SH: bool, const SPLIT: bool>(
+    unsafe fn groups<const G: usize, const S: u8, const SPLIT: bool>(
         p: &Probe4,
         k: usize,
         valid: usize,
@@ -562,7 +626,7 @@ mod avx2 {
         unsafe {
             let mut r2 = [_mm256_setzero_pd(); G];
             for (g, r) in r2.iter_mut().enumerate() {
-                *r = p.r2::<SH>(k + 4 * g);
+                *r = p.r2::<S>(k + 4 * g);
             }
             if valid < 4 {
                 // Lanes 0..valid kept: lane i of the mask is i < valid.
@@ -613,12 +677,13 @@ mod avx2 {
     }
 
     /// Adds to `cum[t]` the number of points of `run` with r2 >= `edges[t]` (at most N
-    /// edges): blocks of 32 points whose r^2 stay in 8 registers, then 16, 8, 4
-    /// and a partial group; one vector counter per edge, summed once at the end. With SPLIT
+    /// edges): blocks of 32 points whose r^2 stay in 8 registers, then the rest as one block of
+    /// at most 8 groups; one vector counter per edge, summed once at the end. The periodic
+    /// shift is added on the axes of S only (bit d: axis d; the others' shift is 0). With SPLIT
     /// the points below edges[0] are binned by the lookup table into `low.1` (see [`groups`]).
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
-    pub(super) unsafe fn count<const SH: bool, const SPLIT: bool, const N: usize>(
+    pub(super) unsafe fn count<const S: u8, const SPLIT: bool, const N: usize>(
         _proof: Avx2,
         b: &Sorted,
         run: std::ops::Range<usize>,
@@ -641,25 +706,24 @@ mod avx2 {
             let acc = &mut acc[..ne];
             let mut k = run.start;
             while run.end - k >= 32 {
-                groups::<8, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
+                groups::<8, S, SPLIT>(&p4, k, 4, edges, acc, &mut low);
                 k += 32;
             }
+            // The rest (r < 32 points) as one call of ceil(r / 4) groups, the last one's
+            // lanes past r set to NaN: one pass over the edges instead of up to four (16 + 8
+            // + 4 + a partial group), whose per-edge set-up cost about as much as the groups.
             let r = run.end - k;
-            let full = r / 4;
-            if full & 4 != 0 {
-                groups::<4, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
-                k += 16;
-            }
-            if full & 2 != 0 {
-                groups::<2, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
-                k += 8;
-            }
-            if full & 1 != 0 {
-                groups::<1, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
-                k += 4;
-            }
-            if r % 4 != 0 {
-                groups::<1, SH, SPLIT>(&p4, k, r % 4, edges, acc, &mut low);
+            let v = r - 4 * (r.saturating_sub(1) / 4);
+            match r.div_ceil(4) {
+                0 => {}
+                1 => groups::<1, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                2 => groups::<2, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                3 => groups::<3, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                4 => groups::<4, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                5 => groups::<5, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                6 => groups::<6, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                7 => groups::<7, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                _ => groups::<8, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
             }
             for (c, a) in cum.iter_mut().zip(acc.iter()) {
                 let mut lanes = [0u64; 4];
