@@ -395,6 +395,39 @@ fn points_on_bin_edges_and_periodic_boundary() {
     assert_eq!(g.counts, vec![0, 1, 0]);
 }
 
+/// Above the parallel set-up's block size (16,384 points: the counting sort, the bounding box
+/// of the points, the checks run over fixed blocks in parallel): grid = brute force walled and
+/// periodic, on a short range (about 2 points per cell: the sparse-cell path) and a long one
+/// (the AVX2 count, periodic images shifted on one, two or three axes), and the same counts
+/// on 1 and 2 threads.
+#[test]
+fn large_samples_equal_brute_force_on_any_thread_count() {
+    let l = 100.0;
+    let a = uniform(20_000, l, 31);
+    let s = Sample::new(&a);
+    for boundary in [Boundary::Walled, Boundary::Periodic(l)] {
+        for bins in [
+            Bins::log(0.05, 4.0, 16).unwrap(),
+            Bins::log(0.5, 30.0, 20).unwrap(),
+        ] {
+            let cfg = Config {
+                boundary,
+                refine: 0,
+            };
+            let what = format!("{boundary:?} r_max {}", bins.rmax());
+            let brute = brute_auto(&s, &bins, &cfg).unwrap();
+            for t in [1, 2] {
+                let g = rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .unwrap()
+                    .install(|| count_auto(&s, &bins, &cfg).unwrap());
+                assert_same(&g, &brute, &format!("{what} threads {t}"));
+            }
+        }
+    }
+}
+
 #[test]
 fn counts_do_not_depend_on_thread_count() {
     let l = 20.0;

@@ -41,14 +41,27 @@ impl Grid {
         let (lo, hi) = match boundary {
             Boundary::Periodic(l) => ([0.0; 3], [l; 3]),
             Boundary::Walled => {
-                let mut lo = [f64::INFINITY; 3];
-                let mut hi = [f64::NEG_INFINITY; 3];
-                for p in points.iter().flat_map(|s| s.iter()) {
+                // In parallel over fixed blocks (minima and maxima do not depend on the
+                // grouping; the coordinates are checked finite): the sequential scan was most
+                // of this function's share of the short-range count's sequential set-up.
+                type Bb = ([f64; 3], [f64; 3]);
+                let empty: Bb = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+                let join = |a: Bb, b: Bb| -> Bb {
+                    let mut r = a;
                     for d in 0..3 {
-                        lo[d] = lo[d].min(p[d]);
-                        hi[d] = hi[d].max(p[d]);
+                        r.0[d] = if b.0[d] < r.0[d] { b.0[d] } else { r.0[d] };
+                        r.1[d] = if b.1[d] > r.1[d] { b.1[d] } else { r.1[d] };
                     }
-                }
+                    r
+                };
+                let (lo, hi) = points
+                    .iter()
+                    .map(|s| {
+                        s.par_chunks(1 << 14)
+                            .map(|b| b.iter().fold(empty, |m, p| join(m, (*p, *p))))
+                            .reduce(|| empty, join)
+                    })
+                    .fold(empty, join);
                 if n == 0 {
                     ([0.0; 3], [1.0; 3])
                 } else {
@@ -252,6 +265,118 @@ impl Grid {
     }
 }
 
+/// Points per block of the parallel counting sort (fixed: the blocks do not depend on the
+/// thread count, and neither does the result).
+const SORT_BLOCK: usize = 1 << 14;
+/// Cell ranges of its parallel prefix sum.
+const SORT_RANGES: usize = 64;
+
+/// A raw pointer that tasks share, each writing entries no other task writes.
+#[derive(Clone, Copy)]
+struct Shared(*mut usize);
+// SAFETY: used only by `counting_sort`, whose tasks write disjoint entries.
+unsafe impl Send for Shared {}
+unsafe impl Sync for Shared {}
+
+/// The stable counting sort of the points by cell: `start` (nc + 1 entries, cell c owning
+/// `order[start[c]..start[c + 1]]`) and `order` (point indices by cell, then by index), the
+/// same as the sequential sort. In parallel over fixed blocks of points: each block's cell
+/// histogram, then each (cell, block) slot from a prefix sum over cells then blocks (in
+/// parallel over ranges of cells), then each block scattered to its slots. Done sequentially
+/// (one histogram, prefix and scatter) it was about 1.3e6 of the 7e6 sequential instructions
+/// of the short-range count (callgrind), which two threads cannot share.
+fn counting_sort(cells: &[usize], nc: usize) -> (Vec<usize>, Vec<usize>) {
+    let n = cells.len();
+    let mut start = vec![0usize; nc + 1];
+    let mut order = vec![0usize; n];
+    if n <= SORT_BLOCK {
+        for &c in cells {
+            start[c + 1] += 1;
+        }
+        for k in 0..nc {
+            start[k + 1] += start[k];
+        }
+        let mut next = start.clone();
+        for (i, &c) in cells.iter().enumerate() {
+            order[next[c]] = i;
+            next[c] += 1;
+        }
+        return (start, order);
+    }
+    // Per block: the count of its points in each cell, turned in place into the first slot of
+    // the block's points of that cell.
+    let mut slot: Vec<Vec<usize>> = cells
+        .par_chunks(SORT_BLOCK)
+        .map(|b| {
+            let mut h = vec![0usize; nc];
+            for &c in b {
+                h[c] += 1;
+            }
+            h
+        })
+        .collect();
+    let per = nc.div_ceil(SORT_RANGES).max(1);
+    // pieces[r]: every block's counts of the cells of range r, and start's entries of them.
+    let mut pieces: Vec<(Vec<&mut [usize]>, &mut [usize])> = Vec::new();
+    {
+        let mut rests: Vec<&mut [usize]> = slot.iter_mut().map(|h| &mut h[..]).collect();
+        let mut srest = &mut start[..nc];
+        while !srest.is_empty() {
+            let len = per.min(srest.len());
+            let mut ps = Vec::with_capacity(rests.len());
+            for r in rests.iter_mut() {
+                let (a, b) = std::mem::take(r).split_at_mut(len);
+                ps.push(a);
+                *r = b;
+            }
+            let (a, b) = std::mem::take(&mut srest).split_at_mut(len);
+            srest = b;
+            pieces.push((ps, a));
+        }
+    }
+    let totals: Vec<usize> = pieces
+        .par_iter()
+        .map(|(ps, _)| ps.iter().map(|h| h.iter().sum::<usize>()).sum())
+        .collect();
+    let mut bases = Vec::with_capacity(totals.len());
+    let mut acc = 0usize;
+    for t in &totals {
+        bases.push(acc);
+        acc += t;
+    }
+    pieces
+        .into_par_iter()
+        .zip(bases)
+        .for_each(|((mut ps, st), base)| {
+            let mut acc = base;
+            for (k, s) in st.iter_mut().enumerate() {
+                *s = acc;
+                for h in ps.iter_mut() {
+                    let t = h[k];
+                    h[k] = acc;
+                    acc += t;
+                }
+            }
+        });
+    start[nc] = n;
+    let out = Shared(order.as_mut_ptr());
+    cells
+        .par_chunks(SORT_BLOCK)
+        .zip(slot.par_iter_mut())
+        .enumerate()
+        .for_each(|(b, (cs, h))| {
+            let out = out;
+            for (k, &c) in cs.iter().enumerate() {
+                // SAFETY: the slots of the (cell, block) pairs partition 0..n, and block b alone
+                // advances its own slots, so every index is written once, by one task, and is
+                // below n = order.len().
+                unsafe { out.0.add(h[c]).write(b * SORT_BLOCK + k) };
+                h[c] += 1;
+            }
+        });
+    (start, order)
+}
+
 /// Points sorted by cell, structure of arrays.
 pub(super) struct Sorted {
     pub(super) x: Vec<f64>,
@@ -277,20 +402,8 @@ impl Sorted {
             .with_min_len(4096)
             .map(|p| grid.index(grid.cell3(*p)))
             .collect();
-        let mut start = vec![0usize; nc + 1];
-        for &c in &cells {
-            start[c + 1] += 1;
-        }
-        for k in 0..nc {
-            start[k + 1] += start[k];
-        }
-        let mut next = start.clone();
+        let (start, mut order) = counting_sort(&cells, nc);
         let n = s.pos.len();
-        let mut order = vec![0usize; n];
-        for (i, &c) in cells.iter().enumerate() {
-            order[next[c]] = i;
-            next[c] += 1;
-        }
         // With jackknife labels, each cell's points are grouped by region (stable), so that the
         // ranged kernel takes one region run at a time.
         if s.regions.is_some() {
@@ -399,5 +512,52 @@ impl Sorted {
             let s = s.max(from);
             (s < e).then_some((s, e, r))
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{SORT_BLOCK, counting_sort};
+
+    /// The parallel counting sort (above SORT_BLOCK points) against the stable sort of the
+    /// indices by cell: dense cells (many points each), sparse ones (most cells empty), block
+    /// boundaries (SORT_BLOCK and one past it), under 1 and 3 threads.
+    #[test]
+    fn counting_sort_equals_the_stable_sort_by_cell() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for (n, nc) in [
+            (50_000, 3_000),
+            (50_000, 100_000),
+            (SORT_BLOCK, 700),
+            (SORT_BLOCK + 1, 700),
+            (3 * SORT_BLOCK + 5, 1),
+            (1_000, 50),
+        ] {
+            let cells: Vec<usize> = (0..n).map(|_| (next() % nc as u64) as usize).collect();
+            let mut want: Vec<usize> = (0..n).collect();
+            want.sort_by_key(|&i| cells[i]);
+            let mut counts = vec![0usize; nc + 1];
+            for &c in &cells {
+                counts[c + 1] += 1;
+            }
+            for k in 0..nc {
+                counts[k + 1] += counts[k];
+            }
+            for threads in [1, 3] {
+                let (start, order) = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap()
+                    .install(|| counting_sort(&cells, nc));
+                assert_eq!(order, want, "order, n {n} cells {nc} threads {threads}");
+                assert_eq!(start, counts, "start, n {n} cells {nc} threads {threads}");
+            }
+        }
     }
 }

@@ -51,25 +51,29 @@ impl<'a> Sample<'a> {
     }
     pub(super) fn check(&self, what: &'static str, boundary: Boundary) -> Result<()> {
         let n = self.pos.len();
-        for (i, p) in self.pos.iter().enumerate() {
-            for &c in p {
-                let ok = match boundary {
-                    Boundary::Walled => c.is_finite(),
-                    Boundary::Periodic(l) => (0.0..=l).contains(&c),
-                };
-                if !ok {
-                    return Err(Error::param(
-                        what,
-                        format!("point {i} = {p:?}"),
-                        match boundary {
-                            Boundary::Walled => "coordinates must be finite".to_string(),
-                            Boundary::Periodic(l) => {
-                                format!("must lie in the periodic box [0, {l}]^3")
-                            }
-                        },
-                    ));
-                }
-            }
+        let ok = |c: f64| match boundary {
+            Boundary::Walled => c.is_finite(),
+            Boundary::Periodic(l) => (0.0..=l).contains(&c),
+        };
+        // In parallel (the first failing point, as a sequential scan finds it): this scan was
+        // part of the sequential set-up that two threads cannot share.
+        let bad = self
+            .pos
+            .par_iter()
+            .with_min_len(1 << 14)
+            .position_first(|p| !p.iter().all(|&c| ok(c)));
+        if let Some(i) = bad {
+            let p = &self.pos[i];
+            return Err(Error::param(
+                what,
+                format!("point {i} = {p:?}"),
+                match boundary {
+                    Boundary::Walled => "coordinates must be finite".to_string(),
+                    Boundary::Periodic(l) => {
+                        format!("must lie in the periodic box [0, {l}]^3")
+                    }
+                },
+            ));
         }
         if let Some(w) = self.weights {
             if w.len() != n {
@@ -79,7 +83,11 @@ impl<'a> Sample<'a> {
                     format!("{} weights for {n} points", w.len()),
                 ));
             }
-            if let Some(i) = w.iter().position(|x| !x.is_finite()) {
+            if let Some(i) = w
+                .par_iter()
+                .with_min_len(1 << 14)
+                .position_first(|x| !x.is_finite())
+            {
                 return Err(Error::param(
                     what,
                     w[i],
@@ -427,12 +435,21 @@ pub(super) fn chunk_ranges(nc: usize) -> Vec<std::ops::Range<usize>> {
 /// within 2u (|q| + |p| + |s|) <= 2u * 3 scale of the exact value (scale = the largest
 /// |coordinate| + L), so 16 eps * scale covers both.
 pub(super) fn rounding_delta(sets: &[&[[f64; 3]]], periodic: Option<f64>) -> f64 {
+    // (a comparison, not f64::max: it vectorises; the coordinates are checked finite. In
+    // parallel over fixed blocks: the maximum does not depend on the grouping.)
+    let max = |m: f64, c: f64| if c.abs() > m { c.abs() } else { m };
     let scale = sets
         .iter()
-        .flat_map(|s| s.iter())
-        .flat_map(|p| p.iter())
-        // (a comparison, not f64::max: it vectorises; the coordinates are checked finite)
-        .fold(0.0f64, |m, c| if c.abs() > m { c.abs() } else { m })
+        .map(|s| {
+            s.par_chunks(1 << 14)
+                .map(|b| {
+                    b.iter()
+                        .flat_map(|p| p.iter())
+                        .fold(0.0f64, |m, &c| max(m, c))
+                })
+                .reduce(|| 0.0, max)
+        })
+        .fold(0.0f64, max)
         + periodic.unwrap_or(0.0);
     16.0 * f64::EPSILON * scale
 }
