@@ -395,7 +395,15 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         }
         return;
     }
-    let (lo2, hi2) = box_range::<SH>(&b.bbox[cell], p, sh, delta);
+    let bb = &b.bbox[cell];
+    #[cfg(target_arch = "x86_64")]
+    let (lo2, hi2) = match ctx.unit.avx2() {
+        // SAFETY: `t` proves the CPU has AVX2.
+        Some(t) => unsafe { avx2::box_range::<SH>(t, bb, p, sh, delta) },
+        None => box_range::<SH>(bb, p, sh, delta),
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let (lo2, hi2) = box_range::<SH>(bb, p, sh, delta);
     let e = &bins.ext2;
     if lo2 >= e[nb] || hi2 < e[0] {
         return;
@@ -730,6 +738,53 @@ mod avx2 {
                 _mm256_storeu_si256(lanes.as_mut_ptr().cast(), *a);
                 *c += (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
             }
+        }
+    }
+
+    /// [`super::box_range`] with the three axes in the lanes of one vector: the same
+    /// operations on each axis (max by `vmaxpd`: the operands are finite) and the same sums
+    /// ((x + y) + z), so the same two values, in about a third of the instructions (the
+    /// scalar version was about 60 of the ~230 instructions of a (point, cell) range).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn box_range<const SH: bool>(
+        _proof: Avx2,
+        bb: &[f64; 6],
+        p: [f64; 3],
+        sh: [f64; 3],
+        delta: f64,
+    ) -> (f64, f64) {
+        // SAFETY: the loads read bb[0..4] and bb[2..6], inside the 6 entries; AVX2 is present.
+        unsafe {
+            // lanes (x, y, z, -): the box's low corner, its high corner (permuted from
+            // bb[2..6] = (lo z, hi x, hi y, hi z)), the point and the shift; lane 3 is unused.
+            let lo = _mm256_loadu_pd(bb.as_ptr());
+            let hi = _mm256_permute4x64_pd::<0b00_11_10_01>(_mm256_loadu_pd(bb.as_ptr().add(2)));
+            let pv = _mm256_setr_pd(p[0], p[1], p[2], 0.0);
+            let (mut a, mut c) = (_mm256_sub_pd(lo, pv), _mm256_sub_pd(hi, pv));
+            if SH {
+                let s = _mm256_setr_pd(sh[0], sh[1], sh[2], 0.0);
+                a = _mm256_add_pd(a, s);
+                c = _mm256_add_pd(c, s);
+            }
+            let z = _mm256_setzero_pd();
+            let d = _mm256_set1_pd(delta);
+            let sign = _mm256_set1_pd(-0.0);
+            // gap = max(max(a, -c), 0) - delta, at least 0; far = max(|a|, |c|) + delta
+            let gap = _mm256_max_pd(_mm256_xor_pd(c, sign), a);
+            let gap = _mm256_max_pd(_mm256_sub_pd(_mm256_max_pd(gap, z), d), z);
+            let far = _mm256_add_pd(
+                _mm256_max_pd(_mm256_andnot_pd(sign, c), _mm256_andnot_pd(sign, a)),
+                d,
+            );
+            let (g2, f2) = (_mm256_mul_pd(gap, gap), _mm256_mul_pd(far, far));
+            // (x + y) + z of each
+            let sum = |v: __m256d| {
+                let xy = _mm256_castpd256_pd128(v);
+                let zw = _mm256_extractf128_pd::<1>(v);
+                _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(xy, _mm_unpackhi_pd(xy, xy)), zw))
+            };
+            (sum(g2) * (1.0 - 1e-14), sum(f2) * (1.0 + 1e-14))
         }
     }
 
