@@ -55,13 +55,10 @@ impl<'a> Sample<'a> {
             Boundary::Walled => c.is_finite(),
             Boundary::Periodic(l) => (0.0..=l).contains(&c),
         };
-        // In parallel (the first failing point, as a sequential scan finds it): this scan was
-        // part of the sequential set-up that two threads cannot share.
-        let bad = self
-            .pos
-            .par_iter()
-            .with_min_len(1 << 14)
-            .position_first(|p| !p.iter().all(|&c| ok(c)));
+        // In parallel over fixed blocks (the first failing point, as a sequential scan finds
+        // it): this scan was part of the sequential set-up that two threads cannot share.
+        // (rayon's position_first cost about 78 instructions per point, 4.9e6 on the bench.)
+        let bad = first_in_blocks(self.pos, |p| !p.iter().all(|&c| ok(c)));
         if let Some(i) = bad {
             let p = &self.pos[i];
             return Err(Error::param(
@@ -83,11 +80,7 @@ impl<'a> Sample<'a> {
                     format!("{} weights for {n} points", w.len()),
                 ));
             }
-            if let Some(i) = w
-                .par_iter()
-                .with_min_len(1 << 14)
-                .position_first(|x| !x.is_finite())
-            {
+            if let Some(i) = first_in_blocks(w, |x| !x.is_finite()) {
                 return Err(Error::param(
                     what,
                     w[i],
@@ -119,6 +112,16 @@ impl<'a> Sample<'a> {
             Some(w) => (w.iter().sum(), w.iter().map(|x| x * x).sum()),
         }
     }
+}
+
+/// The index of the first item where `bad` holds: each fixed block of 16,384 items scanned
+/// sequentially, the blocks in parallel, the first block with a hit decides.
+fn first_in_blocks<T: Sync>(v: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
+    const B: usize = 1 << 14;
+    let hits: Vec<Option<usize>> = v.par_chunks(B).map(|c| c.iter().position(&bad)).collect();
+    hits.iter()
+        .enumerate()
+        .find_map(|(k, h)| h.map(|i| k * B + i))
 }
 
 /// Counting options.
