@@ -498,16 +498,19 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         // SAFETY: `t` proves the CPU has AVX2; the coordinate arrays carry LANES padding
         // entries, so whole groups of 4 from any index below `to` stay in bounds.
         let axes = if SH { shifted_axes(sh) } else { 0 };
+        let (edges, c) = (&e[kmin + t0..kmin + t1], &mut cum[t0..t1]);
+        // (vector counters for at most 8 edges when that is enough, the common case: the
+        // zeroing of 16 counters per call was about 1% of the periodic 40 log bins)
         unsafe {
-            by_axes!(axes, S => avx2::count::<S, false, MAX_EDGES>(
-                t,
-                b,
-                from..to,
-                pr,
-                &e[kmin + t0..kmin + t1],
-                &mut cum[t0..t1],
-                (bins, &mut h.counts),
-            ))
+            if t1 - t0 <= 8 {
+                by_axes!(axes, S => avx2::count::<S, false, 8>(
+                    t, b, from..to, pr, edges, c, (bins, &mut h.counts),
+                ))
+            } else {
+                by_axes!(axes, S => avx2::count::<S, false, MAX_EDGES>(
+                    t, b, from..to, pr, edges, c, (bins, &mut h.counts),
+                ))
+            }
         };
         for t in 0..ne - 1 {
             add(h, kmin + t, cum[t] - cum[t + 1], 0.0);
