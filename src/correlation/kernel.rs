@@ -499,10 +499,14 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         // entries, so whole groups of 4 from any index below `to` stay in bounds.
         let axes = if SH { shifted_axes(sh) } else { 0 };
         let (edges, c) = (&e[kmin + t0..kmin + t1], &mut cum[t0..t1]);
-        // (vector counters for at most 8 edges when that is enough, the common case: the
-        // zeroing of 16 counters per call was about 1% of the periodic 40 log bins)
+        // (vector counters for at most 4 or 8 edges when that is enough, the common case:
+        // 16 counters zeroed per call and the larger frame cost 3% of the periodic 40 log bins)
         unsafe {
-            if t1 - t0 <= 8 {
+            if t1 - t0 <= 4 {
+                by_axes!(axes, S => avx2::count::<S, false, 4>(
+                    t, b, from..to, pr, edges, c, (bins, &mut h.counts),
+                ))
+            } else if t1 - t0 <= 8 {
                 by_axes!(axes, S => avx2::count::<S, false, 8>(
                     t, b, from..to, pr, edges, c, (bins, &mut h.counts),
                 ))
