@@ -280,8 +280,65 @@ pub(super) fn axis_range<const SH: bool>(
         a += sh[d];
         c += sh[d];
     }
-    let gap = ((a.max(-c)).max(0.0) - delta).max(0.0);
-    (gap, a.abs().max(c.abs()) + delta)
+    // (comparisons, not f64::max: the operands are finite, and f64::max's NaN handling cost
+    // a compare and a blend per call, about 30 of the ~230 instructions of a (point, cell)
+    // range on the periodic 40 log bins)
+    let gap = fmax(fmax(fmax(a, -c), 0.0) - delta, 0.0);
+    (gap, fmax(a.abs(), c.abs()) + delta)
+}
+
+/// max(a, b) for operands that are not NaN (one `maxsd`).
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// The axes on which a periodic shift is not zero: bit d set when `sh[d] != 0` (the AVX2
+/// count adds the shift only on those; adding +0 to a component changes nothing but a -0
+/// into +0, whose square is the same).
+#[inline(always)]
+fn shifted_axes(sh: [f64; 3]) -> u8 {
+    u8::from(sh[0] != 0.0) | (u8::from(sh[1] != 0.0) << 1) | (u8::from(sh[2] != 0.0) << 2)
+}
+
+/// Calls `$f::<S>` with the const axis mask S equal to the runtime mask `$s` (0..=7).
+macro_rules! by_axes {
+    ($s:expr, $S:ident => $body:expr) => {
+        match $s {
+            0 => {
+                const $S: u8 = 0;
+                $body
+            }
+            1 => {
+                const $S: u8 = 1;
+                $body
+            }
+            2 => {
+                const $S: u8 = 2;
+                $body
+            }
+            3 => {
+                const $S: u8 = 3;
+                $body
+            }
+            4 => {
+                const $S: u8 = 4;
+                $body
+            }
+            5 => {
+                const $S: u8 = 5;
+                $body
+            }
+            6 => {
+                const $S: u8 = 6;
+                $body
+            }
+            _ => {
+                const $S: u8 = 7;
+                $body
+            }
+        }
+    };
 }
 
 /// Counts the pairs between point p (region rp) and the points `from..to` of cell `cell` of `b`
@@ -338,7 +395,15 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         }
         return;
     }
-    let (lo2, hi2) = box_range::<SH>(&b.bbox[cell], p, sh, delta);
+    let bb = &b.bbox[cell];
+    #[cfg(target_arch = "x86_64")]
+    let (lo2, hi2) = match ctx.unit.avx2() {
+        // SAFETY: `t` proves the CPU has AVX2.
+        Some(t) => unsafe { avx2::box_range::<SH>(t, bb, p, sh, delta) },
+        None => box_range::<SH>(bb, p, sh, delta),
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let (lo2, hi2) = box_range::<SH>(bb, p, sh, delta);
     let e = &bins.ext2;
     if lo2 >= e[nb] || hi2 < e[0] {
         return;
@@ -393,8 +458,9 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         let t1 = w - usize::from(hi2 < e[kmax + 1]);
         let mut cum = [0u64; SPLIT_EDGES];
         // SAFETY: as for the call below.
+        let axes = if SH { shifted_axes(sh) } else { 0 };
         unsafe {
-            avx2::count::<SH, true, SPLIT_EDGES>(
+            by_axes!(axes, S => avx2::count::<S, true, SPLIT_EDGES>(
                 t,
                 b,
                 from..to,
@@ -402,7 +468,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
                 &e[ks..ks + t1],
                 &mut cum[..t1],
                 (bins, &mut h.counts),
-            )
+            ))
         };
         for t in 0..w - 1 {
             h.add::<false, false>(nb, ks + t, cum[t] - cum[t + 1], 0.0, 0, 0);
@@ -431,16 +497,24 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
     if !W && let Some(t) = ctx.unit.avx2() {
         // SAFETY: `t` proves the CPU has AVX2; the coordinate arrays carry LANES padding
         // entries, so whole groups of 4 from any index below `to` stay in bounds.
+        let axes = if SH { shifted_axes(sh) } else { 0 };
+        let (edges, c) = (&e[kmin + t0..kmin + t1], &mut cum[t0..t1]);
+        // (vector counters for at most 4 or 8 edges when that is enough, the common case:
+        // 16 counters zeroed per call and the larger frame cost 3% of the periodic 40 log bins)
         unsafe {
-            avx2::count::<SH, false, MAX_EDGES>(
-                t,
-                b,
-                from..to,
-                pr,
-                &e[kmin + t0..kmin + t1],
-                &mut cum[t0..t1],
-                (bins, &mut h.counts),
-            )
+            if t1 - t0 <= 4 {
+                by_axes!(axes, S => avx2::count::<S, false, 4>(
+                    t, b, from..to, pr, edges, c, (bins, &mut h.counts),
+                ))
+            } else if t1 - t0 <= 8 {
+                by_axes!(axes, S => avx2::count::<S, false, 8>(
+                    t, b, from..to, pr, edges, c, (bins, &mut h.counts),
+                ))
+            } else {
+                by_axes!(axes, S => avx2::count::<S, false, MAX_EDGES>(
+                    t, b, from..to, pr, edges, c, (bins, &mut h.counts),
+                ))
+            }
         };
         for t in 0..ne - 1 {
             add(h, kmin + t, cum[t] - cum[t + 1], 0.0);
@@ -526,12 +600,17 @@ mod avx2 {
     impl Probe4 {
         /// The convention's r^2 from the probe to the 4 points from index o.
         #[inline(always)]
-        unsafe fn r2<const SH: bool>(&self, o: usize) -> __m256d {
+        /// S: the axes whose shift is added (bit d for axis d; the others' shift is 0).
+        unsafe fn r2<const S: u8>(&self, o: usize) -> __m256d {
             // SAFETY: the caller guarantees 4 readable entries from o (padding included).
             unsafe {
                 let d = |k: usize| {
                     let d = _mm256_sub_pd(_mm256_loadu_pd(self.xyz[k].add(o)), self.p[k]);
-                    if SH { _mm256_add_pd(d, self.sh[k]) } else { d }
+                    if S & (1 << k) != 0 {
+                        _mm256_add_pd(d, self.sh[k])
+                    } else {
+                        d
+                    }
                 };
                 let (dx, dy, dz) = (d(0), d(1), d(2));
                 _mm256_add_pd(
@@ -549,7 +628,7 @@ mod avx2 {
     /// With SPLIT, the lanes below edges[0] are binned one by one by the lookup table into
     /// `low.1` (those at or above the first edge of `low.0`).
     #[inline(always)]
-    unsafe fn groups<const G: usize, const SH: bool, const SPLIT: bool>(
+    unsafe fn groups<const G: usize, const S: u8, const SPLIT: bool>(
         p: &Probe4,
         k: usize,
         valid: usize,
@@ -562,7 +641,7 @@ mod avx2 {
         unsafe {
             let mut r2 = [_mm256_setzero_pd(); G];
             for (g, r) in r2.iter_mut().enumerate() {
-                *r = p.r2::<SH>(k + 4 * g);
+                *r = p.r2::<S>(k + 4 * g);
             }
             if valid < 4 {
                 // Lanes 0..valid kept: lane i of the mask is i < valid.
@@ -613,12 +692,13 @@ mod avx2 {
     }
 
     /// Adds to `cum[t]` the number of points of `run` with r2 >= `edges[t]` (at most N
-    /// edges): blocks of 32 points whose r^2 stay in 8 registers, then 16, 8, 4
-    /// and a partial group; one vector counter per edge, summed once at the end. With SPLIT
+    /// edges): blocks of 32 points whose r^2 stay in 8 registers, then the rest as one block of
+    /// at most 8 groups; one vector counter per edge, summed once at the end. The periodic
+    /// shift is added on the axes of S only (bit d: axis d; the others' shift is 0). With SPLIT
     /// the points below edges[0] are binned by the lookup table into `low.1` (see [`groups`]).
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
-    pub(super) unsafe fn count<const SH: bool, const SPLIT: bool, const N: usize>(
+    pub(super) unsafe fn count<const S: u8, const SPLIT: bool, const N: usize>(
         _proof: Avx2,
         b: &Sorted,
         run: std::ops::Range<usize>,
@@ -641,31 +721,77 @@ mod avx2 {
             let acc = &mut acc[..ne];
             let mut k = run.start;
             while run.end - k >= 32 {
-                groups::<8, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
+                groups::<8, S, SPLIT>(&p4, k, 4, edges, acc, &mut low);
                 k += 32;
             }
+            // The rest (r < 32 points) as one call of ceil(r / 4) groups, the last one's
+            // lanes past r set to NaN: one pass over the edges instead of up to four (16 + 8
+            // + 4 + a partial group), whose per-edge set-up cost about as much as the groups.
             let r = run.end - k;
-            let full = r / 4;
-            if full & 4 != 0 {
-                groups::<4, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
-                k += 16;
-            }
-            if full & 2 != 0 {
-                groups::<2, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
-                k += 8;
-            }
-            if full & 1 != 0 {
-                groups::<1, SH, SPLIT>(&p4, k, 4, edges, acc, &mut low);
-                k += 4;
-            }
-            if r % 4 != 0 {
-                groups::<1, SH, SPLIT>(&p4, k, r % 4, edges, acc, &mut low);
+            let v = r - 4 * (r.saturating_sub(1) / 4);
+            match r.div_ceil(4) {
+                0 => {}
+                1 => groups::<1, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                2 => groups::<2, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                3 => groups::<3, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                4 => groups::<4, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                5 => groups::<5, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                6 => groups::<6, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                7 => groups::<7, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
+                _ => groups::<8, S, SPLIT>(&p4, k, v, edges, acc, &mut low),
             }
             for (c, a) in cum.iter_mut().zip(acc.iter()) {
                 let mut lanes = [0u64; 4];
                 _mm256_storeu_si256(lanes.as_mut_ptr().cast(), *a);
                 *c += (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
             }
+        }
+    }
+
+    /// [`super::box_range`] with the three axes in the lanes of one vector: the same
+    /// operations on each axis (max by `vmaxpd`: the operands are finite) and the same sums
+    /// ((x + y) + z), so the same two values, in about a third of the instructions (the
+    /// scalar version was about 60 of the ~230 instructions of a (point, cell) range).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn box_range<const SH: bool>(
+        _proof: Avx2,
+        bb: &[f64; 6],
+        p: [f64; 3],
+        sh: [f64; 3],
+        delta: f64,
+    ) -> (f64, f64) {
+        // SAFETY: the loads read bb[0..4] and bb[2..6], inside the 6 entries; AVX2 is present.
+        unsafe {
+            // lanes (x, y, z, -): the box's low corner, its high corner (permuted from
+            // bb[2..6] = (lo z, hi x, hi y, hi z)), the point and the shift; lane 3 is unused.
+            let lo = _mm256_loadu_pd(bb.as_ptr());
+            let hi = _mm256_permute4x64_pd::<0b00_11_10_01>(_mm256_loadu_pd(bb.as_ptr().add(2)));
+            let pv = _mm256_setr_pd(p[0], p[1], p[2], 0.0);
+            let (mut a, mut c) = (_mm256_sub_pd(lo, pv), _mm256_sub_pd(hi, pv));
+            if SH {
+                let s = _mm256_setr_pd(sh[0], sh[1], sh[2], 0.0);
+                a = _mm256_add_pd(a, s);
+                c = _mm256_add_pd(c, s);
+            }
+            let z = _mm256_setzero_pd();
+            let d = _mm256_set1_pd(delta);
+            let sign = _mm256_set1_pd(-0.0);
+            // gap = max(max(a, -c), 0) - delta, at least 0; far = max(|a|, |c|) + delta
+            let gap = _mm256_max_pd(_mm256_xor_pd(c, sign), a);
+            let gap = _mm256_max_pd(_mm256_sub_pd(_mm256_max_pd(gap, z), d), z);
+            let far = _mm256_add_pd(
+                _mm256_max_pd(_mm256_andnot_pd(sign, c), _mm256_andnot_pd(sign, a)),
+                d,
+            );
+            let (g2, f2) = (_mm256_mul_pd(gap, gap), _mm256_mul_pd(far, far));
+            // (x + y) + z of each
+            let sum = |v: __m256d| {
+                let xy = _mm256_castpd256_pd128(v);
+                let zw = _mm256_extractf128_pd::<1>(v);
+                _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(xy, _mm_unpackhi_pd(xy, xy)), zw))
+            };
+            (sum(g2) * (1.0 - 1e-14), sum(f2) * (1.0 + 1e-14))
         }
     }
 

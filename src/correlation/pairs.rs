@@ -51,25 +51,26 @@ impl<'a> Sample<'a> {
     }
     pub(super) fn check(&self, what: &'static str, boundary: Boundary) -> Result<()> {
         let n = self.pos.len();
-        for (i, p) in self.pos.iter().enumerate() {
-            for &c in p {
-                let ok = match boundary {
-                    Boundary::Walled => c.is_finite(),
-                    Boundary::Periodic(l) => (0.0..=l).contains(&c),
-                };
-                if !ok {
-                    return Err(Error::param(
-                        what,
-                        format!("point {i} = {p:?}"),
-                        match boundary {
-                            Boundary::Walled => "coordinates must be finite".to_string(),
-                            Boundary::Periodic(l) => {
-                                format!("must lie in the periodic box [0, {l}]^3")
-                            }
-                        },
-                    ));
-                }
-            }
+        let ok = |c: f64| match boundary {
+            Boundary::Walled => c.is_finite(),
+            Boundary::Periodic(l) => (0.0..=l).contains(&c),
+        };
+        // In parallel over fixed blocks (the first failing point, as a sequential scan finds
+        // it): this scan was part of the sequential set-up that two threads cannot share.
+        // (rayon's position_first cost about 78 instructions per point, 4.9e6 on the bench.)
+        let bad = first_in_blocks(self.pos, |p| !p.iter().all(|&c| ok(c)));
+        if let Some(i) = bad {
+            let p = &self.pos[i];
+            return Err(Error::param(
+                what,
+                format!("point {i} = {p:?}"),
+                match boundary {
+                    Boundary::Walled => "coordinates must be finite".to_string(),
+                    Boundary::Periodic(l) => {
+                        format!("must lie in the periodic box [0, {l}]^3")
+                    }
+                },
+            ));
         }
         if let Some(w) = self.weights {
             if w.len() != n {
@@ -79,7 +80,7 @@ impl<'a> Sample<'a> {
                     format!("{} weights for {n} points", w.len()),
                 ));
             }
-            if let Some(i) = w.iter().position(|x| !x.is_finite()) {
+            if let Some(i) = first_in_blocks(w, |x| !x.is_finite()) {
                 return Err(Error::param(
                     what,
                     w[i],
@@ -111,6 +112,16 @@ impl<'a> Sample<'a> {
             Some(w) => (w.iter().sum(), w.iter().map(|x| x * x).sum()),
         }
     }
+}
+
+/// The index of the first item where `bad` holds: each fixed block of 16,384 items scanned
+/// sequentially, the blocks in parallel, the first block with a hit decides.
+fn first_in_blocks<T: Sync>(v: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
+    const B: usize = 1 << 14;
+    let hits: Vec<Option<usize>> = v.par_chunks(B).map(|c| c.iter().position(&bad)).collect();
+    hits.iter()
+        .enumerate()
+        .find_map(|(k, h)| h.map(|i| k * B + i))
 }
 
 /// Counting options.
@@ -427,12 +438,21 @@ pub(super) fn chunk_ranges(nc: usize) -> Vec<std::ops::Range<usize>> {
 /// within 2u (|q| + |p| + |s|) <= 2u * 3 scale of the exact value (scale = the largest
 /// |coordinate| + L), so 16 eps * scale covers both.
 pub(super) fn rounding_delta(sets: &[&[[f64; 3]]], periodic: Option<f64>) -> f64 {
+    // (a comparison, not f64::max: it vectorises; the coordinates are checked finite. In
+    // parallel over fixed blocks: the maximum does not depend on the grouping.)
+    let max = |m: f64, c: f64| if c.abs() > m { c.abs() } else { m };
     let scale = sets
         .iter()
-        .flat_map(|s| s.iter())
-        .flat_map(|p| p.iter())
-        // (a comparison, not f64::max: it vectorises; the coordinates are checked finite)
-        .fold(0.0f64, |m, c| if c.abs() > m { c.abs() } else { m })
+        .map(|s| {
+            s.par_chunks(1 << 14)
+                .map(|b| {
+                    b.iter()
+                        .flat_map(|p| p.iter())
+                        .fold(0.0f64, |m, &c| max(m, c))
+                })
+                .reduce(|| 0.0, max)
+        })
+        .fold(0.0f64, max)
         + periodic.unwrap_or(0.0);
     16.0 * f64::EPSILON * scale
 }
