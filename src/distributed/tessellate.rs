@@ -10,7 +10,7 @@ use super::input::Part;
 use crate::error::{Error, Result};
 use crate::tessellate::grid::Grid;
 use crate::tessellate::subset::{self, SubsetCell, SubsetFace};
-use crate::tessellate::{CellRecord, Domain, Neighbor, Summary, summary_of_ordered};
+use crate::tessellate::{CellRecord, Domain, Neighbor, Summary, Sums};
 
 /// Default halo width in grid blocks (a block holds about two seeds): measured on Poisson
 /// seeds, a cell's search ends after shell 2 or 3 of blocks around its own
@@ -433,8 +433,34 @@ pub(crate) fn certify_part(
     Ok((done, info))
 }
 
+/// The summary of every rank's certified cells: each rank sums its own cells exactly
+/// ([`Sums`]), the limbs are summed over the ranks (integers: exact, in any order), and the
+/// result is the single-process summary, bit for bit, on every rank. No cell record leaves its
+/// rank. Collective.
+pub(crate) fn reduce_summary(
+    comm: &Comm,
+    domain: &Domain,
+    done: &[Done],
+    seeds: usize,
+) -> Result<Summary> {
+    let mut sums = Sums::default();
+    done.iter().for_each(|d| sums.add(&d.rec));
+    let mut l = sums.limbs();
+    comm.sum_u64(&mut l)?;
+    let summary = Sums::from_limbs(&l)?.summary(domain);
+    if summary.cells != seeds {
+        return Err(Error::Internal(format!(
+            "{} cells summed for {seeds} seeds",
+            summary.cells
+        )));
+    }
+    Ok(summary)
+}
+
 /// Gathers the certified cells (and with `with_seeds` the seeds) on rank 0 in the
-/// single-process order. Collective.
+/// single-process order; the summary is reduced rank by rank ([`reduce_summary`]), and with
+/// neither faces nor seeds asked (streaming without a cells file) no cell is gathered.
+/// Collective.
 fn assemble(
     comm: &Comm,
     domain: &Domain,
@@ -483,6 +509,26 @@ fn assemble(
     let mut e = Enc::default();
     e.0.extend_from_slice(&serde_json::to_vec(info).map_err(|x| Error::Internal(x.to_string()))?);
     let infos = comm.gather(&e.0)?;
+    let summary = reduce_summary(comm, domain, &done, n)?;
+    if !with_faces && !with_seeds {
+        drop(done);
+        let Some(infos) = infos else {
+            return Ok(None);
+        };
+        let infos = infos
+            .iter()
+            .map(|b| serde_json::from_slice(b).map_err(|x| Error::Internal(x.to_string())))
+            .collect::<Result<Vec<RankInfo>>>()?;
+        return Ok(Some((
+            Assembled {
+                cells: Vec::new(),
+                faces: None,
+                seeds,
+                summary,
+            },
+            infos,
+        )));
+    }
     let mut e = Enc::default();
     for d in &done {
         encode_done(d, &mut e);
@@ -512,9 +558,6 @@ fn assemble(
     }
     // the single-process order: grid blocks, then seed index within a block
     all.sort_unstable_by_key(|d| (d.block, d.rec.id));
-    let ordered: Vec<CellRecord> = all.iter().map(|d| d.rec).collect();
-    let summary = summary_of_ordered(domain, &ordered);
-    drop(ordered);
     let mut cells = vec![None; n];
     let mut faces = with_faces.then(Vec::new);
     for d in all {
@@ -591,8 +634,8 @@ pub struct Share {
 
 /// Tessellates the ranks' parts over the ranks (as [`tessellate`]) without assembling the
 /// cells and faces: each rank keeps its own (its part's seeds, in the same order as its
-/// cells), numbered as one process numbers them; rank 0 receives the per-cell records (64 B
-/// each, for the summary in grid order). Collective.
+/// cells), numbered as one process numbers them; the summary is reduced rank by rank
+/// ([`reduce_summary`]: no cell record is gathered). Collective.
 #[allow(clippy::too_many_arguments)]
 pub fn tessellate_share(
     comm: &Comm,
@@ -612,43 +655,11 @@ pub fn tessellate_share(
     } else {
         None
     };
-    let mut e = Enc::default();
-    for d in &done {
-        encode_done(
-            &Done {
-                block: d.block,
-                rec: d.rec,
-                faces: Vec::new(),
-            },
-            &mut e,
-        );
-    }
-    let records = comm.gather(&e.0)?;
+    let summary = reduce_summary(comm, domain, &done, n)?;
     let mut e = Enc::default();
     e.0.extend_from_slice(&serde_json::to_vec(&info).map_err(|x| Error::Internal(x.to_string()))?);
     let infos = comm.gather(&e.0)?;
-    let summary = match records {
-        None => None,
-        Some(parts) => {
-            let mut all = Vec::with_capacity(n);
-            for p in &parts {
-                let mut d = Dec::new(p);
-                while !d.done() {
-                    let x = decode_done(&mut d)?;
-                    all.push((x.block, x.rec));
-                }
-            }
-            if all.len() != n {
-                return Err(Error::Internal(format!(
-                    "{} cells gathered for {n} seeds",
-                    all.len()
-                )));
-            }
-            all.sort_unstable_by_key(|x| (x.0, x.1.id));
-            let ordered: Vec<CellRecord> = all.into_iter().map(|x| x.1).collect();
-            Some(summary_of_ordered(domain, &ordered))
-        }
-    };
+    let summary = infos.is_some().then_some(summary);
     let infos = infos
         .map(|v| {
             v.iter()

@@ -20,16 +20,16 @@ const RENORMALISE: u64 = 1 << 31;
 /// An exact sum of finite `f64` values (non-finite values are refused by [`ExactSum::add`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExactSum {
-    pos: Vec<u64>,
-    neg: Vec<u64>,
+    pos: [u64; DIGITS],
+    neg: [u64; DIGITS],
     pending: u64,
 }
 
 impl Default for ExactSum {
     fn default() -> Self {
         ExactSum {
-            pos: vec![0; DIGITS],
-            neg: vec![0; DIGITS],
+            pos: [0; DIGITS],
+            neg: [0; DIGITS],
             pending: 0,
         }
     }
@@ -107,6 +107,7 @@ fn round(d: &[u64]) -> f64 {
 
 impl ExactSum {
     /// Adds a finite value; a NaN or an infinity is an error (its sum has no exact value).
+    #[inline]
     pub fn add(&mut self, x: f64) -> crate::error::Result<()> {
         if !x.is_finite() {
             return Err(crate::error::Error::Input(format!(
@@ -139,14 +140,39 @@ impl ExactSum {
         Ok(())
     }
 
+    /// Adds the sum of another accumulator (exact; the order of merges and additions does not
+    /// change the sum). Invariant: a digit is at most (pending + 1)(2^32 - 1), so after a merge
+    /// it is at most the sum of both bounds, and the digits are renormalised first when that
+    /// could pass the renormalisation threshold.
+    pub fn merge(&mut self, o: &ExactSum) {
+        if self.pending + o.pending + 1 >= RENORMALISE {
+            normalise(&mut self.pos);
+            normalise(&mut self.neg);
+            let (mut p, mut n) = (o.pos, o.neg);
+            normalise(&mut p);
+            normalise(&mut n);
+            self.pos.iter_mut().zip(&p).for_each(|(x, y)| *x += y);
+            self.neg.iter_mut().zip(&n).for_each(|(x, y)| *x += y);
+            self.pending = 1;
+        } else {
+            self.pos.iter_mut().zip(&o.pos).for_each(|(x, y)| *x += y);
+            self.neg.iter_mut().zip(&o.neg).for_each(|(x, y)| *x += y);
+            self.pending += o.pending + 1;
+        }
+    }
+
+    /// The number of limbs of [`ExactSum::limbs`].
+    pub const LIMBS: usize = 2 * DIGITS;
+
     /// The accumulator as normalised integers (each below 2^32): the element-wise sum of the
     /// limbs of fewer than 2^32 accumulators is the limbs of their sum ([`ExactSum::from_limbs`]).
     pub fn limbs(&self) -> Vec<u64> {
-        let (mut p, mut n) = (self.pos.clone(), self.neg.clone());
+        let (mut p, mut n) = (self.pos, self.neg);
         normalise(&mut p);
         normalise(&mut n);
-        p.extend(n);
-        p
+        let mut l = p.to_vec();
+        l.extend(n);
+        l
     }
 
     /// The accumulator of limbs summed element-wise over accumulators (see [`ExactSum::limbs`]);
@@ -159,11 +185,9 @@ impl ExactSum {
                 2 * DIGITS
             )));
         }
-        let mut s = ExactSum {
-            pos: l[..DIGITS].to_vec(),
-            neg: l[DIGITS..].to_vec(),
-            pending: 0,
-        };
+        let mut s = ExactSum::default();
+        s.pos.copy_from_slice(&l[..DIGITS]);
+        s.neg.copy_from_slice(&l[DIGITS..]);
         normalise(&mut s.pos);
         normalise(&mut s.neg);
         Ok(s)
@@ -172,7 +196,7 @@ impl ExactSum {
     /// The sum rounded to the nearest f64 (ties to even); +0 for an empty or zero sum; an
     /// infinity when the exact sum exceeds the largest finite f64 (after rounding).
     pub fn value(&self) -> f64 {
-        let (mut p, mut n) = (self.pos.clone(), self.neg.clone());
+        let (mut p, mut n) = (self.pos, self.neg);
         normalise(&mut p);
         normalise(&mut n);
         match cmp(&p, &n) {
@@ -250,6 +274,35 @@ mod tests {
                 got.to_bits()
             );
         }
+    }
+
+    #[test]
+    fn merges_are_exact_in_any_grouping() {
+        // 0.1 summed 1000 times: the exact sum of the f64 0.1 (not 100) rounded once, the
+        // same for one accumulator and for merges of uneven groups in two nestings
+        let x = 0.1f64;
+        let mut one = ExactSum::default();
+        (0..1000).for_each(|_| one.add(x).unwrap());
+        // the reference: the f64 0.1 is 3602879701896397 * 2^-55; times 1000 in i128, rounded
+        // once (the i128 -> f64 conversion rounds to nearest, the scaling is exact)
+        let want = (3602879701896397i128 * 1000) as f64 * 2f64.powi(-55);
+        assert_eq!(one.value().to_bits(), want.to_bits());
+        let mut acc = ExactSum::default();
+        for g in [1usize, 7, 300, 692] {
+            let mut part = ExactSum::default();
+            (0..g).for_each(|_| part.add(x).unwrap());
+            acc.merge(&part);
+        }
+        assert_eq!(acc.value().to_bits(), want.to_bits());
+        // the renormalising branch: pending counts near the threshold
+        let mut big = ExactSum::default();
+        big.add(-2.5).unwrap();
+        big.pending = RENORMALISE - 1;
+        let mut other = ExactSum::default();
+        other.add(4.0).unwrap();
+        big.merge(&other);
+        assert_eq!(big.pending, 1);
+        assert_eq!(big.value(), 1.5);
     }
 
     #[test]

@@ -13,6 +13,7 @@ pub use handles::{CellId, CellView, FaceId, FaceView};
 use crate::cell::{ConvexCell, Polyhedron};
 use crate::error::{Error, Result};
 use crate::geometry::{Frame, MAX_COORD, MAX_PERIODIC_ASPECT, MIN_SIDE, PlaneId};
+use crate::numeric::exact_sum::ExactSum;
 use grid::{Candidate, Grid};
 use rayon::prelude::*;
 
@@ -791,7 +792,6 @@ struct Built {
     poly: PolyPart,
     others: Vec<PlaneId>,
     other_start: Vec<u32>,
-    sums: Sums,
 }
 
 /// Runs `f` over fixed chunks of `order` (seed ids in grid order, so that neighbouring cells
@@ -814,81 +814,153 @@ fn run_chunks<T: Send>(
         .collect()
 }
 
-/// Running sums of per-cell quantities. Every mode sums cells in the same fixed chunks (grid
-/// order) and combines the chunks in order, so summaries are bit-identical across modes and
-/// thread counts.
-#[derive(Debug, Clone, Copy, Default)]
-struct Sums {
-    n: usize,
-    v: f64,
-    v2: f64,
-    f: f64,
-    f2: f64,
-    a: f64,
-    vert: f64,
-    clips: f64,
+/// Exact sums of per-cell quantities, independent of the order of the cells: the integer
+/// quantities (faces, faces^2, vertices, clips) as integers, the float ones (volume, volume^2,
+/// area) as [`ExactSum`]s, rounded once in [`Sums::summary`]. So every mode, thread count,
+/// chunking and rank decomposition gives the same summary, bit for bit, and the sums of ranks
+/// reduce exactly as integers ([`Sums::limbs`]). The square v^2 is added as hi + lo with
+/// hi = v v and lo = fma(v, v, -hi), exact (the two-product) whenever v v does not underflow
+/// (v^2 >= 2^-969, i.e. v >= 2^-484.5; below, lo rounds to a multiple of 2^-1074).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sums {
+    n: u128,
+    f: u128,
+    f2: u128,
+    vert: u128,
+    clips: u128,
+    /// Values refused by an exact sum (non-finite): the float figures are then NaN.
+    bad: u128,
+    v: ExactSum,
+    v2: ExactSum,
+    a: ExactSum,
 }
 
+/// The integers of [`Sums`] as 32-bit limbs (4 each) before the exact sums' limbs.
+const SUMS_INTS: usize = 6;
+
 impl Sums {
-    fn add(&mut self, c: &CellRecord) {
+    /// Adds one cell.
+    #[inline]
+    pub fn add(&mut self, c: &CellRecord) {
         self.n += 1;
-        self.v += c.volume;
-        self.v2 += c.volume * c.volume;
-        self.f += c.faces as f64;
-        self.f2 += (c.faces as f64) * (c.faces as f64);
-        self.a += c.area;
-        self.vert += c.vertices as f64;
-        self.clips += c.clips as f64;
+        let f = c.faces as u128;
+        self.f += f;
+        self.f2 += f * f;
+        self.vert += c.vertices as u128;
+        self.clips += c.clips as u128;
+        let hi = c.volume * c.volume;
+        let lo = c.volume.mul_add(c.volume, -hi);
+        let ok = self.v.add(c.volume).is_ok()
+            & self.v2.add(hi).is_ok()
+            & self.v2.add(lo).is_ok()
+            & self.a.add(c.area).is_ok();
+        self.bad += !ok as u128;
     }
 
-    fn merge(mut self, o: &Sums) -> Sums {
+    /// Adds the sums of other cells (exact: any grouping gives the same sums).
+    pub fn merge(&mut self, o: &Sums) {
         self.n += o.n;
-        self.v += o.v;
-        self.v2 += o.v2;
         self.f += o.f;
         self.f2 += o.f2;
-        self.a += o.a;
         self.vert += o.vert;
         self.clips += o.clips;
-        self
+        self.bad += o.bad;
+        self.v.merge(&o.v);
+        self.v2.merge(&o.v2);
+        self.a.merge(&o.a);
     }
 
-    fn summary(&self, domain: &Domain) -> Summary {
+    /// The sums as integers below 2^32: the element-wise sum of the limbs of fewer than 2^32
+    /// [`Sums`] (e.g. over MPI ranks, in any order) is the limbs of their merge
+    /// ([`Sums::from_limbs`]).
+    pub fn limbs(&self) -> Vec<u64> {
+        let mut l = Vec::with_capacity(4 * SUMS_INTS + 3 * ExactSum::LIMBS);
+        for x in [self.n, self.f, self.f2, self.vert, self.clips, self.bad] {
+            (0..4).for_each(|k| l.push(((x >> (32 * k)) & 0xffff_ffff) as u64));
+        }
+        for e in [&self.v, &self.v2, &self.a] {
+            l.extend(e.limbs());
+        }
+        l
+    }
+
+    /// The sums of limbs added element-wise over [`Sums::limbs`]; a vector of another length,
+    /// or integers that do not fit, are an error.
+    pub fn from_limbs(l: &[u64]) -> Result<Sums> {
+        let k = 4 * SUMS_INTS;
+        if l.len() != k + 3 * ExactSum::LIMBS {
+            return Err(Error::Internal(format!(
+                "summary limbs: {} values, want {}",
+                l.len(),
+                k + 3 * ExactSum::LIMBS
+            )));
+        }
+        let mut ints = [0u128; SUMS_INTS];
+        for (j, x) in ints.iter_mut().enumerate() {
+            let mut v = 0u128;
+            for q in (0..4).rev() {
+                let d = l[4 * j + q] as u128;
+                v = v
+                    .checked_mul(1 << 32)
+                    .and_then(|v| v.checked_add(d))
+                    .ok_or_else(|| Error::Internal("summary limbs overflow".into()))?;
+            }
+            // a limb sum may exceed 2^32: the value is sum d_q 2^(32 q), checked above
+            *x = v;
+        }
+        let e = |m: usize| ExactSum::from_limbs(&l[k + m * ExactSum::LIMBS..][..ExactSum::LIMBS]);
+        Ok(Sums {
+            n: ints[0],
+            f: ints[1],
+            f2: ints[2],
+            vert: ints[3],
+            clips: ints[4],
+            bad: ints[5],
+            v: e(0)?,
+            v2: e(1)?,
+            a: e(2)?,
+        })
+    }
+
+    /// The summary: each sum rounded once to f64, then the means and variances.
+    pub fn summary(&self, domain: &Domain) -> Summary {
         let nf = self.n as f64;
-        let mv = self.v / nf;
-        let mf = self.f / nf;
+        let fl = |e: &ExactSum| if self.bad > 0 { f64::NAN } else { e.value() };
+        let (v, v2, a) = (fl(&self.v), fl(&self.v2), fl(&self.a));
+        let mv = v / nf;
+        let mf = self.f as f64 / nf;
         Summary {
-            cells: self.n,
+            cells: self.n as usize,
             box_volume: domain.volume(),
-            total_volume: self.v,
+            total_volume: v,
             mean_faces: mf,
-            var_faces: self.f2 / nf - mf * mf,
+            var_faces: self.f2 as f64 / nf - mf * mf,
             mean_volume: mv,
-            var_norm_volume: self.v2 / nf / (mv * mv) - 1.0,
-            mean_area: self.a / nf,
-            mean_vertices: self.vert / nf,
-            mean_clips: self.clips / nf,
+            var_norm_volume: v2 / nf / (mv * mv) - 1.0,
+            mean_area: a / nf,
+            mean_vertices: self.vert as f64 / nf,
+            mean_clips: self.clips as f64 / nf,
         }
     }
 }
 
-fn total(domain: &Domain, parts: impl Iterator<Item = Sums>) -> Summary {
-    parts
-        .fold(Sums::default(), |acc, s| acc.merge(&s))
+/// Merges a chunk's sums into the shared ones (any order: the sums are exact).
+fn merge_into(all: &std::sync::Mutex<Sums>, s: &Sums) {
+    all.lock().unwrap_or_else(|e| e.into_inner()).merge(s);
+}
+
+fn finish(domain: &Domain, all: std::sync::Mutex<Sums>) -> Summary {
+    all.into_inner()
+        .unwrap_or_else(|e| e.into_inner())
         .summary(domain)
 }
 
-/// The summary of per-cell records given in grid order ([`Grid::order`]): summed in the same
-/// chunks as every tessellation mode, so it is bit-identical to theirs.
-pub fn summary_of_ordered(domain: &Domain, cells: &[CellRecord]) -> Summary {
-    total(
-        domain,
-        cells.chunks(CHUNK).map(|ch| {
-            let mut sums = Sums::default();
-            ch.iter().for_each(|c| sums.add(c));
-            sums
-        }),
-    )
+/// The summary of per-cell records, in any order (the sums are exact, so it is bit-identical
+/// to every tessellation mode's).
+pub fn summary_of(domain: &Domain, cells: &[CellRecord]) -> Summary {
+    let mut sums = Sums::default();
+    cells.iter().for_each(|c| sums.add(c));
+    sums.summary(domain)
 }
 
 /// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
@@ -896,7 +968,8 @@ pub fn summary_of_ordered(domain: &Domain, cells: &[CellRecord]) -> Summary {
 pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
     let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
-    let parts = run_chunks(grid.order(), opts, |ids, w| {
+    let all = std::sync::Mutex::new(Sums::default());
+    run_chunks(grid.order(), opts, |ids, w| {
         let mut sums = Sums::default();
         for &i in ids {
             let i = i as usize;
@@ -904,9 +977,9 @@ pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Resu
             w.cell.finish_into(&frame, &mut w.poly);
             sums.add(&record(i, seeds[i], &w.poly, clips));
         }
-        sums
+        merge_into(&all, &sums);
     });
-    Ok(total(domain, parts.into_iter()))
+    Ok(finish(domain, all))
 }
 
 /// Streaming mode: per-cell records and summary statistics, without keeping any face.
@@ -917,6 +990,7 @@ pub fn cell_statistics(
 ) -> Result<(Vec<CellRecord>, Summary)> {
     let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
+    let all = std::sync::Mutex::new(Sums::default());
     let chunks = run_chunks(grid.order(), opts, |ids, w| {
         let recs: Vec<CellRecord> = ids
             .iter()
@@ -929,11 +1003,12 @@ pub fn cell_statistics(
             .collect();
         let mut sums = Sums::default();
         recs.iter().for_each(|c| sums.add(c));
-        (recs, sums)
+        merge_into(&all, &sums);
+        recs
     });
-    let summary = total(domain, chunks.iter().map(|c| c.1));
+    let summary = finish(domain, all);
     let mut cells = vec![CellRecord::EMPTY; seeds.len()];
-    for (recs, _) in chunks {
+    for recs in chunks {
         for c in recs {
             let id = c.id as usize;
             cells[id] = c;
@@ -977,6 +1052,7 @@ impl Tessellation {
         // permutation, so each slot once), from the worker's reused buffer: no per-chunk copy
         // of them stays allocated.
         let cells = std::sync::Mutex::new(vec![CellRecord::EMPTY; n]);
+        let all = std::sync::Mutex::new(Sums::default());
         let chunks = run_chunks(grid.order(), opts, |ids, w| {
             // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
             // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
@@ -1018,6 +1094,7 @@ impl Tessellation {
                     all[r.id as usize] = *r;
                 }
             }
+            merge_into(&all, &sums);
             // The buffers are kept as the final storage: no growth slack.
             faces.shrink_to_fit();
             vertices.shrink_to_fit();
@@ -1030,14 +1107,13 @@ impl Tessellation {
                 },
                 others,
                 other_start,
-                sums,
             }
         });
         let cells = cells.into_inner().unwrap_or_else(|e| e.into_inner());
         // The seed ids in chunk order; the grid's copy of the points is freed here.
         let order = grid.into_order();
         // The chunks' face and vertex buffers become the storage (no copy).
-        let summary = total(domain, chunks.iter().map(|c| c.sums));
+        let summary = finish(domain, all);
         // per cell: (first owned face, owned count) and (chunk, offset of its other keys)
         let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut refs_at: Vec<(u32, u32)> = vec![(0, 0); n];
@@ -1206,7 +1282,7 @@ impl Tessellation {
             seeds: seeds.to_vec(),
             cell_face_start: vec![0],
             cell_faces: Vec::new(),
-            summary: total(domain, std::iter::empty()),
+            summary: Sums::default().summary(domain),
         }
     }
 
@@ -1279,6 +1355,129 @@ impl Tessellation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The float fields of a summary as bits (bit-identity, not `==`).
+    fn bits(s: &Summary) -> [u64; 10] {
+        [
+            s.cells as u64,
+            s.box_volume.to_bits(),
+            s.total_volume.to_bits(),
+            s.mean_faces.to_bits(),
+            s.var_faces.to_bits(),
+            s.mean_volume.to_bits(),
+            s.var_norm_volume.to_bits(),
+            s.mean_area.to_bits(),
+            s.mean_vertices.to_bits(),
+            s.mean_clips.to_bits(),
+        ]
+    }
+
+    /// A positive normal f64 as m 2^e (m < 2^53).
+    fn split(x: f64) -> (u128, i32) {
+        let b = x.to_bits();
+        assert!(
+            x > 0.0 && (b >> 52) & 0x7ff != 0,
+            "{x} is not positive normal"
+        );
+        (
+            (b & ((1 << 52) - 1) | 1 << 52) as u128,
+            ((b >> 52) & 0x7ff) as i32 - 1075,
+        )
+    }
+
+    /// Exact reference for a sum of terms m 2^e >= 0 (m < 2^106), independent of `ExactSum`:
+    /// a 256-bit integer (two u128) of units 2^-BASE, rounded once to f64 (the top 128 bits with
+    /// the rest as a sticky bit, converted by `as`, which rounds to nearest even, and scaled
+    /// exactly by a power of two).
+    fn reference(terms: impl Iterator<Item = (u128, i32)>) -> f64 {
+        const BASE: i32 = 160;
+        let (mut hi, mut lo) = (0u128, 0u128);
+        for (m, e) in terms {
+            // every term and the sum's carries must fit the 256 bits
+            assert!(e + BASE >= 0 && e + BASE + 106 + 16 < 256, "term 2^{e}");
+            let s = (e + BASE) as u32;
+            let (h, l) = match s {
+                0 => (0, m),
+                1..=127 => (m >> (128 - s), m << s),
+                _ => (m << (s - 128), 0),
+            };
+            let (nl, c) = lo.overflowing_add(l);
+            lo = nl;
+            hi += h + c as u128;
+        }
+        if hi == 0 {
+            return lo as f64 * 2f64.powi(-BASE);
+        }
+        let k = hi.leading_zeros();
+        let (top, rest) = if k == 0 {
+            (hi, lo)
+        } else {
+            (hi << k | lo >> (128 - k), lo << k)
+        };
+        (top | (rest != 0) as u128) as f64 * 2f64.powi(128 - k as i32 - BASE)
+    }
+
+    #[test]
+    fn the_summary_is_exact_and_the_same_for_any_order_and_grouping() {
+        use rand::seq::SliceRandom;
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        for periodic in [false, true] {
+            let (d, s, t) = poisson(2000, periodic, 21);
+            let want = bits(&t.summary());
+            // the other modes sum the same cells in other buffers
+            let o = Options::default();
+            assert_eq!(bits(&summary_only(&d, &s, &o).unwrap()), want);
+            assert_eq!(bits(&cell_statistics(&d, &s, &o).unwrap().1), want);
+            // the exact sums rounded once, against the 256-bit reference
+            let n = t.cells.len() as f64;
+            let tv = reference(t.cells.iter().map(|c| split(c.volume)));
+            let v2 = reference(t.cells.iter().map(|c| {
+                let (m, e) = split(c.volume);
+                (m * m, 2 * e)
+            }));
+            let ta = reference(t.cells.iter().map(|c| split(c.area)));
+            let mv = tv / n;
+            let got = t.summary();
+            assert_eq!(got.total_volume.to_bits(), tv.to_bits());
+            assert_eq!(
+                got.var_norm_volume.to_bits(),
+                (v2 / n / (mv * mv) - 1.0).to_bits()
+            );
+            assert_eq!(got.mean_area.to_bits(), (ta / n).to_bits());
+            // the box is tiled: the exact total is the box volume to the cells' rounding
+            assert!(
+                (got.total_volume - 1.0).abs() < 1e-12,
+                "{}",
+                got.total_volume
+            );
+            for _ in 0..4 {
+                let mut recs = t.cells.clone();
+                recs.shuffle(&mut rng);
+                assert_eq!(bits(&summary_of(&d, &recs)), want);
+                // random groups (as ranks or chunks), merged in reverse, and their limbs
+                // summed element-wise (as an MPI all-reduce)
+                let mut groups = Vec::new();
+                let mut at = 0;
+                while at < recs.len() {
+                    let g = rng.random_range(1..700).min(recs.len() - at);
+                    let mut sums = Sums::default();
+                    recs[at..at + g].iter().for_each(|c| sums.add(c));
+                    groups.push(sums);
+                    at += g;
+                }
+                let mut merged = Sums::default();
+                groups.iter().rev().for_each(|g| merged.merge(g));
+                assert_eq!(bits(&merged.summary(&d)), want);
+                let mut l = vec![0u64; Sums::default().limbs().len()];
+                for g in &groups {
+                    l.iter_mut().zip(g.limbs()).for_each(|(x, y)| *x += y);
+                }
+                assert_eq!(bits(&Sums::from_limbs(&l).unwrap().summary(&d)), want);
+            }
+            assert!(Sums::from_limbs(&[0; 3]).is_err());
+        }
+    }
 
     fn poisson(n: usize, periodic: bool, seed: u64) -> (Domain, Vec<[f64; 3]>, Tessellation) {
         let d = Domain::cube(1.0, periodic).unwrap();
