@@ -765,22 +765,28 @@ mod tests {
                 i,
                 [b(0, -1), b(0, 1), b(1, -1), b(1, 1), b(2, -1), b(2, 1)],
             );
-            assert_eq!(cached.seed, i);
-            assert_eq!(cached.eta.to_bits(), fresh.eta.to_bits());
-            for (a, b) in cached.planes.iter().zip(&fresh.planes) {
-                assert_eq!(a.id, b.id, "seed {i}");
-                let bits = |p: &Plane| {
-                    [p.n[0], p.n[1], p.n[2], p.rhs, p.m[0], p.m[1], p.m[2], p.mr].map(f64::to_bits)
-                };
-                assert_eq!(bits(a), bits(b), "seed {i}: plane {:?}", a.id);
-            }
-            assert_eq!(cached.tris.len(), fresh.tris.len());
-            for (a, b) in cached.tris.iter().zip(&fresh.tris) {
-                assert_eq!(a.p, b.p);
-                assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
-                assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");
-                assert_eq!(a.rmax.to_bits(), b.rmax.to_bits(), "seed {i}");
-            }
+            assert_same_start(&cached, &fresh, i);
+        }
+    }
+
+    /// Two started cells of seed `i` are the same bit for bit: seed, eta, planes, triangles.
+    fn assert_same_start(x: &ConvexCell, y: &ConvexCell, i: usize) {
+        assert_eq!(x.seed, i);
+        assert_eq!(x.eta.to_bits(), y.eta.to_bits());
+        assert_eq!(x.planes.len(), y.planes.len());
+        for (a, b) in x.planes.iter().zip(&y.planes) {
+            assert_eq!(a.id, b.id, "seed {i}");
+            let bits = |p: &Plane| {
+                [p.n[0], p.n[1], p.n[2], p.rhs, p.m[0], p.m[1], p.m[2], p.mr].map(f64::to_bits)
+            };
+            assert_eq!(bits(a), bits(b), "seed {i}: plane {:?}", a.id);
+        }
+        assert_eq!(x.tris.len(), y.tris.len());
+        for (a, b) in x.tris.iter().zip(&y.tris) {
+            assert_eq!(a.p, b.p);
+            assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
+            assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");
+            assert_eq!(a.rmax.to_bits(), b.rmax.to_bits(), "seed {i}");
         }
     }
 
@@ -828,23 +834,7 @@ mod tests {
                     w(2, true),
                 ],
             );
-            assert_eq!(fast.seed, i);
-            assert_eq!(fast.eta.to_bits(), general.eta.to_bits());
-            assert_eq!(fast.planes.len(), general.planes.len());
-            for (a, b) in fast.planes.iter().zip(&general.planes) {
-                assert_eq!(a.id, b.id);
-                let bits = |p: &Plane| {
-                    [p.n[0], p.n[1], p.n[2], p.rhs, p.m[0], p.m[1], p.m[2], p.mr].map(f64::to_bits)
-                };
-                assert_eq!(bits(a), bits(b), "seed {i}: plane {:?}", a.id);
-            }
-            assert_eq!(fast.tris.len(), general.tris.len());
-            for (a, b) in fast.tris.iter().zip(&general.tris) {
-                assert_eq!(a.p, b.p);
-                assert_eq!(a.v.h.map(f64::to_bits), b.v.h.map(f64::to_bits), "seed {i}");
-                assert_eq!(a.v.p.map(f64::to_bits), b.v.p.map(f64::to_bits), "seed {i}");
-                assert_eq!(a.rmax.to_bits(), b.rmax.to_bits(), "seed {i}");
-            }
+            assert_same_start(&fast, &general, i);
         }
     }
 
