@@ -153,6 +153,21 @@ pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
     }
 }
 
+/// The convention's r^2 from p to point q of `b` (shifted by `sh` when SH), each component
+/// formed negated: -dx = fl(fl(p - q) - s) is exactly the negation of dx = fl(fl(q - p) + s)
+/// (round-to-nearest is symmetric), so the square and r^2 are the convention's bit for bit,
+/// and the point's coordinate is the subtraction's second operand (a memory operand).
+#[inline(always)]
+fn r2_at<const SH: bool>(b: &Sorted, q: usize, p: [f64; 3], sh: [f64; 3]) -> f64 {
+    let mut d = [p[0] - b.x[q], p[1] - b.y[q], p[2] - b.z[q]];
+    if SH {
+        for (c, s) in d.iter_mut().zip(sh) {
+            *c -= s;
+        }
+    }
+    (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]
+}
+
 /// Runs of at most this many points are binned pair by pair without the bounding-box range:
 /// on the 32 log bins to 16 Mpc/h bench (about 2 points per cell) 1.5x faster than 0 or 4
 /// (8 and 16 equal).
@@ -382,13 +397,7 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
         h.evaluated += (to - from) as u64;
         let e = &bins.edges2;
         for q in from..to {
-            let mut d = [b.x[q] - p[0], b.y[q] - p[1], b.z[q] - p[2]];
-            if SH {
-                for (c, s) in d.iter_mut().zip(sh) {
-                    *c += s;
-                }
-            }
-            let r2 = (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2];
+            let r2 = r2_at::<SH>(b, q, p, sh);
             if r2 >= e[0] && r2 < e[nb] {
                 add(h, bins.bin_in_range(r2), 1, if W { b.w[q] } else { 0.0 });
             }
@@ -404,6 +413,32 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
     };
     #[cfg(not(target_arch = "x86_64"))]
     let (lo2, hi2) = box_range::<SH>(bb, p, sh, delta);
+    kernel_in_range::<W, J, SH, V>(ctx, pr, b, (from, to, rq), (lo2, hi2), h);
+}
+
+/// The rest of [`kernel_ranged`] once the range [lo2, hi2] of the computed r^2 from the probe
+/// to the points `from..to` (more than `SMALL_RUN` of them) of `b` is known.
+#[inline(always)]
+pub(super) fn kernel_in_range<const W: bool, const J: bool, const SH: bool, V: Unit>(
+    ctx: &Ctx<V>,
+    pr: &Probe,
+    b: &Sorted,
+    (from, to, rq): (usize, usize, u32),
+    (lo2, hi2): (f64, f64),
+    h: &mut Hist,
+) {
+    let bins = ctx.bins;
+    let Probe {
+        p,
+        sh,
+        w: wp,
+        r: rp,
+    } = *pr;
+    let nb = bins.len();
+    let add = |h: &mut Hist, k: usize, count: u64, w: f64| {
+        let w = if W { wp * w } else { count as f64 };
+        h.add::<W, J>(nb, k, count, w, rp, rq);
+    };
     let e = &bins.ext2;
     if lo2 >= e[nb] || hi2 < e[0] {
         return;
@@ -599,15 +634,21 @@ mod avx2 {
 
     impl Probe4 {
         /// The convention's r^2 from the probe to the 4 points from index o.
+        ///
+        /// Each component is formed negated, -dx = fl(fl(p - q) - s) instead of
+        /// dx = fl(fl(q - p) + s): round-to-nearest is symmetric under negation, so this is
+        /// exactly -dx and its square exactly dx dx (the same r^2, bit for bit), and the point's
+        /// coordinate is the second operand of the subtraction, a memory operand of `vsubpd`
+        /// (one instruction instead of a load and a subtraction: 3 of about 11 per group).
         #[inline(always)]
         /// S: the axes whose shift is added (bit d for axis d; the others' shift is 0).
         unsafe fn r2<const S: u8>(&self, o: usize) -> __m256d {
             // SAFETY: the caller guarantees 4 readable entries from o (padding included).
             unsafe {
                 let d = |k: usize| {
-                    let d = _mm256_sub_pd(_mm256_loadu_pd(self.xyz[k].add(o)), self.p[k]);
+                    let d = _mm256_sub_pd(self.p[k], _mm256_loadu_pd(self.xyz[k].add(o)));
                     if S & (1 << k) != 0 {
-                        _mm256_add_pd(d, self.sh[k])
+                        _mm256_sub_pd(d, self.sh[k])
                     } else {
                         d
                     }
@@ -795,6 +836,73 @@ mod avx2 {
         }
     }
 
+    /// [`box_range`] from each of the points `probes` of `a` (4 at a time, one per lane) to
+    /// the box `bb` (shifted by `sh` when SH): per axis the same operations as [`box_range`]
+    /// on each point, and the same sums (x + y) + z, so the same lo2 and hi2, into
+    /// `lo[k]`, `hi[k]` for the k-th point (the slices hold at least the points rounded up to
+    /// 4). Done once per (cell, neighbour cell) instead of once per (point, cell), with the
+    /// reshuffles of the axes-in-lanes version gone.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn box_ranges<const SH: bool>(
+        _proof: Avx2,
+        bb: &[f64; 6],
+        a: &Sorted,
+        probes: std::ops::Range<usize>,
+        sh: [f64; 3],
+        delta: f64,
+        lo: &mut [f64],
+        hi: &mut [f64],
+    ) {
+        let m = probes.len();
+        debug_assert!(lo.len() >= m.div_ceil(4) * 4 && hi.len() >= m.div_ceil(4) * 4);
+        debug_assert!(probes.start + m.div_ceil(4) * 4 <= a.x.len());
+        // SAFETY: the loads read 4 entries from an index below probes.end <= n (the arrays
+        // carry LANES = 8 padding entries), the stores 4 entries from k < m into slices of at
+        // least m rounded up to 4 (checked above in debug builds, guaranteed by the caller);
+        // AVX2 is present (the proof).
+        unsafe {
+            let xyz = [a.x.as_ptr(), a.y.as_ptr(), a.z.as_ptr()];
+            let z = _mm256_setzero_pd();
+            let d = _mm256_set1_pd(delta);
+            let sign = _mm256_set1_pd(-0.0);
+            let mut k = 0;
+            while k < m {
+                let (mut g2, mut f2) = (z, z);
+                for ax in 0..3 {
+                    let pv = _mm256_loadu_pd(xyz[ax].add(probes.start + k));
+                    let mut av = _mm256_sub_pd(_mm256_set1_pd(bb[ax]), pv);
+                    let mut cv = _mm256_sub_pd(_mm256_set1_pd(bb[ax + 3]), pv);
+                    if SH {
+                        let s = _mm256_set1_pd(sh[ax]);
+                        av = _mm256_add_pd(av, s);
+                        cv = _mm256_add_pd(cv, s);
+                    }
+                    let gap = _mm256_max_pd(_mm256_xor_pd(cv, sign), av);
+                    let gap = _mm256_max_pd(_mm256_sub_pd(_mm256_max_pd(gap, z), d), z);
+                    let far = _mm256_add_pd(
+                        _mm256_max_pd(_mm256_andnot_pd(sign, cv), _mm256_andnot_pd(sign, av)),
+                        d,
+                    );
+                    let (gg, ff) = (_mm256_mul_pd(gap, gap), _mm256_mul_pd(far, far));
+                    // (x + y) + z: the x term alone first (0 + x would turn -0 into +0, but
+                    // a square is never -0 and x + 0 = x otherwise)
+                    if ax == 0 {
+                        (g2, f2) = (gg, ff);
+                    } else {
+                        (g2, f2) = (_mm256_add_pd(g2, gg), _mm256_add_pd(f2, ff));
+                    }
+                }
+                let lo2 = _mm256_mul_pd(g2, _mm256_set1_pd(1.0 - 1e-14));
+                let hi2 = _mm256_mul_pd(f2, _mm256_set1_pd(1.0 + 1e-14));
+                _mm256_storeu_pd(lo.as_mut_ptr().add(k), lo2);
+                _mm256_storeu_pd(hi.as_mut_ptr().add(k), hi2);
+                k += 4;
+            }
+        }
+    }
+
     /// Adds to `cum[t]` the number of the `m` points from `base` with r2 >= `edges[t]`.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn block<const SH: bool>(
@@ -831,13 +939,14 @@ mod avx2 {
             let out = buf.as_mut_ptr();
             let mut k = 0;
             while k < mp {
-                let mut dx = _mm256_sub_pd(_mm256_loadu_pd(x.add(k)), px);
-                let mut dy = _mm256_sub_pd(_mm256_loadu_pd(y.add(k)), py);
-                let mut dz = _mm256_sub_pd(_mm256_loadu_pd(z.add(k)), pz);
+                // (negated components, exactly -dx: see `Probe4::r2`)
+                let mut dx = _mm256_sub_pd(px, _mm256_loadu_pd(x.add(k)));
+                let mut dy = _mm256_sub_pd(py, _mm256_loadu_pd(y.add(k)));
+                let mut dz = _mm256_sub_pd(pz, _mm256_loadu_pd(z.add(k)));
                 if SH {
-                    dx = _mm256_add_pd(dx, sx);
-                    dy = _mm256_add_pd(dy, sy);
-                    dz = _mm256_add_pd(dz, sz);
+                    dx = _mm256_sub_pd(dx, sx);
+                    dy = _mm256_sub_pd(dy, sy);
+                    dz = _mm256_sub_pd(dz, sz);
                 }
                 let r2 = _mm256_add_pd(
                     _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
@@ -1114,13 +1223,7 @@ fn small<const W: bool, const SH: bool>(
         let from = if tri { i + 1 } else { br.start };
         h.evaluated += (br.end - from.min(br.end)) as u64;
         for q in from..br.end {
-            let mut d = [b.x[q] - p[0], b.y[q] - p[1], b.z[q] - p[2]];
-            if SH {
-                for (c, s) in d.iter_mut().zip(sh) {
-                    *c += s;
-                }
-            }
-            let r2 = (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2];
+            let r2 = r2_at::<SH>(b, q, p, sh);
             if r2 >= e[0] && r2 < e[nb] {
                 let w = if W { a.w[i] * b.w[q] } else { 1.0 };
                 h.add::<W, false>(nb, bins.bin_in_range(r2), 1, w, 0, 0);
@@ -1158,6 +1261,9 @@ pub(super) fn chunk<const W: bool, const J: bool, V: Unit>(
     let l = grid.periodic.unwrap_or(0.0);
     let (n1, n2) = (grid.nc[1], grid.nc[2]);
     let z = [0.0; 3];
+    // The per-point ranges to one neighbour cell (AVX2 path).
+    #[cfg(target_arch = "x86_64")]
+    let (mut lo, mut hi) = (Vec::<f64>::new(), Vec::<f64>::new());
     for ci in cells {
         let (s, e) = (a.start[ci], a.start[ci + 1]);
         if s == e {
@@ -1218,6 +1324,48 @@ pub(super) fn chunk<const W: bool, const J: bool, V: Unit>(
                     small::<W, false>(bins, a, s..e, other, s2..e2, sh, false, &mut h);
                 } else {
                     small::<W, true>(bins, a, s..e, other, s2..e2, sh, false, &mut h);
+                }
+                continue;
+            }
+            #[cfg(target_arch = "x86_64")]
+            if !J && let Some(t) = ctx.unit.avx2() {
+                // The ranges of every point of the cell at once (vectorised over the points),
+                // then the count of each point whose range meets the bins.
+                let m4 = (e - s).div_ceil(4) * 4;
+                if lo.len() < m4 {
+                    lo.resize(m4, 0.0);
+                    hi.resize(m4, 0.0);
+                }
+                let bb = &other.bbox[cj];
+                // SAFETY: `t` proves AVX2; lo and hi hold m4 entries; the coordinate arrays
+                // carry LANES padding entries.
+                let shifted = sh != z;
+                unsafe {
+                    if shifted {
+                        avx2::box_ranges::<true>(t, bb, a, s..e, sh, ctx.delta, &mut lo, &mut hi);
+                    } else {
+                        avx2::box_ranges::<false>(t, bb, a, s..e, sh, ctx.delta, &mut lo, &mut hi);
+                    }
+                }
+                let (rlo, rhi) = (bins.ext2[0], bins.ext2[nb]);
+                for (k, i) in (s..e).enumerate() {
+                    let (lo2, hi2) = (lo[k], hi[k]);
+                    if lo2 >= rhi || hi2 < rlo {
+                        continue;
+                    }
+                    let (p, wp, rp) = pt(i);
+                    let pr = Probe {
+                        p,
+                        sh,
+                        w: wp,
+                        r: rp,
+                    };
+                    let run = (s2, e2, 0);
+                    if shifted {
+                        kernel_in_range::<W, J, true, V>(ctx, &pr, other, run, (lo2, hi2), &mut h);
+                    } else {
+                        kernel_in_range::<W, J, false, V>(ctx, &pr, other, run, (lo2, hi2), &mut h);
+                    }
                 }
                 continue;
             }
