@@ -1,7 +1,10 @@
 //! One pair count of the Corrfunc bench workload through the library (62,563 uniform points in
 //! a 500 Mpc/h cube, seed 1), for callgrind before/after comparisons (docs/correlation.md,
 //! session 8): `pairs_harness log|lin|short walled|periodic THREADS REPS`, `REFINE=k` to force
-//! the refine. Prints the best wall time of REPS counts and a checksum of every bin's count.
+//! the refine. Prints the best wall time of REPS counts, a checksum of every bin's count, and
+//! (Unix) the first count's minor page faults and process CPU time (user + system, all
+//! threads): the first count runs on fresh memory as in a CLI process, the later ones reuse
+//! the allocator's pages.
 //! Without arguments it runs the short-range count once (`short walled 1 1`, what CI runs).
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -40,13 +43,37 @@ fn main() {
     let s = Sample::new(&pts);
     let mut best = f64::INFINITY;
     let mut sum = 0u64;
-    for _ in 0..reps {
+    let mut first = String::new();
+    for rep in 0..reps {
+        let u0 = usage();
         let t = Instant::now();
         let c = pool.install(|| count_auto(&s, &bins, &cfg)).unwrap();
         best = best.min(t.elapsed().as_secs_f64());
+        if rep == 0
+            && let (Some(a), Some(b)) = (u0, usage())
+        {
+            first = format!(" first: minflt={} cpu={:.4}s", b.0 - a.0, b.1 - a.1);
+        }
         sum = c.counts.iter().enumerate().fold(0u64, |acc, (k, &v)| {
             acc.wrapping_mul(1_000_003).wrapping_add(v ^ k as u64)
         });
     }
-    println!("{which} {bnd} t={threads} best={best:.4} checksum={sum:x}");
+    println!("{which} {bnd} t={threads} best={best:.4} checksum={sum:x}{first}");
+}
+
+/// The process's minor page faults and CPU seconds (user + system) so far.
+#[cfg(unix)]
+fn usage() -> Option<(i64, f64)> {
+    // SAFETY: getrusage writes one rusage struct into the zeroed one passed.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return None;
+    }
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    Some((u.ru_minflt, s(u.ru_utime) + s(u.ru_stime)))
+}
+
+#[cfg(not(unix))]
+fn usage() -> Option<(i64, f64)> {
+    None
 }

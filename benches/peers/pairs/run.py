@@ -15,6 +15,10 @@ a = ap.parse_args()
 os.makedirs(a.work, exist_ok=True)
 N = 20_000 if a.quick else 62_563
 REPS = 1 if a.quick else 3
+# The short-range count takes about 20 ms: a median of 3 single runs does not resolve its
+# two-thread speed-up (one descheduling of either side moves it by 10-50 %), so it gets more.
+SHORT_REPS = 3 if a.quick else 15
+SHORT = "32 log bins 0.1-16"
 L = 500.0
 rng = np.random.default_rng(1)
 X, Y, Z = (rng.random(N) * L for _ in range(3))
@@ -77,9 +81,10 @@ cases.append(("DDtheta", "20 log theta bins 0.01-10 deg (cap 90 x 60 deg)", Fals
               lambda e=e: DDtheta_mocks(1, 1, e, ra, dec)["npairs"], False))
 
 rows = []
+medians = {}
 for mode, name, periodic, th, vargs, cf, zero_lo in cases:
     tv, tc = [], []
-    for _ in range(REPS):
+    for _ in range(SHORT_REPS if name == SHORT else REPS):
         t, dv = voronet(vargs, th)
         tv.append(t)
         t0 = time.perf_counter()
@@ -91,12 +96,24 @@ for mode, name, periodic, th, vargs, cf, zero_lo in cases:
         dc[0] -= N
     same = np.array_equal(dc, 2 * np.asarray(dv, dtype=np.int64))
     mv, mc = statistics.median(tv), statistics.median(tc)
+    medians[(mode, name, periodic, th)] = (mv, mc)
     rows.append(f"| {mode} | {name} | {'periodic' if periodic else 'walled'} | {th} | "
                 f"{mv:.3f} | {mc:.3f} | {mc / mv:.2f}x | {'yes' if same else 'NO'} |")
     print(rows[-1], file=sys.stderr, flush=True)
 
 print(f"{N} uniform points in a {L:g} Mpc/h cube (DDtheta: {N} directions), "
-      f"median of {REPS} interleaved runs, Corrfunc 2.5.3 (PyPI).\n")
+      f"median of {REPS} interleaved runs ({SHORT_REPS} for the {SHORT}), Corrfunc 2.5.3 "
+      f"(PyPI). Times: voronet's `elapsed_s` (the count in a fresh process after the input is "
+      f"parsed and the thread pool built: checks, grid, sort, count, sums), Corrfunc's DD call "
+      f"from Python (its grid, sort and count).\n")
 print("| mode | bins | boundary | threads | voronet s | Corrfunc s | speed-up | counts identical |")
 print("|---|---|---|---|---|---|---|---|")
 print("\n".join(rows))
+print("\nTwo threads against one (the ratio of the medians above):\n")
+print("| bins | boundary | voronet 1 / 2 threads | Corrfunc 1 / 2 threads |")
+print("|---|---|---|---|")
+for (mode, name, periodic, th), (mv, mc) in medians.items():
+    two = medians.get((mode, name, periodic, 2))
+    if th == 1 and two:
+        print(f"| {name} | {'periodic' if periodic else 'walled'} | {mv / two[0]:.2f}x | "
+              f"{mc / two[1]:.2f}x |")
