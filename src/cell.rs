@@ -535,10 +535,7 @@ impl ConvexCell {
         out.vertices.clear();
         out.faces.clear();
         out.face_verts.clear();
-        let mut edges = 0usize;
-        let mut volume = 0.0;
-        let mut area_total = 0.0;
-        let mut cen = [0.0; 3];
+        let mut acc = Measures::default();
         for ri in 0..sc.rings.len() {
             let (a, start, len) = sc.rings[ri];
             let fstart = out.face_verts.len();
@@ -559,48 +556,75 @@ impl ConvexCell {
             {
                 out.face_verts.pop();
             }
-            let poly = &out.face_verts[fstart..];
-            if poly.len() < 3 {
+            if out.face_verts.len() - fstart < 3 {
                 out.face_verts.truncate(fstart);
                 continue;
             }
-            // Area vector and volume by a fan from the first vertex (tetrahedra with the seed).
-            let v0 = out.vertices[poly[0] as usize];
-            let mut av = [0.0; 3];
-            for k in 1..poly.len() - 1 {
-                let v1 = out.vertices[poly[k] as usize];
-                let v2 = out.vertices[poly[k + 1] as usize];
-                let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
-                let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
-                let cr = cross(e1, e2);
-                av = [av[0] + cr[0], av[1] + cr[1], av[2] + cr[2]];
-                let tv = dot(v0, cross(v1, v2)) / 6.0;
-                volume += tv;
-                for c in 0..3 {
-                    cen[c] += tv * (v0[c] + v1[c] + v2[c]) / 4.0;
-                }
-            }
-            let pl = &self.planes[a as usize];
-            let normal = geometry::unit_normal(&pl.n);
-            let area = 0.5 * dot(av, normal);
-            area_total += area;
-            edges += poly.len();
-            out.faces.push(CellFace {
-                id: pl.id,
-                start: fstart as u32,
-                len: poly.len() as u32,
-                area,
-                normal,
-            });
+            acc.push_face(out, fstart, &self.planes[a as usize]);
         }
+        acc.finish(out);
+    }
+}
+
+/// The running measures of a polyhedron whose faces are added one by one ([`Measures::push_face`]):
+/// the one computation of face areas, volume and centroid, shared by [`ConvexCell::finish_into`]
+/// and the Delaunay dual (`crate::delaunay`).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Measures {
+    edges: usize,
+    volume: f64,
+    area: f64,
+    cen: [f64; 3],
+}
+
+impl Measures {
+    /// Adds the face whose polygon (at least three vertex indices, counter-clockwise seen from
+    /// outside) is `out.face_verts[fstart..]`, on plane `pl`: its area vector and its volume by
+    /// a fan from the first vertex (tetrahedra with the seed at the origin).
+    #[inline]
+    pub(crate) fn push_face(&mut self, out: &mut Polyhedron, fstart: usize, pl: &Plane) {
+        let poly = &out.face_verts[fstart..];
+        let v0 = out.vertices[poly[0] as usize];
+        let mut av = [0.0; 3];
+        for k in 1..poly.len() - 1 {
+            let v1 = out.vertices[poly[k] as usize];
+            let v2 = out.vertices[poly[k + 1] as usize];
+            let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
+            let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
+            let cr = cross(e1, e2);
+            av = [av[0] + cr[0], av[1] + cr[1], av[2] + cr[2]];
+            let tv = dot(v0, cross(v1, v2)) / 6.0;
+            self.volume += tv;
+            for c in 0..3 {
+                self.cen[c] += tv * (v0[c] + v1[c] + v2[c]) / 4.0;
+            }
+        }
+        let normal = geometry::unit_normal(&pl.n);
+        let area = 0.5 * dot(av, normal);
+        self.area += area;
+        self.edges += poly.len();
+        out.faces.push(CellFace {
+            id: pl.id,
+            start: fstart as u32,
+            len: poly.len() as u32,
+            area,
+            normal,
+        });
+    }
+
+    /// Writes the volume, centroid, area and edge count into `out`.
+    #[inline]
+    pub(crate) fn finish(self, out: &mut Polyhedron) {
+        let volume = self.volume;
+        let cen = self.cen;
         out.centroid = if volume > 0.0 {
             [cen[0] / volume, cen[1] / volume, cen[2] / volume]
         } else {
             [0.0; 3]
         };
         out.volume = volume;
-        out.area = area_total;
-        out.edges = edges / 2;
+        out.area = self.area;
+        out.edges = self.edges / 2;
     }
 }
 

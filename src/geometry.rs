@@ -241,6 +241,35 @@ pub struct Vertex {
     pub p: [f64; 4],
 }
 
+/// W = det(n_a; n_b; n_c) of three planes and its permanent P_W, expanded as
+/// [`Vertex::from_planes_bounded`] expands them (along the first row, 2x2 minors of the other
+/// two): |W~ - W| <= FILTER_DET P_W + eta (docs/exactness.md). For bisectors of seed s with
+/// points b, c, d (n = point - s) W is det(b - s; c - s; d - s), the orientation of the
+/// tetrahedron (s, b, c, d).
+#[inline]
+pub fn normals_det(a: &Plane, b: &Plane, c: &Plane) -> (f64, f64) {
+    let mi = |i: usize, j: usize| b.n[i] * c.n[j] - b.n[j] * c.n[i];
+    let pi = |i: usize, j: usize| b.m[i] * c.m[j] + b.m[j] * c.m[i];
+    let w = a.n[0] * mi(1, 2) - a.n[1] * mi(0, 2) + a.n[2] * mi(0, 1);
+    let pw = a.m[0] * pi(1, 2) + a.m[1] * pi(0, 2) + a.m[2] * pi(0, 1);
+    (w, pw)
+}
+
+/// The exact sign of W of three planes around `seed` ([`normals_det`]): the float filter,
+/// else the exact determinant.
+#[inline]
+pub fn w_sign(frame: &Frame, seed: usize, a: &Plane, b: &Plane, c: &Plane, eta: f64) -> i8 {
+    let (w, pw) = normals_det(a, b, c);
+    let slack = FILTER_DET * pw + eta;
+    if w > slack {
+        1
+    } else if w < -slack {
+        -1
+    } else {
+        exact_w_sign(frame, seed, [a.id, b.id, c.id])
+    }
+}
+
 impl Vertex {
     /// Intersection of three planes. The sign of W is certified (exactly, if the filter fails);
     /// returns `None` if the planes do not meet in a single point. The coordinates are accurate:
@@ -289,9 +318,9 @@ impl Vertex {
             (mi(0, 1), mi(0, 2), mi(0, 3), mi(1, 2), mi(1, 3), mi(2, 3));
         let (p01, p02, p03, p12, p13, p23) =
             (pi(0, 1), pi(0, 2), pi(0, 3), pi(1, 2), pi(1, 3), pi(2, 3));
-        // det(columns i, j, k) = a_i m_jk - a_j m_ik + a_k m_ij (column 3 is rhs)
-        let w = ra[0] * m12 - ra[1] * m02 + ra[2] * m01;
-        let pw = ma[0] * p12 + ma[1] * p02 + ma[2] * p01;
+        // det(columns i, j, k) = a_i m_jk - a_j m_ik + a_k m_ij (column 3 is rhs); W and P_W
+        // by `normals_det`, the same operations on the same minors (bit for bit)
+        let (w, pw) = normals_det(a, b, c);
         let mut h = [
             ra[3] * m12 + ra[1] * m23 - ra[2] * m13,
             ra[2] * m03 - ra[0] * m23 - ra[3] * m02,
