@@ -649,7 +649,7 @@ const SUBNORMAL: f64 = 4.940656458412465e-324;
 /// `err[k]` in L1 of its exact vertex), float plane normal `n` with |n~_c - d_c| <= u m_c
 /// for the exact normal d, and `unit` = [`geometry::unit_normal`] of `n`. Derivation in
 /// docs/exactness.md ("Error bounds of the output"); `+inf` when no finite bound is certain.
-fn face_area_bound(
+pub(crate) fn face_area_bound(
     verts: &[[f64; 3]],
     poly: &[u32],
     err: &[f64],
@@ -709,6 +709,43 @@ fn face_area_bound(
     // by at most 2^-1075 absolute
     let e_tiny = (6 * len + 8) as f64 * SUBNORMAL;
     let b = (e_fan + e_dot + e_vert + e_norm + e_tiny) * (1.0 + 16.0 * U);
+    if b.is_nan() { f64::INFINITY } else { b }
+}
+
+/// A rigorous bound of |volume~ - exact volume| for a polyhedron measured by [`Measures`]
+/// (the fan of tetrahedra (seed, v_0, v_k, v_k+1) of every face), each vertex within `err[k]`
+/// (L1, hence Euclidean) of its exact position, the exact polygons having the same vertex
+/// sequence (docs/exactness.md, "The Delaunay-dual engine"). Per fan tetrahedron:
+/// |det(v) - det(x)| <= prod (|v_k| + e_k) - prod |v_k| (multilinearity), the evaluation
+/// dot(v_0, v_1 x v_2) / 6 errs by at most 6u |v_0|_1 |v_1|_1 |v_2|_1 / 6 (five roundings on
+/// the permanent, which the product of L1 norms bounds, and the division), and the sum of N
+/// terms by (N - 1) u sum |t_k|; everything times 1 + 16u for its own evaluation. `+inf` for
+/// NaN.
+#[cfg(test)]
+pub(crate) fn volume_bound(p: &Polyhedron, err: &[f64]) -> f64 {
+    const U: f64 = geometry::U;
+    let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * (1.0 + 4.0 * U);
+    let l1 = |v: [f64; 3]| v[0].abs() + v[1].abs() + v[2].abs();
+    let (mut b, mut sum_abs, mut count) = (0.0, 0.0, 0usize);
+    for k in 0..p.faces.len() {
+        let poly = p.polygon(k);
+        let x0 = p.vertices[poly[0] as usize];
+        let e0 = err[poly[0] as usize];
+        for q in 1..poly.len() - 1 {
+            let (x1, x2) = (
+                p.vertices[poly[q] as usize],
+                p.vertices[poly[q + 1] as usize],
+            );
+            let (e1, e2) = (err[poly[q] as usize], err[poly[q + 1] as usize]);
+            let (r0, r1, r2) = (norm(x0), norm(x1), norm(x2));
+            let vert = ((r0 + e0) * (r1 + e1) * (r2 + e2) - r0 * r1 * r2) * (1.0 + 8.0 * U);
+            let round = U * l1(x0) * l1(x1) * l1(x2);
+            b += vert / 6.0 + round;
+            sum_abs += (dot(x0, cross(x1, x2)) / 6.0).abs();
+            count += 1;
+        }
+    }
+    let b = (b + count as f64 * U * sum_abs * (1.0 + 4.0 * U)) * (1.0 + 16.0 * U);
     if b.is_nan() { f64::INFINITY } else { b }
 }
 

@@ -99,6 +99,7 @@ pub mod catalog;
 pub mod cell;
 pub mod correlation;
 pub mod cosmology;
+pub(crate) mod delaunay;
 #[cfg(feature = "mpi")]
 pub mod distributed;
 pub mod error;

@@ -5,6 +5,7 @@
 //! face between a cell and its own image is owned with the positive shift. Faces are stored in
 //! the owner's frame (global coordinates, for periodic boxes unwrapped around the owner's seed).
 
+pub mod dual;
 pub mod grid;
 mod handles;
 pub mod subset;

@@ -1,0 +1,901 @@
+//! An exact incremental 3D Delaunay triangulation and its dual Voronoi cells (issue 13,
+//! session 10: the first step of the Delaunay-dual engine; docs/engine.md, docs/exactness.md).
+//!
+//! Points are the seeds (walled box) or the seeds and their periodic images within a margin
+//! (periodic box), each a seed index and an integer shift, so every predicate is evaluated on
+//! the exact input with the engine's own machinery ([`crate::geometry`]: the certified float
+//! filter, then big integers): the orientation of (a, b, c, d) is the sign of W of the bisectors
+//! of a with b, c, d, and "p lies strictly inside the circumsphere of (a, b, c, d)" is "the
+//! vertex of those bisectors lies strictly outside the half-space of a's bisector with p",
+//! the clipping engine's side test. Exactly co-spherical cases are decided by a symbolic
+//! perturbation of the lifted heights ordered by point id (Devillers and Teillaud), so the
+//! triangulation is always defined; the cells whose star touches such a case are recognised
+//! (a tetrahedron whose neighbour's apex lies exactly on its circumsphere) and are not built
+//! from the dual.
+//!
+//! The hull is an enclosing tetrahedron of four extra points (seed indices n..n+4 of an
+//! extended seed array), far enough that each of its vertices' bisectors with any seed leaves
+//! the whole box on the seed's side (docs/exactness.md, "The Delaunay-dual engine").
+//!
+//! Insertion is Bowyer-Watson in Morton order: a visibility walk from the last tetrahedron
+//! locates the point, the cavity (the tetrahedra in conflict, perturbed) is grown from it, and
+//! the new tetrahedra join the point to the cavity's boundary faces. Each tetrahedron keeps its
+//! circumcentre as a [`Vertex`] of the bisectors of its first vertex (computed once, shared by
+//! the insphere tests and by the four dual cells it bounds).
+
+use crate::cell::{Measures, Polyhedron};
+use crate::error::{Error, Result};
+use crate::geometry::{self, Frame, Plane, PlaneId, U, Vertex};
+
+const NONE: u32 = u32::MAX;
+
+/// A vertex of the triangulation: seed `j` (of the extended seed array) translated by `shift`
+/// periods.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Point {
+    pub j: u32,
+    pub shift: [i8; 3],
+}
+
+/// Tetrahedron flags (`Delaunay::flags`).
+/// A vertex of the enclosing tetrahedron.
+pub(crate) const SUPER: u8 = 1;
+/// A neighbour's apex lies exactly on the circumsphere (exactly co-spherical points).
+pub(crate) const COSPHERICAL: u8 = 2;
+/// Walled: the circumcentre is not certainly strictly inside the box. Periodic: the
+/// circumsphere is not certainly inside the region whose images are all included.
+pub(crate) const OUTSIDE: u8 = 4;
+
+/// What the dual gives for one cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CellKind {
+    /// The cell was built from the dual (no degeneracy, no wall, certified star).
+    Dual,
+    /// Clip the starting box by exactly these Delaunay neighbours (`Delaunay::neighbours`):
+    /// walls, co-spherical stars, hull cells.
+    Clip,
+    /// The star is not certified (periodic, outside the imaged region): use the clipping
+    /// engine with its own neighbour search.
+    Search,
+}
+
+/// Counts of the construction (for the measurements of docs/engine.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DelaunayStats {
+    /// Points triangulated (seeds and periodic images, without the enclosing tetrahedron).
+    pub points: usize,
+    /// Tetrahedra of the final triangulation (with those of the enclosing tetrahedron).
+    pub tetrahedra: usize,
+    /// Insphere tests that were exactly zero and decided by the perturbation.
+    pub perturbed: usize,
+}
+
+/// The input of the triangulation: the extended seeds (input seeds, then the four vertices of
+/// the enclosing tetrahedron), their bounds (for the underflow slack) and the points.
+pub(crate) struct Geo {
+    ext: Vec<[f64; 3]>,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    period: [f64; 3],
+    eta: f64,
+    pts: Vec<Point>,
+    /// Point id of each input seed's own (unshifted) point.
+    orig: Vec<u32>,
+    /// The box (walled) or the certified imaged region, shrunk by the rounding of the image
+    /// coordinates (periodic).
+    region_lo: [f64; 3],
+    region_hi: [f64; 3],
+    periodic: bool,
+}
+
+impl Geo {
+    /// The extended frame: predicates on any two points of the triangulation.
+    pub(crate) fn frame(&self) -> Frame<'_> {
+        Frame {
+            seeds: &self.ext,
+            lo: self.lo,
+            hi: self.hi,
+            period: self.period,
+        }
+    }
+
+    /// Point `p` seen from point `base`: the bisector identity of `base`'s seed.
+    #[inline]
+    fn rel(&self, base: u32, p: u32) -> PlaneId {
+        let (b, q) = (self.pts[base as usize], self.pts[p as usize]);
+        PlaneId::Bisector {
+            j: q.j,
+            shift: [0, 1, 2].map(|c| q.shift[c] - b.shift[c]),
+        }
+    }
+
+    #[inline]
+    fn plane(&self, fr: &Frame, base: u32, p: u32) -> Plane {
+        Plane::new(fr, self.pts[base as usize].j as usize, self.rel(base, p))
+    }
+
+    /// Exact orientation of (a, b, c, d): the sign of det(b - a, c - a, d - a).
+    #[inline]
+    fn orient(&self, fr: &Frame, t: [u32; 4]) -> i8 {
+        let pb = self.plane(fr, t[0], t[1]);
+        let pc = self.plane(fr, t[0], t[2]);
+        let pd = self.plane(fr, t[0], t[3]);
+        geometry::w_sign(
+            fr,
+            self.pts[t[0] as usize].j as usize,
+            &pb,
+            &pc,
+            &pd,
+            self.eta,
+        )
+    }
+
+    /// The circumcentre of a positively oriented tetrahedron as the vertex of its first
+    /// point's bisectors with the other three; an error if the tetrahedron is not positively
+    /// oriented (never for a correct insertion: the check costs one determinant).
+    #[inline(never)]
+    fn circumcentre(&self, fr: &Frame, t: [u32; 4]) -> Result<Vertex> {
+        let s = self.pts[t[0] as usize].j as usize;
+        let pb = self.plane(fr, t[0], t[1]);
+        let pc = self.plane(fr, t[0], t[2]);
+        let pd = self.plane(fr, t[0], t[3]);
+        if geometry::w_sign(fr, s, &pb, &pc, &pd, self.eta) <= 0 {
+            return Err(Error::Internal(format!(
+                "Delaunay: tetrahedron {t:?} is not positively oriented"
+            )));
+        }
+        Vertex::from_planes_bounded(fr, s, &pb, &pc, &pd, self.eta)
+            .map(|v| v.0)
+            .ok_or_else(|| Error::Internal("Delaunay: flat tetrahedron".into()))
+    }
+
+    /// Exact insphere sign: +1 when `p` is strictly inside the circumsphere of `t`, 0 on it.
+    #[inline]
+    fn insphere(&self, fr: &Frame, t: &[u32; 4], cc: &Vertex, p: u32) -> i8 {
+        let q = self.plane(fr, t[0], p);
+        let ids = [
+            self.rel(t[0], t[1]),
+            self.rel(t[0], t[2]),
+            self.rel(t[0], t[3]),
+        ];
+        geometry::side_eta(
+            fr,
+            self.pts[t[0] as usize].j as usize,
+            cc,
+            ids,
+            &q,
+            self.eta,
+        )
+    }
+
+    /// The conflict test of Bowyer-Watson, with the symbolic perturbation of the lifted
+    /// heights (point id = priority) when the exact sign is 0: the point of highest priority
+    /// among the five decides; if it is `p`, `p` is outside; if it is vertex k of `t`, the
+    /// sign is the orientation of `t` with vertex k replaced by `p` (Devillers and Teillaud,
+    /// as CGAL's `side_of_oriented_sphere`); two rounds always decide for distinct points.
+    fn conflict(
+        &self,
+        fr: &Frame,
+        t: &[u32; 4],
+        cc: &Vertex,
+        p: u32,
+        perturbed: &mut usize,
+    ) -> Result<bool> {
+        let s = self.insphere(fr, t, cc, p);
+        if s != 0 {
+            return Ok(s > 0);
+        }
+        *perturbed += 1;
+        let mut ids = [t[0], t[1], t[2], t[3], p];
+        ids.sort_unstable_by(|a, b| b.cmp(a));
+        for q in ids {
+            if q == p {
+                return Ok(false);
+            }
+            let k = t.iter().position(|&x| x == q).unwrap_or(0);
+            let mut u = *t;
+            u[k] = p;
+            let o = self.orient(fr, u);
+            if o != 0 {
+                return Ok(o > 0);
+            }
+        }
+        Err(Error::Internal(
+            "Delaunay: perturbation undecided (duplicate points)".into(),
+        ))
+    }
+
+    /// Circumcentre of `cc` (relative to point `base`) in global coordinates, with a bound of
+    /// its error per coordinate, and a bound of the circumradius.
+    fn global_centre(&self, base: u32, cc: &Vertex) -> ([f64; 3], [f64; 3], f64) {
+        let b = self.pts[base as usize];
+        let s = self.ext[b.j as usize];
+        let x = cc.position();
+        let e = cc.position_error(self.eta);
+        let r = cc.distance_bound(self.eta);
+        let mut g = [0.0; 3];
+        let mut err = [0.0; 3];
+        for c in 0..3 {
+            let kl = b.shift[c] as f64 * self.period[c];
+            let sb = s[c] + kl;
+            g[c] = sb + x[c];
+            // fl(p + kL): u |p + kL| <= u (|p| + |kL|); the sum: u |g~|; the position: e
+            err[c] = e + 2.0 * U * (s[c].abs() + kl.abs() + g[c].abs());
+        }
+        (g, err, r)
+    }
+}
+
+/// The enclosing tetrahedron around the box `[lo, hi]`: centre c, half-diagonal h, vertices
+/// c + S (+-1, +-1, +-1) with an even number of minus signs, S the power of two >= 8 h. It
+/// contains the ball of radius S / sqrt(3) >= 4.6 h around c, hence the box, and each vertex is
+/// at distance >= sqrt(3) S - h >= 12.8 h from the box, more than its diameter 2 h: the
+/// bisector of any seed with a vertex leaves the whole box on the seed's side.
+fn enclosing(lo: [f64; 3], hi: [f64; 3]) -> [[f64; 3]; 4] {
+    let c = [0, 1, 2].map(|k| 0.5 * lo[k] + 0.5 * hi[k]);
+    let h = 0.5 * ((0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>()).sqrt();
+    let mut s = 1.0f64;
+    while s < 8.0 * h * (1.0 + 1e-6) {
+        s *= 2.0;
+    }
+    while s >= 16.0 * h * (1.0 + 1e-6) {
+        s *= 0.5;
+    }
+    let v = |a: f64, b: f64, d: f64| [c[0] + a * s, c[1] + b * s, c[2] + d * s];
+    [
+        v(1.0, 1.0, 1.0),
+        v(1.0, -1.0, -1.0),
+        v(-1.0, 1.0, -1.0),
+        v(-1.0, -1.0, 1.0),
+    ]
+}
+
+/// Interleaves the low 16 bits of three integers (Morton order).
+fn morton(x: [u32; 3]) -> u64 {
+    let spread = |v: u32| {
+        let mut v = (v & 0xffff) as u64;
+        v = (v | (v << 16)) & 0x0000_ff00_00ff;
+        v = (v | (v << 8)) & 0x00f0_0f00_f00f;
+        v = (v | (v << 4)) & 0x0c30_c30c_30c3;
+        (v | (v << 2)) & 0x2492_4924_9249
+    };
+    spread(x[0]) | (spread(x[1]) << 1) | (spread(x[2]) << 2)
+}
+
+/// The triangulation.
+pub(crate) struct Delaunay {
+    pub(crate) geo: Geo,
+    tv: Vec<[u32; 4]>,
+    tn: Vec<[u32; 4]>,
+    cc: Vec<Vertex>,
+    flags: Vec<u8>,
+    free: Vec<u32>,
+    /// One tetrahedron incident to each point.
+    vt: Vec<u32>,
+    pub(crate) stats: DelaunayStats,
+    // insertion scratch
+    mark: Vec<u32>,
+    stamp: u32,
+    stack: Vec<u32>,
+    cavity: Vec<u32>,
+    bnd: Vec<(u32, u8)>,
+    newt: Vec<(u32, u8)>,
+    table: Vec<(u64, u32)>,
+    used: Vec<usize>,
+    last: u32,
+}
+
+/// Per-cell scratch of [`Delaunay::cell`].
+#[derive(Default)]
+pub(crate) struct CellScratch {
+    tstamp: Vec<u32>,
+    tloc: Vec<u32>,
+    pstamp: Vec<u32>,
+    pfirst: Vec<u32>,
+    stamp: u32,
+    star: Vec<u32>,
+    /// The Delaunay neighbours of the last cell (point ids).
+    pub(crate) nbrs: Vec<u32>,
+}
+
+impl Delaunay {
+    /// Triangulates the seeds (walled) or the seeds and their images within `margin` of the
+    /// box on every side (periodic; `margin` at most the smallest side). The seeds must have
+    /// been validated (in the box, no duplicates).
+    pub(crate) fn build(
+        seeds: &[[f64; 3]],
+        lo: [f64; 3],
+        hi: [f64; 3],
+        periodic: bool,
+        margin: f64,
+    ) -> Result<Delaunay> {
+        let n = seeds.len();
+        if n >= (1 << 25) {
+            return Err(Error::Input(format!(
+                "the Delaunay engine supports fewer than {} seeds",
+                1u32 << 25
+            )));
+        }
+        let period = [0, 1, 2].map(|c| hi[c] - lo[c]);
+        let (rlo, rhi) = if periodic {
+            (
+                [0, 1, 2].map(|c| lo[c] - margin),
+                [0, 1, 2].map(|c| hi[c] + margin),
+            )
+        } else {
+            (lo, hi)
+        };
+        // points: every seed, and (periodic) every image whose computed coordinates lie in
+        // the region [rlo, rhi]
+        let mut pts: Vec<Point> = Vec::with_capacity(n + 4);
+        let mut xyz: Vec<[f64; 3]> = Vec::with_capacity(n);
+        for (j, p) in seeds.iter().enumerate() {
+            pts.push(Point {
+                j: j as u32,
+                shift: [0; 3],
+            });
+            xyz.push(*p);
+            if periodic {
+                let ks = |c: usize| -> Vec<i8> {
+                    [-1i8, 0, 1]
+                        .into_iter()
+                        .filter(|&k| {
+                            let x = p[c] + k as f64 * period[c];
+                            x >= rlo[c] && x <= rhi[c]
+                        })
+                        .collect()
+                };
+                let (kx, ky, kz) = (ks(0), ks(1), ks(2));
+                for &a in &kx {
+                    for &b in &ky {
+                        for &c in &kz {
+                            if [a, b, c] != [0; 3] {
+                                let k = [a, b, c];
+                                pts.push(Point {
+                                    j: j as u32,
+                                    shift: k,
+                                });
+                                xyz.push([0, 1, 2].map(|q| p[q] + k[q] as f64 * period[q]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Morton order over the region
+        let ext_of = |c: usize| (rhi[c] - rlo[c]).max(f64::MIN_POSITIVE);
+        let mut keyed: Vec<(u64, u32)> = xyz
+            .iter()
+            .enumerate()
+            .map(|(k, x)| {
+                let q = [0, 1, 2].map(|c| {
+                    let t = ((x[c] - rlo[c]) / ext_of(c) * 65535.0).clamp(0.0, 65535.0);
+                    t as u32
+                });
+                (morton(q), k as u32)
+            })
+            .collect();
+        keyed.sort_unstable();
+        let sup = enclosing(rlo, rhi);
+        let mut ordered = Vec::with_capacity(pts.len() + 4);
+        for (q, _) in sup.iter().enumerate() {
+            ordered.push(Point {
+                j: (n + q) as u32,
+                shift: [0; 3],
+            });
+        }
+        ordered.extend(keyed.iter().map(|&(_, k)| pts[k as usize]));
+        drop(keyed);
+        drop(xyz);
+        let mut orig = vec![NONE; n];
+        for (id, p) in ordered.iter().enumerate() {
+            if p.shift == [0; 3] && (p.j as usize) < n {
+                orig[p.j as usize] = id as u32;
+            }
+        }
+        let mut ext = seeds.to_vec();
+        ext.extend_from_slice(&sup);
+        let mut elo = rlo;
+        let mut ehi = rhi;
+        for v in &sup {
+            for c in 0..3 {
+                elo[c] = elo[c].min(v[c]);
+                ehi[c] = ehi[c].max(v[c]);
+            }
+        }
+        // the certified region: shrunk by the rounding of the image coordinates and bounds
+        let (region_lo, region_hi) = if periodic {
+            let d =
+                |c: usize| 8.0 * U * (lo[c].abs() + hi[c].abs() + 2.0 * period[c] + margin.abs());
+            (
+                [0, 1, 2].map(|c| rlo[c] + d(c)),
+                [0, 1, 2].map(|c| rhi[c] - d(c)),
+            )
+        } else {
+            (lo, hi)
+        };
+        let mut geo = Geo {
+            ext,
+            lo: elo,
+            hi: ehi,
+            period,
+            eta: 0.0,
+            pts: ordered,
+            orig,
+            region_lo,
+            region_hi,
+            periodic,
+        };
+        geo.eta = geo.frame().underflow_slack();
+        let np = geo.pts.len();
+        let mut d = Delaunay {
+            geo,
+            tv: Vec::with_capacity(7 * np),
+            tn: Vec::with_capacity(7 * np),
+            cc: Vec::with_capacity(7 * np),
+            flags: Vec::new(),
+            free: Vec::new(),
+            vt: vec![NONE; np],
+            stats: DelaunayStats {
+                points: np - 4,
+                ..Default::default()
+            },
+            mark: Vec::with_capacity(7 * np),
+            stamp: 0,
+            stack: Vec::new(),
+            cavity: Vec::new(),
+            bnd: Vec::new(),
+            newt: Vec::new(),
+            table: Vec::new(),
+            used: Vec::new(),
+            last: 0,
+        };
+        d.start()?;
+        for p in 4..np as u32 {
+            d.insert(p)?;
+        }
+        d.classify();
+        d.stats.tetrahedra = d.tv.len() - d.free.len();
+        Ok(d)
+    }
+
+    /// The enclosing tetrahedron as the first tetrahedron.
+    fn start(&mut self) -> Result<()> {
+        let fr = self.geo.frame();
+        let mut t = [0, 1, 2, 3];
+        if self.geo.orient(&fr, t) < 0 {
+            t.swap(0, 1);
+        }
+        let cc = self.geo.circumcentre(&fr, t)?;
+        self.tv.push(t);
+        self.tn.push([NONE; 4]);
+        self.cc.push(cc);
+        self.mark.push(0);
+        for v in t {
+            self.vt[v as usize] = 0;
+        }
+        Ok(())
+    }
+
+    /// The tetrahedron containing point `p` (visibility walk from the last one created).
+    #[inline(never)]
+    fn locate(&self, fr: &Frame, p: u32) -> Result<u32> {
+        let mut t = self.last;
+        let mut prev = NONE;
+        let limit = 16 * self.tv.len() + 1024;
+        for step in 0..limit {
+            let v = self.tv[t as usize];
+            let mut moved = false;
+            for kk in 0..4 {
+                let k = (kk + step) & 3;
+                let u = self.tn[t as usize][k];
+                if u == prev && u != NONE {
+                    continue;
+                }
+                let mut w = v;
+                w[k] = p;
+                if self.geo.orient(fr, w) < 0 {
+                    if u == NONE {
+                        return Err(Error::Internal(
+                            "Delaunay: a point outside the enclosing tetrahedron".into(),
+                        ));
+                    }
+                    prev = t;
+                    t = u;
+                    moved = true;
+                    break;
+                }
+            }
+            if !moved {
+                return Ok(t);
+            }
+        }
+        Err(Error::Internal("Delaunay: the walk did not end".into()))
+    }
+
+    /// Bowyer-Watson insertion of point `p`.
+    #[inline(never)]
+    fn insert(&mut self, p: u32) -> Result<()> {
+        let geo = &self.geo;
+        let fr = geo.frame();
+        let t0 = self.locate(&fr, p)?;
+        if self.stamp >= u32::MAX - 4 {
+            self.mark.iter_mut().for_each(|m| *m = 0);
+            self.stamp = 0;
+        }
+        self.stamp += 2;
+        let (inside, outside) = (self.stamp, self.stamp + 1);
+        self.cavity.clear();
+        self.bnd.clear();
+        self.stack.clear();
+        self.mark[t0 as usize] = inside;
+        self.cavity.push(t0);
+        self.stack.push(t0);
+        while let Some(t) = self.stack.pop() {
+            for k in 0..4 {
+                let u = self.tn[t as usize][k];
+                if u == NONE {
+                    self.bnd.push((t, k as u8));
+                    continue;
+                }
+                let m = self.mark[u as usize];
+                if m == inside {
+                    continue;
+                }
+                if m != outside
+                    && geo.conflict(
+                        &fr,
+                        &self.tv[u as usize],
+                        &self.cc[u as usize],
+                        p,
+                        &mut self.stats.perturbed,
+                    )?
+                {
+                    self.mark[u as usize] = inside;
+                    self.cavity.push(u);
+                    self.stack.push(u);
+                } else {
+                    self.mark[u as usize] = outside;
+                    self.bnd.push((t, k as u8));
+                }
+            }
+        }
+        // the new tetrahedra: each boundary face joined to p (no slot of the cavity is reused
+        // before every new tetrahedron exists)
+        self.newt.clear();
+        for b in 0..self.bnd.len() {
+            let (t, k) = self.bnd[b];
+            let mut v = self.tv[t as usize];
+            v[k as usize] = p;
+            let cc = self.geo.circumcentre(&fr, v)?;
+            let u = self.tn[t as usize][k as usize];
+            let nt = if let Some(f) = self.free.pop() {
+                self.tv[f as usize] = v;
+                self.tn[f as usize] = [NONE; 4];
+                self.cc[f as usize] = cc;
+                self.mark[f as usize] = 0;
+                f
+            } else {
+                self.tv.push(v);
+                self.tn.push([NONE; 4]);
+                self.cc.push(cc);
+                self.mark.push(0);
+                (self.tv.len() - 1) as u32
+            };
+            self.tn[nt as usize][k as usize] = u;
+            if u != NONE {
+                let nu = &mut self.tn[u as usize];
+                if let Some(q) = nu.iter().position(|&x| x == t) {
+                    nu[q] = nt;
+                }
+            }
+            self.newt.push((nt, k));
+        }
+        // join the new tetrahedra around the edges of the boundary: the face of a new
+        // tetrahedron opposite its vertex m (m != the index of p) holds p and the edge of the
+        // two other vertices, shared with exactly one other new tetrahedron
+        let cap = (8 * self.newt.len()).next_power_of_two().max(64);
+        if self.table.len() < cap {
+            self.table.resize(cap, (0, 0));
+        }
+        let mask = cap - 1;
+        self.used.clear();
+        for q in 0..self.newt.len() {
+            let (nt, k) = self.newt[q];
+            let v = self.tv[nt as usize];
+            for m in 0..4u8 {
+                if m == k {
+                    continue;
+                }
+                let mut e = [0u32; 2];
+                let mut ne = 0;
+                for (x, &w) in v.iter().enumerate() {
+                    if x as u8 != m && x as u8 != k {
+                        e[ne] = w;
+                        ne += 1;
+                    }
+                }
+                let key = ((e[0].min(e[1]) as u64) << 32) | e[0].max(e[1]) as u64;
+                let mut h = (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as usize & mask;
+                loop {
+                    let (kk, val) = self.table[h];
+                    if kk == 0 {
+                        self.table[h] = (key, (nt << 2) | m as u32);
+                        self.used.push(h);
+                        break;
+                    }
+                    if kk == key && val != NONE {
+                        let (ot, om) = (val >> 2, (val & 3) as usize);
+                        self.tn[nt as usize][m as usize] = ot;
+                        self.tn[ot as usize][om] = nt;
+                        self.table[h].1 = NONE;
+                        break;
+                    }
+                    h = (h + 1) & mask;
+                }
+            }
+        }
+        for &h in &self.used {
+            self.table[h] = (0, 0);
+        }
+        for &t in &self.cavity {
+            self.tv[t as usize] = [NONE; 4];
+            self.free.push(t);
+        }
+        for &(nt, _) in &self.newt {
+            for w in self.tv[nt as usize] {
+                self.vt[w as usize] = nt;
+            }
+        }
+        if let Some(&(nt, _)) = self.newt.last() {
+            self.last = nt;
+        }
+        Ok(())
+    }
+
+    /// The flags of every tetrahedron (computed once): enclosing vertices, exactly
+    /// co-spherical neighbours, and the certification of the circumsphere.
+    #[inline(never)]
+    fn classify(&mut self) {
+        let geo = &self.geo;
+        let fr = geo.frame();
+        let n = geo.ext.len() - 4;
+        self.flags = vec![0u8; self.tv.len()];
+        for t in 0..self.tv.len() {
+            let v = self.tv[t];
+            if v[0] == NONE {
+                continue;
+            }
+            let mut f = 0u8;
+            if v.iter().any(|&w| geo.pts[w as usize].j as usize >= n) {
+                f |= SUPER;
+            } else {
+                let (g, e, r) = geo.global_centre(v[0], &self.cc[t]);
+                let ok = (0..3).all(|c| {
+                    let slack = 4.0 * U * (g[c].abs() + r);
+                    let (a, b) = (geo.region_lo[c], geo.region_hi[c]);
+                    let pad = e[c] + slack + 2.0 * U * (a.abs() + b.abs());
+                    if geo.periodic {
+                        g[c] - r - pad > a && g[c] + r + pad < b
+                    } else {
+                        g[c] - pad > a && g[c] + pad < b
+                    }
+                });
+                if !ok {
+                    f |= OUTSIDE;
+                }
+            }
+            for k in 0..4 {
+                let u = self.tn[t][k];
+                if u == NONE || (u as usize) < t {
+                    continue;
+                }
+                let Some(q) = self.tn[u as usize].iter().position(|&x| x == t as u32) else {
+                    continue;
+                };
+                let apex = self.tv[u as usize][q];
+                if geo.insphere(&fr, &v, &self.cc[t], apex) == 0 {
+                    f |= COSPHERICAL;
+                    self.flags[u as usize] |= COSPHERICAL;
+                }
+            }
+            self.flags[t] |= f;
+        }
+    }
+
+    /// Point id of input seed `i`.
+    #[cfg(test)]
+    pub(crate) fn point_of(&self, i: usize) -> u32 {
+        self.geo.orig[i]
+    }
+
+    /// Plane identity of point `w` seen from input seed `i`.
+    pub(crate) fn plane_id(&self, i: usize, w: u32) -> PlaneId {
+        self.geo.rel(self.geo.orig[i], w)
+    }
+
+    /// Whether point `w` is a vertex of the enclosing tetrahedron.
+    pub(crate) fn is_super(&self, w: u32) -> bool {
+        self.geo.pts[w as usize].j as usize >= self.geo.ext.len() - 4
+    }
+
+    /// The dual cell of input seed `i`: built into `out` when the star allows it
+    /// ([`CellKind::Dual`]), else the Delaunay neighbours are left in `sc.nbrs` for the
+    /// clipping fallback. Vertices are in the local frame of seed `i`, faces counter-clockwise
+    /// seen from outside, the measures by [`Measures`] (as the clipping engine).
+    #[inline(never)]
+    pub(crate) fn cell(
+        &self,
+        i: usize,
+        sc: &mut CellScratch,
+        out: &mut Polyhedron,
+    ) -> Result<CellKind> {
+        let geo = &self.geo;
+        let fr = geo.frame();
+        let v = geo.orig[i];
+        if sc.tstamp.len() < self.tv.len() {
+            sc.tstamp.resize(self.tv.len(), 0);
+            sc.tloc.resize(self.tv.len(), 0);
+        }
+        if sc.pstamp.len() < geo.pts.len() {
+            sc.pstamp.resize(geo.pts.len(), 0);
+            sc.pfirst.resize(geo.pts.len(), 0);
+        }
+        if sc.stamp == u32::MAX {
+            sc.tstamp.iter_mut().for_each(|x| *x = 0);
+            sc.pstamp.iter_mut().for_each(|x| *x = 0);
+            sc.stamp = 0;
+        }
+        sc.stamp += 1;
+        let g = sc.stamp;
+        // the star of v: the tetrahedra around it, by faces that contain v
+        sc.star.clear();
+        sc.nbrs.clear();
+        let t0 = self.vt[v as usize];
+        sc.tstamp[t0 as usize] = g;
+        sc.star.push(t0);
+        let mut flags = 0u8;
+        let mut q = 0;
+        while q < sc.star.len() {
+            let t = sc.star[q];
+            sc.tloc[t as usize] = q as u32;
+            q += 1;
+            let tv = self.tv[t as usize];
+            flags |= self.flags[t as usize];
+            for k in 0..4 {
+                let w = tv[k];
+                if w == v {
+                    continue;
+                }
+                if sc.pstamp[w as usize] != g {
+                    sc.pstamp[w as usize] = g;
+                    sc.pfirst[w as usize] = t;
+                    sc.nbrs.push(w);
+                }
+                // the face opposite w contains v
+                let u = self.tn[t as usize][k];
+                if u != NONE && sc.tstamp[u as usize] != g {
+                    sc.tstamp[u as usize] = g;
+                    sc.star.push(u);
+                }
+            }
+        }
+        if flags & (SUPER | OUTSIDE) != 0 {
+            return Ok(if geo.periodic {
+                CellKind::Search
+            } else {
+                CellKind::Clip
+            });
+        }
+        if flags & COSPHERICAL != 0 {
+            return Ok(CellKind::Clip);
+        }
+        // vertices: the circumcentres moved into seed i's frame
+        let s = geo.pts[v as usize].j as usize;
+        out.vertices.clear();
+        out.faces.clear();
+        out.face_verts.clear();
+        for &t in &sc.star {
+            let b = self.tv[t as usize][0];
+            let x = self.cc[t as usize].position();
+            if b == v {
+                out.vertices.push(x);
+            } else {
+                let d = geo.plane(&fr, v, b).n;
+                out.vertices.push([d[0] + x[0], d[1] + x[1], d[2] + x[2]]);
+            }
+        }
+        // faces: the ring of tetrahedra around each Delaunay edge (v, w), turning so that
+        // (v, w, x, y) stays positively oriented: counter-clockwise seen from w's side
+        let mut acc = Measures::default();
+        for wi in 0..sc.nbrs.len() {
+            let w = sc.nbrs[wi];
+            let start = sc.pfirst[w as usize];
+            let fstart = out.face_verts.len();
+            let mut t = start;
+            let mut steps = 0;
+            loop {
+                let tv = self.tv[t as usize];
+                let iv = tv.iter().position(|&x| x == v);
+                let iw = tv.iter().position(|&x| x == w);
+                let (Some(iv), Some(iw)) = (iv, iw) else {
+                    return Err(Error::Internal("Delaunay: broken edge ring".into()));
+                };
+                let (ix, _iy) = even_rest(iv, iw);
+                out.face_verts.push(sc.tloc[t as usize]);
+                t = self.tn[t as usize][ix];
+                steps += 1;
+                if t == start {
+                    break;
+                }
+                if t == NONE || sc.tstamp[t as usize] != g || steps > sc.star.len() {
+                    return Err(Error::Internal("Delaunay: broken edge ring".into()));
+                }
+            }
+            if out.face_verts.len() - fstart < 3 {
+                return Ok(CellKind::Clip);
+            }
+            let pl = Plane::new(&fr, s, geo.rel(v, w));
+            acc.push_face(out, fstart, &pl);
+        }
+        acc.finish(out);
+        Ok(CellKind::Dual)
+    }
+}
+
+impl Delaunay {
+    /// Rigorous L1 error bounds of the vertices of the dual cell of seed `i` just built by
+    /// [`Delaunay::cell`] (same scratch): the circumcentre's own bound
+    /// ([`Vertex::position_error`]) plus the move into seed i's frame, fl(d~ + x~) with
+    /// |d~_c - d_c| <= u m_c (the bisector's magnitudes) and one rounding per coordinate.
+    pub(crate) fn vertex_errors(&self, i: usize, sc: &CellScratch) -> Vec<f64> {
+        let geo = &self.geo;
+        let fr = geo.frame();
+        let v = geo.orig[i];
+        sc.star
+            .iter()
+            .map(|&t| {
+                let cc = &self.cc[t as usize];
+                let e = cc.position_error(geo.eta);
+                let b = self.tv[t as usize][0];
+                if b == v {
+                    e
+                } else {
+                    let pl = geo.plane(&fr, v, b);
+                    let x = cc.position();
+                    let l1: f64 = (0..3).map(|c| (pl.n[c] + x[c]).abs()).sum();
+                    (e + U * (pl.m[0] + pl.m[1] + pl.m[2]) + U * l1) * (1.0 + 4.0 * U)
+                }
+            })
+            .collect()
+    }
+}
+
+/// The two indices other than `a` and `b` of 0..4, ordered so that (a, b, x, y) is an even
+/// permutation of (0, 1, 2, 3).
+#[inline]
+fn even_rest(a: usize, b: usize) -> (usize, usize) {
+    let mut r = [0usize; 2];
+    let mut n = 0;
+    for k in 0..4 {
+        if k != a && k != b {
+            r[n] = k;
+            n += 1;
+        }
+    }
+    let p = [a, b, r[0], r[1]];
+    let mut inv = 0;
+    for x in 0..4 {
+        for y in x + 1..4 {
+            inv += (p[x] > p[y]) as usize;
+        }
+    }
+    if inv % 2 == 0 {
+        (r[0], r[1])
+    } else {
+        (r[1], r[0])
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,224 @@
+//! The triangulation against Shewchuk's predicates (the `robust` crate) and its own
+//! invariants.
+
+use super::*;
+use rand::{Rng, SeedableRng};
+
+fn random_points(n: usize, seed: u64, lo: f64, side: f64) -> Vec<[f64; 3]> {
+    let mut r = rand_pcg::Pcg64::seed_from_u64(seed);
+    (0..n)
+        .map(|_| [0, 1, 2].map(|_| lo + side * r.random::<f64>()))
+        .collect()
+}
+
+fn coord(d: &Delaunay, p: u32) -> robust::Coord3D<f64> {
+    let q = d.geo.pts[p as usize];
+    let s = d.geo.ext[q.j as usize];
+    assert_eq!(q.shift, [0; 3], "walled points only");
+    robust::Coord3D {
+        x: s[0],
+        y: s[1],
+        z: s[2],
+    }
+}
+
+fn sgn(x: f64) -> i8 {
+    (x > 0.0) as i8 - (x < 0.0) as i8
+}
+
+/// The sign conventions: `orient` is det(b - a, c - a, d - a), the opposite of
+/// `robust::orient3d` (positive when d lies below the plane of a, b, c seen counter-clockwise
+/// from above); `insphere` is +1 inside whatever the orientation, i.e. the sign of
+/// `robust::insphere` times that of `robust::orient3d`. Checked on random tetrahedra, on
+/// near-degenerate ones (a point at 1e-15 of a face's plane, where the float value is noise)
+/// and on exactly co-spherical dyadic points (sign 0 for both).
+#[test]
+fn predicates_match_robust() {
+    let mut pts = random_points(60, 3, 0.1, 0.7);
+    // a point within ~1e-15 of the plane of points 0, 1, 2 (inside their triangle)
+    let (a, b, c) = (pts[0], pts[1], pts[2]);
+    let mid = [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0 + 1e-15);
+    pts.push(mid);
+    // dyadic cube corners and face centres of one sphere (exactly co-spherical)
+    for p in [
+        [0.25, 0.25, 0.25],
+        [0.75, 0.25, 0.25],
+        [0.25, 0.75, 0.25],
+        [0.25, 0.25, 0.75],
+        [0.75, 0.75, 0.75],
+        [0.75, 0.75, 0.25],
+    ] {
+        pts.push(p);
+    }
+    let d = Delaunay::build(&pts, [0.0; 3], [1.0; 3], false, 0.0).unwrap();
+    let fr = d.geo.frame();
+    let id = |j: usize| d.point_of(j);
+    let mut r = rand_pcg::Pcg64::seed_from_u64(9);
+    let mut checked = [0usize; 3];
+    let mut tuples: Vec<[usize; 5]> = (0..3000)
+        .map(|_| [0; 5].map(|_| r.random_range(0..pts.len())))
+        .collect();
+    tuples.push([0, 1, 2, 60, 3]); // the near-coplanar one
+    let n = pts.len();
+    tuples.push([n - 6, n - 5, n - 4, n - 3, n - 2]); // co-spherical
+    tuples.push([n - 6, n - 5, n - 4, n - 3, n - 1]);
+    for t in tuples {
+        let mut u = t;
+        u.sort_unstable();
+        if u.windows(2).any(|w| w[0] == w[1]) {
+            continue;
+        }
+        let tet = [id(t[0]), id(t[1]), id(t[2]), id(t[3])];
+        let ro = robust::orient3d(
+            coord(&d, tet[0]),
+            coord(&d, tet[1]),
+            coord(&d, tet[2]),
+            coord(&d, tet[3]),
+        );
+        let o = d.geo.orient(&fr, tet);
+        assert_eq!(o, -sgn(ro), "orient {t:?}");
+        checked[0] += 1;
+        if o == 0 {
+            continue;
+        }
+        let pos = if o > 0 {
+            tet
+        } else {
+            [tet[1], tet[0], tet[2], tet[3]]
+        };
+        let cc = d.geo.circumcentre(&fr, pos).unwrap();
+        let e = id(t[4]);
+        let ri = robust::insphere(
+            coord(&d, tet[0]),
+            coord(&d, tet[1]),
+            coord(&d, tet[2]),
+            coord(&d, tet[3]),
+            coord(&d, e),
+        );
+        let s = d.geo.insphere(&fr, &pos, &cc, e);
+        assert_eq!(s, sgn(ri) * sgn(ro), "insphere {t:?}");
+        checked[1 + (s == 0) as usize] += 1;
+    }
+    assert!(checked[0] > 2500 && checked[1] > 2500, "{checked:?}");
+    assert!(
+        checked[2] >= 2,
+        "the co-spherical tuples give 0: {checked:?}"
+    );
+}
+
+/// Every live tetrahedron positively oriented (exact), adjacency symmetric, locally
+/// Delaunay under the perturbation (no neighbour's apex in conflict) and never containing a
+/// neighbour's apex strictly; the tetrahedra's volumes sum to the enclosing tetrahedron's.
+fn check_triangulation(d: &Delaunay) {
+    let fr = d.geo.frame();
+    let mut vol = 0.0;
+    let mut live = 0;
+    let mut perturbed = 0;
+    for t in 0..d.tv.len() {
+        let v = d.tv[t];
+        if v[0] == NONE {
+            continue;
+        }
+        live += 1;
+        assert_eq!(d.geo.orient(&fr, v), 1, "tet {t} {v:?}");
+        let x = |p: u32| {
+            let q = d.geo.pts[p as usize];
+            let s = d.geo.ext[q.j as usize];
+            [0, 1, 2].map(|c| s[c] + q.shift[c] as f64 * d.geo.period[c])
+        };
+        let (a, b, c, e) = (x(v[0]), x(v[1]), x(v[2]), x(v[3]));
+        let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+        vol += crate::vec3::dot(sub(b, a), crate::vec3::cross(sub(c, a), sub(e, a))) / 6.0;
+        for k in 0..4 {
+            let u = d.tn[t][k];
+            if u == NONE {
+                continue;
+            }
+            let q = d.tn[u as usize]
+                .iter()
+                .position(|&y| y == t as u32)
+                .expect("symmetric");
+            let apex = d.tv[u as usize][q];
+            assert!(!v.contains(&apex));
+            let shared = v.iter().filter(|w| d.tv[u as usize].contains(w)).count();
+            assert_eq!(shared, 3);
+            assert!(
+                d.geo.insphere(&fr, &v, &d.cc[t], apex) <= 0,
+                "tet {t}: apex inside"
+            );
+            let c = d
+                .geo
+                .conflict(&fr, &v, &d.cc[t], apex, &mut perturbed)
+                .unwrap();
+            assert!(!c, "tet {t}: apex in conflict");
+        }
+    }
+    assert_eq!(live, d.stats.tetrahedra);
+    let s = enclosing_of(d);
+    let (a, b, c, e) = (s[0], s[1], s[2], s[3]);
+    let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+    let want = crate::vec3::dot(sub(b, a), crate::vec3::cross(sub(c, a), sub(e, a))).abs() / 6.0;
+    // ~7 n tetrahedra, each volume rounded a few times: 1e-9 relative is generous
+    assert!((vol / want - 1.0).abs() < 1e-9, "{vol} vs {want}");
+}
+
+fn enclosing_of(d: &Delaunay) -> [[f64; 3]; 4] {
+    let n = d.geo.ext.len();
+    [0, 1, 2, 3].map(|k| d.geo.ext[n - 4 + k])
+}
+
+#[test]
+fn random_sets_are_valid_triangulations() {
+    for (seed, n, lo, side, periodic) in [
+        (1u64, 500usize, 0.0, 1.0, false),
+        (2, 400, -3.7, 0.3, false),
+        (3, 300, 1000.1, 7.3, true),
+        (4, 50, 0.0, 1.0, true),
+    ] {
+        let pts = random_points(n, seed, lo, side);
+        let (l, h) = ([lo; 3], [lo + side; 3]);
+        let margin = if periodic { side / 4.0 } else { 0.0 };
+        let d = Delaunay::build(&pts, l, h, periodic, margin).unwrap();
+        assert!(d.stats.points >= n);
+        check_triangulation(&d);
+    }
+}
+
+/// A cubic lattice: every insphere of adjacent cube tetrahedra is 0 (8 corners of each cube
+/// co-spherical), so the perturbation decides and every interior tetrahedron is flagged.
+#[test]
+fn lattices_are_perturbed_and_flagged() {
+    let pts = crate::seeds::lattice(crate::seeds::Lattice::Cubic, 5, 1.0);
+    let d = Delaunay::build(&pts, [0.0; 3], [1.0; 3], false, 0.0).unwrap();
+    check_triangulation(&d);
+    assert!(d.stats.perturbed > 0);
+    let mut flagged = 0;
+    for t in 0..d.tv.len() {
+        if d.tv[t][0] != NONE && d.flags[t] & SUPER == 0 {
+            assert!(
+                d.flags[t] & COSPHERICAL != 0,
+                "tet {t} of the lattice not flagged"
+            );
+            flagged += 1;
+        }
+    }
+    // 4^3 cubes of at least 5 tetrahedra each
+    assert!(flagged >= 5 * 64, "{flagged}");
+}
+
+#[test]
+fn even_rest_is_even() {
+    for a in 0..4 {
+        for b in 0..4 {
+            if a == b {
+                continue;
+            }
+            let (x, y) = even_rest(a, b);
+            let p = [a, b, x, y];
+            let inv: usize = (0..4)
+                .map(|i| (i + 1..4).filter(|&j| p[i] > p[j]).count())
+                .sum();
+            assert_eq!(inv % 2, 0, "{p:?}");
+        }
+    }
+}
