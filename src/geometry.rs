@@ -287,16 +287,13 @@ impl Vertex {
         Self::from_planes_bounded(frame, seed, a, b, c, frame.underflow_slack()).map(|v| v.0)
     }
 
-    /// As [`Vertex::from_planes`], with the frame's [`Frame::underflow_slack`] precomputed;
-    /// also returns [`Vertex::distance_bound`].
-    pub fn from_planes_bounded(
-        frame: &Frame,
-        seed: usize,
-        a: &Plane,
-        b: &Plane,
-        c: &Plane,
-        eta: f64,
-    ) -> Option<(Vertex, f64)> {
+    /// X, Y, Z, W of three planes and their permanents, as computed, without the sign of W
+    /// folded in: |h_c - H_c| <= FILTER_DET p_c + eta for the exact homogeneous coordinates
+    /// (docs/exactness.md). When the caller knows the exact W > 0 (the Delaunay engine's
+    /// positively oriented tetrahedra), `Vertex { h, p }` satisfies the premises of
+    /// [`Vertex::side_filter`] as it is, whatever the float sign of h[3].
+    #[inline]
+    pub fn homogeneous(a: &Plane, b: &Plane, c: &Plane) -> ([f64; 4], [f64; 4]) {
         // X, Y, Z, W are the four 3x3 determinants of the 3x4 matrix of rows [n | rhs],
         // expanded along the first row and sharing the six 2x2 minors of the other two rows
         // (the permanents of the magnitudes likewise). Each term is a product of three entries
@@ -321,7 +318,7 @@ impl Vertex {
         // det(columns i, j, k) = a_i m_jk - a_j m_ik + a_k m_ij (column 3 is rhs); W and P_W
         // by `normals_det`, the same operations on the same minors (bit for bit)
         let (w, pw) = normals_det(a, b, c);
-        let mut h = [
+        let h = [
             ra[3] * m12 + ra[1] * m23 - ra[2] * m13,
             ra[2] * m03 - ra[0] * m23 - ra[3] * m02,
             ra[0] * m13 - ra[1] * m03 + ra[3] * m01,
@@ -333,6 +330,34 @@ impl Vertex {
             ma[0] * p13 + ma[1] * p03 + ma[3] * p01,
             pw,
         ];
+        (h, p)
+    }
+
+    /// The vertex made accurate as [`Vertex::from_planes_bounded`] makes it: kept when W is
+    /// certainly positive and the position error is at most [`VERTEX_ACCURACY`] of the
+    /// distance, else recomputed exactly from the plane identities `ids` around `seed`.
+    pub fn accurate(self, frame: &Frame, seed: usize, ids: [PlaneId; 3], eta: f64) -> Vertex {
+        match Self::accept(self.h, self.p, self.h[3], eta) {
+            Some(v) => v.0,
+            None => match Self::exact_bounded(frame, seed, ids, eta) {
+                Some(v) => v.0,
+                None => self,
+            },
+        }
+    }
+
+    /// As [`Vertex::from_planes`], with the frame's [`Frame::underflow_slack`] precomputed;
+    /// also returns [`Vertex::distance_bound`].
+    pub fn from_planes_bounded(
+        frame: &Frame,
+        seed: usize,
+        a: &Plane,
+        b: &Plane,
+        c: &Plane,
+        eta: f64,
+    ) -> Option<(Vertex, f64)> {
+        let (mut h, p) = Self::homogeneous(a, b, c);
+        let w = h[3];
         if w < 0.0 {
             for v in &mut h {
                 *v = -*v;

@@ -173,3 +173,67 @@ fn unwritable_output_fails_before_work() {
         "{err}"
     );
 }
+
+/// `--engine delaunay` (opt-in, streaming) gives the clipping engine's summary: the same cells,
+/// the same face and vertex counts (integer sums, exact), volumes and areas summed exactly from
+/// per-cell values that agree within their rigorous bounds (about 1e-15 relative here), so
+/// 1e-12 relative; `mean_clips` differs (the dual cells make no clip). Without --stream the
+/// flag is refused.
+#[test]
+fn delaunay_engine_summary_matches_the_clipping_engine() {
+    for periodic in [false, true] {
+        let run = |engine: &str| -> serde_json::Value {
+            let mut c = voronet();
+            c.args([
+                "tessellate",
+                "--seeds",
+                "3000",
+                "--seed",
+                "5",
+                "--side",
+                "0.3",
+                "--stream",
+                "--json",
+                "--threads",
+                "1",
+                "--engine",
+                engine,
+            ]);
+            if periodic {
+                c.arg("--periodic");
+            }
+            let out = c.output().unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            serde_json::from_slice(&out.stdout).unwrap()
+        };
+        let (a, b) = (run("clip"), run("delaunay"));
+        for key in [
+            "cells",
+            "mean_faces",
+            "var_faces",
+            "mean_vertices",
+            "box_volume",
+        ] {
+            assert_eq!(a[key], b[key], "{key} (periodic {periodic})");
+        }
+        for key in [
+            "total_volume",
+            "var_norm_volume",
+            "mean_area",
+            "mean_volume",
+        ] {
+            let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+            assert!((x / y - 1.0).abs() < 1e-12, "{key}: {x} vs {y}");
+        }
+    }
+    let out = voronet()
+        .args(["tessellate", "--seeds", "10", "--engine", "delaunay"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--stream"));
+}

@@ -25,6 +25,10 @@ pub struct TessellateArgs {
     /// Worker threads (default: all cores; RAYON_NUM_THREADS is respected).
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
+    /// The cell engine: `clip` (default) or `delaunay` (opt-in, first step: the dual of an
+    /// exact Delaunay triangulation, one thread, with --stream only; docs/engine.md).
+    #[arg(long, value_enum, default_value_t = Engine::Clip, requires_if("delaunay", "stream"))]
+    pub engine: Engine,
     /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
     /// seeds (default 3); widened automatically until every cell is certified.
     #[cfg(feature = "mpi")]
@@ -38,6 +42,15 @@ pub struct TessellateArgs {
     pub per_rank: Option<std::path::PathBuf>,
 }
 
+/// The cell engine of `voronet tessellate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Engine {
+    /// The clipping engine (every mode, every thread count).
+    Clip,
+    /// The Delaunay-dual engine (streaming statistics; one thread).
+    Delaunay,
+}
+
 /// Runs the command in one output transaction: its outputs are committed together at the
 /// end, or none are (`voronet::output`, docs/limits.md).
 pub fn run(
@@ -45,6 +58,11 @@ pub fn run(
     progress: bool,
     dist: Option<&super::common::Dist>,
 ) -> anyhow::Result<()> {
+    if a.engine == Engine::Delaunay && dist.is_some() {
+        anyhow::bail!(
+            "--engine delaunay runs in one process; distributed runs use the clipping engine"
+        );
+    }
     #[cfg(feature = "mpi")]
     if let Some(comm) = dist {
         return super::distributed::tessellate(a, progress, comm);
@@ -71,14 +89,26 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
     }
     let (domain, seeds) = a.seeds.load()?;
     let pool = super::common::pool(a.threads)?;
-    let threads = pool.current_num_threads();
+    // the Delaunay-dual engine runs on one thread (this first step)
+    let threads = match a.engine {
+        Engine::Clip => pool.current_num_threads(),
+        Engine::Delaunay => 1,
+    };
     let bar = progress_bar(progress, seeds.len() as u64, "cells");
     let cb = |n: usize| bar.set_position(n as u64);
     let opts = Options {
         progress: Some(&cb),
     };
     let t0 = std::time::Instant::now();
-    let (cells, summary, tess) = if a.stream && a.cells.is_none() {
+    let delaunay = a.engine == Engine::Delaunay;
+    let (cells, summary, tess) = if delaunay && a.cells.is_none() {
+        let (summary, _) = tessellate::dual::delaunay_summary(&domain, &seeds, &opts)?;
+        (Vec::new(), summary, None)
+    } else if delaunay {
+        let (cells, summary, _) =
+            tessellate::dual::delaunay_cell_statistics(&domain, &seeds, &opts)?;
+        (cells, summary, None)
+    } else if a.stream && a.cells.is_none() {
         let summary = pool.install(|| tessellate::summary_only(&domain, &seeds, &opts))?;
         (Vec::new(), summary, None)
     } else if a.stream {

@@ -131,41 +131,46 @@ impl Geo {
     }
 
     /// The circumcentre of a positively oriented tetrahedron as the vertex of its first
-    /// point's bisectors with the other three; an error if the tetrahedron is not positively
-    /// oriented (never for a correct insertion: the check costs one determinant).
-    #[inline(never)]
+    /// point's bisectors with the other three ([`Geo::circumcentre_of`]).
     fn circumcentre(&self, fr: &Frame, t: [u32; 4]) -> Result<Vertex> {
-        let s = self.pts[t[0] as usize].j as usize;
         let pb = self.plane(fr, t[0], t[1]);
         let pc = self.plane(fr, t[0], t[2]);
         let pd = self.plane(fr, t[0], t[3]);
-        if geometry::w_sign(fr, s, &pb, &pc, &pd, self.eta) <= 0 {
+        self.circumcentre_of(fr, t, [&pb, &pc, &pd])
+    }
+
+    /// The circumcentre of tetrahedron `t` from the bisectors of its first point with the
+    /// other three: the homogeneous coordinates as computed ([`Vertex::homogeneous`]), valid
+    /// for the side filter because the exact W is checked positive here (an error if the
+    /// tetrahedron is not positively oriented: never for a correct insertion; the check is
+    /// one determinant). Made accurate for output by [`Vertex::accurate`] in `classify`.
+    #[inline(never)]
+    fn circumcentre_of(&self, fr: &Frame, t: [u32; 4], pl: [&Plane; 3]) -> Result<Vertex> {
+        let s = self.pts[t[0] as usize].j as usize;
+        if geometry::w_sign(fr, s, pl[0], pl[1], pl[2], self.eta) <= 0 {
             return Err(Error::Internal(format!(
                 "Delaunay: tetrahedron {t:?} is not positively oriented"
             )));
         }
-        Vertex::from_planes_bounded(fr, s, &pb, &pc, &pd, self.eta)
-            .map(|v| v.0)
-            .ok_or_else(|| Error::Internal("Delaunay: flat tetrahedron".into()))
+        let (h, p) = Vertex::homogeneous(pl[0], pl[1], pl[2]);
+        Ok(Vertex { h, p })
     }
 
     /// Exact insphere sign: +1 when `p` is strictly inside the circumsphere of `t`, 0 on it.
     #[inline]
     fn insphere(&self, fr: &Frame, t: &[u32; 4], cc: &Vertex, p: u32) -> i8 {
-        let q = self.plane(fr, t[0], p);
+        self.insphere_q(fr, t, cc, &self.plane(fr, t[0], p))
+    }
+
+    /// As [`Geo::insphere`], with the plane of `t[0]`'s bisector with the query given.
+    #[inline]
+    fn insphere_q(&self, fr: &Frame, t: &[u32; 4], cc: &Vertex, q: &Plane) -> i8 {
         let ids = [
             self.rel(t[0], t[1]),
             self.rel(t[0], t[2]),
             self.rel(t[0], t[3]),
         ];
-        geometry::side_eta(
-            fr,
-            self.pts[t[0] as usize].j as usize,
-            cc,
-            ids,
-            &q,
-            self.eta,
-        )
+        geometry::side_eta(fr, self.pts[t[0] as usize].j as usize, cc, ids, q, self.eta)
     }
 
     /// The conflict test of Bowyer-Watson, with the symbolic perturbation of the lifted
@@ -179,9 +184,10 @@ impl Geo {
         t: &[u32; 4],
         cc: &Vertex,
         p: u32,
+        q: &Plane,
         perturbed: &mut usize,
     ) -> Result<bool> {
-        let s = self.insphere(fr, t, cc, p);
+        let s = self.insphere_q(fr, t, cc, q);
         if s != 0 {
             return Ok(s > 0);
         }
@@ -282,6 +288,16 @@ pub(crate) struct Delaunay {
     newt: Vec<(u32, u8)>,
     table: Vec<(u64, u32)>,
     used: Vec<usize>,
+    /// The planes of the inserted point's bisectors with the boundary points (this
+    /// insertion's, by `pc_stamp`).
+    pcs: Vec<Plane>,
+    pc_stamp: Vec<u32>,
+    pc_idx: Vec<u32>,
+    /// The inserted point's planes around the first points of tested tetrahedra (this
+    /// insertion's, by `qc_stamp`).
+    qcs: Vec<Plane>,
+    qc_stamp: Vec<u32>,
+    qc_idx: Vec<u32>,
     last: u32,
 }
 
@@ -448,6 +464,12 @@ impl Delaunay {
             newt: Vec::new(),
             table: Vec::new(),
             used: Vec::new(),
+            pcs: Vec::new(),
+            pc_stamp: vec![0; np],
+            pc_idx: vec![0; np],
+            qcs: Vec::new(),
+            qc_stamp: vec![0; np],
+            qc_idx: vec![0; np],
             last: 0,
         };
         d.start()?;
@@ -521,12 +543,15 @@ impl Delaunay {
         let t0 = self.locate(&fr, p)?;
         if self.stamp >= u32::MAX - 4 {
             self.mark.iter_mut().for_each(|m| *m = 0);
+            self.pc_stamp.iter_mut().for_each(|m| *m = 0);
+            self.qc_stamp.iter_mut().for_each(|m| *m = 0);
             self.stamp = 0;
         }
         self.stamp += 2;
         let (inside, outside) = (self.stamp, self.stamp + 1);
         self.cavity.clear();
         self.bnd.clear();
+        self.qcs.clear();
         self.stack.clear();
         self.mark[t0 as usize] = inside;
         self.cavity.push(t0);
@@ -542,15 +567,25 @@ impl Delaunay {
                 if m == inside {
                     continue;
                 }
-                if m != outside
-                    && geo.conflict(
+                let in_conflict = m != outside && {
+                    // the query's plane around the tetrahedron's first point, once per
+                    // first point and insertion
+                    let b = self.tv[u as usize][0] as usize;
+                    if self.qc_stamp[b] != self.stamp {
+                        self.qc_stamp[b] = self.stamp;
+                        self.qc_idx[b] = self.qcs.len() as u32;
+                        self.qcs.push(geo.plane(&fr, b as u32, p));
+                    }
+                    geo.conflict(
                         &fr,
                         &self.tv[u as usize],
                         &self.cc[u as usize],
                         p,
+                        &self.qcs[self.qc_idx[b] as usize],
                         &mut self.stats.perturbed,
                     )?
-                {
+                };
+                if in_conflict {
                     self.mark[u as usize] = inside;
                     self.cavity.push(u);
                     self.stack.push(u);
@@ -563,12 +598,39 @@ impl Delaunay {
         // the new tetrahedra: each boundary face joined to p (no slot of the cavity is reused
         // before every new tetrahedron exists)
         self.newt.clear();
+        self.pcs.clear();
         for b in 0..self.bnd.len() {
             let (t, k) = self.bnd[b];
             let mut v = self.tv[t as usize];
             v[k as usize] = p;
-            let cc = self.geo.circumcentre(&fr, v)?;
+            // p first, by an even permutation (orientation kept): every new tetrahedron's
+            // circumcentre is a vertex of p's bisectors, each computed once per insertion
+            if k != 0 {
+                v.swap(0, k as usize);
+                let (a, c) = match k {
+                    1 => (2, 3),
+                    2 => (1, 3),
+                    _ => (1, 2),
+                };
+                v.swap(a, c);
+            }
+            let mut pl = [0usize; 3];
+            for q in 0..3 {
+                let w = v[q + 1] as usize;
+                if self.pc_stamp[w] != self.stamp {
+                    self.pc_stamp[w] = self.stamp;
+                    self.pc_idx[w] = self.pcs.len() as u32;
+                    self.pcs.push(geo.plane(&fr, p, w as u32));
+                }
+                pl[q] = self.pc_idx[w] as usize;
+            }
+            let cc = geo.circumcentre_of(
+                &fr,
+                v,
+                [&self.pcs[pl[0]], &self.pcs[pl[1]], &self.pcs[pl[2]]],
+            )?;
             let u = self.tn[t as usize][k as usize];
+            let k = 0u8;
             let nt = if let Some(f) = self.free.pop() {
                 self.tv[f as usize] = v;
                 self.tn[f as usize] = [NONE; 4];
@@ -670,6 +732,14 @@ impl Delaunay {
             if v.iter().any(|&w| geo.pts[w as usize].j as usize >= n) {
                 f |= SUPER;
             } else {
+                // the output position: 2^-36 of the distance, or exact (docs/exactness.md)
+                let ids = [
+                    geo.rel(v[0], v[1]),
+                    geo.rel(v[0], v[2]),
+                    geo.rel(v[0], v[3]),
+                ];
+                let s = geo.pts[v[0] as usize].j as usize;
+                self.cc[t] = self.cc[t].accurate(&fr, s, ids, geo.eta);
                 let (g, e, r) = geo.global_centre(v[0], &self.cc[t]);
                 let ok = (0..3).all(|c| {
                     let slack = 4.0 * U * (g[c].abs() + r);

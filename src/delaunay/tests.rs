@@ -146,9 +146,10 @@ fn check_triangulation(d: &Delaunay) {
                 d.geo.insphere(&fr, &v, &d.cc[t], apex) <= 0,
                 "tet {t}: apex inside"
             );
+            let q = d.geo.plane(&fr, v[0], apex);
             let c = d
                 .geo
-                .conflict(&fr, &v, &d.cc[t], apex, &mut perturbed)
+                .conflict(&fr, &v, &d.cc[t], apex, &q, &mut perturbed)
                 .unwrap();
             assert!(!c, "tet {t}: apex in conflict");
         }

@@ -101,22 +101,24 @@ fn poisson_sets_match_the_clipping_engine() {
 #[test]
 fn lattices_and_cospherical_sets_fall_back_with_the_oracle_topology() {
     use crate::seeds::{Lattice, lattice};
-    for (kind, m, side, periodic) in [
-        (Lattice::Cubic, 6, 1.0, false),
-        (Lattice::Cubic, 5, 0.3, true),
-        (Lattice::Bcc, 4, 1.0, true),
-        (Lattice::Fcc, 3, 2.0, true),
-        (Lattice::Fcc, 3, 0.7, false),
+    // (kind, cells per side, side, periodic, dual cells expected): cubic lattices are product
+    // lattices, so every cube's 8 corners are exactly co-spherical whatever the spacing (no
+    // cell from the dual); FCC of dyadic spacing is exactly co-spherical (the rhombic
+    // dodecahedra's 6-cell vertices: none from the dual); BCC's truncated octahedra are simple
+    // (every vertex of degree 4: every cell from the dual, periodic); FCC of spacing 0.7/3 is
+    // only near-degenerate (docs/exactness.md): any split, the same topology as the oracle
+    for (kind, m, side, periodic, want) in [
+        (Lattice::Cubic, 6, 1.0, false, Some(0)),
+        (Lattice::Cubic, 5, 0.3, true, Some(0)),
+        (Lattice::Bcc, 4, 1.0, true, Some(128)),
+        (Lattice::Fcc, 4, 2.0, true, Some(0)),
+        (Lattice::Fcc, 3, 0.7, false, None),
     ] {
         let d = Domain::cube(side, periodic).unwrap();
         let seeds = lattice(kind, m, side);
         let (c, _, _) = compare(&d, &seeds);
-        // cubic and FCC lattices of dyadic spacing are exactly co-spherical (8 cube corners,
-        // the rhombic dodecahedra's 6-cell vertices): no cell from the dual; BCC's truncated
-        // octahedra are simple (every vertex of degree 4): every cell from the dual
-        if side == 1.0 || side == 2.0 {
-            let want = if kind == Lattice::Bcc { seeds.len() } else { 0 };
-            assert_eq!(c.dual, want, "{kind:?}: {c:?}");
+        if let Some(w) = want {
+            assert_eq!(c.dual, w, "{kind:?}: {c:?}");
         }
     }
     // a centre seed with the 8 cube corners and 6 face centres around it (co-spherical)
