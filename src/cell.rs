@@ -535,10 +535,7 @@ impl ConvexCell {
         out.vertices.clear();
         out.faces.clear();
         out.face_verts.clear();
-        let mut edges = 0usize;
-        let mut volume = 0.0;
-        let mut area_total = 0.0;
-        let mut cen = [0.0; 3];
+        let mut acc = Measures::default();
         for ri in 0..sc.rings.len() {
             let (a, start, len) = sc.rings[ri];
             let fstart = out.face_verts.len();
@@ -559,48 +556,75 @@ impl ConvexCell {
             {
                 out.face_verts.pop();
             }
-            let poly = &out.face_verts[fstart..];
-            if poly.len() < 3 {
+            if out.face_verts.len() - fstart < 3 {
                 out.face_verts.truncate(fstart);
                 continue;
             }
-            // Area vector and volume by a fan from the first vertex (tetrahedra with the seed).
-            let v0 = out.vertices[poly[0] as usize];
-            let mut av = [0.0; 3];
-            for k in 1..poly.len() - 1 {
-                let v1 = out.vertices[poly[k] as usize];
-                let v2 = out.vertices[poly[k + 1] as usize];
-                let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
-                let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
-                let cr = cross(e1, e2);
-                av = [av[0] + cr[0], av[1] + cr[1], av[2] + cr[2]];
-                let tv = dot(v0, cross(v1, v2)) / 6.0;
-                volume += tv;
-                for c in 0..3 {
-                    cen[c] += tv * (v0[c] + v1[c] + v2[c]) / 4.0;
-                }
-            }
-            let pl = &self.planes[a as usize];
-            let normal = geometry::unit_normal(&pl.n);
-            let area = 0.5 * dot(av, normal);
-            area_total += area;
-            edges += poly.len();
-            out.faces.push(CellFace {
-                id: pl.id,
-                start: fstart as u32,
-                len: poly.len() as u32,
-                area,
-                normal,
-            });
+            acc.push_face(out, fstart, &self.planes[a as usize]);
         }
+        acc.finish(out);
+    }
+}
+
+/// The running measures of a polyhedron whose faces are added one by one ([`Measures::push_face`]):
+/// the one computation of face areas, volume and centroid, shared by [`ConvexCell::finish_into`]
+/// and the Delaunay dual (`crate::delaunay`).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Measures {
+    edges: usize,
+    volume: f64,
+    area: f64,
+    cen: [f64; 3],
+}
+
+impl Measures {
+    /// Adds the face whose polygon (at least three vertex indices, counter-clockwise seen from
+    /// outside) is `out.face_verts[fstart..]`, on plane `pl`: its area vector and its volume by
+    /// a fan from the first vertex (tetrahedra with the seed at the origin).
+    #[inline]
+    pub(crate) fn push_face(&mut self, out: &mut Polyhedron, fstart: usize, pl: &Plane) {
+        let poly = &out.face_verts[fstart..];
+        let v0 = out.vertices[poly[0] as usize];
+        let mut av = [0.0; 3];
+        for k in 1..poly.len() - 1 {
+            let v1 = out.vertices[poly[k] as usize];
+            let v2 = out.vertices[poly[k + 1] as usize];
+            let e1 = [v1[0] - v0[0], v1[1] - v0[1], v1[2] - v0[2]];
+            let e2 = [v2[0] - v0[0], v2[1] - v0[1], v2[2] - v0[2]];
+            let cr = cross(e1, e2);
+            av = [av[0] + cr[0], av[1] + cr[1], av[2] + cr[2]];
+            let tv = dot(v0, cross(v1, v2)) / 6.0;
+            self.volume += tv;
+            for c in 0..3 {
+                self.cen[c] += tv * (v0[c] + v1[c] + v2[c]) / 4.0;
+            }
+        }
+        let normal = geometry::unit_normal(&pl.n);
+        let area = 0.5 * dot(av, normal);
+        self.area += area;
+        self.edges += poly.len();
+        out.faces.push(CellFace {
+            id: pl.id,
+            start: fstart as u32,
+            len: poly.len() as u32,
+            area,
+            normal,
+        });
+    }
+
+    /// Writes the volume, centroid, area and edge count into `out`.
+    #[inline]
+    pub(crate) fn finish(self, out: &mut Polyhedron) {
+        let volume = self.volume;
+        let cen = self.cen;
         out.centroid = if volume > 0.0 {
             [cen[0] / volume, cen[1] / volume, cen[2] / volume]
         } else {
             [0.0; 3]
         };
         out.volume = volume;
-        out.area = area_total;
-        out.edges = edges / 2;
+        out.area = self.area;
+        out.edges = self.edges / 2;
     }
 }
 
@@ -625,7 +649,7 @@ const SUBNORMAL: f64 = 4.940656458412465e-324;
 /// `err[k]` in L1 of its exact vertex), float plane normal `n` with |n~_c - d_c| <= u m_c
 /// for the exact normal d, and `unit` = [`geometry::unit_normal`] of `n`. Derivation in
 /// docs/exactness.md ("Error bounds of the output"); `+inf` when no finite bound is certain.
-fn face_area_bound(
+pub(crate) fn face_area_bound(
     verts: &[[f64; 3]],
     poly: &[u32],
     err: &[f64],
@@ -685,6 +709,43 @@ fn face_area_bound(
     // by at most 2^-1075 absolute
     let e_tiny = (6 * len + 8) as f64 * SUBNORMAL;
     let b = (e_fan + e_dot + e_vert + e_norm + e_tiny) * (1.0 + 16.0 * U);
+    if b.is_nan() { f64::INFINITY } else { b }
+}
+
+/// A rigorous bound of |volume~ - exact volume| for a polyhedron measured by [`Measures`]
+/// (the fan of tetrahedra (seed, v_0, v_k, v_k+1) of every face), each vertex within `err[k]`
+/// (L1, hence Euclidean) of its exact position, the exact polygons having the same vertex
+/// sequence (docs/exactness.md, "The Delaunay-dual engine"). Per fan tetrahedron:
+/// |det(v) - det(x)| <= prod (|v_k| + e_k) - prod |v_k| (multilinearity), the evaluation
+/// dot(v_0, v_1 x v_2) / 6 errs by at most 6u |v_0|_1 |v_1|_1 |v_2|_1 / 6 (five roundings on
+/// the permanent, which the product of L1 norms bounds, and the division), and the sum of N
+/// terms by (N - 1) u sum |t_k|; everything times 1 + 16u for its own evaluation. `+inf` for
+/// NaN.
+#[cfg(test)]
+pub(crate) fn volume_bound(p: &Polyhedron, err: &[f64]) -> f64 {
+    const U: f64 = geometry::U;
+    let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * (1.0 + 4.0 * U);
+    let l1 = |v: [f64; 3]| v[0].abs() + v[1].abs() + v[2].abs();
+    let (mut b, mut sum_abs, mut count) = (0.0, 0.0, 0usize);
+    for k in 0..p.faces.len() {
+        let poly = p.polygon(k);
+        let x0 = p.vertices[poly[0] as usize];
+        let e0 = err[poly[0] as usize];
+        for q in 1..poly.len() - 1 {
+            let (x1, x2) = (
+                p.vertices[poly[q] as usize],
+                p.vertices[poly[q + 1] as usize],
+            );
+            let (e1, e2) = (err[poly[q] as usize], err[poly[q + 1] as usize]);
+            let (r0, r1, r2) = (norm(x0), norm(x1), norm(x2));
+            let vert = ((r0 + e0) * (r1 + e1) * (r2 + e2) - r0 * r1 * r2) * (1.0 + 8.0 * U);
+            let round = U * l1(x0) * l1(x1) * l1(x2);
+            b += vert / 6.0 + round;
+            sum_abs += (dot(x0, cross(x1, x2)) / 6.0).abs();
+            count += 1;
+        }
+    }
+    let b = (b + count as f64 * U * sum_abs * (1.0 + 4.0 * U)) * (1.0 + 16.0 * U);
     if b.is_nan() { f64::INFINITY } else { b }
 }
 
