@@ -28,6 +28,10 @@ use crate::error::{Error, Result};
 use crate::geometry::{self, Frame, Plane, PlaneId, U, Vertex};
 
 const NONE: u32 = u32::MAX;
+/// 2^-1066 bounds the underflow errors of the orientation filter: each of its 18 products
+/// may lose 2^-1075 absolutely, multiplied by further factors of magnitude at most
+/// 2 (1 + m)^2, m the largest row norm.
+const TINY: f64 = f64::from_bits(1 << 8);
 
 /// A vertex of the triangulation: seed `j` (of the extended seed array) translated by `shift`
 /// periods.
@@ -114,9 +118,69 @@ impl Geo {
         Plane::new(fr, self.pts[base as usize].j as usize, self.rel(base, p))
     }
 
+    /// Point `p` relative to point `base` in floats, with a bound of each coordinate's error:
+    /// t1 = fl(s_p - s_b) (error <= u |t1| / (1 - u)), kL exact (|k| <= 2), t = fl(t1 + kL)
+    /// (error <= u |t| / (1 - u)); 2u (|t1| + |t|) bounds the sum (no underflow error in a sum).
+    #[inline(always)]
+    fn diff(&self, base: u32, p: u32) -> ([f64; 3], [f64; 3]) {
+        let (b, q) = (self.pts[base as usize], self.pts[p as usize]);
+        let (sb, sq) = (self.ext[b.j as usize], self.ext[q.j as usize]);
+        let mut d = [0.0; 3];
+        let mut e = [0.0; 3];
+        for c in 0..3 {
+            let t1 = sq[c] - sb[c];
+            let k = (q.shift[c] - b.shift[c]) as f64;
+            let t = t1 + k * self.period[c];
+            d[c] = t;
+            e[c] = 2.0 * U * (t1.abs() + t.abs());
+        }
+        (d, e)
+    }
+
+    /// The float filter of the orientation (docs/exactness.md, "The Delaunay-dual engine"):
+    /// the sign of det(b - a, c - a, d - a) when certain, else `None`.
+    #[inline]
+    fn orient_filter(&self, t: [u32; 4]) -> Option<i8> {
+        let (r1, e1) = self.diff(t[0], t[1]);
+        let (r2, e2) = self.diff(t[0], t[2]);
+        let (r3, e3) = self.diff(t[0], t[3]);
+        let m0 = r2[1] * r3[2] - r2[2] * r3[1];
+        let m1 = r2[2] * r3[0] - r2[0] * r3[2];
+        let m2 = r2[0] * r3[1] - r2[1] * r3[0];
+        let det = r1[0] * m0 + r1[1] * m1 + r1[2] * m2;
+        let perm = r1[0].abs() * ((r2[1] * r3[2]).abs() + (r2[2] * r3[1]).abs())
+            + r1[1].abs() * ((r2[2] * r3[0]).abs() + (r2[0] * r3[2]).abs())
+            + r1[2].abs() * ((r2[0] * r3[1]).abs() + (r2[1] * r3[0]).abs());
+        let l1 = |r: [f64; 3]| r[0].abs() + r[1].abs() + r[2].abs();
+        let (a1, a2, a3) = (l1(r1), l1(r2), l1(r3));
+        let (s1, s2, s3) = (l1(e1), l1(e2), l1(e3));
+        // Hadamard: |det(r~ + D) - det(r~)| <= prod(|r~_i|_1 + |D_i|_1) - prod |r~_i|_1
+        let input = s1 * (a2 + s2) * (a3 + s3) + a1 * (s2 * (a3 + s3) + a2 * s3);
+        let m = a1.max(a2).max(a3);
+        let tiny = (1.0 + m) * (1.0 + m) * (1.0 + m) * TINY;
+        let bound = (8.0 * U * perm + input + tiny) * (1.0 + 64.0 * U);
+        if det > bound {
+            Some(1)
+        } else if -det > bound {
+            Some(-1)
+        } else {
+            None
+        }
+    }
+
     /// Exact orientation of (a, b, c, d): the sign of det(b - a, c - a, d - a).
     #[inline]
     fn orient(&self, fr: &Frame, t: [u32; 4]) -> i8 {
+        match self.orient_filter(t) {
+            Some(s) => s,
+            None => self.orient_exact(fr, t),
+        }
+    }
+
+    /// The orientation by the bisector planes (`geometry::w_sign`: its own filter, then
+    /// big integers).
+    #[inline(never)]
+    fn orient_exact(&self, fr: &Frame, t: [u32; 4]) -> i8 {
         let pb = self.plane(fr, t[0], t[1]);
         let pc = self.plane(fr, t[0], t[2]);
         let pd = self.plane(fr, t[0], t[3]);

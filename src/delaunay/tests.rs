@@ -223,3 +223,64 @@ fn even_rest_is_even() {
         }
     }
 }
+
+/// The float filter of the orientation never disagrees with the exact predicate (bisector
+/// planes, then big integers): periodic images at offset 1000.3 (inexact image coordinates),
+/// points snapped to a 4^3 grid (many exact zeros, which the filter must leave undecided),
+/// near-degenerate points (1e-14 off a grid plane) and the far enclosing vertices. It must
+/// also decide the generic cases (more than 90 % of the random tuples), or it would be no
+/// filter.
+#[test]
+fn orient_filter_agrees_with_exact() {
+    let (lo, side) = ([1000.3, -2.0, 0.5], [0.3, 0.7, 0.45]);
+    let hi = [0, 1, 2].map(|c| lo[c] + side[c]);
+    let mut r = rand_pcg::Pcg64::seed_from_u64(17);
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    let mut snapped = Vec::new();
+    for k in 0..240 {
+        let p = [0, 1, 2].map(|c| {
+            let u: f64 = r.random();
+            match k % 3 {
+                0 => lo[c] + side[c] * u,
+                1 => lo[c] + side[c] * ((u * 4.0).floor() + 0.5) / 4.0,
+                _ => lo[c] + side[c] * ((u * 4.0).floor() + 0.5) / 4.0 + 1e-14 * u,
+            }
+        });
+        if !pts.contains(&p) {
+            pts.push(p);
+            snapped.push(k % 3 == 1);
+        }
+    }
+    let d = Delaunay::build(&pts, lo, hi, true, 0.15).unwrap();
+    let fr = d.geo.frame();
+    let np = d.geo.pts.len() as u32;
+    // the snapped points and their images (point ids), for many exactly coplanar tuples
+    let grid: Vec<u32> = (4..np)
+        .filter(|&q| snapped[d.geo.pts[q as usize].j as usize])
+        .collect();
+    let (mut decided, mut total, mut zeros) = (0usize, 0usize, 0usize);
+    for k in 0..20000 {
+        let t = [0; 4].map(|_| {
+            if k % 2 == 0 {
+                grid[r.random_range(0..grid.len())]
+            } else {
+                r.random_range(0..np)
+            }
+        });
+        let mut u = t;
+        u.sort_unstable();
+        if u.windows(2).any(|w| w[0] == w[1]) {
+            continue;
+        }
+        let o = d.geo.orient_exact(&fr, t);
+        total += 1;
+        zeros += (o == 0) as usize;
+        if let Some(f) = d.geo.orient_filter(t) {
+            assert_eq!(f, o, "orient {t:?}");
+            decided += 1;
+        }
+    }
+    assert!(total > 18000, "{total}");
+    assert!(decided * 10 > total * 9, "{decided} of {total}");
+    assert!(zeros > 50, "the snapped points give exact zeros: {zeros}");
+}
