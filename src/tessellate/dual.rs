@@ -18,7 +18,7 @@ use crate::geometry::Plane;
 /// triangulated (a cell is built from the dual only when every circumsphere of its star lies
 /// inside that region; the others use the neighbour search, so the margin is a speed
 /// parameter, not a correctness one).
-const MARGIN_SPACINGS: f64 = 2.0;
+const MARGIN_SPACINGS: f64 = 1.5;
 
 /// How the cells of a Delaunay-dual run were computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
