@@ -161,6 +161,57 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
         );
         last = serde_json::from_str(&many.0).unwrap();
     }
+    // per-rank files (`--per-rank`): the union of the parts is the one-process file, face ids
+    // included (numbered by prefix sums of the ranks' face counts)
+    let rows = |text: &str| -> Vec<String> {
+        let mut v: Vec<String> = text
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .map(str::to_string)
+            .collect();
+        v.sort_by_key(|l| l.split(',').next().unwrap().parse::<u64>().unwrap());
+        v
+    };
+    let (one_cells, one_faces) = (rows(&one.1), rows(&one.2));
+    for np in [2, 3] {
+        let (c, f, m) = (
+            t.p(&format!("pc{np}.csv")),
+            t.p(&format!("pf{np}.csv")),
+            t.p(&format!("pm{np}.json")),
+        );
+        let mut args: Vec<&str> = vec!["tessellate", "--json", "--threads", "1"];
+        args.extend_from_slice(seed_args);
+        let (cs, fs, ms) = (
+            c.to_str().unwrap().to_string(),
+            f.to_str().unwrap().to_string(),
+            m.to_str().unwrap().to_string(),
+        );
+        args.extend_from_slice(&["--cells", &cs, "--faces", &fs, "--per-rank", &ms]);
+        let json = ok(&ranks(np, &args), &format!("{name} --per-rank on {np}"));
+        let part = |x: &str, r: usize| t.p(&format!("p{x}{np}.rank{r}.csv"));
+        let (mut cells, mut faces) = (Vec::new(), Vec::new());
+        for r in 0..np {
+            cells.extend(rows(&std::fs::read_to_string(part("c", r)).unwrap()));
+            faces.extend(rows(&std::fs::read_to_string(part("f", r)).unwrap()));
+        }
+        let id = |l: &String| l.split(',').next().unwrap().parse::<u64>().unwrap();
+        cells.sort_by_key(id);
+        faces.sort_by_key(id);
+        assert!(
+            one_cells == cells,
+            "{name}: per-rank cells differ on {np} ranks"
+        );
+        assert!(
+            one_faces == faces,
+            "{name}: per-rank faces differ on {np} ranks"
+        );
+        assert_eq!(
+            results_of(&one.0, &TIMING),
+            results_of(&json, &TIMING),
+            "{name}: per-rank summary differs on {np} ranks"
+        );
+    }
     // the streaming mode (cells without faces) agrees as well
     let c1 = t.p("s1.csv");
     let c3 = t.p("s3.csv");

@@ -16,10 +16,9 @@ use crate::tessellate::{Domain, Tessellation};
 pub struct Network {
     /// This rank's certified cells' owned faces (no cells, no references).
     pub(crate) part: Tessellation,
-    /// The global id (single-process face order) of each seed's first owned face (every
-    /// rank: 4 B per seed; rank 0 numbers the gathered points with it, every rank its own
-    /// points in a per-rank catalog).
-    starts: Vec<u32>,
+    /// (seed, the global id in the single-process face order of its first owned face) of
+    /// this rank's cells, by seed (8 B per owned cell): each rank numbers its own points.
+    starts: Vec<(u32, u32)>,
     /// The global seed count.
     pub(crate) seeds: usize,
     /// This rank's figures.
@@ -27,7 +26,8 @@ pub struct Network {
 }
 
 /// Tessellates `seeds` over the ranks keeping each rank's faces (nothing is assembled; the
-/// ranks share three integers per cell to number the faces as one process does). Collective.
+/// faces are numbered as one process numbers them by prefix sums of face counts,
+/// [`face_starts`]). Collective.
 pub fn network(
     comm: &Comm,
     domain: &Domain,
@@ -37,7 +37,9 @@ pub fn network(
     log: &dyn Fn(&str),
 ) -> Result<Network> {
     let (mut done, info) = certify(comm, domain, seeds, true, halo, pool, log)?;
-    let starts = face_starts(comm, &done, seeds.len())?;
+    let first = face_starts(comm, domain, seeds.len(), &mut done)?;
+    let mut starts: Vec<(u32, u32)> = done.iter().map(|d| d.rec.id).zip(first).collect();
+    starts.sort_unstable();
     // each cell's owned faces contiguous, cells in seed order
     done.sort_unstable_by_key(|d| d.rec.id);
     let part = Tessellation::from_owned_faces(
@@ -70,15 +72,15 @@ impl Parts for RankParts<'_> {
         self.comm.agree(r)
     }
     fn gather(&self, pts: Vec<(Tag, FacePoint)>) -> Result<Option<Vec<FacePoint>>> {
-        let mut e = Enc::default();
-        for ((shell, round, key, j), p) in &pts {
-            e.u64((*shell as u64) << 32 | *round as u64);
-            e.u64(*key);
-            e.u64(*j as u64);
-            e.xyz(&p.pos);
-            e.u64(p.image.iter().fold(0u64, |a, &x| a << 8 | x as u8 as u64));
-            e.f64(p.offset);
-        }
+        // each rank numbers its own points' faces (agreed: a failure fails every rank)
+        let encoded = (|| -> Result<Enc> {
+            let mut e = Enc::default();
+            for (tag, p) in &pts {
+                write_point(&mut e, tag, p, self.face_id(tag.2)?);
+            }
+            Ok(e)
+        })();
+        let e = self.comm.agree(encoded)?;
         drop(pts);
         let parts = self.comm.gather(&e.0)?;
         // rank 0 decodes alone: its outcome is agreed, so no rank is left in a later
@@ -88,8 +90,19 @@ impl Parts for RankParts<'_> {
     }
 }
 
-/// One point record as `gather` and `share` encode it (tag, position, image, offset), its
-/// face left 0 for the caller (numbered by the piece key or sent after the record).
+/// One point record as `gather` and `share` encode it: tag, position, image, offset, and the
+/// global id of its face (numbered by the sending rank, which holds the face).
+fn write_point(e: &mut Enc, &(shell, round, key, j): &Tag, p: &FacePoint, face: u32) {
+    e.u64((shell as u64) << 32 | round as u64);
+    e.u64(key);
+    e.u64(j as u64);
+    e.xyz(&p.pos);
+    e.u64(p.image.iter().fold(0u64, |a, &x| a << 8 | x as u8 as u64));
+    e.f64(p.offset);
+    e.u64(face as u64);
+}
+
+/// The record of [`write_point`].
 fn read_point(d: &mut Dec) -> Result<(Tag, FacePoint)> {
     let sr = d.u64()?;
     let key = d.u64()?;
@@ -103,9 +116,11 @@ fn read_point(d: &mut Dec) -> Result<(Tag, FacePoint)> {
         (im >> 8) as u8 as i8,
         im as u8 as i8,
     ];
+    let face =
+        u32::try_from(d.u64()?).map_err(|_| Error::Internal("a face id above 2^32".into()))?;
     let p = FacePoint {
         pos,
-        face: 0,
+        face,
         image,
         shell,
         offset,
@@ -114,16 +129,15 @@ fn read_point(d: &mut Dec) -> Result<(Tag, FacePoint)> {
 }
 
 impl RankParts<'_> {
-    /// Rank 0: the gathered points in tag order, their faces numbered as in one process.
+    /// Rank 0: the gathered points in tag order (their faces numbered by their ranks as in
+    /// one process).
     fn decode(&self, parts: &[Vec<u8>]) -> Result<Vec<FacePoint>> {
         super::fault::inject("gather", self.comm.rank)?;
         let mut all: Vec<(Tag, FacePoint)> = Vec::new();
         for b in parts {
             let mut d = Dec::new(b);
             while !d.done() {
-                let (tag, mut p) = read_point(&mut d)?;
-                p.face = self.face_id(tag.2)?;
-                all.push((tag, p));
+                all.push(read_point(&mut d)?);
             }
         }
         all.sort_unstable_by_key(|x| x.0);
@@ -134,14 +148,14 @@ impl RankParts<'_> {
 impl RankParts<'_> {
     /// The global face id of a point of this rank's part (piece key `key`).
     fn face_id(&self, key: u64) -> Result<u32> {
-        let owner = (key >> KEY_LOW_BITS) as usize;
+        let owner = u32::try_from(key >> KEY_LOW_BITS)
+            .map_err(|_| Error::Internal(format!("piece key {key} out of range")))?;
         let index = ((key >> 5) & 0xffff) as u32;
-        let start = *self
-            .net
-            .starts
-            .get(owner)
-            .ok_or_else(|| Error::Internal(format!("owner {owner} out of range")))?;
-        Ok(start + index)
+        let s = &self.net.starts;
+        let at = s
+            .binary_search_by_key(&owner, |x| x.0)
+            .map_err(|_| Error::Internal(format!("seed {owner} is not a cell of this rank")))?;
+        Ok(s[at].1 + index)
     }
 
     /// The per-rank catalog: rank r receives the points of the shells [s_r, s_r+1) (the
@@ -170,14 +184,12 @@ impl RankParts<'_> {
                 let to = *rank_of
                     .get(*shell as usize)
                     .ok_or_else(|| Error::Internal(format!("shell {shell} out of range")))?;
-                let e = &mut out[to];
-                e.u64((*shell as u64) << 32 | *round as u64);
-                e.u64(*key);
-                e.u64(*j as u64);
-                e.xyz(&p.pos);
-                e.u64(p.image.iter().fold(0u64, |a, &x| a << 8 | x as u8 as u64));
-                e.f64(p.offset);
-                e.u64(self.face_id(*key)? as u64);
+                write_point(
+                    &mut out[to],
+                    &(*shell, *round, *key, *j),
+                    p,
+                    self.face_id(*key)?,
+                );
             }
             Ok(out.into_iter().map(|e| e.0).collect())
         })();
@@ -191,10 +203,7 @@ impl RankParts<'_> {
             for b in &got {
                 let mut d = Dec::new(b);
                 while !d.done() {
-                    let (tag, mut p) = read_point(&mut d)?;
-                    p.face = u32::try_from(d.u64()?)
-                        .map_err(|_| Error::Internal("a face id above 2^32".into()))?;
-                    all.push((tag, p));
+                    all.push(read_point(&mut d)?);
                 }
             }
             if all.len() != first[me + 1] - first[me] {

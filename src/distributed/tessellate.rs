@@ -142,11 +142,13 @@ impl Range {
 }
 
 /// A certified cell, with global ids: its grid block (flat, single-process numbering), the
-/// record and its owned faces.
+/// record, its owned faces, and whether every seed of its block is owned by this rank (then
+/// no other rank has a cell in the block: the face numbering counts the block as a whole).
 pub(crate) struct Done {
     pub(crate) block: u64,
     pub(crate) rec: CellRecord,
     pub(crate) faces: Vec<SubsetFace>,
+    pub(crate) alone: bool,
 }
 
 fn encode_done(d: &Done, e: &mut Enc) {
@@ -215,7 +217,13 @@ fn decode_done(d: &mut Dec) -> Result<Done> {
             vertices,
         });
     }
-    Ok(Done { block, rec, faces })
+    // `alone` serves the per-rank face numbering, not the assembly on rank 0
+    Ok(Done {
+        block,
+        rec,
+        faces,
+        alone: false,
+    })
 }
 
 /// Tessellates the seeds whose parts the ranks of `comm` pass (`part`: this rank's owned
@@ -296,6 +304,11 @@ pub(crate) fn certify_part(
     // their seeds in cache: in seed order the cells run 2x slower)
     let mut pending: Vec<usize> = (0..owned.len()).collect();
     pending.sort_unstable_by_key(|&n| (flat(blocks[n]), owned[n]));
+    // the owned seeds per block (a block whose every seed is owned here is the rank's alone)
+    let mut own_count: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
+    for b in &blocks {
+        *own_count.entry(flat(*b)).or_default() += 1;
+    }
     let mut done: Vec<Done> = Vec::with_capacity(owned.len());
     let (mut rounds, mut recomputed) = (0usize, 0usize);
     let (mut halo_n, mut bytes);
@@ -375,10 +388,13 @@ pub(crate) fn certify_part(
                         f
                     })
                     .collect();
+                // the home block is in the owned range, so the rank holds all its seeds
+                let alone = own_count.get(&flat(c.home)) == Some(&grid.block_len(c.home));
                 done.push(Done {
                     block: flat(c.home),
                     rec,
                     faces,
+                    alone,
                 });
             }
             Ok((halo_n, pts.len() * 28 + grid.bytes(), still, need))
@@ -585,41 +601,130 @@ fn assemble(
     )))
 }
 
-/// Per seed, the global id (single-process face order: cells by block, then seed index) of its
-/// first owned face, on every rank: every rank shares (block, seed, owned faces) of its cells
-/// (24 B per cell). Collective.
-pub(crate) fn face_starts(comm: &Comm, done: &[Done], seeds: usize) -> Result<Vec<u32>> {
-    let mut e = Enc::default();
-    for d in done {
+/// The global id of the first owned face of each of this rank's cells, in the single-process
+/// face order (cells by flat block, then seed index; each cell's owned faces contiguous), by
+/// prefix sums of face counts: `done` is sorted here by (block, seed) and the result is
+/// aligned with it. The flat block numbers [0, B) are cut into K equal intervals, interval j
+/// numbered by rank j: every rank sends rank j, for each of its blocks in interval j, one
+/// entry (block, seed, faces): the block's total when the rank is alone in the block (it
+/// owns every seed there), else one entry per cell. Rank j orders what it received by
+/// (block, seed) (exact: a block with entries from several ranks has one entry per cell),
+/// sums the face counts in that order, and the interval totals' exclusive prefix (one
+/// all-gather of one integer per rank) places each interval; each entry's start goes back to
+/// its sender. A rank sends and receives about its blocks' and shared cells' worth of
+/// entries (24 B each; the starts 8 B): nothing grows with the global seed count. Collective.
+pub(crate) fn face_starts(
+    comm: &Comm,
+    domain: &Domain,
+    seeds: usize,
+    done: &mut [Done],
+) -> Result<Vec<u32>> {
+    let k = comm.size;
+    let dims = Grid::dims_for(domain, seeds);
+    let blocks = (dims[0] * dims[1] * dims[2]) as u128;
+    let interval = |b: u64| ((b as u128 * k as u128) / blocks) as usize;
+    done.sort_unstable_by_key(|d| (d.block, d.rec.id));
+    // this rank's entries in send order (by block, so by destination): (first cell, cells)
+    let mut entries: Vec<(usize, usize)> = Vec::new();
+    let mut out: Vec<Enc> = (0..k).map(|_| Enc::default()).collect();
+    let mut at = 0;
+    while at < done.len() {
+        let d = &done[at];
+        let mut end = at + 1;
+        if d.alone {
+            while end < done.len() && done[end].block == d.block {
+                end += 1;
+            }
+        }
+        let faces: usize = done[at..end].iter().map(|c| c.faces.len()).sum();
+        let e = &mut out[interval(d.block).min(k - 1)];
         e.u64(d.block);
         e.u64(d.rec.id as u64);
-        e.u64(d.faces.len() as u64);
+        e.u64(faces as u64);
+        entries.push((at, end - at));
+        at = end;
     }
-    let parts = comm.all_gather(&e.0)?;
-    let mut all = Vec::with_capacity(seeds);
-    for p in &parts {
-        let mut d = Dec::new(p);
-        while !d.done() {
-            all.push((d.u64()?, d.u64()?, d.u64()?));
+    let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
+    let got = comm.all_to_all(&out)?;
+    drop(out);
+    // rank j's interval: its entries in (block, seed) order, the running sums
+    let me = comm.rank;
+    let numbered = (|| -> Result<(Vec<Vec<u64>>, u64)> {
+        let mut all: Vec<(u64, u64, u64, usize, usize)> = Vec::new();
+        for (r, b) in got.iter().enumerate() {
+            let mut d = Dec::new(b);
+            let mut n = 0;
+            while !d.done() {
+                let (block, id, faces) = (d.u64()?, d.u64()?, d.u64()?);
+                if block as u128 >= blocks || interval(block) != me {
+                    return Err(Error::Internal(format!(
+                        "block {block} numbered outside its interval"
+                    )));
+                }
+                all.push((block, id, faces, r, n));
+                n += 1;
+            }
         }
+        all.sort_unstable();
+        let mut back: Vec<Vec<u64>> = got.iter().map(|b| vec![0; b.len() / 24]).collect();
+        let mut sum = 0u64;
+        for w in all.windows(2) {
+            if (w[0].0, w[0].1) == (w[1].0, w[1].1) {
+                return Err(Error::Internal(format!("cell {} numbered twice", w[0].1)));
+            }
+        }
+        for (_, _, faces, r, n) in all {
+            back[r][n] = sum;
+            sum += faces;
+        }
+        Ok((back, sum))
+    })();
+    drop(got);
+    let (mut back, total) = comm.agree(numbered)?;
+    let mut e = Enc::default();
+    e.u64(total);
+    let totals = comm.all_gather(&e.0)?;
+    let mut base = 0u64;
+    for b in &totals[..me] {
+        base += Dec::new(b).u64()?;
     }
-    if all.len() != seeds {
-        return Err(Error::Internal(format!(
-            "{} cells numbered for {seeds} seeds",
-            all.len()
-        )));
-    }
-    all.sort_unstable();
-    let mut starts = vec![u32::MAX; seeds];
-    let mut at = 0u64;
-    for (_, id, n) in all {
-        let s = starts
-            .get_mut(id as usize)
-            .ok_or_else(|| Error::Internal(format!("seed {id} out of range")))?;
-        *s = u32::try_from(at).map_err(|_| Error::Input("more than 2^32 faces".into()))?;
-        at += n;
-    }
-    Ok(starts)
+    let back: Vec<Vec<u8>> = back
+        .iter_mut()
+        .map(|v| {
+            let mut e = Enc::default();
+            v.iter().for_each(|&s| e.u64(base + s));
+            e.0
+        })
+        .collect();
+    let got = comm.all_to_all(&back)?;
+    drop(back);
+    let starts = (|| -> Result<Vec<u32>> {
+        let mut starts = vec![0u32; done.len()];
+        let mut it = entries.iter();
+        for b in &got {
+            let mut d = Dec::new(b);
+            while !d.done() {
+                let s = d.u64()?;
+                let &(first, cells) = it
+                    .next()
+                    .ok_or_else(|| Error::Internal("more face starts than entries".into()))?;
+                let mut s = s;
+                for (c, d) in done[first..first + cells].iter().enumerate() {
+                    let end = s + d.faces.len() as u64;
+                    if end > u32::MAX as u64 + 1 {
+                        return Err(Error::Input("more than 2^32 faces".into()));
+                    }
+                    starts[first + c] = s as u32;
+                    s = end;
+                }
+            }
+        }
+        if it.next().is_some() {
+            return Err(Error::Internal("fewer face starts than entries".into()));
+        }
+        Ok(starts)
+    })();
+    comm.agree(starts)
 }
 
 /// One rank's share of a tessellation written as per-rank files: its cells (seed order), its
@@ -651,7 +756,7 @@ pub fn tessellate_share(
     let (mut done, info) =
         certify_part(comm, domain, part, input_bytes, with_faces, halo, pool, log)?;
     let starts = if with_faces {
-        Some(face_starts(comm, &done, n)?)
+        Some(face_starts(comm, domain, n, &mut done)?)
     } else {
         None
     };
@@ -667,14 +772,14 @@ pub fn tessellate_share(
                 .collect::<Result<Vec<RankInfo>>>()
         })
         .transpose()?;
-    // faces in the single-process order restricted to this rank: cells by (block, seed)
-    done.sort_unstable_by_key(|d| (d.block, d.rec.id));
+    // faces in the single-process order restricted to this rank: cells by (block, seed),
+    // the order `face_starts` left `done` in
     let mut faces = Vec::new();
     if let Some(starts) = &starts {
-        for d in &mut done {
+        for (d, &s) in done.iter_mut().zip(starts) {
             let id = d.rec.id;
             for (j, f) in std::mem::take(&mut d.faces).into_iter().enumerate() {
-                faces.push((starts[id as usize] + j as u32, id, f));
+                faces.push((s + j as u32, id, f));
             }
         }
     }

@@ -218,6 +218,12 @@ impl Grid {
         (b[2] * self.dims[1] + b[1]) * self.dims[0] + b[0]
     }
 
+    /// The number of seeds bucketed in block `b` (block coordinates in [0, dims)).
+    pub fn block_len(&self, b: [usize; 3]) -> usize {
+        let f = self.flat(b);
+        (self.start[f + 1] - self.start[f]) as usize
+    }
+
     /// Seed ids in block order (the order in which cells are computed).
     pub fn order(&self) -> &[u32] {
         &self.idx
