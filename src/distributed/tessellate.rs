@@ -129,6 +129,20 @@ impl Range {
         }
         need
     }
+    /// The held blocks as a grid window ([`Grid::windowed`]): per axis the first block (in
+    /// [0, dims)) and the count (the whole axis when the range covers it).
+    fn window(&self, dims: [usize; 3], periodic: bool) -> ([usize; 3], [usize; 3]) {
+        let (mut lo, mut len) = ([0; 3], dims);
+        for c in 0..3 {
+            if self.is_empty() {
+                len[c] = 0;
+            } else if !self.full(c, dims, periodic) {
+                lo[c] = self.lo[c].rem_euclid(dims[c] as i64) as usize;
+                len[c] = (self.hi[c] - self.lo[c] + 1) as usize;
+            }
+        }
+        (lo, len)
+    }
     fn encode(&self, e: &mut Enc) {
         (0..3).for_each(|c| e.i64(self.lo[c]));
         (0..3).for_each(|c| e.i64(self.hi[c]));
@@ -280,7 +294,8 @@ pub(crate) fn certify_part(
     let (me, k) = (comm.rank, comm.size);
     let periodic = domain.periodic;
     let dims = Grid::dims_for(domain, part.n);
-    let geometry = Grid::with_dims(domain, &[], dims);
+    // the grid's geometry only (an empty window: no block table)
+    let geometry = Grid::windowed(domain, &[], dims, [0; 3], [0; 3])?;
     let flat = |b: [usize; 3]| ((b[2] * dims[1] + b[1]) * dims[0] + b[0]) as u64;
     // owned seeds in global index order, with their blocks
     let owned: &[u32] = &part.ids;
@@ -358,7 +373,10 @@ pub(crate) fn certify_part(
             let gid: Vec<u32> = local.iter().map(|x| x.0).collect();
             let pts: Vec<[f64; 3]> = local.iter().map(|x| x.1).collect();
             drop(local);
-            let grid = Grid::with_dims(domain, &pts, dims);
+            // the block table of the held blocks only (`Grid::windowed`: the cells are those
+            // of the whole grid of the same seeds)
+            let (lo, len) = mine.window(dims, periodic);
+            let grid = Grid::windowed(domain, &pts, dims, lo, len)?;
             let ids: Vec<u32> = pending
                 .iter()
                 .map(|&n| gid.binary_search(&owned[n]).map(|p| p as u32))

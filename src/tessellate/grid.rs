@@ -19,11 +19,21 @@ const U: f64 = crate::geometry::U;
 const LIM2_FLOOR: f64 = 9.332636185032189e-302;
 
 /// Seeds bucketed by block (CSR layout), with their coordinates copied in block order.
+///
+/// The block table covers a window of the `dims` blocks: per axis the `wlen` blocks from
+/// `wlo` on (wrapping past the last block), the whole grid unless [`Grid::windowed`] (the
+/// distributed mode's rank grid: its held blocks only). On an axis the window does not cover,
+/// the table has one more layer, never filled, that every block outside the window maps to:
+/// outside blocks read as empty, at the cost of a table look-up like any other.
 #[derive(Debug, Clone)]
 pub struct Grid {
     pub dims: [usize; 3],
     pub block: [f64; 3],
     lo: [f64; 3],
+    wlo: [usize; 3],
+    wlen: [usize; 3],
+    /// The table's extent per axis: `wlen`, plus the empty layer where `wlen < dims`.
+    wdim: [usize; 3],
     start: Vec<u32>,
     idx: Vec<u32>,
     pts: Vec<[f64; 3]>,
@@ -54,9 +64,25 @@ fn pad(a: f64, l: f64, k: i64) -> f64 {
     4.0 * U * (a + (k.unsigned_abs() as f64 + 2.0) * l)
 }
 
+/// Block coordinates of point `p` in the grid of `dims` blocks of edges `block` from `lo`
+/// (clamped into the grid).
+#[inline]
+fn block_in(lo: [f64; 3], block: [f64; 3], dims: [usize; 3], p: &[f64; 3]) -> [usize; 3] {
+    let mut b = [0; 3];
+    for c in 0..3 {
+        let t = ((p[c] - lo[c]) / block[c]).floor();
+        b[c] = if t < 0.0 {
+            0
+        } else {
+            (t as usize).min(dims[c] - 1)
+        };
+    }
+    b
+}
+
 /// The per-axis values of the offsets `lo..=hi` of a shell: in `stack` when they fit, else in
 /// `heap`.
-#[inline]
+#[inline(always)]
 fn axis_table<'b, T: Copy>(
     lo: i64,
     hi: i64,
@@ -97,6 +123,43 @@ impl Grid {
         g
     }
 
+    /// As [`Grid::with_dims`], with the block table restricted to a window: per axis the
+    /// blocks `lo[c]`, `lo[c] + 1`, ... (`len[c]` of them, wrapping modulo `dims[c]`; `len[c]`
+    /// at least `dims[c]` is the whole axis). The geometry (block edges, the block of a point,
+    /// the search order) is that of the whole grid; blocks outside the window are empty. Every
+    /// seed must lie in the window (an internal error otherwise). The search of a cell reads
+    /// exactly what the whole grid of the same seeds gives it, so a cell is bit-identical to
+    /// the one the whole grid computes.
+    pub fn windowed(
+        domain: &Domain,
+        seeds: &[[f64; 3]],
+        dims: [usize; 3],
+        lo: [usize; 3],
+        len: [usize; 3],
+    ) -> crate::error::Result<Grid> {
+        let mut wlo = [0; 3];
+        let mut wlen = dims;
+        for c in 0..3 {
+            if len[c] < dims[c] {
+                wlo[c] = lo[c] % dims[c];
+                wlen[c] = len[c];
+            }
+        }
+        let block = Grid::edges(domain, dims);
+        let outside = seeds.iter().find(|p| {
+            let l = Self::local(wlo, wlen, dims, block_in(domain.lo, block, dims, p));
+            (0..3).any(|c| l[c] == wlen[c])
+        });
+        if let Some(p) = outside {
+            return Err(crate::error::Error::Internal(format!(
+                "seed {p:?} outside the grid's window"
+            )));
+        }
+        let mut g = Grid::index_in(domain, seeds, dims, wlo, wlen);
+        g.fill_points(seeds);
+        Ok(g)
+    }
+
     /// The block counts per axis that [`Grid::new`] uses for `n` seeds in `domain`.
     pub fn dims_for(domain: &Domain, n: usize) -> [usize; 3] {
         let side = domain.side();
@@ -126,16 +189,56 @@ impl Grid {
 
     /// The block index for the given blocks, without the copy of the points.
     fn index_with_dims(domain: &Domain, seeds: &[[f64; 3]], dims: [usize; 3]) -> Grid {
+        Grid::index_in(domain, seeds, dims, [0; 3], dims)
+    }
+
+    /// The block edges of `dims` blocks over `domain`.
+    fn edges(domain: &Domain, dims: [usize; 3]) -> [f64; 3] {
         let side = domain.side();
         let mut block = [0.0; 3];
         for c in 0..3 {
             block[c] = side[c] / dims[c] as f64;
         }
-        let nb = dims[0] * dims[1] * dims[2];
+        block
+    }
+
+    /// The table coordinates of block `b` (in [0, dims)): its offset in the window from
+    /// `wlo` (wrapping), or `wlen` (the empty layer) outside the window.
+    #[inline]
+    fn local(wlo: [usize; 3], wlen: [usize; 3], dims: [usize; 3], b: [usize; 3]) -> [usize; 3] {
+        [0, 1, 2].map(|c| Self::local_axis(wlo[c], wlen[c], dims[c], b[c]))
+    }
+
+    #[inline]
+    fn local_axis(wlo: usize, wlen: usize, dims: usize, b: usize) -> usize {
+        let l = if b >= wlo { b - wlo } else { b + dims - wlo };
+        if l < wlen { l } else { wlen }
+    }
+
+    /// The block index for the given blocks and window, without the copy of the points.
+    fn index_in(
+        domain: &Domain,
+        seeds: &[[f64; 3]],
+        dims: [usize; 3],
+        wlo: [usize; 3],
+        wlen: [usize; 3],
+    ) -> Grid {
+        let block = Grid::edges(domain, dims);
+        let wdim = [0, 1, 2].map(|c| {
+            if wlen[c] < dims[c] {
+                wlen[c] + 1
+            } else {
+                dims[c]
+            }
+        });
+        let nb = wdim[0] * wdim[1] * wdim[2];
         let mut g = Grid {
             dims,
             block,
             lo: domain.lo,
+            wlo,
+            wlen,
+            wdim,
             start: vec![0; nb + 1],
             idx: vec![0; seeds.len()],
             pts: Vec::new(),
@@ -202,20 +305,13 @@ impl Grid {
 
     /// Block coordinates of a point (clamped into the grid).
     pub fn block_of(&self, p: &[f64; 3]) -> [usize; 3] {
-        let mut b = [0; 3];
-        for c in 0..3 {
-            let t = ((p[c] - self.lo[c]) / self.block[c]).floor();
-            b[c] = if t < 0.0 {
-                0
-            } else {
-                (t as usize).min(self.dims[c] - 1)
-            };
-        }
-        b
+        block_in(self.lo, self.block, self.dims, p)
     }
 
+    /// The table index of block `b` (in [0, dims)): the empty layer's outside the window.
     fn flat(&self, b: [usize; 3]) -> usize {
-        (b[2] * self.dims[1] + b[1]) * self.dims[0] + b[0]
+        let l = Self::local(self.wlo, self.wlen, self.dims, b);
+        (l[2] * self.wdim[1] + l[1]) * self.wdim[0] + l[0]
     }
 
     /// The number of seeds bucketed in block `b` (block coordinates in [0, dims)).
@@ -224,7 +320,8 @@ impl Grid {
         (self.start[f + 1] - self.start[f]) as usize
     }
 
-    /// Seed ids in block order (the order in which cells are computed).
+    /// Seed ids in block order (the order in which cells are computed; for a windowed grid,
+    /// the window's order).
     pub fn order(&self) -> &[u32] {
         &self.idx
     }
@@ -322,7 +419,13 @@ impl Grid {
             *last_shell = r_hi;
             cand.clear();
             for shell in r_lo..=r_hi {
-                self.gather_shell(domain, frame, i, home, shell, lim2, cand);
+                // a windowed table maps blocks to the window (`WINDOW`: the whole grid's
+                // search is compiled without the mapping)
+                if self.wlen == self.dims {
+                    self.gather_shell::<false>(domain, frame, i, home, shell, lim2, cand);
+                } else {
+                    self.gather_shell::<true>(domain, frame, i, home, shell, lim2, cand);
+                }
             }
             // Nearest first. The gather order is deterministic, so is the order of equal keys
             // (keys are non-negative, so their bit patterns order like the values). Large
@@ -371,8 +474,58 @@ impl Grid {
         clips
     }
 
+    /// One axis entry of a shell's tables (see `gather_shell`): for offset `o` on axis `c`
+    /// from the home block, the block's table coordinate, the periodic shift, the squared gap
+    /// from the seed, the image coordinate's error and the shift kL.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn gather_shell(
+    fn axis_entry<const WINDOW: bool>(
+        &self,
+        frame: &Frame,
+        s: &[f64; 3],
+        ext: &[f64; 3],
+        home: [usize; 3],
+        dims: [i64; 3],
+        c: usize,
+        o: i64,
+    ) -> (usize, i8, f64, f64, f64) {
+        let t = home[c] as i64 + o;
+        // the shift, and the block's table coordinate: its offset in the window from wlo
+        // (wrapped), or the empty layer wlen outside (`local_axis`, in one step)
+        let k = t.div_euclid(dims[c]);
+        let b = if WINDOW {
+            let b = (t - self.wlo[c] as i64).rem_euclid(dims[c]) as usize;
+            if b < self.wlen[c] { b } else { self.wlen[c] }
+        } else {
+            t.rem_euclid(dims[c]) as usize
+        };
+        let lo = self.lo[c] + t as f64 * self.block[c];
+        let hi = lo + self.block[c];
+        let e = pad(ext[c], frame.period[c], k);
+        let g = if s[c] < lo {
+            (lo - s[c] - e) * (1.0 - 3.0 * U)
+        } else if s[c] > hi {
+            (s[c] - hi - e) * (1.0 - 3.0 * U)
+        } else {
+            0.0
+        };
+        let g = if g > 0.0 { g } else { 0.0 };
+        // the absolute error of a shifted image coordinate on this axis (0 unshifted)
+        let es = if k == 0 { 0.0 } else { e };
+        match i8::try_from(k) {
+            Ok(k) => (
+                b,
+                k,
+                g * g * (1.0 - 2.0 * U),
+                es,
+                k as f64 * frame.period[c],
+            ),
+            Err(_) => (b, 0, f64::INFINITY, 0.0, 0.0),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn gather_shell<const WINDOW: bool>(
         &self,
         domain: &Domain,
         frame: &Frame,
@@ -405,33 +558,7 @@ impl Grid {
         // the search radius are skipped without visiting them. A shift outside the i8 range
         // cannot be within reach (docs/exactness.md) and is skipped as infinitely far.
         let ext = frame.extent();
-        let axis = |c: usize, o: i64| -> (usize, i8, f64, f64, f64) {
-            let t = home[c] as i64 + o;
-            let (k, b) = (t.div_euclid(dims[c]), t.rem_euclid(dims[c]));
-            let lo = self.lo[c] + t as f64 * self.block[c];
-            let hi = lo + self.block[c];
-            let e = pad(ext[c], frame.period[c], k);
-            let g = if s[c] < lo {
-                (lo - s[c] - e) * (1.0 - 3.0 * U)
-            } else if s[c] > hi {
-                (s[c] - hi - e) * (1.0 - 3.0 * U)
-            } else {
-                0.0
-            };
-            let g = if g > 0.0 { g } else { 0.0 };
-            // the absolute error of a shifted image coordinate on this axis (0 unshifted)
-            let es = if k == 0 { 0.0 } else { e };
-            match i8::try_from(k) {
-                Ok(k) => (
-                    b as usize,
-                    k,
-                    g * g * (1.0 - 2.0 * U),
-                    es,
-                    k as f64 * frame.period[c],
-                ),
-                Err(_) => (b as usize, 0, f64::INFINITY, 0.0, 0.0),
-            }
-        };
+        let axis = |c: usize, o: i64| self.axis_entry::<WINDOW>(frame, &s, &ext, home, dims, c, o);
         let (x0, x1) = range(0);
         let (y0, y1) = range(1);
         let (z0, z1) = range(2);
@@ -473,7 +600,7 @@ impl Grid {
                         continue;
                     }
                     let shift = [kx, ky, kz];
-                    let f = (bz * self.dims[1] + by) * self.dims[0] + bx;
+                    let f = (bz * self.wdim[1] + by) * self.wdim[0] + bx;
                     let off = [lx, ly, lz];
                     // Unshifted: each difference is rounded once, so D^2 >= dd (1 - 5u).
                     // Shifted: the image coordinate carries an absolute error (pad), so the
@@ -531,5 +658,50 @@ mod tests {
         dup[700] = dup[12];
         dup[900] = dup[12];
         assert_eq!(Grid::index(&d, &dup).duplicate(&dup), Some((12, 700)));
+    }
+
+    #[test]
+    fn a_windowed_grid_computes_the_cells_of_the_whole_grid() {
+        // The seeds of a window of blocks (wrapping past the last block when periodic), in a
+        // grid of the dims of 6,000 seeds: every cell (record, faces, last shell) computed
+        // with the windowed table equals the one computed with the whole table of the same
+        // seeds, bit for bit (the outside blocks are empty in both), and the windowed table
+        // holds the window's blocks only (plus the empty layer of each partial axis).
+        for periodic in [false, true] {
+            let d = Domain::cube(1.0, periodic).unwrap();
+            let all = crate::seeds::poisson(6000, &d, 11);
+            let dims = Grid::dims_for(&d, all.len());
+            let geometry = Grid::with_dims(&d, &[], dims);
+            // walled: blocks 3..3+9 on x, the whole y axis, 0..7 on z; periodic: x wraps
+            let (lo, len) = if periodic {
+                ([dims[0] - 3, 0, 2], [9, dims[1], 7])
+            } else {
+                ([3, 0, 0], [9, dims[1], 7])
+            };
+            let inside = |b: [usize; 3]| {
+                (0..3).all(|c| (b[c] + dims[c] - lo[c]) % dims[c] < len[c].min(dims[c]))
+            };
+            let seeds: Vec<[f64; 3]> = all
+                .iter()
+                .copied()
+                .filter(|p| inside(geometry.block_of(p)))
+                .collect();
+            assert!(seeds.len() > 300 && seeds.len() < 3000, "{}", seeds.len());
+            let whole = Grid::with_dims(&d, &seeds, dims);
+            let window = Grid::windowed(&d, &seeds, dims, lo, len).unwrap();
+            let ids: Vec<u32> = (0..seeds.len() as u32).collect();
+            let a = crate::tessellate::subset::compute(&d, &seeds, &whole, &ids, true);
+            let b = crate::tessellate::subset::compute(&d, &seeds, &window, &ids, true);
+            assert!(a == b, "periodic {periodic}: the windowed cells differ");
+            let table = (len[0] + 1) * dims[1] * (len[2] + 1) + 1;
+            assert_eq!(window.bytes(), table * 4 + seeds.len() * 28);
+            assert_eq!(
+                whole.bytes(),
+                (dims[0] * dims[1] * dims[2] + 1) * 4 + seeds.len() * 28
+            );
+            // a seed outside the window is refused
+            let out = all.iter().find(|p| !inside(geometry.block_of(p))).unwrap();
+            assert!(Grid::windowed(&d, &[*out], dims, lo, len).is_err());
+        }
     }
 }

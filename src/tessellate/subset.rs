@@ -1,8 +1,8 @@
 //! A chosen subset of cells computed from a subset of the seeds: the hook of the distributed
 //! mode (`crate::distributed`, docs/distributed.md).
 //!
-//! The grid must have the single-process geometry (`Grid::with_dims` with the dims of
-//! `Grid::dims_for` for the *global* seed count), and the seeds must be indexed in an order
+//! The grid must have the single-process geometry (`Grid::with_dims`, or `Grid::windowed` to a
+//! window of the blocks, with the dims of `Grid::dims_for` for the *global* seed count), and the seeds must be indexed in an order
 //! that preserves the global index order. A cell is then bit-identical to the single-process
 //! one whenever every block of the Chebyshev shells it searched (`last_shell` around its
 //! block) holds exactly the seeds it holds in the global grid: the search visits the same
