@@ -32,6 +32,55 @@ const NONE: u32 = u32::MAX;
 /// may lose 2^-1075 absolutely, multiplied by further factors of magnitude at most
 /// 2 (1 + m)^2, m the largest row norm.
 const TINY: f64 = f64::from_bits(1 << 8);
+/// The weight kappa = 2^-30 of the arithmetic-geometric split of the sphere filter
+/// (docs/exactness.md, "The sphere filter"): 2 sqrt(S) h <= kappa S + h^2 / kappa.
+const KAPPA: f64 = 1.0 / (1u64 << 30) as f64;
+/// The sphere filter's relative factor: kappa plus the roundings of S and R (16u).
+const SPHERE_REL: f64 = KAPPA + 16.0 * U;
+/// The sphere filter's factor of the squared absolute errors: 1 + 1/kappa, plus 1 for the
+/// roundings of the error terms themselves.
+const SPHERE_ABS: f64 = (1u64 << 30) as f64 + 2.0;
+/// Magnitude limit of the sphere filter's cached bounds (beyond it the filter never decides).
+const SPHERE_MAX: f64 = 1.0e300;
+
+/// A point in global coordinates as computed, fl(s + kL), with `rho` bounding the L2 distance
+/// to the exact point (docs/exactness.md, "The sphere filter").
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Query {
+    x: [f64; 3],
+    rho: f64,
+    /// 2 (1 + 1/kappa) rho^2 + eta: the query's share of the filter's absolute error.
+    q: f64,
+}
+
+/// A tetrahedron's circumsphere for the float conflict filter: the centre in global
+/// coordinates as computed, and the bounds `lo` and `hi` of the squared radius such that
+/// S (1 + rel) + q < lo certifies the query strictly inside and S (1 - rel) - q > hi strictly
+/// outside, S the computed squared distance of the query from `c` (docs/exactness.md).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sphere {
+    c: [f64; 3],
+    lo: f64,
+    hi: f64,
+}
+
+impl Sphere {
+    /// The certified conflict decision: `Some(true)` when the query is strictly inside the
+    /// circumsphere, `Some(false)` strictly outside, `None` when the bound does not decide
+    /// (then the exact test does; NaN never decides).
+    #[inline(always)]
+    fn test(&self, q: &Query) -> Option<bool> {
+        let d = [self.c[0] - q.x[0], self.c[1] - q.x[1], self.c[2] - q.x[2]];
+        let s = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        if s * (1.0 - SPHERE_REL) - q.q > self.hi {
+            Some(false)
+        } else if s * (1.0 + SPHERE_REL) + q.q < self.lo {
+            Some(true)
+        } else {
+            None
+        }
+    }
+}
 
 /// A vertex of the triangulation: seed `j` (of the extended seed array) translated by `shift`
 /// periods.
@@ -275,6 +324,48 @@ impl Geo {
         ))
     }
 
+    /// Point `p` in global coordinates for the sphere filter: fl(s + kL) (kL exact, |k| <= 1;
+    /// one rounding, none with an underflow error since it is a sum: |x~_c - x_c| <= u |x~_c|),
+    /// rho = u |x~|_1 (1 + 4u) + eta >= the L2 error (eta covers the underflow of u |x~_c|).
+    #[inline(always)]
+    fn query(&self, p: u32) -> Query {
+        let q = self.pts[p as usize];
+        let s = self.ext[q.j as usize];
+        let x = [0, 1, 2].map(|c| s[c] + q.shift[c] as f64 * self.period[c]);
+        let rho = U * (x[0].abs() + x[1].abs() + x[2].abs()) * (1.0 + 4.0 * U) + self.eta;
+        let q = 2.0 * SPHERE_ABS * rho * rho * (1.0 + 4.0 * U) + self.eta;
+        Query { x, rho, q }
+    }
+
+    /// The cached circumsphere of a tetrahedron whose first point is `a` (global coordinates
+    /// and error of `a` in `qa`) and circumcentre `cc` in `a`'s frame (docs/exactness.md, "The
+    /// sphere filter"): c~ = fl(a~ + x~), g = (rho_a + e + u |c~|_1)(1 + 8u) + eta bounds
+    /// |c~ - c|_2 (e = `position_error` >= |x~ - x|_1), R = fl(|x~|^2), and
+    /// lo, hi = R (1 -+ rel) -+ 3 (1 + 1/kappa) g^2 (1 + 4u) -+ eta; non-finite or beyond
+    /// `SPHERE_MAX`: never decides.
+    #[inline(always)]
+    fn sphere(&self, qa: &Query, cc: &Vertex) -> Sphere {
+        let x = cc.position();
+        let e = cc.position_error(self.eta);
+        let c = [qa.x[0] + x[0], qa.x[1] + x[1], qa.x[2] + x[2]];
+        let g =
+            (qa.rho + e + U * (c[0].abs() + c[1].abs() + c[2].abs())) * (1.0 + 8.0 * U) + self.eta;
+        let r = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+        let gg = 3.0 * SPHERE_ABS * g * g * (1.0 + 4.0 * U) + self.eta;
+        let lo = r * (1.0 - SPHERE_REL) - gg;
+        let hi = r * (1.0 + SPHERE_REL) + gg;
+        // `<` is false for NaN
+        if hi < SPHERE_MAX && lo > -SPHERE_MAX {
+            Sphere { c, lo, hi }
+        } else {
+            Sphere {
+                c,
+                lo: f64::NEG_INFINITY,
+                hi: f64::INFINITY,
+            }
+        }
+    }
+
     /// Circumcentre of `cc` (relative to point `base`) in global coordinates, with a bound of
     /// its error per coordinate, and a bound of the circumradius.
     fn global_centre(&self, base: u32, cc: &Vertex) -> ([f64; 3], [f64; 3], f64) {
@@ -338,6 +429,8 @@ pub(crate) struct Delaunay {
     tv: Vec<[u32; 4]>,
     tn: Vec<[u32; 4]>,
     cc: Vec<Vertex>,
+    /// The circumspheres for the float conflict filter ([`Sphere`]).
+    sph: Vec<Sphere>,
     flags: Vec<u8>,
     free: Vec<u32>,
     /// One tetrahedron incident to each point.
@@ -513,6 +606,7 @@ impl Delaunay {
             tv: Vec::with_capacity(7 * np),
             tn: Vec::with_capacity(7 * np),
             cc: Vec::with_capacity(7 * np),
+            sph: Vec::with_capacity(7 * np),
             flags: Vec::new(),
             free: Vec::new(),
             vt: vec![NONE; np],
@@ -555,6 +649,7 @@ impl Delaunay {
         let cc = self.geo.circumcentre(&fr, t)?;
         self.tv.push(t);
         self.tn.push([NONE; 4]);
+        self.sph.push(self.geo.sphere(&self.geo.query(t[0]), &cc));
         self.cc.push(cc);
         self.mark.push(0);
         for v in t {
@@ -617,6 +712,7 @@ impl Delaunay {
         self.bnd.clear();
         self.qcs.clear();
         self.stack.clear();
+        let query = geo.query(p);
         self.mark[t0 as usize] = inside;
         self.cavity.push(t0);
         self.stack.push(t0);
@@ -631,24 +727,28 @@ impl Delaunay {
                 if m == inside {
                     continue;
                 }
-                let in_conflict = m != outside && {
-                    // the query's plane around the tetrahedron's first point, once per
-                    // first point and insertion
-                    let b = self.tv[u as usize][0] as usize;
-                    if self.qc_stamp[b] != self.stamp {
-                        self.qc_stamp[b] = self.stamp;
-                        self.qc_idx[b] = self.qcs.len() as u32;
-                        self.qcs.push(geo.plane(&fr, b as u32, p));
-                    }
-                    geo.conflict(
-                        &fr,
-                        &self.tv[u as usize],
-                        &self.cc[u as usize],
-                        p,
-                        &self.qcs[self.qc_idx[b] as usize],
-                        &mut self.stats.perturbed,
-                    )?
-                };
+                let in_conflict = m != outside
+                    && match self.sph[u as usize].test(&query) {
+                        Some(c) => c,
+                        None => {
+                            // the query's plane around the tetrahedron's first point, once per
+                            // first point and insertion
+                            let b = self.tv[u as usize][0] as usize;
+                            if self.qc_stamp[b] != self.stamp {
+                                self.qc_stamp[b] = self.stamp;
+                                self.qc_idx[b] = self.qcs.len() as u32;
+                                self.qcs.push(geo.plane(&fr, b as u32, p));
+                            }
+                            geo.conflict(
+                                &fr,
+                                &self.tv[u as usize],
+                                &self.cc[u as usize],
+                                p,
+                                &self.qcs[self.qc_idx[b] as usize],
+                                &mut self.stats.perturbed,
+                            )?
+                        }
+                    };
                 if in_conflict {
                     self.mark[u as usize] = inside;
                     self.cavity.push(u);
@@ -693,18 +793,21 @@ impl Delaunay {
                 v,
                 [&self.pcs[pl[0]], &self.pcs[pl[1]], &self.pcs[pl[2]]],
             )?;
+            let sph = geo.sphere(&query, &cc);
             let u = self.tn[t as usize][k as usize];
             let k = 0u8;
             let nt = if let Some(f) = self.free.pop() {
                 self.tv[f as usize] = v;
                 self.tn[f as usize] = [NONE; 4];
                 self.cc[f as usize] = cc;
+                self.sph[f as usize] = sph;
                 self.mark[f as usize] = 0;
                 f
             } else {
                 self.tv.push(v);
                 self.tn.push([NONE; 4]);
                 self.cc.push(cc);
+                self.sph.push(sph);
                 self.mark.push(0);
                 (self.tv.len() - 1) as u32
             };
@@ -828,7 +931,9 @@ impl Delaunay {
                     continue;
                 };
                 let apex = self.tv[u as usize][q];
-                if geo.insphere(&fr, &v, &self.cc[t], apex) == 0 {
+                if self.sph[t].test(&geo.query(apex)).is_none()
+                    && geo.insphere(&fr, &v, &self.cc[t], apex) == 0
+                {
                     f |= COSPHERICAL;
                     self.flags[u as usize] |= COSPHERICAL;
                 }

@@ -284,3 +284,131 @@ fn orient_filter_agrees_with_exact() {
     assert!(decided * 10 > total * 9, "{decided} of {total}");
     assert!(zeros > 50, "the snapped points give exact zeros: {zeros}");
 }
+
+/// The sphere filter (`Sphere::test`, the float conflict test on cached global
+/// circumcentres) never disagrees with the exact insphere (`Geo::insphere`: the bisector side
+/// test, then big integers) and never decides an exact zero: for boxes at scales 1e-6 to 1e9
+/// with offset origins, walled and periodic (inexact image coordinates), 5-tuples of corners of
+/// boxes of a 4^3 rectilinear grid (exactly co-spherical: the corners of any box lie on one
+/// sphere), 4 such corners with the fifth nudged by 1e-14 of its magnitude (near co-spherical: the
+/// float value is noise there), mixed and random points. It must also decide more than 90 % of
+/// the random tuples, or it would be no filter.
+#[test]
+fn sphere_filter_agrees_with_exact() {
+    for (case, (lo, side, periodic)) in [
+        ([1000.3, -2.0, 0.5], [0.3, 0.7, 0.45], true),
+        ([1.0e-6, 2.0e-6, 1.3e-6], [3.0e-7, 3.0e-7, 4.1e-7], false),
+        ([1.0e9, -3.3e9, 7.0e8], [1.0e9, 1.3e9, 0.9e9], true),
+        ([-0.37, 0.0, 12.5], [1.0, 1.0, 1.0], false),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let hi = [0, 1, 2].map(|c| lo[c] + side[c]);
+        let mut r = rand_pcg::Pcg64::seed_from_u64(23 + case as u64);
+        let g = |c: usize, i: usize| lo[c] + side[c] * (i as f64 + 0.5) / 4.0;
+        let at = |i: usize| (i & 3, (i >> 2) & 3, i >> 4);
+        // 0..64 the grid, 64..128 the grid nudged, then random points
+        let mut pts: Vec<[f64; 3]> = (0..64)
+            .map(|i| {
+                let (x, y, z) = at(i);
+                [g(0, x), g(1, y), g(2, z)]
+            })
+            .collect();
+        for i in 0..64 {
+            let p = pts[i];
+            // 1e-14 of the magnitude (tens of ulps), never zero
+            pts.push([0, 1, 2].map(|c| {
+                let sign = if r.random::<bool>() { 1.0 } else { -1.0 };
+                p[c] + sign * (p[c].abs() + side[c]) * 1e-14 * (0.5 + 0.5 * r.random::<f64>())
+            }));
+        }
+        for _ in 0..150 {
+            pts.push([0, 1, 2].map(|c| lo[c] + side[c] * r.random::<f64>()));
+        }
+        let margin = if periodic { 0.2 * side[0] } else { 0.0 };
+        let d = Delaunay::build(&pts, lo, hi, periodic, margin).unwrap();
+        let fr = d.geo.frame();
+        let np = d.geo.pts.len() as u32;
+        let (mut decided, mut total, mut zeros, mut random) = (0usize, 0usize, 0usize, 0usize);
+        let mut random_decided = 0usize;
+        for k in 0..12000 {
+            let mut t = [0u32; 5];
+            match k % 4 {
+                0 | 1 => {
+                    // five corners of a random box of the grid, in random order
+                    let two = |r: &mut rand_pcg::Pcg64| {
+                        let a = r.random_range(0..4usize);
+                        (a, (a + 1 + r.random_range(0..3usize)) % 4)
+                    };
+                    let (xs, ys, zs) = (two(&mut r), two(&mut r), two(&mut r));
+                    let mut corners: Vec<usize> = (0..8)
+                        .map(|b| {
+                            let x = if b & 1 == 0 { xs.0 } else { xs.1 };
+                            let y = if b & 2 == 0 { ys.0 } else { ys.1 };
+                            let z = if b & 4 == 0 { zs.0 } else { zs.1 };
+                            x | (y << 2) | (z << 4)
+                        })
+                        .collect();
+                    for q in 0..5 {
+                        let w = r.random_range(q..8);
+                        corners.swap(q, w);
+                        t[q] = d.point_of(corners[q]);
+                    }
+                    if k % 4 == 1 {
+                        t[4] = d.point_of(64 + corners[4]);
+                    }
+                }
+                2 => {
+                    for q in &mut t {
+                        *q = d.point_of(r.random_range(0..128));
+                    }
+                }
+                _ => {
+                    for q in &mut t {
+                        *q = r.random_range(4..np);
+                    }
+                }
+            }
+            let mut u = t;
+            u.sort_unstable();
+            if u.windows(2).any(|w| w[0] == w[1]) {
+                continue;
+            }
+            let o = d.geo.orient(&fr, [t[0], t[1], t[2], t[3]]);
+            if o == 0 {
+                continue;
+            }
+            if o < 0 {
+                t.swap(0, 1);
+            }
+            let tet = [t[0], t[1], t[2], t[3]];
+            let cc = d.geo.circumcentre(&fr, tet).unwrap();
+            let sph = d.geo.sphere(&d.geo.query(tet[0]), &cc);
+            let exact = d.geo.insphere(&fr, &tet, &cc, t[4]);
+            total += 1;
+            zeros += (exact == 0) as usize;
+            random += (k % 4 == 3) as usize;
+            if let Some(inside) = sph.test(&d.geo.query(t[4])) {
+                assert_eq!(
+                    if inside { 1 } else { -1 },
+                    exact,
+                    "case {case}: sphere filter on {t:?}"
+                );
+                decided += 1;
+                random_decided += (k % 4 == 3) as usize;
+            }
+        }
+        assert!(total > 8000, "case {case}: {total}");
+        assert!(
+            random_decided * 10 > random * 9,
+            "case {case}: {random_decided} of {random} random tuples decided"
+        );
+        // a quarter of the tuples are corners of one box (less the coplanar ones)
+        assert!(
+            zeros > 1000,
+            "case {case}: exactly co-spherical tuples: {zeros}"
+        );
+        assert!(decided + zeros <= total, "case {case}");
+    }
+}
