@@ -260,12 +260,15 @@ impl Geo {
     #[inline(never)]
     fn circumcentre_of(&self, fr: &Frame, t: [u32; 4], pl: [&Plane; 3]) -> Result<Vertex> {
         let s = self.pts[t[0] as usize].j as usize;
-        if geometry::w_sign(fr, s, pl[0], pl[1], pl[2], self.eta) <= 0 {
+        let (h, p) = Vertex::homogeneous(pl[0], pl[1], pl[2]);
+        // the sign of W as `geometry::w_sign` decides it: h[3] and p[3] are `normals_det` of
+        // the same planes (bit for bit), so the filter is the same, the exact sign otherwise
+        let slack = geometry::FILTER_DET * p[3] + self.eta;
+        if !(h[3] > slack) && geometry::exact_w_sign(fr, s, [pl[0].id, pl[1].id, pl[2].id]) <= 0 {
             return Err(Error::Internal(format!(
                 "Delaunay: tetrahedron {t:?} is not positively oriented"
             )));
         }
-        let (h, p) = Vertex::homogeneous(pl[0], pl[1], pl[2]);
         Ok(Vertex { h, p })
     }
 
@@ -465,6 +468,11 @@ pub(crate) struct CellScratch {
     tloc: Vec<u32>,
     pstamp: Vec<u32>,
     pfirst: Vec<u32>,
+    /// Index of each neighbour point in `nbrs` (valid where `pstamp` is this cell's).
+    pidx: Vec<u32>,
+    /// The bisector planes of the cell's seed with its neighbours, aligned with `nbrs` (the
+    /// faces' planes and the vertices' moves into the seed's frame).
+    planes: Vec<Plane>,
     stamp: u32,
     star: Vec<u32>,
     /// The Delaunay neighbours of the last cell (point ids).
@@ -979,6 +987,7 @@ impl Delaunay {
         if sc.pstamp.len() < geo.pts.len() {
             sc.pstamp.resize(geo.pts.len(), 0);
             sc.pfirst.resize(geo.pts.len(), 0);
+            sc.pidx.resize(geo.pts.len(), 0);
         }
         if sc.stamp == u32::MAX {
             sc.tstamp.iter_mut().for_each(|x| *x = 0);
@@ -1009,6 +1018,7 @@ impl Delaunay {
                 if sc.pstamp[w as usize] != g {
                     sc.pstamp[w as usize] = g;
                     sc.pfirst[w as usize] = t;
+                    sc.pidx[w as usize] = sc.nbrs.len() as u32;
                     sc.nbrs.push(w);
                 }
                 // the face opposite w contains v
@@ -1029,8 +1039,13 @@ impl Delaunay {
         if flags & COSPHERICAL != 0 {
             return Ok(CellKind::Clip);
         }
-        // vertices: the circumcentres moved into seed i's frame
-        let s = geo.pts[v as usize].j as usize;
+        // the bisector planes, once per neighbour
+        sc.planes.clear();
+        for &w in &sc.nbrs {
+            sc.planes.push(geo.plane(&fr, v, w));
+        }
+        // vertices: the circumcentres moved into seed i's frame (the first point of every
+        // tetrahedron of the star is v or a neighbour)
         out.vertices.clear();
         out.faces.clear();
         out.face_verts.clear();
@@ -1040,7 +1055,7 @@ impl Delaunay {
             if b == v {
                 out.vertices.push(x);
             } else {
-                let d = geo.plane(&fr, v, b).n;
+                let d = sc.planes[sc.pidx[b as usize] as usize].n;
                 out.vertices.push([d[0] + x[0], d[1] + x[1], d[2] + x[2]]);
             }
         }
@@ -1055,11 +1070,18 @@ impl Delaunay {
             let mut steps = 0;
             loop {
                 let tv = self.tv[t as usize];
-                let iv = tv.iter().position(|&x| x == v);
-                let iw = tv.iter().position(|&x| x == w);
-                let (Some(iv), Some(iw)) = (iv, iw) else {
+                let (mut iv, mut iw) = (4, 4);
+                for (k, &x) in tv.iter().enumerate() {
+                    if x == v {
+                        iv = k;
+                    }
+                    if x == w {
+                        iw = k;
+                    }
+                }
+                if iv == 4 || iw == 4 {
                     return Err(Error::Internal("Delaunay: broken edge ring".into()));
-                };
+                }
                 let (ix, _iy) = even_rest(iv, iw);
                 out.face_verts.push(sc.tloc[t as usize]);
                 t = self.tn[t as usize][ix];
@@ -1074,8 +1096,7 @@ impl Delaunay {
             if out.face_verts.len() - fstart < 3 {
                 return Ok(CellKind::Clip);
             }
-            let pl = Plane::new(&fr, s, geo.rel(v, w));
-            acc.push_face(out, fstart, &pl);
+            acc.push_face(out, fstart, &sc.planes[wi]);
         }
         acc.finish(out);
         Ok(CellKind::Dual)
@@ -1089,7 +1110,6 @@ impl Delaunay {
     /// |d~_c - d_c| <= u m_c (the bisector's magnitudes) and one rounding per coordinate.
     pub(crate) fn vertex_errors(&self, i: usize, sc: &CellScratch) -> Vec<f64> {
         let geo = &self.geo;
-        let fr = geo.frame();
         let v = geo.orig[i];
         sc.star
             .iter()
@@ -1100,7 +1120,8 @@ impl Delaunay {
                 if b == v {
                     e
                 } else {
-                    let pl = geo.plane(&fr, v, b);
+                    // the plane `cell` used for the move (`geo.plane(v, b)`)
+                    let pl = &sc.planes[sc.pidx[b as usize] as usize];
                     let x = cc.position();
                     let l1: f64 = (0..3).map(|c| (pl.n[c] + x[c]).abs()).sum();
                     (e + U * (pl.m[0] + pl.m[1] + pl.m[2]) + U * l1) * (1.0 + 4.0 * U)
@@ -1111,29 +1132,17 @@ impl Delaunay {
 }
 
 /// The two indices other than `a` and `b` of 0..4, ordered so that (a, b, x, y) is an even
-/// permutation of (0, 1, 2, 3).
+/// permutation of (0, 1, 2, 3) (a table; the unit test `even_rest_is_even` checks it).
 #[inline]
 fn even_rest(a: usize, b: usize) -> (usize, usize) {
-    let mut r = [0usize; 2];
-    let mut n = 0;
-    for k in 0..4 {
-        if k != a && k != b {
-            r[n] = k;
-            n += 1;
-        }
-    }
-    let p = [a, b, r[0], r[1]];
-    let mut inv = 0;
-    for x in 0..4 {
-        for y in x + 1..4 {
-            inv += (p[x] > p[y]) as usize;
-        }
-    }
-    if inv % 2 == 0 {
-        (r[0], r[1])
-    } else {
-        (r[1], r[0])
-    }
+    const T: [[(u8, u8); 4]; 4] = [
+        [(0, 0), (2, 3), (3, 1), (1, 2)],
+        [(3, 2), (0, 0), (0, 3), (2, 0)],
+        [(1, 3), (3, 0), (0, 0), (0, 1)],
+        [(2, 1), (0, 2), (1, 0), (0, 0)],
+    ];
+    let (x, y) = T[a & 3][b & 3];
+    (x as usize, y as usize)
 }
 
 #[cfg(test)]
