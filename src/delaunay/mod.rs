@@ -426,6 +426,16 @@ fn morton(x: [u32; 3]) -> u64 {
     spread(x[0]) | (spread(x[1]) << 1) | (spread(x[2]) << 2)
 }
 
+/// An entry of the insertion's edge table: the key of a boundary edge (its two point ids)
+/// and the new tetrahedron and face index waiting for its partner (`NONE` once joined),
+/// valid when `stamp` is the insertion's.
+#[derive(Clone, Copy, Debug)]
+struct Edge {
+    key: u64,
+    val: u32,
+    stamp: u32,
+}
+
 /// The triangulation.
 pub(crate) struct Delaunay {
     pub(crate) geo: Geo,
@@ -444,10 +454,8 @@ pub(crate) struct Delaunay {
     stamp: u32,
     stack: Vec<u32>,
     cavity: Vec<u32>,
-    bnd: Vec<(u32, u8)>,
-    newt: Vec<(u32, u8)>,
-    table: Vec<(u64, u32)>,
-    used: Vec<usize>,
+    /// The edge table of the new tetrahedra ([`Edge`]).
+    table: Vec<Edge>,
     /// The planes of the inserted point's bisectors with the boundary points (this
     /// insertion's, by `pc_stamp`).
     pcs: Vec<Plane>,
@@ -626,10 +634,7 @@ impl Delaunay {
             stamp: 0,
             stack: Vec::new(),
             cavity: Vec::new(),
-            bnd: Vec::new(),
-            newt: Vec::new(),
             table: Vec::new(),
-            used: Vec::new(),
             pcs: Vec::new(),
             pc_stamp: vec![0; np],
             pc_idx: vec![0; np],
@@ -712,180 +717,158 @@ impl Delaunay {
             self.mark.iter_mut().for_each(|m| *m = 0);
             self.pc_stamp.iter_mut().for_each(|m| *m = 0);
             self.qc_stamp.iter_mut().for_each(|m| *m = 0);
+            self.table.iter_mut().for_each(|e| e.stamp = 0);
             self.stamp = 0;
         }
         self.stamp += 2;
         let (inside, outside) = (self.stamp, self.stamp + 1);
         self.cavity.clear();
-        self.bnd.clear();
         self.qcs.clear();
         self.stack.clear();
         let query = geo.query(p);
         self.mark[t0 as usize] = inside;
         self.cavity.push(t0);
         self.stack.push(t0);
+        self.pcs.clear();
+        let mut count = 0usize;
+        let mut last = NONE;
+        // the cavity by a depth-first search; each boundary face (t, k) is joined to p as soon
+        // as it is found (no slot of the cavity is reused before every new tetrahedron exists:
+        // the cavity's slots are freed at the end)
         while let Some(t) = self.stack.pop() {
             for k in 0..4 {
                 let u = self.tn[t as usize][k];
-                if u == NONE {
-                    self.bnd.push((t, k as u8));
-                    continue;
-                }
-                let m = self.mark[u as usize];
-                if m == inside {
-                    continue;
-                }
-                let in_conflict = m != outside
-                    && match self.sph[u as usize].test(&query) {
-                        Some(c) => c,
-                        None => {
-                            // the query's plane around the tetrahedron's first point, once per
-                            // first point and insertion
-                            let b = self.tv[u as usize][0] as usize;
-                            if self.qc_stamp[b] != self.stamp {
-                                self.qc_stamp[b] = self.stamp;
-                                self.qc_idx[b] = self.qcs.len() as u32;
-                                self.qcs.push(geo.plane(&fr, b as u32, p));
+                if u != NONE {
+                    let m = self.mark[u as usize];
+                    if m == inside {
+                        continue;
+                    }
+                    let in_conflict = m != outside
+                        && match self.sph[u as usize].test(&query) {
+                            Some(c) => c,
+                            None => {
+                                // the query's plane around the tetrahedron's first point, once
+                                // per first point and insertion
+                                let b = self.tv[u as usize][0] as usize;
+                                if self.qc_stamp[b] != self.stamp {
+                                    self.qc_stamp[b] = self.stamp;
+                                    self.qc_idx[b] = self.qcs.len() as u32;
+                                    self.qcs.push(geo.plane(&fr, b as u32, p));
+                                }
+                                geo.conflict(
+                                    &fr,
+                                    &self.tv[u as usize],
+                                    &self.cc[u as usize],
+                                    p,
+                                    &self.qcs[self.qc_idx[b] as usize],
+                                    &mut self.stats.perturbed,
+                                )?
                             }
-                            geo.conflict(
-                                &fr,
-                                &self.tv[u as usize],
-                                &self.cc[u as usize],
-                                p,
-                                &self.qcs[self.qc_idx[b] as usize],
-                                &mut self.stats.perturbed,
-                            )?
-                        }
-                    };
-                if in_conflict {
-                    self.mark[u as usize] = inside;
-                    self.cavity.push(u);
-                    self.stack.push(u);
-                } else {
+                        };
+                    if in_conflict {
+                        self.mark[u as usize] = inside;
+                        self.cavity.push(u);
+                        self.stack.push(u);
+                        continue;
+                    }
                     self.mark[u as usize] = outside;
-                    self.bnd.push((t, k as u8));
                 }
-            }
-        }
-        // the new tetrahedra: each boundary face joined to p (no slot of the cavity is reused
-        // before every new tetrahedron exists)
-        self.newt.clear();
-        self.pcs.clear();
-        for b in 0..self.bnd.len() {
-            let (t, k) = self.bnd[b];
-            let mut v = self.tv[t as usize];
-            v[k as usize] = p;
-            // p first, by an even permutation (orientation kept): every new tetrahedron's
-            // circumcentre is a vertex of p's bisectors, each computed once per insertion
-            if k != 0 {
-                v.swap(0, k as usize);
-                let (a, c) = match k {
-                    1 => (2, 3),
-                    2 => (1, 3),
-                    _ => (1, 2),
+                // the boundary face (t, k): the new tetrahedron, p first by an even
+                // permutation (orientation kept), so every new tetrahedron's circumcentre is a
+                // vertex of p's bisectors, each computed once per insertion
+                let mut v = self.tv[t as usize];
+                v[k] = p;
+                if k != 0 {
+                    v.swap(0, k);
+                    let (a, c) = match k {
+                        1 => (2, 3),
+                        2 => (1, 3),
+                        _ => (1, 2),
+                    };
+                    v.swap(a, c);
+                }
+                let mut pl = [0usize; 3];
+                for q in 0..3 {
+                    let w = v[q + 1] as usize;
+                    if self.pc_stamp[w] != self.stamp {
+                        self.pc_stamp[w] = self.stamp;
+                        self.pc_idx[w] = self.pcs.len() as u32;
+                        self.pcs.push(geo.plane(&fr, p, w as u32));
+                    }
+                    pl[q] = self.pc_idx[w] as usize;
+                }
+                let cc = geo.circumcentre_of(
+                    &fr,
+                    v,
+                    [&self.pcs[pl[0]], &self.pcs[pl[1]], &self.pcs[pl[2]]],
+                )?;
+                let sph = geo.sphere(&query, &cc);
+                let nt = if let Some(f) = self.free.pop() {
+                    self.tv[f as usize] = v;
+                    self.tn[f as usize] = [u, NONE, NONE, NONE];
+                    self.cc[f as usize] = cc;
+                    self.sph[f as usize] = sph;
+                    self.mark[f as usize] = 0;
+                    f
+                } else {
+                    self.tv.push(v);
+                    self.tn.push([u, NONE, NONE, NONE]);
+                    self.cc.push(cc);
+                    self.sph.push(sph);
+                    self.mark.push(0);
+                    (self.tv.len() - 1) as u32
                 };
-                v.swap(a, c);
-            }
-            let mut pl = [0usize; 3];
-            for q in 0..3 {
-                let w = v[q + 1] as usize;
-                if self.pc_stamp[w] != self.stamp {
-                    self.pc_stamp[w] = self.stamp;
-                    self.pc_idx[w] = self.pcs.len() as u32;
-                    self.pcs.push(geo.plane(&fr, p, w as u32));
-                }
-                pl[q] = self.pc_idx[w] as usize;
-            }
-            let cc = geo.circumcentre_of(
-                &fr,
-                v,
-                [&self.pcs[pl[0]], &self.pcs[pl[1]], &self.pcs[pl[2]]],
-            )?;
-            let sph = geo.sphere(&query, &cc);
-            let u = self.tn[t as usize][k as usize];
-            let k = 0u8;
-            let nt = if let Some(f) = self.free.pop() {
-                self.tv[f as usize] = v;
-                self.tn[f as usize] = [NONE; 4];
-                self.cc[f as usize] = cc;
-                self.sph[f as usize] = sph;
-                self.mark[f as usize] = 0;
-                f
-            } else {
-                self.tv.push(v);
-                self.tn.push([NONE; 4]);
-                self.cc.push(cc);
-                self.sph.push(sph);
-                self.mark.push(0);
-                (self.tv.len() - 1) as u32
-            };
-            self.tn[nt as usize][k as usize] = u;
-            if u != NONE {
-                let nu = &mut self.tn[u as usize];
-                if let Some(q) = nu.iter().position(|&x| x == t) {
-                    nu[q] = nt;
-                }
-            }
-            self.newt.push((nt, k));
-        }
-        // join the new tetrahedra around the edges of the boundary: the face of a new
-        // tetrahedron opposite its vertex m (m != the index of p) holds p and the edge of the
-        // two other vertices, shared with exactly one other new tetrahedron
-        let cap = (8 * self.newt.len()).next_power_of_two().max(64);
-        if self.table.len() < cap {
-            self.table.resize(cap, (0, 0));
-        }
-        let mask = cap - 1;
-        self.used.clear();
-        for q in 0..self.newt.len() {
-            let (nt, k) = self.newt[q];
-            let v = self.tv[nt as usize];
-            for m in 0..4u8 {
-                if m == k {
-                    continue;
-                }
-                let mut e = [0u32; 2];
-                let mut ne = 0;
-                for (x, &w) in v.iter().enumerate() {
-                    if x as u8 != m && x as u8 != k {
-                        e[ne] = w;
-                        ne += 1;
+                if u != NONE {
+                    let nu = &mut self.tn[u as usize];
+                    if let Some(q) = nu.iter().position(|&x| x == t) {
+                        nu[q] = nt;
                     }
                 }
-                let key = ((e[0].min(e[1]) as u64) << 32) | e[0].max(e[1]) as u64;
-                let mut h = (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as usize & mask;
-                loop {
-                    let (kk, val) = self.table[h];
-                    if kk == 0 {
-                        self.table[h] = (key, (nt << 2) | m as u32);
-                        self.used.push(h);
-                        break;
+                for &w in &v {
+                    self.vt[w as usize] = nt;
+                }
+                last = nt;
+                // join it around the edges of the boundary: its face opposite vertex m
+                // (m = 1, 2, 3) holds p and the edge of the two other vertices, shared with
+                // exactly one other new tetrahedron (a table of edge keys, entries of this
+                // insertion by stamp)
+                count += 1;
+                if 4 * count > self.table.len() {
+                    grow_table(&mut self.table, self.stamp);
+                }
+                let mask = self.table.len() - 1;
+                for (m, (a, b)) in [(1usize, (2usize, 3usize)), (2, (1, 3)), (3, (1, 2))] {
+                    let (e0, e1) = (v[a], v[b]);
+                    let key = ((e0.min(e1) as u64) << 32) | e0.max(e1) as u64;
+                    let mut h = (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as usize & mask;
+                    loop {
+                        let slot = &mut self.table[h];
+                        if slot.stamp != self.stamp {
+                            *slot = Edge {
+                                key,
+                                val: (nt << 2) | m as u32,
+                                stamp: self.stamp,
+                            };
+                            break;
+                        }
+                        if slot.key == key && slot.val != NONE {
+                            let (ot, om) = (slot.val >> 2, (slot.val & 3) as usize);
+                            slot.val = NONE;
+                            self.tn[nt as usize][m] = ot;
+                            self.tn[ot as usize][om] = nt;
+                            break;
+                        }
+                        h = (h + 1) & mask;
                     }
-                    if kk == key && val != NONE {
-                        let (ot, om) = (val >> 2, (val & 3) as usize);
-                        self.tn[nt as usize][m as usize] = ot;
-                        self.tn[ot as usize][om] = nt;
-                        self.table[h].1 = NONE;
-                        break;
-                    }
-                    h = (h + 1) & mask;
                 }
             }
-        }
-        for &h in &self.used {
-            self.table[h] = (0, 0);
         }
         for &t in &self.cavity {
             self.tv[t as usize] = [NONE; 4];
-            self.free.push(t);
         }
-        for &(nt, _) in &self.newt {
-            for w in self.tv[nt as usize] {
-                self.vt[w as usize] = nt;
-            }
-        }
-        if let Some(&(nt, _)) = self.newt.last() {
-            self.last = nt;
+        self.free.extend_from_slice(&self.cavity);
+        if last != NONE {
+            self.last = last;
         }
         Ok(())
     }
@@ -1128,6 +1111,29 @@ impl Delaunay {
                 }
             })
             .collect()
+    }
+}
+
+/// Doubles the edge table of an insertion, keeping the entries of this insertion (`stamp`).
+#[cold]
+#[inline(never)]
+fn grow_table(table: &mut Vec<Edge>, stamp: u32) {
+    let cap = (2 * table.len()).max(1024);
+    let empty = Edge {
+        key: 0,
+        val: 0,
+        stamp: 0,
+    };
+    let old = std::mem::replace(table, vec![empty; cap]);
+    let mask = cap - 1;
+    for e in old {
+        if e.stamp == stamp {
+            let mut h = (e.key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as usize & mask;
+            while table[h].stamp == stamp {
+                h = (h + 1) & mask;
+            }
+            table[h] = e;
+        }
     }
 }
 
