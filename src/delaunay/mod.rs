@@ -190,31 +190,11 @@ impl Geo {
     /// the sign of det(b - a, c - a, d - a) when certain, else `None`.
     #[inline]
     fn orient_filter(&self, t: [u32; 4]) -> Option<i8> {
-        let (r1, e1) = self.diff(t[0], t[1]);
-        let (r2, e2) = self.diff(t[0], t[2]);
-        let (r3, e3) = self.diff(t[0], t[3]);
-        let m0 = r2[1] * r3[2] - r2[2] * r3[1];
-        let m1 = r2[2] * r3[0] - r2[0] * r3[2];
-        let m2 = r2[0] * r3[1] - r2[1] * r3[0];
-        let det = r1[0] * m0 + r1[1] * m1 + r1[2] * m2;
-        let perm = r1[0].abs() * ((r2[1] * r3[2]).abs() + (r2[2] * r3[1]).abs())
-            + r1[1].abs() * ((r2[2] * r3[0]).abs() + (r2[0] * r3[2]).abs())
-            + r1[2].abs() * ((r2[0] * r3[1]).abs() + (r2[1] * r3[0]).abs());
-        let l1 = |r: [f64; 3]| r[0].abs() + r[1].abs() + r[2].abs();
-        let (a1, a2, a3) = (l1(r1), l1(r2), l1(r3));
-        let (s1, s2, s3) = (l1(e1), l1(e2), l1(e3));
-        // Hadamard: |det(r~ + D) - det(r~)| <= prod(|r~_i|_1 + |D_i|_1) - prod |r~_i|_1
-        let input = s1 * (a2 + s2) * (a3 + s3) + a1 * (s2 * (a3 + s3) + a2 * s3);
-        let m = a1.max(a2).max(a3);
-        let tiny = (1.0 + m) * (1.0 + m) * (1.0 + m) * TINY;
-        let bound = (8.0 * U * perm + input + tiny) * (1.0 + 64.0 * U);
-        if det > bound {
-            Some(1)
-        } else if -det > bound {
-            Some(-1)
-        } else {
-            None
-        }
+        det_filter(
+            self.diff(t[0], t[1]),
+            self.diff(t[0], t[2]),
+            self.diff(t[0], t[3]),
+        )
     }
 
     /// Exact orientation of (a, b, c, d): the sign of det(b - a, c - a, d - a).
@@ -387,6 +367,39 @@ impl Geo {
             err[c] = e + 2.0 * U * (s[c].abs() + kl.abs() + g[c].abs());
         }
         (g, err, r)
+    }
+}
+
+/// The float filter of a 3x3 determinant whose rows r~ are computed with per-coordinate error
+/// bounds e (docs/exactness.md, "The Delaunay-dual engine"): the sign of det(r) when certain,
+/// else `None`.
+#[inline]
+fn det_filter(
+    (r1, e1): ([f64; 3], [f64; 3]),
+    (r2, e2): ([f64; 3], [f64; 3]),
+    (r3, e3): ([f64; 3], [f64; 3]),
+) -> Option<i8> {
+    let m0 = r2[1] * r3[2] - r2[2] * r3[1];
+    let m1 = r2[2] * r3[0] - r2[0] * r3[2];
+    let m2 = r2[0] * r3[1] - r2[1] * r3[0];
+    let det = r1[0] * m0 + r1[1] * m1 + r1[2] * m2;
+    let perm = r1[0].abs() * ((r2[1] * r3[2]).abs() + (r2[2] * r3[1]).abs())
+        + r1[1].abs() * ((r2[2] * r3[0]).abs() + (r2[0] * r3[2]).abs())
+        + r1[2].abs() * ((r2[0] * r3[1]).abs() + (r2[1] * r3[0]).abs());
+    let l1 = |r: [f64; 3]| r[0].abs() + r[1].abs() + r[2].abs();
+    let (a1, a2, a3) = (l1(r1), l1(r2), l1(r3));
+    let (s1, s2, s3) = (l1(e1), l1(e2), l1(e3));
+    // Hadamard: |det(r~ + D) - det(r~)| <= prod(|r~_i|_1 + |D_i|_1) - prod |r~_i|_1
+    let input = s1 * (a2 + s2) * (a3 + s3) + a1 * (s2 * (a3 + s3) + a2 * s3);
+    let m = a1.max(a2).max(a3);
+    let tiny = (1.0 + m) * (1.0 + m) * (1.0 + m) * TINY;
+    let bound = (8.0 * U * perm + input + tiny) * (1.0 + 64.0 * U);
+    if det > bound {
+        Some(1)
+    } else if -det > bound {
+        Some(-1)
+    } else {
+        None
     }
 }
 
@@ -671,24 +684,48 @@ impl Delaunay {
         Ok(())
     }
 
-    /// The tetrahedron containing point `p` (visibility walk from the last one created).
+    /// The tetrahedron containing point `p` (visibility walk from the last one created). The
+    /// face test of tetrahedron v towards p is the orientation of v with vertex k replaced by
+    /// p, which is (-1)^k det(v_a - p, v_b - p, v_c - p) over the three other vertices in
+    /// order: the four differences from p are computed once per tetrahedron of the walk (at
+    /// most), the float filter decides ([`det_filter`]), else the exact orientation.
     #[inline(never)]
     fn locate(&self, fr: &Frame, p: u32) -> Result<u32> {
         let mut t = self.last;
         let mut prev = NONE;
         let limit = 16 * self.tv.len() + 1024;
+        const OTHERS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
         for step in 0..limit {
             let v = self.tv[t as usize];
+            let nb = self.tn[t as usize];
+            let mut d: [Option<([f64; 3], [f64; 3])>; 4] = [None; 4];
             let mut moved = false;
             for kk in 0..4 {
                 let k = (kk + step) & 3;
-                let u = self.tn[t as usize][k];
+                let u = nb[k];
                 if u == prev && u != NONE {
                     continue;
                 }
-                let mut w = v;
-                w[k] = p;
-                if self.geo.orient(fr, w) < 0 {
+                let o = OTHERS[k];
+                let mut rows = [([0.0; 3], [0.0; 3]); 3];
+                for (r, &x) in rows.iter_mut().zip(&o) {
+                    *r = *d[x].get_or_insert_with(|| self.geo.diff(p, v[x]));
+                }
+                let sign = match det_filter(rows[0], rows[1], rows[2]) {
+                    Some(s) => {
+                        if k & 1 == 0 {
+                            s
+                        } else {
+                            -s
+                        }
+                    }
+                    None => {
+                        let mut w = v;
+                        w[k] = p;
+                        self.geo.orient_exact(fr, w)
+                    }
+                };
+                if sign < 0 {
                     if u == NONE {
                         return Err(Error::Internal(
                             "Delaunay: a point outside the enclosing tetrahedron".into(),
