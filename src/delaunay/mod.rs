@@ -496,6 +496,10 @@ pub(crate) struct CellScratch {
     planes: Vec<Plane>,
     stamp: u32,
     star: Vec<u32>,
+    /// Per star tetrahedron (aligned with `star`), for each of its three vertices other than
+    /// the seed's point: (the vertex's index in `nbrs`, the local index of the next
+    /// tetrahedron around that edge, `NONE` if the ring is open).
+    ring: Vec<[(u32, u32); 3]>,
     /// The Delaunay neighbours of the last cell (point ids).
     pub(crate) nbrs: Vec<u32>,
 }
@@ -1019,16 +1023,18 @@ impl Delaunay {
         // the star of v: the tetrahedra around it, by faces that contain v
         sc.star.clear();
         sc.nbrs.clear();
+        sc.ring.clear();
         let t0 = self.vt[v as usize];
         sc.tstamp[t0 as usize] = g;
+        sc.tloc[t0 as usize] = 0;
         sc.star.push(t0);
         let mut flags = 0u8;
         let mut q = 0;
         while q < sc.star.len() {
             let t = sc.star[q];
-            sc.tloc[t as usize] = q as u32;
             q += 1;
             let tv = self.tv[t as usize];
+            let tn = self.tn[t as usize];
             flags |= self.flags[t as usize];
             for k in 0..4 {
                 let w = tv[k];
@@ -1042,9 +1048,10 @@ impl Delaunay {
                     sc.nbrs.push(w);
                 }
                 // the face opposite w contains v
-                let u = self.tn[t as usize][k];
+                let u = tn[k];
                 if u != NONE && sc.tstamp[u as usize] != g {
                     sc.tstamp[u as usize] = g;
+                    sc.tloc[u as usize] = sc.star.len() as u32;
                     sc.star.push(u);
                 }
             }
@@ -1058,6 +1065,33 @@ impl Delaunay {
         }
         if flags & COSPHERICAL != 0 {
             return Ok(CellKind::Clip);
+        }
+        // the ring successors of every star tetrahedron: around the edge (v, w), w = tv[k],
+        // the next tetrahedron is across the face opposite x, (v, w, x, y) even
+        for &t in &sc.star {
+            let tv = self.tv[t as usize];
+            let tn = self.tn[t as usize];
+            let iv = tv.iter().position(|&x| x == v).unwrap_or(4);
+            if iv == 4 {
+                return Err(Error::Internal("Delaunay: broken star".into()));
+            }
+            let mut r = [(NONE, NONE); 3];
+            let mut n = 0;
+            for k in 0..4 {
+                if k == iv {
+                    continue;
+                }
+                let (ix, _) = even_rest(iv, k);
+                let u = tn[ix];
+                let next = if u != NONE && sc.tstamp[u as usize] == g {
+                    sc.tloc[u as usize]
+                } else {
+                    NONE
+                };
+                r[n] = (sc.pidx[tv[k] as usize], next);
+                n += 1;
+            }
+            sc.ring.push(r);
         }
         // the bisector planes, once per neighbour
         sc.planes.clear();
@@ -1084,32 +1118,28 @@ impl Delaunay {
         let mut acc = Measures::default();
         for wi in 0..sc.nbrs.len() {
             let w = sc.nbrs[wi];
-            let start = sc.pfirst[w as usize];
+            let start = sc.tloc[sc.pfirst[w as usize] as usize];
             let fstart = out.face_verts.len();
-            let mut t = start;
+            let mut l = start;
             let mut steps = 0;
             loop {
-                let tv = self.tv[t as usize];
-                let (mut iv, mut iw) = (4, 4);
-                for (k, &x) in tv.iter().enumerate() {
-                    if x == v {
-                        iv = k;
-                    }
-                    if x == w {
-                        iw = k;
-                    }
-                }
-                if iv == 4 || iw == 4 {
-                    return Err(Error::Internal("Delaunay: broken edge ring".into()));
-                }
-                let (ix, _iy) = even_rest(iv, iw);
-                out.face_verts.push(sc.tloc[t as usize]);
-                t = self.tn[t as usize][ix];
+                out.face_verts.push(l);
+                let r = &sc.ring[l as usize];
+                let wi = wi as u32;
+                l = if r[0].0 == wi {
+                    r[0].1
+                } else if r[1].0 == wi {
+                    r[1].1
+                } else if r[2].0 == wi {
+                    r[2].1
+                } else {
+                    NONE
+                };
                 steps += 1;
-                if t == start {
+                if l == start {
                     break;
                 }
-                if t == NONE || sc.tstamp[t as usize] != g || steps > sc.star.len() {
+                if l == NONE || steps > sc.star.len() {
                     return Err(Error::Internal("Delaunay: broken edge ring".into()));
                 }
             }
