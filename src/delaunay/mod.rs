@@ -19,9 +19,12 @@
 //!
 //! Insertion is Bowyer-Watson in Morton order: a visibility walk from the last tetrahedron
 //! locates the point, the cavity (the tetrahedra in conflict, perturbed) is grown from it, and
-//! the new tetrahedra join the point to the cavity's boundary faces. Each tetrahedron keeps its
-//! circumcentre as a [`Vertex`] of the bisectors of its first vertex (computed once, shared by
-//! the insphere tests and by the four dual cells it bounds).
+//! the new tetrahedra join the point to the cavity's boundary faces as the search finds them.
+//! Each tetrahedron keeps its circumcentre as a [`Vertex`] of the bisectors of its first vertex
+//! (computed once, shared by the exact insphere tests and by the four dual cells it bounds),
+//! and a [`Sphere`] (the centre in global coordinates and certified bounds of the squared
+//! radius) for the float conflict filter that decides before the exact test
+//! (docs/exactness.md, "The sphere filter").
 
 use crate::cell::{Measures, Polyhedron};
 use crate::error::{Error, Result};
