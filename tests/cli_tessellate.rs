@@ -177,8 +177,7 @@ fn unwritable_output_fails_before_work() {
 /// `--engine delaunay` (opt-in, streaming) gives the clipping engine's summary: the same cells,
 /// the same face and vertex counts (integer sums, exact), volumes and areas summed exactly from
 /// per-cell values that agree within their rigorous bounds (about 1e-15 relative here), so
-/// 1e-12 relative; `mean_clips` differs (the dual cells make no clip). Without --stream the
-/// flag is refused.
+/// 1e-12 relative; `mean_clips` differs (the dual cells make no clip).
 #[test]
 fn delaunay_engine_summary_matches_the_clipping_engine() {
     for periodic in [false, true] {
@@ -230,10 +229,139 @@ fn delaunay_engine_summary_matches_the_clipping_engine() {
             assert!((x / y - 1.0).abs() < 1e-12, "{key}: {x} vs {y}");
         }
     }
-    let out = voronet()
-        .args(["tessellate", "--seeds", "10", "--engine", "delaunay"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--stream"));
+}
+
+/// A CSV's data rows (comment lines and the header skipped), each split at commas, every field
+/// but the polygon parsed as a number.
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header = lines.next().unwrap().to_string();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), header.split(',').count(), "{l}");
+            f.iter()
+                .filter(|x| !x.contains(';'))
+                .map(|x| x.parse::<f64>().unwrap_or_else(|_| panic!("{x} in {l}")))
+                .collect()
+        })
+        .collect()
+}
+
+/// `--engine delaunay` in full mode (faces stored) and streaming, on 1, 2 and 3 threads: the
+/// cells and faces CSVs and the summary are byte-identical for any thread count, and against
+/// the clipping engine the CSVs parse with the same rows: the same cell ids with the same
+/// face, vertex and edge counts, the same faces in the same order (owner, neighbour, shift,
+/// vertex count), volumes and areas to 1e-9 relative (the per-cell agreement within rigorous
+/// bounds is the library's test, `tessellate::dual`).
+#[test]
+fn delaunay_engine_full_mode_and_threads() {
+    let dir = tmpdir("dual");
+    for periodic in [false, true] {
+        let run =
+            |engine: &str, threads: usize, stream: bool| -> (serde_json::Value, Vec<u8>, Vec<u8>) {
+                let tag = format!("{engine}-{threads}-{stream}-{periodic}");
+                let (cells, faces) = (
+                    dir.join(format!("cells-{tag}.csv")),
+                    dir.join(format!("faces-{tag}.csv")),
+                );
+                let mut c = voronet();
+                c.args([
+                    "tessellate",
+                    "--seeds",
+                    "2500",
+                    "--seed",
+                    "8",
+                    "--side",
+                    "0.3",
+                ])
+                .args(["--json", "--engine", engine])
+                .args(["--threads", &threads.to_string()])
+                .arg("--cells")
+                .arg(&cells);
+                if stream {
+                    c.arg("--stream");
+                } else {
+                    c.arg("--faces").arg(&faces);
+                }
+                if periodic {
+                    c.arg("--periodic");
+                }
+                let out = c.output().unwrap();
+                assert!(
+                    out.status.success(),
+                    "{tag}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+                for k in ["elapsed_s", "cells_per_s", "threads"] {
+                    v.as_object_mut().unwrap().remove(k);
+                }
+                let f = if stream {
+                    Vec::new()
+                } else {
+                    std::fs::read(&faces).unwrap()
+                };
+                (v, std::fs::read(&cells).unwrap(), f)
+            };
+        let full = run("delaunay", 1, false);
+        assert_eq!(
+            full,
+            run("delaunay", 2, false),
+            "periodic {periodic}: 2 threads"
+        );
+        assert_eq!(
+            full,
+            run("delaunay", 3, false),
+            "periodic {periodic}: 3 threads"
+        );
+        let stream = run("delaunay", 1, true);
+        assert_eq!(
+            stream,
+            run("delaunay", 2, true),
+            "periodic {periodic}: stream"
+        );
+        // streaming and full mode: the same records
+        assert_eq!(stream.1, full.1);
+        assert!(full.0["faces_stored"].as_u64().unwrap() > 2500 * 7);
+        let clip = run("clip", 2, false);
+        for key in [
+            "cells",
+            "faces_stored",
+            "mean_faces",
+            "var_faces",
+            "mean_vertices",
+        ] {
+            assert_eq!(full.0[key], clip.0[key], "{key}");
+        }
+        let tag = |e: &str, t: usize, s: bool| format!("{e}-{t}-{s}-{periodic}");
+        let (cd, cc) = (
+            csv_rows(&dir.join(format!("cells-{}.csv", tag("delaunay", 1, false)))),
+            csv_rows(&dir.join(format!("cells-{}.csv", tag("clip", 2, false)))),
+        );
+        assert_eq!(cd.len(), 2500);
+        assert_eq!(cd.len(), cc.len());
+        // id,x,y,z,volume,cx,cy,cz,area,faces,vertices,edges
+        for (a, b) in cd.iter().zip(&cc) {
+            assert_eq!(a[..4], b[..4]);
+            assert_eq!(a[9..], b[9..]);
+            for k in [4, 8] {
+                assert!((a[k] / b[k] - 1.0).abs() < 1e-9, "{a:?} vs {b:?}");
+            }
+        }
+        let (fd, fc) = (
+            csv_rows(&dir.join(format!("faces-{}.csv", tag("delaunay", 1, false)))),
+            csv_rows(&dir.join(format!("faces-{}.csv", tag("clip", 2, false)))),
+        );
+        assert_eq!(fd.len(), fc.len());
+        // face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts
+        for (a, b) in fd.iter().zip(&fc) {
+            assert_eq!(a[..6], b[..6]);
+            assert_eq!(a[7..10], b[7..10], "the same plane: the same normal");
+            assert_eq!(a[11], b[11]);
+            assert!((a[6] - b[6]).abs() <= 1e-9 * b[6] + 1e-15, "{a:?} vs {b:?}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -289,6 +289,7 @@ fn run_body(a: SectionArgs, progress: bool) -> anyhow::Result<()> {
             &seeds,
             &Options {
                 progress: Some(&cb),
+                ..Default::default()
             },
         )
     })?;

@@ -96,6 +96,7 @@ impl NetworkArgs {
             &seeds,
             &Options {
                 progress: Some(&cb),
+                ..Default::default()
             },
         )?;
         bar.finish_and_clear();

@@ -25,9 +25,9 @@ pub struct TessellateArgs {
     /// Worker threads (default: all cores; RAYON_NUM_THREADS is respected).
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
-    /// The cell engine: `clip` (default) or `delaunay` (opt-in, first step: the dual of an
-    /// exact Delaunay triangulation, one thread, with --stream only; docs/engine.md).
-    #[arg(long, value_enum, default_value_t = Engine::Clip, requires_if("delaunay", "stream"))]
+    /// The cell engine: `clip` (default) or `delaunay` (opt-in: the dual of an exact Delaunay
+    /// triangulation built on one thread, the cells on --threads; every mode; docs/engine.md).
+    #[arg(long, value_enum, default_value_t = Engine::Clip)]
     pub engine: Engine,
     /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
     /// seeds (default 3); widened automatically until every cell is certified.
@@ -47,8 +47,17 @@ pub struct TessellateArgs {
 pub enum Engine {
     /// The clipping engine (every mode, every thread count).
     Clip,
-    /// The Delaunay-dual engine (streaming statistics; one thread).
+    /// The Delaunay-dual engine (the same cells and faces; the triangulation is serial).
     Delaunay,
+}
+
+impl From<Engine> for tessellate::Engine {
+    fn from(e: Engine) -> tessellate::Engine {
+        match e {
+            Engine::Clip => tessellate::Engine::Clip,
+            Engine::Delaunay => tessellate::Engine::Delaunay,
+        }
+    }
 }
 
 /// Runs the command in one output transaction: its outputs are committed together at the
@@ -89,26 +98,15 @@ fn run_body(a: TessellateArgs, progress: bool) -> anyhow::Result<()> {
     }
     let (domain, seeds) = a.seeds.load()?;
     let pool = super::common::pool(a.threads)?;
-    // the Delaunay-dual engine runs on one thread (this first step)
-    let threads = match a.engine {
-        Engine::Clip => pool.current_num_threads(),
-        Engine::Delaunay => 1,
-    };
+    let threads = pool.current_num_threads();
     let bar = progress_bar(progress, seeds.len() as u64, "cells");
     let cb = |n: usize| bar.set_position(n as u64);
     let opts = Options {
         progress: Some(&cb),
+        engine: a.engine.into(),
     };
     let t0 = std::time::Instant::now();
-    let delaunay = a.engine == Engine::Delaunay;
-    let (cells, summary, tess) = if delaunay && a.cells.is_none() {
-        let (summary, _) = tessellate::dual::delaunay_summary(&domain, &seeds, &opts)?;
-        (Vec::new(), summary, None)
-    } else if delaunay {
-        let (cells, summary, _) =
-            tessellate::dual::delaunay_cell_statistics(&domain, &seeds, &opts)?;
-        (cells, summary, None)
-    } else if a.stream && a.cells.is_none() {
+    let (cells, summary, tess) = if a.stream && a.cells.is_none() {
         let summary = pool.install(|| tessellate::summary_only(&domain, &seeds, &opts))?;
         (Vec::new(), summary, None)
     } else if a.stream {

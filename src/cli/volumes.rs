@@ -121,6 +121,7 @@ fn run_body(a: VolumesArgs, progress: bool) -> anyhow::Result<()> {
                 let cb = |n: usize| bar.set_position(n as u64);
                 let opts = Options {
                     progress: Some(&cb),
+                    ..Default::default()
                 };
                 let t = pool.install(|| Tessellation::new(&domain, &seeds, &opts))?;
                 bar.finish_and_clear();

@@ -519,6 +519,22 @@ pub struct Summary {
 pub struct Options<'a> {
     /// Called with the number of cells finished so far (from worker threads).
     pub progress: Option<&'a (dyn Fn(usize) + Sync)>,
+    /// The cell engine of [`Tessellation::new`], [`summary_only`] and [`cell_statistics`].
+    pub engine: Engine,
+}
+
+/// How the cells are computed. Both engines give the same cells (the same faces by plane
+/// identity, vertex and edge counts; volumes and areas within their rigorous error bounds,
+/// docs/exactness.md), results identical for any thread count.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Engine {
+    /// Each cell clipped from its neighbour search (the default).
+    #[default]
+    Clip,
+    /// The dual of one exact Delaunay triangulation (built serially, then the cells in
+    /// parallel), with the clipping engine as the fallback of the cells it does not certify
+    /// ([`dual`]; docs/engine.md, "Session 10" and "Session 11").
+    Delaunay,
 }
 
 /// The full tessellation with shared faces.
@@ -653,6 +669,10 @@ struct Worker {
     vmap: Vec<u32>,
     /// The records of the chunk being computed (full mode).
     recs: Vec<CellRecord>,
+    /// Scratch of the Delaunay-dual engine's cells (sized to the triangulation on first use).
+    dual: crate::delaunay::CellScratch,
+    /// Cells computed by this worker, by [`dual::DualCounts`] kind (dual, clipped, searched).
+    kinds: [usize; 3],
 }
 
 impl Worker {
@@ -664,6 +684,37 @@ impl Worker {
             order: Vec::new(),
             vmap: Vec::new(),
             recs: Vec::new(),
+            dual: Default::default(),
+            kinds: [0; 3],
+        }
+    }
+}
+
+/// The workers of one parallel run, reused across rayon's splits (a split's worker is taken
+/// here and put back when the split ends), so a run allocates one worker per thread, not one
+/// per split: the Delaunay-dual engine's scratch is sized to the whole triangulation.
+type Pool = std::sync::Mutex<Vec<Worker>>;
+
+/// A worker taken from a [`Pool`], put back on drop.
+struct Pooled<'p> {
+    w: Option<Worker>,
+    pool: &'p Pool,
+}
+
+impl<'p> Pooled<'p> {
+    fn take(pool: &'p Pool) -> Pooled<'p> {
+        let w = pool.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        Pooled {
+            w: Some(w.unwrap_or_else(Worker::new)),
+            pool,
+        }
+    }
+}
+
+impl Drop for Pooled<'_> {
+    fn drop(&mut self) {
+        if let Some(w) = self.w.take() {
+            self.pool.lock().unwrap_or_else(|e| e.into_inner()).push(w);
         }
     }
 }
@@ -796,23 +847,49 @@ struct Built {
 }
 
 /// Runs `f` over fixed chunks of `order` (seed ids in grid order, so that neighbouring cells
-/// are computed together and their seeds stay in cache), in parallel, results in chunk order.
+/// are computed together and their seeds stay in cache), in parallel, results in chunk order,
+/// and the sum of the workers' [`Worker::kinds`]. The workers (and their scratch) are freed
+/// on return.
 fn run_chunks<T: Send>(
     order: &[u32],
     opts: &Options,
     f: impl Fn(&[u32], &mut Worker) -> T + Sync + Send,
-) -> Vec<T> {
+) -> (Vec<T>, [usize; 3]) {
     let done = std::sync::atomic::AtomicUsize::new(0);
-    order
+    let pool = Pool::default();
+    let out = order
         .par_chunks(CHUNK)
-        .map_init(Worker::new, |w, ids| {
-            let out = f(ids, w);
-            if let Some(p) = opts.progress {
-                p(done.fetch_add(ids.len(), std::sync::atomic::Ordering::Relaxed) + ids.len());
-            }
-            out
-        })
-        .collect()
+        .map_init(
+            || Pooled::take(&pool),
+            |g, ids| {
+                let out = f(ids, g.w.get_or_insert_with(Worker::new));
+                if let Some(p) = opts.progress {
+                    p(done.fetch_add(ids.len(), std::sync::atomic::Ordering::Relaxed) + ids.len());
+                }
+                out
+            },
+        )
+        .collect();
+    let mut kinds = [0; 3];
+    for w in pool.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        (0..3).for_each(|k| kinds[k] += w.kinds[k]);
+    }
+    (out, kinds)
+}
+
+/// Computes cell `i` into `w.poly` and returns its clip count: the one interface of both
+/// engines to the parallel drivers ([`summary_of_cells`], [`records_of_cells`],
+/// [`full_chunks`]).
+trait CellFn: Fn(usize, &mut Worker) -> Result<usize> + Sync + Send {}
+impl<F: Fn(usize, &mut Worker) -> Result<usize> + Sync + Send> CellFn for F {}
+
+/// The clipping engine's cell: the neighbour search, then the finished polyhedron.
+fn clip_cell<'a>(domain: &'a Domain, frame: &'a Frame<'a>, grid: &'a Grid) -> impl CellFn + 'a {
+    move |i, w| {
+        let clips = grid.build_cell(domain, frame, i, &mut w.cell, &mut w.cand);
+        w.cell.finish_into(frame, &mut w.poly);
+        Ok(clips)
+    }
 }
 
 /// Exact sums of per-cell quantities, independent of the order of the cells: the integer
@@ -950,12 +1027,6 @@ fn merge_into(all: &std::sync::Mutex<Sums>, s: &Sums) {
     all.lock().unwrap_or_else(|e| e.into_inner()).merge(s);
 }
 
-fn finish(domain: &Domain, all: std::sync::Mutex<Sums>) -> Summary {
-    all.into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .summary(domain)
-}
-
 /// The summary of per-cell records, in any order (the sums are exact, so it is bit-identical
 /// to every tessellation mode's).
 pub fn summary_of(domain: &Domain, cells: &[CellRecord]) -> Summary {
@@ -965,22 +1036,38 @@ pub fn summary_of(domain: &Domain, cells: &[CellRecord]) -> Summary {
 }
 
 /// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
-/// is the seeds and the grid (about 60 bytes per seed).
+/// is the seeds and the grid (about 60 bytes per seed; the Delaunay-dual engine
+/// ([`Options::engine`]) also holds its triangulation, about 1 KB per seed).
 pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
+    if opts.engine == Engine::Delaunay {
+        return dual::delaunay_summary(domain, seeds, opts).map(|r| r.0);
+    }
     let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
+    let (sums, _) = summary_of_cells(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
+    Ok(sums.summary(domain))
+}
+
+/// The exact sums of the cells of `order` computed by `cell`, in parallel chunks.
+fn summary_of_cells(
+    seeds: &[[f64; 3]],
+    order: &[u32],
+    opts: &Options,
+    cell: impl CellFn,
+) -> Result<(Sums, [usize; 3])> {
     let all = std::sync::Mutex::new(Sums::default());
-    run_chunks(grid.order(), opts, |ids, w| {
+    let (done, kinds) = run_chunks(order, opts, |ids, w| -> Result<()> {
         let mut sums = Sums::default();
         for &i in ids {
             let i = i as usize;
-            let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
-            w.cell.finish_into(&frame, &mut w.poly);
+            let clips = cell(i, w)?;
             sums.add(&record(i, seeds[i], &w.poly, clips));
         }
         merge_into(&all, &sums);
+        Ok(())
     });
-    Ok(finish(domain, all))
+    done.into_iter().collect::<Result<()>>()?;
+    Ok((all.into_inner().unwrap_or_else(|e| e.into_inner()), kinds))
 }
 
 /// Streaming mode: per-cell records and summary statistics, without keeping any face.
@@ -989,33 +1076,124 @@ pub fn cell_statistics(
     seeds: &[[f64; 3]],
     opts: &Options,
 ) -> Result<(Vec<CellRecord>, Summary)> {
+    if opts.engine == Engine::Delaunay {
+        return dual::delaunay_cell_statistics(domain, seeds, opts).map(|r| (r.0, r.1));
+    }
     let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
+    let (cells, sums, _) =
+        records_of_cells(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
+    Ok((cells, sums.summary(domain)))
+}
+
+/// The records (in seed order) and exact sums of the cells of `order` computed by `cell`.
+fn records_of_cells(
+    seeds: &[[f64; 3]],
+    order: &[u32],
+    opts: &Options,
+    cell: impl CellFn,
+) -> Result<(Vec<CellRecord>, Sums, [usize; 3])> {
     let all = std::sync::Mutex::new(Sums::default());
-    let chunks = run_chunks(grid.order(), opts, |ids, w| {
-        let recs: Vec<CellRecord> = ids
-            .iter()
-            .map(|&i| {
-                let i = i as usize;
-                let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
-                w.cell.finish_into(&frame, &mut w.poly);
-                record(i, seeds[i], &w.poly, clips)
-            })
-            .collect();
+    let (chunks, kinds) = run_chunks(order, opts, |ids, w| -> Result<Vec<CellRecord>> {
+        let mut recs = Vec::with_capacity(ids.len());
+        for &i in ids {
+            let i = i as usize;
+            let clips = cell(i, w)?;
+            recs.push(record(i, seeds[i], &w.poly, clips));
+        }
         let mut sums = Sums::default();
         recs.iter().for_each(|c| sums.add(c));
         merge_into(&all, &sums);
-        recs
+        Ok(recs)
     });
-    let summary = finish(domain, all);
     let mut cells = vec![CellRecord::EMPTY; seeds.len()];
     for recs in chunks {
-        for c in recs {
+        for c in recs? {
             let id = c.id as usize;
             cells[id] = c;
         }
     }
-    Ok((cells, summary))
+    Ok((
+        cells,
+        all.into_inner().unwrap_or_else(|e| e.into_inner()),
+        kinds,
+    ))
+}
+
+/// The first phase of the full mode: every cell of `order` by `cell`, its faces emitted into
+/// its chunk's storage ([`emit_faces`]); returns the records (seed order), the chunks (in
+/// chunk order), the exact sums and the workers' kinds. The workers are freed on return.
+fn full_chunks(
+    seeds: &[[f64; 3]],
+    order: &[u32],
+    opts: &Options,
+    cell: impl CellFn,
+) -> Result<(Vec<CellRecord>, Vec<Built>, Sums, [usize; 3])> {
+    let n = seeds.len();
+    // Records are written by seed id at the end of each chunk (the grid order is a
+    // permutation, so each slot once), from the worker's reused buffer: no per-chunk copy
+    // of them stays allocated.
+    let cells = std::sync::Mutex::new(vec![CellRecord::EMPTY; n]);
+    let all = std::sync::Mutex::new(Sums::default());
+    let (chunks, kinds) = run_chunks(order, opts, |ids, w| -> Result<Built> {
+        // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
+        // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
+        // copies; the stored buffers are shrunk to their length at the end.
+        let m = ids.len();
+        let mut faces = Vec::with_capacity(m * 17 / 2);
+        let mut vertices = Vec::with_capacity(m * 22);
+        let mut indices = Vec::with_capacity(m * 44);
+        let mut others = Vec::with_capacity(m * 17 / 2);
+        let mut other_start = Vec::with_capacity(m + 1);
+        other_start.push(0u32);
+        let mut sums = Sums::default();
+        w.recs.clear();
+        for &i in ids {
+            let i = i as usize;
+            let clips = cell(i, w)?;
+            let p = &w.poly;
+            let s = seeds[i];
+            let rec = record(i, s, p, clips);
+            sums.add(&rec);
+            w.recs.push(rec);
+            emit_faces(
+                i,
+                s,
+                p,
+                &mut w.order,
+                &mut w.vmap,
+                &mut others,
+                &mut faces,
+                &mut vertices,
+                &mut indices,
+            );
+            other_start.push(others.len() as u32);
+        }
+        {
+            let mut all = cells.lock().unwrap_or_else(|e| e.into_inner());
+            for r in &w.recs {
+                all[r.id as usize] = *r;
+            }
+        }
+        merge_into(&all, &sums);
+        // The buffers are kept as the final storage: no growth slack.
+        faces.shrink_to_fit();
+        vertices.shrink_to_fit();
+        let nv = vertices.len();
+        Ok(Built {
+            faces,
+            poly: PolyPart {
+                vertices,
+                indices: Indices::from_wide(indices, nv),
+            },
+            others,
+            other_start,
+        })
+    });
+    let chunks = chunks.into_iter().collect::<Result<Vec<Built>>>()?;
+    let cells = cells.into_inner().unwrap_or_else(|e| e.into_inner());
+    let sums = all.into_inner().unwrap_or_else(|e| e.into_inner());
+    Ok((cells, chunks, sums, kinds))
 }
 
 impl Tessellation {
@@ -1046,75 +1224,31 @@ impl Tessellation {
     /// # Ok::<(), voronet::Error>(())
     /// ```
     pub fn new(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Tessellation> {
+        if opts.engine == Engine::Delaunay {
+            return dual::delaunay_tessellation(domain, seeds, opts).map(|r| r.0);
+        }
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
-        let n = seeds.len();
-        // Records are written by seed id at the end of each chunk (the grid order is a
-        // permutation, so each slot once), from the worker's reused buffer: no per-chunk copy
-        // of them stays allocated.
-        let cells = std::sync::Mutex::new(vec![CellRecord::EMPTY; n]);
-        let all = std::sync::Mutex::new(Sums::default());
-        let chunks = run_chunks(grid.order(), opts, |ids, w| {
-            // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
-            // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
-            // copies; the stored buffers are shrunk to their length at the end.
-            let m = ids.len();
-            let mut faces = Vec::with_capacity(m * 17 / 2);
-            let mut vertices = Vec::with_capacity(m * 22);
-            let mut indices = Vec::with_capacity(m * 44);
-            let mut others = Vec::with_capacity(m * 17 / 2);
-            let mut other_start = Vec::with_capacity(m + 1);
-            other_start.push(0u32);
-            let mut sums = Sums::default();
-            w.recs.clear();
-            for &i in ids {
-                let i = i as usize;
-                let clips = grid.build_cell(domain, &frame, i, &mut w.cell, &mut w.cand);
-                w.cell.finish_into(&frame, &mut w.poly);
-                let p = &w.poly;
-                let s = seeds[i];
-                let rec = record(i, s, p, clips);
-                sums.add(&rec);
-                w.recs.push(rec);
-                emit_faces(
-                    i,
-                    s,
-                    p,
-                    &mut w.order,
-                    &mut w.vmap,
-                    &mut others,
-                    &mut faces,
-                    &mut vertices,
-                    &mut indices,
-                );
-                other_start.push(others.len() as u32);
-            }
-            {
-                let mut all = cells.lock().unwrap_or_else(|e| e.into_inner());
-                for r in &w.recs {
-                    all[r.id as usize] = *r;
-                }
-            }
-            merge_into(&all, &sums);
-            // The buffers are kept as the final storage: no growth slack.
-            faces.shrink_to_fit();
-            vertices.shrink_to_fit();
-            let nv = vertices.len();
-            Built {
-                faces,
-                poly: PolyPart {
-                    vertices,
-                    indices: Indices::from_wide(indices, nv),
-                },
-                others,
-                other_start,
-            }
-        });
-        let cells = cells.into_inner().unwrap_or_else(|e| e.into_inner());
+        let (cells, chunks, sums, _) =
+            full_chunks(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
         // The seed ids in chunk order; the grid's copy of the points is freed here.
         let order = grid.into_order();
-        // The chunks' face and vertex buffers become the storage (no copy).
-        let summary = finish(domain, all);
+        Tessellation::assemble(domain, seeds, order, cells, chunks, &sums)
+    }
+
+    /// The second phase of the full mode: the chunks' face and vertex buffers become the
+    /// storage (no copy), and every cell's face references are resolved (`order`: the seed ids
+    /// in chunk order).
+    fn assemble(
+        domain: &Domain,
+        seeds: &[[f64; 3]],
+        order: Vec<u32>,
+        cells: Vec<CellRecord>,
+        chunks: Vec<Built>,
+        sums: &Sums,
+    ) -> Result<Tessellation> {
+        let n = seeds.len();
+        let summary = sums.summary(domain);
         // per cell: (first owned face, owned count) and (chunk, offset of its other keys)
         let mut owned: Vec<(u32, u32)> = vec![(0, 0); n];
         let mut refs_at: Vec<(u32, u32)> = vec![(0, 0); n];

@@ -5,7 +5,7 @@
 use super::*;
 use crate::cell::volume_bound;
 use crate::geometry::PlaneId;
-use crate::tessellate::compute_cell_bounded;
+use crate::tessellate::{Tessellation, compute_cell_bounded};
 use proptest::prelude::*;
 
 /// Compares every cell; returns the counts and the largest volume and area differences as
@@ -202,4 +202,228 @@ fn summary_matches_the_clipping_engine() {
         assert_eq!(cells.len(), 3000);
         assert!(cells.iter().enumerate().all(|(i, c)| c.id as usize == i));
     }
+}
+
+/// The dual full mode against the clipping engine's: the same faces in the same order (both
+/// engines fill the same chunks of the grid order and emit a cell's owned faces in key order,
+/// so equal plane identities give equal face ids): owner, neighbour and shift of every face,
+/// every cell's references, face, vertex and edge counts equal; volumes, face areas and
+/// polygon vertices within the sum of both engines' rigorous bounds; and the stored faces and
+/// records equal the dual's own cells (computed one by one) bit for bit.
+fn compare_full(domain: &Domain, seeds: &[[f64; 3]]) -> DualCounts {
+    use std::collections::HashMap;
+    let o = Options::default();
+    let a = Tessellation::new(domain, seeds, &o).unwrap();
+    let (b, counts) = delaunay_tessellation(domain, seeds, &o).unwrap();
+    let grid = domain.validated_grid(seeds).unwrap();
+    let n = seeds.len();
+    // per cell: the sum of both volume bounds; per (cell, face plane): the sum of both area
+    // bounds and both polygons (global coordinates) with their vertex bounds
+    let mut vbound = vec![0.0; n];
+    type Poly = Vec<([f64; 3], f64)>;
+    let mut faces: HashMap<(usize, PlaneId), (f64, Poly, Poly)> = HashMap::new();
+    let global = |i: usize, p: &Polyhedron, k: usize, e: &[f64]| -> Poly {
+        p.polygon(k)
+            .iter()
+            .map(|&v| {
+                let x = p.vertices[v as usize];
+                let g: [f64; 3] = std::array::from_fn(|c| seeds[i][c] + x[c]);
+                // the local bound plus the rounding of the move to global coordinates, at
+                // most u |s + x| per coordinate (bounded by 2u |g|)
+                let l1: f64 = g.iter().map(|c| c.abs()).sum();
+                (g, e[v as usize] + f64::EPSILON * l1)
+            })
+            .collect()
+    };
+    let c1 = for_each_cell(domain, seeds, true, |i, p, pb, _, kind| {
+        let pb = pb.expect("bounded");
+        let (q, qb) = compute_cell_bounded(domain, seeds, &grid, i);
+        vbound[i] = volume_bound(p, &pb.vertex) + volume_bound(&q, &qb.vertex);
+        let r = &b.cells[i];
+        assert_eq!(
+            r.volume.to_bits(),
+            p.volume.to_bits(),
+            "cell {i} ({kind:?})"
+        );
+        assert_eq!(r.area.to_bits(), p.area.to_bits(), "cell {i} ({kind:?})");
+        for (k, f) in p.faces.iter().enumerate() {
+            let kq = q.faces.iter().position(|g| g.id == f.id).unwrap();
+            faces.insert(
+                (i, f.id),
+                (
+                    pb.area[k] + qb.area[kq],
+                    global(i, p, k, &pb.vertex),
+                    global(i, &q, kq, &qb.vertex),
+                ),
+            );
+        }
+    })
+    .unwrap();
+    assert_eq!(
+        c1, counts,
+        "the parallel run computes the cells the same way"
+    );
+    assert_eq!(a.cells.len(), n);
+    assert_eq!(b.cells.len(), n);
+    for i in 0..n {
+        let (x, y) = (&a.cells[i], &b.cells[i]);
+        assert_eq!(
+            (x.id, x.faces, x.vertices, x.edges),
+            (y.id, y.faces, y.vertices, y.edges),
+            "cell {i}"
+        );
+        assert!(
+            (x.volume - y.volume).abs() <= vbound[i],
+            "cell {i}: volume {} vs {} (bound {})",
+            x.volume,
+            y.volume,
+            vbound[i]
+        );
+        assert_eq!(a.cell_faces(i), b.cell_faces(i), "cell {i}: references");
+    }
+    assert_eq!(a.faces.len(), b.faces.len());
+    for k in 0..a.faces.len() {
+        let (fa, fb) = (&a.faces[k], &b.faces[k]);
+        assert_eq!(
+            (fa.owner, fa.neighbor(), fa.shift),
+            (fb.owner, fb.neighbor(), fb.shift),
+            "face {k}"
+        );
+        let (ab, pp, qp) = &faces[&(fb.owner as usize, fb.plane_id())];
+        assert!(
+            (fa.area - fb.area).abs() <= *ab,
+            "face {k}: area {} vs {} (bound {ab})",
+            fa.area,
+            fb.area
+        );
+        // the stored polygons are the engines' own, bit for bit
+        let (sa, sb) = (a.face_vertices(k).to_vec(), b.face_vertices(k).to_vec());
+        assert_eq!(sb, pp.iter().map(|v| v.0).collect::<Vec<_>>(), "face {k}");
+        assert_eq!(sa, qp.iter().map(|v| v.0).collect::<Vec<_>>(), "face {k}");
+        assert_eq!(
+            b.face_normal(k),
+            a.face_normal(k),
+            "face {k}: the same plane"
+        );
+        // the same polygon up to the starting vertex, vertex by vertex within both bounds
+        let m = pp.len();
+        assert_eq!(m, qp.len(), "face {k}");
+        let l1 = |x: [f64; 3], y: [f64; 3]| (0..3).map(|c| (x[c] - y[c]).abs()).sum::<f64>();
+        assert!(
+            (0..m).any(|r| (0..m).all(|t| {
+                let (x, y) = (pp[t], qp[(t + r) % m]);
+                l1(x.0, y.0) <= x.1 + y.1
+            })),
+            "face {k}: polygons {pp:?} vs {qp:?}"
+        );
+    }
+    let (sa, sb) = (a.summary(), b.summary());
+    assert_eq!(
+        (sa.cells, sa.mean_faces, sa.var_faces, sa.mean_vertices),
+        (sb.cells, sb.mean_faces, sb.var_faces, sb.mean_vertices)
+    );
+    // tiled: the exact total volume is the box's within the sum of the cells' bounds
+    let tv: f64 = vbound.iter().sum();
+    assert!(
+        (sb.total_volume - domain.volume()).abs() <= tv + 4.0 * f64::EPSILON * domain.volume(),
+        "total {} of {}",
+        sb.total_volume,
+        domain.volume()
+    );
+    counts
+}
+
+#[test]
+fn full_mode_matches_the_clipping_engine() {
+    use crate::seeds::{Lattice, lattice};
+    // walled and periodic, non-dyadic sides, offset origins
+    for (n, lo, hi, periodic, seed) in [
+        (1200usize, [0.0; 3], [1.0; 3], false, 31u64),
+        (1200, [0.0; 3], [1.0; 3], true, 32),
+        (900, [-2.0, 1.0, 0.5], [1.0, 5.0, 3.0], false, 33),
+        (900, [-2.0, 1.0, 0.5], [1.0, 5.0, 3.0], true, 34),
+        (600, [1000.3; 3], [1000.6, 1001.0, 1000.75], true, 35),
+        (600, [1e-6; 3], [1.3e-6; 3], false, 36),
+    ] {
+        let d = Domain::new(lo, hi, periodic).unwrap();
+        let seeds = crate::seeds::poisson(n, &d, seed);
+        let c = compare_full(&d, &seeds);
+        assert_eq!(c.dual + c.clipped + c.searched, n);
+        assert!(c.dual > n / 3, "{c:?}");
+    }
+    // lattices (co-spherical: clipped from their Delaunay neighbours; BCC from the dual)
+    for (kind, m, side, periodic) in [
+        (Lattice::Cubic, 5, 0.3, true),
+        (Lattice::Cubic, 4, 0.3, false),
+        (Lattice::Bcc, 3, 0.7, true),
+        (Lattice::Fcc, 3, 0.7, false),
+    ] {
+        let d = Domain::cube(side, periodic).unwrap();
+        compare_full(&d, &lattice(kind, m, side));
+    }
+    // 1-5 seeds
+    for n in 1..6 {
+        for periodic in [false, true] {
+            let d = Domain::new([0.1; 3], [0.4, 0.5, 0.6], periodic).unwrap();
+            compare_full(&d, &crate::seeds::poisson(n, &d, 40 + n as u64));
+        }
+    }
+}
+
+/// Every output of the dual engine is the same for 1, 2 and 3 threads, bit for bit: the full
+/// tessellation (its whole `Debug` form: every float printed round-trip, so equal strings are
+/// equal bits), the streaming records and summary, and the counts.
+#[test]
+fn any_thread_count_gives_the_same_bits() {
+    for periodic in [false, true] {
+        let d = Domain::new([0.5, -1.0, 2.0], [1.8, 0.1, 3.3], periodic).unwrap();
+        let seeds = crate::seeds::poisson(5000, &d, 51);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let o = Options::default();
+                let (t, c) = delaunay_tessellation(&d, &seeds, &o).unwrap();
+                let (cells, s, c2) = delaunay_cell_statistics(&d, &seeds, &o).unwrap();
+                let (s2, c3) = delaunay_summary(&d, &seeds, &o).unwrap();
+                assert_eq!((c, c), (c2, c3));
+                assert_eq!(format!("{s:?}"), format!("{s2:?}"));
+                assert_eq!(format!("{:?}", t.cells), format!("{cells:?}"));
+                (format!("{t:?}"), format!("{s:?}"), c)
+            })
+        };
+        let one = run(1);
+        assert!(one.2.dual > 2500, "{:?}", one.2);
+        assert_eq!(one, run(2), "periodic {periodic}: 2 threads");
+        assert_eq!(one, run(3), "periodic {periodic}: 3 threads");
+    }
+}
+
+/// `Options::engine` routes the three entry points of the clipping engine to the dual.
+#[test]
+fn the_engine_option_selects_the_dual() {
+    let d = Domain::cube(0.3, true).unwrap();
+    let seeds = crate::seeds::poisson(800, &d, 61);
+    let o = Options {
+        engine: crate::tessellate::Engine::Delaunay,
+        ..Default::default()
+    };
+    let (t, _) = delaunay_tessellation(&d, &seeds, &Options::default()).unwrap();
+    let t2 = Tessellation::new(&d, &seeds, &o).unwrap();
+    assert_eq!(format!("{t:?}"), format!("{t2:?}"));
+    let (cells, s, _) = delaunay_cell_statistics(&d, &seeds, &Options::default()).unwrap();
+    let (cells2, s2) = crate::tessellate::cell_statistics(&d, &seeds, &o).unwrap();
+    assert_eq!(format!("{cells:?} {s:?}"), format!("{cells2:?} {s2:?}"));
+    let s3 = crate::tessellate::summary_only(&d, &seeds, &o).unwrap();
+    assert_eq!(format!("{s:?}"), format!("{s3:?}"));
+    // the dual cells make no clip: mean_clips is below the clipping engine's
+    let sc = crate::tessellate::summary_only(&d, &seeds, &Options::default()).unwrap();
+    assert!(
+        s3.mean_clips < sc.mean_clips / 2.0,
+        "{} vs {}",
+        s3.mean_clips,
+        sc.mean_clips
+    );
 }
