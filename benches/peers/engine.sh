@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Peer benchmark of the exact engine (issue 13 part 3): voronet against voro++ (Debian
+# Peer benchmark of the exact engine (issue 13 part 3): voronet (the default clipping engine
+# and `--engine delaunay`, the Delaunay-dual engine) against voro++ (Debian
 # voro++-dev), CGAL Delaunay_triangulation_3 + dual cell volumes (Debian libcgal-dev) and freud
 # (PyPI freud-analysis), on the same point files, interleaved, 1 and 2 threads. Prints one
 # markdown table. Usage: benches/peers/engine.sh [--quick] [--reps N]
@@ -7,7 +8,7 @@
 #   --reps N  interleaved repetitions per configuration (default 3); the table shows the median
 # Installs what is missing (apt-get needs root; freud goes into a venv under target/peers/).
 # Ends with the voro++ face-by-face agreement check (benches/peers/voro_agree.sh) on 10^4 and
-# 10^5 points, walled and periodic; the script fails if a cell disagrees.
+# 10^5 points, walled and periodic, both voronet engines; the script fails if a cell disagrees.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 OUT="$ROOT/target/peers"
@@ -70,6 +71,8 @@ configs() { # n box file: every configuration of one input
         [ "$box" = periodic ] && run "freud" "$n" "$box" "$t" "$OUT/venv/bin/python" "$SRC/freud_driver.py" "$f" "$t"
         run "voronet full" "$n" "$box" "$t" "$VN" tessellate --points "$f" $per --threads "$t" --json
         run "voronet stream" "$n" "$box" "$t" "$VN" tessellate --points "$f" $per --threads "$t" --stream --json
+        run "voronet delaunay full" "$n" "$box" "$t" "$VN" tessellate --points "$f" $per --threads "$t" --engine delaunay --json
+        run "voronet delaunay stream" "$n" "$box" "$t" "$VN" tessellate --points "$f" $per --threads "$t" --engine delaunay --stream --json
     done
 }
 for box in walled periodic; do configs 1000 "$box" "$OUT/points-1000.txt"; done

@@ -2,7 +2,8 @@
 # Face-by-face agreement of voronet with voro++ (issue 13: "the voro++ face-by-face
 # agreement"): the same Poisson points (10^4 and 10^5 in the unit cube, walled and periodic),
 # every cell's neighbour list, face areas and volume compared (benches/peers/engine/agree.py has
-# the tolerances and why). Prints one line per configuration; exit status 1 on a disagreement.
+# the tolerances and why), for both voronet engines (`--engine clip` and `--engine delaunay`).
+# Prints one line per configuration; exit status 1 on a disagreement.
 # Usage: benches/peers/voro_agree.sh [N ...]   (default: 10000 100000)
 # Needs voro++-dev and g++ (benches/peers/engine.sh installs them and calls this script).
 set -euo pipefail
@@ -24,10 +25,12 @@ for n in $SIZES; do
         per=""
         [ "$box" = periodic ] && per="--periodic"
         "$OUT/voro_cells" "$OUT/points-$n.txt" "$box" > "$TMP/voro.txt"
-        "$VN" tessellate --quiet --points "$OUT/points-$n.txt" $per --cells "$TMP/cells.csv" \
-            --faces "$TMP/faces.csv" 2> /dev/null
-        python3 "$SRC/agree.py" "$TMP/voro.txt" "$TMP/cells.csv" "$TMP/faces.csv" \
-            "$n points, $box" || status=1
+        for engine in clip delaunay; do
+            "$VN" tessellate --quiet --points "$OUT/points-$n.txt" $per --engine $engine \
+                --cells "$TMP/cells.csv" --faces "$TMP/faces.csv" 2> /dev/null
+            python3 "$SRC/agree.py" "$TMP/voro.txt" "$TMP/cells.csv" "$TMP/faces.csv" \
+                "$n points, $box, --engine $engine" || status=1
+        done
     done
 done
 exit $status
