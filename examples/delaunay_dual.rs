@@ -23,18 +23,19 @@ fn main() -> voronet::Result<()> {
     let domain = Domain::cube(1.0, periodic)?;
     let seeds = voronet::seeds::try_poisson(n, &domain, 1)?;
     let opts = Options::default();
+    // one thread for both engines (the dual's cells run on rayon's pool since session 11)
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| voronet::Error::Internal(e.to_string()))?;
     if which != "clip" {
         let t0 = std::time::Instant::now();
-        let (s, c) = delaunay_summary(&domain, &seeds, &opts)?;
+        let (s, c) = pool.install(|| delaunay_summary(&domain, &seeds, &opts))?;
         let dt = t0.elapsed().as_secs_f64();
         println!("delaunay: {s:?}");
         println!("delaunay: {c:?}, {:.0} cells/s", n as f64 / dt);
     }
     if which != "delaunay" {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .map_err(|e| voronet::Error::Internal(e.to_string()))?;
         let t0 = std::time::Instant::now();
         let s = pool.install(|| voronet::tessellate::summary_only(&domain, &seeds, &opts))?;
         let dt = t0.elapsed().as_secs_f64();
