@@ -213,11 +213,11 @@ pub fn delaunay_tessellation(
     opts: &Options,
 ) -> Result<(Tessellation, DualCounts)> {
     let eng = DualEngine::new(domain, seeds)?;
-    let (cells, chunks, sums, kinds) = full_chunks(seeds, eng.grid.order(), opts, eng.cell_fn())?;
-    let counts = eng.counts(kinds);
+    let fc = full_chunks(seeds, eng.grid.order(), opts, eng.cell_fn())?;
+    let counts = eng.counts(fc.kinds);
     // the triangulation and the grid's points are freed here, before the references
     let order = eng.grid.into_order();
-    let t = Tessellation::assemble(domain, seeds, order, cells, chunks, &sums)?;
+    let t = Tessellation::assemble(domain, seeds, order, fc)?;
     Ok((t, counts))
 }
 

@@ -1120,15 +1120,25 @@ fn records_of_cells(
     ))
 }
 
+/// The result of the first phase of the full mode ([`full_chunks`]).
+struct FullChunks {
+    /// The records, in seed order.
+    cells: Vec<CellRecord>,
+    /// The chunks' storage, in chunk order.
+    chunks: Vec<Built>,
+    sums: Sums,
+    /// The workers' [`Worker::kinds`].
+    kinds: [usize; 3],
+}
+
 /// The first phase of the full mode: every cell of `order` by `cell`, its faces emitted into
-/// its chunk's storage ([`emit_faces`]); returns the records (seed order), the chunks (in
-/// chunk order), the exact sums and the workers' kinds. The workers are freed on return.
+/// its chunk's storage ([`emit_faces`]). The workers are freed on return.
 fn full_chunks(
     seeds: &[[f64; 3]],
     order: &[u32],
     opts: &Options,
     cell: impl CellFn,
-) -> Result<(Vec<CellRecord>, Vec<Built>, Sums, [usize; 3])> {
+) -> Result<FullChunks> {
     let n = seeds.len();
     // Records are written by seed id at the end of each chunk (the grid order is a
     // permutation, so each slot once), from the worker's reused buffer: no per-chunk copy
@@ -1193,7 +1203,12 @@ fn full_chunks(
     let chunks = chunks.into_iter().collect::<Result<Vec<Built>>>()?;
     let cells = cells.into_inner().unwrap_or_else(|e| e.into_inner());
     let sums = all.into_inner().unwrap_or_else(|e| e.into_inner());
-    Ok((cells, chunks, sums, kinds))
+    Ok(FullChunks {
+        cells,
+        chunks,
+        sums,
+        kinds,
+    })
 }
 
 impl Tessellation {
@@ -1229,11 +1244,10 @@ impl Tessellation {
         }
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
-        let (cells, chunks, sums, _) =
-            full_chunks(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
+        let fc = full_chunks(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
         // The seed ids in chunk order; the grid's copy of the points is freed here.
         let order = grid.into_order();
-        Tessellation::assemble(domain, seeds, order, cells, chunks, &sums)
+        Tessellation::assemble(domain, seeds, order, fc)
     }
 
     /// The second phase of the full mode: the chunks' face and vertex buffers become the
@@ -1243,10 +1257,14 @@ impl Tessellation {
         domain: &Domain,
         seeds: &[[f64; 3]],
         order: Vec<u32>,
-        cells: Vec<CellRecord>,
-        chunks: Vec<Built>,
-        sums: &Sums,
+        fc: FullChunks,
     ) -> Result<Tessellation> {
+        let FullChunks {
+            cells,
+            chunks,
+            sums,
+            ..
+        } = fc;
         let n = seeds.len();
         let summary = sums.summary(domain);
         // per cell: (first owned face, owned count) and (chunk, offset of its other keys)
