@@ -2,7 +2,7 @@
 //! images) and the points sorted by cell in structure-of-arrays form.
 
 use super::kernel::LANES;
-use super::pairs::{Boundary, Sample};
+use super::pairs::{Boundary, Bounds, Sample};
 use rayon::prelude::*;
 
 /// Automatic refine of the 1D counter: the largest refine in 1..=4 with at least this many
@@ -30,8 +30,11 @@ pub(super) struct Grid {
 }
 
 impl Grid {
+    /// The grid of the point sets `points`, whose joined per-axis bounds are `bounds` (from
+    /// `Sample::check`).
     pub(super) fn new(
         points: &[&[[f64; 3]]],
+        bounds: Bounds,
         rmax: f64,
         refine: usize,
         boundary: Boundary,
@@ -40,34 +43,10 @@ impl Grid {
         let n: usize = points.iter().map(|p| p.len()).sum();
         let (lo, hi) = match boundary {
             Boundary::Periodic(l) => ([0.0; 3], [l; 3]),
-            Boundary::Walled => {
-                // In parallel over fixed blocks (minima and maxima do not depend on the
-                // grouping; the coordinates are checked finite): the sequential scan was most
-                // of this function's share of the short-range count's sequential set-up.
-                type Bb = ([f64; 3], [f64; 3]);
-                let empty: Bb = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-                let join = |a: Bb, b: Bb| -> Bb {
-                    let mut r = a;
-                    for d in 0..3 {
-                        r.0[d] = if b.0[d] < r.0[d] { b.0[d] } else { r.0[d] };
-                        r.1[d] = if b.1[d] > r.1[d] { b.1[d] } else { r.1[d] };
-                    }
-                    r
-                };
-                let (lo, hi) = points
-                    .iter()
-                    .map(|s| {
-                        s.par_chunks(1 << 14)
-                            .map(|b| b.iter().fold(empty, |m, p| join(m, (*p, *p))))
-                            .reduce(|| empty, join)
-                    })
-                    .fold(empty, join);
-                if n == 0 {
-                    ([0.0; 3], [1.0; 3])
-                } else {
-                    (lo, hi)
-                }
-            }
+            // (the bounds come from the check's pass over the points: the grid's own parallel
+            // scan for them was one more pass and one more fork-join of the set-up)
+            Boundary::Walled if n == 0 => ([0.0; 3], [1.0; 3]),
+            Boundary::Walled => bounds,
         };
         if refine > 0 {
             Grid::build(lo, hi, n, rmax, refine, boundary)
@@ -271,55 +250,95 @@ const SORT_BLOCK: usize = 1 << 14;
 /// Cell ranges of its parallel prefix sum.
 const SORT_RANGES: usize = 64;
 
+/// The integer type of the sort's point indices and per-block histograms: `u32` whenever
+/// every index and count fits (fewer than 2^31 points, hence at most 2^32 cells), `usize`
+/// otherwise. Half the bytes of `usize`: on the short-range count (62,563 points, 29,791 cells)
+/// the cell indices, the order and the four block histograms were 1.95 MB of fresh pages.
+pub(super) trait Index:
+    Copy + Send + Sync + Default + std::ops::AddAssign + 'static
+{
+    fn of(i: usize) -> Self;
+    fn at(self) -> usize;
+}
+impl Index for u32 {
+    #[inline(always)]
+    fn of(i: usize) -> Self {
+        i as u32
+    }
+    #[inline(always)]
+    fn at(self) -> usize {
+        self as usize
+    }
+}
+impl Index for usize {
+    #[inline(always)]
+    fn of(i: usize) -> Self {
+        i
+    }
+    #[inline(always)]
+    fn at(self) -> usize {
+        self
+    }
+}
+
 /// A raw pointer that tasks share, each writing entries no other task writes.
 #[derive(Clone, Copy)]
-struct Shared(*mut usize);
+struct Shared<T>(*mut T);
 // SAFETY: used only by `counting_sort`, whose tasks write disjoint entries.
-unsafe impl Send for Shared {}
-unsafe impl Sync for Shared {}
+unsafe impl<T> Send for Shared<T> {}
+unsafe impl<T> Sync for Shared<T> {}
 
-/// The stable counting sort of the points by cell: `start` (nc + 1 entries, cell c owning
-/// `order[start[c]..start[c + 1]]`) and `order` (point indices by cell, then by index), the
-/// same as the sequential sort. In parallel over fixed blocks of points: each block's cell
-/// histogram, then each (cell, block) slot from a prefix sum over cells then blocks (in
-/// parallel over ranges of cells), then each block scattered to its slots. Done sequentially
-/// (one histogram, prefix and scatter) it was about 1.3e6 of the 7e6 sequential instructions
-/// of the short-range count (callgrind), which two threads cannot share.
-fn counting_sort(cells: &[usize], nc: usize) -> (Vec<usize>, Vec<usize>) {
-    let n = cells.len();
+/// The stable counting sort of the points 0..n by cell (`cell(i) < nc`): `start` (nc + 1
+/// entries, cell c owning `order[start[c]..start[c + 1]]`) and `order` (point indices by
+/// cell, then by index), the same as the sequential sort. In parallel over fixed blocks of
+/// points: each block's cell indices and cell histogram (one pass: the cell indices were a
+/// parallel phase of their own), then each (cell, block) slot from a prefix sum over cells
+/// then blocks (in parallel over ranges of cells), then each block scattered to its slots.
+/// Done sequentially (one histogram, prefix and scatter) it was about 1.3e6 of the 7e6
+/// sequential instructions of the short-range count (callgrind), which two threads cannot
+/// share. `T` must hold every index below max(n, nc) + 1 (see [`Index`]).
+fn counting_sort<T: Index>(
+    n: usize,
+    nc: usize,
+    cell: impl Fn(usize) -> usize + Sync,
+) -> (Vec<usize>, Vec<T>) {
     let mut start = vec![0usize; nc + 1];
-    let mut order = vec![0usize; n];
+    let mut order = vec![T::default(); n];
     if n <= SORT_BLOCK {
-        for &c in cells {
-            start[c + 1] += 1;
+        let cells: Vec<T> = (0..n).map(|i| T::of(cell(i))).collect();
+        for &c in &cells {
+            start[c.at() + 1] += 1;
         }
         for k in 0..nc {
             start[k + 1] += start[k];
         }
         let mut next = start.clone();
         for (i, &c) in cells.iter().enumerate() {
-            order[next[c]] = i;
-            next[c] += 1;
+            order[next[c.at()]] = T::of(i);
+            next[c.at()] += 1;
         }
         return (start, order);
     }
-    // Per block: the count of its points in each cell, turned in place into the first slot of
-    // the block's points of that cell.
-    let mut slot: Vec<Vec<usize>> = cells
-        .par_chunks(SORT_BLOCK)
+    // Per block: its points' cells, and the count of its points in each cell, turned in place
+    // into the first slot of the block's points of that cell.
+    let nblocks = n.div_ceil(SORT_BLOCK);
+    let (mut cells, mut slot): (Vec<Vec<T>>, Vec<Vec<T>>) = (0..nblocks)
+        .into_par_iter()
         .map(|b| {
-            let mut h = vec![0usize; nc];
-            for &c in b {
-                h[c] += 1;
+            let r = b * SORT_BLOCK..((b + 1) * SORT_BLOCK).min(n);
+            let cs: Vec<T> = r.map(|i| T::of(cell(i))).collect();
+            let mut h = vec![T::default(); nc];
+            for &c in &cs {
+                h[c.at()] += T::of(1);
             }
-            h
+            (cs, h)
         })
-        .collect();
+        .unzip();
     let per = nc.div_ceil(SORT_RANGES).max(1);
     // pieces[r]: every block's counts of the cells of range r, and start's entries of them.
-    let mut pieces: Vec<(Vec<&mut [usize]>, &mut [usize])> = Vec::new();
+    let mut pieces: Vec<(Vec<&mut [T]>, &mut [usize])> = Vec::new();
     {
-        let mut rests: Vec<&mut [usize]> = slot.iter_mut().map(|h| &mut h[..]).collect();
+        let mut rests: Vec<&mut [T]> = slot.iter_mut().map(|h| &mut h[..]).collect();
         let mut srest = &mut start[..nc];
         while !srest.is_empty() {
             let len = per.min(srest.len());
@@ -336,7 +355,11 @@ fn counting_sort(cells: &[usize], nc: usize) -> (Vec<usize>, Vec<usize>) {
     }
     let totals: Vec<usize> = pieces
         .par_iter()
-        .map(|(ps, _)| ps.iter().map(|h| h.iter().sum::<usize>()).sum())
+        .map(|(ps, _)| {
+            ps.iter()
+                .map(|h| h.iter().map(|&t| t.at()).sum::<usize>())
+                .sum()
+        })
         .collect();
     let mut bases = Vec::with_capacity(totals.len());
     let mut acc = 0usize;
@@ -352,8 +375,8 @@ fn counting_sort(cells: &[usize], nc: usize) -> (Vec<usize>, Vec<usize>) {
             for (k, s) in st.iter_mut().enumerate() {
                 *s = acc;
                 for h in ps.iter_mut() {
-                    let t = h[k];
-                    h[k] = acc;
+                    let t = h[k].at();
+                    h[k] = T::of(acc);
                     acc += t;
                 }
             }
@@ -361,17 +384,18 @@ fn counting_sort(cells: &[usize], nc: usize) -> (Vec<usize>, Vec<usize>) {
     start[nc] = n;
     let out = Shared(order.as_mut_ptr());
     cells
-        .par_chunks(SORT_BLOCK)
+        .par_iter_mut()
         .zip(slot.par_iter_mut())
         .enumerate()
         .for_each(|(b, (cs, h))| {
             let out = out;
             for (k, &c) in cs.iter().enumerate() {
+                let c = c.at();
                 // SAFETY: the slots of the (cell, block) pairs partition 0..n, and block b alone
                 // advances its own slots, so every index is written once, by one task, and is
                 // below n = order.len().
-                unsafe { out.0.add(h[c]).write(b * SORT_BLOCK + k) };
-                h[c] += 1;
+                unsafe { out.0.add(h[c].at()).write(T::of(b * SORT_BLOCK + k)) };
+                h[c] += T::of(1);
             }
         });
     (start, order)
@@ -394,21 +418,29 @@ pub(super) struct Sorted {
 }
 
 impl Sorted {
-    pub(super) fn new(grid: &Grid, s: &Sample) -> Sorted {
+    /// The points of `s` sorted into `grid`, with the bounding box of every cell holding more
+    /// than `boxed_above` points (the other entries stay zero and must not be read: the 1D
+    /// counter reads only the boxes of cells of more than `SMALL_RUN` points, the 2D counter
+    /// every box, with 0).
+    pub(super) fn new(grid: &Grid, s: &Sample, boxed_above: usize) -> Sorted {
+        let (n, nc) = (s.pos.len(), grid.ncells());
+        if n.max(nc) < u32::MAX as usize {
+            Sorted::fill::<u32>(grid, s, boxed_above)
+        } else {
+            Sorted::fill::<usize>(grid, s, boxed_above)
+        }
+    }
+
+    fn fill<T: Index>(grid: &Grid, s: &Sample, boxed_above: usize) -> Sorted {
         let nc = grid.ncells();
-        let cells: Vec<usize> = s
-            .pos
-            .par_iter()
-            .with_min_len(4096)
-            .map(|p| grid.index(grid.cell3(*p)))
-            .collect();
-        let (start, mut order) = counting_sort(&cells, nc);
+        let (start, mut order) =
+            counting_sort::<T>(s.pos.len(), nc, |i| grid.index(grid.cell3(s.pos[i])));
         let n = s.pos.len();
         // With jackknife labels, each cell's points are grouped by region (stable), so that the
         // ranged kernel takes one region run at a time.
         if s.regions.is_some() {
             for w in start.windows(2) {
-                order[w[0]..w[1]].sort_by_key(|&i| s.region(i));
+                order[w[0]..w[1]].sort_by_key(|&i| s.region(i.at()));
             }
         }
         // Per cell: gather its points' coordinates and take its bounding box, in parallel over
@@ -440,23 +472,30 @@ impl Sorted {
             parts.into_par_iter().for_each(|(cs, xa, ya, za, ba)| {
                 let off = start[cs.start];
                 for (c, b) in cs.zip(ba.iter_mut()) {
-                    let mut bx = [
-                        f64::INFINITY,
-                        f64::INFINITY,
-                        f64::INFINITY,
-                        f64::NEG_INFINITY,
-                        f64::NEG_INFINITY,
-                        f64::NEG_INFINITY,
-                    ];
-                    for k in start[c]..start[c + 1] {
-                        let p = s.pos[order[k]];
-                        (xa[k - off], ya[k - off], za[k - off]) = (p[0], p[1], p[2]);
-                        for d in 0..3 {
-                            bx[d] = bx[d].min(p[d]);
-                            bx[d + 3] = bx[d + 3].max(p[d]);
-                        }
+                    let (k0, k1) = (start[c] - off, start[c + 1] - off);
+                    for k in k0..k1 {
+                        let p = s.pos[order[k + off].at()];
+                        (xa[k], ya[k], za[k]) = (p[0], p[1], p[2]);
                     }
-                    *b = bx;
+                    // (a cell whose box is never read leaves its entry, and usually its page
+                    // of `bbox`, untouched: 1.4 MB of fresh pages on the short count)
+                    if k1 - k0 > boxed_above {
+                        let mut bx = [
+                            f64::INFINITY,
+                            f64::INFINITY,
+                            f64::INFINITY,
+                            f64::NEG_INFINITY,
+                            f64::NEG_INFINITY,
+                            f64::NEG_INFINITY,
+                        ];
+                        for k in k0..k1 {
+                            for (d, v) in [&xa, &ya, &za].into_iter().enumerate() {
+                                bx[d] = bx[d].min(v[k]);
+                                bx[d + 3] = bx[d + 3].max(v[k]);
+                            }
+                        }
+                        *b = bx;
+                    }
                 }
             });
         }
@@ -467,14 +506,14 @@ impl Sorted {
             y,
             z,
             w: if s.weights.is_some() {
-                let mut w: Vec<f64> = order.iter().map(|&i| s.weight(i)).collect();
+                let mut w: Vec<f64> = order.iter().map(|&i| s.weight(i.at())).collect();
                 w.resize(n + LANES, 0.0);
                 w
             } else {
                 Vec::new()
             },
             r: if s.regions.is_some() {
-                order.iter().map(|&i| s.region(i)).collect()
+                order.iter().map(|&i| s.region(i.at())).collect()
             } else {
                 Vec::new()
             },
@@ -521,7 +560,8 @@ mod tests {
 
     /// The parallel counting sort (above SORT_BLOCK points) against the stable sort of the
     /// indices by cell: dense cells (many points each), sparse ones (most cells empty), block
-    /// boundaries (SORT_BLOCK and one past it), under 1 and 3 threads.
+    /// boundaries (SORT_BLOCK and one past it), under 1 and 3 threads, with `usize` and `u32`
+    /// indices.
     #[test]
     fn counting_sort_equals_the_stable_sort_by_cell() {
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
@@ -550,13 +590,20 @@ mod tests {
                 counts[k + 1] += counts[k];
             }
             for threads in [1, 3] {
-                let (start, order) = rayon::ThreadPoolBuilder::new()
+                let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
-                    .unwrap()
-                    .install(|| counting_sort(&cells, nc));
+                    .unwrap();
+                let (start, order) = pool.install(|| counting_sort::<usize>(n, nc, |i| cells[i]));
                 assert_eq!(order, want, "order, n {n} cells {nc} threads {threads}");
                 assert_eq!(start, counts, "start, n {n} cells {nc} threads {threads}");
+                let (start, order) = pool.install(|| counting_sort::<u32>(n, nc, |i| cells[i]));
+                let order: Vec<usize> = order.into_iter().map(|i| i as usize).collect();
+                assert_eq!(order, want, "u32 order, n {n} cells {nc} threads {threads}");
+                assert_eq!(
+                    start, counts,
+                    "u32 start, n {n} cells {nc} threads {threads}"
+                );
             }
         }
     }

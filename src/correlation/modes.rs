@@ -28,9 +28,9 @@
 //! edges), so angular counts share the fast kernel and its brute-force reference.
 
 use super::pairs::{
-    Bins, Boundary, Config, Grid, PairCounts, Sample, Sorted, add_pair, axis_range, box_range,
-    check_config, chunk_ranges, displacement, empty_flat, n_regions, norm2, rounding_delta,
-    sorted_for,
+    Bins, Boundary, Bounds, Config, Grid, PairCounts, Sample, Sorted, add_pair, axis_range,
+    box_range, check_config, chunk_ranges, displacement, empty_flat, join, n_regions, norm2,
+    rounding_delta, sorted_for,
 };
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -255,20 +255,22 @@ pub fn brute_cross2(a: &Sample, b: &Sample, bins: &Bins2, cfg: &Config) -> Resul
     brute2(a, Some(b), bins, cfg)
 }
 
-fn validate(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<usize> {
+/// Checks the inputs; returns the number of regions and the points' bounds.
+fn validate(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<(usize, Bounds)> {
     bins.check(cfg)?;
-    a.check("data", cfg.boundary)?;
+    let mut bounds = a.check("data", cfg.boundary)?;
     if let Some(b) = b {
-        b.check("randoms", cfg.boundary)?;
+        bounds = join(bounds, b.check("randoms", cfg.boundary)?);
     }
-    Ok(match b {
+    let regions = match b {
         Some(b) => n_regions(&[a, b]),
         None => n_regions(&[a]),
-    })
+    };
+    Ok((regions, bounds))
 }
 
 fn brute2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
-    let regions = validate(a, b, bins, cfg)?;
+    let (regions, _) = validate(a, b, bins, cfg)?;
     let mut out = empty_flat(bins.outer.edges().to_vec(), bins.len(), regions);
     let other = b.unwrap_or(a);
     for i in 0..a.pos.len() {
@@ -464,7 +466,7 @@ impl Job2<'_> {
 }
 
 fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
-    let regions = validate(a, b, bins, cfg)?;
+    let (regions, bounds) = validate(a, b, bins, cfg)?;
     let sets: Vec<&[[f64; 3]]> = match b {
         Some(b) => vec![a.pos, b.pos],
         None => vec![a.pos],
@@ -473,7 +475,7 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
         Boundary::Periodic(l) => Some(l),
         Boundary::Walled => None,
     };
-    let delta = rounding_delta(&sets, periodic);
+    let delta = rounding_delta(bounds, periodic);
     // A counted pair has computed rp2 + par2 (or s2) < reach^2 up to a few ulps, and its
     // computed components are within delta of the exact ones: reach (1 + 1e-9) + 2 delta
     // bounds its exact separation.
@@ -482,14 +484,16 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
     // uses the minimum image per pair: still exact.)
     let grid = Grid::new(
         &sets,
+        bounds,
         reach,
         cfg.refine,
         cfg.boundary,
         super::grid::MIN_PER_CELL_2D,
     );
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
-    let sa = sorted_for(&grid, a, weighted, regions, false);
-    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, false));
+    // (every non-empty cell's bounding box is read)
+    let sa = sorted_for(&grid, a, weighted, regions, false, 0);
+    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, false, 0));
     let job = Job2 {
         grid: &grid,
         bins,

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 pub use super::bins::Bins;
 pub(super) use super::grid::{Grid, Sorted};
 pub use super::kernel::Kernel;
-pub(super) use super::kernel::{CHUNKS, Hist, Job, axis_range, box_range};
+pub(super) use super::kernel::{CHUNKS, Hist, Job, SMALL_RUN, axis_range, box_range};
 /// Boundary conditions: walls (plain Euclidean separations) or a periodic cube [0, L]^3 with
 /// the minimum-image convention.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,7 +49,10 @@ impl<'a> Sample<'a> {
             regions: None,
         }
     }
-    pub(super) fn check(&self, what: &'static str, boundary: Boundary) -> Result<()> {
+    /// Checks the points (and weights and labels) and returns the points' per-axis bounds
+    /// ([`EMPTY`] for none), taken in the same pass: the grid's walled box and the rounding
+    /// bound come from them (each was a parallel pass over the points of its own).
+    pub(super) fn check(&self, what: &'static str, boundary: Boundary) -> Result<Bounds> {
         let n = self.pos.len();
         let ok = |c: f64| match boundary {
             Boundary::Walled => c.is_finite(),
@@ -58,7 +61,18 @@ impl<'a> Sample<'a> {
         // In parallel over fixed blocks (the first failing point, as a sequential scan finds
         // it): this scan was part of the sequential set-up that two threads cannot share.
         // (rayon's position_first cost about 78 instructions per point, 4.9e6 on the bench.)
-        let bad = first_in_blocks(self.pos, |p| !p.iter().all(|&c| ok(c)));
+        let blocks: Vec<(Option<usize>, Bounds)> = self
+            .pos
+            .par_chunks(CHECK_BLOCK)
+            .map(|b| {
+                let bad = b.iter().position(|p| !p.iter().all(|&c| ok(c)));
+                (bad, b.iter().fold(EMPTY, |m, p| join(m, (*p, *p))))
+            })
+            .collect();
+        let bad = blocks
+            .iter()
+            .enumerate()
+            .find_map(|(k, h)| h.0.map(|i| k * CHECK_BLOCK + i));
         if let Some(i) = bad {
             let p = &self.pos[i];
             return Err(Error::param(
@@ -97,7 +111,7 @@ impl<'a> Sample<'a> {
                 format!("{} region labels for {n} points", r.len()),
             ));
         }
-        Ok(())
+        Ok(blocks.iter().fold(EMPTY, |m, b| join(m, b.1)))
     }
     pub(super) fn weight(&self, i: usize) -> f64 {
         self.weights.map_or(1.0, |w| w[i])
@@ -114,14 +128,35 @@ impl<'a> Sample<'a> {
     }
 }
 
-/// The index of the first item where `bad` holds: each fixed block of 16,384 items scanned
-/// sequentially, the blocks in parallel, the first block with a hit decides.
+/// Items per block of the parallel checks (fixed: nothing depends on the thread count).
+const CHECK_BLOCK: usize = 1 << 14;
+
+/// The index of the first item where `bad` holds: each fixed block of `CHECK_BLOCK` items
+/// scanned sequentially, the blocks in parallel, the first block with a hit decides.
 fn first_in_blocks<T: Sync>(v: &[T], bad: impl Fn(&T) -> bool + Sync) -> Option<usize> {
-    const B: usize = 1 << 14;
-    let hits: Vec<Option<usize>> = v.par_chunks(B).map(|c| c.iter().position(&bad)).collect();
+    let hits: Vec<Option<usize>> = v
+        .par_chunks(CHECK_BLOCK)
+        .map(|c| c.iter().position(&bad))
+        .collect();
     hits.iter()
         .enumerate()
-        .find_map(|(k, h)| h.map(|i| k * B + i))
+        .find_map(|(k, h)| h.map(|i| k * CHECK_BLOCK + i))
+}
+
+/// Per-axis minima and maxima of a point set.
+pub(super) type Bounds = ([f64; 3], [f64; 3]);
+/// The bounds of no point.
+pub(super) const EMPTY: Bounds = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+
+/// The bounds of the union (by comparison: finite coordinates, and the minimum and maximum do
+/// not depend on the grouping).
+pub(super) fn join(a: Bounds, b: Bounds) -> Bounds {
+    let mut r = a;
+    for d in 0..3 {
+        r.0[d] = if b.0[d] < r.0[d] { b.0[d] } else { r.0[d] };
+        r.1[d] = if b.1[d] > r.1[d] { b.1[d] } else { r.1[d] };
+    }
+    r
 }
 
 /// Counting options.
@@ -332,9 +367,9 @@ fn run(
     kernel: Kernel,
 ) -> Result<PairCounts> {
     check_common(bins, cfg)?;
-    a.check("data", cfg.boundary)?;
+    let mut bounds = a.check("data", cfg.boundary)?;
     if let Some(b) = b {
-        b.check("randoms", cfg.boundary)?;
+        bounds = join(bounds, b.check("randoms", cfg.boundary)?);
     }
     let regions = match b {
         Some(b) => n_regions(&[a, b]),
@@ -346,6 +381,7 @@ fn run(
     };
     let grid = Grid::new(
         &sets,
+        bounds,
         bins.rmax(),
         cfg.refine,
         cfg.boundary,
@@ -353,11 +389,12 @@ fn run(
     );
     // Weighted when either side has weights; then both carry explicit weights.
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
-    let sa = sorted_for(&grid, a, weighted, regions, true);
-    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, true));
+    // (the kernels read the bounding boxes of cells of more than SMALL_RUN points only)
+    let sa = sorted_for(&grid, a, weighted, regions, true, SMALL_RUN);
+    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, true, SMALL_RUN));
     let ranges = chunk_ranges(grid.ncells());
     let jk = regions > 0;
-    let delta = rounding_delta(&sets, grid.periodic);
+    let delta = rounding_delta(bounds, grid.periodic);
     let job = Job {
         grid: &grid,
         bins,
@@ -403,15 +440,17 @@ fn run(
 }
 
 /// A sample sorted into `grid`, with explicit unit weights when the count is weighted and
-/// region 0 labels when it has regions (and, with `runs`, its per-cell region runs).
+/// region 0 labels when it has regions (and, with `runs`, its per-cell region runs), and the
+/// bounding boxes of the cells of more than `boxed_above` points.
 pub(super) fn sorted_for(
     grid: &Grid,
     s: &Sample,
     weighted: bool,
     regions: usize,
     runs: bool,
+    boxed_above: usize,
 ) -> Sorted {
-    let mut so = Sorted::new(grid, s);
+    let mut so = Sorted::new(grid, s, boxed_above);
     if weighted && so.w.is_empty() {
         so.w = vec![1.0; so.x.len()];
     }
@@ -436,25 +475,17 @@ pub(super) fn chunk_ranges(nc: usize) -> Vec<std::ops::Range<usize>> {
 
 /// The rounding bound of one computed separation component or box gap: each is
 /// within 2u (|q| + |p| + |s|) <= 2u * 3 scale of the exact value (scale = the largest
-/// |coordinate| + L), so 16 eps * scale covers both.
-pub(super) fn rounding_delta(sets: &[&[[f64; 3]]], periodic: Option<f64>) -> f64 {
-    // (a comparison, not f64::max: it vectorises; the coordinates are checked finite. In
-    // parallel over fixed blocks: the maximum does not depend on the grouping.)
+/// |coordinate| + L), so 16 eps * scale covers both. `bounds`: those of every point counted
+/// (the largest |coordinate| is the largest |bound|, the same double as a scan's).
+pub(super) fn rounding_delta(bounds: Bounds, periodic: Option<f64>) -> f64 {
     let max = |m: f64, c: f64| if c.abs() > m { c.abs() } else { m };
-    let scale = sets
-        .iter()
-        .map(|s| {
-            s.par_chunks(1 << 14)
-                .map(|b| {
-                    b.iter()
-                        .flat_map(|p| p.iter())
-                        .fold(0.0f64, |m, &c| max(m, c))
-                })
-                .reduce(|| 0.0, max)
-        })
-        .fold(0.0f64, max)
-        + periodic.unwrap_or(0.0);
-    16.0 * f64::EPSILON * scale
+    let (lo, hi) = bounds;
+    let largest = if lo[0] <= hi[0] {
+        (0..3).fold(0.0f64, |m, d| max(max(m, lo[d]), hi[d]))
+    } else {
+        0.0
+    };
+    16.0 * f64::EPSILON * (largest + periodic.unwrap_or(0.0))
 }
 
 /// Auto counts DD: every unordered pair of `s` once, in the convention of the module docs.
