@@ -291,6 +291,61 @@ fn sparse_cells_equal_brute_force() {
     }
 }
 
+/// Counts in one process reuse the sorted copies' buffers of earlier counts (`grid::SPARE`):
+/// a sequence of counts of different sizes, dense cells (bounding boxes everywhere) and sparse
+/// ones (boxes only above SMALL_RUN points), 1D and s mu, walled and periodic, auto and cross,
+/// each must equal its brute force whatever the previous count left in the buffers.
+#[test]
+fn counts_after_counts_of_other_sizes_equal_brute_force() {
+    let l = 20.0;
+    let big = clustered(3000, l, 41);
+    let small = uniform(700, l, 42);
+    let dense = Bins::log(0.2, 6.0, 12).unwrap();
+    let sparse = Bins::log(0.05, 2.0, 10).unwrap();
+    let smu = Bins2::smu(Bins::log(0.2, 5.0, 8).unwrap(), 1.0, 5, Los::Z).unwrap();
+    for round in 0..2 {
+        for boundary in [Boundary::Walled, Boundary::Periodic(l)] {
+            let cfg = Config {
+                boundary,
+                refine: if round == 0 { 0 } else { 2 },
+            };
+            let what = format!("round {round} {boundary:?}");
+            let (sb, ss) = (Sample::new(&big), Sample::new(&small));
+            for (s, bins, name) in [
+                (&sb, &dense, "big dense"),
+                (&ss, &sparse, "small sparse"),
+                (&sb, &sparse, "big sparse"),
+                (&ss, &dense, "small dense"),
+            ] {
+                let brute = brute_auto(s, bins, &cfg).unwrap();
+                assert!(
+                    brute.total() > 100,
+                    "{what} {name}: {} pairs",
+                    brute.total()
+                );
+                assert_same(
+                    &count_auto(s, bins, &cfg).unwrap(),
+                    &brute,
+                    &format!("{what} {name}"),
+                );
+            }
+            assert_same(
+                &count_cross(&sb, &ss, &dense, &cfg).unwrap(),
+                &brute_cross(&sb, &ss, &dense, &cfg).unwrap(),
+                &format!("{what} cross"),
+            );
+            let two = count_auto2(&ss, &smu, &cfg).unwrap();
+            let brute2 = voronet::correlation::modes::brute_auto2(&ss, &smu, &cfg).unwrap();
+            assert!(
+                brute2.total() > 100,
+                "{what} s mu: {} pairs",
+                brute2.total()
+            );
+            assert_eq!(two.counts, brute2.counts, "{what} s mu");
+        }
+    }
+}
+
 #[test]
 fn weights_and_regions_equal_brute_force() {
     let l = 8.0;

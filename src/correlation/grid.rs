@@ -259,6 +259,10 @@ pub(super) trait Index:
 {
     fn of(i: usize) -> Self;
     fn at(self) -> usize;
+    /// A spare buffer of this type taken from `v` (only `u32` buffers are kept).
+    fn take(v: &mut Vec<u32>) -> Vec<Self>;
+    /// Returns a buffer to `v` for a later count.
+    fn keep(b: Vec<Self>, v: &mut Vec<u32>);
 }
 impl Index for u32 {
     #[inline(always)]
@@ -268,6 +272,12 @@ impl Index for u32 {
     #[inline(always)]
     fn at(self) -> usize {
         self as usize
+    }
+    fn take(v: &mut Vec<u32>) -> Vec<u32> {
+        std::mem::take(v)
+    }
+    fn keep(b: Vec<u32>, v: &mut Vec<u32>) {
+        *v = b;
     }
 }
 impl Index for usize {
@@ -279,6 +289,10 @@ impl Index for usize {
     fn at(self) -> usize {
         self
     }
+    fn take(_: &mut Vec<u32>) -> Vec<usize> {
+        Vec::new()
+    }
+    fn keep(_: Vec<usize>, _: &mut Vec<u32>) {}
 }
 
 /// A raw pointer that tasks share, each writing entries no other task writes.
@@ -301,9 +315,13 @@ fn counting_sort<T: Index>(
     n: usize,
     nc: usize,
     cell: impl Fn(usize) -> usize + Sync,
+    sp: &mut Spare,
 ) -> (Vec<usize>, Vec<T>) {
-    let mut start = vec![0usize; nc + 1];
-    let mut order = vec![T::default(); n];
+    // (buffers from `sp` when it has them: `start` reset to zero, every entry of `order`
+    // written before it is read)
+    let mut start = reuse(std::mem::take(&mut sp.start), nc + 1, 0usize);
+    start.fill(0);
+    let mut order = reuse(T::take(&mut sp.order), n, T::default());
     if n <= SORT_BLOCK {
         let cells: Vec<T> = (0..n).map(|i| T::of(cell(i))).collect();
         for &c in &cells {
@@ -322,7 +340,9 @@ fn counting_sort<T: Index>(
     // Per block: its points' cells, and the count of its points in each cell, turned in place
     // into the first slot of the block's points of that cell.
     let nblocks = n.div_ceil(SORT_BLOCK);
-    let (mut cells, mut slot): (Vec<Vec<T>>, Vec<Vec<T>>) = (0..nblocks)
+    // (not kept for a later count: the first count of a process, which reuses their freed
+    // pages, took 567 fresh-page faults without keeping them and 711 with)
+    let (cells, mut slot): (Vec<Vec<T>>, Vec<Vec<T>>) = (0..nblocks)
         .into_par_iter()
         .map(|b| {
             let r = b * SORT_BLOCK..((b + 1) * SORT_BLOCK).min(n);
@@ -384,7 +404,7 @@ fn counting_sort<T: Index>(
     start[nc] = n;
     let out = Shared(order.as_mut_ptr());
     cells
-        .par_iter_mut()
+        .par_iter()
         .zip(slot.par_iter_mut())
         .enumerate()
         .for_each(|(b, (cs, h))| {
@@ -401,6 +421,67 @@ fn counting_sort<T: Index>(
     (start, order)
 }
 
+/// The large buffers of a [`Sorted`], kept after its count for a later one.
+#[derive(Default)]
+struct Spare {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    start: Vec<usize>,
+    bbox: Vec<[f64; 6]>,
+    /// The sort's order (u32 indices only).
+    order: Vec<u32>,
+}
+
+impl Spare {
+    fn bytes(&self) -> usize {
+        8 * (self.x.capacity() + self.y.capacity() + self.z.capacity() + self.start.capacity())
+            + 48 * self.bbox.capacity()
+            + 4 * self.order.capacity()
+    }
+}
+
+/// Spare buffers of finished counts' sorted copies, reused by the next counts of the process:
+/// glibc returns freed blocks of these sizes to the system, or not, by heuristics of its own
+/// (the short-range count took 70 to 690 fresh-page faults per warm count depending on the
+/// sizes of its other blocks and on which worker thread allocated, at about 2.6 us each on
+/// this VM; session 11). At most `SPARE_SETS` sets (a cross count holds two sorted samples)
+/// of at most `SPARE_BYTES` each, so at most 64 MB stay allocated; larger counts free theirs
+/// as before (their faults are a smaller share of their work). Reuse never changes a result:
+/// [`Sorted::fill`] writes every entry it later reads.
+static SPARE: std::sync::Mutex<Vec<Spare>> = std::sync::Mutex::new(Vec::new());
+const SPARE_SETS: usize = 2;
+const SPARE_BYTES: usize = 32 << 20;
+
+/// `v` resized to `len` entries (`zero` fills only entries beyond its old length), or a new
+/// zeroed vector when its capacity is too small (`vec!` of zeros: calloc, whose fresh pages
+/// stay unfaulted until written).
+fn reuse<T: Clone>(mut v: Vec<T>, len: usize, zero: T) -> Vec<T> {
+    if v.capacity() < len {
+        return vec![zero; len];
+    }
+    v.truncate(len);
+    v.resize(len, zero);
+    v
+}
+
+impl Drop for Sorted {
+    fn drop(&mut self) {
+        let mut sp = std::mem::take(&mut self.spare);
+        sp.x = std::mem::take(&mut self.x);
+        sp.y = std::mem::take(&mut self.y);
+        sp.z = std::mem::take(&mut self.z);
+        sp.start = std::mem::take(&mut self.start);
+        sp.bbox = std::mem::take(&mut self.bbox);
+        if sp.bytes() <= SPARE_BYTES
+            && let Ok(mut v) = SPARE.lock()
+            && v.len() < SPARE_SETS
+        {
+            v.push(sp);
+        }
+    }
+}
+
 /// Points sorted by cell, structure of arrays.
 pub(super) struct Sorted {
     pub(super) x: Vec<f64>,
@@ -415,6 +496,8 @@ pub(super) struct Sorted {
     /// owning `runs[cell_runs[c]..cell_runs[c + 1]]` (empty without labels).
     runs: Vec<(usize, u32)>,
     cell_runs: Vec<usize>,
+    /// Buffers of the sort kept for a later count (see [`SPARE`]).
+    spare: Spare,
 }
 
 impl Sorted {
@@ -433,8 +516,17 @@ impl Sorted {
 
     fn fill<T: Index>(grid: &Grid, s: &Sample, boxed_above: usize) -> Sorted {
         let nc = grid.ncells();
-        let (start, mut order) =
-            counting_sort::<T>(s.pos.len(), nc, |i| grid.index(grid.cell3(s.pos[i])));
+        let mut sp = SPARE
+            .lock()
+            .ok()
+            .and_then(|mut v| v.pop())
+            .unwrap_or_default();
+        let (start, mut order) = counting_sort::<T>(
+            s.pos.len(),
+            nc,
+            |i| grid.index(grid.cell3(s.pos[i])),
+            &mut sp,
+        );
         let n = s.pos.len();
         // With jackknife labels, each cell's points are grouped by region (stable), so that the
         // ranged kernel takes one region run at a time.
@@ -448,12 +540,19 @@ impl Sorted {
         // indices are the parallel part of the set-up; done sequentially (three gathers and a
         // per-point scatter into the boxes) it took 3-4 ms of the short-range count's 18 ms,
         // which two threads cannot share.
+        // (reused buffers keep their old entries: the gather below overwrites 0..n, the
+        // padding is reset, and the boxes it does not write are never read)
+        let pad = |v: Vec<f64>| {
+            let mut v = reuse(v, n + LANES, 0.0);
+            v[n..].fill(0.0);
+            v
+        };
         let (mut x, mut y, mut z) = (
-            vec![0.0; n + LANES],
-            vec![0.0; n + LANES],
-            vec![0.0; n + LANES],
+            pad(std::mem::take(&mut sp.x)),
+            pad(std::mem::take(&mut sp.y)),
+            pad(std::mem::take(&mut sp.z)),
         );
-        let mut bbox = vec![[0.0f64; 6]; nc];
+        let mut bbox = reuse(std::mem::take(&mut sp.bbox), nc, [0.0f64; 6]);
         {
             let per = nc.div_ceil(64).max(1);
             let mut parts = Vec::new();
@@ -520,6 +619,10 @@ impl Sorted {
             start,
             runs: Vec::new(),
             cell_runs: Vec::new(),
+            spare: {
+                T::keep(order, &mut sp.order);
+                sp
+            },
         }
     }
 
@@ -556,7 +659,7 @@ impl Sorted {
 
 #[cfg(test)]
 mod tests {
-    use super::{SORT_BLOCK, counting_sort};
+    use super::{SORT_BLOCK, Spare, counting_sort};
 
     /// The parallel counting sort (above SORT_BLOCK points) against the stable sort of the
     /// indices by cell: dense cells (many points each), sparse ones (most cells empty), block
@@ -594,10 +697,19 @@ mod tests {
                     .num_threads(threads)
                     .build()
                     .unwrap();
-                let (start, order) = pool.install(|| counting_sort::<usize>(n, nc, |i| cells[i]));
+                let (start, order) = pool
+                    .install(|| counting_sort::<usize>(n, nc, |i| cells[i], &mut Spare::default()));
                 assert_eq!(order, want, "order, n {n} cells {nc} threads {threads}");
                 assert_eq!(start, counts, "start, n {n} cells {nc} threads {threads}");
-                let (start, order) = pool.install(|| counting_sort::<u32>(n, nc, |i| cells[i]));
+                let (start, order) = pool.install(|| {
+                    // a spare set holding stale entries, as an earlier count leaves it
+                    let mut sp = Spare {
+                        start: vec![7; nc + 5],
+                        order: vec![7; n + 3],
+                        ..Spare::default()
+                    };
+                    counting_sort::<u32>(n, nc, |i| cells[i], &mut sp)
+                });
                 let order: Vec<usize> = order.into_iter().map(|i| i as usize).collect();
                 assert_eq!(order, want, "u32 order, n {n} cells {nc} threads {threads}");
                 assert_eq!(
