@@ -43,9 +43,28 @@ pub fn try_poisson(n: usize, domain: &Domain, seed: u64) -> Result<Vec<[f64; 3]>
 /// `n` uniform points in the box, from the PCG64 stream of `seed` (same seed, same points).
 /// For a count given by a user, use [`try_poisson`].
 pub fn poisson(n: usize, domain: &Domain, seed: u64) -> Vec<[f64; 3]> {
+    poisson_range(0..n, domain, seed)
+}
+
+/// The generator's steps (`u64` draws) per point of [`poisson`]: three coordinates, each one
+/// `random::<f64>()`, which takes one `next_u64` (its top 53 bits) in rand 0.9, and PCG64's
+/// `next_u64` is one step of its LCG.
+const STEPS_PER_POINT: u128 = 3;
+
+/// The points of index `range` of [`poisson`]`(n, domain, seed)` for any `n >= range.end`,
+/// without generating the others: the stream is advanced (`Pcg64::advance`, O(log) steps)
+/// past the `range.start` points before it, so the concatenation of the ranges of a split of
+/// `0..n` is `poisson(n, ...)` exactly (the distributed `tessellate --seeds N`: rank r
+/// generates `[r N / K, (r + 1) N / K)`).
+pub(crate) fn poisson_range(
+    range: std::ops::Range<usize>,
+    domain: &Domain,
+    seed: u64,
+) -> Vec<[f64; 3]> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    rng.advance(STEPS_PER_POINT * range.start as u128);
     let side = domain.side();
-    (0..n)
+    range
         .map(|_| {
             let mut p = [0.0; 3];
             for c in 0..3 {
@@ -386,5 +405,46 @@ pub(crate) fn duplicate_error(path: &Path, p: &[f64; 3], line: usize, first: usi
             "point ({}, {}, {}) repeats line {first}: seeds must be distinct",
             p[0], p[1], p[2]
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ranges of a split of `0..n`, concatenated, are `poisson(n)` bit for bit: empty
+    /// ranges, ranges starting at 0 and ending at n, splits of the distributed mode
+    /// (`r n / k`) and uneven ones. A wrong count of generator steps per point (or an advance
+    /// by points instead of steps) shifts every range after the first and fails.
+    #[test]
+    fn concatenated_ranges_are_the_whole_stream() {
+        let walled = Domain::new([-1.0, 0.0, 2.5], [1.0, 0.3, 3.0], false).unwrap();
+        let periodic = Domain::cube(2.0, true).unwrap();
+        for (d, seed) in [(&walled, 1u64), (&periodic, 0x9e37_79b9_7f4a_7c15)] {
+            let n = 1001;
+            let whole = poisson(n, d, seed);
+            let mut splits: Vec<Vec<usize>> = (1..=7)
+                .map(|k| (0..=k).map(|r| n * r / k).collect())
+                .collect();
+            splits.push(vec![0, 0, 0, 1, 1, 500, 500, 999, 1001, 1001]);
+            splits.push(vec![0, 1001]);
+            splits.push((0..=n).collect());
+            for cuts in &splits {
+                let mut got: Vec<[f64; 3]> = Vec::new();
+                for w in cuts.windows(2) {
+                    let part = poisson_range(w[0]..w[1], d, seed);
+                    assert_eq!(part.len(), w[1] - w[0]);
+                    got.extend(part);
+                }
+                let bits = |v: &[[f64; 3]]| -> Vec<[u64; 3]> {
+                    v.iter().map(|p| p.map(f64::to_bits)).collect()
+                };
+                assert_eq!(bits(&got), bits(&whole), "split {cuts:?}");
+            }
+            // a range far into the stream: the last points of a longer set
+            let longer = poisson(5000, d, seed);
+            assert_eq!(poisson_range(4990..5000, d, seed), longer[4990..].to_vec());
+            assert!(poisson_range(7..7, d, seed).is_empty());
+        }
     }
 }

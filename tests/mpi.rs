@@ -231,13 +231,42 @@ fn same_tessellation(name: &str, seed_args: &[&str]) -> serde_json::Value {
     last
 }
 
+/// `--seeds N`, generated partitioned (each rank its index range of the one-process stream,
+/// then sent to its owner): cells, faces and summary identical to one process at 2 and 3
+/// ranks, walled and periodic; each rank owns what `Tree::build` of the whole set gives it and
+/// holds its part only (28 B per owned seed).
 #[test]
 fn poisson_walled_and_periodic() {
-    same_tessellation("poisson-walled", &["--seeds", "400", "--seed", "5"]);
-    same_tessellation(
-        "poisson-periodic",
-        &["--seeds", "400", "--seed", "6", "--periodic"],
-    );
+    use voronet::distributed::decompose::Tree;
+    for (name, seed, periodic) in [
+        ("poisson-walled", 5u64, false),
+        ("poisson-periodic", 6, true),
+    ] {
+        let s = seed.to_string();
+        let mut args = vec!["--seeds", "400", "--seed", s.as_str()];
+        if periodic {
+            args.push("--periodic");
+        }
+        let j = same_tessellation(name, &args);
+        let d = voronet::tessellate::Domain::cube(1.0, periodic).unwrap();
+        let pts = voronet::seeds::poisson(400, &d, seed);
+        let tree = Tree::build(&pts, 3);
+        let mut want = vec![0u64; 3];
+        pts.iter().for_each(|p| want[tree.rank_of(p)] += 1);
+        let per = j["distributed"]["per_rank"].as_array().unwrap();
+        let got: Vec<u64> = per.iter().map(|r| r["owned"].as_u64().unwrap()).collect();
+        assert_eq!(
+            got, want,
+            "{name}: the distributed bisection is Tree::build's"
+        );
+        for r in per {
+            assert_eq!(
+                r["input_bytes"].as_u64().unwrap(),
+                28 * r["owned"].as_u64().unwrap(),
+                "{name}: a rank holds its own part of the input only: {r}"
+            );
+        }
+    }
 }
 
 /// The simple cubic lattice: every Voronoi vertex is shared by 8 cells and every candidate

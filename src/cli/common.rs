@@ -33,15 +33,18 @@ impl SeedArgs {
                 let text = voronet::input::read_text(p).context("reading the --points file")?;
                 voronet::seeds::read_points(&text, p, &domain)?
             }
-            None => {
-                if self.seeds == 0 {
-                    anyhow::bail!("invalid --seeds 0: at least one seed is needed");
-                }
-                voronet::seeds::try_poisson(self.seeds, &domain, self.seed)?
-            }
+            None => voronet::seeds::try_poisson(self.poisson_count()?, &domain, self.seed)?,
         };
         domain.validate(&seeds)?;
         Ok((domain, seeds))
+    }
+
+    /// The Poisson seed count (`--seeds`), at least one.
+    pub fn poisson_count(&self) -> anyhow::Result<usize> {
+        if self.seeds == 0 {
+            anyhow::bail!("invalid --seeds 0: at least one seed is needed");
+        }
+        Ok(self.seeds)
     }
 
     /// The box (`--side`, `--periodic`), checked.

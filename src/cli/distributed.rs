@@ -104,8 +104,9 @@ fn tessellate_body(
 
 /// This rank's part of the seeds, the bytes of input it holds, and the thread pool, agreed by
 /// every rank (a failure on one fails all). A `--points` file is read partitioned (each rank
-/// its byte range: `voronet::distributed::input`); Poisson seeds are generated whole on every
-/// rank, which keeps its part only.
+/// its byte range: `voronet::distributed::input`); Poisson seeds are generated partitioned
+/// (each rank its index range of the single-process stream), and in both cases each seed is
+/// sent to the rank owning it.
 fn load_agreed(
     comm: &Comm,
     a: &TessellateArgs,
@@ -123,8 +124,10 @@ fn load_agreed(
             (domain, part)
         }
         None => {
-            let (domain, seeds) = comm.agree(a.seeds.load())?;
-            (domain, input::Part::replicated(comm, &seeds))
+            let domain = comm.agree(a.seeds.domain())?;
+            let n = comm.agree(a.seeds.poisson_count())?;
+            let part = input::poisson(comm, n, &domain, a.seeds.seed)?;
+            (domain, part)
         }
     };
     let (domain, part) = part;

@@ -203,31 +203,7 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
     // checked after the duplicates, as one process does
     let seed_problem = crate::seeds::check_seed_points(domain, &pts, &lines, path, first as usize);
     let ids: Vec<u64> = (first..first + pts.len() as u64).collect();
-    let tree = Tree::build_distributed(comm, &pts, &ids, comm.size)?;
-    // every seed to its owner: (global index, line, point)
-    let mut out: Vec<Enc> = (0..comm.size).map(|_| Enc::default()).collect();
-    for ((p, &i), &ln) in pts.iter().zip(&ids).zip(&lines) {
-        let e = &mut out[tree.rank_of(p)];
-        e.u64(i);
-        e.u64(ln as u64);
-        e.xyz(p);
-    }
-    drop((pts, ids, lines));
-    let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
-    let got = comm.all_to_all(&out)?;
-    drop(out);
-    let mine = comm.agree((|| -> Result<Vec<(u64, u64, [f64; 3])>> {
-        let mut v = Vec::new();
-        for b in &got {
-            let mut d = Dec::new(b);
-            while !d.done() {
-                v.push((d.u64()?, d.u64()?, d.xyz()?));
-            }
-        }
-        v.sort_unstable_by_key(|x| x.0);
-        Ok(v)
-    })())?;
-    drop(got);
+    let mine = to_owners(comm, pts, ids, Some(lines))?;
     // duplicates: points equal by `==` have one owner. One process reports the first
     // adjacent pair equal by `==` of every point sorted stably in total order; a rank sees
     // the candidates among its own points, in that order: a bitwise-equal pair is adjacent
@@ -292,11 +268,120 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
     }
     comm.agree(seed_problem)?;
     let ids = mine.iter().map(|x| x.0 as u32).collect::<Vec<u32>>();
+    drop(mine);
     // the engine's own check, which one process runs next (`Domain::validate`): duplicates by
-    // `==` whatever the signs of their zeros (the sort above can separate -0 and +0), the pair
-    // of smallest indices over every rank
+    // `==` whatever the signs of their zeros (the sort above can separate -0 and +0)
+    engine_duplicate(comm, &ids, &pts)?;
+    Ok(Part {
+        n: n as usize,
+        ids,
+        pts,
+    })
+}
+
+/// The Poisson seeds of `voronet::seeds::try_poisson(n, domain, seed)` followed by
+/// `Domain::validate`, generated over the ranks: rank r generates the index range
+/// `[r n / K, (r + 1) n / K)` of the single-process stream only (`seeds::poisson_range`), the
+/// bisection is built from the distributed points and each seed goes to its owner, as for a
+/// points file ([`read_points`]); the engine's checks (a seed outside the box, duplicates) are
+/// made on the parts, each agreed, with the error one process reports. No rank generates or
+/// holds the whole seed set. Collective.
+pub fn poisson(comm: &Comm, n: usize, domain: &Domain, seed: u64) -> Result<Part> {
+    // the same outcome on every rank (no rank's data involved)
+    crate::seeds::check_seed_count(n)?;
+    domain.check()?;
+    if n == 0 {
+        return Err(Error::Input("no seeds: at least one is needed".into()));
+    }
+    let cut = |r: usize| (n as u128 * r as u128 / comm.size as u128) as usize;
+    let (start, end) = (cut(comm.rank), cut(comm.rank + 1));
+    let pts = comm.agree((|| -> Result<Vec<[f64; 3]>> {
+        let mut probe: Vec<[f64; 3]> = Vec::new();
+        probe.try_reserve_exact(end - start).map_err(|_| {
+            Error::param(
+                "seeds",
+                n,
+                format!(
+                    "cannot allocate {:.3e} bytes for rank {} of {}'s points (24 bytes per seed)",
+                    (end - start) as f64 * 24.0,
+                    comm.rank,
+                    comm.size
+                ),
+            )
+        })?;
+        drop(probe);
+        Ok(crate::seeds::poisson_range(start..end, domain, seed))
+    })())?;
+    // `Domain::validate`'s first check, by global index: the lowest failing rank holds the
+    // lowest index (the ranges are in index order)
+    comm.agree(
+        pts.iter()
+            .enumerate()
+            .find_map(|(i, p)| {
+                domain
+                    .point_problem(p)
+                    .map(|why| Error::Input(format!("seed {} has {why}", start + i)))
+            })
+            .map_or(Ok(()), Err),
+    )?;
+    let ids: Vec<u64> = (start as u64..end as u64).collect();
+    let mine = to_owners(comm, pts, ids, None)?;
+    let ids: Vec<u32> = mine.iter().map(|x| x.0 as u32).collect();
+    let pts: Vec<[f64; 3]> = mine.iter().map(|x| x.2).collect();
+    drop(mine);
+    engine_duplicate(comm, &ids, &pts)?;
+    Ok(Part { n, ids, pts })
+}
+
+/// Sends this rank's seeds (points `pts`, global indices `ids`, and their file lines when
+/// read from a file) to their owners by the bisection of every rank's points
+/// (`Tree::build_distributed`: `Tree::build`'s tree of the whole set); returns this rank's
+/// owned seeds as (global index, line (0 without lines), point), by global index. One
+/// all-to-all of 32 B per seed (40 B with lines). Collective.
+fn to_owners(
+    comm: &Comm,
+    pts: Vec<[f64; 3]>,
+    ids: Vec<u64>,
+    lines: Option<Vec<usize>>,
+) -> Result<Vec<(u64, u64, [f64; 3])>> {
+    let tree = Tree::build_distributed(comm, &pts, &ids, comm.size)?;
+    let with_lines = lines.is_some();
+    let mut out: Vec<Enc> = (0..comm.size).map(|_| Enc::default()).collect();
+    for (k, (p, &i)) in pts.iter().zip(&ids).enumerate() {
+        let e = &mut out[tree.rank_of(p)];
+        e.u64(i);
+        if let Some(l) = &lines {
+            e.u64(l[k] as u64);
+        }
+        e.xyz(p);
+    }
+    drop((pts, ids, lines));
+    let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
+    let got = comm.all_to_all(&out)?;
+    drop(out);
+    comm.agree((|| -> Result<Vec<(u64, u64, [f64; 3])>> {
+        let mut v = Vec::new();
+        for b in &got {
+            let mut d = Dec::new(b);
+            while !d.done() {
+                let i = d.u64()?;
+                let line = if with_lines { d.u64()? } else { 0 };
+                v.push((i, line, d.xyz()?));
+            }
+        }
+        v.sort_unstable_by_key(|x| x.0);
+        Ok(v)
+    })())
+}
+
+/// The engine's duplicate check (`Domain::validate`: `Grid::duplicate`, by `==`) on the
+/// owners' seeds (global ids `ids`, increasing): points equal by `==` have one owner (the
+/// bisection compares by `<`, so -0 and +0 go the same way), each owner finds its pair of
+/// smallest ids, and the error is that of the smallest pair over the ranks, as one process
+/// reports it. Collective.
+fn engine_duplicate(comm: &Comm, ids: &[u32], pts: &[[f64; 3]]) -> Result<()> {
     let mut e = Enc::default();
-    if let Some((a, b)) = numeric_duplicate(&ids, &pts) {
+    if let Some((a, b)) = numeric_duplicate(ids, pts) {
         e.u64(ids[a] as u64);
         e.u64(ids[b] as u64);
         e.xyz(&pts[a]);
@@ -309,17 +394,13 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
             least = Some(x);
         }
     }
-    if let Some((a, b, p)) = least {
-        return Err(Error::Input(format!(
+    match least {
+        Some((a, b, p)) => Err(Error::Input(format!(
             "duplicate seeds {a} and {b} at ({}, {}, {})",
             p[0], p[1], p[2]
-        )));
+        ))),
+        None => Ok(()),
     }
-    Ok(Part {
-        n: n as usize,
-        ids,
-        pts,
-    })
 }
 
 /// As `Grid::duplicate` on a rank's seeds (global ids `ids`, increasing): the positions of the
