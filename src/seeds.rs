@@ -208,7 +208,7 @@ pub fn parse_points_lines(
     weights: bool,
 ) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
     let text = crate::input::strip_bom(text);
-    let (pts, w, lines) = parse_points_part(text, path, weights, 0, true)?;
+    let (pts, w, lines) = parse_points_part(text, path, weights, 0, true, None)?;
     if pts.is_empty() {
         return Err(Error::Input(format!(
             "{}: no points in the file",
@@ -219,11 +219,12 @@ pub fn parse_points_lines(
 }
 
 /// The parser of [`parse_points_lines`] on a part of a file that starts at a line start:
-/// `line0` lines precede `text` in the file (its lines are numbered from `line0 + 1`), and
+/// `line0` lines precede `text` in the file (its lines are numbered from `line0 + 1`),
 /// `header` says whether no non-blank, non-comment line precedes it (so that its first such
-/// line may be a header). An empty part is no error here (the caller counts the points of
-/// every part). Without weights only (with weights, the agreement of every line with the
-/// file's first point would need that point).
+/// line may be a header), and `weighted` is the file's first point before the part, as its
+/// line and whether it has a weight (every later point must agree; `None` when no point
+/// precedes the part). An empty part is no error here (the caller counts the points of every
+/// part).
 #[allow(clippy::type_complexity)]
 pub(crate) fn parse_points_part(
     text: &str,
@@ -231,12 +232,13 @@ pub(crate) fn parse_points_part(
     weights: bool,
     line0: usize,
     header: bool,
+    weighted: Option<(usize, bool)>,
 ) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
     let mut lines = Vec::new();
     let mut pts = Vec::new();
     let mut ws: Vec<f64> = Vec::new();
     // Line of the first point and whether it had a weight (all lines must agree).
-    let mut weighted: Option<(usize, bool)> = None;
+    let mut weighted = weighted;
     let mut first = header;
     for (ln, line) in text.lines().enumerate() {
         let ln = ln + line0;
@@ -249,12 +251,8 @@ pub(crate) fn parse_points_part(
             line: ln + 1,
             message,
         };
-        let fields: Vec<&str> = if t.contains(',') {
-            t.split(',').map(str::trim).collect()
-        } else {
-            t.split_whitespace().collect()
-        };
-        if first && fields.iter().all(|f| f.parse::<f64>().is_err()) {
+        let fields = fields_of(t);
+        if first && is_header(&fields) {
             first = false;
             continue; // header
         }
@@ -323,6 +321,44 @@ pub(crate) fn parse_points_part(
     }
     let w = matches!(weighted, Some((_, true))).then_some(ws);
     Ok((pts, w, lines))
+}
+
+/// The fields of a trimmed, non-blank, non-comment line of a points file: separated by commas
+/// when it holds one, else by whitespace.
+fn fields_of(t: &str) -> Vec<&str> {
+    if t.contains(',') {
+        t.split(',').map(str::trim).collect()
+    } else {
+        t.split_whitespace().collect()
+    }
+}
+
+/// A header line: no field is a number.
+fn is_header(fields: &[&str]) -> bool {
+    fields.iter().all(|f| f.parse::<f64>().is_err())
+}
+
+/// The first data line of a part of a points file (as [`parse_points_part`] sees it: not
+/// blank, not a comment, not the header when `header` allows one), as its 1-based line in
+/// the file (`line0` lines before the part) and whether it has 4 fields (a weight). The
+/// first point of the part when the line is valid; when it is not, the part's parse fails at
+/// or before it, whatever the earlier parts hold.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+pub(crate) fn first_data_line(text: &str, line0: usize, header: bool) -> Option<(usize, bool)> {
+    let mut first = header;
+    for (ln, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let fields = fields_of(t);
+        if first && is_header(&fields) {
+            first = false;
+            continue;
+        }
+        return Some((ln + line0 + 1, fields.len() == 4));
+    }
+    None
 }
 
 /// Checks points read from `path` (at `lines`) against the box `[lo, hi]^3`: a point outside

@@ -397,11 +397,86 @@ fn poisson_file(t: &Tmp, name: &str, n: usize, mut x: u64) -> String {
     f.to_str().unwrap().to_string()
 }
 
+/// A weighted points file in the reader's syntax (a comment, a header `x y z w`, CRLF and
+/// comma-separated lines, blank lines, coordinates of varying length, a weight on every
+/// line), so that the ranks' byte ranges fall inside lines; its points and its lines.
+fn weighted_points_file(
+    t: &Tmp,
+    name: &str,
+    n: usize,
+    mut x: u64,
+) -> (String, Vec<[f64; 3]>, Vec<String>) {
+    let mut u = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut lines = vec!["# weighted points".to_string(), "x y z w".to_string()];
+    let mut pts = Vec::new();
+    for i in 0..n {
+        let (p, w) = ([u(), u(), u()], u());
+        lines.push(match i % 5 {
+            0 => format!("{},{},{},{w}\r", p[0], p[1], p[2]),
+            2 => format!("  {} {:e}   {} {:.3}", p[0], p[1], p[2], w),
+            _ => format!("{:e} {:e} {:e} {w}", p[0], p[1], p[2]),
+        });
+        if i % 89 == 0 {
+            lines.push(String::new());
+        }
+        pts.push(p);
+    }
+    let f = t.p(name);
+    std::fs::write(&f, lines.join("\n") + "\n").unwrap();
+    (f.to_str().unwrap().to_string(), pts, lines)
+}
+
+/// A FITS file of one BINTABLE with double columns x, y, z.
+fn points_fits(path: &Path, pts: &[[f64; 3]]) {
+    use voronet::catalog::fits::Header;
+    let mut p = Header::default();
+    p.logical("SIMPLE", true, "");
+    p.int("BITPIX", 8, "");
+    p.int("NAXIS", 0, "");
+    p.logical("EXTEND", true, "");
+    let mut out = p.finish();
+    let mut h = Header::default();
+    h.string("XTENSION", "BINTABLE", "");
+    h.int("BITPIX", 8, "");
+    h.int("NAXIS", 2, "");
+    h.int("NAXIS1", 24, "");
+    h.int("NAXIS2", pts.len() as i64, "");
+    h.int("PCOUNT", 0, "");
+    h.int("GCOUNT", 1, "");
+    h.int("TFIELDS", 3, "");
+    for (i, name) in ["x", "y", "z"].iter().enumerate() {
+        h.string(&format!("TTYPE{}", i + 1), name, "");
+        h.string(&format!("TFORM{}", i + 1), "D", "");
+    }
+    h.string("EXTNAME", "T", "");
+    out.extend(h.finish());
+    out.extend(
+        pts.iter()
+            .flat_map(|p| p.iter().flat_map(|v| v.to_be_bytes())),
+    );
+    out.resize(out.len().div_ceil(2880) * 2880, 0);
+    std::fs::write(path, out).unwrap();
+}
+
+/// `paircount` under mpirun reads its files partitioned (each rank its byte range of a text
+/// file; a FITS table's row range) and sends the points to their owners and halos: the
+/// table and the JSON (DD, DR, RR, every mode, walled and periodic) are one process's, at 2
+/// and 3 ranks, for a weighted data file (the weights parsed and dropped, as one process
+/// does) and for the same points in FITS; every point is read by exactly one rank (the
+/// ranks' `input_bytes`, 24 B per point read, sum to the files' points once, not K times).
 #[test]
 fn pair_counts_match_one_process() {
     let t = Tmp::new("pairs");
-    let d = poisson_file(&t, "d.txt", 700, 11);
+    let (d, dpts, _) = weighted_points_file(&t, "d.txt", 700, 11);
     let r = poisson_file(&t, "r.txt", 900, 12);
+    let dfits = t.p("d.fits");
+    points_fits(&dfits, &dpts);
+    let dfits = dfits.to_str().unwrap().to_string();
     let cases: Vec<Vec<&str>> = vec![
         vec!["--rmin", "0.01", "--rmax", "0.25", "--nbins", "9"],
         vec![
@@ -475,7 +550,130 @@ fn pair_counts_match_one_process() {
                 results_of(&json, &PAIR_TIMING),
                 "{extra:?} on {np} ranks"
             );
+            let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+            let per = j["distributed"]["per_rank"].as_array().unwrap();
+            let read: u64 = per.iter().map(|r| r["input_bytes"].as_u64().unwrap()).sum();
+            assert_eq!(read, 24 * (700 + 900), "every point read once: {per:?}");
+            let owned: u64 = per.iter().map(|r| r["data"].as_u64().unwrap()).sum();
+            assert_eq!(owned, 700, "every data point owned once: {per:?}");
+            // the same points from a FITS table: the same counts
+            let mut fa: Vec<&str> = js.clone();
+            fa[2] = dfits.as_str();
+            let fj = ok(&ranks(np, &fa), "paircount FITS --json");
+            assert_eq!(
+                results_of(&json1, &PAIR_TIMING),
+                results_of(&fj, &PAIR_TIMING),
+                "{extra:?}, FITS data, on {np} ranks"
+            );
         }
+    }
+}
+
+/// A bad line in a rank's part of a `paircount` file, past rank 0's part: every rank fails
+/// with one process's message (its `file:line`, or the point's index), at 2 and 3 ranks, in
+/// the single-process order of checks, and nothing is printed.
+#[test]
+fn a_bad_line_in_a_paircount_file_fails_every_rank_with_one_process_error() {
+    let t = Tmp::new("pairbad");
+    let (_, _, lines) = weighted_points_file(&t, "base.txt", 2000, 21);
+    let r = poisson_file(&t, "r.txt", 300, 22);
+    let at = |frac: f64| ((lines.len() as f64 * frac) as usize).max(3);
+    let variant = |name: &str, edits: &[(usize, String)]| -> String {
+        let mut l = lines.clone();
+        for (i, s) in edits {
+            l[*i] = s.clone();
+        }
+        let f = t.p(name);
+        std::fs::write(&f, l.join("\n") + "\n").unwrap();
+        f.to_str().unwrap().to_string()
+    };
+    let base = ["--rmin", "0.01", "--rmax", "0.1", "--nbins", "3"];
+    let cases: Vec<(String, Vec<&str>, &str)> = vec![
+        // a line without the weight column, late in the file: named against the file's first
+        // point (line 3, in rank 0's part)
+        (
+            variant("noweight.txt", &[(at(0.9), "0.5 0.25 0.75".into())]),
+            vec![],
+            "a weight column is on every line or on none",
+        ),
+        // an unparsable weight in the middle rank's part, a missing weight later
+        (
+            variant(
+                "badweight.txt",
+                &[
+                    (at(0.5), "0.5 0.25 0.75 heavy".into()),
+                    (at(0.8), "0.5 0.25 0.75".into()),
+                ],
+            ),
+            vec![],
+            "weight is not a number",
+        ),
+        // two points outside the periodic box past rank 0's part: the first is named
+        (
+            variant(
+                "box.txt",
+                &[
+                    (at(0.7), "0.5 1.5 0.75 1".into()),
+                    (at(0.95), "-0.5 0.5 0.75 1".into()),
+                ],
+            ),
+            vec!["--periodic", "1"],
+            "outside the periodic box",
+        ),
+        // angular counts: a point at the origin in the last part (named by its index)
+        (
+            variant("origin.txt", &[(at(0.85), "0 0 0 1".into())]),
+            vec!["--mode", "theta", "--rmin", "1", "--rmax", "10"],
+            "is at the origin and has no direction",
+        ),
+    ];
+    for (file, extra, what) in &cases {
+        let mut args = vec![
+            "paircount",
+            "--data",
+            file.as_str(),
+            "--randoms",
+            r.as_str(),
+        ];
+        if extra.first() == Some(&"--mode") {
+            args.extend_from_slice(&["--nbins", "3"]);
+        } else {
+            args.extend_from_slice(&base);
+        }
+        args.extend_from_slice(extra);
+        let one = single_error(&args);
+        assert!(one.contains(what), "{file}: {one}");
+        assert!(one.contains(&format!("{file}")), "names the file: {one}");
+        for np in [2, 3] {
+            fails_everywhere(np, &args, &one);
+            let err = String::from_utf8_lossy(&ranks_with_status(np, &args).stderr).into_owned();
+            assert_eq!(err.matches(one.as_str()).count(), np, "every rank: {err}");
+        }
+    }
+    // the randoms file is read partitioned too: a bad line in its last part
+    let mut rl: Vec<String> = std::fs::read_to_string(&r)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    let k = rl.len() * 9 / 10;
+    rl[k] = "0.1 0.2".into();
+    let rb = t.p("rbad.txt");
+    std::fs::write(&rb, rl.join("\n") + "\n").unwrap();
+    let rbs = rb.to_str().unwrap().to_string();
+    let (good, _, _) = weighted_points_file(&t, "good.txt", 300, 23);
+    let mut args = vec![
+        "paircount",
+        "--data",
+        good.as_str(),
+        "--randoms",
+        rbs.as_str(),
+    ];
+    args.extend_from_slice(&base);
+    let one = single_error(&args);
+    assert!(one.contains(&format!("{rbs}:{}", k + 1)), "{one}");
+    for np in [2, 3] {
+        fails_everywhere(np, &args, &one);
     }
 }
 

@@ -666,18 +666,32 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
     };
     let pool = super::common::pool(a.threads)?;
     let theta = a.mode == "theta";
-    let load = |p: &Path| input::read_pair_points(p, a.periodic, theta);
-    let loaded = (|| -> anyhow::Result<_> {
-        let d = load(&a.data)?;
-        let r = a.randoms.as_deref().map(load).transpose()?;
-        Ok((d, r))
-    })();
+    // under mpirun, each rank reads its share of the files (partitioned: every step agreed,
+    // so a bad line on any rank fails every rank with one process's error)
     #[cfg(feature = "mpi")]
-    let loaded = match dist {
-        Some(comm) => Ok(comm.agree(loaded)?),
-        None => loaded,
+    let shares = match dist {
+        Some(comm) => {
+            let load = |p: &Path| {
+                voronet::distributed::input::read_pair_points(comm, p, a.periodic, theta)
+            };
+            let d = load(&a.data)?;
+            let r = a.randoms.as_deref().map(load).transpose()?;
+            Some((d, r))
+        }
+        None => None,
     };
-    let (d, r) = loaded?;
+    let load = |p: &Path| input::read_pair_points(p, a.periodic, theta);
+    let (d, r) = match dist {
+        None => (load(&a.data)?, a.randoms.as_deref().map(load).transpose()?),
+        Some(_) => (Vec::new(), None),
+    };
+    #[cfg(feature = "mpi")]
+    let (n_data, n_random) = match &shares {
+        Some((d, r)) => (d.n as usize, r.as_ref().map(|r| r.n as usize)),
+        None => (d.len(), r.as_ref().map(|r| r.len())),
+    };
+    #[cfg(not(feature = "mpi"))]
+    let (n_data, n_random) = (d.len(), r.as_ref().map(|r| r.len()));
     let auto = |s: &Sample| -> voronet::Result<PairCounts> {
         match (&b2, theta) {
             (Some(b), _) => count_auto2(s, b, &cfg),
@@ -707,10 +721,13 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
                 _ => bins.rmax(),
             };
             let period = if theta { None } else { a.periodic };
+            let (d, r) = shares
+                .as_ref()
+                .ok_or_else(|| anyhow::anyhow!("internal error: no shares read"))?;
             let got = voronet::distributed::paircount::paircount(
                 comm,
-                &d,
-                r.as_deref(),
+                d,
+                r.as_ref(),
                 reach,
                 period,
                 &auto,
@@ -760,7 +777,7 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
     };
     if a.json {
         let mut out = serde_json::json!({
-            "mode": a.mode, "bins": rows, "data_points": d.len(), "random_points": r.as_ref().map(|r| r.len()),
+            "mode": a.mode, "bins": rows, "data_points": n_data, "random_points": n_random,
             "periodic": a.periodic, "pairs_per_s": total as f64 / elapsed.max(1e-12),
             "elapsed_s": elapsed, "distances_evaluated": dd.evaluated, "threads": pool.current_num_threads(),
         });
@@ -775,7 +792,7 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
             Some(Kind::SMu) => vec!["s_min", "s_max", "mu_min", "mu_max"],
         };
         keys.push("dd");
-        if r.is_some() {
+        if n_random.is_some() {
             keys.extend(["dr", "rr"]);
         }
         println!("# {}", keys.join(" "));

@@ -32,28 +32,35 @@ pub fn read_points(path: &Path, periodic: Option<f64>) -> Result<Points> {
         crate::seeds::parse_points_lines(&text, path, true)?
     };
     if let Some(l) = periodic {
-        for (p, &ln) in pts.iter().zip(&lines) {
-            if let Some(d) = (0..3).find(|&d| !(p[d] >= 0.0 && p[d] <= l)) {
-                let at = if fits::is_fits_path(path) {
-                    format!("{} row {ln}", path.display())
-                } else {
-                    format!("{}:{ln}", path.display())
-                };
-                return Err(flag(format!(
-                    "{at}: point ({}, {}, {}) has {} = {} outside the periodic box [0, {}]^3 of \
-                     --periodic {}",
-                    p[0],
-                    p[1],
-                    p[2],
-                    ["x", "y", "z"][d],
-                    p[d],
-                    l,
-                    l
-                )));
-            }
-        }
+        check_periodic(&pts, &lines, path, l)?;
     }
     Ok((pts, w))
+}
+
+/// Every point of `path` (at `lines`: text lines or FITS rows) in the periodic box
+/// `[0, L]^3` of `--periodic L`; the first outside one is the error.
+pub(crate) fn check_periodic(pts: &[[f64; 3]], lines: &[usize], path: &Path, l: f64) -> Result<()> {
+    for (p, &ln) in pts.iter().zip(lines) {
+        if let Some(d) = (0..3).find(|&d| !(p[d] >= 0.0 && p[d] <= l)) {
+            let at = if fits::is_fits_path(path) {
+                format!("{} row {ln}", path.display())
+            } else {
+                format!("{}:{ln}", path.display())
+            };
+            return Err(flag(format!(
+                "{at}: point ({}, {}, {}) has {} = {} outside the periodic box [0, {}]^3 of \
+                 --periodic {}",
+                p[0],
+                p[1],
+                p[2],
+                ["x", "y", "z"][d],
+                p[d],
+                l,
+                l
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Replaces each point by its direction from the origin (a unit vector); `Err(i)` names the
@@ -78,15 +85,21 @@ pub fn read_pair_points(
 ) -> Result<Vec<[f64; 3]>> {
     let mut v = read_points(path, periodic)?.0;
     if directions {
-        to_directions(&mut v).map_err(|i| {
-            flag(format!(
-                "{}: point {} is at the origin and has no direction",
-                path.display(),
-                i + 1
-            ))
-        })?;
+        pair_directions(&mut v, path, 0)?;
     }
     Ok(v)
+}
+
+/// The points of a `paircount` file as directions ([`to_directions`]); `first` is the index
+/// in the file of `v[0]` (the error names the point's 1-based index in the file).
+pub(crate) fn pair_directions(v: &mut [[f64; 3]], path: &Path, first: usize) -> Result<()> {
+    to_directions(v).map_err(|i| {
+        flag(format!(
+            "{}: point {} is at the origin and has no direction",
+            path.display(),
+            first + i + 1
+        ))
+    })
 }
 
 /// Where the randoms come from: a number to generate, or a file.

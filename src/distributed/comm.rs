@@ -122,8 +122,8 @@ impl Comm {
                 self.size
             )));
         }
-        let out: Vec<Vec<u8>> = out.iter().map(|b| padded(b)).collect();
-        let send64: Vec<u64> = out.iter().map(|b| b.len() as u64).collect();
+        // every buffer padded (`padded`) directly into the send buffer, below
+        let send64: Vec<u64> = out.iter().map(|b| b.len() as u64 + 1).collect();
         let mut recv64 = vec![0u64; self.size];
         self.world.all_to_all_into(&send64[..], &mut recv64[..]);
         // what this rank sends and receives must fit MPI's counts: agreed, so that an
@@ -141,7 +141,11 @@ impl Comm {
             Ok((sc, rc, sd, rd))
         })();
         let (send_counts, recv_counts, sd, rd) = self.agree(checked)?;
-        let send: Vec<u8> = out.concat();
+        let mut send: Vec<u8> = Vec::with_capacity(send64.iter().sum::<u64>() as usize);
+        for b in out {
+            send.extend_from_slice(b);
+            send.push(0);
+        }
         let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
         let mut buf = vec![0u8; total];
         {

@@ -140,14 +140,29 @@ fn shifted(e: Error, by: usize) -> Error {
     }
 }
 
-/// Reads the seeds of the points file `path` over the ranks (the partitioned form of
-/// `voronet::seeds::read_points` followed by `Domain::validate`): the same checks in the same
-/// order, each agreed by every rank, so that every rank fails with the error one process
-/// reports (the lowest rank's, which is the first in the file). Errors of the reading itself
-/// (the file, its encoding) are prefixed by `context`, as the single-process command does.
-/// Collective.
-pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> Result<Part> {
-    let ctx = |e: Error| Error::Flag(format!("{context}: {e}"));
+/// This rank's part of a text points file, parsed: its points (the file's points
+/// `first..first + pts.len()`), their lines, and the file's point count `n`.
+pub(crate) struct TextPart {
+    pub pts: Vec<[f64; 3]>,
+    pub lines: Vec<usize>,
+    pub first: u64,
+    pub n: u64,
+}
+
+/// Reads and parses this rank's byte range of the text points file `path` with the
+/// single-process parser (`seeds::parse_points_part`; with `weights`, a fourth column is
+/// allowed, on every line or on none, and dropped), each step agreed so that every rank fails
+/// with the error one process reports, the first in the file: the range read, UTF-8, the
+/// parse (line numbers after the earlier parts' lines; a header only if no earlier part has a
+/// data line; the weight column compared with the file's first point, found by an
+/// all-gather of every part's first data line), no point in the whole file. `ctx` maps the
+/// errors of the reading itself (the file, its encoding). Collective.
+pub(crate) fn read_text_part(
+    comm: &Comm,
+    path: &Path,
+    ctx: &dyn Fn(Error) -> Error,
+    weights: bool,
+) -> Result<TextPart> {
     let bytes = comm.agree(read_range(path, comm).map_err(ctx))?;
     // line numbers: the `\n` of the parts before this one
     let newlines = bytes.iter().filter(|&&b| b == b'\n').count() as u64;
@@ -176,12 +191,33 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
     let data_before = all_u64(comm, data as u64)?[..comm.rank]
         .iter()
         .any(|&d| d != 0);
+    // the file's first point before this part (its line, whether it has a weight): the first
+    // data line of the earliest part holding one (if that line is not a valid point, that
+    // part fails at or before it, earlier in the file than anything here)
+    let weighted = if weights {
+        let mut e = Enc::default();
+        if let Some((line, w)) = crate::seeds::first_data_line(text, line0, !data_before) {
+            e.u64(line as u64);
+            e.u64(w as u64);
+        }
+        let firsts = comm.all_gather(&e.0)?;
+        match firsts[..comm.rank].iter().find(|b| !b.is_empty()) {
+            Some(b) => {
+                let mut d = Dec::new(b);
+                Some((d.u64()? as usize, d.u64()? != 0))
+            }
+            None => None,
+        }
+    } else {
+        None
+    };
     let (pts, _, lines) = comm.agree(crate::seeds::parse_points_part(
         text,
         path,
-        false,
+        weights,
         line0,
         !data_before,
+        weighted,
     ))?;
     drop(whole);
     let sizes = all_u64(comm, pts.len() as u64)?;
@@ -193,6 +229,28 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
             path.display()
         )));
     }
+    Ok(TextPart {
+        pts,
+        lines,
+        first,
+        n,
+    })
+}
+
+/// Reads the seeds of the points file `path` over the ranks (the partitioned form of
+/// `voronet::seeds::read_points` followed by `Domain::validate`): the same checks in the same
+/// order, each agreed by every rank, so that every rank fails with the error one process
+/// reports (the lowest rank's, which is the first in the file). Errors of the reading itself
+/// (the file, its encoding) are prefixed by `context`, as the single-process command does.
+/// Collective.
+pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> Result<Part> {
+    let ctx = |e: Error| Error::Flag(format!("{context}: {e}"));
+    let TextPart {
+        pts,
+        lines,
+        first,
+        n,
+    } = read_text_part(comm, path, &ctx, false)?;
     if n > crate::seeds::MAX_SEEDS as u64 {
         crate::seeds::check_seed_count(n as usize)?;
         return Err(Error::Input(format!("{n} seeds: too many")));
@@ -333,6 +391,63 @@ pub fn poisson(comm: &Comm, n: usize, domain: &Domain, seed: u64) -> Result<Part
     Ok(Part { n, ids, pts })
 }
 
+/// One rank's share of a `paircount` file as read: the file's points
+/// `first..first + pts.len()` of `n` (a consecutive range; the points go to their owners in
+/// [`super::paircount::paircount`]).
+pub struct Share {
+    pub n: u64,
+    pub first: u64,
+    pub pts: Vec<[f64; 3]>,
+}
+
+/// The partitioned form of `voronet::correlation::input::read_pair_points`: a text file is
+/// read by byte ranges ([`read_text_part`], weights allowed and dropped, as one process
+/// does); a FITS table is read whole by every rank, which keeps the rows
+/// `[r n / K, (r + 1) n / K)` (not partitioned: a limit, docs/distributed.md). Then the
+/// periodic box check (`file:line`, or `file row N`) and, for angular counts, the directions
+/// (`point i` by its index in the file), each agreed, so every rank fails with the error of
+/// one process. Collective.
+pub fn read_pair_points(
+    comm: &Comm,
+    path: &Path,
+    periodic: Option<f64>,
+    directions: bool,
+) -> Result<Share> {
+    let TextPart {
+        mut pts,
+        lines,
+        first,
+        n,
+    } = if crate::catalog::fits::is_fits_path(path) {
+        let (all, _) = comm.agree(crate::catalog::fits::read_points(path))?;
+        let n = all.len() as u64;
+        let cut = |r: usize| (n as u128 * r as u128 / comm.size as u128) as usize;
+        let (a, b) = (cut(comm.rank), cut(comm.rank + 1));
+        TextPart {
+            pts: all[a..b].to_vec(),
+            lines: (a + 1..=b).collect(),
+            first: a as u64,
+            n,
+        }
+    } else {
+        read_text_part(comm, path, &|e| e, true)?
+    };
+    if let Some(l) = periodic {
+        comm.agree(crate::correlation::input::check_periodic(
+            &pts, &lines, path, l,
+        ))?;
+    }
+    drop(lines);
+    if directions {
+        comm.agree(crate::correlation::input::pair_directions(
+            &mut pts,
+            path,
+            first as usize,
+        ))?;
+    }
+    Ok(Share { n, first, pts })
+}
+
 /// Sends this rank's seeds (points `pts`, global indices `ids`, and their file lines when
 /// read from a file) to their owners by the bisection of every rank's points
 /// (`Tree::build_distributed`: `Tree::build`'s tree of the whole set); returns this rank's
@@ -361,8 +476,9 @@ fn to_owners(
     drop(out);
     comm.agree((|| -> Result<Vec<(u64, u64, [f64; 3])>> {
         let mut v = Vec::new();
-        for b in &got {
-            let mut d = Dec::new(b);
+        // each buffer freed once decoded
+        for b in got {
+            let mut d = Dec::new(&b);
             while !d.done() {
                 let i = d.u64()?;
                 let line = if with_lines { d.u64()? } else { 0 };

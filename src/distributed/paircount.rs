@@ -1,13 +1,15 @@
 //! Distributed pair counts: the data points are split by the same bisection as the
-//! tessellation; each rank counts the pairs among its own points and between its own points
-//! and the halo of points of higher ranks within the counting reach of its part (so each
-//! unordered pair is counted on exactly one rank), D x R pairs against every other rank's
-//! randoms within reach (each ordered pair on the rank of its data point). Integer counts are
-//! summed exactly.
+//! tessellation, built from the ranks' shares of the files (no rank reads or holds a whole
+//! file); each rank counts the pairs among its own points and between its own points and the
+//! halo of points of higher ranks within the counting reach of its part (so each unordered
+//! pair is counted on exactly one rank), D x R pairs against every other rank's randoms
+//! within reach (each ordered pair on the rank of its data point). Integer counts are summed
+//! exactly.
 
 use super::codec::{Dec, Enc};
 use super::comm::Comm;
 use super::decompose::Tree;
+use super::input::Share;
 use crate::correlation::{PairCounts, Sample};
 use crate::error::{Error, Result};
 
@@ -34,6 +36,10 @@ pub struct PairInfo {
     pub data_halo: usize,
     pub randoms: usize,
     pub randoms_halo: usize,
+    /// Bytes of the points this rank read (its shares of the files, 24 B per point).
+    pub input_bytes: usize,
+    /// Bytes of the points it counts (owned and halo, data and randoms, 24 B per point).
+    pub held_bytes: usize,
 }
 
 fn add(acc: &mut Option<PairCounts>, c: PairCounts) -> Result<()> {
@@ -76,16 +82,21 @@ fn decode_into(d: &mut Dec, like: &PairCounts) -> Result<PairCounts> {
     Ok(c)
 }
 
-/// Counts DD (and DR, RR with randoms) over the ranks of `comm`; every rank passes the same
-/// points. `reach` bounds the separation of any counted pair in the points' coordinates;
-/// `period` is the periodic side, if any. `auto` and `cross` are the single-process counters,
-/// run on `pool` (MPI is called from this thread only).
+/// Counts DD (and DR, RR with randoms) over the ranks of `comm`; every rank passes its share
+/// of the data and randoms as read (`input::read_pair_points`: consecutive ranges of the
+/// files, no rank holding a whole file). The bisection of the data is built from the shares
+/// (`Tree::build_distributed`: `Tree::build`'s tree of the whole data), and one all-to-all
+/// sends each point to its owner and to the ranks whose part it lies within reach of: a data
+/// point to the lower ranks (DD halo), a random to every other rank (DR halo; the higher
+/// ranks' for RR). `reach` bounds the separation of any counted pair in the points'
+/// coordinates; `period` is the periodic side, if any. `auto` and `cross` are the
+/// single-process counters, run on `pool` (MPI is called from this thread only).
 /// Rank 0 gets the sums (weighted sums added in rank order) and the per-rank figures.
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 pub fn paircount(
     comm: &Comm,
-    data: &[[f64; 3]],
-    randoms: Option<&[[f64; 3]]>,
+    data: &Share,
+    randoms: Option<&Share>,
     reach: f64,
     period: Option<f64>,
     auto: &(dyn Fn(&Sample) -> Result<PairCounts> + Sync),
@@ -93,31 +104,73 @@ pub fn paircount(
     pool: &rayon::ThreadPool,
 ) -> Result<Option<([Option<PairCounts>; 3], Vec<PairInfo>)>> {
     let (me, k) = (comm.rank, comm.size);
-    let tree = Tree::build(data, k);
-    let boxes = tree.boxes(k);
-    let (mut lo, mut hi) = boxes[me];
+    let ids: Vec<u64> = (data.first..data.first + data.pts.len() as u64).collect();
+    let tree = Tree::build_distributed(comm, &data.pts, &ids, k)?;
+    drop(ids);
+    let mut boxes = tree.boxes(k);
     if let Some(l) = period {
-        for c in 0..3 {
-            lo[c] = lo[c].max(0.0);
-            hi[c] = hi[c].min(l);
+        for (lo, hi) in boxes.iter_mut() {
+            for c in 0..3 {
+                lo[c] = lo[c].max(0.0);
+                hi[c] = hi[c].min(l);
+            }
         }
     }
     // generous: rounding of the counters' separations is far below one part in 10^6
     let r2 = (reach * (1.0 + 1e-6)).powi(2);
-    let near = |q: &[f64; 3]| box_distance2(q, &lo, &hi, period) <= r2;
-    let split = |pts: &[[f64; 3]], higher_only: bool| -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
-        let (mut own, mut halo) = (Vec::new(), Vec::new());
-        for q in pts {
-            let r = tree.rank_of(q);
-            if r == me {
-                own.push(*q);
-            } else if (!higher_only || r > me) && near(q) {
-                halo.push(*q);
+    let near = |q: &[f64; 3], r: usize| box_distance2(q, &boxes[r].0, &boxes[r].1, period) <= r2;
+    // each point of this share to its owner, and to the ranks it is a halo point of: data to
+    // the lower ranks within reach, randoms to every other rank within reach; received points
+    // in the files' order (the counts do not depend on it: integers)
+    let send = |share: &Share, lower_only: bool| -> Result<Vec<[f64; 3]>> {
+        let mut out: Vec<Enc> = (0..k).map(|_| Enc::default()).collect();
+        for (j, q) in share.pts.iter().enumerate() {
+            let owner = tree.rank_of(q);
+            for (r, e) in out.iter_mut().enumerate() {
+                if r == owner || ((!lower_only || r < owner) && near(q, r)) {
+                    e.u64(share.first + j as u64);
+                    e.xyz(q);
+                }
             }
         }
-        (own, halo)
+        let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
+        let got = comm.all_to_all(&out)?;
+        drop(out);
+        comm.agree((|| -> Result<Vec<[f64; 3]>> {
+            let mut v = Vec::new();
+            for b in &got {
+                let mut d = Dec::new(b);
+                while !d.done() {
+                    v.push((d.u64()?, d.xyz()?));
+                }
+            }
+            v.sort_unstable_by_key(|x| x.0);
+            Ok(v.into_iter().map(|x| x.1).collect())
+        })())
     };
-    let (d_own, d_halo) = split(data, true);
+    // own points, and the others held here split by their owner above or below this rank
+    let split = |pts: Vec<[f64; 3]>| {
+        let (mut own, mut higher, mut lower) = (Vec::new(), Vec::new(), Vec::new());
+        for q in pts {
+            match tree.rank_of(&q).cmp(&me) {
+                std::cmp::Ordering::Equal => own.push(q),
+                std::cmp::Ordering::Greater => higher.push(q),
+                std::cmp::Ordering::Less => lower.push(q),
+            }
+        }
+        (own, higher, lower)
+    };
+    let (d_own, d_halo, d_stray) = split(send(data, true)?);
+    let held = |r: &Option<(Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>)>| {
+        r.as_ref()
+            .map_or(0, |(a, b, c)| a.len() + b.len() + c.len())
+    };
+    let rand = match randoms {
+        Some(r) => Some(split(send(r, false)?)),
+        None => None,
+    };
+    let input_bytes = 24 * (data.pts.len() + randoms.map_or(0, |r| r.pts.len()));
+    let held_bytes = 24 * (d_own.len() + d_halo.len() + held(&rand));
     let mut dd = None;
     let mut dr = None;
     let mut rr = None;
@@ -127,23 +180,32 @@ pub fn paircount(
         data_halo: d_halo.len(),
         randoms: 0,
         randoms_halo: 0,
+        input_bytes,
+        held_bytes,
     };
     // a point that fails the counters' checks sits in one rank's part: agreed before the
     // collective steps, so every rank fails with its message
     let auto = |s: &Sample| pool.install(|| auto(s));
     let cross = |x: &Sample, y: &Sample| pool.install(|| cross(x, y));
     let counted = (|| -> Result<()> {
+        if !d_stray.is_empty() {
+            return Err(Error::Internal(
+                "a data point sent to a rank above its owner".into(),
+            ));
+        }
         add(&mut dd, auto(&Sample::new(&d_own))?)?;
         add(&mut dd, cross(&Sample::new(&d_own), &Sample::new(&d_halo))?)?;
-        if let Some(r) = randoms {
-            let (r_own, r_halo) = split(r, true);
-            add(&mut rr, auto(&Sample::new(&r_own))?)?;
-            add(&mut rr, cross(&Sample::new(&r_own), &Sample::new(&r_halo))?)?;
-            let (_, r_all) = split(r, false);
-            add(&mut dr, cross(&Sample::new(&d_own), &Sample::new(&r_own))?)?;
-            add(&mut dr, cross(&Sample::new(&d_own), &Sample::new(&r_all))?)?;
+        if let Some((r_own, r_higher, r_lower)) = &rand {
+            add(&mut rr, auto(&Sample::new(r_own))?)?;
+            add(&mut rr, cross(&Sample::new(r_own), &Sample::new(r_higher))?)?;
+            add(&mut dr, cross(&Sample::new(&d_own), &Sample::new(r_own))?)?;
+            add(
+                &mut dr,
+                cross(&Sample::new(&d_own), &Sample::new(r_higher))?,
+            )?;
+            add(&mut dr, cross(&Sample::new(&d_own), &Sample::new(r_lower))?)?;
             info.randoms = r_own.len();
-            info.randoms_halo = r_all.len();
+            info.randoms_halo = r_higher.len() + r_lower.len();
         }
         Ok(())
     })();
