@@ -483,4 +483,60 @@ mod tests {
             assert!(poisson_range(7..7, d, seed).is_empty());
         }
     }
+
+    /// A file cut into parts at every pair of line starts and parsed part by part, each with
+    /// its line offset, the header rule and the first point's weight state from the earlier
+    /// parts (`first_data_line`, as the distributed reader carries it), gives the points and
+    /// lines of the whole file's parse, and the first error of the parts in file order is
+    /// the whole parse's error, message included (a missing weight is named against the
+    /// file's first point, line 3, whichever part it is in).
+    #[test]
+    fn parts_parse_as_the_whole_file() {
+        let good = "# c\nx y z w\n0.1 0.2 0.3 1\n\n0.4,0.5,0.6,2\n# d\n0.7 0.8 0.9 0.5\n1 1 1 0\n";
+        let bad = good.replace("0.7 0.8 0.9 0.5", "0.7 0.8 0.9");
+        let path = Path::new("p.txt");
+        for text in [good.to_string(), bad] {
+            let whole = parse_points_part(&text, path, true, 0, true, None);
+            let starts: Vec<usize> = std::iter::once(0)
+                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                .collect();
+            for (x, &a) in starts.iter().enumerate() {
+                for &b in &starts[x..] {
+                    let parts = [&text[..a], &text[a..b], &text[b..]];
+                    let (mut line0, mut data_before, mut state) = (0, false, None);
+                    let mut got: Result<(Vec<[f64; 3]>, Vec<usize>)> = Ok((vec![], vec![]));
+                    for part in parts {
+                        let r = parse_points_part(part, path, true, line0, !data_before, state);
+                        if let Ok((all, lines)) = &mut got {
+                            match r {
+                                Ok((p, _, l)) => {
+                                    all.extend(p);
+                                    lines.extend(l);
+                                }
+                                Err(e) => got = Err(e),
+                            }
+                        }
+                        if state.is_none() {
+                            state = first_data_line(part, line0, !data_before);
+                        }
+                        data_before |= part.lines().any(|l| {
+                            let t = l.trim();
+                            !t.is_empty() && !t.starts_with('#')
+                        });
+                        line0 += part.matches('\n').count();
+                    }
+                    match (&whole, &got) {
+                        (Ok((p, _, l)), Ok((q, m))) => {
+                            assert_eq!((p, l), (q, m), "cut at {a}, {b}");
+                        }
+                        (Err(e), Err(f)) => assert_eq!(e.to_string(), f.to_string()),
+                        _ => panic!("cut at {a}, {b}: {whole:?} against {got:?}"),
+                    }
+                }
+            }
+            if let Err(e) = &whole {
+                assert!(e.to_string().contains("where line 3 has 4"), "{e}");
+            }
+        }
+    }
 }
