@@ -43,9 +43,28 @@ pub fn try_poisson(n: usize, domain: &Domain, seed: u64) -> Result<Vec<[f64; 3]>
 /// `n` uniform points in the box, from the PCG64 stream of `seed` (same seed, same points).
 /// For a count given by a user, use [`try_poisson`].
 pub fn poisson(n: usize, domain: &Domain, seed: u64) -> Vec<[f64; 3]> {
+    poisson_range(0..n, domain, seed)
+}
+
+/// The generator's steps (`u64` draws) per point of [`poisson`]: three coordinates, each one
+/// `random::<f64>()`, which takes one `next_u64` (its top 53 bits) in rand 0.9, and PCG64's
+/// `next_u64` is one step of its LCG.
+const STEPS_PER_POINT: u128 = 3;
+
+/// The points of index `range` of [`poisson`]`(n, domain, seed)` for any `n >= range.end`,
+/// without generating the others: the stream is advanced (`Pcg64::advance`, O(log) steps)
+/// past the `range.start` points before it, so the concatenation of the ranges of a split of
+/// `0..n` is `poisson(n, ...)` exactly (the distributed `tessellate --seeds N`: rank r
+/// generates `[r N / K, (r + 1) N / K)`).
+pub(crate) fn poisson_range(
+    range: std::ops::Range<usize>,
+    domain: &Domain,
+    seed: u64,
+) -> Vec<[f64; 3]> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    rng.advance(STEPS_PER_POINT * range.start as u128);
     let side = domain.side();
-    (0..n)
+    range
         .map(|_| {
             let mut p = [0.0; 3];
             for c in 0..3 {
@@ -189,7 +208,7 @@ pub fn parse_points_lines(
     weights: bool,
 ) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
     let text = crate::input::strip_bom(text);
-    let (pts, w, lines) = parse_points_part(text, path, weights, 0, true)?;
+    let (pts, w, lines) = parse_points_part(text, path, weights, 0, true, None)?;
     if pts.is_empty() {
         return Err(Error::Input(format!(
             "{}: no points in the file",
@@ -200,11 +219,12 @@ pub fn parse_points_lines(
 }
 
 /// The parser of [`parse_points_lines`] on a part of a file that starts at a line start:
-/// `line0` lines precede `text` in the file (its lines are numbered from `line0 + 1`), and
+/// `line0` lines precede `text` in the file (its lines are numbered from `line0 + 1`),
 /// `header` says whether no non-blank, non-comment line precedes it (so that its first such
-/// line may be a header). An empty part is no error here (the caller counts the points of
-/// every part). Without weights only (with weights, the agreement of every line with the
-/// file's first point would need that point).
+/// line may be a header), and `weighted` is the file's first point before the part, as its
+/// line and whether it has a weight (every later point must agree; `None` when no point
+/// precedes the part). An empty part is no error here (the caller counts the points of every
+/// part).
 #[allow(clippy::type_complexity)]
 pub(crate) fn parse_points_part(
     text: &str,
@@ -212,12 +232,13 @@ pub(crate) fn parse_points_part(
     weights: bool,
     line0: usize,
     header: bool,
+    weighted: Option<(usize, bool)>,
 ) -> Result<(Vec<[f64; 3]>, Option<Vec<f64>>, Vec<usize>)> {
     let mut lines = Vec::new();
     let mut pts = Vec::new();
     let mut ws: Vec<f64> = Vec::new();
     // Line of the first point and whether it had a weight (all lines must agree).
-    let mut weighted: Option<(usize, bool)> = None;
+    let mut weighted = weighted;
     let mut first = header;
     for (ln, line) in text.lines().enumerate() {
         let ln = ln + line0;
@@ -230,12 +251,8 @@ pub(crate) fn parse_points_part(
             line: ln + 1,
             message,
         };
-        let fields: Vec<&str> = if t.contains(',') {
-            t.split(',').map(str::trim).collect()
-        } else {
-            t.split_whitespace().collect()
-        };
-        if first && fields.iter().all(|f| f.parse::<f64>().is_err()) {
+        let fields = fields_of(t);
+        if first && is_header(&fields) {
             first = false;
             continue; // header
         }
@@ -304,6 +321,44 @@ pub(crate) fn parse_points_part(
     }
     let w = matches!(weighted, Some((_, true))).then_some(ws);
     Ok((pts, w, lines))
+}
+
+/// The fields of a trimmed, non-blank, non-comment line of a points file: separated by commas
+/// when it holds one, else by whitespace.
+fn fields_of(t: &str) -> Vec<&str> {
+    if t.contains(',') {
+        t.split(',').map(str::trim).collect()
+    } else {
+        t.split_whitespace().collect()
+    }
+}
+
+/// A header line: no field is a number.
+fn is_header(fields: &[&str]) -> bool {
+    fields.iter().all(|f| f.parse::<f64>().is_err())
+}
+
+/// The first data line of a part of a points file (as [`parse_points_part`] sees it: not
+/// blank, not a comment, not the header when `header` allows one), as its 1-based line in
+/// the file (`line0` lines before the part) and whether it has 4 fields (a weight). The
+/// first point of the part when the line is valid; when it is not, the part's parse fails at
+/// or before it, whatever the earlier parts hold.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+pub(crate) fn first_data_line(text: &str, line0: usize, header: bool) -> Option<(usize, bool)> {
+    let mut first = header;
+    for (ln, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let fields = fields_of(t);
+        if first && is_header(&fields) {
+            first = false;
+            continue;
+        }
+        return Some((ln + line0 + 1, fields.len() == 4));
+    }
+    None
 }
 
 /// Checks points read from `path` (at `lines`) against the box `[lo, hi]^3`: a point outside
@@ -386,5 +441,102 @@ pub(crate) fn duplicate_error(path: &Path, p: &[f64; 3], line: usize, first: usi
             "point ({}, {}, {}) repeats line {first}: seeds must be distinct",
             p[0], p[1], p[2]
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ranges of a split of `0..n`, concatenated, are `poisson(n)` bit for bit: empty
+    /// ranges, ranges starting at 0 and ending at n, splits of the distributed mode
+    /// (`r n / k`) and uneven ones. A wrong count of generator steps per point (or an advance
+    /// by points instead of steps) shifts every range after the first and fails.
+    #[test]
+    fn concatenated_ranges_are_the_whole_stream() {
+        let walled = Domain::new([-1.0, 0.0, 2.5], [1.0, 0.3, 3.0], false).unwrap();
+        let periodic = Domain::cube(2.0, true).unwrap();
+        for (d, seed) in [(&walled, 1u64), (&periodic, 0x9e37_79b9_7f4a_7c15)] {
+            let n = 1001;
+            let whole = poisson(n, d, seed);
+            let mut splits: Vec<Vec<usize>> = (1..=7)
+                .map(|k| (0..=k).map(|r| n * r / k).collect())
+                .collect();
+            splits.push(vec![0, 0, 0, 1, 1, 500, 500, 999, 1001, 1001]);
+            splits.push(vec![0, 1001]);
+            splits.push((0..=n).collect());
+            for cuts in &splits {
+                let mut got: Vec<[f64; 3]> = Vec::new();
+                for w in cuts.windows(2) {
+                    let part = poisson_range(w[0]..w[1], d, seed);
+                    assert_eq!(part.len(), w[1] - w[0]);
+                    got.extend(part);
+                }
+                let bits = |v: &[[f64; 3]]| -> Vec<[u64; 3]> {
+                    v.iter().map(|p| p.map(f64::to_bits)).collect()
+                };
+                assert_eq!(bits(&got), bits(&whole), "split {cuts:?}");
+            }
+            // a range far into the stream: the last points of a longer set
+            let longer = poisson(5000, d, seed);
+            assert_eq!(poisson_range(4990..5000, d, seed), longer[4990..].to_vec());
+            assert!(poisson_range(7..7, d, seed).is_empty());
+        }
+    }
+
+    /// A file cut into parts at every pair of line starts and parsed part by part, each with
+    /// its line offset, the header rule and the first point's weight state from the earlier
+    /// parts (`first_data_line`, as the distributed reader carries it), gives the points and
+    /// lines of the whole file's parse, and the first error of the parts in file order is
+    /// the whole parse's error, message included (a missing weight is named against the
+    /// file's first point, line 3, whichever part it is in).
+    #[test]
+    fn parts_parse_as_the_whole_file() {
+        let good = "# c\nx y z w\n0.1 0.2 0.3 1\n\n0.4,0.5,0.6,2\n# d\n0.7 0.8 0.9 0.5\n1 1 1 0\n";
+        let bad = good.replace("0.7 0.8 0.9 0.5", "0.7 0.8 0.9");
+        let path = Path::new("p.txt");
+        for text in [good.to_string(), bad] {
+            let whole = parse_points_part(&text, path, true, 0, true, None);
+            let starts: Vec<usize> = std::iter::once(0)
+                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                .collect();
+            for (x, &a) in starts.iter().enumerate() {
+                for &b in &starts[x..] {
+                    let parts = [&text[..a], &text[a..b], &text[b..]];
+                    let (mut line0, mut data_before, mut state) = (0, false, None);
+                    let mut got: Result<(Vec<[f64; 3]>, Vec<usize>)> = Ok((vec![], vec![]));
+                    for part in parts {
+                        let r = parse_points_part(part, path, true, line0, !data_before, state);
+                        if let Ok((all, lines)) = &mut got {
+                            match r {
+                                Ok((p, _, l)) => {
+                                    all.extend(p);
+                                    lines.extend(l);
+                                }
+                                Err(e) => got = Err(e),
+                            }
+                        }
+                        if state.is_none() {
+                            state = first_data_line(part, line0, !data_before);
+                        }
+                        data_before |= part.lines().any(|l| {
+                            let t = l.trim();
+                            !t.is_empty() && !t.starts_with('#')
+                        });
+                        line0 += part.matches('\n').count();
+                    }
+                    match (&whole, &got) {
+                        (Ok((p, _, l)), Ok((q, m))) => {
+                            assert_eq!((p, l), (q, m), "cut at {a}, {b}");
+                        }
+                        (Err(e), Err(f)) => assert_eq!(e.to_string(), f.to_string()),
+                        _ => panic!("cut at {a}, {b}: {whole:?} against {got:?}"),
+                    }
+                }
+            }
+            if let Err(e) = &whole {
+                assert!(e.to_string().contains("where line 3 has 4"), "{e}");
+            }
+        }
     }
 }

@@ -140,14 +140,29 @@ fn shifted(e: Error, by: usize) -> Error {
     }
 }
 
-/// Reads the seeds of the points file `path` over the ranks (the partitioned form of
-/// `voronet::seeds::read_points` followed by `Domain::validate`): the same checks in the same
-/// order, each agreed by every rank, so that every rank fails with the error one process
-/// reports (the lowest rank's, which is the first in the file). Errors of the reading itself
-/// (the file, its encoding) are prefixed by `context`, as the single-process command does.
-/// Collective.
-pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> Result<Part> {
-    let ctx = |e: Error| Error::Flag(format!("{context}: {e}"));
+/// This rank's part of a text points file, parsed: its points (the file's points
+/// `first..first + pts.len()`), their lines, and the file's point count `n`.
+pub(crate) struct TextPart {
+    pub pts: Vec<[f64; 3]>,
+    pub lines: Vec<usize>,
+    pub first: u64,
+    pub n: u64,
+}
+
+/// Reads and parses this rank's byte range of the text points file `path` with the
+/// single-process parser (`seeds::parse_points_part`; with `weights`, a fourth column is
+/// allowed, on every line or on none, and dropped), each step agreed so that every rank fails
+/// with the error one process reports, the first in the file: the range read, UTF-8, the
+/// parse (line numbers after the earlier parts' lines; a header only if no earlier part has a
+/// data line; the weight column compared with the file's first point, found by an
+/// all-gather of every part's first data line), no point in the whole file. `ctx` maps the
+/// errors of the reading itself (the file, its encoding). Collective.
+pub(crate) fn read_text_part(
+    comm: &Comm,
+    path: &Path,
+    ctx: &dyn Fn(Error) -> Error,
+    weights: bool,
+) -> Result<TextPart> {
     let bytes = comm.agree(read_range(path, comm).map_err(ctx))?;
     // line numbers: the `\n` of the parts before this one
     let newlines = bytes.iter().filter(|&&b| b == b'\n').count() as u64;
@@ -176,12 +191,33 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
     let data_before = all_u64(comm, data as u64)?[..comm.rank]
         .iter()
         .any(|&d| d != 0);
+    // the file's first point before this part (its line, whether it has a weight): the first
+    // data line of the earliest part holding one (if that line is not a valid point, that
+    // part fails at or before it, earlier in the file than anything here)
+    let weighted = if weights {
+        let mut e = Enc::default();
+        if let Some((line, w)) = crate::seeds::first_data_line(text, line0, !data_before) {
+            e.u64(line as u64);
+            e.u64(w as u64);
+        }
+        let firsts = comm.all_gather(&e.0)?;
+        match firsts[..comm.rank].iter().find(|b| !b.is_empty()) {
+            Some(b) => {
+                let mut d = Dec::new(b);
+                Some((d.u64()? as usize, d.u64()? != 0))
+            }
+            None => None,
+        }
+    } else {
+        None
+    };
     let (pts, _, lines) = comm.agree(crate::seeds::parse_points_part(
         text,
         path,
-        false,
+        weights,
         line0,
         !data_before,
+        weighted,
     ))?;
     drop(whole);
     let sizes = all_u64(comm, pts.len() as u64)?;
@@ -193,6 +229,28 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
             path.display()
         )));
     }
+    Ok(TextPart {
+        pts,
+        lines,
+        first,
+        n,
+    })
+}
+
+/// Reads the seeds of the points file `path` over the ranks (the partitioned form of
+/// `voronet::seeds::read_points` followed by `Domain::validate`): the same checks in the same
+/// order, each agreed by every rank, so that every rank fails with the error one process
+/// reports (the lowest rank's, which is the first in the file). Errors of the reading itself
+/// (the file, its encoding) are prefixed by `context`, as the single-process command does.
+/// Collective.
+pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> Result<Part> {
+    let ctx = |e: Error| Error::Flag(format!("{context}: {e}"));
+    let TextPart {
+        pts,
+        lines,
+        first,
+        n,
+    } = read_text_part(comm, path, &ctx, false)?;
     if n > crate::seeds::MAX_SEEDS as u64 {
         crate::seeds::check_seed_count(n as usize)?;
         return Err(Error::Input(format!("{n} seeds: too many")));
@@ -203,31 +261,7 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
     // checked after the duplicates, as one process does
     let seed_problem = crate::seeds::check_seed_points(domain, &pts, &lines, path, first as usize);
     let ids: Vec<u64> = (first..first + pts.len() as u64).collect();
-    let tree = Tree::build_distributed(comm, &pts, &ids, comm.size)?;
-    // every seed to its owner: (global index, line, point)
-    let mut out: Vec<Enc> = (0..comm.size).map(|_| Enc::default()).collect();
-    for ((p, &i), &ln) in pts.iter().zip(&ids).zip(&lines) {
-        let e = &mut out[tree.rank_of(p)];
-        e.u64(i);
-        e.u64(ln as u64);
-        e.xyz(p);
-    }
-    drop((pts, ids, lines));
-    let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
-    let got = comm.all_to_all(&out)?;
-    drop(out);
-    let mine = comm.agree((|| -> Result<Vec<(u64, u64, [f64; 3])>> {
-        let mut v = Vec::new();
-        for b in &got {
-            let mut d = Dec::new(b);
-            while !d.done() {
-                v.push((d.u64()?, d.u64()?, d.xyz()?));
-            }
-        }
-        v.sort_unstable_by_key(|x| x.0);
-        Ok(v)
-    })())?;
-    drop(got);
+    let mine = to_owners(comm, pts, ids, Some(lines))?;
     // duplicates: points equal by `==` have one owner. One process reports the first
     // adjacent pair equal by `==` of every point sorted stably in total order; a rank sees
     // the candidates among its own points, in that order: a bitwise-equal pair is adjacent
@@ -292,11 +326,178 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
     }
     comm.agree(seed_problem)?;
     let ids = mine.iter().map(|x| x.0 as u32).collect::<Vec<u32>>();
+    drop(mine);
     // the engine's own check, which one process runs next (`Domain::validate`): duplicates by
-    // `==` whatever the signs of their zeros (the sort above can separate -0 and +0), the pair
-    // of smallest indices over every rank
+    // `==` whatever the signs of their zeros (the sort above can separate -0 and +0)
+    engine_duplicate(comm, &ids, &pts)?;
+    Ok(Part {
+        n: n as usize,
+        ids,
+        pts,
+    })
+}
+
+/// The Poisson seeds of `voronet::seeds::try_poisson(n, domain, seed)` followed by
+/// `Domain::validate`, generated over the ranks: rank r generates the index range
+/// `[r n / K, (r + 1) n / K)` of the single-process stream only (`seeds::poisson_range`), the
+/// bisection is built from the distributed points and each seed goes to its owner, as for a
+/// points file ([`read_points`]); the engine's checks (a seed outside the box, duplicates) are
+/// made on the parts, each agreed, with the error one process reports. No rank generates or
+/// holds the whole seed set. Collective.
+pub fn poisson(comm: &Comm, n: usize, domain: &Domain, seed: u64) -> Result<Part> {
+    // the same outcome on every rank (no rank's data involved)
+    crate::seeds::check_seed_count(n)?;
+    domain.check()?;
+    if n == 0 {
+        return Err(Error::Input("no seeds: at least one is needed".into()));
+    }
+    let cut = |r: usize| (n as u128 * r as u128 / comm.size as u128) as usize;
+    let (start, end) = (cut(comm.rank), cut(comm.rank + 1));
+    let pts = comm.agree((|| -> Result<Vec<[f64; 3]>> {
+        let mut probe: Vec<[f64; 3]> = Vec::new();
+        probe.try_reserve_exact(end - start).map_err(|_| {
+            Error::param(
+                "seeds",
+                n,
+                format!(
+                    "cannot allocate {:.3e} bytes for rank {} of {}'s points (24 bytes per seed)",
+                    (end - start) as f64 * 24.0,
+                    comm.rank,
+                    comm.size
+                ),
+            )
+        })?;
+        drop(probe);
+        Ok(crate::seeds::poisson_range(start..end, domain, seed))
+    })())?;
+    // `Domain::validate`'s first check, by global index: the lowest failing rank holds the
+    // lowest index (the ranges are in index order)
+    comm.agree(
+        pts.iter()
+            .enumerate()
+            .find_map(|(i, p)| {
+                domain
+                    .point_problem(p)
+                    .map(|why| Error::Input(format!("seed {} has {why}", start + i)))
+            })
+            .map_or(Ok(()), Err),
+    )?;
+    let ids: Vec<u64> = (start as u64..end as u64).collect();
+    let mine = to_owners(comm, pts, ids, None)?;
+    let ids: Vec<u32> = mine.iter().map(|x| x.0 as u32).collect();
+    let pts: Vec<[f64; 3]> = mine.iter().map(|x| x.2).collect();
+    drop(mine);
+    engine_duplicate(comm, &ids, &pts)?;
+    Ok(Part { n, ids, pts })
+}
+
+/// One rank's share of a `paircount` file as read: the file's points
+/// `first..first + pts.len()` of `n` (a consecutive range; the points go to their owners in
+/// [`super::paircount::paircount`]).
+pub struct Share {
+    pub n: u64,
+    pub first: u64,
+    pub pts: Vec<[f64; 3]>,
+}
+
+/// The partitioned form of `voronet::correlation::input::read_pair_points`: a text file is
+/// read by byte ranges ([`read_text_part`], weights allowed and dropped, as one process
+/// does); a FITS table is read whole by every rank, which keeps the rows
+/// `[r n / K, (r + 1) n / K)` (not partitioned: a limit, docs/distributed.md). Then the
+/// periodic box check (`file:line`, or `file row N`) and, for angular counts, the directions
+/// (`point i` by its index in the file), each agreed, so every rank fails with the error of
+/// one process. Collective.
+pub fn read_pair_points(
+    comm: &Comm,
+    path: &Path,
+    periodic: Option<f64>,
+    directions: bool,
+) -> Result<Share> {
+    let TextPart {
+        mut pts,
+        lines,
+        first,
+        n,
+    } = if crate::catalog::fits::is_fits_path(path) {
+        let (all, _) = comm.agree(crate::catalog::fits::read_points(path))?;
+        let n = all.len() as u64;
+        let cut = |r: usize| (n as u128 * r as u128 / comm.size as u128) as usize;
+        let (a, b) = (cut(comm.rank), cut(comm.rank + 1));
+        TextPart {
+            pts: all[a..b].to_vec(),
+            lines: (a + 1..=b).collect(),
+            first: a as u64,
+            n,
+        }
+    } else {
+        read_text_part(comm, path, &|e| e, true)?
+    };
+    if let Some(l) = periodic {
+        comm.agree(crate::correlation::input::check_periodic(
+            &pts, &lines, path, l,
+        ))?;
+    }
+    drop(lines);
+    if directions {
+        comm.agree(crate::correlation::input::pair_directions(
+            &mut pts,
+            path,
+            first as usize,
+        ))?;
+    }
+    Ok(Share { n, first, pts })
+}
+
+/// Sends this rank's seeds (points `pts`, global indices `ids`, and their file lines when
+/// read from a file) to their owners by the bisection of every rank's points
+/// (`Tree::build_distributed`: `Tree::build`'s tree of the whole set); returns this rank's
+/// owned seeds as (global index, line (0 without lines), point), by global index. One
+/// all-to-all of 32 B per seed (40 B with lines). Collective.
+fn to_owners(
+    comm: &Comm,
+    pts: Vec<[f64; 3]>,
+    ids: Vec<u64>,
+    lines: Option<Vec<usize>>,
+) -> Result<Vec<(u64, u64, [f64; 3])>> {
+    let tree = Tree::build_distributed(comm, &pts, &ids, comm.size)?;
+    let with_lines = lines.is_some();
+    let mut out: Vec<Enc> = (0..comm.size).map(|_| Enc::default()).collect();
+    for (k, (p, &i)) in pts.iter().zip(&ids).enumerate() {
+        let e = &mut out[tree.rank_of(p)];
+        e.u64(i);
+        if let Some(l) = &lines {
+            e.u64(l[k] as u64);
+        }
+        e.xyz(p);
+    }
+    drop((pts, ids, lines));
+    let out: Vec<Vec<u8>> = out.into_iter().map(|e| e.0).collect();
+    let got = comm.all_to_all(&out)?;
+    drop(out);
+    comm.agree((|| -> Result<Vec<(u64, u64, [f64; 3])>> {
+        let mut v = Vec::new();
+        // each buffer freed once decoded
+        for b in got {
+            let mut d = Dec::new(&b);
+            while !d.done() {
+                let i = d.u64()?;
+                let line = if with_lines { d.u64()? } else { 0 };
+                v.push((i, line, d.xyz()?));
+            }
+        }
+        v.sort_unstable_by_key(|x| x.0);
+        Ok(v)
+    })())
+}
+
+/// The engine's duplicate check (`Domain::validate`: `Grid::duplicate`, by `==`) on the
+/// owners' seeds (global ids `ids`, increasing): points equal by `==` have one owner (the
+/// bisection compares by `<`, so -0 and +0 go the same way), each owner finds its pair of
+/// smallest ids, and the error is that of the smallest pair over the ranks, as one process
+/// reports it. Collective.
+fn engine_duplicate(comm: &Comm, ids: &[u32], pts: &[[f64; 3]]) -> Result<()> {
     let mut e = Enc::default();
-    if let Some((a, b)) = numeric_duplicate(&ids, &pts) {
+    if let Some((a, b)) = numeric_duplicate(ids, pts) {
         e.u64(ids[a] as u64);
         e.u64(ids[b] as u64);
         e.xyz(&pts[a]);
@@ -309,17 +510,13 @@ pub fn read_points(comm: &Comm, path: &Path, domain: &Domain, context: &str) -> 
             least = Some(x);
         }
     }
-    if let Some((a, b, p)) = least {
-        return Err(Error::Input(format!(
+    match least {
+        Some((a, b, p)) => Err(Error::Input(format!(
             "duplicate seeds {a} and {b} at ({}, {}, {})",
             p[0], p[1], p[2]
-        )));
+        ))),
+        None => Ok(()),
     }
-    Ok(Part {
-        n: n as usize,
-        ids,
-        pts,
-    })
 }
 
 /// As `Grid::duplicate` on a rank's seeds (global ids `ids`, increasing): the positions of the
