@@ -452,21 +452,39 @@ struct Edge {
     stamp: u32,
 }
 
+/// A tetrahedron's record (docs/engine.md, "Round 3"): its vertices (point ids, positively
+/// oriented; `NONE` in a free slot), its neighbours (`n[k]` across the face opposite `v[k]`,
+/// `NONE` on the hull), its circumsphere for the float conflict filter ([`Sphere`]) and the
+/// insertion's cavity mark (inside or outside by the insertion's stamp): 80 bytes, the two
+/// cache lines the walk and the cavity search read instead of four separate arrays.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+struct Tet {
+    v: [u32; 4],
+    n: [u32; 4],
+    sph: Sphere,
+    mark: u32,
+}
+
+/// A tetrahedron's circumcentre ([`Vertex`], 64 bytes) aligned to a cache line, so that
+/// writing it into a recycled slot touches one line, not two (docs/engine.md, "Round 3").
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug)]
+struct Centre(Vertex);
+
 /// The triangulation.
 pub(crate) struct Delaunay {
     pub(crate) geo: Geo,
-    tv: Vec<[u32; 4]>,
-    tn: Vec<[u32; 4]>,
-    cc: Vec<Vertex>,
-    /// The circumspheres for the float conflict filter ([`Sphere`]).
-    sph: Vec<Sphere>,
+    /// What the walk and the cavity search read together, one record per tetrahedron
+    /// ([`Tet`]); the circumcentres and flags apart.
+    tets: Vec<Tet>,
+    cc: Vec<Centre>,
     flags: Vec<u8>,
     free: Vec<u32>,
     /// One tetrahedron incident to each point.
     vt: Vec<u32>,
     pub(crate) stats: DelaunayStats,
     // insertion scratch
-    mark: Vec<u32>,
     stamp: u32,
     stack: Vec<u32>,
     cavity: Vec<u32>,
@@ -485,15 +503,28 @@ pub(crate) struct Delaunay {
     last: u32,
 }
 
+/// A tetrahedron's entry in [`CellScratch`]: in the star when `stamp` is the cell's, at
+/// index `loc` of `star` (one record: read and written together).
+#[derive(Clone, Copy, Debug, Default)]
+struct TetMark {
+    stamp: u32,
+    loc: u32,
+}
+
+/// A point's entry in [`CellScratch`], valid when `stamp` is the cell's: the first star
+/// tetrahedron found holding it and its index in `nbrs`.
+#[derive(Clone, Copy, Debug, Default)]
+struct PointMark {
+    stamp: u32,
+    first: u32,
+    idx: u32,
+}
+
 /// Per-cell scratch of [`Delaunay::cell`].
 #[derive(Default)]
 pub(crate) struct CellScratch {
-    tstamp: Vec<u32>,
-    tloc: Vec<u32>,
-    pstamp: Vec<u32>,
-    pfirst: Vec<u32>,
-    /// Index of each neighbour point in `nbrs` (valid where `pstamp` is this cell's).
-    pidx: Vec<u32>,
+    tm: Vec<TetMark>,
+    pm: Vec<PointMark>,
     /// The bisector planes of the cell's seed with its neighbours, aligned with `nbrs` (the
     /// faces' planes and the vertices' moves into the seed's frame).
     planes: Vec<Plane>,
@@ -639,10 +670,8 @@ impl Delaunay {
         let np = geo.pts.len();
         let mut d = Delaunay {
             geo,
-            tv: Vec::with_capacity(7 * np),
-            tn: Vec::with_capacity(7 * np),
+            tets: Vec::with_capacity(7 * np),
             cc: Vec::with_capacity(7 * np),
-            sph: Vec::with_capacity(7 * np),
             flags: Vec::new(),
             free: Vec::new(),
             vt: vec![NONE; np],
@@ -650,7 +679,6 @@ impl Delaunay {
                 points: np - 4,
                 ..Default::default()
             },
-            mark: Vec::with_capacity(7 * np),
             stamp: 0,
             stack: Vec::new(),
             cavity: Vec::new(),
@@ -668,7 +696,7 @@ impl Delaunay {
             d.insert(p)?;
         }
         d.classify();
-        d.stats.tetrahedra = d.tv.len() - d.free.len();
+        d.stats.tetrahedra = d.tets.len() - d.free.len();
         Ok(d)
     }
 
@@ -680,11 +708,13 @@ impl Delaunay {
             t.swap(0, 1);
         }
         let cc = self.geo.circumcentre(&fr, t)?;
-        self.tv.push(t);
-        self.tn.push([NONE; 4]);
-        self.sph.push(self.geo.sphere(&self.geo.query(t[0]), &cc));
-        self.cc.push(cc);
-        self.mark.push(0);
+        self.tets.push(Tet {
+            v: t,
+            n: [NONE; 4],
+            sph: self.geo.sphere(&self.geo.query(t[0]), &cc),
+            mark: 0,
+        });
+        self.cc.push(Centre(cc));
         for v in t {
             self.vt[v as usize] = 0;
         }
@@ -700,11 +730,11 @@ impl Delaunay {
     fn locate(&self, fr: &Frame, p: u32) -> Result<u32> {
         let mut t = self.last;
         let mut prev = NONE;
-        let limit = 16 * self.tv.len() + 1024;
+        let limit = 16 * self.tets.len() + 1024;
         const OTHERS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
         for step in 0..limit {
-            let v = self.tv[t as usize];
-            let nb = self.tn[t as usize];
+            let v = self.tets[t as usize].v;
+            let nb = self.tets[t as usize].n;
             let mut d: [Option<([f64; 3], [f64; 3])>; 4] = [None; 4];
             let mut moved = false;
             for kk in 0..4 {
@@ -758,7 +788,7 @@ impl Delaunay {
         let fr = geo.frame();
         let t0 = self.locate(&fr, p)?;
         if self.stamp >= u32::MAX - 4 {
-            self.mark.iter_mut().for_each(|m| *m = 0);
+            self.tets.iter_mut().for_each(|t| t.mark = 0);
             self.pc_stamp.iter_mut().for_each(|m| *m = 0);
             self.qc_stamp.iter_mut().for_each(|m| *m = 0);
             self.table.iter_mut().for_each(|e| e.stamp = 0);
@@ -770,7 +800,7 @@ impl Delaunay {
         self.qcs.clear();
         self.stack.clear();
         let query = geo.query(p);
-        self.mark[t0 as usize] = inside;
+        self.tets[t0 as usize].mark = inside;
         self.cavity.push(t0);
         self.stack.push(t0);
         self.pcs.clear();
@@ -781,19 +811,19 @@ impl Delaunay {
         // the cavity's slots are freed at the end)
         while let Some(t) = self.stack.pop() {
             for k in 0..4 {
-                let u = self.tn[t as usize][k];
+                let u = self.tets[t as usize].n[k];
                 if u != NONE {
-                    let m = self.mark[u as usize];
+                    let m = self.tets[u as usize].mark;
                     if m == inside {
                         continue;
                     }
                     let in_conflict = m != outside
-                        && match self.sph[u as usize].test(&query) {
+                        && match self.tets[u as usize].sph.test(&query) {
                             Some(c) => c,
                             None => {
                                 // the query's plane around the tetrahedron's first point, once
                                 // per first point and insertion
-                                let b = self.tv[u as usize][0] as usize;
+                                let b = self.tets[u as usize].v[0] as usize;
                                 if self.qc_stamp[b] != self.stamp {
                                     self.qc_stamp[b] = self.stamp;
                                     self.qc_idx[b] = self.qcs.len() as u32;
@@ -801,8 +831,8 @@ impl Delaunay {
                                 }
                                 geo.conflict(
                                     &fr,
-                                    &self.tv[u as usize],
-                                    &self.cc[u as usize],
+                                    &self.tets[u as usize].v,
+                                    &self.cc[u as usize].0,
                                     p,
                                     &self.qcs[self.qc_idx[b] as usize],
                                     &mut self.stats.perturbed,
@@ -810,17 +840,17 @@ impl Delaunay {
                             }
                         };
                     if in_conflict {
-                        self.mark[u as usize] = inside;
+                        self.tets[u as usize].mark = inside;
                         self.cavity.push(u);
                         self.stack.push(u);
                         continue;
                     }
-                    self.mark[u as usize] = outside;
+                    self.tets[u as usize].mark = outside;
                 }
                 // the boundary face (t, k): the new tetrahedron, p first by an even
                 // permutation (orientation kept), so every new tetrahedron's circumcentre is a
                 // vertex of p's bisectors, each computed once per insertion
-                let mut v = self.tv[t as usize];
+                let mut v = self.tets[t as usize].v;
                 v[k] = p;
                 if k != 0 {
                     v.swap(0, k);
@@ -847,23 +877,23 @@ impl Delaunay {
                     [&self.pcs[pl[0]], &self.pcs[pl[1]], &self.pcs[pl[2]]],
                 )?;
                 let sph = geo.sphere(&query, &cc);
+                let rec = Tet {
+                    v,
+                    n: [u, NONE, NONE, NONE],
+                    sph,
+                    mark: 0,
+                };
                 let nt = if let Some(f) = self.free.pop() {
-                    self.tv[f as usize] = v;
-                    self.tn[f as usize] = [u, NONE, NONE, NONE];
-                    self.cc[f as usize] = cc;
-                    self.sph[f as usize] = sph;
-                    self.mark[f as usize] = 0;
+                    self.tets[f as usize] = rec;
+                    self.cc[f as usize] = Centre(cc);
                     f
                 } else {
-                    self.tv.push(v);
-                    self.tn.push([u, NONE, NONE, NONE]);
-                    self.cc.push(cc);
-                    self.sph.push(sph);
-                    self.mark.push(0);
-                    (self.tv.len() - 1) as u32
+                    self.tets.push(rec);
+                    self.cc.push(Centre(cc));
+                    (self.tets.len() - 1) as u32
                 };
                 if u != NONE {
-                    let nu = &mut self.tn[u as usize];
+                    let nu = &mut self.tets[u as usize].n;
                     if let Some(q) = nu.iter().position(|&x| x == t) {
                         nu[q] = nt;
                     }
@@ -898,8 +928,8 @@ impl Delaunay {
                         if slot.key == key && slot.val != NONE {
                             let (ot, om) = (slot.val >> 2, (slot.val & 3) as usize);
                             slot.val = NONE;
-                            self.tn[nt as usize][m] = ot;
-                            self.tn[ot as usize][om] = nt;
+                            self.tets[nt as usize].n[m] = ot;
+                            self.tets[ot as usize].n[om] = nt;
                             break;
                         }
                         h = (h + 1) & mask;
@@ -908,7 +938,7 @@ impl Delaunay {
             }
         }
         for &t in &self.cavity {
-            self.tv[t as usize] = [NONE; 4];
+            self.tets[t as usize].v = [NONE; 4];
         }
         self.free.extend_from_slice(&self.cavity);
         if last != NONE {
@@ -924,9 +954,9 @@ impl Delaunay {
         let geo = &self.geo;
         let fr = geo.frame();
         let n = geo.ext.len() - 4;
-        self.flags = vec![0u8; self.tv.len()];
-        for t in 0..self.tv.len() {
-            let v = self.tv[t];
+        self.flags = vec![0u8; self.tets.len()];
+        for t in 0..self.tets.len() {
+            let v = self.tets[t].v;
             if v[0] == NONE {
                 continue;
             }
@@ -941,8 +971,8 @@ impl Delaunay {
                     geo.rel(v[0], v[3]),
                 ];
                 let s = geo.pts[v[0] as usize].j as usize;
-                self.cc[t] = self.cc[t].accurate(&fr, s, ids, geo.eta);
-                let (g, e, r) = geo.global_centre(v[0], &self.cc[t]);
+                self.cc[t].0 = self.cc[t].0.accurate(&fr, s, ids, geo.eta);
+                let (g, e, r) = geo.global_centre(v[0], &self.cc[t].0);
                 let ok = (0..3).all(|c| {
                     let slack = 4.0 * U * (g[c].abs() + r);
                     let (a, b) = (geo.region_lo[c], geo.region_hi[c]);
@@ -958,16 +988,16 @@ impl Delaunay {
                 }
             }
             for k in 0..4 {
-                let u = self.tn[t][k];
+                let u = self.tets[t].n[k];
                 if u == NONE || (u as usize) < t {
                     continue;
                 }
-                let Some(q) = self.tn[u as usize].iter().position(|&x| x == t as u32) else {
+                let Some(q) = self.tets[u as usize].n.iter().position(|&x| x == t as u32) else {
                     continue;
                 };
-                let apex = self.tv[u as usize][q];
-                if self.sph[t].test(&geo.query(apex)).is_none()
-                    && geo.insphere(&fr, &v, &self.cc[t], apex) == 0
+                let apex = self.tets[u as usize].v[q];
+                if self.tets[t].sph.test(&geo.query(apex)).is_none()
+                    && geo.insphere(&fr, &v, &self.cc[t].0, apex) == 0
                 {
                     f |= COSPHERICAL;
                     self.flags[u as usize] |= COSPHERICAL;
@@ -1007,18 +1037,15 @@ impl Delaunay {
         let geo = &self.geo;
         let fr = geo.frame();
         let v = geo.orig[i];
-        if sc.tstamp.len() < self.tv.len() {
-            sc.tstamp.resize(self.tv.len(), 0);
-            sc.tloc.resize(self.tv.len(), 0);
+        if sc.tm.len() < self.tets.len() {
+            sc.tm.resize(self.tets.len(), TetMark::default());
         }
-        if sc.pstamp.len() < geo.pts.len() {
-            sc.pstamp.resize(geo.pts.len(), 0);
-            sc.pfirst.resize(geo.pts.len(), 0);
-            sc.pidx.resize(geo.pts.len(), 0);
+        if sc.pm.len() < geo.pts.len() {
+            sc.pm.resize(geo.pts.len(), PointMark::default());
         }
         if sc.stamp == u32::MAX {
-            sc.tstamp.iter_mut().for_each(|x| *x = 0);
-            sc.pstamp.iter_mut().for_each(|x| *x = 0);
+            sc.tm.iter_mut().for_each(|x| x.stamp = 0);
+            sc.pm.iter_mut().for_each(|x| x.stamp = 0);
             sc.stamp = 0;
         }
         sc.stamp += 1;
@@ -1028,33 +1055,33 @@ impl Delaunay {
         sc.nbrs.clear();
         sc.ring.clear();
         let t0 = self.vt[v as usize];
-        sc.tstamp[t0 as usize] = g;
-        sc.tloc[t0 as usize] = 0;
+        sc.tm[t0 as usize].stamp = g;
+        sc.tm[t0 as usize].loc = 0;
         sc.star.push(t0);
         let mut flags = 0u8;
         let mut q = 0;
         while q < sc.star.len() {
             let t = sc.star[q];
             q += 1;
-            let tv = self.tv[t as usize];
-            let tn = self.tn[t as usize];
+            let tv = self.tets[t as usize].v;
+            let tn = self.tets[t as usize].n;
             flags |= self.flags[t as usize];
             for k in 0..4 {
                 let w = tv[k];
                 if w == v {
                     continue;
                 }
-                if sc.pstamp[w as usize] != g {
-                    sc.pstamp[w as usize] = g;
-                    sc.pfirst[w as usize] = t;
-                    sc.pidx[w as usize] = sc.nbrs.len() as u32;
+                if sc.pm[w as usize].stamp != g {
+                    sc.pm[w as usize].stamp = g;
+                    sc.pm[w as usize].first = t;
+                    sc.pm[w as usize].idx = sc.nbrs.len() as u32;
                     sc.nbrs.push(w);
                 }
                 // the face opposite w contains v
                 let u = tn[k];
-                if u != NONE && sc.tstamp[u as usize] != g {
-                    sc.tstamp[u as usize] = g;
-                    sc.tloc[u as usize] = sc.star.len() as u32;
+                if u != NONE && sc.tm[u as usize].stamp != g {
+                    sc.tm[u as usize].stamp = g;
+                    sc.tm[u as usize].loc = sc.star.len() as u32;
                     sc.star.push(u);
                 }
             }
@@ -1072,8 +1099,8 @@ impl Delaunay {
         // the ring successors of every star tetrahedron: around the edge (v, w), w = tv[k],
         // the next tetrahedron is across the face opposite x, (v, w, x, y) even
         for &t in &sc.star {
-            let tv = self.tv[t as usize];
-            let tn = self.tn[t as usize];
+            let tv = self.tets[t as usize].v;
+            let tn = self.tets[t as usize].n;
             let iv = tv.iter().position(|&x| x == v).unwrap_or(4);
             if iv == 4 {
                 return Err(Error::Internal("Delaunay: broken star".into()));
@@ -1086,12 +1113,12 @@ impl Delaunay {
                 }
                 let (ix, _) = even_rest(iv, k);
                 let u = tn[ix];
-                let next = if u != NONE && sc.tstamp[u as usize] == g {
-                    sc.tloc[u as usize]
+                let next = if u != NONE && sc.tm[u as usize].stamp == g {
+                    sc.tm[u as usize].loc
                 } else {
                     NONE
                 };
-                r[n] = (sc.pidx[tv[k] as usize], next);
+                r[n] = (sc.pm[tv[k] as usize].idx, next);
                 n += 1;
             }
             sc.ring.push(r);
@@ -1107,12 +1134,12 @@ impl Delaunay {
         out.faces.clear();
         out.face_verts.clear();
         for &t in &sc.star {
-            let b = self.tv[t as usize][0];
-            let x = self.cc[t as usize].position();
+            let b = self.tets[t as usize].v[0];
+            let x = self.cc[t as usize].0.position();
             if b == v {
                 out.vertices.push(x);
             } else {
-                let d = sc.planes[sc.pidx[b as usize] as usize].n;
+                let d = sc.planes[sc.pm[b as usize].idx as usize].n;
                 out.vertices.push([d[0] + x[0], d[1] + x[1], d[2] + x[2]]);
             }
         }
@@ -1121,7 +1148,7 @@ impl Delaunay {
         let mut acc = Measures::default();
         for wi in 0..sc.nbrs.len() {
             let w = sc.nbrs[wi];
-            let start = sc.tloc[sc.pfirst[w as usize] as usize];
+            let start = sc.tm[sc.pm[w as usize].first as usize].loc;
             let fstart = out.face_verts.len();
             let mut l = start;
             let mut steps = 0;
@@ -1167,14 +1194,14 @@ impl Delaunay {
         sc.star
             .iter()
             .map(|&t| {
-                let cc = &self.cc[t as usize];
+                let cc = &self.cc[t as usize].0;
                 let e = cc.position_error(geo.eta);
-                let b = self.tv[t as usize][0];
+                let b = self.tets[t as usize].v[0];
                 if b == v {
                     e
                 } else {
                     // the plane `cell` used for the move (`geo.plane(v, b)`)
-                    let pl = &sc.planes[sc.pidx[b as usize] as usize];
+                    let pl = &sc.planes[sc.pm[b as usize].idx as usize];
                     let x = cc.position();
                     let l1: f64 = (0..3).map(|c| (pl.n[c] + x[c]).abs()).sum();
                     (e + U * (pl.m[0] + pl.m[1] + pl.m[2]) + U * l1) * (1.0 + 4.0 * U)

@@ -114,8 +114,8 @@ fn check_triangulation(d: &Delaunay) {
     let mut vol = 0.0;
     let mut live = 0;
     let mut perturbed = 0;
-    for t in 0..d.tv.len() {
-        let v = d.tv[t];
+    for t in 0..d.tets.len() {
+        let v = d.tets[t].v;
         if v[0] == NONE {
             continue;
         }
@@ -130,26 +130,30 @@ fn check_triangulation(d: &Delaunay) {
         let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
         vol += crate::vec3::dot(sub(b, a), crate::vec3::cross(sub(c, a), sub(e, a))) / 6.0;
         for k in 0..4 {
-            let u = d.tn[t][k];
+            let u = d.tets[t].n[k];
             if u == NONE {
                 continue;
             }
-            let q = d.tn[u as usize]
+            let q = d.tets[u as usize]
+                .n
                 .iter()
                 .position(|&y| y == t as u32)
                 .expect("symmetric");
-            let apex = d.tv[u as usize][q];
+            let apex = d.tets[u as usize].v[q];
             assert!(!v.contains(&apex));
-            let shared = v.iter().filter(|w| d.tv[u as usize].contains(w)).count();
+            let shared = v
+                .iter()
+                .filter(|w| d.tets[u as usize].v.contains(w))
+                .count();
             assert_eq!(shared, 3);
             assert!(
-                d.geo.insphere(&fr, &v, &d.cc[t], apex) <= 0,
+                d.geo.insphere(&fr, &v, &d.cc[t].0, apex) <= 0,
                 "tet {t}: apex inside"
             );
             let q = d.geo.plane(&fr, v[0], apex);
             let c = d
                 .geo
-                .conflict(&fr, &v, &d.cc[t], apex, &q, &mut perturbed)
+                .conflict(&fr, &v, &d.cc[t].0, apex, &q, &mut perturbed)
                 .unwrap();
             assert!(!c, "tet {t}: apex in conflict");
         }
@@ -194,8 +198,8 @@ fn lattices_are_perturbed_and_flagged() {
     check_triangulation(&d);
     assert!(d.stats.perturbed > 0);
     let mut flagged = 0;
-    for t in 0..d.tv.len() {
-        if d.tv[t][0] != NONE && d.flags[t] & SUPER == 0 {
+    for t in 0..d.tets.len() {
+        if d.tets[t].v[0] != NONE && d.flags[t] & SUPER == 0 {
             assert!(
                 d.flags[t] & COSPHERICAL != 0,
                 "tet {t} of the lattice not flagged"
