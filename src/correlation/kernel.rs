@@ -17,6 +17,25 @@ pub(super) struct Probe {
     pub(super) r: u32,
 }
 
+impl Probe {
+    /// Adds `count` pairs between the probe and points of region `rq` to bin k of `h`; `w` is
+    /// the sum of those points' weights (read only when weighted: the pairs' weight is then
+    /// the probe's weight times it, and otherwise `count`).
+    #[inline(always)]
+    fn add<const W: bool, const J: bool>(
+        &self,
+        h: &mut Hist,
+        nb: usize,
+        k: usize,
+        count: u64,
+        w: f64,
+        rq: u32,
+    ) {
+        let w = if W { self.w * w } else { count as f64 };
+        h.add::<W, J>(nb, k, count, w, self.r, rq);
+    }
+}
+
 /// Histogram of one chunk: counts (with an overflow slot), weights and regions when asked.
 pub(super) struct Hist {
     pub(super) counts: Vec<u64>,
@@ -117,12 +136,6 @@ pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
     range: std::ops::Range<usize>,
     h: &mut Hist,
 ) {
-    let Probe {
-        p,
-        sh,
-        w: wp,
-        r: rp,
-    } = *pr;
     let nb = bins.len();
     h.evaluated += range.len() as u64;
     let (r2lo, r2hi) = (bins.edges2[0], bins.edges2[nb]);
@@ -132,7 +145,7 @@ pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
     let mut base = 0;
     while base < range.len() {
         let m = (range.len() - base).min(BLOCK);
-        fill_r2::<MODE>(b, range.start + base, m, p, sh, l, &mut buf);
+        fill_r2::<MODE>(b, range.start + base, m, pr.p, pr.sh, l, &mut buf);
         // Branch-free compaction of the in-range separations (index and r^2), then binning:
         // out-of-range pairs never touch the histogram.
         let mut kept = 0;
@@ -145,9 +158,8 @@ pub(super) fn kernel<const W: bool, const J: bool, const MODE: u8>(
             let r2 = val[t];
             let bin = bins.bin_or_overflow(r2);
             let q = range.start + base + idx[t] as usize;
-            let w = if W { wp * b.w[q] } else { 1.0 };
             let rq = if J { b.r[q] } else { 0 };
-            h.add::<W, J>(nb, bin, 1, w, rp, rq);
+            pr.add::<W, J>(h, nb, bin, 1, if W { b.w[q] } else { 0.0 }, rq);
         }
         base += m;
     }
@@ -377,27 +389,18 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
     h: &mut Hist,
 ) {
     let (bins, delta) = (ctx.bins, ctx.delta);
-    let Probe {
-        p,
-        sh,
-        w: wp,
-        r: rp,
-    } = *pr;
     if from >= to {
         return;
     }
     let nb = bins.len();
-    let add = |h: &mut Hist, k: usize, count: u64, w: f64| {
-        let w = if W { wp * w } else { count as f64 };
-        h.add::<W, J>(nb, k, count, w, rp, rq);
-    };
+    let add = |h: &mut Hist, k: usize, count: u64, w: f64| pr.add::<W, J>(h, nb, k, count, w, rq);
     if to - from <= SMALL_RUN {
         // A few points: each pair binned directly by the lookup table (the bounding-box range
         // and the vector set-up cost more than the pairs).
         h.evaluated += (to - from) as u64;
         let e = &bins.edges2;
         for q in from..to {
-            let r2 = r2_at::<SH>(b, q, p, sh);
+            let r2 = r2_at::<SH>(b, q, pr.p, pr.sh);
             if r2 >= e[0] && r2 < e[nb] {
                 add(h, bins.bin_in_range(r2), 1, if W { b.w[q] } else { 0.0 });
             }
@@ -408,11 +411,11 @@ pub(super) fn kernel_ranged<const W: bool, const J: bool, const SH: bool, V: Uni
     #[cfg(target_arch = "x86_64")]
     let (lo2, hi2) = match ctx.unit.avx2() {
         // SAFETY: `t` proves the CPU has AVX2.
-        Some(t) => unsafe { avx2::box_range::<SH>(t, bb, p, sh, delta) },
-        None => box_range::<SH>(bb, p, sh, delta),
+        Some(t) => unsafe { avx2::box_range::<SH>(t, bb, pr.p, pr.sh, delta) },
+        None => box_range::<SH>(bb, pr.p, pr.sh, delta),
     };
     #[cfg(not(target_arch = "x86_64"))]
-    let (lo2, hi2) = box_range::<SH>(bb, p, sh, delta);
+    let (lo2, hi2) = box_range::<SH>(bb, pr.p, pr.sh, delta);
     kernel_in_range::<W, J, SH, V>(ctx, pr, b, (from, to, rq), (lo2, hi2), h);
 }
 
@@ -428,17 +431,8 @@ pub(super) fn kernel_in_range<const W: bool, const J: bool, const SH: bool, V: U
     h: &mut Hist,
 ) {
     let bins = ctx.bins;
-    let Probe {
-        p,
-        sh,
-        w: wp,
-        r: rp,
-    } = *pr;
     let nb = bins.len();
-    let add = |h: &mut Hist, k: usize, count: u64, w: f64| {
-        let w = if W { wp * w } else { count as f64 };
-        h.add::<W, J>(nb, k, count, w, rp, rq);
-    };
+    let add = |h: &mut Hist, k: usize, count: u64, w: f64| pr.add::<W, J>(h, nb, k, count, w, rq);
     let e = &bins.ext2;
     if lo2 >= e[nb] || hi2 < e[0] {
         return;
@@ -493,7 +487,7 @@ pub(super) fn kernel_in_range<const W: bool, const J: bool, const SH: bool, V: U
         let t1 = w - usize::from(hi2 < e[kmax + 1]);
         let mut cum = [0u64; SPLIT_EDGES];
         // SAFETY: as for the call below.
-        let axes = if SH { shifted_axes(sh) } else { 0 };
+        let axes = if SH { shifted_axes(pr.sh) } else { 0 };
         unsafe {
             by_axes!(axes, S => avx2::count::<S, true, SPLIT_EDGES>(
                 t,
@@ -532,7 +526,7 @@ pub(super) fn kernel_in_range<const W: bool, const J: bool, const SH: bool, V: U
     if !W && let Some(t) = ctx.unit.avx2() {
         // SAFETY: `t` proves the CPU has AVX2; the coordinate arrays carry LANES padding
         // entries, so whole groups of 4 from any index below `to` stay in bounds.
-        let axes = if SH { shifted_axes(sh) } else { 0 };
+        let axes = if SH { shifted_axes(pr.sh) } else { 0 };
         let (edges, c) = (&e[kmin + t0..kmin + t1], &mut cum[t0..t1]);
         // (vector counters for at most 4 or 8 edges when that is enough, the common case:
         // 16 counters zeroed per call and the larger frame cost 3% of the periodic 40 log bins)
@@ -584,9 +578,9 @@ pub(super) fn kernel_in_range<const W: bool, const J: bool, const SH: bool, V: U
             continue;
         }
         let mp = if SH {
-            fill_r2::<SHIFTED>(b, base, m, p, sh, 0.0, &mut buf)
+            fill_r2::<SHIFTED>(b, base, m, pr.p, pr.sh, 0.0, &mut buf)
         } else {
-            fill_r2::<PLAIN>(b, base, m, p, sh, 0.0, &mut buf)
+            fill_r2::<PLAIN>(b, base, m, pr.p, pr.sh, 0.0, &mut buf)
         };
         let r2s = &buf[..mp];
         for t in t0..t1 {
