@@ -4,12 +4,12 @@
 //! the refine. Prints the best wall time of REPS counts, a checksum of every bin's count, and
 //! (Unix) the first count's minor page faults and process CPU time (user + system, all
 //! threads): the first count runs on fresh memory as in a CLI process, the later ones reuse
-//! the allocator's pages.
+//! its buffers (one `Workspace` for all REPS counts, as `voronet paircount --repeat`).
 //! Without arguments it runs the short-range count once (`short walled 1 1`, what CI runs).
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use std::time::Instant;
-use voronet::correlation::{Bins, Boundary, Config, Sample, count_auto};
+use voronet::correlation::{Bins, Boundary, Config, Sample, Workspace};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let which = a.get(1).map(|s| s.as_str()).unwrap_or("short");
@@ -44,10 +44,11 @@ fn main() {
     let mut best = f64::INFINITY;
     let mut sum = 0u64;
     let mut first = String::new();
+    let mut ws = Workspace::new();
     for rep in 0..reps {
         let u0 = usage();
         let t = Instant::now();
-        let c = pool.install(|| count_auto(&s, &bins, &cfg)).unwrap();
+        let c = pool.install(|| ws.count_auto(&s, &bins, &cfg)).unwrap();
         best = best.min(t.elapsed().as_secs_f64());
         if rep == 0
             && let (Some(a), Some(b)) = (u0, usage())

@@ -291,10 +291,10 @@ fn sparse_cells_equal_brute_force() {
     }
 }
 
-/// Counts in one process reuse the sorted copies' buffers of earlier counts (`grid::SPARE`):
-/// a sequence of counts of different sizes, dense cells (bounding boxes everywhere) and sparse
-/// ones (boxes only above SMALL_RUN points), 1D and s mu, walled and periodic, auto and cross,
-/// each must equal its brute force whatever the previous count left in the buffers.
+/// Counts in one [`Workspace`] reuse the sorted copies' buffers of earlier counts: a sequence
+/// of counts of different sizes, dense cells (bounding boxes everywhere) and sparse ones
+/// (boxes only above SMALL_RUN points), 1D and s mu, walled and periodic, auto and cross, each
+/// must equal its brute force whatever the previous count left in the buffers.
 #[test]
 fn counts_after_counts_of_other_sizes_equal_brute_force() {
     let l = 20.0;
@@ -303,6 +303,7 @@ fn counts_after_counts_of_other_sizes_equal_brute_force() {
     let dense = Bins::log(0.2, 6.0, 12).unwrap();
     let sparse = Bins::log(0.05, 2.0, 10).unwrap();
     let smu = Bins2::smu(Bins::log(0.2, 5.0, 8).unwrap(), 1.0, 5, Los::Z).unwrap();
+    let mut ws = Workspace::new();
     for round in 0..2 {
         for boundary in [Boundary::Walled, Boundary::Periodic(l)] {
             let cfg = Config {
@@ -324,17 +325,17 @@ fn counts_after_counts_of_other_sizes_equal_brute_force() {
                     brute.total()
                 );
                 assert_same(
-                    &count_auto(s, bins, &cfg).unwrap(),
+                    &ws.count_auto(s, bins, &cfg).unwrap(),
                     &brute,
                     &format!("{what} {name}"),
                 );
             }
             assert_same(
-                &count_cross(&sb, &ss, &dense, &cfg).unwrap(),
+                &ws.count_cross(&sb, &ss, &dense, &cfg).unwrap(),
                 &brute_cross(&sb, &ss, &dense, &cfg).unwrap(),
                 &format!("{what} cross"),
             );
-            let two = count_auto2(&ss, &smu, &cfg).unwrap();
+            let two = ws.count_auto2(&ss, &smu, &cfg).unwrap();
             let brute2 = voronet::correlation::modes::brute_auto2(&ss, &smu, &cfg).unwrap();
             assert!(
                 brute2.total() > 100,
@@ -854,6 +855,41 @@ fn paircount_cli_equals_brute_force_and_reports_keys() {
         assert!(row["rmin"].is_number() && row["rmax"].is_number() && row["rr"].is_number());
     }
     assert!(v["pairs_per_s"].is_number() && v["elapsed_s"].is_number());
+    assert!(v.get("repeat_s").is_none(), "repeat_s without --repeat");
+    // --repeat 3: the same counts, and one time per run, the first the reported elapsed_s.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
+        .args(["paircount", "--data"])
+        .arg(&fa)
+        .arg("--randoms")
+        .arg(&fb)
+        .args([
+            "--rmin",
+            "0",
+            "--rmax",
+            "4",
+            "--nbins",
+            "8",
+            "--periodic",
+            "10",
+            "--json",
+            "--threads",
+            "2",
+            "--repeat",
+            "3",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let w: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(w["bins"], v["bins"], "counts with --repeat 3");
+    let times = w["repeat_s"].as_array().expect("repeat_s with --repeat 3");
+    assert_eq!(times.len(), 3);
+    assert_eq!(times[0], w["elapsed_s"]);
+    assert!(times.iter().all(|t| t.as_f64().is_some_and(|t| t > 0.0)));
     // correlate on the same points: the JSON keys of the issue.
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_voronet"))
         .arg("correlate")

@@ -163,6 +163,11 @@ pub struct PaircountArgs {
     pub refine: usize,
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
+    /// Runs the counts K times in this process (the same thread pool and buffers; every run's
+    /// counts must agree) and reports each run's time in `repeat_s`: `elapsed_s` stays the
+    /// first (cold) run's, the later ones are warm counts (single-process runs only).
+    #[arg(long, default_value_t = 1)]
+    pub repeat: usize,
     #[arg(long)]
     pub json: bool,
 }
@@ -623,6 +628,16 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
         {
             periodic_rmax(p, a.rmax)?;
         }
+        l::size_in(
+            "--repeat",
+            a.repeat,
+            1,
+            1000,
+            "runs of the counts in this process",
+        )?;
+        if a.repeat > 1 && dist.is_some() {
+            anyhow::bail!("--repeat runs in a single process only: not under mpirun");
+        }
     }
     let bins = if a.log {
         Bins::log(a.rmin, a.rmax, a.nbins)?
@@ -692,21 +707,27 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
     };
     #[cfg(not(feature = "mpi"))]
     let (n_data, n_random) = (d.len(), r.as_ref().map(|r| r.len()));
-    let auto = |s: &Sample| -> voronet::Result<PairCounts> {
+    let auto_in = |ws: &mut Workspace, s: &Sample| -> voronet::Result<PairCounts> {
         match (&b2, theta) {
-            (Some(b), _) => count_auto2(s, b, &cfg),
-            (None, true) => count_theta_auto(s, &bins),
-            (None, false) => count_auto(s, &bins, &cfg),
+            (Some(b), _) => ws.count_auto2(s, b, &cfg),
+            (None, true) => ws.count_theta_auto(s, &bins),
+            (None, false) => ws.count_auto(s, &bins, &cfg),
         }
     };
-    let cross = |x: &Sample, y: &Sample| -> voronet::Result<PairCounts> {
+    let cross_in = |ws: &mut Workspace, x: &Sample, y: &Sample| -> voronet::Result<PairCounts> {
         match (&b2, theta) {
-            (Some(b), _) => count_cross2(x, y, b, &cfg),
-            (None, true) => count_theta_cross(x, y, &bins),
-            (None, false) => count_cross(x, y, &bins, &cfg),
+            (Some(b), _) => ws.count_cross2(x, y, b, &cfg),
+            (None, true) => ws.count_theta_cross(x, y, &bins),
+            (None, false) => ws.count_cross(x, y, &bins, &cfg),
         }
     };
+    #[cfg(feature = "mpi")]
+    let auto = |s: &Sample| auto_in(&mut Workspace::new(), s);
+    #[cfg(feature = "mpi")]
+    let cross = |x: &Sample, y: &Sample| cross_in(&mut Workspace::new(), x, y);
     let t0 = std::time::Instant::now();
+    // each run's time (the first from t0; single-process runs)
+    let mut repeat_s: Vec<f64> = Vec::new();
     #[cfg_attr(not(feature = "mpi"), allow(unused_mut))]
     let mut distributed = serde_json::Value::Null;
     let (dd, dr, rr) = match dist {
@@ -744,18 +765,37 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
         #[cfg(not(feature = "mpi"))]
         Some(d) => match *d {},
         None => {
-            let dd = pool.install(|| auto(&Sample::new(&d)))?;
-            let (dr, rr) = match &r {
-                Some(r) => (
-                    Some(pool.install(|| cross(&Sample::new(&d), &Sample::new(r)))?),
-                    Some(pool.install(|| auto(&Sample::new(r)))?),
-                ),
-                None => (None, None),
+            // (one workspace for DD, DR, RR and the repeats: each count reuses the buffers the
+            // last one left)
+            let mut ws = Workspace::new();
+            let all = |ws: &mut Workspace| -> voronet::Result<_> {
+                let dd = pool.install(|| auto_in(ws, &Sample::new(&d)))?;
+                let (dr, rr) = match &r {
+                    Some(r) => (
+                        Some(pool.install(|| cross_in(ws, &Sample::new(&d), &Sample::new(r)))?),
+                        Some(pool.install(|| auto_in(ws, &Sample::new(r)))?),
+                    ),
+                    None => (None, None),
+                };
+                Ok((dd, dr, rr))
             };
-            (dd, dr, rr)
+            let first = all(&mut ws)?;
+            repeat_s.push(t0.elapsed().as_secs_f64());
+            for _ in 1..a.repeat {
+                let t = std::time::Instant::now();
+                let again = all(&mut ws)?;
+                repeat_s.push(t.elapsed().as_secs_f64());
+                if again != first {
+                    anyhow::bail!("internal error: a repeated count differs from the first");
+                }
+            }
+            first
         }
     };
-    let elapsed = t0.elapsed().as_secs_f64();
+    let elapsed = repeat_s
+        .first()
+        .copied()
+        .unwrap_or_else(|| t0.elapsed().as_secs_f64());
     let total =
         dd.total() + dr.as_ref().map_or(0, |c| c.total()) + rr.as_ref().map_or(0, |c| c.total());
     let e = bins.edges();
@@ -783,6 +823,9 @@ fn run_paircount_body(a: PaircountArgs, dist: Option<&super::common::Dist>) -> a
         });
         if !distributed.is_null() {
             out["distributed"] = distributed;
+        }
+        if a.repeat > 1 {
+            out["repeat_s"] = repeat_s.into();
         }
         println!("{}", serde_json::to_string(&out)?);
     } else {

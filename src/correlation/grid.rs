@@ -433,25 +433,61 @@ struct Spare {
     order: Vec<u32>,
 }
 
-impl Spare {
-    fn bytes(&self) -> usize {
-        8 * (self.x.capacity() + self.y.capacity() + self.z.capacity() + self.start.capacity())
-            + 48 * self.bbox.capacity()
-            + 4 * self.order.capacity()
-    }
+/// Buffers for pair counts that follow one another (DD, DR, RR of an estimator; repeated
+/// counts), owned by the caller: each count takes the sorted-copy buffers (coordinates, cell
+/// starts, boxes, order) that an earlier count of the same workspace left, and leaves its own
+/// for the next one, instead of freeing them and faulting fresh pages in again (glibc returns
+/// freed blocks of these sizes to the system, or not, by heuristics of its own: the short-range
+/// count took 40 to 690 fresh-page faults per warm count without reuse, at about 2.6 us each on
+/// the test VM; docs/correlation.md, sessions 11 and 12). It holds at most two sets (a cross
+/// count sorts two samples) until it is dropped: the memory of the largest counts run in it.
+/// Reuse never changes a result (every entry a count reads is written by that count). The
+/// one-shot functions ([`count_auto`](super::pairs::count_auto) and the others) each use a
+/// fresh workspace.
+///
+/// ```
+/// use voronet::correlation::{Bins, Boundary, Config, Sample, Workspace, count_auto};
+/// let pos = voronet::correlation::randoms::uniform_box(3000, [0.0; 3], [50.0; 3], 2)?;
+/// let ran = voronet::correlation::randoms::uniform_box(4000, [0.0; 3], [50.0; 3], 3)?;
+/// let (d, r) = (Sample::new(&pos), Sample::new(&ran));
+/// let bins = Bins::log(0.5, 10.0, 8)?;
+/// let cfg = Config { boundary: Boundary::Periodic(50.0), refine: 0 };
+/// let mut ws = Workspace::new();
+/// let dd = ws.count_auto(&d, &bins, &cfg)?;
+/// let _dr = ws.count_cross(&d, &r, &bins, &cfg)?;
+/// let rr = ws.count_auto(&r, &bins, &cfg)?;
+/// assert_eq!(dd, count_auto(&d, &bins, &cfg)?);
+/// assert_eq!(rr, count_auto(&r, &bins, &cfg)?);
+/// # Ok::<(), voronet::Error>(())
+/// ```
+#[derive(Default)]
+pub struct Workspace {
+    sets: Vec<Spare>,
 }
 
-/// Spare buffers of finished counts' sorted copies, reused by the next counts of the process:
-/// glibc returns freed blocks of these sizes to the system, or not, by heuristics of its own
-/// (the short-range count took 70 to 690 fresh-page faults per warm count depending on the
-/// sizes of its other blocks and on which worker thread allocated, at about 2.6 us each on
-/// this VM; session 11). At most `SPARE_SETS` sets (a cross count holds two sorted samples)
-/// of at most `SPARE_BYTES` each, so at most 64 MB stay allocated; larger counts free theirs
-/// as before (their faults are a smaller share of their work). Reuse never changes a result:
-/// [`Sorted::fill`] writes every entry it later reads.
-static SPARE: std::sync::Mutex<Vec<Spare>> = std::sync::Mutex::new(Vec::new());
-const SPARE_SETS: usize = 2;
-const SPARE_BYTES: usize = 32 << 20;
+/// Sets a workspace keeps (a cross count holds two sorted samples).
+const KEPT_SETS: usize = 2;
+
+impl Workspace {
+    /// An empty workspace (no buffers until a count leaves some).
+    pub fn new() -> Workspace {
+        Workspace::default()
+    }
+
+    /// Keeps the buffers of a finished count's sorted copy for the next count.
+    pub(super) fn keep(&mut self, s: Sorted) {
+        if self.sets.len() >= KEPT_SETS {
+            return;
+        }
+        let mut sp = s.spare;
+        sp.x = s.x;
+        sp.y = s.y;
+        sp.z = s.z;
+        sp.start = s.start;
+        sp.bbox = s.bbox;
+        self.sets.push(sp);
+    }
+}
 
 /// `v` resized to `len` entries (`zero` fills only entries beyond its old length), or a new
 /// zeroed vector when its capacity is too small (`vec!` of zeros: calloc, whose fresh pages
@@ -463,23 +499,6 @@ fn reuse<T: Clone>(mut v: Vec<T>, len: usize, zero: T) -> Vec<T> {
     v.truncate(len);
     v.resize(len, zero);
     v
-}
-
-impl Drop for Sorted {
-    fn drop(&mut self) {
-        let mut sp = std::mem::take(&mut self.spare);
-        sp.x = std::mem::take(&mut self.x);
-        sp.y = std::mem::take(&mut self.y);
-        sp.z = std::mem::take(&mut self.z);
-        sp.start = std::mem::take(&mut self.start);
-        sp.bbox = std::mem::take(&mut self.bbox);
-        if sp.bytes() <= SPARE_BYTES
-            && let Ok(mut v) = SPARE.lock()
-            && v.len() < SPARE_SETS
-        {
-            v.push(sp);
-        }
-    }
 }
 
 /// Points sorted by cell, structure of arrays.
@@ -496,7 +515,7 @@ pub(super) struct Sorted {
     /// owning `runs[cell_runs[c]..cell_runs[c + 1]]` (empty without labels).
     runs: Vec<(usize, u32)>,
     cell_runs: Vec<usize>,
-    /// Buffers of the sort kept for a later count (see [`SPARE`]).
+    /// The sort's buffers, returned to the workspace after the count ([`Workspace::keep`]).
     spare: Spare,
 }
 
@@ -504,23 +523,19 @@ impl Sorted {
     /// The points of `s` sorted into `grid`, with the bounding box of every cell holding more
     /// than `boxed_above` points (the other entries stay zero and must not be read: the 1D
     /// counter reads only the boxes of cells of more than `SMALL_RUN` points, the 2D counter
-    /// every box, with 0).
-    pub(super) fn new(grid: &Grid, s: &Sample, boxed_above: usize) -> Sorted {
+    /// every box, with 0), in buffers an earlier count left in `ws` when it has some.
+    pub(super) fn new(grid: &Grid, s: &Sample, boxed_above: usize, ws: &mut Workspace) -> Sorted {
         let (n, nc) = (s.pos.len(), grid.ncells());
+        let sp = ws.sets.pop().unwrap_or_default();
         if n.max(nc) < u32::MAX as usize {
-            Sorted::fill::<u32>(grid, s, boxed_above)
+            Sorted::fill::<u32>(grid, s, boxed_above, sp)
         } else {
-            Sorted::fill::<usize>(grid, s, boxed_above)
+            Sorted::fill::<usize>(grid, s, boxed_above, sp)
         }
     }
 
-    fn fill<T: Index>(grid: &Grid, s: &Sample, boxed_above: usize) -> Sorted {
+    fn fill<T: Index>(grid: &Grid, s: &Sample, boxed_above: usize, mut sp: Spare) -> Sorted {
         let nc = grid.ncells();
-        let mut sp = SPARE
-            .lock()
-            .ok()
-            .and_then(|mut v| v.pop())
-            .unwrap_or_default();
         let (start, mut order) = counting_sort::<T>(
             s.pos.len(),
             nc,

@@ -28,9 +28,9 @@
 //! edges), so angular counts share the fast kernel and its brute-force reference.
 
 use super::pairs::{
-    Bins, Boundary, Bounds, Config, Grid, PairCounts, Sample, Sorted, add_pair, axis_range,
-    box_range, check_config, chunk_ranges, displacement, empty_flat, join, n_regions, norm2,
-    rounding_delta, sorted_for,
+    Bins, Boundary, Bounds, Config, Grid, PairCounts, Sample, Sorted, Workspace, add_pair,
+    axis_range, box_range, check_config, chunk_ranges, displacement, empty_flat, join, n_regions,
+    norm2, rounding_delta, sorted_for,
 };
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -237,12 +237,49 @@ impl Bins2 {
 /// # Ok::<(), voronet::Error>(())
 /// ```
 pub fn count_auto2(s: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
-    run2(s, None, bins, cfg)
+    Workspace::new().count_auto2(s, bins, cfg)
 }
 
 /// Cross counts in flattened 2D bins.
 pub fn count_cross2(a: &Sample, b: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
-    run2(a, Some(b), bins, cfg)
+    Workspace::new().count_cross2(a, b, bins, cfg)
+}
+
+impl Workspace {
+    /// [`count_auto2`] in this workspace's buffers.
+    pub fn count_auto2(&mut self, s: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+        run2(s, None, bins, cfg, self)
+    }
+
+    /// [`count_cross2`] in this workspace's buffers.
+    pub fn count_cross2(
+        &mut self,
+        a: &Sample,
+        b: &Sample,
+        bins: &Bins2,
+        cfg: &Config,
+    ) -> Result<PairCounts> {
+        run2(a, Some(b), bins, cfg, self)
+    }
+
+    /// [`count_theta_auto`] in this workspace's buffers.
+    pub fn count_theta_auto(&mut self, s: &Sample, theta_deg: &Bins) -> Result<PairCounts> {
+        let mut c = self.count_auto(s, &chord_bins(theta_deg)?, &Config::default())?;
+        c.edges = theta_deg.edges().to_vec();
+        Ok(c)
+    }
+
+    /// [`count_theta_cross`] in this workspace's buffers.
+    pub fn count_theta_cross(
+        &mut self,
+        a: &Sample,
+        b: &Sample,
+        theta_deg: &Bins,
+    ) -> Result<PairCounts> {
+        let mut c = self.count_cross(a, b, &chord_bins(theta_deg)?, &Config::default())?;
+        c.edges = theta_deg.edges().to_vec();
+        Ok(c)
+    }
 }
 
 /// O(N^2) reference of [`count_auto2`].
@@ -465,7 +502,13 @@ impl Job2<'_> {
     }
 }
 
-fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
+fn run2(
+    a: &Sample,
+    b: Option<&Sample>,
+    bins: &Bins2,
+    cfg: &Config,
+    ws: &mut Workspace,
+) -> Result<PairCounts> {
     let (regions, bounds) = validate(a, b, bins, cfg)?;
     let sets: Vec<&[[f64; 3]]> = match b {
         Some(b) => vec![a.pos, b.pos],
@@ -492,8 +535,8 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
     );
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
     // (every non-empty cell's bounding box is read)
-    let sa = sorted_for(&grid, a, weighted, regions, false, 0);
-    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, false, 0));
+    let sa = sorted_for(&grid, a, weighted, regions, false, 0, ws);
+    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, false, 0, ws));
     let job = Job2 {
         grid: &grid,
         bins,
@@ -511,6 +554,10 @@ fn run2(a: &Sample, b: Option<&Sample>, bins: &Bins2, cfg: &Config) -> Result<Pa
         .with_max_len(1)
         .map(|r| job.chunk(r))
         .collect();
+    ws.keep(sa);
+    if let Some(sb) = sb {
+        ws.keep(sb);
+    }
     let mut out = empty_flat(bins.outer.edges().to_vec(), bins.len(), regions);
     for h in &parts {
         out.evaluated += h.evaluated;
@@ -558,14 +605,10 @@ pub fn directions(ra: &[f64], dec: &[f64]) -> Vec<[f64; 3]> {
 
 /// Angular auto counts: `s` holds unit vectors ([`directions`]), bins in degrees.
 pub fn count_theta_auto(s: &Sample, theta_deg: &Bins) -> Result<PairCounts> {
-    let mut c = super::pairs::count_auto(s, &chord_bins(theta_deg)?, &Config::default())?;
-    c.edges = theta_deg.edges().to_vec();
-    Ok(c)
+    Workspace::new().count_theta_auto(s, theta_deg)
 }
 
 /// Angular cross counts of unit vectors, bins in degrees.
 pub fn count_theta_cross(a: &Sample, b: &Sample, theta_deg: &Bins) -> Result<PairCounts> {
-    let mut c = super::pairs::count_cross(a, b, &chord_bins(theta_deg)?, &Config::default())?;
-    c.edges = theta_deg.edges().to_vec();
-    Ok(c)
+    Workspace::new().count_theta_cross(a, b, theta_deg)
 }

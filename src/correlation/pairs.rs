@@ -21,6 +21,7 @@ use crate::error::{Error, Result};
 use rayon::prelude::*;
 
 pub use super::bins::Bins;
+pub use super::grid::Workspace;
 pub(super) use super::grid::{Grid, Sorted};
 pub use super::kernel::Kernel;
 pub(super) use super::kernel::{CHUNKS, Hist, Job, SMALL_RUN, axis_range, box_range};
@@ -365,6 +366,7 @@ fn run(
     bins: &Bins,
     cfg: &Config,
     kernel: Kernel,
+    ws: &mut Workspace,
 ) -> Result<PairCounts> {
     check_common(bins, cfg)?;
     let mut bounds = a.check("data", cfg.boundary)?;
@@ -390,8 +392,8 @@ fn run(
     // Weighted when either side has weights; then both carry explicit weights.
     let weighted = a.weights.is_some() || b.is_some_and(|b| b.weights.is_some());
     // (the kernels read the bounding boxes of cells of more than SMALL_RUN points only)
-    let sa = sorted_for(&grid, a, weighted, regions, true, SMALL_RUN);
-    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, true, SMALL_RUN));
+    let sa = sorted_for(&grid, a, weighted, regions, true, SMALL_RUN, ws);
+    let sb = b.map(|b| sorted_for(&grid, b, weighted, regions, true, SMALL_RUN, ws));
     let ranges = chunk_ranges(grid.ncells());
     let jk = regions > 0;
     let delta = rounding_delta(bounds, grid.periodic);
@@ -418,6 +420,10 @@ fn run(
             (true, true) => job.run::<true, true>(r),
         })
         .collect();
+    ws.keep(sa);
+    if let Some(sb) = sb {
+        ws.keep(sb);
+    }
     let mut out = empty_counts(bins, regions);
     for h in &hists {
         out.evaluated += h.evaluated;
@@ -441,7 +447,7 @@ fn run(
 
 /// A sample sorted into `grid`, with explicit unit weights when the count is weighted and
 /// region 0 labels when it has regions (and, with `runs`, its per-cell region runs), and the
-/// bounding boxes of the cells of more than `boxed_above` points.
+/// bounding boxes of the cells of more than `boxed_above` points (in `ws`'s buffers).
 pub(super) fn sorted_for(
     grid: &Grid,
     s: &Sample,
@@ -449,8 +455,9 @@ pub(super) fn sorted_for(
     regions: usize,
     runs: bool,
     boxed_above: usize,
+    ws: &mut Workspace,
 ) -> Sorted {
-    let mut so = Sorted::new(grid, s, boxed_above);
+    let mut so = Sorted::new(grid, s, boxed_above, ws);
     if weighted && so.w.is_empty() {
         so.w = vec![1.0; so.x.len()];
     }
@@ -505,17 +512,17 @@ pub(super) fn rounding_delta(bounds: Bounds, periodic: Option<f64>) -> f64 {
 /// # Ok::<(), voronet::Error>(())
 /// ```
 pub fn count_auto(s: &Sample, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
-    run(s, None, bins, cfg, Kernel::Auto)
+    Workspace::new().count_auto(s, bins, cfg)
 }
 
 /// [`count_auto`] with a chosen inner loop.
 pub fn count_auto_with(s: &Sample, bins: &Bins, cfg: &Config, k: Kernel) -> Result<PairCounts> {
-    run(s, None, bins, cfg, k)
+    run(s, None, bins, cfg, k, &mut Workspace::new())
 }
 
 /// Cross counts DR: every pair (a_i, b_j) once.
 pub fn count_cross(a: &Sample, b: &Sample, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
-    run(a, Some(b), bins, cfg, Kernel::Auto)
+    Workspace::new().count_cross(a, b, bins, cfg)
 }
 
 /// [`count_cross`] with a chosen inner loop.
@@ -526,5 +533,23 @@ pub fn count_cross_with(
     cfg: &Config,
     k: Kernel,
 ) -> Result<PairCounts> {
-    run(a, Some(b), bins, cfg, k)
+    run(a, Some(b), bins, cfg, k, &mut Workspace::new())
+}
+
+impl Workspace {
+    /// [`count_auto`] in this workspace's buffers.
+    pub fn count_auto(&mut self, s: &Sample, bins: &Bins, cfg: &Config) -> Result<PairCounts> {
+        run(s, None, bins, cfg, Kernel::Auto, self)
+    }
+
+    /// [`count_cross`] in this workspace's buffers.
+    pub fn count_cross(
+        &mut self,
+        a: &Sample,
+        b: &Sample,
+        bins: &Bins,
+        cfg: &Config,
+    ) -> Result<PairCounts> {
+        run(a, Some(b), bins, cfg, Kernel::Auto, self)
+    }
 }

@@ -5,8 +5,8 @@
 use super::estimators::{
     Estimator, MultipoleBin, Normalised, Totals, WpBin, XiBin, XiFlat, multipoles, wp, xi, xi_flat,
 };
-use super::modes::{Bins2, Kind, count_auto2, count_cross2, count_theta_auto, count_theta_cross};
-use super::pairs::{Bins, Boundary, Config, PairCounts, Sample, count_auto, count_cross};
+use super::modes::{Bins2, Kind};
+use super::pairs::{Bins, Boundary, Config, PairCounts, Sample, Workspace};
 use crate::cosmology::Cosmology;
 use crate::error::{Error, Result};
 
@@ -47,20 +47,22 @@ fn count_all(
     data: &Sample,
     randoms: Option<&Sample>,
     boundary: Boundary,
-    auto: impl Fn(&Sample) -> Result<PairCounts>,
-    cross: impl Fn(&Sample, &Sample) -> Result<PairCounts>,
+    auto: impl Fn(&mut Workspace, &Sample) -> Result<PairCounts>,
+    cross: impl Fn(&mut Workspace, &Sample, &Sample) -> Result<PairCounts>,
     fractions: impl Fn(f64) -> Vec<f64>,
 ) -> Result<Counted> {
     let t0 = std::time::Instant::now();
-    let dd = auto(data)?;
+    // (one workspace for the three counts: each reuses the buffers the last one left)
+    let ws = &mut Workspace::new();
+    let dd = auto(ws, data)?;
     let (dr, rr) = match randoms {
         Some(r) => {
             let dr = if est == Estimator::LandySzalay {
-                Some(cross(data, r)?)
+                Some(cross(ws, data, r)?)
             } else {
                 None
             };
-            (dr, Some(auto(r)?))
+            (dr, Some(auto(ws, r)?))
         }
         None => (None, None),
     };
@@ -150,8 +152,8 @@ pub fn measure(
         data,
         randoms,
         cfg.boundary,
-        |s| count_auto(s, bins, cfg),
-        |a, b| count_cross(a, b, bins, cfg),
+        |ws, s| ws.count_auto(s, bins, cfg),
+        |ws, a, b| ws.count_cross(a, b, bins, cfg),
         |v| {
             bins.edges()
                 .windows(2)
@@ -176,8 +178,8 @@ pub fn measure_theta(
         data,
         Some(randoms),
         Boundary::Walled,
-        |s| count_theta_auto(s, theta_deg),
-        |a, b| count_theta_cross(a, b, theta_deg),
+        |ws, s| ws.count_theta_auto(s, theta_deg),
+        |ws, a, b| ws.count_theta_cross(a, b, theta_deg),
         |_| Vec::new(),
     )?;
     let x = c.xi(theta_deg)?;
@@ -218,8 +220,8 @@ pub fn measure2(
         data,
         randoms,
         cfg.boundary,
-        |s| count_auto2(s, bins, cfg),
-        |a, b| count_cross2(a, b, bins, cfg),
+        |ws, s| ws.count_auto2(s, bins, cfg),
+        |ws, a, b| ws.count_cross2(a, b, bins, cfg),
         |v| bins.analytic_fraction(v),
     )?;
     let f = xi_flat(c.est, &c.nd, c.ndr.as_ref(), &c.nr)?;

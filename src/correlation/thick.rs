@@ -11,7 +11,7 @@
 
 use super::estimators::{Estimator, Normalised, Totals, XiBin, xi};
 use super::fit::{PowerLaw, fit_power_law};
-use super::pairs::{Bins, Config, Sample, count_auto};
+use super::pairs::{Bins, Config, Sample, Workspace};
 use super::randoms::uniform_box;
 use crate::error::{Error, Result};
 use crate::presets::NetworkPreset;
@@ -286,8 +286,9 @@ pub fn local_analysis(p: &LocalParams) -> Result<LocalResult> {
     let cfg = Config::default();
     let ds = Sample::new(&galaxies);
     let rs = Sample::new(&randoms);
-    let dd = count_auto(&ds, &bins, &cfg)?;
-    let rr = count_auto(&rs, &bins, &cfg)?;
+    let ws = &mut Workspace::new();
+    let dd = ws.count_auto(&ds, &bins, &cfg)?;
+    let rr = ws.count_auto(&rs, &bins, &cfg)?;
     let nd = Normalised::auto(&dd, &Totals::of(&ds, 0));
     let nr = Normalised::auto(&rr, &Totals::of(&rs, 0));
     let mut out = xi(Estimator::Natural, &bins, &nd, None, &nr, &dd.counts)?;
