@@ -42,11 +42,19 @@ def edges(kind, lo, hi, n):
     e[0], e[-1] = lo, hi
     return e
 
-def voronet(args, threads):
-    out = subprocess.run([a.voronet, "paircount", "--json", "--threads", str(threads)] + args,
-                         check=True, capture_output=True, text=True)
+# The short-range count also runs WARM_REPEAT times in its process (`--repeat`): the first run
+# is the cold figure of the main table (unchanged), the later ones are warm counts (the same
+# pool and buffers), the fairer match for Corrfunc's calls in this long-lived process. Their
+# median per process, then the median over the processes, goes to a separate table.
+WARM_REPEAT = 6
+
+def voronet(args, threads, repeat=1):
+    extra = ["--repeat", str(repeat)] if repeat > 1 else []
+    out = subprocess.run([a.voronet, "paircount", "--json", "--threads", str(threads)] + extra +
+                         args, check=True, capture_output=True, text=True)
     v = json.loads(out.stdout)
-    return v["elapsed_s"], [b["dd"] for b in v["bins"]]
+    warm = statistics.median(v["repeat_s"][1:]) if repeat > 1 else None
+    return v["elapsed_s"], [b["dd"] for b in v["bins"]], warm
 
 cases = []
 for periodic in (False, True):
@@ -82,11 +90,14 @@ cases.append(("DDtheta", "20 log theta bins 0.01-10 deg (cap 90 x 60 deg)", Fals
 
 rows = []
 medians = {}
+warm = {}
 for mode, name, periodic, th, vargs, cf, zero_lo in cases:
-    tv, tc = [], []
+    tv, tc, tw = [], [], []
     for _ in range(SHORT_REPS if name == SHORT else REPS):
-        t, dv = voronet(vargs, th)
+        t, dv, w = voronet(vargs, th, WARM_REPEAT if name == SHORT else 1)
         tv.append(t)
+        if w is not None:
+            tw.append(w)
         t0 = time.perf_counter()
         dc = np.asarray(cf(), dtype=np.int64)
         tc.append(time.perf_counter() - t0)
@@ -97,6 +108,8 @@ for mode, name, periodic, th, vargs, cf, zero_lo in cases:
     same = np.array_equal(dc, 2 * np.asarray(dv, dtype=np.int64))
     mv, mc = statistics.median(tv), statistics.median(tc)
     medians[(mode, name, periodic, th)] = (mv, mc)
+    if tw:
+        warm[(periodic, th)] = (mv, statistics.median(tw), mc)
     rows.append(f"| {mode} | {name} | {'periodic' if periodic else 'walled'} | {th} | "
                 f"{mv:.3f} | {mc:.3f} | {mc / mv:.2f}x | {'yes' if same else 'NO'} |")
     print(rows[-1], file=sys.stderr, flush=True)
@@ -117,3 +130,18 @@ for (mode, name, periodic, th), (mv, mc) in medians.items():
     if th == 1 and two:
         print(f"| {name} | {'periodic' if periodic else 'walled'} | {mv / two[0]:.2f}x | "
               f"{mc / two[1]:.2f}x |")
+print(f"\n{SHORT}, warm: voronet's counts 2-{WARM_REPEAT} of each process (`paircount --repeat "
+      f"{WARM_REPEAT}`: the same thread pool and buffers; the median per process, then over the "
+      f"{SHORT_REPS} processes) beside its cold first count (the main table's figure) and the "
+      f"same Corrfunc calls as above (a long-lived process).\n")
+print("| boundary | threads | voronet cold s | voronet warm s | Corrfunc s | speed-up cold | "
+      "speed-up warm |")
+print("|---|---|---|---|---|---|---|")
+for (periodic, th), (mv, mw, mc) in warm.items():
+    print(f"| {'periodic' if periodic else 'walled'} | {th} | {mv:.4f} | {mw:.4f} | {mc:.4f} | "
+          f"{mc / mv:.2f}x | {mc / mw:.2f}x |")
+for periodic in (False, True):
+    one, two = warm.get((periodic, 1)), warm.get((periodic, 2))
+    if one and two:
+        print(f"\nTwo threads against one, {'periodic' if periodic else 'walled'}: voronet cold "
+              f"{one[0] / two[0]:.2f}x, warm {one[1] / two[1]:.2f}x; Corrfunc {one[2] / two[2]:.2f}x")
