@@ -306,8 +306,9 @@ unsafe impl<T> Sync for Shared<T> {}
 /// entries, cell c owning `order[start[c]..start[c + 1]]`) and `order` (point indices by
 /// cell, then by index), the same as the sequential sort. In parallel over fixed blocks of
 /// points: each block's cell indices and cell histogram (one pass: the cell indices were a
-/// parallel phase of their own), then each (cell, block) slot from a prefix sum over cells
-/// then blocks (in parallel over ranges of cells), then each block scattered to its slots.
+/// parallel phase of their own) and its point count in each range of cells, then each (cell,
+/// block) slot from a prefix sum over cells then blocks (in parallel over the ranges, from
+/// their totals), then each block scattered to its slots.
 /// Done sequentially (one histogram, prefix and scatter) it was about 1.3e6 of the 7e6
 /// sequential instructions of the short-range count (callgrind), which two threads cannot
 /// share. `T` must hold every index below max(n, nc) + 1 (see [`Index`]).
@@ -342,7 +343,12 @@ fn counting_sort<T: Index>(
     let nblocks = n.div_ceil(SORT_BLOCK);
     // (not kept for a later count: the first count of a process, which reuses their freed
     // pages, took 567 fresh-page faults without keeping them and 711 with)
-    let (cells, mut slot): (Vec<Vec<T>>, Vec<Vec<T>>) = (0..nblocks)
+    let per = nc.div_ceil(SORT_RANGES).max(1);
+    // (with each block's point count in every range of `per` cells, summed in the same task:
+    // the ranges' totals were a parallel phase, and one more fork-join, of their own)
+    // (at most SORT_RANGES ranges: per >= nc / SORT_RANGES)
+    type Totals = [usize; SORT_RANGES];
+    let (cells, (mut slot, in_ranges)): (Vec<Vec<T>>, (Vec<Vec<T>>, Vec<Totals>)) = (0..nblocks)
         .into_par_iter()
         .map(|b| {
             let r = b * SORT_BLOCK..((b + 1) * SORT_BLOCK).min(n);
@@ -351,10 +357,13 @@ fn counting_sort<T: Index>(
             for &c in &cs {
                 h[c.at()] += T::of(1);
             }
-            (cs, h)
+            let mut t = [0usize; SORT_RANGES];
+            for (t, c) in t.iter_mut().zip(h.chunks(per)) {
+                *t = c.iter().map(|&t| t.at()).sum();
+            }
+            (cs, (h, t))
         })
         .unzip();
-    let per = nc.div_ceil(SORT_RANGES).max(1);
     // pieces[r]: every block's counts of the cells of range r, and start's entries of them.
     let mut pieces: Vec<(Vec<&mut [T]>, &mut [usize])> = Vec::new();
     {
@@ -373,19 +382,11 @@ fn counting_sort<T: Index>(
             pieces.push((ps, a));
         }
     }
-    let totals: Vec<usize> = pieces
-        .par_iter()
-        .map(|(ps, _)| {
-            ps.iter()
-                .map(|h| h.iter().map(|&t| t.at()).sum::<usize>())
-                .sum()
-        })
-        .collect();
-    let mut bases = Vec::with_capacity(totals.len());
+    let mut bases = Vec::with_capacity(pieces.len());
     let mut acc = 0usize;
-    for t in &totals {
+    for r in 0..pieces.len() {
         bases.push(acc);
-        acc += t;
+        acc += in_ranges.iter().map(|t| t[r]).sum::<usize>();
     }
     pieces
         .into_par_iter()
