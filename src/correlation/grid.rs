@@ -348,7 +348,7 @@ fn counting_sort<T: Index>(
     // the ranges' totals were a parallel phase, and one more fork-join, of their own)
     // (at most SORT_RANGES ranges: per >= nc / SORT_RANGES)
     type Totals = [usize; SORT_RANGES];
-    let (cells, (mut slot, in_ranges)): (Vec<Vec<T>>, (Vec<Vec<T>>, Vec<Totals>)) = (0..nblocks)
+    let (cells, (mut slot, in_ranges)): (Vec<Vec<T>>, (Vec<_>, Vec<Totals>)) = (0..nblocks)
         .into_par_iter()
         .map(|b| {
             let r = b * SORT_BLOCK..((b + 1) * SORT_BLOCK).min(n);
