@@ -294,43 +294,96 @@ impl Vertex {
     /// [`Vertex::side_filter`] as it is, whatever the float sign of h[3].
     #[inline]
     pub fn homogeneous(a: &Plane, b: &Plane, c: &Plane) -> ([f64; 4], [f64; 4]) {
-        // X, Y, Z, W are the four 3x3 determinants of the 3x4 matrix of rows [n | rhs],
-        // expanded along the first row and sharing the six 2x2 minors of the other two rows
-        // (the permanents of the magnitudes likewise). Each term is a product of three entries
-        // with the roundings of any cofactor expansion, so FILTER_DET applies unchanged
-        // (docs/exactness.md).
+        (Self::homogeneous_h(a, b, c), Self::permanents(a, b, c))
+    }
+
+    /// X, Y, Z, W of three planes as computed, without the sign of W folded in (the first
+    /// half of [`Vertex::homogeneous`]). X, Y, Z, W are the four 3x3 determinants of the 3x4
+    /// matrix of rows [n | rhs], expanded along the first row and sharing the six 2x2 minors
+    /// of the other two rows. Each term is a product of three entries with the roundings of
+    /// any cofactor expansion, so FILTER_DET applies unchanged (docs/exactness.md).
+    #[inline]
+    pub fn homogeneous_h(a: &Plane, b: &Plane, c: &Plane) -> [f64; 4] {
         let ra = [a.n[0], a.n[1], a.n[2], a.rhs];
         let (rb, rc) = (
             [b.n[0], b.n[1], b.n[2], b.rhs],
             [c.n[0], c.n[1], c.n[2], c.rhs],
         );
+        let mi = |i: usize, j: usize| rb[i] * rc[j] - rb[j] * rc[i];
+        let (m01, m02, m03, m12, m13, m23) =
+            (mi(0, 1), mi(0, 2), mi(0, 3), mi(1, 2), mi(1, 3), mi(2, 3));
+        // det(columns i, j, k) = a_i m_jk - a_j m_ik + a_k m_ij (column 3 is rhs); W by
+        // `normals_det`, the same operations on the same minors (bit for bit)
+        let (w, _) = normals_det(a, b, c);
+        [
+            ra[3] * m12 + ra[1] * m23 - ra[2] * m13,
+            ra[2] * m03 - ra[0] * m23 - ra[3] * m02,
+            ra[0] * m13 - ra[1] * m03 + ra[3] * m01,
+            w,
+        ]
+    }
+
+    /// The permanents P_X, P_Y, P_Z, P_W of the magnitudes of three planes, as computed (the
+    /// second half of [`Vertex::homogeneous`]: the same expansion as the determinants with
+    /// every sign +).
+    #[inline]
+    pub fn permanents(a: &Plane, b: &Plane, c: &Plane) -> [f64; 4] {
         let ma = [a.m[0], a.m[1], a.m[2], a.mr];
         let (mb, mc) = (
             [b.m[0], b.m[1], b.m[2], b.mr],
             [c.m[0], c.m[1], c.m[2], c.mr],
         );
-        let mi = |i: usize, j: usize| rb[i] * rc[j] - rb[j] * rc[i];
         let pi = |i: usize, j: usize| mb[i] * mc[j] + mb[j] * mc[i];
-        let (m01, m02, m03, m12, m13, m23) =
-            (mi(0, 1), mi(0, 2), mi(0, 3), mi(1, 2), mi(1, 3), mi(2, 3));
         let (p01, p02, p03, p12, p13, p23) =
             (pi(0, 1), pi(0, 2), pi(0, 3), pi(1, 2), pi(1, 3), pi(2, 3));
-        // det(columns i, j, k) = a_i m_jk - a_j m_ik + a_k m_ij (column 3 is rhs); W and P_W
-        // by `normals_det`, the same operations on the same minors (bit for bit)
-        let (w, pw) = normals_det(a, b, c);
-        let h = [
-            ra[3] * m12 + ra[1] * m23 - ra[2] * m13,
-            ra[2] * m03 - ra[0] * m23 - ra[3] * m02,
-            ra[0] * m13 - ra[1] * m03 + ra[3] * m01,
-            w,
-        ];
-        let p = [
+        let (_, pw) = normals_det(a, b, c);
+        [
             ma[3] * p12 + ma[1] * p23 + ma[2] * p13,
             ma[2] * p03 + ma[0] * p23 + ma[3] * p02,
             ma[0] * p13 + ma[1] * p03 + ma[3] * p01,
             pw,
-        ];
-        (h, p)
+        ]
+    }
+
+    /// Upper bounds of the permanents without computing them (docs/exactness.md, "The
+    /// lazy circumcentre"): with l_i = |M_i|_1 the L1 norm of plane i's normal magnitudes,
+    /// P_W <= l_a l_b l_c (the expanded product holds every term of the permanent) and each
+    /// of P_X, P_Y, P_Z <= mr_a l_b l_c + mr_b l_a l_c + mr_c l_a l_b (each term of the
+    /// permanent has one factor mr_i of the rhs column and two normal magnitudes of the other
+    /// rows). Returns (the bound of P_X, P_Y and P_Z, the bound of P_W); the roundings of the
+    /// bounds (at most 8u relative) are within the margin of FILTER_DET (48u for 40u).
+    #[inline]
+    pub fn permanent_bounds(a: &Plane, b: &Plane, c: &Plane) -> (f64, f64) {
+        let l = |q: &Plane| q.m[0] + q.m[1] + q.m[2];
+        let (la, lb, lc) = (l(a), l(b), l(c));
+        let bc = lb * lc;
+        (a.mr * bc + (b.mr * lc + c.mr * lb) * la, la * bc)
+    }
+
+    /// The position x~ = (X~/W~, Y~/W~, Z~/W~) by one reciprocal of `aw` = |W~| (the sign
+    /// folded into `h` already) and a rigorous bound of its L1 error (docs/exactness.md,
+    /// "Vertex coordinates"), given `psum` >= P_X + P_Y + P_Z and `pw` >= P_W (computed or
+    /// bounded permanents): `None` unless W is certainly away from zero.
+    #[inline]
+    pub fn reciprocal_position(
+        h: &[f64; 4],
+        aw: f64,
+        psum: f64,
+        pw: f64,
+        eta: f64,
+    ) -> Option<([f64; 3], f64)> {
+        let slack = FILTER_DET * pw + eta;
+        if aw > 2.0 * slack {
+            let inv = 1.0 / aw;
+            let x = [h[0] * inv, h[1] * inv, h[2] * inv];
+            let l1 = x[0].abs() + x[1].abs() + x[2].abs();
+            // 1/W rounded, then multiplied: two roundings per coordinate instead of one, which
+            // the factor 2 of the bound covers (docs/exactness.md).
+            let err = 2.0 * (FILTER_DET * psum + 3.0 * eta + l1 * slack) / (aw - slack);
+            Some((x, err))
+        } else {
+            None
+        }
     }
 
     /// The vertex made accurate as [`Vertex::from_planes_bounded`] makes it: kept when W is
@@ -375,17 +428,11 @@ impl Vertex {
     /// else `None` (then the exact computation decides).
     #[inline]
     fn accept(h: [f64; 4], p: [f64; 4], aw: f64, eta: f64) -> Option<(Vertex, f64)> {
-        let slack = FILTER_DET * p[3] + eta;
-        if aw > 2.0 * slack {
-            // As `position_error`, sharing the one division by W.
-            let inv = 1.0 / aw;
-            let (x, y, z) = (h[0] * inv, h[1] * inv, h[2] * inv);
+        // As `position_error`, sharing the one division by W.
+        if let Some(([x, y, z], err)) =
+            Self::reciprocal_position(&h, aw, p[0] + p[1] + p[2], p[3], eta)
+        {
             let r = (x * x + y * y + z * z).sqrt();
-            let l1 = x.abs() + y.abs() + z.abs();
-            // 1/W rounded, then multiplied: two roundings per coordinate instead of one, which
-            // the factor 2 of the bound covers (docs/exactness.md).
-            let err =
-                2.0 * (FILTER_DET * (p[0] + p[1] + p[2]) + 3.0 * eta + l1 * slack) / (aw - slack);
             // `<=` is false for NaN: an uncertain bound goes to the exact computation.
             if err <= VERTEX_ACCURACY * r {
                 return Some((Vertex { h, p }, Self::bound(r, err)));

@@ -324,15 +324,13 @@ impl Geo {
     }
 
     /// The cached circumsphere of a tetrahedron whose first point is `a` (global coordinates
-    /// and error of `a` in `qa`) and circumcentre `cc` in `a`'s frame (docs/exactness.md, "The
-    /// sphere filter"): c~ = fl(a~ + x~), g = (rho_a + e + u |c~|_1)(1 + 8u) + eta bounds
-    /// |c~ - c|_2 (e = `position_error` >= |x~ - x|_1), R = fl(|x~|^2), and
+    /// and error of `a` in `qa`), given its circumcentre in `a`'s frame as computed, `x`, with
+    /// `e` >= |x~ - x|_1 (docs/exactness.md, "The sphere filter"): c~ = fl(a~ + x~),
+    /// g = (rho_a + e + u |c~|_1)(1 + 8u) + eta bounds |c~ - c|_2, R = fl(|x~|^2), and
     /// lo, hi = R (1 -+ rel) -+ 3 (1 + 1/kappa) g^2 (1 + 4u) -+ eta; non-finite or beyond
     /// `SPHERE_MAX`: never decides.
     #[inline(always)]
-    fn sphere(&self, qa: &Query, cc: &Vertex) -> Sphere {
-        let x = cc.position();
-        let e = cc.position_error(self.eta);
+    fn sphere(&self, qa: &Query, x: [f64; 3], e: f64) -> Sphere {
         let c = [qa.x[0] + x[0], qa.x[1] + x[1], qa.x[2] + x[2]];
         let g =
             (qa.rho + e + U * (c[0].abs() + c[1].abs() + c[2].abs())) * (1.0 + 8.0 * U) + self.eta;
@@ -350,6 +348,48 @@ impl Geo {
                 hi: f64::INFINITY,
             }
         }
+    }
+
+    /// The float filter's circumsphere of tetrahedron `t` (first point's global coordinates
+    /// in `qa`) from the bisector planes of its first point with the other three, without the
+    /// circumcentre's permanents (docs/exactness.md, "The lazy circumcentre"): X, Y, Z, W as
+    /// [`Vertex::homogeneous`] computes them, the permanents replaced by the upper bounds of
+    /// [`Vertex::permanent_bounds`], the position by one reciprocal. Checks that the exact W
+    /// is positive (an error if not: never for a correct insertion; the float bound decides
+    /// all but slivers, else the exact sign). A sphere whose W is not certainly away from
+    /// zero never decides.
+    #[inline(always)]
+    fn new_sphere(&self, fr: &Frame, qa: &Query, t: [u32; 4], pl: [&Plane; 3]) -> Result<Sphere> {
+        let h = Vertex::homogeneous_h(pl[0], pl[1], pl[2]);
+        let (px, pw) = Vertex::permanent_bounds(pl[0], pl[1], pl[2]);
+        let slack = geometry::FILTER_DET * pw + self.eta;
+        if !(h[3] > slack) {
+            let s = self.pts[t[0] as usize].j as usize;
+            if geometry::exact_w_sign(fr, s, [pl[0].id, pl[1].id, pl[2].id]) <= 0 {
+                return Err(Error::Internal(format!(
+                    "Delaunay: tetrahedron {t:?} is not positively oriented"
+                )));
+            }
+        }
+        Ok(
+            match Vertex::reciprocal_position(&h, h[3], 3.0 * px, pw, self.eta) {
+                Some((x, e)) => self.sphere(qa, x, e),
+                None => Sphere {
+                    c: [0.0; 3],
+                    lo: f64::NEG_INFINITY,
+                    hi: f64::INFINITY,
+                },
+            },
+        )
+    }
+
+    /// [`Geo::new_sphere`] of tetrahedron `t` with its planes computed here (the enclosing
+    /// tetrahedron, tests).
+    fn tet_sphere(&self, fr: &Frame, t: [u32; 4]) -> Result<Sphere> {
+        let pb = self.plane(fr, t[0], t[1]);
+        let pc = self.plane(fr, t[0], t[2]);
+        let pd = self.plane(fr, t[0], t[3]);
+        self.new_sphere(fr, &self.query(t[0]), t, [&pb, &pc, &pd])
     }
 
     /// Circumcentre of `cc` (relative to point `base`) in global coordinates, with a bound of
@@ -671,7 +711,7 @@ impl Delaunay {
         let mut d = Delaunay {
             geo,
             tets: Vec::with_capacity(7 * np),
-            cc: Vec::with_capacity(7 * np),
+            cc: Vec::new(),
             flags: Vec::new(),
             free: Vec::new(),
             vt: vec![NONE; np],
@@ -707,14 +747,13 @@ impl Delaunay {
         if self.geo.orient(&fr, t) < 0 {
             t.swap(0, 1);
         }
-        let cc = self.geo.circumcentre(&fr, t)?;
+        let sph = self.geo.tet_sphere(&fr, t)?;
         self.tets.push(Tet {
             v: t,
             n: [NONE; 4],
-            sph: self.geo.sphere(&self.geo.query(t[0]), &cc),
+            sph,
             mark: 0,
         });
-        self.cc.push(Centre(cc));
         for v in t {
             self.vt[v as usize] = 0;
         }
@@ -829,10 +868,14 @@ impl Delaunay {
                                     self.qc_idx[b] = self.qcs.len() as u32;
                                     self.qcs.push(geo.plane(&fr, b as u32, p));
                                 }
+                                // the circumcentre only now (the filter decides almost
+                                // every test: docs/engine.md, session 12)
+                                let tv = self.tets[u as usize].v;
+                                let cc = geo.circumcentre(&fr, tv)?;
                                 geo.conflict(
                                     &fr,
-                                    &self.tets[u as usize].v,
-                                    &self.cc[u as usize].0,
+                                    &tv,
+                                    &cc,
                                     p,
                                     &self.qcs[self.qc_idx[b] as usize],
                                     &mut self.stats.perturbed,
@@ -871,12 +914,12 @@ impl Delaunay {
                     }
                     pl[q] = self.pc_idx[w] as usize;
                 }
-                let cc = geo.circumcentre_of(
+                let sph = geo.new_sphere(
                     &fr,
+                    &query,
                     v,
                     [&self.pcs[pl[0]], &self.pcs[pl[1]], &self.pcs[pl[2]]],
                 )?;
-                let sph = geo.sphere(&query, &cc);
                 let rec = Tet {
                     v,
                     n: [u, NONE, NONE, NONE],
@@ -885,11 +928,9 @@ impl Delaunay {
                 };
                 let nt = if let Some(f) = self.free.pop() {
                     self.tets[f as usize] = rec;
-                    self.cc[f as usize] = Centre(cc);
                     f
                 } else {
                     self.tets.push(rec);
-                    self.cc.push(Centre(cc));
                     (self.tets.len() - 1) as u32
                 };
                 if u != NONE {
@@ -955,21 +996,71 @@ impl Delaunay {
         let fr = geo.frame();
         let n = geo.ext.len() - 4;
         self.flags = vec![0u8; self.tets.len()];
-        for t in 0..self.tets.len() {
-            let v = self.tets[t].v;
-            if v[0] == NONE {
-                continue;
+        let zero = Centre(Vertex {
+            h: [0.0; 4],
+            p: [0.0; 4],
+        });
+        self.cc = vec![zero; self.tets.len()];
+        // the live tetrahedra grouped by first point (a counting sort), so that each of its
+        // bisector planes is computed once per first point, not once per tetrahedron
+        let np = geo.pts.len();
+        let mut first = vec![0u32; np + 1];
+        for r in &self.tets {
+            if r.v[0] != NONE {
+                first[r.v[0] as usize + 1] += 1;
             }
+        }
+        for q in 0..np {
+            first[q + 1] += first[q];
+        }
+        let mut order = vec![0u32; first[np] as usize];
+        let mut fill = first.clone();
+        for (t, r) in self.tets.iter().enumerate() {
+            if r.v[0] != NONE {
+                let f = &mut fill[r.v[0] as usize];
+                order[*f as usize] = t as u32;
+                *f += 1;
+            }
+        }
+        drop(fill);
+        // the plane of the current first point with point w: `planes[pl_idx[w]]` when
+        // `pl_base[w]` is that first point
+        let mut pl_base = vec![NONE; np];
+        let mut pl_idx = vec![0u32; np];
+        let mut planes: Vec<Plane> = Vec::new();
+        let mut cur = NONE;
+        for &t in &order {
+            let t = t as usize;
+            let v = self.tets[t].v;
+            // each first point's group is contiguous: an entry of an earlier first point is
+            // never read again
+            if v[0] != cur {
+                cur = v[0];
+                planes.clear();
+            }
+            let mut pl = [0usize; 3];
+            for k in 0..3 {
+                let w = v[k + 1] as usize;
+                if pl_base[w] != v[0] {
+                    pl_base[w] = v[0];
+                    pl_idx[w] = planes.len() as u32;
+                    planes.push(geo.plane(&fr, v[0], w as u32));
+                }
+                pl[k] = pl_idx[w] as usize;
+            }
+            let (pb, pc, pd) = (&planes[pl[0]], &planes[pl[1]], &planes[pl[2]]);
+            // the circumcentre of a surviving tetrahedron, computed only now (docs/engine.md,
+            // session 12): the homogeneous vertex of its first point's bisectors, bit for bit
+            // what the insertion computed before (the same planes, `Geo::plane`), its exact W
+            // checked positive when the tetrahedron was created (`Geo::new_sphere`)
+            let (h, p) = Vertex::homogeneous(pb, pc, pd);
+            self.cc[t] = Centre(Vertex { h, p });
+            let ids = [pb.id, pc.id, pd.id];
             let mut f = 0u8;
             if v.iter().any(|&w| geo.pts[w as usize].j as usize >= n) {
                 f |= SUPER;
             } else {
                 // the output position: 2^-36 of the distance, or exact (docs/exactness.md)
-                let ids = [
-                    geo.rel(v[0], v[1]),
-                    geo.rel(v[0], v[2]),
-                    geo.rel(v[0], v[3]),
-                ];
                 let s = geo.pts[v[0] as usize].j as usize;
                 self.cc[t].0 = self.cc[t].0.accurate(&fr, s, ids, geo.eta);
                 let (g, e, r) = geo.global_centre(v[0], &self.cc[t].0);

@@ -388,7 +388,8 @@ fn sphere_filter_agrees_with_exact() {
             }
             let tet = [t[0], t[1], t[2], t[3]];
             let cc = d.geo.circumcentre(&fr, tet).unwrap();
-            let sph = d.geo.sphere(&d.geo.query(tet[0]), &cc);
+            // the sphere the insertion caches (`Geo::new_sphere`: bounded permanents)
+            let sph = d.geo.tet_sphere(&fr, tet).unwrap();
             let exact = d.geo.insphere(&fr, &tet, &cc, t[4]);
             total += 1;
             zeros += (exact == 0) as usize;
@@ -414,5 +415,52 @@ fn sphere_filter_agrees_with_exact() {
             "case {case}: exactly co-spherical tuples: {zeros}"
         );
         assert!(decided + zeros <= total, "case {case}");
+    }
+}
+
+/// The lazy circumcentre's bounds (`Vertex::permanent_bounds`, docs/exactness.md, "The lazy
+/// circumcentre"): for the bisector planes of the first point of every live tetrahedron of a
+/// periodic set at offset 1000.3 (images: shifted planes) and of a walled set at scale 1e-6,
+/// the bound of P_X, P_Y, P_Z is at least each computed permanent and the bound of P_W at
+/// least P_W (the premises of the position error then hold with the bounds in place of the
+/// permanents), and for at least 95 % of the tetrahedra neither 3 B_X nor B_W is more than
+/// 64 times what it replaces in the position error (P_X + P_Y + P_Z, P_W), else the sphere
+/// filter built on them would lose its power (a single P_Y may be far smaller than B_X when
+/// the three normals have small y components; flat tetrahedra make every bound loose: 98.8 %
+/// of the 6,973 tetrahedra of the first set are within 64x). The filter's power itself is
+/// asserted by `sphere_filter_agrees_with_exact` (more than 90 % of random tuples decided).
+#[test]
+fn permanent_bounds_dominate_the_permanents() {
+    for (lo, side, periodic) in [(1000.3, 0.7, true), (1.0e-6, 3.0e-7, false)] {
+        let pts = random_points(400, 31, lo, side);
+        let d = Delaunay::build(&pts, [lo; 3], [lo + side; 3], periodic, 0.2 * side).unwrap();
+        let fr = d.geo.frame();
+        let (mut checked, mut shifted, mut tight) = (0, 0, 0);
+        for t in 0..d.tets.len() {
+            let v = d.tets[t].v;
+            if v[0] == NONE || v.iter().any(|&w| d.is_super(w)) {
+                continue;
+            }
+            let pl = [1, 2, 3].map(|k| d.geo.plane(&fr, v[0], v[k]));
+            let p = Vertex::permanents(&pl[0], &pl[1], &pl[2]);
+            let (bx, bw) = Vertex::permanent_bounds(&pl[0], &pl[1], &pl[2]);
+            for c in 0..3 {
+                assert!(bx >= p[c], "tet {t}: P_{c} {} > bound {bx}", p[c]);
+            }
+            assert!(bw >= p[3], "tet {t}: P_W {} > bound {bw}", p[3]);
+            // what the position error uses: 3 B_X for P_X + P_Y + P_Z, B_W for P_W
+            tight += (3.0 * bx <= 64.0 * (p[0] + p[1] + p[2]) && bw <= 64.0 * p[3]) as usize;
+            checked += 1;
+            shifted += pl
+                .iter()
+                .any(|q| matches!(q.id, PlaneId::Bisector { shift, .. } if shift != [0; 3]))
+                as usize;
+        }
+        assert!(checked > 1000, "{checked}");
+        assert!(!periodic || shifted > 100, "{shifted}");
+        assert!(
+            tight * 100 >= checked * 95,
+            "{tight} of {checked} within 64x"
+        );
     }
 }
