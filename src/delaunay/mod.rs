@@ -20,11 +20,12 @@
 //! Insertion is Bowyer-Watson in Morton order: a visibility walk from the last tetrahedron
 //! locates the point, the cavity (the tetrahedra in conflict, perturbed) is grown from it, and
 //! the new tetrahedra join the point to the cavity's boundary faces as the search finds them.
-//! Each tetrahedron keeps its circumcentre as a [`Vertex`] of the bisectors of its first vertex
-//! (computed once, shared by the exact insphere tests and by the four dual cells it bounds),
-//! and a [`Sphere`] (the centre in global coordinates and certified bounds of the squared
-//! radius) for the float conflict filter that decides before the exact test
-//! (docs/exactness.md, "The sphere filter").
+//! Each new tetrahedron caches a [`Sphere`] (the centre in global coordinates and certified
+//! bounds of the squared radius) for the float conflict filter that decides before the exact
+//! test (docs/exactness.md, "The sphere filter"), computed without the circumcentre's
+//! permanents ("The lazy circumcentre"); its circumcentre as a [`Vertex`] of the bisectors of
+//! its first vertex is computed only for the surviving tetrahedra (`classify`: shared by the
+//! four dual cells it bounds) and on demand for an undecided conflict test.
 
 use crate::cell::{Measures, Polyhedron};
 use crate::error::{Error, Result};
@@ -239,7 +240,8 @@ impl Geo {
     /// other three: the homogeneous coordinates as computed ([`Vertex::homogeneous`]), valid
     /// for the side filter because the exact W is checked positive here (an error if the
     /// tetrahedron is not positively oriented: never for a correct insertion; the check is
-    /// one determinant). Made accurate for output by [`Vertex::accurate`] in `classify`.
+    /// one determinant). Used on demand (an undecided conflict test, the enclosing
+    /// tetrahedron, tests); `classify` computes the survivors' own (then [`Vertex::accurate`]).
     #[inline(never)]
     fn circumcentre_of(&self, fr: &Frame, t: [u32; 4], pl: [&Plane; 3]) -> Result<Vertex> {
         let s = self.pts[t[0] as usize].j as usize;
@@ -507,7 +509,8 @@ struct Tet {
 }
 
 /// A tetrahedron's circumcentre ([`Vertex`], 64 bytes) aligned to a cache line, so that
-/// writing it into a recycled slot touches one line, not two (docs/engine.md, "Round 3").
+/// reading it touches one line, not two (docs/engine.md, "Round 3"); written by `classify`
+/// for the surviving tetrahedra only (session 12).
 #[repr(C, align(64))]
 #[derive(Clone, Copy, Debug)]
 struct Centre(Vertex);
@@ -518,6 +521,7 @@ pub(crate) struct Delaunay {
     /// What the walk and the cavity search read together, one record per tetrahedron
     /// ([`Tet`]); the circumcentres and flags apart.
     tets: Vec<Tet>,
+    /// The circumcentres of the surviving tetrahedra, by slot (filled by `classify`).
     cc: Vec<Centre>,
     flags: Vec<u8>,
     free: Vec<u32>,
