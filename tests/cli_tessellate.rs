@@ -270,7 +270,7 @@ fn delaunay_engine_full_mode_and_threads() {
                 c.args([
                     "tessellate",
                     "--seeds",
-                    "2500",
+                    "20000",
                     "--seed",
                     "8",
                     "--side",
@@ -324,7 +324,8 @@ fn delaunay_engine_full_mode_and_threads() {
         );
         // streaming and full mode: the same records
         assert_eq!(stream.1, full.1);
-        assert!(full.0["faces_stored"].as_u64().unwrap() > 2500 * 7);
+        // 20,000 seeds: the dual triangulates 8 chunks (2 per axis) with their halos
+        assert!(full.0["faces_stored"].as_u64().unwrap() > 20000 * 7);
         let clip = run("clip", 2, false);
         for key in [
             "cells",
@@ -340,7 +341,7 @@ fn delaunay_engine_full_mode_and_threads() {
             csv_rows(&dir.join(format!("cells-{}.csv", tag("delaunay", 1, false)))),
             csv_rows(&dir.join(format!("cells-{}.csv", tag("clip", 2, false)))),
         );
-        assert_eq!(cd.len(), 2500);
+        assert_eq!(cd.len(), 20000);
         assert_eq!(cd.len(), cc.len());
         // id,x,y,z,volume,cx,cy,cz,area,faces,vertices,edges
         for (a, b) in cd.iter().zip(&cc) {
@@ -355,9 +356,15 @@ fn delaunay_engine_full_mode_and_threads() {
             csv_rows(&dir.join(format!("faces-{}.csv", tag("clip", 2, false)))),
         );
         assert_eq!(fd.len(), fc.len());
-        // face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts
+        // face,owner,neighbor,sx,sy,sz,area,nx,ny,nz,offset,nverts: the dual stores the faces
+        // chunk by chunk, so the same faces by (owner, neighbour, shift), in another order
+        let by_plane = |mut v: Vec<Vec<f64>>| {
+            v.sort_by(|a, b| a[1..6].partial_cmp(&b[1..6]).unwrap());
+            v
+        };
+        let (fd, fc) = (by_plane(fd), by_plane(fc));
         for (a, b) in fd.iter().zip(&fc) {
-            assert_eq!(a[..6], b[..6]);
+            assert_eq!(a[1..6], b[1..6]);
             assert_eq!(a[7..10], b[7..10], "the same plane: the same normal");
             assert_eq!(a[11], b[11]);
             assert!((a[6] - b[6]).abs() <= 1e-9 * b[6] + 1e-15, "{a:?} vs {b:?}");

@@ -101,6 +101,9 @@ pub(crate) const COSPHERICAL: u8 = 2;
 /// Walled: the circumcentre is not certainly strictly inside the box. Periodic: the
 /// circumsphere is not certainly inside the region whose images are all included.
 pub(crate) const OUTSIDE: u8 = 4;
+/// Walled, triangulated by chunks: the circumsphere is not certainly inside the region on its
+/// inner sides (seeds beyond it may lie in the sphere).
+pub(crate) const HALO: u8 = 8;
 
 /// What the dual gives for one cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -141,7 +144,24 @@ pub(crate) struct Geo {
     /// coordinates (periodic).
     region_lo: [f64; 3],
     region_hi: [f64; 3],
+    /// Walled: the halo's inner sides (a circumsphere must lie above `cover_lo` and below
+    /// `cover_hi`; infinite on the sides at a wall and for a periodic box).
+    cover_lo: [f64; 3],
+    cover_hi: [f64; 3],
+    /// Walled with an inner side: the hull of the triangulated points is not the box's.
+    chunked: bool,
     periodic: bool,
+}
+
+/// The region a triangulation covers ([`Delaunay::build_points`]): every point (seed or
+/// image) whose computed coordinates lie in `[lo, hi]` is triangulated; `inner[c][s]`
+/// (walled) marks the sides (axis c, low s = 0 or high s = 1) inside the box, where seeds are
+/// missing beyond the region.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Region {
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+    pub inner: [[bool; 2]; 3],
 }
 
 impl Geo {
@@ -541,7 +561,9 @@ pub(crate) struct CellScratch {
 impl Delaunay {
     /// Triangulates the seeds (walled) or the seeds and their images within `margin` of the
     /// box on every side (periodic; `margin` at most the smallest side). The seeds must have
-    /// been validated (in the box, no duplicates).
+    /// been validated (in the box, no duplicates). For the tests (the engine triangulates by
+    /// chunks, [`Delaunay::build_points`]).
+    #[cfg(test)]
     pub(crate) fn build(
         seeds: &[[f64; 3]],
         lo: [f64; 3],
@@ -550,12 +572,6 @@ impl Delaunay {
         margin: f64,
     ) -> Result<Delaunay> {
         let n = seeds.len();
-        if n >= (1 << 25) {
-            return Err(Error::Input(format!(
-                "the Delaunay engine supports fewer than {} seeds",
-                1u32 << 25
-            )));
-        }
         let period = [0, 1, 2].map(|c| hi[c] - lo[c]);
         let (rlo, rhi) = if periodic {
             (
@@ -568,13 +584,11 @@ impl Delaunay {
         // points: every seed, and (periodic) every image whose computed coordinates lie in
         // the region [rlo, rhi]
         let mut pts: Vec<Point> = Vec::with_capacity(n + 4);
-        let mut xyz: Vec<[f64; 3]> = Vec::with_capacity(n);
         for (j, p) in seeds.iter().enumerate() {
             pts.push(Point {
                 j: j as u32,
                 shift: [0; 3],
             });
-            xyz.push(*p);
             if periodic {
                 let ks = |c: usize| -> Vec<i8> {
                     [-1i8, 0, 1]
@@ -590,16 +604,69 @@ impl Delaunay {
                     for &b in &ky {
                         for &c in &kz {
                             if [a, b, c] != [0; 3] {
-                                let k = [a, b, c];
                                 pts.push(Point {
                                     j: j as u32,
-                                    shift: k,
+                                    shift: [a, b, c],
                                 });
-                                xyz.push([0, 1, 2].map(|q| p[q] + k[q] as f64 * period[q]));
                             }
                         }
                     }
                 }
+            }
+        }
+        let region = Region {
+            lo: rlo,
+            hi: rhi,
+            inner: [[false; 2]; 3],
+        };
+        Delaunay::build_points(seeds.to_vec(), pts, lo, hi, periodic, region)
+    }
+
+    /// Triangulates the given points (`seeds[j]` shifted by `shift` periods of the box
+    /// `[lo, hi]`; unshifted points must lie in the box, shifted ones are periodic images)
+    /// which must hold every point whose computed coordinates lie in `region` (the seeds and
+    /// images of a chunk and its halo, docs/engine.md "Session 12"). A periodic star is
+    /// certified when its circumspheres lie inside the region (else [`CellKind::Search`]); a
+    /// walled star when they lie inside it on the region's inner sides (`region.inner`, else
+    /// `Search`), and then it is clipped by the walls when a circumcentre is not strictly
+    /// inside the box. The seeds must have been validated (in the box, no duplicates).
+    pub(crate) fn build_points(
+        seeds: Vec<[f64; 3]>,
+        pts: Vec<Point>,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        periodic: bool,
+        region: Region,
+    ) -> Result<Delaunay> {
+        let n = seeds.len();
+        if n >= (1 << 25) {
+            return Err(Error::Input(format!(
+                "the Delaunay engine supports fewer than {} seeds",
+                1u32 << 25
+            )));
+        }
+        let period = [0, 1, 2].map(|c| hi[c] - lo[c]);
+        let xyz: Vec<[f64; 3]> = pts
+            .iter()
+            .map(|q| {
+                let p = seeds[q.j as usize];
+                [0, 1, 2].map(|c| p[c] + q.shift[c] as f64 * period[c])
+            })
+            .collect();
+        // the points' region: the given one (walled: within the box), widened to every
+        // point's coordinates (the enclosing tetrahedron must contain them all)
+        let (mut rlo, mut rhi) = if periodic {
+            (region.lo, region.hi)
+        } else {
+            (
+                [0, 1, 2].map(|c| region.lo[c].max(lo[c])),
+                [0, 1, 2].map(|c| region.hi[c].min(hi[c])),
+            )
+        };
+        for x in &xyz {
+            for c in 0..3 {
+                rlo[c] = rlo[c].min(x[c]);
+                rhi[c] = rhi[c].max(x[c]);
             }
         }
         // Morton order over the region
@@ -633,7 +700,7 @@ impl Delaunay {
                 orig[p.j as usize] = id as u32;
             }
         }
-        let mut ext = seeds.to_vec();
+        let mut ext = seeds;
         ext.extend_from_slice(&sup);
         let mut elo = rlo;
         let mut ehi = rhi;
@@ -644,16 +711,37 @@ impl Delaunay {
             }
         }
         // the certified region: shrunk by the rounding of the image coordinates and bounds
+        // (|fl(x + kL) - (x + kL)| <= u (|x| + L), |x| <= max(|lo|, |hi|))
         let (region_lo, region_hi) = if periodic {
-            let d =
-                |c: usize| 8.0 * U * (lo[c].abs() + hi[c].abs() + 2.0 * period[c] + margin.abs());
+            let d = |c: usize| {
+                let m = (lo[c] - region.lo[c])
+                    .abs()
+                    .max((region.hi[c] - hi[c]).abs());
+                8.0 * U * (lo[c].abs() + hi[c].abs() + 2.0 * period[c] + m)
+            };
             (
-                [0, 1, 2].map(|c| rlo[c] + d(c)),
-                [0, 1, 2].map(|c| rhi[c] - d(c)),
+                [0, 1, 2].map(|c| region.lo[c] + d(c)),
+                [0, 1, 2].map(|c| region.hi[c] - d(c)),
             )
         } else {
             (lo, hi)
         };
+        // walled: the chunk's inner sides (seeds are exact, no shrink)
+        let cover_lo = [0, 1, 2].map(|c| {
+            if !periodic && region.inner[c][0] {
+                region.lo[c]
+            } else {
+                f64::NEG_INFINITY
+            }
+        });
+        let cover_hi = [0, 1, 2].map(|c| {
+            if !periodic && region.inner[c][1] {
+                region.hi[c]
+            } else {
+                f64::INFINITY
+            }
+        });
+        let chunked = !periodic && region.inner.iter().flatten().any(|&b| b);
         let mut geo = Geo {
             ext,
             lo: elo,
@@ -664,6 +752,9 @@ impl Delaunay {
             orig,
             region_lo,
             region_hi,
+            cover_lo,
+            cover_hi,
+            chunked,
             periodic,
         };
         geo.eta = geo.frame().underflow_slack();
@@ -986,6 +1077,21 @@ impl Delaunay {
                 if !ok {
                     f |= OUTSIDE;
                 }
+                if geo.chunked {
+                    // walled chunk: the sphere inside the halo on its inner sides
+                    let inside = (0..3).all(|c| {
+                        let slack = 4.0 * U * (g[c].abs() + r);
+                        let (a, b) = (geo.cover_lo[c], geo.cover_hi[c]);
+                        let lo_ok = a == f64::NEG_INFINITY
+                            || g[c] - r - (e[c] + slack + 2.0 * U * a.abs()) > a;
+                        let hi_ok =
+                            b == f64::INFINITY || g[c] + r + (e[c] + slack + 2.0 * U * b.abs()) < b;
+                        lo_ok && hi_ok
+                    });
+                    if !inside {
+                        f |= HALO;
+                    }
+                }
             }
             for k in 0..4 {
                 let u = self.tets[t].n[k];
@@ -1085,6 +1191,11 @@ impl Delaunay {
                     sc.star.push(u);
                 }
             }
+        }
+        // walled chunks: a star beyond the halo's inner sides, or on the hull of the chunk's
+        // points (its far vertices' spheres are not inside the halo), is not certified
+        if flags & HALO != 0 || (geo.chunked && flags & SUPER != 0) {
+            return Ok(CellKind::Search);
         }
         if flags & (SUPER | OUTSIDE) != 0 {
             return Ok(if geo.periodic {

@@ -320,6 +320,12 @@ impl Grid {
         (self.start[f + 1] - self.start[f]) as usize
     }
 
+    /// The seed ids of block `b` (block coordinates in [0, dims)), in grid order.
+    pub(crate) fn block_seeds(&self, b: [usize; 3]) -> &[u32] {
+        let f = self.flat(b);
+        &self.idx[self.start[f] as usize..self.start[f + 1] as usize]
+    }
+
     /// Seed ids in block order (the order in which cells are computed; for a windowed grid,
     /// the window's order).
     pub fn order(&self) -> &[u32] {

@@ -671,6 +671,8 @@ struct Worker {
     recs: Vec<CellRecord>,
     /// Scratch of the Delaunay-dual engine's cells (sized to the triangulation on first use).
     dual: crate::delaunay::CellScratch,
+    /// The Delaunay-dual engine's triangulation of the unit being computed (by chunks).
+    tri: Option<Box<dual::ChunkTri>>,
     /// Cells computed by this worker, by [`dual::DualCounts`] kind (dual, clipped, searched).
     kinds: [usize; 3],
 }
@@ -685,6 +687,7 @@ impl Worker {
             vmap: Vec::new(),
             recs: Vec::new(),
             dual: Default::default(),
+            tri: None,
             kinds: [0; 3],
         }
     }
@@ -846,23 +849,61 @@ struct Built {
     other_start: Vec<u32>,
 }
 
-/// Runs `f` over fixed chunks of `order` (seed ids in grid order, so that neighbouring cells
-/// are computed together and their seeds stay in cache), in parallel, results in chunk order,
-/// and the sum of the workers' [`Worker::kinds`]. The workers (and their scratch) are freed
-/// on return.
+/// The work units of a parallel run: `order` (seed ids) cut at `bounds` (increasing offsets
+/// from 0 to `order.len()`), a layout fixed by the seeds and the box (never by the thread
+/// count), so results are identical for any thread count.
+struct Units<'a> {
+    order: &'a [u32],
+    bounds: Vec<usize>,
+}
+
+impl<'a> Units<'a> {
+    /// The clipping engine's units: fixed chunks of [`CHUNK`] cells of `order` (the grid
+    /// order, so that neighbouring cells are computed together and their seeds stay in cache).
+    fn fixed(order: &'a [u32]) -> Units<'a> {
+        let n = order.len();
+        let bounds = (0..=n.div_ceil(CHUNK))
+            .map(|k| (k * CHUNK).min(n))
+            .collect();
+        Units { order, bounds }
+    }
+
+    fn len(&self) -> usize {
+        self.bounds.len() - 1
+    }
+
+    fn get(&self, k: usize) -> &'a [u32] {
+        &self.order[self.bounds[k]..self.bounds[k + 1]]
+    }
+}
+
+/// What a worker does before the cells of a unit (the Delaunay-dual engine triangulates the
+/// unit's chunk; nothing for the clipping engine).
+trait BeginFn: Fn(usize, &mut Worker) -> Result<()> + Sync + Send {}
+impl<F: Fn(usize, &mut Worker) -> Result<()> + Sync + Send> BeginFn for F {}
+
+/// The clipping engine's [`BeginFn`]: nothing.
+fn no_begin(_: usize, _: &mut Worker) -> Result<()> {
+    Ok(())
+}
+
+/// Runs `f` over the units (`f(unit index, ids, worker)`), in parallel, results in unit order,
+/// and the sum of the workers' [`Worker::kinds`]. The workers (and their scratch) are freed on
+/// return.
 fn run_chunks<T: Send>(
-    order: &[u32],
+    units: &Units,
     opts: &Options,
-    f: impl Fn(&[u32], &mut Worker) -> T + Sync + Send,
+    f: impl Fn(usize, &[u32], &mut Worker) -> T + Sync + Send,
 ) -> (Vec<T>, [usize; 3]) {
     let done = std::sync::atomic::AtomicUsize::new(0);
     let pool = Pool::default();
-    let out = order
-        .par_chunks(CHUNK)
+    let out = (0..units.len())
+        .into_par_iter()
         .map_init(
             || Pooled::take(&pool),
-            |g, ids| {
-                let out = f(ids, g.w.get_or_insert_with(Worker::new));
+            |g, k| {
+                let ids = units.get(k);
+                let out = f(k, ids, g.w.get_or_insert_with(Worker::new));
                 if let Some(p) = opts.progress {
                     p(done.fetch_add(ids.len(), std::sync::atomic::Ordering::Relaxed) + ids.len());
                 }
@@ -1037,26 +1078,36 @@ pub fn summary_of(domain: &Domain, cells: &[CellRecord]) -> Summary {
 
 /// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
 /// is the seeds and the grid (about 60 bytes per seed; the Delaunay-dual engine
-/// ([`Options::engine`]) also holds its triangulation, about 1 KB per seed).
+/// ([`Options::engine`]) also holds one chunk's triangulation per thread, about 1.3 KB per
+/// triangulated point of a chunk of about 4,096 seeds and its halo).
 pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
     if opts.engine == Engine::Delaunay {
         return dual::delaunay_summary(domain, seeds, opts).map(|r| r.0);
     }
     let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
-    let (sums, _) = summary_of_cells(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
+    let units = Units::fixed(grid.order());
+    let (sums, _) = summary_of_cells(
+        seeds,
+        &units,
+        opts,
+        no_begin,
+        clip_cell(domain, &frame, &grid),
+    )?;
     Ok(sums.summary(domain))
 }
 
 /// The exact sums of the cells of `order` computed by `cell`, in parallel chunks.
 fn summary_of_cells(
     seeds: &[[f64; 3]],
-    order: &[u32],
+    units: &Units,
     opts: &Options,
+    begin: impl BeginFn,
     cell: impl CellFn,
 ) -> Result<(Sums, [usize; 3])> {
     let all = std::sync::Mutex::new(Sums::default());
-    let (done, kinds) = run_chunks(order, opts, |ids, w| -> Result<()> {
+    let (done, kinds) = run_chunks(units, opts, |k, ids, w| -> Result<()> {
+        begin(k, w)?;
         let mut sums = Sums::default();
         for &i in ids {
             let i = i as usize;
@@ -1081,20 +1132,27 @@ pub fn cell_statistics(
     }
     let grid = domain.validated_grid(seeds)?;
     let frame = domain.frame(seeds);
-    let (cells, sums, _) =
-        records_of_cells(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
+    let (cells, sums, _) = records_of_cells(
+        seeds,
+        &Units::fixed(grid.order()),
+        opts,
+        no_begin,
+        clip_cell(domain, &frame, &grid),
+    )?;
     Ok((cells, sums.summary(domain)))
 }
 
 /// The records (in seed order) and exact sums of the cells of `order` computed by `cell`.
 fn records_of_cells(
     seeds: &[[f64; 3]],
-    order: &[u32],
+    units: &Units,
     opts: &Options,
+    begin: impl BeginFn,
     cell: impl CellFn,
 ) -> Result<(Vec<CellRecord>, Sums, [usize; 3])> {
     let all = std::sync::Mutex::new(Sums::default());
-    let (chunks, kinds) = run_chunks(order, opts, |ids, w| -> Result<Vec<CellRecord>> {
+    let (chunks, kinds) = run_chunks(units, opts, |k, ids, w| -> Result<Vec<CellRecord>> {
+        begin(k, w)?;
         let mut recs = Vec::with_capacity(ids.len());
         for &i in ids {
             let i = i as usize;
@@ -1135,8 +1193,9 @@ struct FullChunks {
 /// its chunk's storage ([`emit_faces`]). The workers are freed on return.
 fn full_chunks(
     seeds: &[[f64; 3]],
-    order: &[u32],
+    units: &Units,
     opts: &Options,
+    begin: impl BeginFn,
     cell: impl CellFn,
 ) -> Result<FullChunks> {
     let n = seeds.len();
@@ -1145,7 +1204,8 @@ fn full_chunks(
     // of them stays allocated.
     let cells = std::sync::Mutex::new(vec![CellRecord::EMPTY; n]);
     let all = std::sync::Mutex::new(Sums::default());
-    let (chunks, kinds) = run_chunks(order, opts, |ids, w| -> Result<Built> {
+    let (chunks, kinds) = run_chunks(units, opts, |k, ids, w| -> Result<Built> {
+        begin(k, w)?;
         // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
         // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
         // copies; the stored buffers are shrunk to their length at the end.
@@ -1244,7 +1304,14 @@ impl Tessellation {
         }
         let grid = domain.validated_grid(seeds)?;
         let frame = domain.frame(seeds);
-        let fc = full_chunks(seeds, grid.order(), opts, clip_cell(domain, &frame, &grid))?;
+        let units = Units::fixed(grid.order());
+        let fc = full_chunks(
+            seeds,
+            &units,
+            opts,
+            no_begin,
+            clip_cell(domain, &frame, &grid),
+        )?;
         // The seed ids in chunk order; the grid's copy of the points is freed here.
         let order = grid.into_order();
         Tessellation::assemble(domain, seeds, order, fc)
@@ -1252,7 +1319,7 @@ impl Tessellation {
 
     /// The second phase of the full mode: the chunks' face and vertex buffers become the
     /// storage (no copy), and every cell's face references are resolved (`order`: the seed ids
-    /// in chunk order).
+    /// in chunk order, the chunks' cells one after the other).
     fn assemble(
         domain: &Domain,
         seeds: &[[f64; 3]],
@@ -1274,6 +1341,7 @@ impl Tessellation {
         let mut polys = Vec::with_capacity(chunks.len());
         let mut keys = Vec::with_capacity(chunks.len());
         let mut fi = 0u32;
+        let mut at = 0usize;
         for (ci, ch) in chunks.into_iter().enumerate() {
             // owned faces of each cell are contiguous and in key order
             for f in &ch.faces {
@@ -1284,7 +1352,9 @@ impl Tessellation {
                 o.1 += 1;
                 fi += 1;
             }
-            let ids = &order[ci * CHUNK..(ci * CHUNK + ch.other_start.len() - 1)];
+            let m = ch.other_start.len() - 1;
+            let ids = &order[at..at + m];
+            at += m;
             for (k, &id) in ids.iter().enumerate() {
                 refs_at[id as usize] = (ci as u32, ch.other_start[k]);
             }

@@ -8,13 +8,27 @@ use crate::geometry::PlaneId;
 use crate::tessellate::{Tessellation, compute_cell_bounded};
 use proptest::prelude::*;
 
-/// Compares every cell; returns the counts and the largest volume and area differences as
-/// fractions of their bounds.
+/// The chunk sizes the tests run: the engine's, and small chunks (about 60 seeds: most cells
+/// near a chunk's inner side, many searched) so that every set is cut into several chunks.
+const TARGETS: [f64; 2] = [CHUNK_SEEDS, 60.0];
+
+/// Compares every cell, for each chunk size of [`TARGETS`]; returns the counts (of the engine's
+/// chunk size) and the largest volume and area differences as fractions of their bounds.
 fn compare(domain: &Domain, seeds: &[[f64; 3]]) -> (DualCounts, f64, f64) {
+    let mut out = None;
+    for t in TARGETS {
+        let r = compare_in(domain, seeds, t);
+        small_chunks_have_halos(seeds.len(), t, &r.0);
+        out.get_or_insert(r);
+    }
+    out.unwrap()
+}
+
+fn compare_in(domain: &Domain, seeds: &[[f64; 3]], target: f64) -> (DualCounts, f64, f64) {
     let grid = domain.validated_grid(seeds).unwrap();
     let (mut worst_v, mut worst_a) = (0.0f64, 0.0f64);
     let mut total = crate::numeric::exact_sum::ExactSum::default();
-    let counts = for_each_cell(domain, seeds, true, |i, p, b, _, kind| {
+    let counts = for_each_cell(domain, seeds, target, true, |i, p, b, _, kind| {
         let b = b.expect("bounded");
         let (q, qb) = compute_cell_bounded(domain, seeds, &grid, i);
         let ids = |p: &Polyhedron| {
@@ -204,17 +218,58 @@ fn summary_matches_the_clipping_engine() {
     }
 }
 
-/// The dual full mode against the clipping engine's: the same faces in the same order (both
-/// engines fill the same chunks of the grid order and emit a cell's owned faces in key order,
-/// so equal plane identities give equal face ids): owner, neighbour and shift of every face,
-/// every cell's references, face, vertex and edge counts equal; volumes, face areas and
-/// polygon vertices within the sum of both engines' rigorous bounds; and the stored faces and
-/// records equal the dual's own cells (computed one by one) bit for bit.
+/// The planes of cell `i`'s faces as seen from `i`, in the order of its references.
+fn seen(t: &Tessellation, i: usize) -> Vec<(PlaneId, bool)> {
+    t.cell_faces(i)
+        .iter()
+        .map(|r| {
+            let f = &t.faces[r.face as usize];
+            let id = if r.reversed {
+                let s = f.shift;
+                PlaneId::Bisector {
+                    j: f.owner,
+                    shift: [-s[0], -s[1], -s[2]],
+                }
+            } else {
+                f.plane_id()
+            };
+            (id, r.reversed)
+        })
+        .collect()
+}
+
+/// [`compare_full_in`] for each chunk size of [`TARGETS`].
 fn compare_full(domain: &Domain, seeds: &[[f64; 3]]) -> DualCounts {
+    let mut out = None;
+    for t in TARGETS {
+        let c = compare_full_in(domain, seeds, t);
+        small_chunks_have_halos(seeds.len(), t, &c);
+        out.get_or_insert(c);
+    }
+    out.unwrap()
+}
+
+/// With small chunks, a set of 500 seeds or more is cut into several chunks: their halos
+/// make at least 1.5 triangulated points per seed (a chunk of about 60 seeds has a halo of
+/// 1.5 spacings on each inner side).
+fn small_chunks_have_halos(n: usize, target: f64, c: &DualCounts) {
+    if target < CHUNK_SEEDS && n >= 500 {
+        assert!(2 * c.delaunay.points >= 3 * n, "{n} seeds: {c:?}");
+    }
+}
+
+/// The dual full mode against the clipping engine's: the same faces by plane identity (the
+/// dual stores them chunk by chunk, the clipping engine in its grid-order chunks, so face ids
+/// differ; each face is found by its owner and plane): owner, neighbour and shift of every
+/// face, every cell's references (the same planes in the same key order, the same
+/// orientation), face, vertex and edge counts equal; volumes, face areas and polygon
+/// vertices within the sum of both engines' rigorous bounds; and the stored faces and records
+/// equal the dual's own cells (computed one by one) bit for bit.
+fn compare_full_in(domain: &Domain, seeds: &[[f64; 3]], target: f64) -> DualCounts {
     use std::collections::HashMap;
     let o = Options::default();
     let a = Tessellation::new(domain, seeds, &o).unwrap();
-    let (b, counts) = delaunay_tessellation(domain, seeds, &o).unwrap();
+    let (b, counts) = tessellation_in(domain, seeds, &o, target).unwrap();
     let grid = domain.validated_grid(seeds).unwrap();
     let n = seeds.len();
     // per cell: the sum of both volume bounds; per (cell, face plane): the sum of both area
@@ -235,7 +290,7 @@ fn compare_full(domain: &Domain, seeds: &[[f64; 3]]) -> DualCounts {
             })
             .collect()
     };
-    let c1 = for_each_cell(domain, seeds, true, |i, p, pb, _, kind| {
+    let c1 = for_each_cell(domain, seeds, target, true, |i, p, pb, _, kind| {
         let pb = pb.expect("bounded");
         let (q, qb) = compute_cell_bounded(domain, seeds, &grid, i);
         vbound[i] = volume_bound(p, &pb.vertex) + volume_bound(&q, &qb.vertex);
@@ -279,11 +334,16 @@ fn compare_full(domain: &Domain, seeds: &[[f64; 3]]) -> DualCounts {
             y.volume,
             vbound[i]
         );
-        assert_eq!(a.cell_faces(i), b.cell_faces(i), "cell {i}: references");
+        assert_eq!(seen(&a, i), seen(&b, i), "cell {i}: references");
     }
     assert_eq!(a.faces.len(), b.faces.len());
-    for k in 0..a.faces.len() {
-        let (fa, fb) = (&a.faces[k], &b.faces[k]);
+    let by_plane: HashMap<(u32, PlaneId), usize> = (0..a.faces.len())
+        .map(|k| ((a.faces[k].owner, a.faces[k].plane_id()), k))
+        .collect();
+    for k in 0..b.faces.len() {
+        let fb = &b.faces[k];
+        let ka = by_plane[&(fb.owner, fb.plane_id())];
+        let fa = &a.faces[ka];
         assert_eq!(
             (fa.owner, fa.neighbor(), fa.shift),
             (fb.owner, fb.neighbor(), fb.shift),
@@ -297,12 +357,12 @@ fn compare_full(domain: &Domain, seeds: &[[f64; 3]]) -> DualCounts {
             fb.area
         );
         // the stored polygons are the engines' own, bit for bit
-        let (sa, sb) = (a.face_vertices(k).to_vec(), b.face_vertices(k).to_vec());
+        let (sa, sb) = (a.face_vertices(ka).to_vec(), b.face_vertices(k).to_vec());
         assert_eq!(sb, pp.iter().map(|v| v.0).collect::<Vec<_>>(), "face {k}");
         assert_eq!(sa, qp.iter().map(|v| v.0).collect::<Vec<_>>(), "face {k}");
         assert_eq!(
             b.face_normal(k),
-            a.face_normal(k),
+            a.face_normal(ka),
             "face {k}: the same plane"
         );
         // the same polygon up to the starting vertex, vertex by vertex within both bounds
@@ -372,33 +432,71 @@ fn full_mode_matches_the_clipping_engine() {
 
 /// Every output of the dual engine is the same for 1, 2 and 3 threads, bit for bit: the full
 /// tessellation (its whole `Debug` form: every float printed round-trip, so equal strings are
-/// equal bits), the streaming records and summary, and the counts.
+/// equal bits), the streaming records and summary, and the counts; for Poisson sets (offset
+/// box of non-dyadic sides), a lattice, a clustered set and 1-5 seeds, walled and periodic,
+/// with the engine's chunks and with small ones (many chunks).
 #[test]
 fn any_thread_count_gives_the_same_bits() {
+    use crate::seeds::{Lattice, lattice};
     for periodic in [false, true] {
         let d = Domain::new([0.5, -1.0, 2.0], [1.8, 0.1, 3.3], periodic).unwrap();
-        let seeds = crate::seeds::poisson(5000, &d, 51);
-        let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
-                let o = Options::default();
-                let (t, c) = delaunay_tessellation(&d, &seeds, &o).unwrap();
-                let (cells, s, c2) = delaunay_cell_statistics(&d, &seeds, &o).unwrap();
-                let (s2, c3) = delaunay_summary(&d, &seeds, &o).unwrap();
-                assert_eq!((c, c), (c2, c3));
-                assert_eq!(format!("{s:?}"), format!("{s2:?}"));
-                assert_eq!(format!("{:?}", t.cells), format!("{cells:?}"));
-                (format!("{t:?}"), format!("{s:?}"), c)
+        let poisson = crate::seeds::poisson(5000, &d, 51);
+        // clustered: 40 tight clumps of 25 seeds in the same box
+        let centres = crate::seeds::poisson(40, &d, 52);
+        let jitter = crate::seeds::poisson(1000, &d, 53);
+        let clustered: Vec<[f64; 3]> = jitter
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let c = centres[k % 40];
+                std::array::from_fn(|q| {
+                    let t = c[q] + 0.05 * (p[q] - d.lo[q]) / (d.hi[q] - d.lo[q]);
+                    if t < d.hi[q] { t } else { c[q] }
+                })
             })
-        };
-        let one = run(1);
-        assert!(one.2.dual > 2500, "{:?}", one.2);
-        assert_eq!(one, run(2), "periodic {periodic}: 2 threads");
-        assert_eq!(one, run(3), "periodic {periodic}: 3 threads");
+            .collect();
+        let cube = Domain::cube(0.3, periodic).unwrap();
+        let mut cases = vec![
+            (d, poisson, CHUNK_SEEDS),
+            (d, poisson_again(&d), 300.0),
+            (d, clustered, 100.0),
+            (cube, lattice(Lattice::Cubic, 6, 0.3), 40.0),
+        ];
+        for n in 1..6 {
+            let t = Domain::new([0.1; 3], [0.4, 0.5, 0.6], periodic).unwrap();
+            cases.push((t, crate::seeds::poisson(n, &t, 54 + n as u64), 1.0));
+        }
+        for (d, seeds, target) in &cases {
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let o = Options::default();
+                    let (t, c) = tessellation_in(d, seeds, &o, *target).unwrap();
+                    let (cells, s, c2) = statistics_in(d, seeds, &o, *target).unwrap();
+                    let (s2, c3) = summary_in(d, seeds, &o, *target).unwrap();
+                    assert_eq!((c, c), (c2, c3));
+                    assert_eq!(format!("{s:?}"), format!("{s2:?}"));
+                    assert_eq!(format!("{:?}", t.cells), format!("{cells:?}"));
+                    (format!("{t:?}"), format!("{s:?}"), c)
+                })
+            };
+            let one = run(1);
+            if seeds.len() == 5000 {
+                assert!(one.2.dual > 2500, "{:?}", one.2);
+            }
+            let n = seeds.len();
+            assert_eq!(one, run(2), "periodic {periodic}, {n} seeds: 2 threads");
+            assert_eq!(one, run(3), "periodic {periodic}, {n} seeds: 3 threads");
+        }
     }
+}
+
+/// 5000 Poisson seeds of another draw (for the small-chunk case).
+fn poisson_again(d: &Domain) -> Vec<[f64; 3]> {
+    crate::seeds::poisson(5000, d, 55)
 }
 
 /// `Options::engine` routes the three entry points of the clipping engine to the dual.
