@@ -34,7 +34,7 @@ const MARGIN_SPACINGS: f64 = 1.5;
 /// The chunks' target size in seeds: the box is cut into about n / CHUNK_SEEDS boxes of grid
 /// blocks (a layout fixed by the seeds and the box), each triangulated on its own with its
 /// halo, its cells computed and its triangulation freed (docs/engine.md, "Session 12").
-const CHUNK_SEEDS: f64 = 4096.0;
+const CHUNK_SEEDS: f64 = 8192.0;
 
 /// How the cells of a Delaunay-dual run were computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

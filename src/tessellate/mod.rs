@@ -1204,40 +1204,59 @@ fn full_chunks(
     // of them stays allocated.
     let cells = std::sync::Mutex::new(vec![CellRecord::EMPTY; n]);
     let all = std::sync::Mutex::new(Sums::default());
-    let (chunks, kinds) = run_chunks(units, opts, |k, ids, w| -> Result<Built> {
+    // A unit's cells are stored in parts of at most CHUNK cells (the clipping engine's units
+    // are one part each; the dual's chunks several), so each part's polygons keep 16-bit
+    // vertex indices (`Indices`) as in the clipping engine.
+    let (chunks, kinds) = run_chunks(units, opts, |k, ids, w| -> Result<Vec<Built>> {
         begin(k, w)?;
-        // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
-        // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
-        // copies; the stored buffers are shrunk to their length at the end.
-        let m = ids.len();
-        let mut faces = Vec::with_capacity(m * 17 / 2);
-        let mut vertices = Vec::with_capacity(m * 22);
-        let mut indices = Vec::with_capacity(m * 44);
-        let mut others = Vec::with_capacity(m * 17 / 2);
-        let mut other_start = Vec::with_capacity(m + 1);
-        other_start.push(0u32);
+        let mut parts = Vec::with_capacity(ids.len().div_ceil(CHUNK));
         let mut sums = Sums::default();
         w.recs.clear();
-        for &i in ids {
-            let i = i as usize;
-            let clips = cell(i, w)?;
-            let p = &w.poly;
-            let s = seeds[i];
-            let rec = record(i, s, p, clips);
-            sums.add(&rec);
-            w.recs.push(rec);
-            emit_faces(
-                i,
-                s,
-                p,
-                &mut w.order,
-                &mut w.vmap,
-                &mut others,
-                &mut faces,
-                &mut vertices,
-                &mut indices,
-            );
-            other_start.push(others.len() as u32);
+        for ids in ids.chunks(CHUNK) {
+            // Reserved for a Poisson chunk (about 7.8 owned faces, 20.4 stored vertices, 40.7
+            // polygon indices and 7.8 faces owned by the neighbour per cell), so growth rarely
+            // copies; the stored buffers are shrunk to their length at the end.
+            let m = ids.len();
+            let mut faces = Vec::with_capacity(m * 17 / 2);
+            let mut vertices = Vec::with_capacity(m * 22);
+            let mut indices = Vec::with_capacity(m * 44);
+            let mut others = Vec::with_capacity(m * 17 / 2);
+            let mut other_start = Vec::with_capacity(m + 1);
+            other_start.push(0u32);
+            for &i in ids {
+                let i = i as usize;
+                let clips = cell(i, w)?;
+                let p = &w.poly;
+                let s = seeds[i];
+                let rec = record(i, s, p, clips);
+                sums.add(&rec);
+                w.recs.push(rec);
+                emit_faces(
+                    i,
+                    s,
+                    p,
+                    &mut w.order,
+                    &mut w.vmap,
+                    &mut others,
+                    &mut faces,
+                    &mut vertices,
+                    &mut indices,
+                );
+                other_start.push(others.len() as u32);
+            }
+            // The buffers are kept as the final storage: no growth slack.
+            faces.shrink_to_fit();
+            vertices.shrink_to_fit();
+            let nv = vertices.len();
+            parts.push(Built {
+                faces,
+                poly: PolyPart {
+                    vertices,
+                    indices: Indices::from_wide(indices, nv),
+                },
+                others,
+                other_start,
+            });
         }
         {
             let mut all = cells.lock().unwrap_or_else(|e| e.into_inner());
@@ -1246,21 +1265,13 @@ fn full_chunks(
             }
         }
         merge_into(&all, &sums);
-        // The buffers are kept as the final storage: no growth slack.
-        faces.shrink_to_fit();
-        vertices.shrink_to_fit();
-        let nv = vertices.len();
-        Ok(Built {
-            faces,
-            poly: PolyPart {
-                vertices,
-                indices: Indices::from_wide(indices, nv),
-            },
-            others,
-            other_start,
-        })
+        Ok(parts)
     });
-    let chunks = chunks.into_iter().collect::<Result<Vec<Built>>>()?;
+    let mut parts = Vec::with_capacity(chunks.len());
+    for c in chunks {
+        parts.extend(c?);
+    }
+    let chunks = parts;
     let cells = cells.into_inner().unwrap_or_else(|e| e.into_inner());
     let sums = all.into_inner().unwrap_or_else(|e| e.into_inner());
     Ok(FullChunks {
