@@ -270,7 +270,7 @@ fn delaunay_engine_full_mode_and_threads() {
                 c.args([
                     "tessellate",
                     "--seeds",
-                    "20000",
+                    "40000",
                     "--seed",
                     "8",
                     "--side",
@@ -324,8 +324,9 @@ fn delaunay_engine_full_mode_and_threads() {
         );
         // streaming and full mode: the same records
         assert_eq!(stream.1, full.1);
-        // 20,000 seeds: the dual triangulates 8 chunks (2 per axis) with their halos
-        assert!(full.0["faces_stored"].as_u64().unwrap() > 20000 * 7);
+        // 40,000 seeds: 27 grid blocks per axis, so the dual triangulates 8 chunks (2 per
+        // axis, about 5,000 seeds each) with their halos
+        assert!(full.0["faces_stored"].as_u64().unwrap() > 40000 * 7);
         let clip = run("clip", 2, false);
         for key in [
             "cells",
@@ -341,7 +342,7 @@ fn delaunay_engine_full_mode_and_threads() {
             csv_rows(&dir.join(format!("cells-{}.csv", tag("delaunay", 1, false)))),
             csv_rows(&dir.join(format!("cells-{}.csv", tag("clip", 2, false)))),
         );
-        assert_eq!(cd.len(), 20000);
+        assert_eq!(cd.len(), 40000);
         assert_eq!(cd.len(), cc.len());
         // id,x,y,z,volume,cx,cy,cz,area,faces,vertices,edges
         for (a, b) in cd.iter().zip(&cc) {
