@@ -99,6 +99,25 @@ fn rppi_and_smu_equal_brute_force_on_every_path() {
                     &brute_cross2(&x, &y, bins, &cfg).unwrap(),
                     &format!("cross {what}"),
                 );
+                // The explicit AVX2 loop (s mu along z, when the CPU has it) and the portable
+                // one: each equal to brute force, and to each other bit for bit (the same
+                // values pair by pair, added in the same order).
+                let mut runs = Vec::new();
+                for k in [Kernel::Avx2, Kernel::Portable] {
+                    let auto = count_auto2_with(&x, bins, &cfg, k).unwrap();
+                    let cross = count_cross2_with(&x, &y, bins, &cfg, k).unwrap();
+                    let w = format!("{what} {k:?}");
+                    assert_same(&auto, &brute_auto2(&x, bins, &cfg).unwrap(), &w);
+                    assert_same(&cross, &brute_cross2(&x, &y, bins, &cfg).unwrap(), &w);
+                    runs.push((auto, cross));
+                }
+                for (v, s) in [(&runs[0].0, &runs[1].0), (&runs[0].1, &runs[1].1)] {
+                    assert_eq!(v.counts, s.counts, "{what}");
+                    let bits = |c: &PairCounts| -> Vec<u64> {
+                        c.weighted.iter().chain(&c.involving).map(|x| x.to_bits()).collect()
+                    };
+                    assert_eq!(bits(v), bits(s), "{what}: AVX2 and portable sums differ");
+                }
             }
         }
     }

@@ -18,7 +18,10 @@ pub mod thick;
 
 pub use estimators::{Estimator, Normalised, XiBin, xi};
 pub use fit::{PowerLaw, fit_power_law};
-pub use modes::{Bins2, Kind, Los, count_auto2, count_cross2, count_theta_auto, count_theta_cross};
+pub use modes::{
+    Bins2, Kind, Los, count_auto2, count_auto2_with, count_cross2, count_cross2_with,
+    count_theta_auto, count_theta_cross,
+};
 pub use pairs::{
     Bins, Boundary, Config, Kernel, PairCounts, Sample, Workspace, count_auto, count_auto_with,
     count_cross, count_cross_with,

@@ -27,8 +27,9 @@
 //! and the 1D counter counts the chords (its convention: chord^2 against the squared chord
 //! edges), so angular counts share the fast kernel and its brute-force reference.
 
+use super::kernel::{Avx2, Portable, Unit};
 use super::pairs::{
-    Bins, Boundary, Bounds, Config, Grid, PairCounts, Sample, Sorted, Workspace, add_pair,
+    Bins, Boundary, Bounds, Config, Grid, Kernel, PairCounts, Sample, Sorted, Workspace, add_pair,
     axis_range, box_range, check_config, chunk_ranges, displacement, empty_flat, join, n_regions,
     norm2, rounding_delta, sorted_for,
 };
@@ -245,10 +246,27 @@ pub fn count_cross2(a: &Sample, b: &Sample, bins: &Bins2, cfg: &Config) -> Resul
     Workspace::new().count_cross2(a, b, bins, cfg)
 }
 
+/// [`count_auto2`] with a chosen inner loop (s mu along z: explicit AVX2 or portable; the
+/// other modes have the portable loop only). Every choice gives identical counts.
+pub fn count_auto2_with(s: &Sample, bins: &Bins2, cfg: &Config, k: Kernel) -> Result<PairCounts> {
+    run2(s, None, bins, cfg, k, &mut Workspace::new())
+}
+
+/// [`count_cross2`] with a chosen inner loop.
+pub fn count_cross2_with(
+    a: &Sample,
+    b: &Sample,
+    bins: &Bins2,
+    cfg: &Config,
+    k: Kernel,
+) -> Result<PairCounts> {
+    run2(a, Some(b), bins, cfg, k, &mut Workspace::new())
+}
+
 impl Workspace {
     /// [`count_auto2`] in this workspace's buffers.
     pub fn count_auto2(&mut self, s: &Sample, bins: &Bins2, cfg: &Config) -> Result<PairCounts> {
-        run2(s, None, bins, cfg, self)
+        run2(s, None, bins, cfg, Kernel::Auto, self)
     }
 
     /// [`count_cross2`] in this workspace's buffers.
@@ -259,7 +277,7 @@ impl Workspace {
         bins: &Bins2,
         cfg: &Config,
     ) -> Result<PairCounts> {
-        run2(a, Some(b), bins, cfg, self)
+        run2(a, Some(b), bins, cfg, Kernel::Auto, self)
     }
 
     /// [`count_theta_auto`] in this workspace's buffers.
@@ -341,6 +359,8 @@ struct Job2<'a> {
     /// [`Bins2::limits`] of `bins`, read once (per (point, cell) call it was 4 bounds-checked
     /// loads).
     lim: [f64; 4],
+    /// The explicit AVX2 pair values (s mu along z only) when chosen and present.
+    avx2: Option<Avx2>,
 }
 
 impl Job2<'_> {
@@ -356,8 +376,9 @@ impl Job2<'_> {
     /// count, then their bins by the lookup tables.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn cells<const MI: bool, const BOX: bool>(
+    fn cells<const MI: bool, const BOX: bool, V: Unit>(
         &self,
+        unit: V,
         out: &mut PairCounts,
         ar: std::ops::Range<usize>,
         q: (usize, usize),
@@ -396,8 +417,15 @@ impl Job2<'_> {
                     &by[base..base + m],
                     &bz[base..base + m],
                 );
-                let mut kept = 0;
-                for k in 0..m {
+                let (mut kept, mut k0) = (0, 0);
+                #[cfg(target_arch = "x86_64")]
+                if !MI && let Some(t) = unit.avx2() {
+                    // SAFETY: `t` proves AVX2 (this path is compiled inside `chunk_avx2`).
+                    (kept, k0) = unsafe {
+                        avx2::smu_z(t, p, sh, (xs, ys, zs), lim, &mut vo, &mut vi, &mut idx)
+                    };
+                }
+                for k in k0..m {
                     let qq = [xs[k], ys[k], zs[k]];
                     let d = if MI {
                         displacement(p, qq, Boundary::Periodic(l))
@@ -459,6 +487,22 @@ impl Job2<'_> {
     }
 
     fn chunk(&self, cells: std::ops::Range<usize>) -> PairCounts {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(t) = self.avx2 {
+            // SAFETY: chunk_avx2 is compiled for AVX2, and `t` proves the CPU has it.
+            return unsafe { self.chunk_avx2(cells, t) };
+        }
+        self.chunk_on(cells, Portable)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn chunk_avx2(&self, cells: std::ops::Range<usize>, t: Avx2) -> PairCounts {
+        self.chunk_on(cells, t)
+    }
+
+    #[inline(always)]
+    fn chunk_on<V: Unit>(&self, cells: std::ops::Range<usize>, unit: V) -> PairCounts {
         let g = self.grid;
         let mut out = empty_flat(Vec::new(), self.bins.len(), self.regions);
         let auto = self.b.is_none();
@@ -479,12 +523,12 @@ impl Job2<'_> {
                     }
                     let (s2, e2) = (other.start[cj], other.start[cj + 1]);
                     let tri = auto && cj == ci;
-                    self.cells::<true, false>(&mut out, s..e, (s2, e2), z, l, tri, &bb0);
+                    self.cells::<true, false, V>(unit, &mut out, s..e, (s2, e2), z, l, tri, &bb0);
                 }
                 continue;
             }
             if auto {
-                self.cells::<false, false>(&mut out, s..e, (s, e), z, 0.0, true, &bb0);
+                self.cells::<false, false, V>(unit, &mut out, s..e, (s, e), z, 0.0, true, &bb0);
             }
             for &o in offsets {
                 let Some((cj, sh)) = g.neighbour(c3, o) else {
@@ -495,7 +539,7 @@ impl Job2<'_> {
                     continue;
                 }
                 let bb = &other.bbox[cj];
-                self.cells::<false, true>(&mut out, s..e, (s2, e2), sh, 0.0, false, bb);
+                self.cells::<false, true, V>(unit, &mut out, s..e, (s2, e2), sh, 0.0, false, bb);
             }
         }
         out
@@ -507,6 +551,7 @@ fn run2(
     b: Option<&Sample>,
     bins: &Bins2,
     cfg: &Config,
+    kernel: Kernel,
     ws: &mut Workspace,
 ) -> Result<PairCounts> {
     let (regions, bounds) = validate(a, b, bins, cfg)?;
@@ -547,6 +592,11 @@ fn run2(
         reach2: reach * reach * (1.0 + 1e-12),
         weighted,
         lim: bins.limits(),
+        avx2: if bins.kind == Kind::SMu && bins.los == Los::Z && kernel != Kernel::Portable {
+            Avx2::detect()
+        } else {
+            None
+        },
     };
     let parts: Vec<PairCounts> = chunk_ranges(grid.ncells())
         .into_par_iter()
@@ -575,6 +625,82 @@ fn run2(
         out.weighted = out.counts.iter().map(|&c| c as f64).collect();
     }
     Ok(out)
+}
+
+/// The explicit AVX2 pair values of the s mu count along z.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{Avx2, BLOCK2};
+    use std::arch::x86_64::*;
+
+    /// The first 4 floor(m / 4) of the block's m points `q` (m <= BLOCK2) against p shifted
+    /// by `sh`, 4 at a time: the same values and compaction as the scalar loop of
+    /// `Job2::cells` (s2 = (dx dx + dy dy) + dz dz and par2 = dz dz of [`super::Bins2::raw`]
+    /// along z, kept when lim[0] <= s2 < lim[1], [`super::Bins2::may_count`] of s mu), each
+    /// component formed negated, -dx = fl(fl(p - q) - s), exactly -dx under round-to-nearest,
+    /// so every square, s2 and par2 is the scalar one bit for bit (no fused multiply-add).
+    /// Returns the number kept and the first point left to the scalar loop.
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn smu_z(
+        _proof: Avx2,
+        p: [f64; 3],
+        sh: [f64; 3],
+        q: (&[f64], &[f64], &[f64]),
+        lim: [f64; 4],
+        vo: &mut [f64; BLOCK2],
+        vi: &mut [f64; BLOCK2],
+        idx: &mut [u8; BLOCK2],
+    ) -> (usize, usize) {
+        let (xs, ys, zs) = q;
+        let m = xs.len().min(ys.len()).min(zs.len()).min(BLOCK2);
+        let mut kept = 0;
+        let mut k = 0;
+        // SAFETY: every load reads 4 entries from k with k + 4 <= m <= each slice's length;
+        // AVX2 is present (the proof).
+        unsafe {
+            let pv = p.map(|c| _mm256_set1_pd(c));
+            let sv = sh.map(|c| _mm256_set1_pd(c));
+            let (lo, hi) = (_mm256_set1_pd(lim[0]), _mm256_set1_pd(lim[1]));
+            let mut s2a = [0.0f64; 4];
+            let mut p2a = [0.0f64; 4];
+            while k + 4 <= m {
+                let dx = _mm256_sub_pd(
+                    _mm256_sub_pd(pv[0], _mm256_loadu_pd(xs.as_ptr().add(k))),
+                    sv[0],
+                );
+                let dy = _mm256_sub_pd(
+                    _mm256_sub_pd(pv[1], _mm256_loadu_pd(ys.as_ptr().add(k))),
+                    sv[1],
+                );
+                let dz = _mm256_sub_pd(
+                    _mm256_sub_pd(pv[2], _mm256_loadu_pd(zs.as_ptr().add(k))),
+                    sv[2],
+                );
+                let par2 = _mm256_mul_pd(dz, dz);
+                let s2 = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                    par2,
+                );
+                let ok = _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(s2, lo),
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(s2, hi),
+                );
+                let mask = _mm256_movemask_pd(ok) as usize;
+                _mm256_storeu_pd(s2a.as_mut_ptr(), s2);
+                _mm256_storeu_pd(p2a.as_mut_ptr(), par2);
+                for l in 0..4 {
+                    // kept <= k + l < BLOCK2 (a power of two): the mask only drops the check.
+                    vo[kept & (BLOCK2 - 1)] = s2a[l];
+                    vi[kept & (BLOCK2 - 1)] = p2a[l];
+                    idx[kept & (BLOCK2 - 1)] = (k + l) as u8;
+                    kept += (mask >> l) & 1;
+                }
+                k += 4;
+            }
+        }
+        (kept, k)
+    }
 }
 
 /// Chord bins of angular bins: theta edges in degrees (0 <= theta <= 180) to 2 sin(theta/2).
