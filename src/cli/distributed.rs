@@ -325,22 +325,7 @@ fn simulate_twodf_body(
         Ok(None)
     })?;
     let pool = sampler_pool(comm, a.network.threads)?;
-    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
-    let log = |m: &str| {
-        if progress && root {
-            eprintln!("{m}");
-        }
-    };
-    let t0 = std::time::Instant::now();
-    let net = comm.agree(ds::network(
-        comm,
-        &domain,
-        &seeds,
-        a.network.halo,
-        &pool,
-        &log,
-    ))?;
-    let net_s = t0.elapsed().as_secs_f64();
+    let (net, net_s) = network_of(comm, &a.network, progress)?;
     let r = comm.agree(ds::twodf(comm, &net, [0.0; 3], &p))?;
     let info = serde_json::to_vec(&net.info)?;
     let infos = comm.agree(comm.gather(&info))?;
@@ -351,6 +336,13 @@ fn simulate_twodf_body(
         .iter()
         .map(|b| serde_json::from_slice(b))
         .collect::<Result<Vec<serde_json::Value>, _>>()?;
+    // the lattice version labels a lattice from every seed, on rank 0 alone (after the last
+    // collective: its outcome is in the command's final agreement); without it no rank holds
+    // the global seed set
+    let seeds = match a.lattice {
+        Some(_) => a.network.seeds()?.2,
+        None => Vec::new(),
+    };
     let (outputs, mut summary) =
         super::simulate::twodf_outputs(a, &r, &seeds, net_s, staged.path(), &pool)?;
     summary["distributed"] = serde_json::json!({
@@ -522,19 +514,22 @@ fn per_rank_run<R, T>(
     Ok(comm.agree(wrote)?)
 }
 
-/// The network of a distributed simulation and its time: the seeds (every rank generates
-/// them) tessellated over the ranks, each keeping its cells' faces. The seeds are dropped.
+/// The network of a distributed simulation and its time: the Poisson seeds generated
+/// partitioned (rank r its index range of the single-process stream, each seed sent to its
+/// owner: `voronet::distributed::input::poisson`, as `tessellate --seeds N`), tessellated over
+/// the ranks, each keeping its cells' faces. No rank holds the global seed set.
 fn network_of(
     comm: &Comm,
     a: &super::simulate::NetworkArgs,
     progress: bool,
 ) -> anyhow::Result<(voronet::distributed::simulate::Network, f64)> {
     let pool = sampler_pool(comm, a.threads)?;
-    let (_, domain, seeds) = comm.agree(a.seeds())?;
+    let (p, domain) = comm.agree(a.seeded_box())?;
     let log = rank0_log(progress && comm.rank == 0);
     let t0 = std::time::Instant::now();
+    let part = voronet::distributed::input::poisson(comm, p.seeds, &domain, a.seed)?;
     let net = comm.agree(voronet::distributed::simulate::network(
-        comm, &domain, &seeds, a.halo, &pool, &log,
+        comm, &domain, &part, a.halo, &pool, &log,
     ))?;
     Ok((net, t0.elapsed().as_secs_f64()))
 }

@@ -76,10 +76,18 @@ impl NetworkArgs {
     pub fn seeds(
         &self,
     ) -> anyhow::Result<(NetworkPreset, voronet::tessellate::Domain, Vec<[f64; 3]>)> {
-        let p = self.preset()?;
-        let domain = p.seeded_box()?;
+        let (p, domain) = self.seeded_box()?;
         let seeds = voronet::seeds::try_poisson(p.seeds, &domain, self.seed)?;
         Ok((p, domain, seeds))
+    }
+
+    /// The preset and its walled seeded box: the network's seeds are
+    /// `seeds::try_poisson(p.seeds, &domain, self.seed)` (a distributed run generates each
+    /// rank's range of them).
+    pub fn seeded_box(&self) -> anyhow::Result<(NetworkPreset, voronet::tessellate::Domain)> {
+        let p = self.preset()?;
+        let domain = p.seeded_box()?;
+        Ok((p, domain))
     }
 
     /// Builds the walled network about the observer at the origin.

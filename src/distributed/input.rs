@@ -22,21 +22,6 @@ pub struct Part {
 }
 
 impl Part {
-    /// The part of rank `comm.rank` of a seed set every rank holds whole (the replicated
-    /// input: generated seeds, the simulations).
-    pub fn replicated(comm: &Comm, seeds: &[[f64; 3]]) -> Part {
-        let tree = Tree::build(seeds, comm.size);
-        let ids: Vec<u32> = (0..seeds.len() as u32)
-            .filter(|&i| tree.rank_of(&seeds[i as usize]) == comm.rank)
-            .collect();
-        let pts = ids.iter().map(|&i| seeds[i as usize]).collect();
-        Part {
-            n: seeds.len(),
-            ids,
-            pts,
-        }
-    }
-
     /// Bytes held by the part's seeds (ids and coordinates).
     pub fn bytes(&self) -> usize {
         self.ids.len() * 4 + self.pts.len() * 24

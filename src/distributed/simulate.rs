@@ -6,11 +6,12 @@
 
 use super::codec::{Dec, Enc};
 use super::comm::Comm;
-use super::tessellate::{RankInfo, certify, face_starts};
+use super::input::Part;
+use super::tessellate::{Held, RankInfo, certify_held, face_starts};
 use crate::error::{Error, Result};
 use crate::sampling::draw::{KEY_LOW_BITS, Parts};
 use crate::sampling::{FacePoint, Tag};
-use crate::tessellate::{Domain, Tessellation};
+use crate::tessellate::{Domain, Neighbor, Tessellation};
 
 /// The faces one rank holds of a distributed network.
 pub struct Network {
@@ -25,35 +26,75 @@ pub struct Network {
     pub info: RankInfo,
 }
 
-/// Tessellates `seeds` over the ranks keeping each rank's faces (nothing is assembled; the
-/// faces are numbered as one process numbers them by prefix sums of face counts,
-/// [`face_starts`]). Collective.
+/// Tessellates the seeds whose parts the ranks pass (`part`: this rank's owned seeds,
+/// validated, generated or read partitioned: no rank holds the global seed set) keeping each
+/// rank's faces (nothing is assembled; the faces are numbered as one process numbers them by
+/// prefix sums of face counts, [`face_starts`]). The rank's part of the network keeps the
+/// seeds its faces' normals need only (owners and cell neighbours, from the seeds it held in
+/// its last round). Collective.
 pub fn network(
     comm: &Comm,
     domain: &Domain,
-    seeds: &[[f64; 3]],
+    part: &Part,
     halo: Option<usize>,
     pool: &rayon::ThreadPool,
     log: &dyn Fn(&str),
 ) -> Result<Network> {
-    let (mut done, info) = certify(comm, domain, seeds, true, halo, pool, log)?;
-    let first = face_starts(comm, domain, seeds.len(), &mut done)?;
+    let (mut done, info, held) = certify_held(
+        comm,
+        domain,
+        part,
+        part.bytes(),
+        true,
+        true,
+        halo,
+        pool,
+        log,
+    )?;
+    let first = face_starts(comm, domain, part.n, &mut done)?;
     let mut starts: Vec<(u32, u32)> = done.iter().map(|d| d.rec.id).zip(first).collect();
     starts.sort_unstable();
     // each cell's owned faces contiguous, cells in seed order
     done.sort_unstable_by_key(|d| d.rec.id);
-    let part = Tessellation::from_owned_faces(
+    // the seeds of the faces: every owner and cell neighbour (local: no collective follows
+    // before the agreement of the caller's next step, so the outcome is agreed here)
+    let seeds = comm.agree((|| -> Result<Held> {
+        let (gid, pts) = held.ok_or_else(|| Error::Internal("no held seeds kept".into()))?;
+        let mut need: Vec<u32> = done
+            .iter()
+            .flat_map(|d| {
+                std::iter::once(d.rec.id).chain(d.faces.iter().filter_map(|f| match f.neighbor {
+                    Neighbor::Cell(j) => Some(j),
+                    Neighbor::Wall { .. } => None,
+                }))
+            })
+            .collect();
+        need.sort_unstable();
+        need.dedup();
+        let pts = need
+            .iter()
+            .map(|g| {
+                gid.binary_search(g)
+                    .map(|k| pts[k])
+                    .map_err(|_| Error::Internal(format!("seed {g} of a face is not held")))
+            })
+            .collect::<Result<Vec<[f64; 3]>>>()?;
+        Ok((need, pts))
+    })())?;
+    let n = part.n;
+    let part = comm.agree(Tessellation::from_owned_faces(
         domain,
-        seeds,
+        seeds.0,
+        seeds.1,
         done.into_iter().flat_map(|d| {
             let id = d.rec.id;
             d.faces.into_iter().map(move |f| (id, f))
         }),
-    );
+    ))?;
     Ok(Network {
         part,
         starts,
-        seeds: seeds.len(),
+        seeds: n,
         info,
     })
 }
@@ -329,21 +370,14 @@ pub fn survey(
     log: &dyn Fn(&str),
 ) -> Result<(Option<crate::surveys::mock::MockResult>, RankInfo)> {
     use crate::surveys::mock;
-    let (zs, mask, domain, seeds) = comm.agree(mock::plan(data_z, footprint, params))?;
+    let (zs, mask, domain, n) = comm.agree(mock::plan_box(data_z, footprint, params))?;
     let t0 = std::time::Instant::now();
-    let net = network(comm, &domain, &seeds, halo, pool, log)?;
+    let part = super::input::poisson(comm, n, &domain, params.seed)?;
+    let net = network(comm, &domain, &part, halo, pool, log)?;
+    drop(part);
     let tessellate_s = t0.elapsed().as_secs_f64();
     let parts = RankParts { comm, net: &net };
-    let r = mock::simulate_on_parts(
-        &net.part,
-        seeds.len(),
-        [0.0; 3],
-        &zs,
-        footprint,
-        mask,
-        params,
-        &parts,
-    )?;
+    let r = mock::simulate_on_parts(&net.part, n, [0.0; 3], &zs, footprint, mask, params, &parts)?;
     let r = r.map(|mut r| {
         r.tessellate_s = tessellate_s;
         r
@@ -366,22 +400,16 @@ pub fn survey_share(
     log: &dyn Fn(&str),
 ) -> Result<(crate::surveys::mock::MockResult, usize, RankInfo)> {
     use crate::surveys::mock;
-    let (zs, mask, domain, seeds) = comm.agree(mock::plan(data_z, footprint, params))?;
+    let (zs, mask, domain, n) = comm.agree(mock::plan_box(data_z, footprint, params))?;
     let t0 = std::time::Instant::now();
-    let net = network(comm, &domain, &seeds, halo, pool, log)?;
+    let part = super::input::poisson(comm, n, &domain, params.seed)?;
+    let net = network(comm, &domain, &part, halo, pool, log)?;
+    drop(part);
     let tessellate_s = t0.elapsed().as_secs_f64();
     let parts = RankParts { comm, net: &net };
     let share = |pts, counts: &[usize]| parts.share(pts, counts);
     let (mut r, first) = mock::simulate_share(
-        &net.part,
-        seeds.len(),
-        [0.0; 3],
-        &zs,
-        footprint,
-        mask,
-        params,
-        &parts,
-        &share,
+        &net.part, n, [0.0; 3], &zs, footprint, mask, params, &parts, &share,
     )?;
     r.tessellate_s = tessellate_s;
     Ok((r, first, net.info.clone()))

@@ -261,22 +261,6 @@ pub fn tessellate(
     assemble(comm, domain, part, with_faces, with_seeds, done, &info)
 }
 
-/// Every owned cell of this rank, certified (global ids), and the rank's figures, for seeds
-/// every rank holds whole. Collective.
-pub(crate) fn certify(
-    comm: &Comm,
-    domain: &Domain,
-    seeds: &[[f64; 3]],
-    with_faces: bool,
-    halo: Option<usize>,
-    pool: &rayon::ThreadPool,
-    log: &dyn Fn(&str),
-) -> Result<(Vec<Done>, RankInfo)> {
-    let part = Part::replicated(comm, seeds);
-    let input = std::mem::size_of_val(seeds) + part.bytes();
-    certify_part(comm, domain, &part, input, with_faces, halo, pool, log)
-}
-
 /// Every owned cell of this rank's part, certified (global ids), and the rank's figures.
 /// Collective.
 #[allow(clippy::too_many_arguments)]
@@ -290,6 +274,39 @@ pub(crate) fn certify_part(
     pool: &rayon::ThreadPool,
     log: &dyn Fn(&str),
 ) -> Result<(Vec<Done>, RankInfo)> {
+    let (done, info, _) = certify_held(
+        comm,
+        domain,
+        part,
+        input_bytes,
+        with_faces,
+        false,
+        halo,
+        pool,
+        log,
+    )?;
+    Ok((done, info))
+}
+
+/// The seeds a rank held (owned and received) in its last round: global ids, increasing,
+/// and points.
+pub(crate) type Held = (Vec<u32>, Vec<[f64; 3]>);
+
+/// [`certify_part`], and with `keep` the seeds held in the last round ([`Held`]): the held
+/// range only widens from round to round (the halo width never falls), so they include every
+/// seed any certified cell's computation read, its faces' neighbours among them. Collective.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn certify_held(
+    comm: &Comm,
+    domain: &Domain,
+    part: &Part,
+    input_bytes: usize,
+    with_faces: bool,
+    keep: bool,
+    halo: Option<usize>,
+    pool: &rayon::ThreadPool,
+    log: &dyn Fn(&str),
+) -> Result<(Vec<Done>, RankInfo, Option<Held>)> {
     let t0 = std::time::Instant::now();
     let (me, k) = (comm.rank, comm.size);
     let periodic = domain.periodic;
@@ -327,8 +344,11 @@ pub(crate) fn certify_part(
     let mut done: Vec<Done> = Vec::with_capacity(owned.len());
     let (mut rounds, mut recomputed) = (0usize, 0usize);
     let (mut halo_n, mut bytes);
+    let mut held: Option<Held> = None;
     loop {
         rounds += 1;
+        // the previous round's seeds freed before this round's arrive
+        drop(held.take());
         let mine = own.widen(h, dims, periodic);
         let mut e = Enc::default();
         mine.encode(&mut e);
@@ -352,7 +372,7 @@ pub(crate) fn certify_part(
         drop(out);
         // this rank's own step (decoding what it received, its cells, their certificates):
         // agreed, so a failure here fails every rank before the next collective
-        let step = (|| -> Result<(usize, usize, Vec<usize>, i64)> {
+        let step = (|| -> Result<(usize, usize, Vec<usize>, i64, Option<Held>)> {
             fault::inject("certify", me)?;
             // local seeds: owned and received, in global index order
             let mut local: Vec<(u32, [f64; 3])> = owned
@@ -415,10 +435,13 @@ pub(crate) fn certify_part(
                     alone,
                 });
             }
-            Ok((halo_n, pts.len() * 28 + grid.bytes(), still, need))
+            let bytes = pts.len() * 28 + grid.bytes();
+            drop(grid);
+            Ok((halo_n, bytes, still, need, keep.then_some((gid, pts))))
         })();
         drop(got);
-        let (halo_now, held_bytes, still, need) = comm.agree(step)?;
+        let (halo_now, held_bytes, still, need, now_held) = comm.agree(step)?;
+        held = now_held;
         halo_n = halo_now;
         bytes = input_bytes
             + held_bytes
@@ -464,7 +487,7 @@ pub(crate) fn certify_part(
         bytes,
         compute_s: t0.elapsed().as_secs_f64(),
     };
-    Ok((done, info))
+    Ok((done, info, held))
 }
 
 /// The summary of every rank's certified cells: each rank sums its own cells exactly

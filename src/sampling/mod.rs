@@ -1277,7 +1277,22 @@ mod parts_tests {
                             })
                             .collect();
                         mine.sort_by_key(|x| x.0);
-                        let part = Tessellation::from_owned_faces(&t.domain, t.seeds(), mine);
+                        // the seeds the part's faces need only (owners, cell neighbours), as
+                        // a rank holds them
+                        let mut ids: Vec<u32> = mine
+                            .iter()
+                            .flat_map(|(o, f)| {
+                                let nb = match f.neighbor {
+                                    crate::tessellate::Neighbor::Cell(j) => Some(j),
+                                    _ => None,
+                                };
+                                std::iter::once(*o).chain(nb)
+                            })
+                            .collect();
+                        ids.sort_unstable();
+                        ids.dedup();
+                        let pts = ids.iter().map(|&i| t.seeds()[i as usize]).collect();
+                        let part = Tessellation::from_owned_faces(&t.domain, ids, pts, mine)?;
                         let parts = ThreadParts { me, sh, starts };
                         let n = t.cells.len();
                         let table = AreaTable::build(&part, region.clone(), edges, n, &parts)?;

@@ -314,14 +314,26 @@ pub(crate) fn plan(
     footprint: &[(f64, f64)],
     params: &MockParams,
 ) -> Result<(Vec<f64>, SkyMask, Domain, Vec<[f64; 3]>)> {
+    let (zs, mask, domain, n) = plan_box(data_z, footprint, params)?;
+    let seeds = crate::seeds::try_poisson(n, &domain, params.seed)?;
+    Ok((zs, mask, domain, seeds))
+}
+
+/// [`plan`] without the seeds: the valid redshifts, the footprint mask, the walled cube and
+/// its seed count (the seeds are `seeds::try_poisson(n, &domain, params.seed)`; a distributed
+/// run generates each rank's range of them).
+pub(crate) fn plan_box(
+    data_z: &[f64],
+    footprint: &[(f64, f64)],
+    params: &MockParams,
+) -> Result<(Vec<f64>, SkyMask, Domain, usize)> {
     params.validate()?;
     let zs = valid_redshifts(data_z)?;
     let mask = footprint_mask(footprint, params)?;
     let edges_z = data_shells(&zs, params.shell_dz)?;
     let r_max = edges_z[edges_z.len() - 1] * params.scale.per_z;
     let (domain, n) = network_box(r_max, params)?;
-    let seeds = crate::seeds::try_poisson(n, &domain, params.seed)?;
-    Ok((zs, mask, domain, seeds))
+    Ok((zs, mask, domain, n))
 }
 
 /// The mock on a given network with the observer at `observer` (box axes equatorial), for

@@ -548,6 +548,9 @@ pub struct Tessellation {
     polys: Vec<PolyPart>,
     /// The seeds (face normals are recomputed from them).
     seeds: Vec<[f64; 3]>,
+    /// A part's seeds' global ids, increasing (`seeds[k]` is seed `seed_ids[k]`); empty in a
+    /// whole tessellation (`seeds[i]` is seed `i`).
+    seed_ids: Vec<u32>,
     cell_face_start: Vec<u32>,
     cell_faces: Vec<FaceRef>,
     summary: Summary,
@@ -1389,6 +1392,7 @@ impl Tessellation {
             faces,
             polys,
             seeds: seeds.to_vec(),
+            seed_ids: Vec::new(),
             cell_face_start,
             cell_faces,
             summary,
@@ -1398,19 +1402,34 @@ impl Tessellation {
     /// A part of a tessellation: the given owned faces only (owner ids global, each cell's
     /// owned faces contiguous and in key order, as in the full tessellation), no cells and no
     /// references; the summary is that of no cell. The distributed face sampler's view of
-    /// the faces one rank holds.
+    /// the faces one rank holds. `seeds` are the seeds the faces' normals need, by global id
+    /// (`ids` increasing): every owner and every cell neighbour, and no others are needed
+    /// (a missing one is an internal error), so a part holds no global seed table.
     #[cfg(any(feature = "mpi", test))]
     pub(crate) fn from_owned_faces(
         domain: &Domain,
-        seeds: &[[f64; 3]],
+        ids: Vec<u32>,
+        seeds: Vec<[f64; 3]>,
         owned: impl IntoIterator<Item = (u32, subset::SubsetFace)>,
-    ) -> Tessellation {
+    ) -> Result<Tessellation> {
+        if ids.len() != seeds.len() || ids.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(Error::Internal(
+                "a part's seed ids are not increasing, one per seed".into(),
+            ));
+        }
         let (mut faces, mut vertices, mut indices) = (Vec::new(), Vec::new(), Vec::new());
         for (owner, f) in owned {
             let (wall, nb) = match f.neighbor {
                 Neighbor::Cell(j) => (0, j),
                 Neighbor::Wall { axis, high } => (1, 2 * axis as u32 + high as u32),
             };
+            for s in std::iter::once(owner).chain((wall == 0).then_some(nb)) {
+                if ids.binary_search(&s).is_err() {
+                    return Err(Error::Internal(format!(
+                        "seed {s} of a face of cell {owner} is not in the part's seeds"
+                    )));
+                }
+            }
             faces.push(Face {
                 owner,
                 shift: f.shift,
@@ -1427,16 +1446,17 @@ impl Tessellation {
             }
         }
         let indices = Indices::from_wide(indices, vertices.len());
-        Tessellation {
+        Ok(Tessellation {
             domain: *domain,
             cells: Vec::new(),
             faces: Faces::new(vec![faces]),
             polys: vec![PolyPart { vertices, indices }],
-            seeds: seeds.to_vec(),
+            seeds,
+            seed_ids: ids,
             cell_face_start: vec![0],
             cell_faces: Vec::new(),
             summary: Sums::default().summary(domain),
-        }
+        })
     }
 
     /// Summary statistics.
@@ -1464,11 +1484,19 @@ impl Tessellation {
     /// for bit as the engine computed it). Panics if `k` is not a face id.
     pub fn face_normal(&self, k: usize) -> [f64; 3] {
         let f = &self.faces[k];
-        face_normal_of(
-            &self.domain.frame(&self.seeds),
-            f.owner as usize,
-            f.plane_id(),
-        )
+        let (mut owner, mut id) = (f.owner as usize, f.plane_id());
+        if !self.seed_ids.is_empty() {
+            // a part: its seeds by global id (every owner and neighbour checked present)
+            let at = |g: u32| self.seed_ids.binary_search(&g).expect("a part's face seed");
+            owner = at(f.owner);
+            if let PlaneId::Bisector { j, shift } = id {
+                id = PlaneId::Bisector {
+                    j: at(j) as u32,
+                    shift,
+                };
+            }
+        }
+        face_normal_of(&self.domain.frame(&self.seeds), owner, id)
     }
 
     /// The plane offset of face `k`: normal . x = offset on the face (x its first vertex,
@@ -1478,7 +1506,8 @@ impl Tessellation {
         plane_offset(self.face_normal(k), x0)
     }
 
-    /// The seeds the tessellation was built from.
+    /// The seeds the tessellation was built from (of a part: the seeds its faces need, in
+    /// increasing global id).
     pub fn seeds(&self) -> &[[f64; 3]] {
         &self.seeds
     }
@@ -1500,6 +1529,7 @@ impl Tessellation {
                 .sum::<usize>()
             + self.polys.capacity() * std::mem::size_of::<PolyPart>()
             + self.seeds.capacity() * 24
+            + self.seed_ids.capacity() * 4
             + self.cell_face_start.capacity() * 4
             + self.cell_faces.capacity() * std::mem::size_of::<FaceRef>()
     }
