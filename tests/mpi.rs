@@ -2186,3 +2186,89 @@ fn simulate_2dfgrs_lattice_runs_distributed() {
         ],
     );
 }
+
+/// `simulate allsky --like` read partitioned: each rank parses its byte range of the catalog
+/// (a comment and blank lines before the CSV header, which only rank 0's part holds; CRLF
+/// lines; a galaxy without a redshift), the statistics of the catalog are reduced over the
+/// ranks, and every output is the one-process one at 1, 2 and 3 ranks; the ranks' rows
+/// (`like_rows`) add up to the catalog's galaxies with a redshift, none holding them all. A
+/// bad line in the last rank's part fails every rank with the one-process `file:line` error
+/// and leaves no output.
+#[test]
+fn simulate_allsky_reads_its_like_catalog_partitioned() {
+    let t = Tmp::new("allskylike");
+    let mut u = uniform(0x11e_ca7a);
+    let mut like = String::from("# an all-sky catalog\n\nra,dec,z\r\n");
+    for k in 0..1500 {
+        let (ra, s, z) = (360.0 * u(), 2.0 * u() - 1.0, 0.005 + 0.03 * u().cbrt());
+        let dec = s.asin().to_degrees();
+        if k == 700 {
+            like.push_str(&format!("{ra:.5},{dec:.5},\n"));
+        } else if k % 3 == 0 {
+            like.push_str(&format!("{ra:.5},{dec:.5},{z:.6}\r\n"));
+        } else {
+            like.push_str(&format!("{ra:.7},{dec:.3},{z:.8}\n"));
+        }
+    }
+    let f = t.p("like.csv");
+    std::fs::write(&f, &like).unwrap();
+    let args = |f: &Path| -> Vec<String> {
+        [
+            "simulate",
+            "allsky",
+            "--seeds",
+            "6000",
+            "--like",
+            f.to_str().unwrap(),
+            "--format",
+            "csv",
+            "--shells",
+            "20",
+            "--threads",
+            "1",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let a = args(&f);
+    let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+    let one = same_outputs(&t, "like", &a);
+    let file = |n: &str| &one.iter().find(|x| x.0 == n).unwrap().1;
+    assert_eq!(data_rows(file("allsky_catalog.csv")), 1499);
+    for np in [2, 3] {
+        let out = t.p(&format!("json-{np}"));
+        let mut b = a.clone();
+        b.extend(["--json", "--out", out.to_str().unwrap()]);
+        let j: serde_json::Value =
+            serde_json::from_str(&ok(&ranks(np, &b), "allsky --json")).unwrap();
+        let rows: Vec<u64> = j["distributed"]["like_rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_u64().unwrap())
+            .collect();
+        assert_eq!(rows.len(), np);
+        assert_eq!(rows.iter().sum::<u64>(), 1499, "{rows:?}");
+        assert!(rows.iter().all(|&r| r > 0 && r < 1499), "{rows:?}");
+    }
+    // a bad line in the last part (a latitude beyond 90 deg), after one in no part
+    let mut lines: Vec<&str> = like.split_inclusive('\n').collect();
+    let at = lines.len() - 40;
+    lines[at] = "10.0,95.0,0.01\n";
+    let bad = t.p("bad.csv");
+    std::fs::write(&bad, lines.concat()).unwrap();
+    let out = t.p("bad-out");
+    let mut b = args(&bad);
+    b.extend(["--out".to_string(), out.display().to_string()]);
+    let b: Vec<&str> = b.iter().map(|s| s.as_str()).collect();
+    let msg = single_error(&b);
+    assert!(
+        msg.contains(&format!("bad.csv:{}", at + 1)) && msg.contains("Dec"),
+        "{msg}"
+    );
+    for np in [2, 3] {
+        fails_everywhere(np, &b, &msg);
+        assert!(!out.exists(), "no output left");
+    }
+}

@@ -241,6 +241,50 @@ pub fn read(path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> 
 /// # Ok::<(), voronet::Error>(())
 /// ```
 pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> Result<Catalog> {
+    let text = crate::input::strip_bom(text);
+    let cat = read_part(text, path, format, opts, 0, None)?;
+    if format == Format::Csv && !has_data_line(text) {
+        return Err(no_csv_header(path));
+    }
+    Ok(cat)
+}
+
+/// Whether `text` holds a line that is not blank and not a comment (the first such line of a
+/// CSV file is its header).
+pub(crate) fn has_data_line(text: &str) -> bool {
+    first_data_line(text).is_some()
+}
+
+/// The first line of `text` that is not blank and not a comment, with its index (0-based).
+pub(crate) fn first_data_line(text: &str) -> Option<(usize, &str)> {
+    text.lines()
+        .map(|l| l.trim_end_matches('\r'))
+        .enumerate()
+        .find(|(_, l)| {
+            let t = l.trim();
+            !t.is_empty() && !t.starts_with('#')
+        })
+}
+
+/// The error of a CSV file without a header row.
+pub(crate) fn no_csv_header(path: &Path) -> Error {
+    Error::Input(format!("{}: CSV has no header row", path.display()))
+}
+
+/// The rows of a part of a catalog text file (whole lines; a byte-order mark already
+/// dropped): its lines are numbered after `line0` lines of the file before it, and a CSV part
+/// after the file's header (`header`: the header line, when an earlier part holds it; else
+/// the part's first data line is the header). The single-process reader is this on the whole
+/// file ([`read_str`]); a distributed run reads each rank's byte range with it
+/// (`distributed::input::read_catalog`). Errors name the file's line.
+pub(crate) fn read_part(
+    text: &str,
+    path: &Path,
+    format: Format,
+    opts: &ReadOptions,
+    line0: usize,
+    header: Option<(usize, &str)>,
+) -> Result<Catalog> {
     if format == Format::Fits {
         return Err(Error::Input(format!(
             "{}: FITS is binary: read it with `catalog::read`",
@@ -252,10 +296,19 @@ pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> 
     cat.m_sun = opts.m_sun;
     cat.band = format.band().map(str::to_string);
     let mut report = ReadReport::default();
-    let mut csv_cols: Option<CsvColumns> = None;
-    let text = crate::input::strip_bom(text);
+    let header_of = |lineno: usize, line: &str| {
+        CsvColumns::from_header(line).map_err(|b| Error::Parse {
+            path: path.into(),
+            line: lineno,
+            message: format!("{}: {}", b.reason, b.detail),
+        })
+    };
+    let mut csv_cols: Option<CsvColumns> = match (format, header) {
+        (Format::Csv, Some((lineno, line))) => Some(header_of(lineno, line)?),
+        _ => None,
+    };
     for (i, raw) in text.lines().enumerate() {
-        let lineno = i + 1;
+        let lineno = line0 + i + 1;
         let line = raw.trim_end_matches('\r');
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
@@ -264,11 +317,7 @@ pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> 
         let parsed = match format {
             Format::Csv => match &csv_cols {
                 None => {
-                    csv_cols = Some(CsvColumns::from_header(line).map_err(|b| Error::Parse {
-                        path: path.into(),
-                        line: lineno,
-                        message: format!("{}: {}", b.reason, b.detail),
-                    })?);
+                    csv_cols = Some(header_of(lineno, line)?);
                     continue;
                 }
                 Some(c) => c.parse(line),
@@ -293,12 +342,6 @@ pub fn read_str(text: &str, path: &Path, format: Format, opts: &ReadOptions) -> 
                 ),
             }
         })?;
-    }
-    if format == Format::Csv && csv_cols.is_none() {
-        return Err(Error::Input(format!(
-            "{}: CSV has no header row",
-            path.display()
-        )));
     }
     report.rows = cat.galaxies.len();
     cat.report = report;

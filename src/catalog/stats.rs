@@ -147,6 +147,23 @@ impl LatitudeHistogram {
     /// Builds the histogram of galactic latitudes `bs` (deg) in strips of `strip_deg`, which
     /// must divide 180 into a whole number of strips.
     pub fn new(bs: &[f64], strip_deg: f64, norm_abs_b: f64) -> Result<Self> {
+        let (counts, n_hi) = Self::count(bs, strip_deg, norm_abs_b)?;
+        Ok(Self::from_counts(
+            strip_deg,
+            norm_abs_b,
+            counts,
+            n_hi,
+            bs.len(),
+        ))
+    }
+
+    /// The counts of [`LatitudeHistogram::new`]: per strip, and of |b| >= `norm_abs_b`
+    /// (integers: the counts of parts of a catalog add up to the whole catalog's).
+    pub(crate) fn count(
+        bs: &[f64],
+        strip_deg: f64,
+        norm_abs_b: f64,
+    ) -> Result<(Vec<usize>, usize)> {
         let n = 180.0 / strip_deg;
         if !(strip_deg > 0.0 && (n - n.round()).abs() < 1e-9 && n.round() >= 2.0) {
             return Err(Error::param(
@@ -171,12 +188,26 @@ impl LatitudeHistogram {
         }
         let n = n.round() as usize;
         crate::limits::units("strips", n, crate::limits::BYTES_PER_STRIP)?;
-        let edges: Vec<f64> = (0..=n).map(|i| -90.0 + i as f64 * strip_deg).collect();
         let mut counts = vec![0usize; n];
         for &b in bs {
             let i = (((b + 90.0) / strip_deg).floor() as isize).clamp(0, n as isize - 1);
             counts[i as usize] += 1;
         }
+        let n_hi = bs.iter().filter(|b| b.abs() >= norm_abs_b).count();
+        Ok((counts, n_hi))
+    }
+
+    /// The histogram of [`LatitudeHistogram::count`]'s counts (`strip_deg` and `norm_abs_b`
+    /// checked there) of a catalog of `total` latitudes.
+    pub(crate) fn from_counts(
+        strip_deg: f64,
+        norm_abs_b: f64,
+        counts: Vec<usize>,
+        n_hi: usize,
+        total: usize,
+    ) -> Self {
+        let n = counts.len();
+        let edges: Vec<f64> = (0..=n).map(|i| -90.0 + i as f64 * strip_deg).collect();
         let solid: Vec<f64> = edges
             .windows(2)
             .map(|w| strip_solid_angle(w[0], w[1]))
@@ -184,9 +215,9 @@ impl LatitudeHistogram {
         let max_f = *counts.iter().max().unwrap_or(&0) as f64;
         let max_o = solid.iter().cloned().fold(0.0, f64::max);
         let paper_m = max_f / max_o;
-        let n_hi = bs.iter().filter(|b| b.abs() >= norm_abs_b).count() as f64;
+        let n_hi = n_hi as f64;
         let omega_hi = 2.0 * strip_solid_angle(norm_abs_b, 90.0);
-        Ok(LatitudeHistogram {
+        LatitudeHistogram {
             strip_deg,
             expected_paper: solid.iter().map(|o| paper_m * o).collect(),
             paper_m,
@@ -195,8 +226,8 @@ impl LatitudeHistogram {
             edges,
             counts,
             solid_angle_sr: solid,
-            total: bs.len(),
-        })
+            total,
+        }
     }
 }
 

@@ -618,18 +618,59 @@ fn simulate_allsky_body(
 ) -> anyhow::Result<Option<AllskyDone>> {
     use voronet::distributed::simulate as ds;
     let t_start = std::time::Instant::now();
-    let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
+    let (zs, bs, p) = allsky_inputs(comm, a)?;
     let staged = staged_on_root(comm, &a.out)?;
     let (net, net_s) = network_of(comm, &a.network, progress)?;
     let r = comm.agree(ds::allsky(comm, &net, [0.0; 3], &zs, &bs, &p))?;
     let infos = gather_infos(comm, &net.info)?;
+    let like_rows = like_rows(comm, zs.len())?;
     let (Some(r), Some(infos), Some(staged)) = (r, infos, staged) else {
         return Ok(None);
     };
     let (outputs, mut summary) = super::simulate_allsky::outputs(a, &r, net_s, staged.path())?;
-    summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+    summary["distributed"] = serde_json::json!({
+        "ranks": comm.size,
+        "per_rank": infos,
+        "like_rows": like_rows,
+    });
     super::simulate::finish(staged, "simulate allsky", &mut summary, &outputs, t_start)?;
     Ok(Some((r, summary, outputs.len() + 1)))
+}
+
+/// The checked inputs of a distributed `simulate allsky`: the `--like` catalog read
+/// partitioned (each rank its byte range's rows: `voronet::distributed::input::read_catalog`),
+/// the count of its redshifts summed and their largest taken over the ranks, so every check is
+/// the one-process one; the redshifts and latitudes returned are this rank's rows'. Agreed.
+fn allsky_inputs(
+    comm: &Comm,
+    a: &super::simulate_allsky::AllskyArgs,
+) -> anyhow::Result<(Vec<f64>, Vec<f64>, voronet::surveys::allsky::AllskyParams)> {
+    let r = super::simulate_allsky::prepare_with(
+        a,
+        |path, format, opts| {
+            Ok(voronet::distributed::input::read_catalog(
+                comm, path, format, opts,
+            )?)
+        },
+        |n, max| {
+            // the redshifts are positive: their bits order as they do
+            let (mut n, mut max) = ([n as u64], [max.to_bits()]);
+            comm.sum_u64(&mut n)?;
+            comm.max_u64(&mut max)?;
+            Ok((n[0] as usize, f64::from_bits(max[0])))
+        },
+    );
+    Ok(comm.agree(r)?)
+}
+
+/// The `--like` galaxies with a redshift (z > 0) each rank read, in rank order (every rank
+/// gets them; collective).
+fn like_rows(comm: &Comm, n: usize) -> anyhow::Result<Vec<u64>> {
+    let all = comm.all_gather(&(n as u64).to_le_bytes())?;
+    Ok(all
+        .iter()
+        .map(|b| b.as_slice().try_into().map(u64::from_le_bytes))
+        .collect::<Result<Vec<u64>, _>>()?)
 }
 
 /// The outputs of `simulate allsky` that need every galaxy on one rank, not written with
@@ -648,7 +689,7 @@ fn simulate_allsky_per_rank(
 ) -> anyhow::Result<Option<AllskyDone>> {
     use voronet::distributed::simulate as ds;
     let t_start = std::time::Instant::now();
-    let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
+    let (zs, bs, p) = allsky_inputs(comm, a)?;
     let stems = ["allsky_catalog", "allsky_noavoid", "allsky_radio"];
     let frame = PerRank {
         command: "simulate allsky",
@@ -672,6 +713,7 @@ fn simulate_allsky_per_rank(
             let (net, net_s) = network_of(comm, &a.network, progress)?;
             let (r, first) = comm.agree(ds::allsky_share(comm, &net, [0.0; 3], &zs, &bs, &p))?;
             let infos = gather_infos(comm, &net.info)?;
+            let like_rows = like_rows(comm, zs.len())?;
             let rows = [r.mix.len(), r.noavoid.len(), r.radio.len()];
             let mine = serde_json::json!({
                 "rank": comm.rank,
@@ -683,7 +725,7 @@ fn simulate_allsky_per_rank(
             });
             let network = a.network.describe(&a.network.preset()?);
             let like = super::simulate_allsky::like_name(a);
-            Ok(((r, first, infos, net_s, network, like), mine))
+            Ok(((r, first, (infos, like_rows), net_s, network, like), mine))
         },
         |(r, first, _, _, network, like)| {
             voronet::paper::surveys::write_allsky_parts(
@@ -707,7 +749,12 @@ fn simulate_allsky_per_rank(
             let mut summary = voronet::paper::surveys::allsky_json(&r);
             summary["network_s"] = net_s.into();
             summary["like"] = a.like.display().to_string().into();
-            summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+            let (infos, like_rows) = infos;
+            summary["distributed"] = serde_json::json!({
+                "ranks": comm.size,
+                "per_rank": infos,
+                "like_rows": like_rows,
+            });
             summary["not_written"] = ALLSKY_NOT_PER_RANK.into();
             summary["total_s"] = t_start.elapsed().as_secs_f64().into();
             let mut run = voronet::output::Manifest::new("simulate allsky", summary.clone());

@@ -49,6 +49,23 @@ pub struct AllskyArgs {
 /// The checked inputs of `simulate allsky` before the network is built: the catalog's
 /// redshifts and latitudes (galaxies with z > 0) and the simulation's parameters.
 pub fn prepare(a: &AllskyArgs) -> anyhow::Result<(Vec<f64>, Vec<f64>, AllskyParams)> {
+    prepare_with(
+        a,
+        |path, format, opts| Ok(catalog::read(path, format, opts)?),
+        |n, max| Ok((n, max)),
+    )
+}
+
+/// [`prepare`] with the catalog read by `read` and the count and largest value of its
+/// redshifts (z > 0) combined by `whole` (the identity in one process; a distributed run
+/// reads each rank's rows and sums the counts and takes the largest z over the ranks), so
+/// the checks are those of the whole catalog. The redshifts and latitudes returned are the
+/// rows `read` gave.
+pub fn prepare_with(
+    a: &AllskyArgs,
+    read: impl FnOnce(&std::path::Path, Format, &ReadOptions) -> anyhow::Result<catalog::Catalog>,
+    whole: impl FnOnce(usize, f64) -> anyhow::Result<(usize, f64)>,
+) -> anyhow::Result<(Vec<f64>, Vec<f64>, AllskyParams)> {
     super::simulate::check_sizes(1, a.shells)?;
     if !(a.p_radio.is_finite() && (0.0..=1.0).contains(&a.p_radio)) {
         anyhow::bail!("invalid --p-radio {}: a probability in [0, 1]", a.p_radio);
@@ -59,20 +76,21 @@ pub fn prepare(a: &AllskyArgs) -> anyhow::Result<(Vec<f64>, Vec<f64>, AllskyPara
         cosmology: Cosmology::default(),
         ..ReadOptions::default()
     };
-    let cat = catalog::read(&a.like, format, &opts)?;
+    let cat = read(&a.like, format, &opts)?;
     let (zs, bs): (Vec<f64>, Vec<f64>) = cat
         .galaxies
         .iter()
         .filter_map(|g| g.z.filter(|z| *z > 0.0 && z.is_finite()).map(|z| (z, g.b)))
         .unzip();
-    if zs.len() < 2 {
+    drop(cat);
+    let (n, data_max) = whole(zs.len(), zs.iter().cloned().fold(0.0, f64::max))?;
+    if n < 2 {
         anyhow::bail!(
             "{}: {} galaxies with a redshift (z > 0): --like needs a catalog with redshifts (at least 2)",
             a.like.display(),
-            zs.len()
+            n
         );
     }
-    let data_max = zs.iter().cloned().fold(0.0, f64::max);
     let z_max = a.z_max.unwrap_or(data_max);
     let preset = a.network.preset()?;
     let limit = 0.5 * preset.side * preset.amplify / voronet::photometry::flux::C_KMS;

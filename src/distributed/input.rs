@@ -551,3 +551,72 @@ fn duplicate_candidates(pts: &[[f64; 3]]) -> Vec<(usize, usize, usize)> {
     }
     out
 }
+
+/// This rank's rows of a catalog (the partitioned form of `voronet::catalog::read`): a text
+/// catalog is read by the byte ranges of [`read_points`] (cut at line starts: a `\n` ends any
+/// UTF-8 sequence, so the lossy decoding of the parts is that of the file), each part parsed
+/// by the single-process reader (`catalog::readers::read_part`) with its lines numbered after
+/// the earlier parts' and, for CSV, the file's header (the first data line of the earliest
+/// part holding one, all-gathered); the parse is agreed, so every rank fails with the error one
+/// process reports (the lowest failing rank's, the first in the file). The rows of rank r are
+/// the file's rows of its byte range, in the file's order; the ranks' rows in rank order are
+/// the one-process catalog's. A FITS table is read whole by every rank, which keeps its row
+/// range [r n / K, (r + 1) n / K) (not partitioned: a limit, docs/distributed.md). The
+/// report (`lines`, `rows`, skipped and excluded counts) is the rank's part's. Collective.
+pub fn read_catalog(
+    comm: &Comm,
+    path: &Path,
+    format: crate::catalog::Format,
+    opts: &crate::catalog::ReadOptions,
+) -> Result<crate::catalog::Catalog> {
+    use crate::catalog::{Format, readers};
+    if format == Format::Fits {
+        let mut cat = comm.agree(crate::catalog::read(path, format, opts))?;
+        let n = cat.galaxies.len();
+        let cut = |r: usize| (n as u128 * r as u128 / comm.size as u128) as usize;
+        let (a, b) = (cut(comm.rank), cut(comm.rank + 1));
+        cat.galaxies.truncate(b);
+        cat.galaxies.drain(..a);
+        cat.report.rows = cat.galaxies.len();
+        return Ok(cat);
+    }
+    let bytes = comm.agree(read_range(path, comm))?;
+    let newlines = bytes.iter().filter(|&&b| b == b'\n').count() as u64;
+    let counts = all_u64(comm, newlines)?;
+    let line0 = counts[..comm.rank].iter().sum::<u64>() as usize;
+    let whole = String::from_utf8_lossy(&bytes);
+    let text = if comm.rank == 0 {
+        crate::input::strip_bom(&whole)
+    } else {
+        &whole[..]
+    };
+    // every part's first data line (its line number in the file and its text)
+    let mut e = Enc::default();
+    if let Some((i, l)) = readers::first_data_line(text) {
+        e.u64((line0 + i + 1) as u64);
+        e.0.extend_from_slice(l.as_bytes());
+    }
+    let firsts = comm.all_gather(&e.0)?;
+    let any = firsts.iter().any(|b| !b.is_empty());
+    let header = match firsts[..comm.rank].iter().find(|b| !b.is_empty()) {
+        Some(b) => {
+            let line = Dec::new(b).u64()? as usize;
+            let t = std::str::from_utf8(&b[8..])
+                .map_err(|_| Error::Internal("a gathered header is not UTF-8".into()))?;
+            Some((line, t.to_string()))
+        }
+        None => None,
+    };
+    let cat = comm.agree(readers::read_part(
+        text,
+        path,
+        format,
+        opts,
+        line0,
+        header.as_ref().map(|(l, t)| (*l, t.as_str())),
+    ))?;
+    if format == Format::Csv && !any {
+        return Err(readers::no_csv_header(path));
+    }
+    Ok(cat)
+}

@@ -182,22 +182,42 @@ fn simulate_core(
             "a probability in [0, 1]",
         ));
     }
-    // The catalog's galaxies in range.
+    // The catalog's galaxies in range: this process's rows of the catalog (every row in one
+    // process; a distributed run's ranks each pass their part), its statistics reduced over
+    // the processes in integers (counts, histograms; `ZStats::of_parts`), so they are the
+    // whole catalog's bit for bit.
     let (zs, bs): (Vec<f64>, Vec<f64>) = like_z
         .iter()
         .zip(like_b)
         .filter(|&(&z, &b)| z > 0.0 && z <= p.z_max && b.is_finite())
         .map(|(&z, &b)| (z, b))
         .unzip();
-    if zs.len() < 2 {
+    let mut n_like = [zs.len() as u64];
+    parts.sum(&mut n_like)?;
+    let n_like = n_like[0] as usize;
+    if n_like < 2 {
         return Err(Error::Input(format!(
-            "the catalog has {} galaxies with 0 < z <= {}: at least 2 are needed to follow its distributions",
-            zs.len(),
+            "the catalog has {n_like} galaxies with 0 < z <= {}: at least 2 are needed to follow its distributions",
             p.z_max
         )));
     }
-    let like = ZStats::of(&zs).ok_or_else(|| Error::Input("no finite redshifts".into()))?;
+    let like =
+        ZStats::of_parts(&zs, parts)?.ok_or_else(|| Error::Input("no finite redshifts".into()))?;
     let ze = z_edges(0.0, p.z_max, p.shells)?;
+    // the latitude strips' and z shells' counts, summed (the strips checked as one process
+    // checks them; the same outcome on every process)
+    let (strip_counts, n_hi) = crate::catalog::LatitudeHistogram::count(&bs, p.strip_deg, 30.0)?;
+    let ns = strip_counts.len();
+    let mut v: Vec<u64> = std::iter::once(n_hi)
+        .chain(strip_counts)
+        .map(|x| x as u64)
+        .chain(histogram_mass(&zs, &ze).iter().map(|&m| m as u64))
+        .collect();
+    parts.sum(&mut v)?;
+    let n_hi = v[0] as usize;
+    let strip_counts: Vec<usize> = v[1..1 + ns].iter().map(|&c| c as usize).collect();
+    let z_mass: Vec<f64> = v[1 + ns..].iter().map(|&c| c as f64).collect();
+    drop((zs, bs));
     let edges: Vec<f64> = ze.iter().map(|z| z * p.scale.per_z).collect();
     let t0 = std::time::Instant::now();
     let region = Region::Sky {
@@ -210,10 +230,15 @@ fn simulate_core(
     };
     let table = AreaTable::build(t, region, &edges, seeds, parts)?;
     let area_s = t0.elapsed().as_secs_f64();
-    let (mass, lost) = mass_on_faces(&histogram_mass(&zs, &ze), &table.shell_area);
+    let (mass, lost) = mass_on_faces(&z_mass, &table.shell_area);
     // Latitude strips: the catalog's histogram and the paper's N_i = M dOmega_i.
-    let hist = crate::catalog::LatitudeHistogram::new(&bs, p.strip_deg, 30.0)?;
-    let ns = hist.counts.len();
+    let hist = crate::catalog::LatitudeHistogram::from_counts(
+        p.strip_deg,
+        30.0,
+        strip_counts,
+        n_hi,
+        n_like,
+    );
     let be = hist.edges.clone();
     let omega = hist.solid_angle_sr.clone();
     let f = hist.counts.clone();
@@ -233,7 +258,7 @@ fn simulate_core(
     };
     let t1 = std::time::Instant::now();
     // With avoidance: the catalog's number, z shells and latitude selection.
-    let counts = multinomial_counts(zs.len(), &mass, p.seed)?;
+    let counts = multinomial_counts(n_like, &mass, p.seed)?;
     let w = |x: [f64; 3], _k: usize| weight[strip_of(lat_of(x), &be)];
     let pts = table.sample_parts(t, &counts, &w, None, p.seed, parts)?;
     // gathered on the first process, or dealt in runs of rows to every process
