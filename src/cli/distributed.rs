@@ -583,8 +583,9 @@ fn gather_infos(
 }
 
 /// `simulate allsky` over the ranks: the network distributed, the face sampler distributed
-/// (the catalogs are those of one process, for any rank count); every rank reads the
-/// `--like` catalog, rank 0 gathers the galaxies and writes every file.
+/// (the catalogs are those of one process, for any rank count); each rank reads its part of
+/// the `--like` catalog ([`allsky_inputs`]), rank 0 gathers the galaxies and writes every
+/// file.
 pub fn simulate_allsky(
     a: super::simulate_allsky::AllskyArgs,
     progress: bool,

@@ -38,8 +38,8 @@ pub struct RankInfo {
     pub rounds: usize,
     /// Cells recomputed after a first uncertified attempt.
     pub recomputed: usize,
-    /// Bytes held by the rank's seed input (its part of the seeds with a partitioned input,
-    /// every seed with a replicated one) while its cells are computed.
+    /// Bytes held by the rank's seed input (its part of the seeds, ids and points: every
+    /// input is partitioned) while its cells are computed.
     pub input_bytes: usize,
     /// Bytes held by the rank's seed input, its local seeds, grid and results at the end of
     /// its last round.
