@@ -56,8 +56,8 @@ pub fn network(
     starts.sort_unstable();
     // each cell's owned faces contiguous, cells in seed order
     done.sort_unstable_by_key(|d| d.rec.id);
-    // the seeds of the faces: every owner and cell neighbour (local: no collective follows
-    // before the agreement of the caller's next step, so the outcome is agreed here)
+    // the seeds of the faces: every owner and cell neighbour (a local step, agreed: a
+    // failure fails every rank)
     let seeds = comm.agree((|| -> Result<Held> {
         let (gid, pts) = held.ok_or_else(|| Error::Internal("no held seeds kept".into()))?;
         let mut need: Vec<u32> = done
