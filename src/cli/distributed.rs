@@ -325,22 +325,7 @@ fn simulate_twodf_body(
         Ok(None)
     })?;
     let pool = sampler_pool(comm, a.network.threads)?;
-    let (_, domain, seeds) = comm.agree(a.network.seeds())?;
-    let log = |m: &str| {
-        if progress && root {
-            eprintln!("{m}");
-        }
-    };
-    let t0 = std::time::Instant::now();
-    let net = comm.agree(ds::network(
-        comm,
-        &domain,
-        &seeds,
-        a.network.halo,
-        &pool,
-        &log,
-    ))?;
-    let net_s = t0.elapsed().as_secs_f64();
+    let (net, net_s) = network_of(comm, &a.network, progress)?;
     let r = comm.agree(ds::twodf(comm, &net, [0.0; 3], &p))?;
     let info = serde_json::to_vec(&net.info)?;
     let infos = comm.agree(comm.gather(&info))?;
@@ -351,6 +336,13 @@ fn simulate_twodf_body(
         .iter()
         .map(|b| serde_json::from_slice(b))
         .collect::<Result<Vec<serde_json::Value>, _>>()?;
+    // the lattice version labels a lattice from every seed, on rank 0 alone (after the last
+    // collective: its outcome is in the command's final agreement); without it no rank holds
+    // the global seed set
+    let seeds = match a.lattice {
+        Some(_) => a.network.seeds()?.2,
+        None => Vec::new(),
+    };
     let (outputs, mut summary) =
         super::simulate::twodf_outputs(a, &r, &seeds, net_s, staged.path(), &pool)?;
     summary["distributed"] = serde_json::json!({
@@ -522,19 +514,22 @@ fn per_rank_run<R, T>(
     Ok(comm.agree(wrote)?)
 }
 
-/// The network of a distributed simulation and its time: the seeds (every rank generates
-/// them) tessellated over the ranks, each keeping its cells' faces. The seeds are dropped.
+/// The network of a distributed simulation and its time: the Poisson seeds generated
+/// partitioned (rank r its index range of the single-process stream, each seed sent to its
+/// owner: `voronet::distributed::input::poisson`, as `tessellate --seeds N`), tessellated over
+/// the ranks, each keeping its cells' faces. No rank holds the global seed set.
 fn network_of(
     comm: &Comm,
     a: &super::simulate::NetworkArgs,
     progress: bool,
 ) -> anyhow::Result<(voronet::distributed::simulate::Network, f64)> {
     let pool = sampler_pool(comm, a.threads)?;
-    let (_, domain, seeds) = comm.agree(a.seeds())?;
+    let (p, domain) = comm.agree(a.seeded_box())?;
     let log = rank0_log(progress && comm.rank == 0);
     let t0 = std::time::Instant::now();
+    let part = voronet::distributed::input::poisson(comm, p.seeds, &domain, a.seed)?;
     let net = comm.agree(voronet::distributed::simulate::network(
-        comm, &domain, &seeds, a.halo, &pool, &log,
+        comm, &domain, &part, a.halo, &pool, &log,
     ))?;
     Ok((net, t0.elapsed().as_secs_f64()))
 }
@@ -588,8 +583,9 @@ fn gather_infos(
 }
 
 /// `simulate allsky` over the ranks: the network distributed, the face sampler distributed
-/// (the catalogs are those of one process, for any rank count); every rank reads the
-/// `--like` catalog, rank 0 gathers the galaxies and writes every file.
+/// (the catalogs are those of one process, for any rank count); each rank reads its part of
+/// the `--like` catalog ([`allsky_inputs`]), rank 0 gathers the galaxies and writes every
+/// file.
 pub fn simulate_allsky(
     a: super::simulate_allsky::AllskyArgs,
     progress: bool,
@@ -623,18 +619,59 @@ fn simulate_allsky_body(
 ) -> anyhow::Result<Option<AllskyDone>> {
     use voronet::distributed::simulate as ds;
     let t_start = std::time::Instant::now();
-    let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
+    let (zs, bs, p) = allsky_inputs(comm, a)?;
     let staged = staged_on_root(comm, &a.out)?;
     let (net, net_s) = network_of(comm, &a.network, progress)?;
     let r = comm.agree(ds::allsky(comm, &net, [0.0; 3], &zs, &bs, &p))?;
     let infos = gather_infos(comm, &net.info)?;
+    let like_rows = like_rows(comm, zs.len())?;
     let (Some(r), Some(infos), Some(staged)) = (r, infos, staged) else {
         return Ok(None);
     };
     let (outputs, mut summary) = super::simulate_allsky::outputs(a, &r, net_s, staged.path())?;
-    summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+    summary["distributed"] = serde_json::json!({
+        "ranks": comm.size,
+        "per_rank": infos,
+        "like_rows": like_rows,
+    });
     super::simulate::finish(staged, "simulate allsky", &mut summary, &outputs, t_start)?;
     Ok(Some((r, summary, outputs.len() + 1)))
+}
+
+/// The checked inputs of a distributed `simulate allsky`: the `--like` catalog read
+/// partitioned (each rank its byte range's rows: `voronet::distributed::input::read_catalog`),
+/// the count of its redshifts summed and their largest taken over the ranks, so every check is
+/// the one-process one; the redshifts and latitudes returned are this rank's rows'. Agreed.
+fn allsky_inputs(
+    comm: &Comm,
+    a: &super::simulate_allsky::AllskyArgs,
+) -> anyhow::Result<(Vec<f64>, Vec<f64>, voronet::surveys::allsky::AllskyParams)> {
+    let r = super::simulate_allsky::prepare_with(
+        a,
+        |path, format, opts| {
+            Ok(voronet::distributed::input::read_catalog(
+                comm, path, format, opts,
+            )?)
+        },
+        |n, max| {
+            // the redshifts are positive: their bits order as they do
+            let (mut n, mut max) = ([n as u64], [max.to_bits()]);
+            comm.sum_u64(&mut n)?;
+            comm.max_u64(&mut max)?;
+            Ok((n[0] as usize, f64::from_bits(max[0])))
+        },
+    );
+    Ok(comm.agree(r)?)
+}
+
+/// The `--like` galaxies with a redshift (z > 0) each rank read, in rank order (every rank
+/// gets them; collective).
+fn like_rows(comm: &Comm, n: usize) -> anyhow::Result<Vec<u64>> {
+    let all = comm.all_gather(&(n as u64).to_le_bytes())?;
+    Ok(all
+        .iter()
+        .map(|b| b.as_slice().try_into().map(u64::from_le_bytes))
+        .collect::<Result<Vec<u64>, _>>()?)
 }
 
 /// The outputs of `simulate allsky` that need every galaxy on one rank, not written with
@@ -653,7 +690,7 @@ fn simulate_allsky_per_rank(
 ) -> anyhow::Result<Option<AllskyDone>> {
     use voronet::distributed::simulate as ds;
     let t_start = std::time::Instant::now();
-    let (zs, bs, p) = comm.agree(super::simulate_allsky::prepare(a))?;
+    let (zs, bs, p) = allsky_inputs(comm, a)?;
     let stems = ["allsky_catalog", "allsky_noavoid", "allsky_radio"];
     let frame = PerRank {
         command: "simulate allsky",
@@ -677,6 +714,7 @@ fn simulate_allsky_per_rank(
             let (net, net_s) = network_of(comm, &a.network, progress)?;
             let (r, first) = comm.agree(ds::allsky_share(comm, &net, [0.0; 3], &zs, &bs, &p))?;
             let infos = gather_infos(comm, &net.info)?;
+            let like_rows = like_rows(comm, zs.len())?;
             let rows = [r.mix.len(), r.noavoid.len(), r.radio.len()];
             let mine = serde_json::json!({
                 "rank": comm.rank,
@@ -688,7 +726,7 @@ fn simulate_allsky_per_rank(
             });
             let network = a.network.describe(&a.network.preset()?);
             let like = super::simulate_allsky::like_name(a);
-            Ok(((r, first, infos, net_s, network, like), mine))
+            Ok(((r, first, (infos, like_rows), net_s, network, like), mine))
         },
         |(r, first, _, _, network, like)| {
             voronet::paper::surveys::write_allsky_parts(
@@ -712,7 +750,12 @@ fn simulate_allsky_per_rank(
             let mut summary = voronet::paper::surveys::allsky_json(&r);
             summary["network_s"] = net_s.into();
             summary["like"] = a.like.display().to_string().into();
-            summary["distributed"] = serde_json::json!({ "ranks": comm.size, "per_rank": infos });
+            let (infos, like_rows) = infos;
+            summary["distributed"] = serde_json::json!({
+                "ranks": comm.size,
+                "per_rank": infos,
+                "like_rows": like_rows,
+            });
             summary["not_written"] = ALLSKY_NOT_PER_RANK.into();
             summary["total_s"] = t_start.elapsed().as_secs_f64().into();
             let mut run = voronet::output::Manifest::new("simulate allsky", summary.clone());
