@@ -114,7 +114,11 @@ fn rppi_and_smu_equal_brute_force_on_every_path() {
                 for (v, s) in [(&runs[0].0, &runs[1].0), (&runs[0].1, &runs[1].1)] {
                     assert_eq!(v.counts, s.counts, "{what}");
                     let bits = |c: &PairCounts| -> Vec<u64> {
-                        c.weighted.iter().chain(&c.involving).map(|x| x.to_bits()).collect()
+                        c.weighted
+                            .iter()
+                            .chain(&c.involving)
+                            .map(|x| x.to_bits())
+                            .collect()
                     };
                     assert_eq!(bits(v), bits(s), "{what}: AVX2 and portable sums differ");
                 }
