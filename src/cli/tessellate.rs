@@ -26,7 +26,7 @@ pub struct TessellateArgs {
     #[arg(long, value_parser = voronet::limits::parse_count)]
     pub threads: Option<usize>,
     /// The cell engine: `clip` (default) or `delaunay` (opt-in: the dual of an exact Delaunay
-    /// triangulation built on one thread, the cells on --threads; every mode; docs/engine.md).
+    /// triangulation per chunk of the box, the chunks on --threads; every mode; docs/engine.md).
     #[arg(long, value_enum, default_value_t = Engine::Clip)]
     pub engine: Engine,
     /// Distributed runs (under mpirun): the first halo width in grid blocks of about two
@@ -47,7 +47,7 @@ pub struct TessellateArgs {
 pub enum Engine {
     /// The clipping engine (every mode, every thread count).
     Clip,
-    /// The Delaunay-dual engine (the same cells and faces; the triangulation is serial).
+    /// The Delaunay-dual engine (the same cells and faces; the box triangulated by chunks, in parallel).
     Delaunay,
 }
 

@@ -531,9 +531,9 @@ pub enum Engine {
     /// Each cell clipped from its neighbour search (the default).
     #[default]
     Clip,
-    /// The dual of one exact Delaunay triangulation (built serially, then the cells in
-    /// parallel), with the clipping engine as the fallback of the cells it does not certify
-    /// ([`dual`]; docs/engine.md, "Session 10" and "Session 11").
+    /// The dual of exact Delaunay triangulations of chunks of the box (each chunk with its
+    /// halo, the chunks in parallel), with the clipping engine as the fallback of the cells
+    /// it does not certify ([`dual`]; docs/engine.md, "Session 10" to "Session 12").
     Delaunay,
 }
 
@@ -1082,7 +1082,7 @@ pub fn summary_of(domain: &Domain, cells: &[CellRecord]) -> Summary {
 /// Streaming summary: statistics only; neither faces nor per-cell records are kept, so memory
 /// is the seeds and the grid (about 60 bytes per seed; the Delaunay-dual engine
 /// ([`Options::engine`]) also holds one chunk's triangulation per thread, about 1.3 KB per
-/// triangulated point of a chunk of about 4,096 seeds and its halo).
+/// triangulated point of a chunk of about 8,192 seeds and its halo).
 pub fn summary_only(domain: &Domain, seeds: &[[f64; 3]], opts: &Options) -> Result<Summary> {
     if opts.engine == Engine::Delaunay {
         return dual::delaunay_summary(domain, seeds, opts).map(|r| r.0);
